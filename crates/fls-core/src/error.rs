@@ -1,0 +1,65 @@
+//! The error type of `fls-core`.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong reading, writing or validating the shared file formats.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CoreError {
+    /// A file could not be opened, read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+    /// The text is not valid JSON, or not of the expected shape (serde's message names line and column).
+    #[error("{what}: {message}")]
+    Parse {
+        /// What was being read (a file name or a description).
+        what: String,
+        /// The parser's message, with line and column where known.
+        message: String,
+    },
+    /// A field has a value outside what the format allows.
+    #[error("{what}: field `{field}` {problem}")]
+    Invalid {
+        /// What was being read or checked.
+        what: String,
+        /// The offending field, e.g. `segments[2].velocity`.
+        field: String,
+        /// What is wrong with it, including the value.
+        problem: String,
+    },
+    /// The file declares a format or version this build does not know.
+    #[error("{what}: unsupported {key} {value:?} (this build reads {supported})")]
+    Unsupported {
+        /// What was being read.
+        what: String,
+        /// `format` or `version`.
+        key: String,
+        /// The declared value.
+        value: String,
+        /// What is supported.
+        supported: String,
+    },
+}
+
+impl CoreError {
+    /// Shorthand for an [`CoreError::Invalid`].
+    pub fn invalid(what: impl Into<String>, field: impl Into<String>, problem: impl Into<String>) -> Self {
+        Self::Invalid { what: what.into(), field: field.into(), problem: problem.into() }
+    }
+
+    /// True when the error is about the input (a bad file or value), not the environment.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            Self::Io { source, .. } => matches!(
+                source.kind(),
+                std::io::ErrorKind::NotFound | std::io::ErrorKind::InvalidData | std::io::ErrorKind::UnexpectedEof
+            ),
+            Self::Parse { .. } | Self::Invalid { .. } | Self::Unsupported { .. } => true,
+        }
+    }
+}

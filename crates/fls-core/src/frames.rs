@@ -1,0 +1,70 @@
+//! Frames and their conversions (DESIGN §2).
+//!
+//! - **Letter frame**: x right, y depth, z up; x centred on the letter, z from 0 at its bottom.
+//! - **Vehicle frame** (MAVLink `LOCAL_NED`): x north/forward, y east/right, z down. The letter is
+//!   flown in the vertical y–z plane in front of the vehicle, its bottom at the takeoff altitude.
+//!
+//! Each conversion is exactly one function here, tested below; nothing else in fls converts frames
+//! by hand.
+
+use nalgebra::{Point3, Vector3};
+
+/// The takeoff altitude of the reference controller, which is also the letter's bottom (DESIGN §5).
+pub const DEFAULT_TAKEOFF_ALTITUDE_M: f64 = 1.0;
+
+/// A letter-frame point as a `LOCAL_NED` point: `ned = (letter.y, letter.x, -(takeoff + letter.z))`.
+pub fn ned_from_letter(p_letter: &Point3<f64>, takeoff_altitude_m: f64) -> Point3<f64> {
+    Point3::new(p_letter.y, p_letter.x, -(takeoff_altitude_m + p_letter.z))
+}
+
+/// The inverse of [`ned_from_letter`].
+pub fn letter_from_ned(p_ned: &Point3<f64>, takeoff_altitude_m: f64) -> Point3<f64> {
+    Point3::new(p_ned.y, p_ned.x, -p_ned.z - takeoff_altitude_m)
+}
+
+/// A letter-frame velocity as a `LOCAL_NED` velocity (the same axes, z sign flipped, no offset).
+pub fn ned_velocity_from_letter(v_letter: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(v_letter.y, v_letter.x, -v_letter.z)
+}
+
+/// The inverse of [`ned_velocity_from_letter`].
+pub fn letter_velocity_from_ned(v_ned: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(v_ned.y, v_ned.x, -v_ned.z)
+}
+
+/// What the reference controller sends the flight controller for a localizer record: the
+/// localizer's `(x, y, z)` (the marker in the — levelled — camera frame) becomes NED `(y, −x, −z)`.
+pub fn ned_from_localizer_record(record_xyz: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(record_xyz.y, -record_xyz.x, -record_xyz.z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn letter_to_ned_and_back() {
+        let p = Point3::new(0.1, 0.02, 0.25);
+        let ned = ned_from_letter(&p, 1.0);
+        assert_eq!(ned, Point3::new(0.02, 0.1, -1.25));
+        assert_eq!(letter_from_ned(&ned, 1.0), p);
+    }
+
+    #[test]
+    fn letter_bottom_is_takeoff_altitude() {
+        let ned = ned_from_letter(&Point3::origin(), 1.5);
+        assert_eq!(ned.z, -1.5);
+    }
+
+    #[test]
+    fn velocities_flip_z_only() {
+        let v = Vector3::new(1.0, 2.0, 3.0);
+        assert_eq!(ned_velocity_from_letter(&v), Vector3::new(2.0, 1.0, -3.0));
+        assert_eq!(letter_velocity_from_ned(&ned_velocity_from_letter(&v)), v);
+    }
+
+    #[test]
+    fn localizer_record_conversion() {
+        assert_eq!(ned_from_localizer_record(&Vector3::new(1.0, 2.0, 3.0)), Vector3::new(2.0, -1.0, -3.0));
+    }
+}

@@ -1,0 +1,31 @@
+//! The shared vocabulary of fls.
+//!
+//! Every stage of the pipeline (planner, simulator, offboard controller, renderers, metric) speaks in
+//! the types defined here, so that none of them depends on another's internals (DESIGN §1):
+//!
+//! - [`frames`]: the letter, vehicle (NED) and marker frames and the one function per conversion.
+//! - [`trajectory`]: [`Trajectory`] (fragments of setpoints) and its file formats (reference JSON,
+//!   animation JSON, CSV; DESIGN §3).
+//! - [`flight_log`]: the flight log (`flight.csv`) and the motion-capture log (`vicon.json`).
+//! - [`vehicle`]: the small vehicle-command trait the mission runner flies against; the simulator
+//!   implements it in process and the MAVLink link over a real connection.
+//!
+//! ```
+//! use fls_core::frames::ned_from_letter;
+//! use nalgebra::Point3;
+//! let ned = ned_from_letter(&Point3::new(0.1, 0.0, 0.25), 1.0);
+//! assert_eq!(ned, Point3::new(0.0, 0.1, -1.25));
+//! ```
+//!
+//! This crate depends on no other fls crate and does no I/O beyond reading and writing its own file
+//! formats through `std::io` readers and writers.
+#![deny(missing_docs)]
+
+pub mod error;
+pub mod flight_log;
+pub mod frames;
+pub mod trajectory;
+pub mod vehicle;
+
+pub use error::CoreError;
+pub use trajectory::{Fragment, SegmentState, Trajectory, TrajectoryMeta};

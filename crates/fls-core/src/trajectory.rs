@@ -1,0 +1,539 @@
+//! Trajectories: fragments of setpoints sampled every τ = 1/fps, and their file formats (DESIGN §3).
+//!
+//! A [`Trajectory`] holds exactly what the reference trajectory JSON holds: `fps`, the reference's
+//! `duration` field, `start_position` and one [`Fragment`] per writing-path segment, whose positions
+//! are its sampled path *without* its first sample (that equals the previous fragment's last one, or
+//! `start_position` for the first fragment). Setpoint `k` (1-based over all fragments) is due at
+//! `t = k·τ` after the trajectory starts; `start_position` is due at `t = 0`.
+
+use std::io::{Read, Write};
+
+use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::CoreError;
+
+/// The `format` value of trajectory files we write.
+pub const TRAJECTORY_FORMAT: &str = "fls-trajectory";
+/// The `version` of trajectory files we write and the highest we read.
+pub const TRAJECTORY_VERSION: u32 = 1;
+
+/// The state a writing-path segment and its trajectory fragment carry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "UPPERCASE")]
+pub enum SegmentState {
+    /// Part of a stroke: the light is on.
+    Lit,
+    /// A move between two strokes: the light is off.
+    Dark,
+    /// The move from the last stroke's end back to the first stroke's start, so the letter can loop.
+    Return,
+}
+
+impl SegmentState {
+    /// The spelling used in files: `LIT`, `DARK`, `RETURN`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Lit => "LIT",
+            Self::Dark => "DARK",
+            Self::Return => "RETURN",
+        }
+    }
+
+    /// True for [`SegmentState::Lit`].
+    pub fn is_lit(self) -> bool {
+        self == Self::Lit
+    }
+}
+
+impl std::fmt::Display for SegmentState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for SegmentState {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "LIT" => Ok(Self::Lit),
+            "DARK" => Ok(Self::Dark),
+            "RETURN" => Ok(Self::Return),
+            other => Err(format!("unknown state {other:?} (expected LIT, DARK or RETURN)")),
+        }
+    }
+}
+
+/// One fragment of a trajectory: the setpoints of one writing-path segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fragment {
+    /// The segment's state, inherited by the fragment.
+    pub state: SegmentState,
+    /// Setpoint positions, letter frame, metres (the segment's samples without the first).
+    pub positions: Vec<Point3<f64>>,
+    /// Setpoint velocities, letter frame, m/s; as many as `positions`.
+    pub velocities: Vec<Vector3<f64>>,
+}
+
+/// The settings a trajectory was planned with; written under our own keys so that the reference
+/// reader, which ignores extra keys, still reads the file.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TrajectoryMeta {
+    /// The letter or shape name.
+    pub letter: Option<String>,
+    /// The sampling profile (`exact` or `reference`).
+    pub profile: Option<String>,
+    /// Maximum speed, m/s.
+    pub speed_mps: Option<f64>,
+    /// Acceleration, m/s² (0: constant speed).
+    pub accel_mps2: Option<f64>,
+    /// Letter width, m.
+    pub width_m: Option<f64>,
+    /// Letter height, m.
+    pub height_m: Option<f64>,
+}
+
+/// A planned trajectory: setpoints every τ = 1/fps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// Setpoints per second.
+    pub fps: f64,
+    /// The reference's `duration` field, kept as the reference computes it (polyline length / speed),
+    /// so the reference reader sees what it expects. The true duration is [`Trajectory::duration_s`].
+    pub reference_duration_s: f64,
+    /// Where the trajectory starts (letter frame, m); due at t = 0.
+    pub start_position: Point3<f64>,
+    /// The fragments, in flight order.
+    pub fragments: Vec<Fragment>,
+    /// The planner settings, when known.
+    pub meta: TrajectoryMeta,
+}
+
+/// One setpoint of a trajectory, as flown.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setpoint {
+    /// Time after the trajectory's start, s.
+    pub t_s: f64,
+    /// Position, letter frame, m.
+    pub position: Point3<f64>,
+    /// Velocity, letter frame, m/s.
+    pub velocity: Vector3<f64>,
+    /// The state of the fragment this setpoint belongs to.
+    pub state: SegmentState,
+    /// Index of that fragment.
+    pub fragment: usize,
+}
+
+impl Trajectory {
+    /// τ, the time between setpoints, s.
+    pub fn tau_s(&self) -> f64 {
+        1.0 / self.fps
+    }
+
+    /// Number of setpoints over all fragments (without `start_position`).
+    pub fn setpoint_count(&self) -> usize {
+        self.fragments.iter().map(|f| f.positions.len()).sum()
+    }
+
+    /// The true duration: setpoint count × τ, s.
+    pub fn duration_s(&self) -> f64 {
+        self.setpoint_count() as f64 * self.tau_s()
+    }
+
+    /// Duration of the lit fragments only (one pass), s.
+    pub fn lit_duration_s(&self) -> f64 {
+        self.fragments.iter().filter(|f| f.state.is_lit()).map(|f| f.positions.len()).sum::<usize>() as f64
+            * self.tau_s()
+    }
+
+    /// All setpoints in flight order, each with its due time (the first at τ).
+    pub fn setpoints(&self) -> impl Iterator<Item = Setpoint> + '_ {
+        let tau = self.tau_s();
+        self.fragments
+            .iter()
+            .enumerate()
+            .flat_map(|(fi, f)| {
+                f.positions.iter().zip(&f.velocities).map(move |(p, v)| (fi, f.state, *p, *v))
+            })
+            .enumerate()
+            .map(move |(k, (fragment, state, position, velocity))| Setpoint {
+                t_s: (k + 1) as f64 * tau,
+                position,
+                velocity,
+                state,
+                fragment,
+            })
+    }
+
+    /// Every point of the trajectory: `start_position` followed by all setpoint positions.
+    pub fn all_points(&self) -> Vec<Point3<f64>> {
+        std::iter::once(self.start_position)
+            .chain(self.fragments.iter().flat_map(|f| f.positions.iter().copied()))
+            .collect()
+    }
+
+    /// The setpoint positions of the lit fragments only.
+    pub fn lit_points(&self) -> Vec<Point3<f64>> {
+        self.fragments.iter().filter(|f| f.state.is_lit()).flat_map(|f| f.positions.iter().copied()).collect()
+    }
+
+    /// Checks the invariants every trajectory must hold; `what` names the source in the error.
+    pub fn validate(&self, what: &str) -> Result<(), CoreError> {
+        if !(self.fps.is_finite() && self.fps > 0.0) {
+            return Err(CoreError::invalid(what, "fps", format!("must be a positive number, got {}", self.fps)));
+        }
+        if !self.reference_duration_s.is_finite() || self.reference_duration_s < 0.0 {
+            return Err(CoreError::invalid(
+                what,
+                "duration",
+                format!("must be a non-negative number, got {}", self.reference_duration_s),
+            ));
+        }
+        check_finite(what, "start_position", self.start_position.coords.as_slice())?;
+        if self.fragments.is_empty() {
+            return Err(CoreError::invalid(what, "segments", "is empty: a trajectory needs at least one fragment"));
+        }
+        for (i, f) in self.fragments.iter().enumerate() {
+            if f.positions.len() != f.velocities.len() {
+                return Err(CoreError::invalid(
+                    what,
+                    format!("segments[{i}].velocity"),
+                    format!("has {} entries but position has {}", f.velocities.len(), f.positions.len()),
+                ));
+            }
+            for (j, p) in f.positions.iter().enumerate() {
+                check_finite(what, &format!("segments[{i}].position[{j}]"), p.coords.as_slice())?;
+            }
+            for (j, v) in f.velocities.iter().enumerate() {
+                check_finite(what, &format!("segments[{i}].velocity[{j}]"), v.as_slice())?;
+            }
+        }
+        if self.setpoint_count() == 0 {
+            return Err(CoreError::invalid(what, "segments", "hold no setpoints"));
+        }
+        Ok(())
+    }
+
+    /// Reads a trajectory in the reference JSON format (our extra keys are optional).
+    pub fn read_reference_json(reader: impl Read, what: &str) -> Result<Self, CoreError> {
+        let file: ReferenceFile = serde_json::from_reader(reader)
+            .map_err(|e| CoreError::Parse { what: what.to_string(), message: e.to_string() })?;
+        if let Some(format) = &file.format {
+            if format != TRAJECTORY_FORMAT {
+                return Err(CoreError::Unsupported {
+                    what: what.into(),
+                    key: "format".into(),
+                    value: format.clone(),
+                    supported: TRAJECTORY_FORMAT.into(),
+                });
+            }
+        }
+        if let Some(version) = file.version {
+            if version > TRAJECTORY_VERSION {
+                return Err(CoreError::Unsupported {
+                    what: what.into(),
+                    key: "version".into(),
+                    value: version.to_string(),
+                    supported: format!("versions up to {TRAJECTORY_VERSION}"),
+                });
+            }
+        }
+        let trajectory = Trajectory {
+            fps: file.fps,
+            reference_duration_s: file.duration,
+            start_position: Point3::from(file.start_position),
+            fragments: file
+                .segments
+                .into_iter()
+                .map(|s| Fragment {
+                    state: s.state,
+                    positions: s.position.into_iter().map(Point3::from).collect(),
+                    velocities: s.velocity.into_iter().map(Vector3::from).collect(),
+                })
+                .collect(),
+            meta: TrajectoryMeta {
+                letter: file.letter,
+                profile: file.profile,
+                speed_mps: file.speed_mps,
+                accel_mps2: file.accel_mps2,
+                width_m: file.width_m,
+                height_m: file.height_m,
+            },
+        };
+        trajectory.validate(what)?;
+        Ok(trajectory)
+    }
+
+    /// Reads a reference-format trajectory file.
+    pub fn read_reference_file(path: &std::path::Path) -> Result<Self, CoreError> {
+        let file = std::fs::File::open(path).map_err(|source| CoreError::Io { path: path.into(), source })?;
+        Self::read_reference_json(std::io::BufReader::new(file), &path.display().to_string())
+    }
+
+    /// Writes the reference JSON format, with our versioned extra keys.
+    pub fn write_reference_json(&self, writer: impl Write) -> Result<(), CoreError> {
+        let file = ReferenceFile {
+            format: Some(TRAJECTORY_FORMAT.into()),
+            version: Some(TRAJECTORY_VERSION),
+            fps: self.fps,
+            duration: self.reference_duration_s,
+            duration_s: Some(self.duration_s()),
+            start_position: self.start_position.into(),
+            segments: self
+                .fragments
+                .iter()
+                .map(|f| ReferenceSegment {
+                    state: f.state,
+                    position: f.positions.iter().map(|p| (*p).into()).collect(),
+                    velocity: f.velocities.iter().map(|v| (*v).into()).collect(),
+                })
+                .collect(),
+            letter: self.meta.letter.clone(),
+            profile: self.meta.profile.clone(),
+            speed_mps: self.meta.speed_mps,
+            accel_mps2: self.meta.accel_mps2,
+            width_m: self.meta.width_m,
+            height_m: self.meta.height_m,
+        };
+        serde_json::to_writer(writer, &file).map_err(|e| CoreError::Parse { what: "trajectory".into(), message: e.to_string() })
+    }
+
+    /// Writes the trajectory CSV: `t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,state`, one row per setpoint.
+    /// The first row is `start_position` at t = 0 with the first fragment's state and zero velocity.
+    pub fn write_csv(&self, mut writer: impl Write) -> std::io::Result<()> {
+        writeln!(writer, "t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,state")?;
+        let first_state = self.fragments.first().map_or(SegmentState::Lit, |f| f.state);
+        let p = self.start_position;
+        writeln!(writer, "0,{},{},{},0,0,0,{}", p.x, p.y, p.z, first_state)?;
+        for sp in self.setpoints() {
+            let (p, v) = (sp.position, sp.velocity);
+            writeln!(writer, "{},{},{},{},{},{},{},{}", sp.t_s, p.x, p.y, p.z, v.x, v.y, v.z, sp.state)?;
+        }
+        Ok(())
+    }
+
+    /// Reads the trajectory CSV written by [`Trajectory::write_csv`]. Consecutive rows of the same
+    /// state form one fragment; `fps` comes from the time step of the first two rows.
+    pub fn read_csv(reader: impl Read, what: &str) -> Result<Self, CoreError> {
+        let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(reader);
+        let expected = ["t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "state"];
+        let headers = rdr.headers().map_err(|e| CoreError::Parse { what: what.into(), message: e.to_string() })?;
+        if headers.iter().collect::<Vec<_>>() != expected {
+            return Err(CoreError::invalid(what, "header", format!("must be {}, got {:?}", expected.join(","), headers)));
+        }
+        let mut rows = Vec::new();
+        for (i, rec) in rdr.records().enumerate() {
+            let line = i + 2;
+            let rec = rec.map_err(|e| CoreError::Parse { what: what.into(), message: format!("line {line}: {e}") })?;
+            let num = |k: usize| -> Result<f64, CoreError> {
+                rec[k].parse::<f64>().map_err(|_| {
+                    CoreError::invalid(what, format!("line {line} column {}", expected[k]), format!("is not a number: {:?}", &rec[k]))
+                })
+            };
+            let state: SegmentState = rec[7]
+                .parse()
+                .map_err(|e: String| CoreError::invalid(what, format!("line {line} column state"), e))?;
+            rows.push((num(0)?, Point3::new(num(1)?, num(2)?, num(3)?), Vector3::new(num(4)?, num(5)?, num(6)?), state));
+        }
+        if rows.len() < 2 {
+            return Err(CoreError::invalid(what, "rows", "a trajectory CSV needs the start row and at least one setpoint"));
+        }
+        let dt = rows[1].0 - rows[0].0;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(CoreError::invalid(what, "t_s", format!("must increase, got step {dt}")));
+        }
+        let mut fragments: Vec<Fragment> = Vec::new();
+        for (_, p, v, state) in &rows[1..] {
+            match fragments.last_mut() {
+                Some(f) if f.state == *state => {
+                    f.positions.push(*p);
+                    f.velocities.push(*v);
+                }
+                _ => fragments.push(Fragment { state: *state, positions: vec![*p], velocities: vec![*v] }),
+            }
+        }
+        let trajectory = Trajectory {
+            fps: 1.0 / dt,
+            reference_duration_s: 0.0,
+            start_position: rows[0].1,
+            fragments,
+            meta: TrajectoryMeta::default(),
+        };
+        trajectory.validate(what)?;
+        Ok(trajectory)
+    }
+}
+
+/// The reference animation data: per segment its state and its whole smoothed path (first sample
+/// included, no offset), plus the reference `duration`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Animation {
+    /// The reference's `duration` field, s.
+    pub duration_s: f64,
+    /// Per segment: its state and its path (design scaling, not centred).
+    pub segments: Vec<(SegmentState, Vec<Point3<f64>>)>,
+}
+
+impl Animation {
+    /// Writes the reference animation JSON.
+    pub fn write_json(&self, writer: impl Write) -> Result<(), CoreError> {
+        let file = AnimationFile {
+            duration: self.duration_s,
+            segments: self
+                .segments
+                .iter()
+                .map(|(state, path)| AnimationSegment { state: *state, path: path.iter().map(|p| (*p).into()).collect() })
+                .collect(),
+        };
+        serde_json::to_writer(writer, &file).map_err(|e| CoreError::Parse { what: "animation".into(), message: e.to_string() })
+    }
+
+    /// Reads the reference animation JSON.
+    pub fn read_json(reader: impl Read, what: &str) -> Result<Self, CoreError> {
+        let file: AnimationFile = serde_json::from_reader(reader)
+            .map_err(|e| CoreError::Parse { what: what.to_string(), message: e.to_string() })?;
+        let anim = Animation {
+            duration_s: file.duration,
+            segments: file
+                .segments
+                .into_iter()
+                .map(|s| (s.state, s.path.into_iter().map(Point3::from).collect()))
+                .collect(),
+        };
+        for (i, (_, path)) in anim.segments.iter().enumerate() {
+            for (j, p) in path.iter().enumerate() {
+                check_finite(what, &format!("segments[{i}].path[{j}]"), p.coords.as_slice())?;
+            }
+        }
+        Ok(anim)
+    }
+}
+
+fn check_finite(what: &str, field: &str, values: &[f64]) -> Result<(), CoreError> {
+    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+        return Err(CoreError::invalid(what, field, format!("must be finite, got {v}")));
+    }
+    Ok(())
+}
+
+#[derive(Serialize, Deserialize)]
+struct ReferenceFile {
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    format: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    version: Option<u32>,
+    fps: f64,
+    duration: f64,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    duration_s: Option<f64>,
+    start_position: [f64; 3],
+    segments: Vec<ReferenceSegment>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    letter: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    profile: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    speed_mps: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    accel_mps2: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    width_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    height_m: Option<f64>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct ReferenceSegment {
+    state: SegmentState,
+    position: Vec<[f64; 3]>,
+    velocity: Vec<[f64; 3]>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct AnimationFile {
+    duration: f64,
+    segments: Vec<AnimationSegment>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct AnimationSegment {
+    state: SegmentState,
+    path: Vec<[f64; 3]>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Trajectory {
+        Trajectory {
+            fps: 30.0,
+            reference_duration_s: 1.5,
+            start_position: Point3::new(-0.2, 0.0, 0.0),
+            fragments: vec![
+                Fragment {
+                    state: SegmentState::Lit,
+                    positions: vec![Point3::new(-0.2, 0.0, 0.1), Point3::new(-0.2, 0.0, 0.2)],
+                    velocities: vec![Vector3::new(0.0, 0.0, 3.0), Vector3::new(0.3, 0.0, -6.0)],
+                },
+                Fragment {
+                    state: SegmentState::Return,
+                    positions: vec![Point3::new(-0.19, 0.0, 0.0)],
+                    velocities: vec![Vector3::new(0.0, 0.0, 3.0)],
+                },
+            ],
+            meta: TrajectoryMeta { letter: Some("N".into()), ..Default::default() },
+        }
+    }
+
+    #[test]
+    fn reference_json_round_trip_is_lossless() {
+        let t = sample();
+        let mut buf = Vec::new();
+        t.write_reference_json(&mut buf).unwrap();
+        let back = Trajectory::read_reference_json(buf.as_slice(), "test").unwrap();
+        assert_eq!(back, t);
+    }
+
+    #[test]
+    fn csv_round_trip_keeps_setpoints() {
+        let t = sample();
+        let mut buf = Vec::new();
+        t.write_csv(&mut buf).unwrap();
+        let back = Trajectory::read_csv(buf.as_slice(), "test").unwrap();
+        assert_eq!(back.fragments, t.fragments);
+        assert_eq!(back.start_position, t.start_position);
+        assert!((back.fps - 30.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn setpoint_times_are_multiples_of_tau() {
+        let t = sample();
+        let times: Vec<f64> = t.setpoints().map(|s| s.t_s).collect();
+        assert_eq!(times, vec![1.0 / 30.0, 2.0 / 30.0, 3.0 / 30.0]);
+        assert!((t.duration_s() - 0.1).abs() < 1e-12);
+        assert!((t.lit_duration_s() - 2.0 / 30.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn truncated_file_names_position() {
+        let err = Trajectory::read_reference_json(&b"{\"fps\": 30, \"duration\": 1, \"segm"[..], "t.json").unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("t.json") && msg.contains("line 1"), "{msg}");
+    }
+
+    #[test]
+    fn mismatched_velocity_count_is_rejected() {
+        let mut t = sample();
+        t.fragments[0].velocities.pop();
+        let err = t.validate("x").unwrap_err().to_string();
+        assert!(err.contains("segments[0].velocity"), "{err}");
+    }
+
+    #[test]
+    fn unknown_version_is_refused() {
+        let text = r#"{"format":"fls-trajectory","version":99,"fps":30,"duration":0,"start_position":[0,0,0],"segments":[]}"#;
+        let err = Trajectory::read_reference_json(text.as_bytes(), "v").unwrap_err().to_string();
+        assert!(err.contains("version"), "{err}");
+    }
+}

@@ -1,0 +1,108 @@
+//! The vehicle-command trait: what the mission runner needs from a vehicle.
+//!
+//! The simulator implements it in process (time advances when the runner waits); the MAVLink link
+//! implements it over a real connection (waiting sleeps on a monotonic clock). Positions and
+//! velocities here are in the vehicle frame (`LOCAL_NED`, DESIGN §2); the runner converts.
+
+use nalgebra::{Point3, Vector3};
+
+/// The flight controller's mode, as far as the mission cares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FlightMode {
+    /// Disarmed on the ground.
+    Disarmed,
+    /// Position + velocity setpoints from the companion computer (ArduCopter GUIDED).
+    Guided,
+    /// Descending to touchdown, then disarming (ArduCopter LAND).
+    Land,
+    /// Any other mode the flight controller reports (its name).
+    Other(&'static str),
+}
+
+impl FlightMode {
+    /// The name as logged (`DISARMED`, `GUIDED`, `LAND`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Disarmed => "DISARMED",
+            Self::Guided => "GUIDED",
+            Self::Land => "LAND",
+            Self::Other(name) => name,
+        }
+    }
+}
+
+/// The LED command for one moment of the flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LedCommand {
+    /// Light on or off.
+    pub on: bool,
+    /// Colour, 8-bit RGB.
+    pub rgb: [u8; 3],
+    /// Brightness, 0–1.
+    pub brightness: f32,
+}
+
+impl LedCommand {
+    /// The light off.
+    pub const OFF: LedCommand = LedCommand { on: false, rgb: [0, 0, 0], brightness: 0.0 };
+    /// The paper's light: on, white, full brightness.
+    pub const WHITE: LedCommand = LedCommand { on: true, rgb: [255, 255, 255], brightness: 1.0 };
+}
+
+/// What the vehicle reports about itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleState {
+    /// The vehicle's clock, s (simulation time, or time since the link opened).
+    pub time_s: f64,
+    /// Armed flag.
+    pub armed: bool,
+    /// Current mode.
+    pub mode: FlightMode,
+    /// The flight controller's position estimate, NED, m.
+    pub position_ned_m: Point3<f64>,
+    /// The flight controller's velocity estimate, NED, m/s.
+    pub velocity_ned_mps: Vector3<f64>,
+    /// The true position where the vehicle knows it (the simulator), NED, m.
+    pub true_position_ned_m: Option<Point3<f64>>,
+    /// Battery voltage under load, V.
+    pub battery_v: f64,
+    /// Number of battery cells (from `OSD_CELL_COUNT`, else 2).
+    pub battery_cells: u32,
+    /// Seconds since the last valid external position estimate; `None` when none ever arrived.
+    pub position_estimate_age_s: Option<f64>,
+    /// On the ground (touchdown detected or not yet taken off).
+    pub landed: bool,
+}
+
+/// A position + velocity setpoint in the vehicle frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NedSetpoint {
+    /// Position, NED, m.
+    pub position_m: Point3<f64>,
+    /// Velocity feed-forward, NED, m/s.
+    pub velocity_mps: Vector3<f64>,
+}
+
+/// The commands a mission needs. Each returns when the command was accepted (or failed).
+pub trait Vehicle {
+    /// The error of this vehicle's transport.
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// Arms the motors (GUIDED must be set first, as ArduCopter requires).
+    fn arm(&mut self) -> Result<(), Self::Error>;
+    /// Sets the flight mode.
+    fn set_mode(&mut self, mode: FlightMode) -> Result<(), Self::Error>;
+    /// Takes off to `altitude_m` above the takeoff point (returns once the command is accepted).
+    fn takeoff(&mut self, altitude_m: f64) -> Result<(), Self::Error>;
+    /// Sends one position + velocity setpoint.
+    fn send_setpoint(&mut self, setpoint: &NedSetpoint) -> Result<(), Self::Error>;
+    /// Switches to LAND.
+    fn land(&mut self) -> Result<(), Self::Error>;
+    /// Sets the LED.
+    fn set_led(&mut self, led: LedCommand) -> Result<(), Self::Error>;
+    /// The latest state.
+    fn state(&mut self) -> Result<VehicleState, Self::Error>;
+    /// Waits until the vehicle clock reads `time_s` (the simulator steps its physics; a real link
+    /// sleeps on a monotonic clock while it keeps forwarding localization).
+    fn wait_until(&mut self, time_s: f64) -> Result<(), Self::Error>;
+}

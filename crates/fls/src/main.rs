@@ -1,0 +1,46 @@
+//! `fls`: the command-line front end. Only argument definitions and glue live here; every stage is
+//! a library crate (see ARCHITECTURE.md).
+
+mod cmd;
+mod exit;
+
+use clap::{Parser, Subcommand};
+
+/// Plan, simulate, fly, measure and evaluate letters drawn by Flying Light Specks (FLS).
+///
+/// Units are SI throughout (m, s, m/s, m/s²). Exit codes: 0 success, 2 bad input, 1 other failure.
+#[derive(Parser)]
+#[command(name = "fls", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print, for each built-in letter, its lit, dark, return and total segment counts.
+    Letters(cmd::letters::LettersArgs),
+    /// Plan the writing path and trajectory of one or more letters and write them to files.
+    Plan(cmd::plan::PlanArgs),
+}
+
+fn main() {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // clap's own errors (unknown flag, bad value) are bad input: exit 2, as DESIGN §4 says;
+            // --help and --version print and exit 0.
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            std::process::exit(code);
+        }
+    };
+    let result = match cli.command {
+        Command::Letters(args) => cmd::letters::run(args),
+        Command::Plan(args) => cmd::plan::run(args),
+    };
+    if let Err(err) = result {
+        eprintln!("error: {err:#}");
+        std::process::exit(exit::code_for(&err));
+    }
+}
