@@ -1,0 +1,36 @@
+//! Pictures and exports of fls (DESIGN §1, the `render/export` stage).
+//!
+//! This crate turns the shared types of `fls-core` ([`fls_core::Trajectory`], flight-log rows) into
+//! things people look at or other tools read:
+//!
+//! - [`plan`]: the planner's figures, drawn like the paper's Figures 2–3 ([`plan_svg`], [`plan_png`]).
+//!
+//! Figures are written as SVG text by a small writer ([`svg`]) and rasterised with resvg
+//! ([`raster`]), so an SVG and a PNG of the same figure show the same picture.
+//!
+//! ```
+//! use fls_core::Trajectory;
+//! let text = r#"{"fps": 10, "duration": 0.2, "start_position": [0, 0, 0],
+//!   "segments": [{"state": "LIT", "position": [[0, 0, 0.1], [0, 0, 0.2]],
+//!                 "velocity": [[0, 0, 1], [0, 0, 1]]}]}"#;
+//! let trajectory = Trajectory::read_reference_json(text.as_bytes(), "example").unwrap();
+//! let fig = fls_render::PlanFigure {
+//!     title: "I",
+//!     control_points: &[],
+//!     segments: &[],
+//!     trajectory: &trajectory,
+//! };
+//! assert!(fls_render::plan_svg(&fig).contains("class=\"setpoint\""));
+//! ```
+//!
+//! It depends only on `fls-core` among the fls crates: never on the planner, simulator or
+//! offboard code, whose outputs it receives as data.
+#![deny(missing_docs)]
+
+pub mod error;
+pub mod plan;
+pub mod raster;
+pub mod svg;
+
+pub use error::RenderError;
+pub use plan::{plan_layout, plan_png, plan_svg, PlanFigure, PlanLayout};
