@@ -4,6 +4,10 @@
 //! things people look at or other tools read:
 //!
 //! - [`plan`]: the planner's figures, drawn like the paper's Figures 2–3 ([`plan_svg`], [`plan_png`]).
+//! - [`flight`]: a flight's pictures: the flown path over the intended one
+//!   ([`flight_over_plan_png`]) and the error over time ([`error_over_time_png`]).
+//! - [`exposure`]: what a viewer sees: the long exposure of the LED's trail ([`long_exposure_png`])
+//!   and an animation of the light with its fading trail ([`exposure::write_gif`]).
 //!
 //! Figures are written as SVG text by a small writer ([`svg`]) and rasterised with resvg
 //! ([`raster`]), so an SVG and a PNG of the same figure show the same picture.
@@ -28,9 +32,13 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod exposure;
+pub mod flight;
 pub mod plan;
 pub mod raster;
 pub mod svg;
 
 pub use error::RenderError;
+pub use exposure::{long_exposure_png, AnimationOptions, LongExposureOptions};
+pub use flight::{error_over_time_png, flight_over_plan_png};
 pub use plan::{plan_layout, plan_png, plan_svg, PlanFigure, PlanLayout};

@@ -267,7 +267,7 @@ impl PlaneMap {
 }
 
 /// An axis-aligned box in the letter's x–z plane, metres.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Bounds {
     /// Smallest x.
     pub x0: f64,

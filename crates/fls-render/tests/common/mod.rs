@@ -49,3 +49,67 @@ pub fn control_points(letter: &str) -> Vec<Vec<Point3<f64>>> {
         })
         .collect()
 }
+
+/// The trajectory's intended position and state at time `t` (s since its start), linear between
+/// setpoints; before 0 the start, after the end the last setpoint.
+pub fn intended_at(t: &Trajectory, time_s: f64) -> (Point3<f64>, SegmentState) {
+    let samples = fls_render::exposure::trajectory_light_timed(t);
+    let states: Vec<SegmentState> =
+        std::iter::once(t.fragments[0].state).chain(t.setpoints().map(|s| s.state)).collect();
+    let i = samples.partition_point(|s| s.0 <= time_s);
+    if i == 0 {
+        return (samples[0].1, states[0]);
+    }
+    if i >= samples.len() {
+        return (samples[samples.len() - 1].1, states[states.len() - 1]);
+    }
+    let (a, b) = (samples[i - 1], samples[i]);
+    let f = (time_s - a.0) / (b.0 - a.0);
+    (a.1 + (b.1 - a.1) * f, states[i])
+}
+
+/// A synthetic flight log of `passes` passes over `t` at 100 Hz: the true position lags the
+/// setpoint by 0.15 s and wobbles by `wobble_m` (x) and 0.6·`wobble_m` (z); the LED follows the
+/// setpoint's state. One second of `hold` rows at the start comes first (not part of any pass).
+pub fn synthetic_flight(t: &Trajectory, passes: u32, wobble_m: f64) -> Vec<fls_core::flight_log::FlightRow> {
+    use fls_core::flight_log::{FlightRow, Phase};
+    let dt = 0.01;
+    let mut rows = Vec::new();
+    let row =
+        |time: f64, true_p: Point3<f64>, sp: Point3<f64>, led: bool, phase: Phase, pass: u32| FlightRow {
+            t_s: time,
+            x_m: true_p.x,
+            y_m: true_p.y,
+            z_m: true_p.z,
+            est_x_m: true_p.x,
+            est_y_m: true_p.y,
+            est_z_m: true_p.z,
+            sp_x_m: sp.x,
+            sp_y_m: sp.y,
+            sp_z_m: sp.z,
+            led: led as u8,
+            battery_v: 8.0,
+            mode: "GUIDED".into(),
+            phase,
+            pass,
+        };
+    let mut time = 0.0;
+    for _ in 0..100 {
+        rows.push(row(time, t.start_position, t.start_position, false, Phase::Hold, 0));
+        time += dt;
+    }
+    let duration = t.duration_s();
+    for pass in 1..=passes {
+        let n = (duration / dt).round() as usize;
+        for k in 0..n {
+            let local = k as f64 * dt;
+            let (sp, state) = intended_at(t, local);
+            let (lagged, _) = intended_at(t, local - 0.15);
+            let w = 2.0 * std::f64::consts::PI * 0.7 * (time);
+            let true_p = lagged + nalgebra::Vector3::new(wobble_m * w.sin(), 0.0, 0.6 * wobble_m * w.cos());
+            rows.push(row(time, true_p, sp, state.is_lit(), Phase::Trajectory, pass));
+            time += dt;
+        }
+    }
+    rows
+}
