@@ -1,0 +1,24 @@
+//! The error type of `fls-offboard`.
+
+/// What stops a mission before it starts. (Trouble in flight — a failsafe, a lost link — does not
+/// return an error: the runner lands and says why in its `MissionReport`.)
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OffboardError {
+    /// A setting is outside its allowed range.
+    #[error("mission setting `{field}` = {value}: {bound}")]
+    InvalidConfig {
+        /// The field of `MissionConfig`.
+        field: &'static str,
+        /// Its value, as text.
+        value: String,
+        /// The bound it breaks.
+        bound: String,
+    },
+    /// The trajectory cannot be flown.
+    #[error("trajectory: {message}")]
+    InvalidTrajectory {
+        /// What is wrong with it.
+        message: String,
+    },
+}

@@ -1,0 +1,29 @@
+//! The offboard side of fls: what the companion computer does to fly a letter.
+//!
+//! - [`mission`]: the mission runner — the reference flight procedure of DESIGN §5 (GUIDED, arm,
+//!   take off, approach, hold, `repeat` passes with the LED on in lit fragments, return, land) and
+//!   its failsafes (battery, localization, operator interrupt, timeouts), written against the
+//!   [`fls_core::vehicle::Vehicle`] trait so the simulator and a real MAVLink link fly the same code.
+//!   It logs the flight (`flight.csv` rows) at ≥ 100 Hz.
+//! - [`summary`]: the per-letter `summary.json` (DESIGN §3) from a mission report.
+//! - (later) `mavlink`: the [`Vehicle`](fls_core::vehicle::Vehicle) implementation over a real link.
+//!
+//! ```no_run
+//! use fls_offboard::mission::{MissionConfig, MissionRunner};
+//! # fn fly<V: fls_core::vehicle::Vehicle>(vehicle: &mut V, trajectory: &fls_core::Trajectory) {
+//! let report = MissionRunner::new(MissionConfig::default()).fly(vehicle, trajectory).unwrap();
+//! println!("landed: {}, failsafe: {:?}", report.landed, report.failsafe.map(|f| f.as_str()));
+//! # }
+//! ```
+//!
+//! Depends on `fls-core` and `fls-metric` only (DESIGN §1); never prints, exits or reads a clock —
+//! time is the vehicle's.
+#![deny(missing_docs)]
+
+pub mod error;
+pub mod mission;
+pub mod summary;
+
+pub use error::OffboardError;
+pub use mission::{fly_mission, Failsafe, MissionConfig, MissionReport, MissionRunner};
+pub use summary::{summarize, Localization, RunContext, RunSummary};

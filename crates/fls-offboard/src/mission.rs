@@ -1,0 +1,867 @@
+//! The mission runner: the reference flight procedure (DESIGN §5) against any [`Vehicle`].
+//!
+//! Sequence: preflight (a valid position estimate, battery above the threshold) → GUIDED → arm
+//! (retries) → take off to `takeoff_altitude_m` and wait until reached → fly to the trajectory's
+//! start over `approach_s` (interpolated setpoints at the trajectory's fps, so the stream never
+//! jumps) → hold `hold_s` → fly the trajectory `repeat` times (setpoint `k` of a pass due `k·τ`
+//! after the pass starts; the last pass skips its RETURN fragments; LED on only while a LIT
+//! fragment's setpoint is active) → back to the hover point above the takeoff spot over `return_s`,
+//! hover `hover_s` → LAND → wait for disarm.
+//!
+//! The runner ticks at `log_rate_hz` through [`Vehicle::wait_until`] and logs one [`FlightRow`] per
+//! tick, in the letter frame, from before arming until after the disarm. On every tick in the air it
+//! checks the failsafes (DESIGN §5): battery below `min_cell_voltage_v` per cell, no valid position
+//! estimate for `localization_timeout_s`, the operator interrupt. Each one lands the vehicle and is
+//! named in the [`MissionReport`]; so is a wait that times out. The runner never reads a clock of
+//! its own: the vehicle's clock is the only time, so a simulated mission is deterministic.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use fls_core::flight_log::{FlightRow, Phase};
+use fls_core::frames::{letter_from_ned, ned_from_letter, ned_velocity_from_letter};
+use fls_core::vehicle::{FlightMode, LedCommand, NedSetpoint, Vehicle, VehicleState};
+use fls_core::{SegmentState, Trajectory};
+use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::OffboardError;
+
+/// The settings of a mission. All times in seconds on the vehicle's clock, distances in metres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MissionConfig {
+    /// Takeoff altitude above the takeoff spot, m; also the letter's bottom (DESIGN §2, §5).
+    /// Default 1.0.
+    pub takeoff_altitude_m: f64,
+    /// How many times the trajectory is flown; the last pass skips its RETURN fragments (DESIGN §5).
+    /// Default 3.
+    pub repeat: u32,
+    /// Log (and failsafe check) rate, Hz; at least 100 (DESIGN §3). Default 120, the localizer's rate.
+    pub log_rate_hz: f64,
+    /// Time to fly from the takeoff hover point to the trajectory's start, s (DESIGN §5). Default 3.
+    pub approach_s: f64,
+    /// Hold at the start before the first pass, s (DESIGN §5). Default 1.
+    pub hold_s: f64,
+    /// Time to fly from the trajectory's end back to the hover point, s. Default 3 (as the approach).
+    pub return_s: f64,
+    /// Hover at the hover point before landing, s. Default 1.
+    pub hover_s: f64,
+    /// Time logged on the ground before arming and after the disarm, s. Default 0.5.
+    pub ground_s: f64,
+    /// LED colour during LIT fragments, 8-bit RGB. Default white (the paper's light).
+    pub led_rgb: [u8; 3],
+    /// LED brightness during LIT fragments, 0–1. Default 1.
+    pub led_brightness: f32,
+    /// Arming attempts before giving up (the reference retries). Default 5.
+    pub arm_attempts: u32,
+    /// Wait between arming attempts, s. Default 1.
+    pub arm_retry_interval_s: f64,
+    /// Takeoff counts as reached at this fraction of `takeoff_altitude_m` (estimated altitude).
+    /// Default 0.95, as ArduPilot's own takeoff examples.
+    pub takeoff_reached_fraction: f64,
+    /// Longest wait for the takeoff altitude, s; then land, failsafe `takeoff_timeout`. Default 15.
+    pub takeoff_timeout_s: f64,
+    /// Longest wait for touchdown and disarm after LAND, s; then report `landed: false`. Default 30
+    /// (from 1.6 m at ArduCopter's `LAND_SPEED` 0.5 m/s takes about 4 s).
+    pub land_timeout_s: f64,
+    /// Longest wait before arming for a valid position estimate (the reference waits for a healthy
+    /// EKF), s; then give up without arming, failsafe `localization`. Default 10.
+    pub preflight_timeout_s: f64,
+    /// Battery failsafe threshold per cell, V (DESIGN §5: 3.7 V). Default 3.7.
+    pub min_cell_voltage_v: f64,
+    /// The battery must stay below the threshold this long before the failsafe fires, s, so a single
+    /// sample of load sag does not land the vehicle. Default 0.5. 0 fires on the first low sample.
+    pub battery_low_for_s: f64,
+    /// Position-estimate age that triggers the localization failsafe, s (DESIGN §5: 1 s). Default 1.
+    pub localization_timeout_s: f64,
+}
+
+impl Default for MissionConfig {
+    fn default() -> Self {
+        Self {
+            takeoff_altitude_m: fls_core::frames::DEFAULT_TAKEOFF_ALTITUDE_M,
+            repeat: 3,
+            log_rate_hz: 120.0,
+            approach_s: 3.0,
+            hold_s: 1.0,
+            return_s: 3.0,
+            hover_s: 1.0,
+            ground_s: 0.5,
+            led_rgb: [255, 255, 255],
+            led_brightness: 1.0,
+            arm_attempts: 5,
+            arm_retry_interval_s: 1.0,
+            takeoff_reached_fraction: 0.95,
+            takeoff_timeout_s: 15.0,
+            land_timeout_s: 30.0,
+            preflight_timeout_s: 10.0,
+            min_cell_voltage_v: 3.7,
+            battery_low_for_s: 0.5,
+            localization_timeout_s: 1.0,
+        }
+    }
+}
+
+impl MissionConfig {
+    /// Checks every field; the error names the field, its value and the bound.
+    pub fn validate(&self) -> Result<(), OffboardError> {
+        fn check(
+            ok: bool,
+            field: &'static str,
+            value: impl ToString,
+            bound: &str,
+        ) -> Result<(), OffboardError> {
+            if ok {
+                Ok(())
+            } else {
+                Err(OffboardError::InvalidConfig { field, value: value.to_string(), bound: bound.into() })
+            }
+        }
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        let non_neg = |v: f64| v.is_finite() && v >= 0.0;
+        check(
+            self.takeoff_altitude_m.is_finite() && (0.2..=10.0).contains(&self.takeoff_altitude_m),
+            "takeoff_altitude_m",
+            self.takeoff_altitude_m,
+            "must be between 0.2 and 10 m",
+        )?;
+        check((1..=1000).contains(&self.repeat), "repeat", self.repeat, "must be between 1 and 1000")?;
+        check(
+            self.log_rate_hz.is_finite() && (100.0..=2000.0).contains(&self.log_rate_hz),
+            "log_rate_hz",
+            self.log_rate_hz,
+            "must be between 100 and 2000 Hz (DESIGN §3 asks for at least 100 rows per second)",
+        )?;
+        check(pos(self.approach_s), "approach_s", self.approach_s, "must be a positive number of seconds")?;
+        check(non_neg(self.hold_s), "hold_s", self.hold_s, "must be a non-negative number of seconds")?;
+        check(pos(self.return_s), "return_s", self.return_s, "must be a positive number of seconds")?;
+        check(non_neg(self.hover_s), "hover_s", self.hover_s, "must be a non-negative number of seconds")?;
+        check(non_neg(self.ground_s), "ground_s", self.ground_s, "must be a non-negative number of seconds")?;
+        check(
+            self.led_brightness.is_finite() && (0.0..=1.0).contains(&self.led_brightness),
+            "led_brightness",
+            self.led_brightness,
+            "must be between 0 and 1",
+        )?;
+        check(self.arm_attempts >= 1, "arm_attempts", self.arm_attempts, "must be at least 1")?;
+        check(
+            non_neg(self.arm_retry_interval_s),
+            "arm_retry_interval_s",
+            self.arm_retry_interval_s,
+            "must be a non-negative number of seconds",
+        )?;
+        check(
+            self.takeoff_reached_fraction.is_finite()
+                && self.takeoff_reached_fraction > 0.0
+                && self.takeoff_reached_fraction <= 1.0,
+            "takeoff_reached_fraction",
+            self.takeoff_reached_fraction,
+            "must be in (0, 1]",
+        )?;
+        check(pos(self.takeoff_timeout_s), "takeoff_timeout_s", self.takeoff_timeout_s, "must be positive")?;
+        check(pos(self.land_timeout_s), "land_timeout_s", self.land_timeout_s, "must be positive")?;
+        check(
+            pos(self.preflight_timeout_s),
+            "preflight_timeout_s",
+            self.preflight_timeout_s,
+            "must be positive",
+        )?;
+        check(
+            self.min_cell_voltage_v.is_finite() && (0.0..=5.0).contains(&self.min_cell_voltage_v),
+            "min_cell_voltage_v",
+            self.min_cell_voltage_v,
+            "must be between 0 and 5 V",
+        )?;
+        check(
+            non_neg(self.battery_low_for_s),
+            "battery_low_for_s",
+            self.battery_low_for_s,
+            "must be non-negative",
+        )?;
+        check(
+            pos(self.localization_timeout_s),
+            "localization_timeout_s",
+            self.localization_timeout_s,
+            "must be a positive number of seconds",
+        )?;
+        Ok(())
+    }
+
+    /// The LED command of a LIT fragment.
+    pub fn led_on(&self) -> LedCommand {
+        LedCommand { on: true, rgb: self.led_rgb, brightness: self.led_brightness }
+    }
+}
+
+/// Why a mission ended early (or could not finish cleanly).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Failsafe {
+    /// Battery below `min_cell_voltage_v` per cell (DESIGN §5).
+    Battery,
+    /// No valid position estimate for `localization_timeout_s` (DESIGN §5), or none before takeoff.
+    Localization,
+    /// The operator interrupted the mission (DESIGN §5).
+    Interrupt,
+    /// The vehicle did not arm within `arm_attempts`; it never left the ground.
+    ArmFailed,
+    /// The takeoff altitude was not reached within `takeoff_timeout_s`.
+    TakeoffTimeout,
+    /// Touchdown and disarm did not happen within `land_timeout_s` (only when nothing else failed).
+    LandTimeout,
+    /// A vehicle command or state read failed (the message is in [`MissionReport::error`]).
+    Link,
+}
+
+impl Failsafe {
+    /// The reason as written in `summary.json`: `battery`, `localization`, `interrupt`,
+    /// `arm_failed`, `takeoff_timeout`, `land_timeout`, `link`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Battery => "battery",
+            Self::Localization => "localization",
+            Self::Interrupt => "interrupt",
+            Self::ArmFailed => "arm_failed",
+            Self::TakeoffTimeout => "takeoff_timeout",
+            Self::LandTimeout => "land_timeout",
+            Self::Link => "link",
+        }
+    }
+}
+
+impl std::fmt::Display for Failsafe {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl Serialize for Failsafe {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+/// What a mission did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MissionReport {
+    /// The flight log, one row per tick (letter frame); write it with
+    /// `fls_core::flight_log::write_flight_csv`.
+    #[serde(skip)]
+    pub rows: Vec<FlightRow>,
+    /// On the ground and disarmed at the end.
+    pub landed: bool,
+    /// Why the mission ended early, or `None` when it flew all passes and landed.
+    pub failsafe: Option<Failsafe>,
+    /// The vehicle's message when a command or state read failed.
+    pub error: Option<String>,
+    /// Passes flown to their end.
+    pub passes_completed: u32,
+    /// Time from the first arming attempt to the disarm (or the end of the log), s.
+    pub flight_s: f64,
+    /// One pass without its RETURN fragments, as timed by the setpoint stream, s.
+    pub illumination_s: f64,
+    /// Total time the LED was on over all passes, measured on the log ticks, s.
+    pub led_on_s: f64,
+    /// Arming attempts made.
+    pub arm_attempts: u32,
+    /// Setpoints sent.
+    pub setpoints_sent: u64,
+    /// The largest distance between two consecutive setpoints sent, m (the stream never jumps).
+    pub max_setpoint_step_m: f64,
+}
+
+/// Why the flight loop stopped early.
+enum Stop {
+    Failsafe(Failsafe),
+    Link(String),
+}
+
+/// Which checks a tick runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Checks {
+    /// Before takeoff: only the operator interrupt.
+    Ground,
+    /// From arming until LAND: every failsafe.
+    Air,
+    /// While landing and after: none (a landing is never interrupted).
+    None,
+}
+
+/// One setpoint of a stream: due time after the stream's start, letter-frame position and
+/// velocity, and whether the LED is on while it is active.
+#[derive(Debug, Clone, Copy)]
+struct StreamPoint {
+    due_s: f64,
+    position: Point3<f64>,
+    velocity: Vector3<f64>,
+    lit: bool,
+}
+
+/// The mission runner. Build it with the config, optionally an interrupt flag and an observer, then
+/// [`MissionRunner::fly`].
+pub struct MissionRunner<'o> {
+    config: MissionConfig,
+    interrupt: Option<Arc<AtomicBool>>,
+    observer: Option<Observer<'o>>,
+}
+
+/// A callback that sees every logged row.
+type Observer<'o> = Box<dyn FnMut(&FlightRow) + 'o>;
+
+impl std::fmt::Debug for MissionRunner<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MissionRunner")
+            .field("config", &self.config)
+            .field("interrupt", &self.interrupt)
+            .field("observer", &self.observer.is_some())
+            .finish()
+    }
+}
+
+impl<'o> MissionRunner<'o> {
+    /// A runner with these settings.
+    pub fn new(config: MissionConfig) -> Self {
+        Self { config, interrupt: None, observer: None }
+    }
+
+    /// The operator-interrupt flag: when it reads true on any tick, the vehicle lands
+    /// (failsafe `interrupt`).
+    pub fn with_interrupt(mut self, flag: Arc<AtomicBool>) -> Self {
+        self.interrupt = Some(flag);
+        self
+    }
+
+    /// A callback that sees every logged row as it is logged (e.g. for a progress bar).
+    pub fn with_observer(mut self, observer: impl FnMut(&FlightRow) + 'o) -> Self {
+        self.observer = Some(Box::new(observer));
+        self
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &MissionConfig {
+        &self.config
+    }
+
+    /// Flies the mission. Returns an error only when the settings or the trajectory are unusable;
+    /// anything that goes wrong in flight ends in a landing and is reported.
+    pub fn fly<V: Vehicle>(
+        &mut self,
+        vehicle: &mut V,
+        trajectory: &Trajectory,
+    ) -> Result<MissionReport, OffboardError> {
+        self.config.validate()?;
+        trajectory
+            .validate("trajectory")
+            .map_err(|e| OffboardError::InvalidTrajectory { message: e.to_string() })?;
+        let mut flight = Flight {
+            vehicle,
+            cfg: &self.config,
+            interrupt: self.interrupt.as_deref(),
+            observer: self.observer.as_deref_mut(),
+            t0_s: 0.0,
+            n_log: 0,
+            rows: Vec::new(),
+            phase: Phase::Ground,
+            pass: 0,
+            sp_letter: Point3::origin(),
+            last_sent: None,
+            led_on: false,
+            checks: Checks::Ground,
+            battery_low_since: None,
+            last_state: None,
+            setpoints_sent: 0,
+            max_step_m: 0.0,
+            led_on_ticks: 0,
+            arm_attempts: 0,
+            armed_at_s: None,
+            disarmed_at_s: None,
+        };
+        let mut failsafe = None;
+        let mut error = None;
+        let mut passes_completed = 0;
+        match flight.run(trajectory, &mut passes_completed) {
+            Ok(()) => {}
+            Err(Stop::Failsafe(f)) => failsafe = Some(f),
+            Err(Stop::Link(message)) => {
+                failsafe = Some(Failsafe::Link);
+                error = Some(message);
+            }
+        }
+        // Land whatever happened, unless we never left the ground.
+        let airborne = flight.armed_at_s.is_some();
+        let landed = if airborne {
+            match flight.land() {
+                Ok(true) => true,
+                Ok(false) => {
+                    failsafe = failsafe.or(Some(Failsafe::LandTimeout));
+                    false
+                }
+                Err(message) => {
+                    if error.is_none() {
+                        error = Some(message);
+                    }
+                    failsafe = failsafe.or(Some(Failsafe::Link));
+                    false
+                }
+            }
+        } else {
+            true
+        };
+        if landed {
+            // A short stretch on the ground after the disarm (or before giving up on the ground).
+            if let Err(Stop::Link(message)) = flight.ground_for(flight.cfg.ground_s) {
+                error = error.or(Some(message));
+            }
+        }
+        let end_s = flight.last_state.as_ref().map_or(flight.t0_s, |s| s.time_s);
+        let flight_s = match (flight.armed_at_s, flight.disarmed_at_s) {
+            (Some(a), Some(d)) => d - a,
+            (Some(a), None) => end_s - a,
+            _ => 0.0,
+        };
+        let tau = trajectory.tau_s();
+        let pass_setpoints = trajectory.fragments.iter().filter(|f| f.state != SegmentState::Return);
+        let illumination_s = pass_setpoints.map(|f| f.positions.len()).sum::<usize>() as f64 * tau;
+        Ok(MissionReport {
+            landed,
+            failsafe,
+            error,
+            passes_completed,
+            flight_s,
+            illumination_s,
+            led_on_s: flight.led_on_ticks as f64 / flight.cfg.log_rate_hz,
+            arm_attempts: flight.arm_attempts,
+            setpoints_sent: flight.setpoints_sent,
+            max_setpoint_step_m: flight.max_step_m,
+            rows: flight.rows,
+        })
+    }
+}
+
+/// Flies `trajectory` with `config` and no interrupt flag: `MissionRunner::new(config).fly(…)`.
+pub fn fly_mission<V: Vehicle>(
+    vehicle: &mut V,
+    trajectory: &Trajectory,
+    config: &MissionConfig,
+) -> Result<MissionReport, OffboardError> {
+    MissionRunner::new(config.clone()).fly(vehicle, trajectory)
+}
+
+/// The setpoints of one pass of the trajectory, due `k·τ` after the pass starts (k = 1, 2, …);
+/// with `skip_return` the RETURN fragments are left out (the last pass, DESIGN §5).
+fn pass_stream(trajectory: &Trajectory, skip_return: bool) -> Vec<StreamPoint> {
+    let tau = trajectory.tau_s();
+    trajectory
+        .fragments
+        .iter()
+        .filter(|f| !(skip_return && f.state == SegmentState::Return))
+        .flat_map(|f| f.positions.iter().zip(&f.velocities).map(move |(p, v)| (f.state, *p, *v)))
+        .enumerate()
+        .map(|(k, (state, position, velocity))| StreamPoint {
+            due_s: (k + 1) as f64 * tau,
+            position,
+            velocity,
+            lit: state.is_lit(),
+        })
+        .collect()
+}
+
+/// A smooth move from `from` to `to` over `duration_s` sampled every `tau_s` (due τ, 2τ, …, the
+/// last exactly at `duration_s`): the cubic smoothstep 3s² − 2s³, which starts and ends at rest, with
+/// its derivative as the velocity feed-forward. The largest step between setpoints is
+/// 1.5·|to − from|·τ/duration (the peak speed of the smoothstep times τ).
+fn move_stream(from: Point3<f64>, to: Point3<f64>, duration_s: f64, tau_s: f64) -> Vec<StreamPoint> {
+    let n = (duration_s / tau_s).ceil().max(1.0) as usize;
+    let delta = to - from;
+    (1..=n)
+        .map(|k| {
+            let t = (k as f64 * tau_s).min(duration_s);
+            let s = t / duration_s;
+            let shape = s * s * (3.0 - 2.0 * s);
+            let rate = 6.0 * s * (1.0 - s) / duration_s;
+            StreamPoint { due_s: t, position: from + delta * shape, velocity: delta * rate, lit: false }
+        })
+        .collect()
+}
+
+struct Flight<'a, 'o, V: Vehicle> {
+    vehicle: &'a mut V,
+    cfg: &'a MissionConfig,
+    interrupt: Option<&'a AtomicBool>,
+    observer: Option<&'a mut (dyn FnMut(&FlightRow) + 'o)>,
+    /// The vehicle time of log tick 0, s.
+    t0_s: f64,
+    /// Ticks logged so far.
+    n_log: u64,
+    rows: Vec<FlightRow>,
+    phase: Phase,
+    pass: u32,
+    /// The current setpoint, letter frame (logged in `sp_*`).
+    sp_letter: Point3<f64>,
+    last_sent: Option<Point3<f64>>,
+    led_on: bool,
+    /// Which checks run on each tick.
+    checks: Checks,
+    battery_low_since: Option<f64>,
+    last_state: Option<VehicleState>,
+    setpoints_sent: u64,
+    max_step_m: f64,
+    led_on_ticks: u64,
+    arm_attempts: u32,
+    armed_at_s: Option<f64>,
+    disarmed_at_s: Option<f64>,
+}
+
+fn link<E: std::error::Error>(what: &str) -> impl FnOnce(E) -> Stop + '_ {
+    move |e| Stop::Link(format!("{what}: {e}"))
+}
+
+impl<V: Vehicle> Flight<'_, '_, V> {
+    fn alt(&self) -> f64 {
+        self.cfg.takeoff_altitude_m
+    }
+
+    fn next_log_time(&self) -> f64 {
+        self.t0_s + self.n_log as f64 / self.cfg.log_rate_hz
+    }
+
+    /// Waits for the next log tick, reads the state, logs a row and (when on) checks the failsafes.
+    fn tick(&mut self) -> Result<VehicleState, Stop> {
+        let t = self.next_log_time();
+        self.vehicle.wait_until(t).map_err(link("wait"))?;
+        let state = self.vehicle.state().map_err(link("read state"))?;
+        self.n_log += 1;
+        let truth = state.true_position_ned_m.unwrap_or(state.position_ned_m);
+        let p = letter_from_ned(&truth, self.alt());
+        let e = letter_from_ned(&state.position_ned_m, self.alt());
+        let row = FlightRow {
+            t_s: t - self.t0_s,
+            x_m: p.x,
+            y_m: p.y,
+            z_m: p.z,
+            est_x_m: e.x,
+            est_y_m: e.y,
+            est_z_m: e.z,
+            sp_x_m: self.sp_letter.x,
+            sp_y_m: self.sp_letter.y,
+            sp_z_m: self.sp_letter.z,
+            led: u8::from(self.led_on),
+            battery_v: state.battery_v,
+            mode: state.mode.name().to_string(),
+            phase: self.phase,
+            pass: if self.phase == Phase::Trajectory { self.pass } else { 0 },
+        };
+        if self.led_on {
+            self.led_on_ticks += 1;
+        }
+        if let Some(obs) = self.observer.as_mut() {
+            obs(&row);
+        }
+        self.rows.push(row);
+        self.last_state = Some(state.clone());
+        match self.checks {
+            Checks::Air => self.check(&state)?,
+            Checks::Ground if self.interrupted() => return Err(Stop::Failsafe(Failsafe::Interrupt)),
+            Checks::Ground | Checks::None => {}
+        }
+        Ok(state)
+    }
+
+    fn interrupted(&self) -> bool {
+        self.interrupt.is_some_and(|f| f.load(Ordering::SeqCst))
+    }
+
+    fn battery_low(&self, state: &VehicleState) -> bool {
+        let cells = if state.battery_cells == 0 { 2 } else { state.battery_cells };
+        state.battery_v < self.cfg.min_cell_voltage_v * f64::from(cells)
+    }
+
+    fn check(&mut self, state: &VehicleState) -> Result<(), Stop> {
+        if self.interrupted() {
+            return Err(Stop::Failsafe(Failsafe::Interrupt));
+        }
+        if self.battery_low(state) {
+            let since = *self.battery_low_since.get_or_insert(state.time_s);
+            if state.time_s - since >= self.cfg.battery_low_for_s {
+                return Err(Stop::Failsafe(Failsafe::Battery));
+            }
+        } else {
+            self.battery_low_since = None;
+        }
+        match state.position_estimate_age_s {
+            Some(age) if age <= self.cfg.localization_timeout_s => Ok(()),
+            _ => Err(Stop::Failsafe(Failsafe::Localization)),
+        }
+    }
+
+    /// Logs ticks in the current phase for `duration_s`.
+    fn ground_for(&mut self, duration_s: f64) -> Result<(), Stop> {
+        let end = self.next_log_time() + duration_s;
+        while self.next_log_time() < end - 1e-9 {
+            self.tick()?;
+        }
+        Ok(())
+    }
+
+    fn set_led(&mut self, on: bool) -> Result<(), Stop> {
+        if on != self.led_on {
+            let cmd = if on { self.cfg.led_on() } else { LedCommand::OFF };
+            self.vehicle.set_led(cmd).map_err(link("set LED"))?;
+            self.led_on = on;
+        }
+        Ok(())
+    }
+
+    fn send(&mut self, p: &StreamPoint) -> Result<(), Stop> {
+        self.set_led(p.lit)?;
+        let sp = NedSetpoint {
+            position_m: ned_from_letter(&p.position, self.alt()),
+            velocity_mps: ned_velocity_from_letter(&p.velocity),
+        };
+        self.vehicle.send_setpoint(&sp).map_err(link("send setpoint"))?;
+        if let Some(last) = self.last_sent {
+            self.max_step_m = self.max_step_m.max((p.position - last).norm());
+        }
+        self.last_sent = Some(p.position);
+        self.sp_letter = p.position;
+        self.setpoints_sent += 1;
+        Ok(())
+    }
+
+    /// Streams `points` (due times after `start_s`) while logging ticks, until `start_s + duration_s`.
+    /// A setpoint due at the same time as a tick is sent first, so the row shows it.
+    fn stream(&mut self, start_s: f64, points: &[StreamPoint], duration_s: f64) -> Result<(), Stop> {
+        let end = start_s + duration_s;
+        let mut k = 0;
+        loop {
+            let next_log = self.next_log_time();
+            match points.get(k) {
+                Some(p) if start_s + p.due_s <= next_log || next_log >= end => {
+                    self.vehicle.wait_until(start_s + p.due_s).map_err(link("wait"))?;
+                    self.send(p)?;
+                    k += 1;
+                }
+                _ if next_log < end => {
+                    self.tick()?;
+                }
+                _ => return Ok(()),
+            }
+        }
+    }
+
+    /// Waits (logging) until `done` holds, at most `timeout_s`; `Ok(None)` on timeout.
+    fn wait_for(
+        &mut self,
+        timeout_s: f64,
+        mut done: impl FnMut(&VehicleState) -> bool,
+    ) -> Result<Option<VehicleState>, Stop> {
+        let deadline = self.next_log_time() + timeout_s;
+        loop {
+            let state = self.tick()?;
+            if done(&state) {
+                return Ok(Some(state));
+            }
+            if state.time_s >= deadline {
+                return Ok(None);
+            }
+        }
+    }
+
+    fn run(&mut self, trajectory: &Trajectory, passes_completed: &mut u32) -> Result<(), Stop> {
+        let cfg = self.cfg;
+        let first = self.vehicle.state().map_err(link("read state"))?;
+        self.t0_s = first.time_s;
+        self.sp_letter = letter_from_ned(&first.position_ned_m, self.alt());
+        self.last_state = Some(first);
+
+        // Preflight: on the ground, a valid position estimate (the reference waits for a healthy
+        // EKF) and a battery above the threshold.
+        self.phase = Phase::Ground;
+        self.ground_for(cfg.ground_s)?;
+        let loc_ok =
+            |s: &VehicleState| s.position_estimate_age_s.is_some_and(|a| a <= cfg.localization_timeout_s);
+        let Some(state) = self.wait_for(cfg.preflight_timeout_s, loc_ok)? else {
+            return Err(Stop::Failsafe(Failsafe::Localization));
+        };
+        if self.battery_low(&state) {
+            return Err(Stop::Failsafe(Failsafe::Battery));
+        }
+        // The takeoff spot, and above it the hover point where the mission starts and ends.
+        let home_ned = state.position_ned_m;
+        let hover_letter = letter_from_ned(&Point3::new(home_ned.x, home_ned.y, -self.alt()), self.alt());
+
+        // GUIDED, then arm with retries.
+        self.vehicle.set_mode(FlightMode::Guided).map_err(link("set GUIDED"))?;
+        let mut armed = false;
+        while self.arm_attempts < cfg.arm_attempts {
+            self.arm_attempts += 1;
+            self.armed_at_s.get_or_insert(self.next_log_time());
+            // A real link acknowledges the command before the heartbeat says "armed": give the
+            // state up to one retry interval (at least one tick) to agree.
+            if self.vehicle.arm().is_ok() && self.wait_for(cfg.arm_retry_interval_s, |s| s.armed)?.is_some() {
+                armed = true;
+                break;
+            }
+            if self.arm_attempts < cfg.arm_attempts {
+                let until = self.next_log_time() + cfg.arm_retry_interval_s;
+                while self.next_log_time() < until {
+                    self.tick()?;
+                }
+            }
+        }
+        if !armed {
+            self.armed_at_s = None;
+            return Err(Stop::Failsafe(Failsafe::ArmFailed));
+        }
+
+        // Take off and wait until the altitude is reached.
+        self.checks = Checks::Air;
+        self.phase = Phase::Takeoff;
+        self.sp_letter = hover_letter;
+        self.vehicle.takeoff(self.alt()).map_err(link("take off"))?;
+        let reached = self.alt() * cfg.takeoff_reached_fraction;
+        let Some(state) = self.wait_for(cfg.takeoff_timeout_s, |s| -s.position_ned_m.z >= reached)? else {
+            return Err(Stop::Failsafe(Failsafe::TakeoffTimeout));
+        };
+
+        // Approach the start over `approach_s`, from where the vehicle is, then hold.
+        let tau = trajectory.tau_s();
+        let here = letter_from_ned(&state.position_ned_m, self.alt());
+        self.phase = Phase::Approach;
+        let start = self.next_log_time();
+        self.stream(
+            start,
+            &move_stream(here, trajectory.start_position, cfg.approach_s, tau),
+            cfg.approach_s,
+        )?;
+        self.phase = Phase::Hold;
+        let start = start + cfg.approach_s;
+        let hold = StreamPoint {
+            due_s: 0.0,
+            position: trajectory.start_position,
+            velocity: Vector3::zeros(),
+            lit: false,
+        };
+        let n_hold = (cfg.hold_s / tau).round() as usize;
+        let holds: Vec<StreamPoint> =
+            (1..=n_hold).map(|k| StreamPoint { due_s: k as f64 * tau, ..hold }).collect();
+        self.stream(start, &holds, cfg.hold_s)?;
+
+        // The passes: pass p starts where pass p − 1 ended, so setpoint k of every pass is due k·τ
+        // after its pass starts and the stream keeps its rhythm across passes.
+        self.phase = Phase::Trajectory;
+        let mut pass_start = start + cfg.hold_s;
+        let full = pass_stream(trajectory, false);
+        let last_pass = pass_stream(trajectory, true);
+        for pass in 1..=cfg.repeat {
+            self.pass = pass;
+            let points = if pass == cfg.repeat { &last_pass } else { &full };
+            let duration = points.last().map_or(0.0, |p| p.due_s);
+            self.stream(pass_start, points, duration)?;
+            pass_start += duration;
+            *passes_completed = pass;
+        }
+        self.set_led(false)?;
+
+        // Back to the hover point above the takeoff spot, hover, then land (in `fly`).
+        self.phase = Phase::Return;
+        self.pass = 0;
+        let mut back = move_stream(self.sp_letter, hover_letter, cfg.return_s, tau);
+        let n_hover = (cfg.hover_s / tau).round() as usize;
+        back.extend((1..=n_hover).map(|k| StreamPoint {
+            due_s: cfg.return_s + k as f64 * tau,
+            position: hover_letter,
+            velocity: Vector3::zeros(),
+            lit: false,
+        }));
+        self.stream(pass_start, &back, cfg.return_s + cfg.hover_s)?;
+        Ok(())
+    }
+
+    /// LAND and wait for touchdown and disarm. `Ok(true)` when landed and disarmed in time.
+    fn land(&mut self) -> Result<bool, String> {
+        self.checks = Checks::None;
+        self.pass = 0;
+        self.phase = Phase::Land;
+        let led_off = self.set_led(false);
+        let land = self.vehicle.land().map_err(|e| format!("land: {e}"));
+        // Keep logging even when a command failed: the state may still tell us we are down.
+        let mut first_error = match (led_off, land) {
+            (Err(Stop::Link(m)), _) | (_, Err(m)) => Some(m),
+            _ => None,
+        };
+        let timeout = self.cfg.land_timeout_s;
+        let result = self.wait_for(timeout, |s| !s.armed && s.landed);
+        let landed = match result {
+            Ok(Some(state)) => {
+                self.disarmed_at_s = Some(state.time_s);
+                true
+            }
+            Ok(None) => false,
+            Err(Stop::Link(m)) => {
+                first_error = first_error.or(Some(m));
+                false
+            }
+            Err(Stop::Failsafe(_)) => false,
+        };
+        self.phase = Phase::Ground;
+        match first_error {
+            Some(m) if !landed => Err(m),
+            _ => Ok(landed),
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_config_is_valid_and_round_trips() {
+        let c = MissionConfig::default();
+        c.validate().unwrap();
+        let text = serde_json::to_string(&c).unwrap();
+        let back: MissionConfig = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, c);
+        // Missing fields take their defaults.
+        let partial: MissionConfig = serde_json::from_str(r#"{"repeat": 2}"#).unwrap();
+        assert_eq!(partial.repeat, 2);
+        assert_eq!(partial.takeoff_altitude_m, 1.0);
+    }
+
+    #[test]
+    fn validate_names_field_value_and_bound() {
+        let c = MissionConfig { log_rate_hz: 50.0, ..Default::default() };
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("log_rate_hz") && e.contains("50") && e.contains("100"), "{e}");
+        let c = MissionConfig { repeat: 0, ..Default::default() };
+        assert!(c.validate().unwrap_err().to_string().contains("repeat"));
+        let c = MissionConfig { approach_s: f64::NAN, ..Default::default() };
+        assert!(c.validate().unwrap_err().to_string().contains("approach_s"));
+    }
+
+    #[test]
+    fn move_stream_is_smooth_and_ends_on_target() {
+        let from = Point3::new(0.0, 0.0, 0.0);
+        let to = Point3::new(-0.2, 0.0, 0.0);
+        let s = move_stream(from, to, 3.0, 1.0 / 30.0);
+        assert_eq!(s.len(), 90);
+        assert!((s.last().unwrap().position - to).norm() < 1e-12);
+        assert!((s.last().unwrap().due_s - 3.0).abs() < 1e-12);
+        let mut prev = from;
+        for p in &s {
+            assert!((p.position - prev).norm() <= 1.5 * 0.2 / 90.0 + 1e-12);
+            prev = p.position;
+        }
+    }
+
+    #[test]
+    fn failsafe_names() {
+        assert_eq!(Failsafe::Battery.as_str(), "battery");
+        assert_eq!(Failsafe::Localization.as_str(), "localization");
+        assert_eq!(Failsafe::Interrupt.as_str(), "interrupt");
+        assert_eq!(serde_json::to_string(&Some(Failsafe::Battery)).unwrap(), "\"battery\"");
+    }
+}

@@ -1,0 +1,130 @@
+//! The run summary (`summary.json` per letter, DESIGN §3), built from a mission report and the
+//! trajectory it flew. Pure: no files, no clock.
+
+use fls_core::Trajectory;
+use fls_metric::{delta_traj_lit_mm, delta_traj_mm, TargetShape};
+use serde::{Deserialize, Serialize};
+
+use crate::mission::MissionReport;
+
+/// The `format` value of run summaries.
+pub const SUMMARY_FORMAT: &str = "fls-run-summary";
+/// The `version` of run summaries this build writes.
+pub const SUMMARY_VERSION: u32 = 1;
+
+/// Where the flight controller's position estimates came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Localization {
+    /// The simulator's truth plus modelled localizer noise.
+    Truth,
+    /// The camera pipeline (real or rendered frames).
+    Camera,
+}
+
+/// What the summary needs besides the report and the trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunContext {
+    /// The letter flown.
+    pub letter: String,
+    /// The simulation seed.
+    pub seed: u64,
+    /// The localization source.
+    pub localization: Localization,
+}
+
+/// The planner settings the trajectory was made with (from its file; `None` when not recorded).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlannerSettings {
+    /// Setpoints per second.
+    pub fps: f64,
+    /// `exact` or `reference`.
+    pub profile: Option<String>,
+    /// Maximum speed, m/s.
+    pub speed_mps: Option<f64>,
+    /// Acceleration, m/s² (0: constant speed).
+    pub accel_mps2: Option<f64>,
+    /// Letter width, m.
+    pub width_m: Option<f64>,
+    /// Letter height, m.
+    pub height_m: Option<f64>,
+}
+
+/// `summary.json` for one letter (DESIGN §3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// Always [`SUMMARY_FORMAT`].
+    pub format: String,
+    /// Always [`SUMMARY_VERSION`].
+    pub version: u32,
+    /// The letter flown.
+    pub letter: String,
+    /// Δ_Traj, paper form (DESIGN §6), mm; `null` when no row was logged in `phase == trajectory`.
+    pub delta_traj_mm: Option<f64>,
+    /// Δ_Traj, lit form (DESIGN §6), mm; `null` when the LED was never on.
+    pub delta_traj_lit_mm: Option<f64>,
+    /// How Δ_Traj was computed: `points` (nearest setpoint) with centroid alignment.
+    pub delta_traj_target: TargetShape,
+    /// One pass without its RETURN fragments (lit and dark), s — the paper's illumination duration.
+    pub illumination_s: f64,
+    /// The lit fragments of one pass only, s.
+    pub lit_s: f64,
+    /// From the first arming attempt to the disarm, s.
+    pub flight_s: f64,
+    /// Passes asked for.
+    pub repeats: u32,
+    /// Passes flown to their end.
+    pub passes_completed: u32,
+    /// On the ground and disarmed at the end.
+    pub landed: bool,
+    /// `null`, or why the mission ended early (`battery`, `localization`, `interrupt`, …).
+    pub failsafe: Option<String>,
+    /// The vehicle's message when a command failed.
+    pub error: Option<String>,
+    /// The simulation seed.
+    pub seed: u64,
+    /// `truth` or `camera`.
+    pub localization: Localization,
+    /// The planner settings.
+    pub planner: PlannerSettings,
+    /// Rows in `flight.csv`.
+    pub log_rows: usize,
+}
+
+/// Builds the summary of one flown letter. Δ_Traj is computed from the report's rows (true
+/// positions) exactly as `fls metric` computes it; a form with no samples is `None`.
+pub fn summarize(
+    report: &MissionReport,
+    trajectory: &Trajectory,
+    repeats: u32,
+    context: &RunContext,
+) -> RunSummary {
+    let m = &trajectory.meta;
+    RunSummary {
+        format: SUMMARY_FORMAT.into(),
+        version: SUMMARY_VERSION,
+        letter: context.letter.clone(),
+        delta_traj_mm: delta_traj_mm(&report.rows, trajectory).ok(),
+        delta_traj_lit_mm: delta_traj_lit_mm(&report.rows, trajectory).ok(),
+        delta_traj_target: TargetShape::Points,
+        illumination_s: report.illumination_s,
+        lit_s: trajectory.lit_duration_s(),
+        flight_s: report.flight_s,
+        repeats,
+        passes_completed: report.passes_completed,
+        landed: report.landed,
+        failsafe: report.failsafe.map(|f| f.as_str().to_string()),
+        error: report.error.clone(),
+        seed: context.seed,
+        localization: context.localization,
+        planner: PlannerSettings {
+            fps: trajectory.fps,
+            profile: m.profile.clone(),
+            speed_mps: m.speed_mps,
+            accel_mps2: m.accel_mps2,
+            width_m: m.width_m,
+            height_m: m.height_m,
+        },
+        log_rows: report.rows.len(),
+    }
+}

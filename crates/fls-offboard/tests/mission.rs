@@ -1,0 +1,475 @@
+//! The mission runner against a small kinematic mock vehicle: a first-order position follower with
+//! scripted battery, localization blackouts, arming failures and a stuck takeoff.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use fls_core::flight_log::{FlightRow, Phase};
+use fls_core::frames::ned_from_letter;
+use fls_core::vehicle::{FlightMode, LedCommand, NedSetpoint, Vehicle, VehicleState};
+use fls_core::{Fragment, SegmentState, Trajectory, TrajectoryMeta};
+use fls_offboard::{summarize, Failsafe, Localization, MissionConfig, MissionRunner, RunContext};
+use nalgebra::{Point3, Vector3};
+
+#[derive(Debug, thiserror::Error)]
+#[error("mock: {0}")]
+struct MockError(&'static str);
+
+/// Kinematic mock: in GUIDED it follows the setpoint with velocity feed-forward and a first-order
+/// lag (time constant 0.1 s); TAKEOFF climbs at 0.5 m/s; LAND descends at 0.5 m/s and disarms on
+/// the floor. Position fixes arrive at 120 Hz except during the blackout.
+struct Mock {
+    time_s: f64,
+    armed: bool,
+    mode: FlightMode,
+    pos: Point3<f64>,
+    sp: Option<NedSetpoint>,
+    takeoff_alt: Option<f64>,
+    landed: bool,
+    battery: Box<dyn Fn(f64) -> f64>,
+    blackout: Option<(f64, f64)>,
+    last_fix_s: Option<f64>,
+    arm_failures: u32,
+    takeoff_stuck: bool,
+    /// (time, setpoint, LED on when sent)
+    sent: Vec<(f64, NedSetpoint, bool)>,
+    led: LedCommand,
+    led_changes: Vec<(f64, LedCommand)>,
+}
+
+impl Mock {
+    fn new() -> Self {
+        Self {
+            time_s: 100.0, // the vehicle clock need not start at 0
+            armed: false,
+            mode: FlightMode::Disarmed,
+            pos: Point3::new(0.0, 0.0, 0.0),
+            sp: None,
+            takeoff_alt: None,
+            landed: true,
+            battery: Box::new(|_| 8.2),
+            blackout: None,
+            last_fix_s: None,
+            arm_failures: 0,
+            takeoff_stuck: false,
+            sent: Vec::new(),
+            led: LedCommand::OFF,
+            led_changes: Vec::new(),
+        }
+    }
+
+    fn step(&mut self, dt: f64) {
+        let t = self.time_s;
+        let dark = self.blackout.is_some_and(|(s, d)| t >= 100.0 + s && t < 100.0 + s + d);
+        if !dark {
+            self.last_fix_s = Some(t);
+        }
+        if !self.armed {
+            return;
+        }
+        match self.mode {
+            FlightMode::Land => {
+                self.pos.z += 0.5 * dt;
+                if self.pos.z >= 0.0 {
+                    self.pos.z = 0.0;
+                    self.landed = true;
+                    self.armed = false;
+                    self.mode = FlightMode::Disarmed;
+                }
+            }
+            FlightMode::Guided => {
+                if let Some(sp) = self.sp {
+                    let v = sp.velocity_mps + (sp.position_m - self.pos) / 0.1;
+                    self.pos += v * dt;
+                } else if let Some(alt) = self.takeoff_alt {
+                    if !self.takeoff_stuck && -self.pos.z < alt {
+                        self.pos.z = (self.pos.z - 0.5 * dt).max(-alt);
+                        self.landed = false;
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+impl Vehicle for Mock {
+    type Error = MockError;
+    fn arm(&mut self) -> Result<(), MockError> {
+        if self.mode != FlightMode::Guided {
+            return Err(MockError("arm outside GUIDED"));
+        }
+        if self.arm_failures > 0 {
+            self.arm_failures -= 1;
+            return Err(MockError("prearm check failed"));
+        }
+        self.armed = true;
+        Ok(())
+    }
+    fn set_mode(&mut self, mode: FlightMode) -> Result<(), MockError> {
+        self.mode = mode;
+        Ok(())
+    }
+    fn takeoff(&mut self, altitude_m: f64) -> Result<(), MockError> {
+        self.takeoff_alt = Some(altitude_m);
+        Ok(())
+    }
+    fn send_setpoint(&mut self, setpoint: &NedSetpoint) -> Result<(), MockError> {
+        self.sp = Some(*setpoint);
+        self.sent.push((self.time_s, *setpoint, self.led.on));
+        Ok(())
+    }
+    fn land(&mut self) -> Result<(), MockError> {
+        self.mode = FlightMode::Land;
+        Ok(())
+    }
+    fn set_led(&mut self, led: LedCommand) -> Result<(), MockError> {
+        self.led = led;
+        self.led_changes.push((self.time_s, led));
+        Ok(())
+    }
+    fn state(&mut self) -> Result<VehicleState, MockError> {
+        Ok(VehicleState {
+            time_s: self.time_s,
+            armed: self.armed,
+            mode: self.mode,
+            // The estimate is 1 mm off the truth, so the log shows which is which.
+            position_ned_m: self.pos + Vector3::new(0.001, 0.0, 0.0),
+            velocity_ned_mps: Vector3::zeros(),
+            true_position_ned_m: Some(self.pos),
+            battery_v: (self.battery)(self.time_s - 100.0),
+            battery_cells: 2,
+            position_estimate_age_s: self.last_fix_s.map(|f| self.time_s - f),
+            landed: self.landed,
+        })
+    }
+    fn wait_until(&mut self, time_s: f64) -> Result<(), MockError> {
+        assert!(time_s >= self.time_s - 1e-9, "time went backwards: {time_s} < {}", self.time_s);
+        while self.time_s < time_s {
+            let dt = (time_s - self.time_s).min(1.0 / 1000.0);
+            self.step(dt);
+            self.time_s += dt;
+        }
+        Ok(())
+    }
+}
+
+/// A small letter: LIT up, DARK across, LIT down, RETURN back, at 30 fps.
+fn small_letter() -> Trajectory {
+    let fps = 30.0;
+    let tau = 1.0 / fps;
+    let line = |from: Point3<f64>, to: Point3<f64>, n: usize, state| {
+        let positions: Vec<Point3<f64>> =
+            (1..=n).map(|i| from + (to - from) * (i as f64 / n as f64)).collect();
+        let v = (to - from) / (n as f64 * tau);
+        Fragment { state, velocities: vec![v; n], positions }
+    };
+    let (a, b, c, d) = (
+        Point3::new(-0.2, 0.0, 0.0),
+        Point3::new(-0.2, 0.0, 0.6),
+        Point3::new(0.2, 0.0, 0.6),
+        Point3::new(0.2, 0.0, 0.0),
+    );
+    Trajectory {
+        fps,
+        reference_duration_s: 0.0,
+        start_position: a,
+        fragments: vec![
+            line(a, b, 45, SegmentState::Lit),
+            line(b, c, 30, SegmentState::Dark),
+            line(c, d, 45, SegmentState::Lit),
+            line(d, a, 40, SegmentState::Return),
+        ],
+        meta: TrajectoryMeta { letter: Some("U".into()), ..Default::default() },
+    }
+}
+
+fn golden_n() -> Trajectory {
+    let p =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/N_0.4x0.6m_fps30_speed0.75_accel0.1.json");
+    Trajectory::read_reference_file(&p).unwrap()
+}
+
+fn phases(rows: &[FlightRow]) -> Vec<Phase> {
+    let mut v: Vec<Phase> = Vec::new();
+    for r in rows {
+        if v.last() != Some(&r.phase) {
+            v.push(r.phase);
+        }
+    }
+    v
+}
+
+/// The largest step between consecutive setpoints of the trajectory as flown (start → first, each
+/// consecutive pair, and the RETURN's end → the first setpoint of the next pass).
+fn trajectory_max_step(t: &Trajectory) -> f64 {
+    let pts = t.all_points();
+    let mut m = pts.windows(2).map(|w| (w[1] - w[0]).norm()).fold(0.0, f64::max);
+    m = m.max((pts[1] - pts[pts.len() - 1]).norm());
+    m
+}
+
+fn fly(t: &Trajectory, mock: &mut Mock, cfg: MissionConfig) -> fls_offboard::MissionReport {
+    MissionRunner::new(cfg).fly(mock, t).unwrap()
+}
+
+#[test]
+fn nominal_mission_flies_the_reference_procedure() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    let cfg = MissionConfig::default();
+    let r = fly(&t, &mut mock, cfg.clone());
+    assert!(r.landed && r.failsafe.is_none() && r.error.is_none(), "{r:?}");
+    assert_eq!(r.passes_completed, 3);
+    use Phase::*;
+    assert_eq!(phases(&r.rows), vec![Ground, Takeoff, Approach, Hold, Trajectory, Return, Land, Ground]);
+
+    // Logged from before arming until after the disarm, at the log rate.
+    let (first, last) = (&r.rows[0], r.rows.last().unwrap());
+    assert_eq!((first.mode.as_str(), first.t_s), ("DISARMED", 0.0));
+    assert_eq!(last.mode, "DISARMED");
+    assert!(!mock.armed && mock.landed);
+    for w in r.rows.windows(2) {
+        assert!((w[1].t_s - w[0].t_s - 1.0 / 120.0).abs() < 1e-9, "uneven ticks at {}", w[0].t_s);
+    }
+
+    // Pass numbering: 1, 2, 3 in order during the trajectory phase, 0 elsewhere.
+    let mut passes: Vec<u32> = Vec::new();
+    for row in &r.rows {
+        if row.phase == Trajectory {
+            assert!(row.pass >= 1);
+            if passes.last() != Some(&row.pass) {
+                passes.push(row.pass);
+            }
+        } else {
+            assert_eq!(row.pass, 0, "pass outside trajectory at {}", row.t_s);
+        }
+    }
+    assert_eq!(passes, vec![1, 2, 3]);
+
+    // Pass durations: the last pass has no RETURN fragment.
+    let tau = t.tau_s();
+    let span = |p: u32| {
+        let ts: Vec<f64> = r.rows.iter().filter(|row| row.pass == p).map(|row| row.t_s).collect();
+        ts[ts.len() - 1] - ts[0]
+    };
+    let n = t.setpoint_count() as f64;
+    let n_return = t.fragments[3].positions.len() as f64;
+    assert!((span(1) - n * tau).abs() <= 1.0 / 120.0 + 1e-9, "pass 1 lasts {}", span(1));
+    assert!((span(3) - (n - n_return) * tau).abs() <= 1.0 / 120.0 + 1e-9, "pass 3 lasts {}", span(3));
+    assert!((r.illumination_s - (n - n_return) * tau).abs() < 1e-12);
+
+    // The setpoints of the passes: exactly the trajectory's, 3 × all minus one RETURN, each k·τ
+    // apart, converted with ned_from_letter; the LED on exactly for the LIT ones.
+    let pass1_start = mock
+        .sent
+        .iter()
+        .position(|(_, sp, _)| sp.position_m == ned_from_letter(&t.fragments[0].positions[0], 1.0))
+        .unwrap();
+    let flown: Vec<_> = t.setpoints().collect();
+    let mut expected = Vec::new();
+    for pass in 1..=3 {
+        for s in &flown {
+            if !(pass == 3 && s.state == SegmentState::Return) {
+                expected.push(*s);
+            }
+        }
+    }
+    let sent = &mock.sent[pass1_start..pass1_start + expected.len()];
+    let t_first = sent[0].0;
+    for (k, ((time, sp, led), want)) in sent.iter().zip(&expected).enumerate() {
+        assert_eq!(sp.position_m, ned_from_letter(&want.position, 1.0), "setpoint {k}");
+        assert!((time - t_first - k as f64 * tau).abs() < 1e-9, "setpoint {k} at {time}");
+        assert_eq!(*led, want.state == SegmentState::Lit, "LED at setpoint {k} ({:?})", want.state);
+    }
+    // After the passes nothing is lit, and the LED was white when on.
+    assert!(mock.sent[pass1_start + expected.len()..].iter().all(|(_, _, led)| !led));
+    assert!(mock.sent[..pass1_start].iter().all(|(_, _, led)| !led));
+    assert!(mock.led_changes.iter().filter(|(_, l)| l.on).all(|(_, l)| *l == LedCommand::WHITE));
+    // Rows with the LED on show a lit setpoint.
+    let lit = t.lit_points();
+    for row in r.rows.iter().filter(|row| row.led == 1) {
+        assert_eq!(row.phase, Trajectory);
+        assert!(lit.contains(&Point3::new(row.sp_x_m, row.sp_y_m, row.sp_z_m)), "row at {}", row.t_s);
+    }
+    let lit_s = t.lit_duration_s();
+    assert!((r.led_on_s - 3.0 * lit_s).abs() < 3.0 * 2.0 / 120.0, "LED on {} s", r.led_on_s);
+
+    // The stream never jumps: no step larger than the trajectory's own or the approach's.
+    let approach_bound = 1.5 * (t.start_position - Point3::new(0.0, 0.0, 0.0)).norm() * tau / cfg.approach_s;
+    let bound = trajectory_max_step(&t).max(approach_bound) + 1e-9;
+    assert!(r.max_setpoint_step_m <= bound, "{} > {bound}", r.max_setpoint_step_m);
+    for w in mock.sent.windows(2) {
+        assert!((w[1].1.position_m - w[0].1.position_m).norm() <= bound);
+    }
+
+    // True and estimated positions are both logged, in the letter frame (estimate 1 mm north = +y).
+    let hold = r.rows.iter().rfind(|row| row.phase == Hold).unwrap();
+    assert!((hold.est_y_m - hold.y_m - 0.001).abs() < 1e-12);
+    assert!((hold.x_m - t.start_position.x).abs() < 0.01 && hold.z_m.abs() < 0.01, "{hold:?}");
+}
+
+#[test]
+fn golden_n_summary_has_small_delta_traj() {
+    let t = golden_n();
+    let mut mock = Mock::new();
+    let r = fly(&t, &mut mock, MissionConfig::default());
+    assert!(r.landed && r.failsafe.is_none(), "{r:?}");
+    let ctx = RunContext { letter: "N".into(), seed: 1, localization: Localization::Truth };
+    let s = summarize(&r, &t, 3, &ctx);
+    let json = serde_json::to_value(&s).unwrap();
+    for key in [
+        "letter",
+        "delta_traj_mm",
+        "delta_traj_lit_mm",
+        "illumination_s",
+        "flight_s",
+        "repeats",
+        "landed",
+        "failsafe",
+        "seed",
+        "localization",
+        "planner",
+    ] {
+        assert!(json.get(key).is_some(), "summary lacks {key}: {json}");
+    }
+    assert_eq!(json["failsafe"], serde_json::Value::Null);
+    assert_eq!(json["localization"], "truth");
+    assert_eq!(json["landed"], true);
+    let (paper, lit) = (s.delta_traj_mm.unwrap(), s.delta_traj_lit_mm.unwrap());
+    // The mock follows with velocity feed-forward, so it tracks to well under a centimetre.
+    assert!(paper > 0.0 && paper < 10.0 && lit > 0.0 && lit < 10.0, "{paper} {lit}");
+    assert!((s.illumination_s - 14.9).abs() < 0.05, "{}", s.illumination_s);
+    assert!(s.flight_s > 3.0 * 18.0, "{}", s.flight_s);
+    let span = r.rows.last().unwrap().t_s - r.rows[0].t_s;
+    assert!(r.rows.len() as f64 >= 100.0 * span);
+}
+
+#[test]
+fn same_vehicle_same_log() {
+    let t = small_letter();
+    let a = fly(&t, &mut Mock::new(), MissionConfig::default());
+    let b = fly(&t, &mut Mock::new(), MissionConfig::default());
+    assert_eq!(a.rows, b.rows);
+}
+
+fn assert_landed_with(r: &fls_offboard::MissionReport, mock: &Mock, want: Failsafe) {
+    assert_eq!(r.failsafe, Some(want), "{:?}", r.failsafe);
+    assert!(r.landed, "not landed");
+    assert!(!mock.armed && mock.landed);
+    let p = phases(&r.rows);
+    assert_eq!(&p[p.len() - 2..], &[Phase::Land, Phase::Ground], "{p:?}");
+    // The LED is off once the failsafe fires.
+    assert!(r.rows.iter().filter(|row| row.phase == Phase::Land).all(|row| row.led == 0));
+    assert!(!mock.led.on);
+}
+
+#[test]
+fn low_battery_lands_with_failsafe_battery() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    // 3.65 V per cell from t = 12 s on; a single 0.1 s dip at t = 9 s must not count.
+    mock.battery = Box::new(|t| if t >= 12.0 || (9.0..9.1).contains(&t) { 7.3 } else { 8.0 });
+    let r = fly(&t, &mut mock, MissionConfig::default());
+    assert_landed_with(&r, &mock, Failsafe::Battery);
+    let land = r.rows.iter().find(|row| row.phase == Phase::Land).unwrap();
+    assert!(land.t_s >= 12.5 && land.t_s < 12.5 + 0.02, "landing began at {}", land.t_s);
+    assert!(r.passes_completed < 3);
+}
+
+#[test]
+fn localization_blackout_lands_with_failsafe_localization() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    mock.blackout = Some((15.0, 2.0));
+    let r = fly(&t, &mut mock, MissionConfig::default());
+    assert_landed_with(&r, &mock, Failsafe::Localization);
+    let land = r.rows.iter().find(|row| row.phase == Phase::Land).unwrap();
+    assert!(land.t_s > 16.0 && land.t_s < 16.05, "landing began at {}", land.t_s);
+}
+
+#[test]
+fn short_blackout_is_tolerated() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    mock.blackout = Some((15.0, 0.8));
+    let r = fly(&t, &mut mock, MissionConfig::default());
+    assert!(r.landed && r.failsafe.is_none(), "{:?}", r.failsafe);
+}
+
+#[test]
+fn operator_interrupt_lands() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    let flag = Arc::new(AtomicBool::new(false));
+    let setter = flag.clone();
+    let r = MissionRunner::new(MissionConfig::default())
+        .with_interrupt(flag)
+        .with_observer(move |row: &FlightRow| {
+            if row.t_s > 11.0 {
+                setter.store(true, Ordering::SeqCst);
+            }
+        })
+        .fly(&mut mock, &t)
+        .unwrap();
+    assert_landed_with(&r, &mock, Failsafe::Interrupt);
+}
+
+#[test]
+fn arming_is_retried() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    mock.arm_failures = 2;
+    let r = fly(&t, &mut mock, MissionConfig::default());
+    assert!(r.landed && r.failsafe.is_none(), "{r:?}");
+    assert_eq!(r.arm_attempts, 3);
+}
+
+#[test]
+fn arming_that_never_succeeds_stays_on_the_ground() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    mock.arm_failures = 100;
+    let r = fly(&t, &mut mock, MissionConfig { arm_attempts: 3, ..Default::default() });
+    assert_eq!(r.failsafe, Some(Failsafe::ArmFailed));
+    assert!(r.landed);
+    assert!(r.rows.iter().all(|row| row.phase == Phase::Ground));
+    assert_eq!(r.setpoints_sent, 0);
+    assert_eq!(r.flight_s, 0.0);
+}
+
+#[test]
+fn takeoff_that_never_reaches_altitude_times_out_and_lands() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    mock.takeoff_stuck = true;
+    let r = fly(&t, &mut mock, MissionConfig { takeoff_timeout_s: 5.0, ..Default::default() });
+    assert_eq!(r.failsafe, Some(Failsafe::TakeoffTimeout));
+    assert!(r.landed && !mock.armed);
+    let takeoff_rows = r.rows.iter().filter(|row| row.phase == Phase::Takeoff).count();
+    assert!((takeoff_rows as f64 - 5.0 * 120.0).abs() <= 2.0, "{takeoff_rows}");
+}
+
+#[test]
+fn no_position_estimate_before_takeoff_never_arms() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    mock.blackout = Some((-1.0, 1000.0));
+    let r = fly(&t, &mut mock, MissionConfig { preflight_timeout_s: 2.0, ..Default::default() });
+    assert_eq!(r.failsafe, Some(Failsafe::Localization));
+    assert!(r.landed && r.arm_attempts == 0 && !mock.armed);
+}
+
+#[test]
+fn invalid_config_is_an_error_before_flight() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    let e = MissionRunner::new(MissionConfig { takeoff_altitude_m: -1.0, ..Default::default() })
+        .fly(&mut mock, &t)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("takeoff_altitude_m") && e.contains("-1"), "{e}");
+    assert!(mock.sent.is_empty() && !mock.armed);
+}
