@@ -22,6 +22,8 @@ enum Command {
     Letters(cmd::letters::LettersArgs),
     /// Plan the writing path and trajectory of one or more letters and write them to files.
     Plan(cmd::plan::PlanArgs),
+    /// Localize the camera from frames of the 4-LED floor marker (PNG/PGM files or folders).
+    Localize(cmd::localize::LocalizeArgs),
 }
 
 fn main() {
@@ -38,6 +40,7 @@ fn main() {
     let result = match cli.command {
         Command::Letters(args) => cmd::letters::run(args),
         Command::Plan(args) => cmd::plan::run(args),
+        Command::Localize(args) => cmd::localize::run(args),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

@@ -1,0 +1,404 @@
+//! The per-frame pipeline: blobs → marker identification → pose → validity. One [`Localizer`] per
+//! camera; [`Localizer::process`] is what a camera loop or the simulator's renderer calls per frame.
+
+use crate::blobs::{BlobDetector, BlobParams, Detection};
+use crate::camera::{CameraConfig, CameraModel, Undistort};
+use crate::contours::BorderTracer;
+use crate::error::{Result, VisionError};
+use crate::frame::GrayView;
+use crate::identify::{angle_order, is_quarter_turn_symmetric, marker_angle_order, marker_size};
+use crate::pose::lm::{refine_pose, LmParams};
+use crate::pose::{ap3p, attitude, ippe, Pose};
+use nalgebra::{Point2, Point3, Vector2};
+use serde::{Deserialize, Serialize};
+
+/// Which pipeline to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Ours: sub-pixel centroids, identification with a consistency gate, IPPE + LM, or the
+    /// attitude-aided solver when roll and pitch are given.
+    #[default]
+    Fls,
+    /// The original pipeline exactly: contour-polygon blobs with `m00 > 3`, integer centroids,
+    /// `atan2` sort, AP3P with OpenCV's 5-iteration undistortion, no gate. Ignores the prior.
+    Reference,
+}
+
+/// Localizer settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LocalizerParams {
+    /// The pipeline. Default [`Method::Fls`].
+    pub method: Method,
+    /// Blob detection (the reference method uses only `threshold`).
+    pub blobs: BlobParams,
+    /// A marker fit whose reprojection RMS exceeds this many pixels is rejected (decoys: 3 LEDs +
+    /// 1 foreign blob). Default 0.5 px: about 15× the centroid error of the blob detector on the
+    /// reference camera's LEDs (p95 0.03 px), and below the ≥ 1.1 px that decoys fit at.
+    pub max_reprojection_px: f64,
+    /// Camera–marker distances outside `[min_distance_m, max_distance_m]` are rejected.
+    /// Defaults 0.05 m and 20 m (the drone flies at about 1 m; DESIGN §5).
+    pub min_distance_m: f64,
+    /// See `min_distance_m`.
+    pub max_distance_m: f64,
+    /// LM refinement limits.
+    #[serde(skip)]
+    pub lm: LmParams,
+}
+
+impl Default for LocalizerParams {
+    fn default() -> Self {
+        LocalizerParams {
+            method: Method::Fls,
+            blobs: BlobParams::default(),
+            max_reprojection_px: 0.5,
+            min_distance_m: 0.05,
+            max_distance_m: 20.0,
+            lm: LmParams::default(),
+        }
+    }
+}
+
+impl LocalizerParams {
+    /// Checks every field's bounds.
+    pub fn validate(&self) -> Result<()> {
+        self.blobs.validate()?;
+        let bad = |field, value: f64, reason: &str| {
+            Err(VisionError::InvalidSetting { field, value: value.to_string(), reason: reason.into() })
+        };
+        if !(self.max_reprojection_px > 0.0) {
+            return bad("max_reprojection_px", self.max_reprojection_px, "must be > 0");
+        }
+        if !(self.min_distance_m >= 0.0) || !(self.max_distance_m > self.min_distance_m) {
+            return bad("max_distance_m", self.max_distance_m, "must be > min_distance_m >= 0");
+        }
+        Ok(())
+    }
+}
+
+/// Roll and pitch of the camera from the flight controller (dataset convention:
+/// `marker_from_camera = Rz(yaw) Ry(pitch) Rx(roll)`), radians.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AttitudePrior {
+    /// Camera roll, radians.
+    pub roll_rad: f64,
+    /// Camera pitch, radians.
+    pub pitch_rad: f64,
+}
+
+/// Why a frame has (or has no) pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Status {
+    /// A pose that passed every check.
+    Valid,
+    /// Too many bright runs or blobs: detection stopped early.
+    Flooded,
+    /// Not exactly 4 blobs.
+    BlobCount {
+        /// Blobs found.
+        found: usize,
+    },
+    /// The best marker fit reprojects worse than the gate (a decoy or a corrupted blob).
+    Inconsistent {
+        /// Its reprojection RMS, pixels.
+        reprojection_px: f64,
+    },
+    /// No solver produced a pose (degenerate points, prior pointing away from the floor).
+    NoSolution,
+    /// A pose outside the distance bounds or with the camera under the floor.
+    Implausible,
+}
+
+/// The result of one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalizerOutput {
+    /// Why there is or is not a pose.
+    pub status: Status,
+    /// The pose, only when `status` is `Valid`; never holds a non-finite number.
+    pub pose: Option<Pose>,
+    /// Reprojection RMS of the chosen fit through the full camera model, pixels (also for
+    /// rejected fits, when there was one).
+    pub reprojection_px: Option<f64>,
+    /// Blobs found.
+    pub blob_count: usize,
+    /// True when the marker is a symmetric square and nothing (previous pose, yaw hint) told the
+    /// four 90° labelings apart: the yaw is then only known modulo 90°.
+    pub yaw_ambiguous: bool,
+    /// Whether the attitude prior was used.
+    pub used_attitude_prior: bool,
+}
+
+impl LocalizerOutput {
+    /// Whether the frame has a valid pose.
+    pub fn is_valid(&self) -> bool {
+        matches!(self.status, Status::Valid) && self.pose.is_some()
+    }
+
+    fn reject(status: Status, blob_count: usize) -> Self {
+        LocalizerOutput {
+            status,
+            pose: None,
+            reprojection_px: None,
+            blob_count,
+            yaw_ambiguous: false,
+            used_attitude_prior: false,
+        }
+    }
+}
+
+/// Marker localization for one camera. Holds reusable buffers (no allocation per frame after
+/// warm-up in the `fls` method) and the last pose (to resolve the square's 90° ambiguity).
+#[derive(Debug, Clone)]
+pub struct Localizer {
+    params: LocalizerParams,
+    camera: CameraModel,
+    marker: [Point3<f64>; 4],
+    marker_sorted: [usize; 4],
+    symmetric: bool,
+    detector: BlobDetector,
+    tracer: BorderTracer,
+    last_yaw_rad: Option<f64>,
+    yaw_hint_rad: Option<f64>,
+}
+
+impl Localizer {
+    /// A localizer for a camera config, with validated settings.
+    pub fn new(config: &CameraConfig, params: LocalizerParams) -> Result<Self> {
+        params.validate()?;
+        let marker: [Point3<f64>; 4] =
+            config.marker_points_m.as_slice().try_into().map_err(|_| VisionError::CameraConfig {
+                path: "<memory>".into(),
+                field: "marker_points".into(),
+                reason: format!("expected 4 points, got {}", config.marker_points_m.len()),
+            })?;
+        Ok(Localizer {
+            params,
+            camera: config.camera,
+            marker,
+            marker_sorted: marker_angle_order(&marker),
+            symmetric: is_quarter_turn_symmetric(&marker),
+            detector: BlobDetector::new(params.blobs)?,
+            tracer: BorderTracer::new(),
+            last_yaw_rad: None,
+            yaw_hint_rad: None,
+        })
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &LocalizerParams {
+        &self.params
+    }
+
+    /// The camera model.
+    pub fn camera(&self) -> &CameraModel {
+        &self.camera
+    }
+
+    /// The marker points (metres, marker frame).
+    pub fn marker_points(&self) -> &[Point3<f64>; 4] {
+        &self.marker
+    }
+
+    /// Forgets the previous pose (call between unrelated frames or after a gap).
+    pub fn reset(&mut self) {
+        self.last_yaw_rad = None;
+    }
+
+    /// An external yaw (e.g. the flight controller's heading mapped to camera yaw, radians) used
+    /// to pick among a square marker's four labelings when there is no previous pose.
+    pub fn set_yaw_hint(&mut self, yaw_rad: Option<f64>) {
+        self.yaw_hint_rad = yaw_rad.filter(|y| y.is_finite());
+    }
+
+    /// Localizes one frame. With `attitude_prior`, the `fls` method solves only yaw and position.
+    pub fn process(
+        &mut self,
+        frame: &GrayView<'_>,
+        attitude_prior: Option<AttitudePrior>,
+    ) -> LocalizerOutput {
+        let out = match self.params.method {
+            Method::Fls => self.process_fls(
+                frame,
+                attitude_prior.filter(|p| p.roll_rad.is_finite() && p.pitch_rad.is_finite()),
+            ),
+            Method::Reference => self.process_reference(frame),
+        };
+        if let (true, Some(p)) = (out.is_valid(), out.pose) {
+            self.last_yaw_rad = Some(p.camera_rpy_rad().2);
+        }
+        out
+    }
+
+    fn focal(&self) -> (f64, f64) {
+        (self.camera.fx, self.camera.fy)
+    }
+
+    /// RMS pixel distance between the measured points and the marker projected through the full
+    /// camera model.
+    fn pixel_rms(&self, pose: &Pose, measured_px: &[Point2<f64>; 4]) -> f64 {
+        let mut s = 0.0;
+        for (m, q) in self.marker.iter().zip(measured_px) {
+            match self.camera.project(&pose.to_camera(m)) {
+                Some(p) => s += (p - q).norm_squared(),
+                None => return f64::INFINITY,
+            }
+        }
+        (s / 4.0).sqrt()
+    }
+
+    fn plausible(&self, pose: &Pose) -> bool {
+        let d = pose.t_m.norm();
+        let c = pose.camera_position_m();
+        pose.is_finite()
+            && d >= self.params.min_distance_m
+            && d <= self.params.max_distance_m
+            // The marker frame's z points into the floor: the camera is above it at z < 0.
+            && c.z < 0.0
+            && self.marker.iter().all(|p| pose.to_camera(p).z > 0.0)
+    }
+
+    fn process_fls(&mut self, frame: &GrayView<'_>, prior: Option<AttitudePrior>) -> LocalizerOutput {
+        if self.detector.detect(frame) == Detection::Flooded {
+            return LocalizerOutput::reject(Status::Flooded, 0);
+        }
+        let blobs = self.detector.blobs();
+        let n = blobs.len();
+        if n != 4 {
+            return LocalizerOutput::reject(Status::BlobCount { found: n }, n);
+        }
+        let px: [Point2<f64>; 4] = [0, 1, 2, 3].map(|i| blobs[i].centroid_px);
+        let order = angle_order(&px);
+        let f = self.focal();
+        let mut best: Option<(f64, Pose, [Point2<f64>; 4])> = None;
+        // A square's four cyclic labelings fit equally well (they differ by a 90° turn of the
+        // marker frame): solve one. An asymmetric marker: try all four and keep the best.
+        let shifts = if self.symmetric { 1 } else { 4 };
+        for k in 0..shifts {
+            // image sorted[i] ↔ marker sorted[(i + k) % 4]; reorder the image points to the
+            // marker's own indices.
+            let mut ordered_px = [Point2::origin(); 4];
+            for i in 0..4 {
+                ordered_px[self.marker_sorted[(i + k) % 4]] = px[order[i]];
+            }
+            let undist = ordered_px.map(|p| self.camera.undistort(p, Undistort::Converge));
+            let candidate = match prior {
+                Some(a) => {
+                    attitude::solve(&self.marker, &undist, a.roll_rad, a.pitch_rad, f, &self.params.lm)
+                        .map(|(p, _)| p)
+                }
+                None => self.solve_6dof(&undist, f),
+            };
+            if let Some(pose) = candidate {
+                let rms = self.pixel_rms(&pose, &ordered_px);
+                if !matches!(&best, Some(b) if b.0 <= rms) {
+                    best = Some((rms, pose, ordered_px));
+                }
+            }
+        }
+        let Some((rms, mut pose, _)) = best else {
+            return LocalizerOutput::reject(Status::NoSolution, n);
+        };
+        let mut out = LocalizerOutput::reject(Status::Valid, n);
+        out.reprojection_px = Some(rms);
+        out.used_attitude_prior = prior.is_some();
+        if !(rms <= self.params.max_reprojection_px) {
+            out.status = Status::Inconsistent { reprojection_px: rms };
+            return out;
+        }
+        if self.symmetric {
+            let reference = self.last_yaw_rad.or(self.yaw_hint_rad);
+            match reference {
+                Some(yaw_ref) => pose = closest_turn(&pose, yaw_ref),
+                None => out.yaw_ambiguous = true,
+            }
+        }
+        if !self.plausible(&pose) {
+            out.status = Status::Implausible;
+            return out;
+        }
+        out.pose = Some(pose);
+        out
+    }
+
+    /// Full 6-DoF pose: both IPPE solutions refined by LM, the lower reprojection error kept.
+    fn solve_6dof(&self, undist: &[Vector2<f64>; 4], f: (f64, f64)) -> Option<Pose> {
+        let mut best: Option<(f64, Pose)> = None;
+        for start in ippe::solve(&self.marker, undist) {
+            let (p, sse) = refine_pose(&start, &self.marker, undist, f, &self.params.lm);
+            if p.is_finite() && sse.is_finite() && !matches!(&best, Some(b) if b.0 <= sse) {
+                best = Some((sse, p));
+            }
+        }
+        best.map(|b| b.1)
+    }
+
+    fn process_reference(&mut self, frame: &GrayView<'_>) -> LocalizerOutput {
+        let thr = self.params.blobs.threshold;
+        let (moments, capped) =
+            self.tracer.trace(frame.width(), frame.height(), |x, y| frame.row(y)[x] > thr, 4096);
+        if capped {
+            return LocalizerOutput::reject(Status::Flooded, 0);
+        }
+        let mut pts = [Point2::origin(); 4];
+        let mut n = 0usize;
+        for m in moments {
+            // `m00 > 3` on the polygon area, centroid truncated to integers (the original).
+            if m.area() > 3.0 {
+                if let Some((cx, cy)) = m.centroid() {
+                    if n < 4 {
+                        pts[n] = Point2::new(cx.trunc(), cy.trunc());
+                    }
+                    n += 1;
+                }
+            }
+        }
+        if n != 4 {
+            return LocalizerOutput::reject(Status::BlobCount { found: n }, n);
+        }
+        let order = angle_order(&pts);
+        let sorted = order.map(|i| pts[i]);
+        let undist = sorted.map(|p| self.camera.undistort(p, Undistort::FixedPoint(5)));
+        let Some(pose) = ap3p::solve4(&self.marker, &undist, self.focal()) else {
+            return LocalizerOutput::reject(Status::NoSolution, n);
+        };
+        let mut out = LocalizerOutput::reject(Status::Valid, n);
+        out.reprojection_px = Some(self.pixel_rms(&pose, &sorted));
+        out.yaw_ambiguous = self.symmetric;
+        if !pose.is_finite() {
+            out.status = Status::NoSolution;
+            return out;
+        }
+        out.pose = Some(pose);
+        out
+    }
+
+    /// The marker's size (largest LED distance), metres.
+    pub fn marker_size_m(&self) -> f64 {
+        marker_size(&self.marker)
+    }
+}
+
+/// Of the four 90° turns of the marker frame, the one whose camera yaw is closest to `yaw_ref`.
+fn closest_turn(pose: &Pose, yaw_ref: f64) -> Pose {
+    let mut best = (f64::INFINITY, *pose);
+    for k in 0..4 {
+        let p = pose.turned_marker(k);
+        let d = angle_diff(p.camera_rpy_rad().2, yaw_ref).abs();
+        if d < best.0 {
+            best = (d, p);
+        }
+    }
+    best.1
+}
+
+/// `a − b` wrapped to (−π, π].
+pub fn angle_diff(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    if d > std::f64::consts::PI {
+        d - std::f64::consts::TAU
+    } else {
+        d
+    }
+}

@@ -1,0 +1,177 @@
+//! Levelenberg–Marquardt refinement of reprojection error, for the full 6-DoF pose and for the
+//! attitude-aided 4-DoF pose (yaw + position with roll and pitch held). Residuals are normalized
+//! image residuals scaled by `(fx, fy)`, i.e. close to pixels for a lens with moderate distortion.
+//! Analytic Jacobians; the rotation is updated multiplicatively (`R ← exp([ω]×) R`).
+
+use super::Pose;
+use nalgebra::{Point3, Rotation3, SMatrix, SVector, Vector2, Vector3};
+
+/// Iteration limits of the refinement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LmParams {
+    /// At most this many accepted or rejected steps. Default 30.
+    pub max_iterations: usize,
+    /// Stop when a step's norm is below this (radians / metres). Default 1e-13.
+    pub step_tolerance: f64,
+}
+
+impl Default for LmParams {
+    fn default() -> Self {
+        LmParams { max_iterations: 30, step_tolerance: 1e-13 }
+    }
+}
+
+fn skew(v: &Vector3<f64>) -> nalgebra::Matrix3<f64> {
+    nalgebra::Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// Generic LM on `N` parameters; `eval` returns the residual SSE and fills JᵀJ, Jᵀr at a state.
+fn lm_loop<const N: usize, S: Copy>(
+    mut state: S,
+    params: &LmParams,
+    eval: impl Fn(&S, bool) -> Option<(f64, SMatrix<f64, N, N>, SVector<f64, N>)>,
+    apply: impl Fn(&S, &SVector<f64, N>) -> S,
+) -> (S, f64) {
+    let Some((mut cost, mut jtj, mut jtr)) = eval(&state, true) else { return (state, f64::INFINITY) };
+    let mut lambda = 1e-3;
+    for _ in 0..params.max_iterations {
+        if cost < 1e-30 {
+            break;
+        }
+        let mut a = jtj;
+        for i in 0..N {
+            a[(i, i)] += lambda * jtj[(i, i)].max(1e-12);
+        }
+        let Some(step) = a.cholesky().map(|c| c.solve(&(-jtr))) else {
+            lambda *= 10.0;
+            continue;
+        };
+        let cand = apply(&state, &step);
+        match eval(&cand, true) {
+            Some((c, j2, r2)) if c <= cost => {
+                state = cand;
+                let done = step.norm() < params.step_tolerance || cost - c <= 1e-16 * cost;
+                cost = c;
+                jtj = j2;
+                jtr = r2;
+                lambda = (lambda / 10.0).max(1e-12);
+                if done {
+                    break;
+                }
+            }
+            _ => {
+                lambda *= 10.0;
+                if lambda > 1e12 {
+                    break;
+                }
+            }
+        }
+    }
+    (state, cost)
+}
+
+/// Accumulates one point's residual and its camera-point Jacobian into JᵀJ, Jᵀr.
+/// `dx` is d(camera point)/d(params) (3×N). Returns `None` behind the camera.
+fn accumulate<const N: usize>(
+    x: &Vector3<f64>,
+    q: &Vector2<f64>,
+    dx: &SMatrix<f64, 3, N>,
+    f: (f64, f64),
+    acc: &mut (f64, SMatrix<f64, N, N>, SVector<f64, N>),
+) -> Option<()> {
+    if !(x.z > 1e-12) {
+        return None;
+    }
+    let iz = 1.0 / x.z;
+    let (u, v) = (x.x * iz, x.y * iz);
+    let r = Vector2::new((u - q.x) * f.0, (v - q.y) * f.1);
+    let dpi = SMatrix::<f64, 2, 3>::new(f.0 * iz, 0.0, -f.0 * u * iz, 0.0, f.1 * iz, -f.1 * v * iz);
+    let j = dpi * dx;
+    acc.0 += r.norm_squared();
+    acc.1 += j.transpose() * j;
+    acc.2 += j.transpose() * r;
+    Some(())
+}
+
+/// Refines all six degrees of freedom. Returns the refined pose and its SSE (pixel-like units²).
+pub fn refine_pose(
+    pose: &Pose,
+    object: &[Point3<f64>],
+    image: &[Vector2<f64>],
+    f: (f64, f64),
+    params: &LmParams,
+) -> (Pose, f64) {
+    let eval = |p: &Pose, _: bool| {
+        let mut acc = (0.0, SMatrix::<f64, 6, 6>::zeros(), SVector::<f64, 6>::zeros());
+        for (pm, q) in object.iter().zip(image) {
+            let rp = p.camera_from_marker * pm.coords;
+            let x = rp + p.t_m;
+            let mut dx = SMatrix::<f64, 3, 6>::zeros();
+            dx.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew(&rp)));
+            dx.fixed_view_mut::<3, 3>(0, 3).copy_from(&nalgebra::Matrix3::identity());
+            accumulate(&x, q, &dx, f, &mut acc)?;
+        }
+        Some(acc)
+    };
+    let apply = |p: &Pose, s: &SVector<f64, 6>| {
+        let w = Vector3::new(s[0], s[1], s[2]);
+        let dr = Rotation3::new(w);
+        // With R ← dR·R the translation is independent: t ← t + δt.
+        Pose { camera_from_marker: dr * p.camera_from_marker, t_m: p.t_m + Vector3::new(s[3], s[4], s[5]) }
+    };
+    lm_loop(*pose, params, eval, apply)
+}
+
+/// State of the attitude-aided refinement: yaw and camera position, roll/pitch fixed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct YawPosition {
+    /// Camera yaw, radians (dataset convention).
+    pub yaw_rad: f64,
+    /// Camera centre in the marker frame, metres.
+    pub position_m: Vector3<f64>,
+}
+
+/// Refines yaw and position with the tilt `marker_from_camera = Rz(yaw) · tilt` held, where
+/// `tilt = Ry(pitch) Rx(roll)`. Returns the refined state and its SSE.
+pub fn refine_yaw_position(
+    start: YawPosition,
+    tilt: &Rotation3<f64>,
+    object: &[Point3<f64>],
+    image: &[Vector2<f64>],
+    f: (f64, f64),
+    params: &LmParams,
+) -> (YawPosition, f64) {
+    let tilt_t = tilt.inverse();
+    let eval = |s: &YawPosition, _: bool| {
+        let (sn, cs) = s.yaw_rad.sin_cos();
+        // camera_from_marker = tiltᵀ Rz(ψ)ᵀ; d/dψ of Rz(ψ)ᵀ:
+        let rz_t = nalgebra::Matrix3::new(cs, sn, 0.0, -sn, cs, 0.0, 0.0, 0.0, 1.0);
+        let drz_t = nalgebra::Matrix3::new(-sn, cs, 0.0, -cs, -sn, 0.0, 0.0, 0.0, 0.0);
+        let r = tilt_t.matrix() * rz_t;
+        let dr = tilt_t.matrix() * drz_t;
+        let mut acc = (0.0, SMatrix::<f64, 4, 4>::zeros(), SVector::<f64, 4>::zeros());
+        for (pm, q) in object.iter().zip(image) {
+            let d = pm.coords - s.position_m;
+            let x = r * d;
+            let mut dx = SMatrix::<f64, 3, 4>::zeros();
+            dx.fixed_view_mut::<3, 1>(0, 0).copy_from(&(dr * d));
+            dx.fixed_view_mut::<3, 3>(0, 1).copy_from(&(-r));
+            accumulate(&x, q, &dx, f, &mut acc)?;
+        }
+        Some(acc)
+    };
+    let apply = |s: &YawPosition, d: &SVector<f64, 4>| YawPosition {
+        yaw_rad: s.yaw_rad + d[0],
+        position_m: s.position_m + Vector3::new(d[1], d[2], d[3]),
+    };
+    lm_loop(start, params, eval, apply)
+}
+
+impl YawPosition {
+    /// The full pose for a given tilt `Ry(pitch) Rx(roll)`.
+    pub fn to_pose(&self, tilt: &Rotation3<f64>) -> Pose {
+        let marker_from_camera = Rotation3::from_axis_angle(&Vector3::z_axis(), self.yaw_rad) * tilt;
+        let r = marker_from_camera.inverse();
+        Pose { camera_from_marker: r, t_m: -(r * self.position_m) }
+    }
+}

@@ -1,0 +1,141 @@
+//! A camera renderer: what the downward camera sees of the marker from a given pose. Each LED is
+//! a Gaussian spot (the lens PSF) centred on its projection through the full lens model, with an
+//! optional linear smear for motion over the exposure, a background level, Gaussian read noise and
+//! 8-bit saturation — the same ingredients as the reference data set's generator describes
+//! (`ground_truth.json` → `ranges`: σ 1.2–2 px, peak 700–2500 DN before clipping, read noise
+//! 0.8–2 DN). Pure and seeded: the same inputs give the same frame.
+
+use crate::camera::CameraConfig;
+use crate::pose::Pose;
+use crate::source::GrayFrame;
+use nalgebra::{Point2, Point3};
+
+/// Rendering settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderParams {
+    /// PSF σ, pixels. Default 1.5.
+    pub sigma_px: f64,
+    /// Spot peak before 8-bit clipping, DN. Default 1200.
+    pub peak_dn: f64,
+    /// Background level, DN. Default 12.
+    pub background_dn: f64,
+    /// Read-noise σ, DN. Default 1.5.
+    pub read_noise_dn: f64,
+    /// Noise on every pixel (slow, ~ms per VGA frame) or only near the spots (default false: far
+    /// from the spots the noise never reaches the threshold, so it cannot change the result).
+    pub full_frame_noise: bool,
+    /// Image-plane smear of each spot over the exposure, pixels (motion blur), `(du, dv)`.
+    /// Default (0, 0).
+    pub smear_px: (f64, f64),
+    /// Extra bright spots (distractors) at these pixel positions, same PSF and peak.
+    pub distractors_px: Vec<Point2<f64>>,
+}
+
+impl Default for RenderParams {
+    fn default() -> Self {
+        RenderParams {
+            sigma_px: 1.5,
+            peak_dn: 1200.0,
+            background_dn: 12.0,
+            read_noise_dn: 1.5,
+            full_frame_noise: false,
+            smear_px: (0.0, 0.0),
+            distractors_px: Vec::new(),
+        }
+    }
+}
+
+/// SplitMix64 (Steele, Lea, Flood 2014): a tiny seeded generator, enough for sensor noise.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn uniform(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    /// Standard normal by Box–Muller.
+    fn normal(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform(), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+/// The pixel centres of the marker's LEDs for a pose (`None` for an LED behind the camera).
+pub fn led_pixels(config: &CameraConfig, pose: &Pose) -> Vec<Option<Point2<f64>>> {
+    config.marker_points_m.iter().map(|p| config.camera.project(&pose.to_camera(p))).collect()
+}
+
+/// Renders a `width`×`height` frame of the marker seen from `pose`, noise seeded by `seed`.
+pub fn render(
+    config: &CameraConfig,
+    pose: &Pose,
+    params: &RenderParams,
+    width: usize,
+    height: usize,
+    seed: u64,
+) -> GrayFrame {
+    let mut acc = vec![params.background_dn as f32; width * height];
+    let mut spots: Vec<Point2<f64>> = led_pixels(config, pose).into_iter().flatten().collect();
+    spots.extend(params.distractors_px.iter().copied());
+    let sigma = params.sigma_px.max(0.05);
+    let reach = (4.0 * sigma).ceil() + params.smear_px.0.abs().max(params.smear_px.1.abs()).ceil();
+    // Smear: average the spot over 9 positions along the motion.
+    let taps = if params.smear_px == (0.0, 0.0) { 1 } else { 9 };
+    let mut touched = vec![false; if params.full_frame_noise { 0 } else { width * height }];
+    for c in &spots {
+        if !(c.x.is_finite() && c.y.is_finite()) {
+            continue;
+        }
+        let x0 = (c.x - reach).floor().max(0.0) as usize;
+        let y0 = (c.y - reach).floor().max(0.0) as usize;
+        let x1 = ((c.x + reach).ceil().min(width as f64 - 1.0)).max(-1.0) as isize;
+        let y1 = ((c.y + reach).ceil().min(height as f64 - 1.0)).max(-1.0) as isize;
+        if x1 < x0 as isize || y1 < y0 as isize {
+            continue;
+        }
+        for y in y0..=y1 as usize {
+            for x in x0..=x1 as usize {
+                let mut v = 0.0;
+                for k in 0..taps {
+                    let f = if taps == 1 { 0.0 } else { k as f64 / (taps - 1) as f64 - 0.5 };
+                    let dx = x as f64 - (c.x + f * params.smear_px.0);
+                    let dy = y as f64 - (c.y + f * params.smear_px.1);
+                    v += (-(dx * dx + dy * dy) / (2.0 * sigma * sigma)).exp();
+                }
+                acc[y * width + x] += (params.peak_dn * v / taps as f64) as f32;
+                if !params.full_frame_noise {
+                    touched[y * width + x] = true;
+                }
+            }
+        }
+    }
+    let mut rng = SplitMix(seed ^ 0x5EED_F15C_A3E4_0001);
+    let data = acc
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let noisy = if params.full_frame_noise || touched[i] {
+                f64::from(v) + params.read_noise_dn * rng.normal()
+            } else {
+                f64::from(v)
+            };
+            noisy.round().clamp(0.0, 255.0) as u8
+        })
+        .collect();
+    GrayFrame { data, width, height }
+}
+
+/// A point in the camera frame at `depth_m` along the ray through pixel `px` (for placing
+/// distractors or testing): the inverse of projection.
+pub fn unproject(config: &CameraConfig, px: Point2<f64>, depth_m: f64) -> Point3<f64> {
+    let n = config.camera.undistort(px, crate::camera::Undistort::Converge);
+    Point3::new(n.x * depth_m, n.y * depth_m, depth_m)
+}

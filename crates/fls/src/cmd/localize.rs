@@ -1,0 +1,223 @@
+//! `fls localize`: marker localization on recorded frames (DESIGN §4).
+
+use crate::exit::bad_input;
+use anyhow::Context;
+use fls_vision::shm::{write_record, ShmRecord, DEFAULT_SHM_PATH};
+use fls_vision::source::{list_frames, load_gray, GrayFrame};
+use fls_vision::{AttitudePrior, CameraConfig, Localizer, LocalizerOutput, LocalizerParams, Method, Status};
+use std::collections::HashMap;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Localize the camera from frames of the 4-LED floor marker.
+///
+/// Prints one JSON line per frame (or writes them to --json-out): file, valid, position_m (camera
+/// in the marker frame, metres), rotation_rpy_rad (camera roll, pitch, yaw), reprojection_px,
+/// tvec_m (marker in the camera frame), status, blobs, yaw_ambiguous.
+#[derive(clap::Args, Debug)]
+pub struct LocalizeArgs {
+    /// Camera config JSON (camera_matrix, dist_coeffs k1,k2,p1,p2,k3, marker_points in metres).
+    #[arg(long, value_name = "CAMERA.json")]
+    pub config: PathBuf,
+    /// Frames: PNG or PGM files, or folders of them (taken sorted by name).
+    #[arg(required = true, value_name = "FILES|DIR")]
+    pub inputs: Vec<PathBuf>,
+    /// Pipeline: `fls` (ours: sub-pixel centroids, consistency gate, IPPE + LM or the
+    /// attitude-aided solver) or `reference` (the original OpenCV pipeline, reproduced).
+    #[arg(long, value_enum, default_value = "fls")]
+    pub method: MethodArg,
+    /// Roll/pitch prior, JSON lines {"file", "roll_rad", "pitch_rad"} (camera attitude, radians,
+    /// dataset convention), matched by file name. Frames without a line are solved without one.
+    /// Ignored by --method reference.
+    #[arg(long, value_name = "FILE")]
+    pub attitude_prior: Option<PathBuf>,
+    /// Write the per-frame JSON lines to this file instead of standard output (a summary line
+    /// goes to standard output).
+    #[arg(long, value_name = "FILE")]
+    pub json_out: Option<PathBuf>,
+    /// After processing, time the per-frame pipeline with all frames preloaded (decode excluded)
+    /// and print `median_us=… p99_us=… frames=…`.
+    #[arg(long)]
+    pub timing: bool,
+    /// Passes over the frames for --timing (each frame timed on every pass). Default 5.
+    #[arg(long, default_value_t = 5, value_name = "N")]
+    pub timing_passes: usize,
+    /// Also write the original's 40-byte shared-memory record after every frame, to
+    /// /dev/shm/pos_shared_mem or `--shm=PATH`.
+    #[arg(long, value_name = "PATH", num_args = 0..=1, require_equals = true, default_missing_value = DEFAULT_SHM_PATH)]
+    pub shm: Option<PathBuf>,
+    /// Brightness threshold: a pixel is bright when its value is > this (0–255). Default 204
+    /// (0.8·255, the original's).
+    #[arg(long, default_value_t = 204, value_name = "DN")]
+    pub threshold: u8,
+    /// Reject a marker fit whose reprojection RMS exceeds this, pixels (fls method). Default 0.5.
+    #[arg(long, default_value_t = 0.5, value_name = "PX")]
+    pub max_reprojection_px: f64,
+}
+
+/// `--method` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MethodArg {
+    /// Ours.
+    Fls,
+    /// The original pipeline.
+    Reference,
+}
+
+fn vision_err(e: fls_vision::VisionError) -> anyhow::Error {
+    if e.is_bad_input() {
+        bad_input(e.to_string())
+    } else {
+        anyhow::Error::new(e)
+    }
+}
+
+fn read_priors(path: &Path) -> anyhow::Result<HashMap<String, AttitudePrior>> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad_input(format!("--attitude-prior {}: {e}", path.display())))?;
+    let mut out = HashMap::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let at = || format!("--attitude-prior {} line {}", path.display(), i + 1);
+        let v: serde_json::Value =
+            serde_json::from_str(line).map_err(|e| bad_input(format!("{}: not JSON: {e}", at())))?;
+        let file = v
+            .get("file")
+            .and_then(|f| f.as_str())
+            .ok_or_else(|| bad_input(format!("{}: field `file` missing or not a string", at())))?;
+        let num = |k: &str| -> anyhow::Result<f64> {
+            match v.get(k).and_then(|x| x.as_f64()) {
+                Some(x) if x.is_finite() && x.abs() <= std::f64::consts::PI => Ok(x),
+                _ => Err(bad_input(format!(
+                    "{}: field `{k}` must be a finite angle in radians (|x| <= pi), got {}",
+                    at(),
+                    v.get(k).map_or("nothing".to_string(), |x| x.to_string())
+                ))),
+            }
+        };
+        let prior = AttitudePrior { roll_rad: num("roll_rad")?, pitch_rad: num("pitch_rad")? };
+        out.insert(file_key(Path::new(file)), prior);
+    }
+    Ok(out)
+}
+
+fn file_key(p: &Path) -> String {
+    p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+fn status_name(s: &Status) -> String {
+    match s {
+        Status::Valid => "valid".into(),
+        Status::Flooded => "flooded".into(),
+        Status::BlobCount { found } => format!("blob_count:{found}"),
+        Status::Inconsistent { .. } => "inconsistent".into(),
+        Status::NoSolution => "no_solution".into(),
+        Status::Implausible => "implausible".into(),
+        _ => "other".into(),
+    }
+}
+
+fn json_line(file: &Path, out: &LocalizerOutput) -> serde_json::Value {
+    let pose = out.pose.filter(|_| out.is_valid());
+    serde_json::json!({
+        "file": file.display().to_string(),
+        "valid": pose.is_some(),
+        "position_m": pose.map(|p| { let c = p.camera_position_m(); [c.x, c.y, c.z] }),
+        "rotation_rpy_rad": pose.map(|p| { let (r, pi, y) = p.camera_rpy_rad(); [r, pi, y] }),
+        "tvec_m": pose.map(|p| [p.t_m.x, p.t_m.y, p.t_m.z]),
+        "reprojection_px": out.reprojection_px.filter(|v| v.is_finite()),
+        "status": status_name(&out.status),
+        "blobs": out.blob_count,
+        "yaw_ambiguous": out.yaw_ambiguous,
+        "attitude_prior": out.used_attitude_prior,
+    })
+}
+
+/// Runs `fls localize`.
+pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
+    let config = CameraConfig::load(&args.config).map_err(|e| match e {
+        fls_vision::VisionError::Io { .. } => bad_input(format!("--config: {e}")),
+        other => vision_err(other),
+    })?;
+    if args.max_reprojection_px.is_nan() || args.max_reprojection_px <= 0.0 {
+        return Err(bad_input(format!(
+            "--max-reprojection-px must be > 0, got {}",
+            args.max_reprojection_px
+        )));
+    }
+    if args.timing && args.timing_passes == 0 {
+        return Err(bad_input("--timing-passes must be >= 1, got 0"));
+    }
+    let mut params = LocalizerParams {
+        method: match args.method {
+            MethodArg::Fls => Method::Fls,
+            MethodArg::Reference => Method::Reference,
+        },
+        max_reprojection_px: args.max_reprojection_px,
+        ..LocalizerParams::default()
+    };
+    params.blobs.threshold = args.threshold;
+    let priors = match &args.attitude_prior {
+        Some(p) => Some(read_priors(p)?),
+        None => None,
+    };
+    let files = list_frames(&args.inputs).map_err(|e| bad_input(format!("FILES|DIR: {e}")))?;
+    if files.is_empty() {
+        return Err(bad_input("FILES|DIR: no PNG or PGM frames found"));
+    }
+    let mut frames: Vec<GrayFrame> = Vec::with_capacity(files.len());
+    for f in &files {
+        frames.push(load_gray(f).map_err(vision_err)?);
+    }
+    let prior_for = |f: &Path| priors.as_ref().and_then(|m| m.get(&file_key(f)).copied());
+    let mut loc = Localizer::new(&config, params).map_err(vision_err)?;
+    let mut sink: Box<dyn Write> = match &args.json_out {
+        Some(p) => Box::new(BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("--json-out {}", p.display()))?,
+        )),
+        None => Box::new(BufWriter::new(std::io::stdout().lock())),
+    };
+    let t0 = std::time::SystemTime::now();
+    let mut valid = 0usize;
+    for (f, frame) in files.iter().zip(&frames) {
+        let prior = prior_for(f);
+        let out = loc.process(&frame.view(), prior);
+        valid += usize::from(out.is_valid());
+        writeln!(sink, "{}", json_line(f, &out))?;
+        if let Some(shm) = &args.shm {
+            let ts = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0.0, |d| d.as_secs_f64());
+            write_record(shm, &ShmRecord::from_output(&out, prior, ts))
+                .with_context(|| format!("--shm {}", shm.display()))?;
+        }
+    }
+    sink.flush()?;
+    drop(sink);
+    let _ = t0;
+    if args.json_out.is_some() {
+        println!("frames={} valid={} method={:?}", files.len(), valid, args.method);
+    }
+    if args.timing {
+        let mut times_ns: Vec<u64> = Vec::with_capacity(frames.len() * args.timing_passes);
+        let priors_pre: Vec<Option<AttitudePrior>> = files.iter().map(|f| prior_for(f)).collect();
+        let views: Vec<_> = frames.iter().map(|f| f.view()).collect();
+        for _ in 0..args.timing_passes {
+            loc.reset();
+            for (v, p) in views.iter().zip(&priors_pre) {
+                let t = Instant::now();
+                let out = loc.process(v, *p);
+                let dt = t.elapsed();
+                std::hint::black_box(out);
+                times_ns.push(dt.as_nanos() as u64);
+            }
+        }
+        times_ns.sort_unstable();
+        let q = |f: f64| times_ns[((times_ns.len() - 1) as f64 * f).round() as usize] as f64 / 1000.0;
+        println!("median_us={:.1} p99_us={:.1} frames={}", q(0.5), q(0.99), frames.len());
+    }
+    Ok(())
+}
