@@ -6,6 +6,8 @@
 //! - [`plan`]: the planner's figures, drawn like the paper's Figures 2–3 ([`plan_svg`], [`plan_png`]).
 //! - [`flight`]: a flight's pictures: the flown path over the intended one
 //!   ([`flight_over_plan_png`]) and the error over time ([`error_over_time_png`]).
+//! - [`blender`]: a self-contained Blender script that animates a trajectory or a flight
+//!   ([`blender::blender_script`]).
 //! - [`exposure`]: what a viewer sees: the long exposure of the LED's trail ([`long_exposure_png`])
 //!   and an animation of the light with its fading trail ([`exposure::write_gif`]).
 //!
@@ -31,6 +33,7 @@
 //! offboard code, whose outputs it receives as data.
 #![deny(missing_docs)]
 
+pub mod blender;
 pub mod error;
 pub mod exposure;
 pub mod flight;
