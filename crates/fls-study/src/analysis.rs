@@ -1,0 +1,596 @@
+//! The analysis of a study's responses: acceptance rules, the paper's tables and its tests.
+//!
+//! Input is one [`ResponseRow`] per answer (the export schema, [`CSV_HEADER`]). [`analyze`] builds a
+//! [`Report`]: per letter % detected, mean confidence and mean duration of correct answers (paper
+//! Table 2); per sequence % detected and mean duration of correct answers (Table 3); subjects by
+//! number of correct letters (Table 4); the chi-square test of independence of letter × detected over
+//! all answers; pairwise chi-square tests with Yates' correction for every pair of letters; one-way
+//! ANOVA of correct answers' durations (s) grouped by the subject's sequence, and Tukey's HSD on the
+//! same groups. [`boxplot_svg`] draws those durations per sequence.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::Read;
+
+use serde::{Deserialize, Serialize};
+
+use crate::stats;
+use crate::StudyError;
+
+/// The header of the response CSV that the server exports and `fls study analyze --csv` reads.
+pub const CSV_HEADER: &str = "participant_id,sequence,position,letter,answer,confidence,duration_ms";
+
+/// One stored answer.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ResponseRow {
+    /// The participant's id.
+    pub participant_id: String,
+    /// The participant's sequence, one character per letter (e.g. `NOSE`).
+    pub sequence: String,
+    /// 0-based position of this letter in the sequence.
+    pub position: u32,
+    /// The letter shown.
+    pub letter: String,
+    /// What the participant typed.
+    pub answer: String,
+    /// Confidence, 1 (not confident at all) to 5 (very confident).
+    pub confidence: u8,
+    /// Time from the start of the animation to the Next click, ms.
+    pub duration_ms: i64,
+}
+
+/// Reads response rows from CSV with the [`CSV_HEADER`] columns (extra columns are ignored).
+pub fn read_csv(reader: impl Read, what: &str) -> Result<Vec<ResponseRow>, StudyError> {
+    let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::Headers).from_reader(reader);
+    let headers = rdr.headers().map_err(|e| StudyError::Csv { what: what.into(), message: e.to_string() })?;
+    for col in CSV_HEADER.split(',') {
+        if !headers.iter().any(|h| h == col) {
+            return Err(StudyError::Csv {
+                what: what.into(),
+                message: format!("missing column {col:?} (expected header {CSV_HEADER})"),
+            });
+        }
+    }
+    let mut rows = Vec::new();
+    for (i, rec) in rdr.deserialize::<ResponseRow>().enumerate() {
+        let line = i + 2;
+        let row =
+            rec.map_err(|e| StudyError::Csv { what: what.into(), message: format!("line {line}: {e}") })?;
+        validate_row(&row)
+            .map_err(|m| StudyError::Csv { what: what.into(), message: format!("line {line}: {m}") })?;
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// Writes response rows as CSV with the [`CSV_HEADER`] columns.
+pub fn write_csv(rows: &[ResponseRow], writer: impl std::io::Write) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_writer(writer);
+    if rows.is_empty() {
+        w.write_record(CSV_HEADER.split(','))?;
+    }
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn validate_row(r: &ResponseRow) -> Result<(), String> {
+    if r.letter.chars().count() != 1 {
+        return Err(format!("letter {:?} is not one character", r.letter));
+    }
+    if !(1..=5).contains(&r.confidence) {
+        return Err(format!("confidence {} is outside 1..=5", r.confidence));
+    }
+    if r.duration_ms < 0 {
+        return Err(format!("duration_ms {} is negative", r.duration_ms));
+    }
+    match r.sequence.chars().nth(r.position as usize) {
+        Some(c) if r.letter.starts_with(c) => Ok(()),
+        _ => Err(format!(
+            "letter {:?} is not at position {} of sequence {:?}",
+            r.letter, r.position, r.sequence
+        )),
+    }
+}
+
+/// When an answer counts as detecting its letter.
+///
+/// An answer and every accepted form are normalised the same way: surrounding whitespace trimmed,
+/// inner runs of whitespace collapsed to one space, case folded (Unicode upper case). The answer is
+/// correct when it equals the letter or one of the letter's synonyms. By default there are none; the
+/// paper accepted "circular" for O and reports S both with and without "8".
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Acceptance {
+    /// Extra accepted answers per letter, e.g. `{"O": ["circular", "circle"]}`.
+    pub synonyms: BTreeMap<String, Vec<String>>,
+    /// Count "8" as S (the paper's alternative reading: 20% → 55% for S).
+    pub eight_as_s: bool,
+}
+
+impl Acceptance {
+    /// The paper's rules as it reports Table 2: "circular" accepted for O, "8" not accepted for S.
+    pub fn paper() -> Self {
+        let mut synonyms = BTreeMap::new();
+        synonyms.insert("O".to_string(), vec!["circular".to_string()]);
+        Self { synonyms, eight_as_s: false }
+    }
+
+    /// Trim, collapse whitespace, fold case.
+    pub fn normalise(answer: &str) -> String {
+        answer.split_whitespace().collect::<Vec<_>>().join(" ").to_uppercase()
+    }
+
+    /// Whether `answer` detects `letter` under these rules.
+    pub fn is_correct(&self, letter: &str, answer: &str) -> bool {
+        let a = Self::normalise(answer);
+        let l = Self::normalise(letter);
+        if a == l {
+            return true;
+        }
+        if self.eight_as_s && l == "S" && a == "8" {
+            return true;
+        }
+        self.synonyms
+            .iter()
+            .filter(|(k, _)| Self::normalise(k) == l)
+            .flat_map(|(_, v)| v.iter())
+            .any(|s| Self::normalise(s) == a)
+    }
+}
+
+/// Table 2, one letter.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LetterStats {
+    /// Answers given for this letter.
+    pub n: usize,
+    /// Correct answers.
+    pub detected: usize,
+    /// 100 · detected / n.
+    pub detected_pct: f64,
+    /// Mean confidence of the correct answers (null without any).
+    pub mean_confidence_correct: Option<f64>,
+    /// Mean duration of the correct answers, s (the paper's "their average duration").
+    pub mean_duration_s: Option<f64>,
+    /// Mean duration of all answers for this letter, s.
+    pub mean_duration_all_s: Option<f64>,
+}
+
+/// Table 3, one sequence.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SequenceStats {
+    /// Subjects who saw this sequence.
+    pub subjects: usize,
+    /// Answers given in this sequence.
+    pub n: usize,
+    /// Correct answers.
+    pub detected: usize,
+    /// 100 · detected / n.
+    pub detected_pct: f64,
+    /// Mean duration of the correct answers, s (the durations the ANOVA compares).
+    pub mean_duration_s: Option<f64>,
+    /// Mean duration of all answers in this sequence, s.
+    pub mean_duration_all_s: Option<f64>,
+}
+
+/// A chi-square test in the report. Fields are null when the test is undefined (a zero margin).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChiSquareReport {
+    /// The statistic.
+    pub statistic: Option<f64>,
+    /// Degrees of freedom.
+    pub dof: usize,
+    /// Number of answers.
+    pub n: usize,
+    /// The p-value.
+    pub p: Option<f64>,
+}
+
+/// A pairwise chi-square test (Yates' correction) between two letters.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PairReport {
+    /// First letter.
+    pub a: String,
+    /// Second letter.
+    pub b: String,
+    /// The Yates-corrected statistic (null when undefined).
+    pub statistic: Option<f64>,
+    /// Its p-value.
+    pub p: Option<f64>,
+}
+
+/// One-way ANOVA of correct answers' durations by sequence.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AnovaReport {
+    /// The F statistic (null when undefined).
+    pub f: Option<f64>,
+    /// Groups − 1.
+    pub df_between: usize,
+    /// Correct answers − groups.
+    pub df_within: usize,
+    /// The p-value.
+    pub p: Option<f64>,
+    /// The sequences compared (those with at least one correct answer), in this order.
+    pub groups: Vec<String>,
+}
+
+/// One Tukey HSD comparison between two sequences.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TukeyReport {
+    /// First sequence.
+    pub a: String,
+    /// Second sequence.
+    pub b: String,
+    /// mean(a) − mean(b) of correct answers' durations, s.
+    pub mean_diff_s: f64,
+    /// The studentized range statistic.
+    pub q: f64,
+    /// The p-value.
+    pub p: f64,
+}
+
+/// Everything `fls study analyze --json` prints.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// Number of answers analysed.
+    pub responses: usize,
+    /// Number of distinct participants.
+    pub subjects: usize,
+    /// The acceptance rules used.
+    pub acceptance: Acceptance,
+    /// Table 2.
+    pub letters: BTreeMap<String, LetterStats>,
+    /// Table 3.
+    pub sequences: BTreeMap<String, SequenceStats>,
+    /// Table 4: number of correct letters → number of subjects (every count from 0 to the longest
+    /// sequence's length is present).
+    pub subjects_by_correct: BTreeMap<String, usize>,
+    /// Letter × detected over all answers.
+    pub chi_square: ChiSquareReport,
+    /// Every pair of letters, Yates-corrected.
+    pub pairwise: Vec<PairReport>,
+    /// Durations (s) of correct answers by sequence.
+    pub anova: AnovaReport,
+    /// Tukey's HSD on the same groups.
+    pub tukey: Vec<TukeyReport>,
+}
+
+fn mean_opt(xs: &[f64]) -> Option<f64> {
+    (!xs.is_empty()).then(|| stats::mean(xs))
+}
+
+fn pct(k: usize, n: usize) -> f64 {
+    if n == 0 {
+        0.0
+    } else {
+        100.0 * k as f64 / n as f64
+    }
+}
+
+/// The durations (s) of correct answers, grouped by the subject's sequence; only sequences with at
+/// least one correct answer, in name order.
+pub fn correct_durations_by_sequence(rows: &[ResponseRow], acc: &Acceptance) -> BTreeMap<String, Vec<f64>> {
+    let mut groups: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for r in rows.iter().filter(|r| acc.is_correct(&r.letter, &r.answer)) {
+        groups.entry(r.sequence.clone()).or_default().push(r.duration_ms as f64 / 1000.0);
+    }
+    groups
+}
+
+/// Builds the report for `rows` under the acceptance rules `acc`.
+pub fn analyze(rows: &[ResponseRow], acc: &Acceptance) -> Report {
+    let correct: Vec<bool> = rows.iter().map(|r| acc.is_correct(&r.letter, &r.answer)).collect();
+
+    let letter_names: BTreeSet<String> = rows.iter().map(|r| r.letter.clone()).collect();
+    let mut letters = BTreeMap::new();
+    let mut table = Vec::new();
+    for l in &letter_names {
+        let idx: Vec<usize> = (0..rows.len()).filter(|&i| &rows[i].letter == l).collect();
+        let ok: Vec<usize> = idx.iter().copied().filter(|&i| correct[i]).collect();
+        let conf: Vec<f64> = ok.iter().map(|&i| f64::from(rows[i].confidence)).collect();
+        let dur_ok: Vec<f64> = ok.iter().map(|&i| rows[i].duration_ms as f64 / 1000.0).collect();
+        let dur_all: Vec<f64> = idx.iter().map(|&i| rows[i].duration_ms as f64 / 1000.0).collect();
+        table.push(vec![ok.len() as f64, (idx.len() - ok.len()) as f64]);
+        letters.insert(
+            l.clone(),
+            LetterStats {
+                n: idx.len(),
+                detected: ok.len(),
+                detected_pct: pct(ok.len(), idx.len()),
+                mean_confidence_correct: mean_opt(&conf),
+                mean_duration_s: mean_opt(&dur_ok),
+                mean_duration_all_s: mean_opt(&dur_all),
+            },
+        );
+    }
+
+    let mut sequences = BTreeMap::new();
+    let seq_names: BTreeSet<String> = rows.iter().map(|r| r.sequence.clone()).collect();
+    for s in &seq_names {
+        let idx: Vec<usize> = (0..rows.len()).filter(|&i| &rows[i].sequence == s).collect();
+        let subjects: BTreeSet<&str> = idx.iter().map(|&i| rows[i].participant_id.as_str()).collect();
+        let ok: Vec<usize> = idx.iter().copied().filter(|&i| correct[i]).collect();
+        let dur_ok: Vec<f64> = ok.iter().map(|&i| rows[i].duration_ms as f64 / 1000.0).collect();
+        let dur_all: Vec<f64> = idx.iter().map(|&i| rows[i].duration_ms as f64 / 1000.0).collect();
+        sequences.insert(
+            s.clone(),
+            SequenceStats {
+                subjects: subjects.len(),
+                n: idx.len(),
+                detected: ok.len(),
+                detected_pct: pct(ok.len(), idx.len()),
+                mean_duration_s: mean_opt(&dur_ok),
+                mean_duration_all_s: mean_opt(&dur_all),
+            },
+        );
+    }
+
+    let mut per_subject: BTreeMap<&str, usize> = BTreeMap::new();
+    for (r, &c) in rows.iter().zip(&correct) {
+        *per_subject.entry(r.participant_id.as_str()).or_default() += usize::from(c);
+    }
+    let max_letters = rows.iter().map(|r| r.sequence.chars().count()).max().unwrap_or(0);
+    let mut subjects_by_correct: BTreeMap<String, usize> =
+        (0..=max_letters).map(|k| (k.to_string(), 0)).collect();
+    for &k in per_subject.values() {
+        *subjects_by_correct.entry(k.to_string()).or_default() += 1;
+    }
+
+    let chi = stats::chi_square_independence(&table, false);
+    let chi_square = ChiSquareReport {
+        statistic: chi.map(|c| c.statistic),
+        dof: letter_names.len().saturating_sub(1),
+        n: rows.len(),
+        p: chi.map(|c| c.p),
+    };
+
+    let names: Vec<&String> = letter_names.iter().collect();
+    let mut pairwise = Vec::new();
+    for i in 0..names.len() {
+        for j in i + 1..names.len() {
+            let r = stats::chi_square_independence(&[table[i].clone(), table[j].clone()], true);
+            pairwise.push(PairReport {
+                a: names[i].clone(),
+                b: names[j].clone(),
+                statistic: r.map(|c| c.statistic),
+                p: r.map(|c| c.p),
+            });
+        }
+    }
+
+    let groups = correct_durations_by_sequence(rows, acc);
+    let group_names: Vec<String> = groups.keys().cloned().collect();
+    let samples: Vec<Vec<f64>> = groups.into_values().collect();
+    let n_correct: usize = samples.iter().map(Vec::len).sum();
+    let an = stats::one_way_anova(&samples);
+    let anova = AnovaReport {
+        f: an.map(|a| a.f),
+        df_between: samples.len().saturating_sub(1),
+        df_within: n_correct.saturating_sub(samples.len()),
+        p: an.map(|a| a.p),
+        groups: group_names.clone(),
+    };
+    let tukey = stats::tukey_hsd(&samples)
+        .unwrap_or_default()
+        .into_iter()
+        .map(|t| TukeyReport {
+            a: group_names[t.a].clone(),
+            b: group_names[t.b].clone(),
+            mean_diff_s: t.mean_diff,
+            q: t.q,
+            p: t.p,
+        })
+        .collect();
+
+    Report {
+        responses: rows.len(),
+        subjects: per_subject.len(),
+        acceptance: acc.clone(),
+        letters,
+        sequences,
+        subjects_by_correct,
+        chi_square,
+        pairwise,
+        anova,
+        tukey,
+    }
+}
+
+/// Linear-interpolation quantile of sorted data (numpy's default, type 7).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let h = (sorted.len() - 1) as f64 * q;
+    let lo = h.floor() as usize;
+    let hi = h.ceil() as usize;
+    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// An SVG box plot of `groups` (name → values in seconds): box from the first to the third quartile,
+/// median line, whiskers to the furthest values within 1.5 IQR, points beyond them drawn as outliers.
+pub fn boxplot_svg(groups: &BTreeMap<String, Vec<f64>>, title: &str) -> String {
+    let (w, h) = (640.0_f64, 360.0_f64);
+    let (left, right, top, bottom) = (64.0, 20.0, 40.0, 48.0);
+    let max = groups.values().flatten().copied().fold(0.0_f64, f64::max);
+    let y_max = if max > 0.0 { nice_ceiling(max) } else { 1.0 };
+    let y = |v: f64| top + (h - top - bottom) * (1.0 - v / y_max);
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {w} {h}\" width=\"{w}\" height=\"{h}\" \
+         font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"#fff\"/>\n\
+         <text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">{}</text>\n",
+        w / 2.0,
+        xml_escape(title)
+    );
+    for i in 0..=5 {
+        let v = y_max * f64::from(i) / 5.0;
+        let yy = y(v);
+        out += &format!(
+            "<line x1=\"{left}\" x2=\"{}\" y1=\"{yy:.1}\" y2=\"{yy:.1}\" stroke=\"#e3e3e3\"/>\
+             <text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{}</text>\n",
+            w - right,
+            left - 6.0,
+            yy + 4.0,
+            trim_number(v)
+        );
+    }
+    out += &format!(
+        "<text x=\"16\" y=\"{:.1}\" transform=\"rotate(-90 16 {:.1})\" text-anchor=\"middle\">duration (s)</text>\n",
+        (top + h - bottom) / 2.0,
+        (top + h - bottom) / 2.0
+    );
+    let n = groups.len().max(1) as f64;
+    let slot = (w - left - right) / n;
+    for (i, (name, values)) in groups.iter().enumerate() {
+        let cx = left + slot * (i as f64 + 0.5);
+        out += &format!(
+            "<text x=\"{cx:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{} (n={})</text>\n",
+            h - bottom + 20.0,
+            xml_escape(name),
+            values.len()
+        );
+        if values.is_empty() {
+            continue;
+        }
+        let mut v = values.clone();
+        v.sort_by(f64::total_cmp);
+        let (q1, med, q3) = (quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75));
+        let iqr = q3 - q1;
+        let lo_fence = q1 - 1.5 * iqr;
+        let hi_fence = q3 + 1.5 * iqr;
+        let whisk_lo = v.iter().copied().find(|&x| x >= lo_fence).unwrap_or(q1);
+        let whisk_hi = v.iter().rev().copied().find(|&x| x <= hi_fence).unwrap_or(q3);
+        let bw = (slot * 0.4).min(80.0);
+        out += &format!(
+            "<line x1=\"{cx:.1}\" x2=\"{cx:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#333\"/>\n\
+             <line x1=\"{:.1}\" x2=\"{:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#333\"/>\n\
+             <line x1=\"{:.1}\" x2=\"{:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#333\"/>\n\
+             <rect x=\"{:.1}\" y=\"{:.1}\" width=\"{bw:.1}\" height=\"{:.1}\" fill=\"#cfe0f5\" stroke=\"#2d5d9f\"/>\n\
+             <line x1=\"{:.1}\" x2=\"{:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#16365f\" stroke-width=\"2\"/>\n",
+            y(whisk_lo),
+            y(whisk_hi),
+            cx - bw / 4.0,
+            cx + bw / 4.0,
+            y(whisk_lo),
+            y(whisk_lo),
+            cx - bw / 4.0,
+            cx + bw / 4.0,
+            y(whisk_hi),
+            y(whisk_hi),
+            cx - bw / 2.0,
+            y(q3),
+            (y(q1) - y(q3)).max(0.5),
+            cx - bw / 2.0,
+            cx + bw / 2.0,
+            y(med),
+            y(med),
+        );
+        for &x in v.iter().filter(|&&x| x < lo_fence || x > hi_fence) {
+            out += &format!(
+                "<circle cx=\"{cx:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"none\" stroke=\"#333\"/>\n",
+                y(x)
+            );
+        }
+    }
+    out += "</svg>\n";
+    out
+}
+
+fn nice_ceiling(x: f64) -> f64 {
+    let mag = 10f64.powf(x.log10().floor());
+    for m in [1.0, 2.0, 2.5, 5.0, 10.0] {
+        if m * mag >= x {
+            return m * mag;
+        }
+    }
+    10.0 * mag
+}
+
+fn trim_number(v: f64) -> String {
+    let s = format!("{v:.1}");
+    s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    fn paper_rows() -> Vec<ResponseRow> {
+        // The paper's counts, laid out as the acceptance check does: S 4, E 6, O 9, N 13 of 20.
+        let seqs = ["NOSE", "OSEN", "SENO", "ENOS"];
+        let mut rows = Vec::new();
+        for i in 0..20 {
+            let seq = seqs[i % 4];
+            for (pos, l) in seq.chars().enumerate() {
+                rows.push(ResponseRow {
+                    participant_id: format!("s{i:02}"),
+                    sequence: seq.into(),
+                    position: pos as u32,
+                    letter: l.to_string(),
+                    answer: "?".into(),
+                    confidence: 3,
+                    duration_ms: 60_000 + 1000 * i as i64,
+                });
+            }
+        }
+        for (l, k) in [("S", 4), ("E", 6), ("O", 9), ("N", 13)] {
+            for r in rows.iter_mut().filter(|r| r.letter == l).take(k) {
+                r.answer = l.to_lowercase();
+            }
+        }
+        rows
+    }
+
+    #[test]
+    fn paper_counts_give_the_papers_tests() {
+        let rep = analyze(&paper_rows(), &Acceptance::default());
+        assert_eq!(rep.letters["N"].detected, 13);
+        assert!((rep.chi_square.statistic.unwrap() - 9.583_333_333).abs() < 1e-6);
+        assert!((rep.chi_square.p.unwrap() - 0.022_461_160_9).abs() < 1e-6);
+        let ns = rep.pairwise.iter().find(|p| p.a == "N" && p.b == "S").unwrap();
+        assert!((ns.p.unwrap() - 0.010_504_258_4).abs() < 1e-6);
+        assert_eq!(rep.subjects, 20);
+        assert_eq!(rep.subjects_by_correct.values().sum::<usize>(), 20);
+    }
+
+    #[test]
+    fn acceptance_rules() {
+        let mut acc = Acceptance::default();
+        assert!(acc.is_correct("N", "  n "));
+        assert!(!acc.is_correct("O", "circular"));
+        assert!(!acc.is_correct("S", "8"));
+        acc = Acceptance::paper();
+        assert!(acc.is_correct("O", "Circular"));
+        acc.eight_as_s = true;
+        assert!(acc.is_correct("S", " 8"));
+        assert!(!acc.is_correct("N", "8"));
+    }
+
+    #[test]
+    fn csv_round_trip() {
+        let rows = paper_rows();
+        let mut buf = Vec::new();
+        write_csv(&rows, &mut buf).unwrap();
+        assert!(String::from_utf8_lossy(&buf).starts_with(CSV_HEADER));
+        assert_eq!(read_csv(buf.as_slice(), "test").unwrap(), rows);
+    }
+
+    #[test]
+    fn csv_with_a_letter_at_the_wrong_position_is_refused() {
+        let text = format!("{CSV_HEADER}\np1,NOSE,1,N,N,3,100\n");
+        let err = read_csv(text.as_bytes(), "x.csv").unwrap_err();
+        assert!(err.to_string().contains("line 2"), "{err}");
+        assert!(err.is_bad_input());
+    }
+
+    #[test]
+    fn boxplot_is_svg() {
+        let rep_rows = paper_rows();
+        let g = correct_durations_by_sequence(&rep_rows, &Acceptance::default());
+        let svg = boxplot_svg(&g, "durations");
+        assert!(svg.starts_with("<svg") && svg.contains("NOSE"));
+    }
+}

@@ -1,0 +1,133 @@
+//! The admin analysis page: the paper's tables, the tests and the box plot, as one HTML page.
+
+use std::fmt::Write;
+
+use crate::analysis::{self, Acceptance, Report, ResponseRow};
+use crate::server::html_escape;
+
+fn num(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "–".to_string(), |x| format!("{x:.digits$}"))
+}
+
+fn p_cell(p: Option<f64>) -> String {
+    match p {
+        Some(p) if p < 0.05 => format!("<strong>{p:.4}</strong>"),
+        Some(p) => format!("{p:.4}"),
+        None => "–".into(),
+    }
+}
+
+/// Renders the analysis of `rows` (already analysed into `rep`) as a full HTML page.
+pub fn render(rep: &Report, rows: &[ResponseRow], acc: &Acceptance, title: &str) -> String {
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>Analysis · fls study</title>\
+         <link rel=\"stylesheet\" href=\"/static/study.css\"></head><body class=\"admin\"><main class=\"wide\">\
+         <p><a href=\"/admin\">← Admin</a></p><h1>Analysis</h1><p class=\"muted\">{} · {} responses from {} subjects · \
+         acceptance: exact letter (trimmed, case-folded){}{} · <a href=\"?eight_as_s={}\">{}</a> · \
+         <a href=\"/api/admin/analysis.json\">JSON</a> · <a href=\"/api/admin/responses.csv\">CSV</a></p>",
+        html_escape(title),
+        rep.responses,
+        rep.subjects,
+        if acc.synonyms.is_empty() {
+            String::new()
+        } else {
+            format!(
+                ", synonyms {}",
+                html_escape(
+                    &acc.synonyms.iter().map(|(k, v)| format!("{k}: {}", v.join(", "))).collect::<Vec<_>>().join("; ")
+                )
+            )
+        },
+        if acc.eight_as_s { ", “8” counts as S" } else { "" },
+        !acc.eight_as_s,
+        if acc.eight_as_s { "do not count “8” as S" } else { "count “8” as S" },
+    );
+    h += "<section><h2>Per letter (paper Table 2)</h2><table><thead><tr><th>Letter</th><th>Answers</th>\
+          <th>Detected</th><th>% detected</th><th>Mean confidence (correct)</th><th>Mean duration, correct (s)</th>\
+          <th>Mean duration, all (s)</th></tr></thead><tbody>";
+    for (l, s) in &rep.letters {
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.0}%</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            html_escape(l),
+            s.n,
+            s.detected,
+            s.detected_pct,
+            num(s.mean_confidence_correct, 2),
+            num(s.mean_duration_s, 2),
+            num(s.mean_duration_all_s, 2)
+        );
+    }
+    h += "</tbody></table></section><section><h2>Per sequence (Table 3)</h2><table><thead><tr><th>Sequence</th>\
+          <th>Subjects</th><th>% detected</th><th>Mean duration, correct (s)</th><th>Mean duration, all (s)</th>\
+          </tr></thead><tbody>";
+    for (q, s) in &rep.sequences {
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{:.0}%</td><td>{}</td><td>{}</td></tr>",
+            html_escape(q),
+            s.subjects,
+            s.detected_pct,
+            num(s.mean_duration_s, 2),
+            num(s.mean_duration_all_s, 2)
+        );
+    }
+    h += "</tbody></table></section><section><h2>Subjects by number of correct letters (Table 4)</h2><table>\
+          <thead><tr><th>Correct letters</th><th>Subjects</th><th>% of subjects</th></tr></thead><tbody>";
+    for (k, n) in &rep.subjects_by_correct {
+        let pct = if rep.subjects == 0 { 0.0 } else { 100.0 * *n as f64 / rep.subjects as f64 };
+        let _ = write!(h, "<tr><td>{k}</td><td>{n}</td><td>{pct:.0}%</td></tr>");
+    }
+    h += "</tbody></table></section><section><h2>Tests</h2>";
+    let c = &rep.chi_square;
+    let _ = write!(
+        h,
+        "<p>Letter × detected, chi-square test of independence: χ²({}, N = {}) = {}, p = {}.</p>",
+        c.dof,
+        c.n,
+        num(c.statistic, 3),
+        p_cell(c.p)
+    );
+    h += "<table><thead><tr><th>Pair of letters</th><th>χ² (Yates)</th><th>p</th></tr></thead><tbody>";
+    for p in &rep.pairwise {
+        let _ = write!(
+            h,
+            "<tr><td>{} vs {}</td><td>{}</td><td>{}</td></tr>",
+            html_escape(&p.a),
+            html_escape(&p.b),
+            num(p.statistic, 3),
+            p_cell(p.p)
+        );
+    }
+    let a = &rep.anova;
+    let _ = write!(
+        h,
+        "</tbody></table><p>Durations of correct answers by sequence, one-way ANOVA: F({}, {}) = {}, p = {}.</p>",
+        a.df_between,
+        a.df_within,
+        num(a.f, 3),
+        p_cell(a.p)
+    );
+    h += "<table><thead><tr><th>Pair of sequences</th><th>Mean difference (s)</th><th>q</th><th>p (Tukey HSD)</th>\
+          </tr></thead><tbody>";
+    for t in &rep.tukey {
+        let _ = write!(
+            h,
+            "<tr><td>{} vs {}</td><td>{:.2}</td><td>{:.3}</td><td>{}</td></tr>",
+            html_escape(&t.a),
+            html_escape(&t.b),
+            t.mean_diff_s,
+            t.q,
+            p_cell(Some(t.p))
+        );
+    }
+    h += "</tbody></table><p class=\"muted\">p-values below 0.05 are in bold.</p></section><section><h2>Durations</h2>";
+    h += &analysis::boxplot_svg(
+        &analysis::correct_durations_by_sequence(rows, acc),
+        "Duration of correct answers by sequence",
+    );
+    h += "</section></main></body></html>";
+    h
+}

@@ -1,0 +1,530 @@
+//! The study web app: the participant pages, their JSON API and the admin pages (axum).
+//!
+//! Routes (all assets are embedded; the pages load nothing from outside the server):
+//!
+//! | route | what |
+//! | --- | --- |
+//! | `GET /` | the participant page (consent → one screen per letter → thank you) |
+//! | `GET /api/study` | the current study's texts |
+//! | `POST /api/participants` | 201 `{id, sequence, position}`, the design's next sequence |
+//! | `GET /api/participants/{id}` | `{id, sequence, position, done}` |
+//! | `POST /api/participants/{id}/presentations` | `{position}` → the stimulus to show; records when it was first shown |
+//! | `POST /api/participants/{id}/responses` | `{letter, position, answer, confidence, duration_ms}` → 201 once committed |
+//! | `GET /api/assets/{id}` | an uploaded video |
+//! | `GET /admin`, `GET /admin/analysis` | admin pages (token) |
+//! | `POST /admin/login`, `POST /admin/logout` | sets / clears the admin cookie |
+//! | `GET /api/admin/responses.csv`, `/api/admin/progress`, `/api/admin/analysis.json`, `/api/admin/boxplot.svg`, `GET`/`POST /api/admin/studies`, `POST /api/admin/assets` | admin API (token) |
+//!
+//! Admin routes accept `Authorization: Bearer TOKEN` or the cookie `/admin/login` sets, and answer
+//! 401 otherwise. Refused input gets a 4xx status and `{"error": "..."}`.
+
+use std::net::SocketAddr;
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+use axum::body::Bytes;
+use axum::extract::{Path as UrlPath, Query, State};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::response::{Html, IntoResponse, Redirect, Response};
+use axum::routing::{get, post};
+use axum::{Form, Json, Router};
+use serde::Deserialize;
+use serde_json::json;
+
+use crate::analysis::{self, Acceptance};
+use crate::config::StudyConfig;
+use crate::design;
+use crate::stimulus;
+use crate::store::{NewResponse, Refusal, Store};
+use crate::StudyError;
+
+const INDEX_HTML: &str = include_str!("../assets/web/index.html");
+const STUDY_JS: &str = include_str!("../assets/web/study.js");
+const STUDY_CSS: &str = include_str!("../assets/web/study.css");
+const ADMIN_HTML: &str = include_str!("../assets/web/admin.html");
+const ADMIN_JS: &str = include_str!("../assets/web/admin.js");
+const LOGIN_HTML: &str = include_str!("../assets/web/login.html");
+
+/// The name of the admin cookie.
+const ADMIN_COOKIE: &str = "fls_admin";
+
+/// The largest request body accepted (video uploads go up to this), bytes.
+const MAX_BODY_BYTES: usize = 256 * 1024 * 1024;
+
+#[derive(Clone)]
+struct AppState {
+    store: Arc<Mutex<Store>>,
+    admin_token: Arc<str>,
+}
+
+/// An error answer: status and message, sent as `{"error": message}`.
+struct ApiError(StatusCode, String);
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        (self.0, Json(json!({ "error": self.1 }))).into_response()
+    }
+}
+
+impl From<StudyError> for ApiError {
+    fn from(e: StudyError) -> Self {
+        if e.is_bad_input() {
+            ApiError(StatusCode::UNPROCESSABLE_ENTITY, e.to_string())
+        } else {
+            ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string())
+        }
+    }
+}
+
+impl From<Refusal> for ApiError {
+    fn from(r: Refusal) -> Self {
+        let status = match r {
+            Refusal::UnknownParticipant(_) => StatusCode::NOT_FOUND,
+            Refusal::Conflict(_) => StatusCode::CONFLICT,
+            Refusal::Invalid(_) => StatusCode::UNPROCESSABLE_ENTITY,
+        };
+        ApiError(status, r.message().to_string())
+    }
+}
+
+type ApiResult<T> = Result<T, ApiError>;
+
+/// Runs `f` on the store on a blocking thread (SQLite commits wait for fsync).
+async fn with_store<T: Send + 'static>(
+    st: &AppState,
+    f: impl FnOnce(&mut Store) -> Result<T, StudyError> + Send + 'static,
+) -> ApiResult<T> {
+    let store = Arc::clone(&st.store);
+    tokio::task::spawn_blocking(move || {
+        let mut guard = store
+            .lock()
+            .map_err(|_| ApiError(StatusCode::INTERNAL_SERVER_ERROR, "store lock poisoned".into()))?;
+        f(&mut guard).map_err(ApiError::from)
+    })
+    .await
+    .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("worker failed: {e}")))?
+}
+
+fn parse_json<T: serde::de::DeserializeOwned>(body: &Bytes) -> ApiResult<T> {
+    serde_json::from_slice(body).map_err(|e| ApiError(StatusCode::BAD_REQUEST, format!("request body: {e}")))
+}
+
+/// Builds the app on an open store. `admin_token` guards every admin route.
+pub fn router(store: Store, admin_token: &str) -> Router {
+    let state = AppState { store: Arc::new(Mutex::new(store)), admin_token: Arc::from(admin_token) };
+    Router::new()
+        .route("/", get(|| async { Html(INDEX_HTML) }))
+        .route(
+            "/static/study.js",
+            get(|| async { ([(header::CONTENT_TYPE, "text/javascript; charset=utf-8")], STUDY_JS) }),
+        )
+        .route(
+            "/static/study.css",
+            get(|| async { ([(header::CONTENT_TYPE, "text/css; charset=utf-8")], STUDY_CSS) }),
+        )
+        .route(
+            "/static/admin.js",
+            get(|| async { ([(header::CONTENT_TYPE, "text/javascript; charset=utf-8")], ADMIN_JS) }),
+        )
+        .route("/api/study", get(study_info))
+        .route("/api/participants", post(create_participant))
+        .route("/api/participants/:id", get(get_participant))
+        .route("/api/participants/:id/presentations", post(present))
+        .route("/api/participants/:id/responses", post(respond))
+        .route("/api/assets/:id", get(get_asset))
+        .route("/admin", get(admin_page))
+        .route("/admin/login", post(admin_login))
+        .route("/admin/logout", post(admin_logout))
+        .route("/admin/analysis", get(admin_analysis_page))
+        .route("/api/admin/responses.csv", get(admin_csv))
+        .route("/api/admin/progress", get(admin_progress))
+        .route("/api/admin/analysis.json", get(admin_analysis_json))
+        .route("/api/admin/boxplot.svg", get(admin_boxplot))
+        .route("/api/admin/studies", get(admin_studies).post(admin_create_study))
+        .route("/api/admin/assets", post(admin_upload_asset))
+        .fallback(|| async { ApiError(StatusCode::NOT_FOUND, "no such page".into()) })
+        .layer(axum::extract::DefaultBodyLimit::max(MAX_BODY_BYTES))
+        .layer(axum::middleware::from_fn(security_headers))
+        .with_state(state)
+}
+
+/// Pages may load only from this server (Content-Security-Policy), and nothing is cached.
+async fn security_headers(req: axum::extract::Request, next: axum::middleware::Next) -> Response {
+    let mut res = next.run(req).await;
+    let h = res.headers_mut();
+    h.insert(
+        header::CONTENT_SECURITY_POLICY,
+        HeaderValue::from_static(
+            "default-src 'self'; img-src 'self' data:; media-src 'self'; style-src 'self' 'unsafe-inline'; \
+             connect-src 'self'; frame-ancestors 'none'",
+        ),
+    );
+    h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
+    h.insert(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff"));
+    h.insert(header::REFERRER_POLICY, HeaderValue::from_static("no-referrer"));
+    res
+}
+
+/// Opens `db`, binds `listen` and serves until the process ends. Blocking; builds its own runtime.
+/// `on_ready` is called with the bound address once the server accepts connections.
+pub fn serve(
+    db: &Path,
+    listen: SocketAddr,
+    admin_token: &str,
+    on_ready: impl FnOnce(SocketAddr),
+) -> Result<(), StudyError> {
+    let store = Store::open(db)?;
+    let app = router(store, admin_token);
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| StudyError::Server { message: "starting the runtime".into(), source: e })?;
+    rt.block_on(async move {
+        let listener = tokio::net::TcpListener::bind(listen)
+            .await
+            .map_err(|e| StudyError::Server { message: format!("binding {listen}"), source: e })?;
+        let addr = listener
+            .local_addr()
+            .map_err(|e| StudyError::Server { message: "reading the bound address".into(), source: e })?;
+        on_ready(addr);
+        axum::serve(listener, app)
+            .await
+            .map_err(|e| StudyError::Server { message: "serving".into(), source: e })
+    })
+}
+
+async fn study_info(State(st): State<AppState>) -> ApiResult<Json<serde_json::Value>> {
+    let (id, c) = with_store(&st, |s| s.current_study()).await?;
+    Ok(Json(json!({
+        "study_id": id, "name": c.name, "consent_text": c.consent_text, "question": c.question,
+        "letters_per_participant": c.letters.len(), "trail_s": c.trail_s,
+    })))
+}
+
+async fn create_participant(State(st): State<AppState>) -> ApiResult<(StatusCode, Json<serde_json::Value>)> {
+    let p = with_store(&st, |s| s.create_participant()).await?;
+    Ok((StatusCode::CREATED, Json(json!({ "id": p.id, "sequence": p.sequence, "position": p.position }))))
+}
+
+async fn get_participant(
+    State(st): State<AppState>,
+    UrlPath(id): UrlPath<String>,
+) -> ApiResult<Json<serde_json::Value>> {
+    let key = id.clone();
+    match with_store(&st, move |s| s.participant(&key)).await? {
+        Some(p) => {
+            Ok(Json(json!({ "id": p.id, "sequence": p.sequence, "position": p.position, "done": p.done })))
+        }
+        None => Err(Refusal::UnknownParticipant(format!("no participant with id {id:?}")).into()),
+    }
+}
+
+#[derive(Deserialize)]
+struct PresentBody {
+    position: i64,
+}
+
+async fn present(
+    State(st): State<AppState>,
+    UrlPath(id): UrlPath<String>,
+    body: Bytes,
+) -> ApiResult<Json<serde_json::Value>> {
+    let b: PresentBody = parse_json(&body)?;
+    let (p, letter, config) = with_store(&st, move |s| {
+        Ok(match s.record_presentation(&id, b.position)? {
+            Ok((p, letter)) => {
+                let config = s.study(p.study_id)?;
+                Ok((p, letter, config))
+            }
+            Err(r) => Err(r),
+        })
+    })
+    .await??;
+    let stim = config.stimulus_for(&letter).ok_or_else(|| {
+        ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("no stimulus for letter {letter}"))
+    })?;
+    let page = stimulus::compile(&stim).map_err(|m| ApiError(StatusCode::INTERNAL_SERVER_ERROR, m))?;
+    Ok(Json(json!({
+        "position": p.position, "letter": letter, "total": p.sequence.chars().count(),
+        "question": config.question, "trail_s": config.trail_s, "stimulus": page,
+    })))
+}
+
+async fn respond(
+    State(st): State<AppState>,
+    UrlPath(id): UrlPath<String>,
+    body: Bytes,
+) -> ApiResult<(StatusCode, Json<serde_json::Value>)> {
+    let r: NewResponse = parse_json(&body)?;
+    let p = with_store(&st, move |s| s.add_response(&id, &r)).await??;
+    Ok((
+        StatusCode::CREATED,
+        Json(json!({ "id": p.id, "sequence": p.sequence, "position": p.position, "done": p.done })),
+    ))
+}
+
+async fn get_asset(State(st): State<AppState>, UrlPath(id): UrlPath<i64>) -> ApiResult<Response> {
+    match with_store(&st, move |s| s.asset(id)).await? {
+        Some((mime, data)) => Ok(([(header::CONTENT_TYPE, mime)], data).into_response()),
+        None => Err(ApiError(StatusCode::NOT_FOUND, format!("no asset {id}"))),
+    }
+}
+
+/// Compares in time independent of where the strings differ.
+fn same_token(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
+fn is_admin(st: &AppState, headers: &HeaderMap) -> bool {
+    if st.admin_token.is_empty() {
+        return false;
+    }
+    let bearer = headers
+        .get(header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "))
+        .map(str::trim);
+    if bearer.is_some_and(|t| same_token(t, &st.admin_token)) {
+        return true;
+    }
+    headers
+        .get_all(header::COOKIE)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(';'))
+        .filter_map(|kv| kv.trim().strip_prefix(ADMIN_COOKIE).and_then(|r| r.strip_prefix('=')))
+        .any(|t| same_token(t, &st.admin_token))
+}
+
+fn require_admin(st: &AppState, headers: &HeaderMap) -> ApiResult<()> {
+    if is_admin(st, headers) {
+        Ok(())
+    } else {
+        Err(ApiError(StatusCode::UNAUTHORIZED, "admin token required (Authorization: Bearer TOKEN)".into()))
+    }
+}
+
+fn login_page(message: &str) -> Response {
+    let html = LOGIN_HTML.replace("{{message}}", &html_escape(message));
+    (StatusCode::UNAUTHORIZED, [(header::WWW_AUTHENTICATE, "Bearer")], Html(html)).into_response()
+}
+
+async fn admin_page(State(st): State<AppState>, headers: HeaderMap) -> Response {
+    if is_admin(&st, &headers) {
+        Html(ADMIN_HTML).into_response()
+    } else {
+        login_page("")
+    }
+}
+
+#[derive(Deserialize)]
+struct LoginForm {
+    token: String,
+}
+
+async fn admin_login(State(st): State<AppState>, Form(f): Form<LoginForm>) -> Response {
+    if !st.admin_token.is_empty() && same_token(f.token.trim(), &st.admin_token) {
+        let cookie = format!("{ADMIN_COOKIE}={}; HttpOnly; SameSite=Strict; Path=/", st.admin_token);
+        ([(header::SET_COOKIE, cookie)], Redirect::to("/admin")).into_response()
+    } else {
+        login_page("That token is not right.")
+    }
+}
+
+async fn admin_logout() -> Response {
+    let cookie = format!("{ADMIN_COOKIE}=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0");
+    ([(header::SET_COOKIE, cookie)], Redirect::to("/admin")).into_response()
+}
+
+async fn admin_csv(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<Response> {
+    require_admin(&st, &headers)?;
+    let rows = with_store(&st, |s| s.responses(None)).await?;
+    let mut buf = Vec::new();
+    analysis::write_csv(&rows, &mut buf)
+        .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "text/csv; charset=utf-8"),
+            (header::CONTENT_DISPOSITION, "attachment; filename=\"responses.csv\""),
+        ],
+        buf,
+    )
+        .into_response())
+}
+
+async fn admin_progress(
+    State(st): State<AppState>,
+    headers: HeaderMap,
+) -> ApiResult<Json<serde_json::Value>> {
+    require_admin(&st, &headers)?;
+    let (p, config) = with_store(&st, |s| Ok((s.progress()?, s.current_study()?.1))).await?;
+    Ok(Json(json!({ "progress": p, "config": config })))
+}
+
+/// Query options of the analysis routes: which responses and which acceptance rules.
+#[derive(Deserialize, Default)]
+struct AnalysisQuery {
+    /// Only this study (default: the current one; `all` for every study).
+    study: Option<String>,
+    /// Override: count "8" as S.
+    eight_as_s: Option<bool>,
+}
+
+async fn load_analysis(
+    st: &AppState,
+    q: AnalysisQuery,
+) -> ApiResult<(Vec<analysis::ResponseRow>, Acceptance, String)> {
+    with_store(st, move |s| {
+        let (current, config) = s.current_study()?;
+        let study = match q.study.as_deref() {
+            Some("all") => None,
+            Some(v) => Some(v.parse::<i64>().map_err(|_| StudyError::InvalidConfig {
+                message: format!("study: {v:?} is not a study id"),
+            })?),
+            None => Some(current),
+        };
+        let mut acc = match study {
+            Some(id) => s.study(id)?.acceptance,
+            None => config.acceptance.clone(),
+        };
+        if let Some(e) = q.eight_as_s {
+            acc.eight_as_s = e;
+        }
+        let title = match study {
+            Some(id) => format!("study {id}: {}", s.study(id)?.name),
+            None => "all studies".to_string(),
+        };
+        Ok((s.responses(study)?, acc, title))
+    })
+    .await
+}
+
+async fn admin_analysis_json(
+    State(st): State<AppState>,
+    headers: HeaderMap,
+    Query(q): Query<AnalysisQuery>,
+) -> ApiResult<Json<analysis::Report>> {
+    require_admin(&st, &headers)?;
+    let (rows, acc, _) = load_analysis(&st, q).await?;
+    Ok(Json(analysis::analyze(&rows, &acc)))
+}
+
+async fn admin_boxplot(
+    State(st): State<AppState>,
+    headers: HeaderMap,
+    Query(q): Query<AnalysisQuery>,
+) -> ApiResult<Response> {
+    require_admin(&st, &headers)?;
+    let (rows, acc, _) = load_analysis(&st, q).await?;
+    let svg = analysis::boxplot_svg(
+        &analysis::correct_durations_by_sequence(&rows, &acc),
+        "Duration of correct answers by sequence",
+    );
+    Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
+}
+
+async fn admin_analysis_page(
+    State(st): State<AppState>,
+    headers: HeaderMap,
+    Query(q): Query<AnalysisQuery>,
+) -> Response {
+    if !is_admin(&st, &headers) {
+        return login_page("");
+    }
+    match load_analysis(&st, q).await {
+        Ok((rows, acc, title)) => {
+            Html(crate::report_html::render(&analysis::analyze(&rows, &acc), &rows, &acc, &title))
+                .into_response()
+        }
+        Err(e) => e.into_response(),
+    }
+}
+
+async fn admin_studies(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<Json<serde_json::Value>> {
+    require_admin(&st, &headers)?;
+    let list = with_store(&st, |s| s.studies()).await?;
+    let list: Vec<_> = list
+        .into_iter()
+        .map(|(id, name, created_ms)| json!({"id": id, "name": name, "created_ms": created_ms}))
+        .collect();
+    Ok(Json(json!({ "studies": list })))
+}
+
+/// A new study: a [`StudyConfig`], plus optionally `design` (`cyclic` or `williams`) to build the
+/// sequences from the letters.
+#[derive(Deserialize)]
+struct CreateStudy {
+    #[serde(flatten)]
+    config: StudyConfig,
+    design: Option<String>,
+}
+
+async fn admin_create_study(
+    State(st): State<AppState>,
+    headers: HeaderMap,
+    body: Bytes,
+) -> ApiResult<(StatusCode, Json<serde_json::Value>)> {
+    require_admin(&st, &headers)?;
+    let CreateStudy { mut config, design: d } = parse_json(&body)?;
+    if let Some(d) = d {
+        let letters: Vec<char> = config.letters.iter().filter_map(|l| l.chars().next()).collect();
+        config.sequences = match d.as_str() {
+            "cyclic" => design::cyclic_latin_square(&letters)?,
+            "williams" => design::williams_design(&letters)?,
+            other => {
+                return Err(ApiError(
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    format!("design: {other:?} is not cyclic or williams"),
+                ))
+            }
+        };
+    }
+    let (id, config) = with_store(&st, move |s| {
+        let id = s.create_study(&config)?;
+        Ok((id, config))
+    })
+    .await?;
+    Ok((StatusCode::CREATED, Json(json!({ "id": id, "config": config }))))
+}
+
+#[derive(Deserialize)]
+struct AssetQuery {
+    name: Option<String>,
+}
+
+async fn admin_upload_asset(
+    State(st): State<AppState>,
+    headers: HeaderMap,
+    Query(q): Query<AssetQuery>,
+    body: Bytes,
+) -> ApiResult<(StatusCode, Json<serde_json::Value>)> {
+    require_admin(&st, &headers)?;
+    let mime = headers.get(header::CONTENT_TYPE).and_then(|v| v.to_str().ok()).unwrap_or("").to_string();
+    if !matches!(mime.as_str(), "video/mp4" | "video/webm" | "video/ogg") {
+        return Err(ApiError(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            format!("Content-Type {mime:?}: upload video/mp4, video/webm or video/ogg"),
+        ));
+    }
+    if body.is_empty() {
+        return Err(ApiError(StatusCode::UNPROCESSABLE_ENTITY, "empty upload".into()));
+    }
+    let name = q.name.unwrap_or_else(|| "video".into());
+    let id = with_store(&st, move |s| s.add_asset(&name, &mime, &body)).await?;
+    Ok((StatusCode::CREATED, Json(json!({ "id": id, "stimulus": {"kind": "video", "asset_id": id} }))))
+}
+
+/// A fresh random admin token (128 bits from the thread's OS-seeded generator, hex).
+pub fn random_token() -> String {
+    format!("{:032x}", rand::random::<u128>())
+}
+
+/// Escapes text for HTML.
+pub(crate) fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&#39;")
+}

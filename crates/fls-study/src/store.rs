@@ -1,0 +1,586 @@
+//! The study's SQLite store: studies, participants, presentations and responses.
+//!
+//! Durability: the database runs in WAL mode with `synchronous = FULL`, and every write is one
+//! transaction committed before the caller learns it succeeded, so a response the server has
+//! acknowledged survives the process being killed (and a power cut, as far as the disk keeps its
+//! promises). Every statement is parameterised; no SQL text is ever built from input.
+//!
+//! Rules a participant cannot break (checked inside the same transaction as the insert): answers
+//! come in sequence order, one per position, for the letter at that position; once the sequence is
+//! complete nothing more is accepted.
+
+use std::path::{Path, PathBuf};
+
+use rusqlite::{params, Connection, OptionalExtension, TransactionBehavior};
+
+use crate::analysis::ResponseRow;
+use crate::config::{StudyConfig, MAX_ANSWER_CHARS};
+use crate::StudyError;
+
+/// The schema version this code writes (kept in `PRAGMA user_version`).
+pub const SCHEMA_VERSION: i64 = 1;
+
+const SCHEMA: &str = "
+CREATE TABLE IF NOT EXISTS studies (
+    id          INTEGER PRIMARY KEY AUTOINCREMENT,
+    created_ms  INTEGER NOT NULL,
+    config      TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS participants (
+    id          TEXT PRIMARY KEY,
+    study_id    INTEGER NOT NULL REFERENCES studies(id),
+    arrival     INTEGER NOT NULL,
+    sequence    TEXT NOT NULL,
+    assignment  TEXT NOT NULL,
+    created_ms  INTEGER NOT NULL,
+    UNIQUE (study_id, arrival)
+);
+CREATE TABLE IF NOT EXISTS presentations (
+    participant_id TEXT NOT NULL REFERENCES participants(id),
+    position       INTEGER NOT NULL,
+    shown_ms       INTEGER NOT NULL,
+    PRIMARY KEY (participant_id, position)
+);
+CREATE TABLE IF NOT EXISTS responses (
+    participant_id    TEXT NOT NULL REFERENCES participants(id),
+    position          INTEGER NOT NULL,
+    letter            TEXT NOT NULL,
+    answer            TEXT NOT NULL,
+    confidence        INTEGER NOT NULL CHECK (confidence BETWEEN 1 AND 5),
+    duration_ms       INTEGER NOT NULL CHECK (duration_ms >= 0),
+    server_elapsed_ms INTEGER,
+    created_ms        INTEGER NOT NULL,
+    PRIMARY KEY (participant_id, position)
+);
+CREATE TABLE IF NOT EXISTS assets (
+    id          INTEGER PRIMARY KEY AUTOINCREMENT,
+    name        TEXT NOT NULL,
+    mime        TEXT NOT NULL,
+    data        BLOB NOT NULL,
+    created_ms  INTEGER NOT NULL
+);
+";
+
+/// A participant as the API shows them.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct ParticipantState {
+    /// The participant's id (random, 128 bits, hex).
+    pub id: String,
+    /// Their sequence of letters.
+    pub sequence: String,
+    /// Number of answers stored = the position of the next letter.
+    pub position: usize,
+    /// All letters answered.
+    pub done: bool,
+    /// The study they belong to.
+    #[serde(skip)]
+    pub study_id: i64,
+}
+
+/// An answer as submitted.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct NewResponse {
+    /// The letter shown.
+    pub letter: String,
+    /// Its 0-based position in the sequence.
+    pub position: i64,
+    /// The answer typed.
+    pub answer: String,
+    /// Confidence 1–5.
+    pub confidence: i64,
+    /// Time from the start of the animation to the Next click, measured in the browser, ms.
+    pub duration_ms: i64,
+}
+
+/// Why a submitted answer (or another participant action) was refused. Nothing is stored.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Refusal {
+    /// No such participant (HTTP 404).
+    UnknownParticipant(String),
+    /// Out of order: a skipped or repeated position, or the sequence is complete (HTTP 409).
+    Conflict(String),
+    /// A field is invalid (HTTP 422).
+    Invalid(String),
+}
+
+impl Refusal {
+    /// The message for the client.
+    pub fn message(&self) -> &str {
+        match self {
+            Refusal::UnknownParticipant(m) | Refusal::Conflict(m) | Refusal::Invalid(m) => m,
+        }
+    }
+}
+
+/// The outcome of a store operation that a participant can get wrong.
+pub type Checked<T> = Result<Result<T, Refusal>, StudyError>;
+
+/// How far the current study has got.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Progress {
+    /// The current study's id.
+    pub study_id: i64,
+    /// Its name.
+    pub name: String,
+    /// Participants created.
+    pub participants: usize,
+    /// Participants who answered every letter.
+    pub completed: usize,
+    /// Responses stored.
+    pub responses: usize,
+    /// Per sequence: (sequence, participants, completed).
+    pub by_sequence: Vec<(String, usize, usize)>,
+}
+
+/// The SQLite store.
+pub struct Store {
+    conn: Connection,
+    path: PathBuf,
+}
+
+fn now_ms() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| i64::try_from(d.as_millis()).unwrap_or(i64::MAX))
+        .unwrap_or(0)
+}
+
+impl Store {
+    /// Opens (creating when missing) the database at `path`; creates the paper's study when the
+    /// database has none.
+    pub fn open(path: &Path) -> Result<Self, StudyError> {
+        let conn = Connection::open(path).map_err(|e| Self::db_err(path, e))?;
+        let store = Self { conn, path: path.to_path_buf() };
+        store.init()?;
+        Ok(store)
+    }
+
+    fn db_err(path: &Path, source: rusqlite::Error) -> StudyError {
+        StudyError::Database { path: path.display().to_string(), source }
+    }
+
+    fn err(&self, source: rusqlite::Error) -> StudyError {
+        Self::db_err(&self.path, source)
+    }
+
+    fn init(&self) -> Result<(), StudyError> {
+        let c = &self.conn;
+        let mode: String =
+            c.query_row("PRAGMA journal_mode = WAL", [], |r| r.get(0)).map_err(|e| self.err(e))?;
+        if !mode.eq_ignore_ascii_case("wal") {
+            return Err(StudyError::Corrupt {
+                path: self.path.display().to_string(),
+                message: format!("could not switch to WAL journal mode (got {mode})"),
+            });
+        }
+        // FULL: the WAL is fsynced at every commit, so a commit that returned is on disk.
+        c.execute_batch("PRAGMA synchronous = FULL; PRAGMA foreign_keys = ON; PRAGMA busy_timeout = 5000;")
+            .map_err(|e| self.err(e))?;
+        let version: i64 = c.query_row("PRAGMA user_version", [], |r| r.get(0)).map_err(|e| self.err(e))?;
+        if version > SCHEMA_VERSION {
+            return Err(StudyError::Corrupt {
+                path: self.path.display().to_string(),
+                message: format!("schema version {version} is newer than this program's {SCHEMA_VERSION}"),
+            });
+        }
+        c.execute_batch(SCHEMA).map_err(|e| self.err(e))?;
+        c.execute_batch(&format!("PRAGMA user_version = {SCHEMA_VERSION}")).map_err(|e| self.err(e))?;
+        let studies: i64 =
+            c.query_row("SELECT COUNT(*) FROM studies", [], |r| r.get(0)).map_err(|e| self.err(e))?;
+        if studies == 0 {
+            self.create_study(&StudyConfig::paper())?;
+        }
+        Ok(())
+    }
+
+    /// Adds a study and makes it the current one (the newest study is current).
+    pub fn create_study(&self, config: &StudyConfig) -> Result<i64, StudyError> {
+        config.validate()?;
+        let text = serde_json::to_string(config)
+            .map_err(|e| StudyError::InvalidConfig { message: e.to_string() })?;
+        self.conn
+            .execute("INSERT INTO studies (created_ms, config) VALUES (?1, ?2)", params![now_ms(), text])
+            .map_err(|e| self.err(e))?;
+        Ok(self.conn.last_insert_rowid())
+    }
+
+    /// The current study: its id and configuration.
+    pub fn current_study(&self) -> Result<(i64, StudyConfig), StudyError> {
+        let (id, text): (i64, String) = self
+            .conn
+            .query_row("SELECT id, config FROM studies ORDER BY id DESC LIMIT 1", [], |r| {
+                Ok((r.get(0)?, r.get(1)?))
+            })
+            .map_err(|e| self.err(e))?;
+        self.parse_config(id, &text).map(|c| (id, c))
+    }
+
+    /// The configuration of study `id`.
+    pub fn study(&self, id: i64) -> Result<StudyConfig, StudyError> {
+        let text: String = self
+            .conn
+            .query_row("SELECT config FROM studies WHERE id = ?1", params![id], |r| r.get(0))
+            .map_err(|e| self.err(e))?;
+        self.parse_config(id, &text)
+    }
+
+    fn parse_config(&self, id: i64, text: &str) -> Result<StudyConfig, StudyError> {
+        serde_json::from_str(text).map_err(|e| StudyError::Corrupt {
+            path: self.path.display().to_string(),
+            message: format!("study {id}: configuration: {e}"),
+        })
+    }
+
+    /// All studies: (id, name, created_ms).
+    pub fn studies(&self) -> Result<Vec<(i64, String, i64)>, StudyError> {
+        let mut st = self
+            .conn
+            .prepare("SELECT id, config, created_ms FROM studies ORDER BY id")
+            .map_err(|e| self.err(e))?;
+        let rows = st
+            .query_map([], |r| Ok((r.get::<_, i64>(0)?, r.get::<_, String>(1)?, r.get::<_, i64>(2)?)))
+            .map_err(|e| self.err(e))?
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| self.err(e))?;
+        Ok(rows
+            .into_iter()
+            .map(|(id, text, t)| {
+                let name = serde_json::from_str::<StudyConfig>(&text).map(|c| c.name).unwrap_or_default();
+                (id, name, t)
+            })
+            .collect())
+    }
+
+    /// Creates a participant in the current study with the next sequence of its design.
+    pub fn create_participant(&mut self) -> Result<ParticipantState, StudyError> {
+        let path = self.path.clone();
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)
+            .map_err(|e| Self::db_err(&path, e))?;
+        let (study_id, text): (i64, String) = tx
+            .query_row("SELECT id, config FROM studies ORDER BY id DESC LIMIT 1", [], |r| {
+                Ok((r.get(0)?, r.get(1)?))
+            })
+            .map_err(|e| Self::db_err(&path, e))?;
+        let config: StudyConfig = serde_json::from_str(&text).map_err(|e| StudyError::Corrupt {
+            path: path.display().to_string(),
+            message: format!("study {study_id}: configuration: {e}"),
+        })?;
+        let arrival: i64 = tx
+            .query_row("SELECT COUNT(*) FROM participants WHERE study_id = ?1", params![study_id], |r| {
+                r.get(0)
+            })
+            .map_err(|e| Self::db_err(&path, e))?;
+        let k = u64::try_from(arrival).unwrap_or(0);
+        let m = config.sequences.len();
+        let idx = config.assignment.sequence_index(k, m);
+        let sequence = config.sequences.get(idx).cloned().ok_or_else(|| StudyError::Corrupt {
+            path: path.display().to_string(),
+            message: format!("study {study_id} has no sequence {idx}"),
+        })?;
+        let id = format!("{:032x}", rand::random::<u128>());
+        tx.execute(
+            "INSERT INTO participants (id, study_id, arrival, sequence, assignment, created_ms) \
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+            params![id, study_id, arrival, sequence, config.assignment.describe(k, m), now_ms()],
+        )
+        .map_err(|e| Self::db_err(&path, e))?;
+        tx.commit().map_err(|e| Self::db_err(&path, e))?;
+        Ok(ParticipantState { id, sequence, position: 0, done: false, study_id })
+    }
+
+    /// The participant `id`, or `None` when unknown.
+    pub fn participant(&self, id: &str) -> Result<Option<ParticipantState>, StudyError> {
+        Self::participant_in(&self.conn, id).map_err(|e| self.err(e))
+    }
+
+    fn participant_in(conn: &Connection, id: &str) -> Result<Option<ParticipantState>, rusqlite::Error> {
+        let row: Option<(String, i64)> = conn
+            .query_row("SELECT sequence, study_id FROM participants WHERE id = ?1", params![id], |r| {
+                Ok((r.get(0)?, r.get(1)?))
+            })
+            .optional()?;
+        let Some((sequence, study_id)) = row else { return Ok(None) };
+        let answered: i64 =
+            conn.query_row("SELECT COUNT(*) FROM responses WHERE participant_id = ?1", params![id], |r| {
+                r.get(0)
+            })?;
+        let position = usize::try_from(answered).unwrap_or(0);
+        let done = position >= sequence.chars().count();
+        Ok(Some(ParticipantState { id: id.to_string(), sequence, position, done, study_id }))
+    }
+
+    /// Records that the letter at `position` is being shown to participant `id` (the first time
+    /// only: a reload keeps the original time) and returns the participant and the letter.
+    pub fn record_presentation(&mut self, id: &str, position: i64) -> Checked<(ParticipantState, String)> {
+        let path = self.path.clone();
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)
+            .map_err(|e| Self::db_err(&path, e))?;
+        let Some(p) = Self::participant_in(&tx, id).map_err(|e| Self::db_err(&path, e))? else {
+            return Ok(Err(Refusal::UnknownParticipant(format!("no participant with id {id:?}"))));
+        };
+        if p.done {
+            return Ok(Err(Refusal::Conflict("this participant has answered every letter".into())));
+        }
+        if position != p.position as i64 {
+            return Ok(Err(Refusal::Conflict(format!(
+                "position {position} is not the participant's current position {}",
+                p.position
+            ))));
+        }
+        let letter = p.sequence.chars().nth(p.position).map(String::from).unwrap_or_default();
+        tx.execute(
+            "INSERT OR IGNORE INTO presentations (participant_id, position, shown_ms) VALUES (?1, ?2, ?3)",
+            params![id, position, now_ms()],
+        )
+        .map_err(|e| Self::db_err(&path, e))?;
+        tx.commit().map_err(|e| Self::db_err(&path, e))?;
+        Ok(Ok((p, letter)))
+    }
+
+    /// Validates and stores an answer; returns once it is committed. A refused answer stores nothing.
+    pub fn add_response(&mut self, id: &str, r: &NewResponse) -> Checked<ParticipantState> {
+        let path = self.path.clone();
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)
+            .map_err(|e| Self::db_err(&path, e))?;
+        let Some(p) = Self::participant_in(&tx, id).map_err(|e| Self::db_err(&path, e))? else {
+            return Ok(Err(Refusal::UnknownParticipant(format!("no participant with id {id:?}"))));
+        };
+        let config_text: String = tx
+            .query_row("SELECT config FROM studies WHERE id = ?1", params![p.study_id], |row| row.get(0))
+            .map_err(|e| Self::db_err(&path, e))?;
+        let max_duration_ms = serde_json::from_str::<StudyConfig>(&config_text)
+            .map(|c| c.max_duration_ms)
+            .unwrap_or(StudyConfig::paper().max_duration_ms);
+        if p.done {
+            return Ok(Err(Refusal::Conflict("this participant has already answered every letter".into())));
+        }
+        if r.position != p.position as i64 {
+            let why = if r.position < p.position as i64 { "already answered" } else { "skips ahead" };
+            return Ok(Err(Refusal::Conflict(format!(
+                "position {} {why}: the next position for this participant is {}",
+                r.position, p.position
+            ))));
+        }
+        let expected = p.sequence.chars().nth(p.position).map(String::from).unwrap_or_default();
+        if r.letter != expected {
+            return Ok(Err(Refusal::Invalid(format!(
+                "letter {:?} is not the letter at position {} (expected {expected:?})",
+                r.letter, r.position
+            ))));
+        }
+        if !(1..=5).contains(&r.confidence) {
+            return Ok(Err(Refusal::Invalid(format!("confidence {} is outside 1..=5", r.confidence))));
+        }
+        let chars = r.answer.chars().count();
+        if chars > MAX_ANSWER_CHARS {
+            return Ok(Err(Refusal::Invalid(format!(
+                "answer is {chars} characters long; at most {MAX_ANSWER_CHARS} are allowed"
+            ))));
+        }
+        if r.answer.trim().is_empty() {
+            return Ok(Err(Refusal::Invalid("answer is empty; please give your best guess".into())));
+        }
+        if r.answer.chars().any(|c| c.is_control() && c != '\t') {
+            return Ok(Err(Refusal::Invalid("answer contains control characters".into())));
+        }
+        if r.duration_ms < 0 || r.duration_ms > max_duration_ms {
+            return Ok(Err(Refusal::Invalid(format!(
+                "duration_ms {} is outside 0..={max_duration_ms}",
+                r.duration_ms
+            ))));
+        }
+        let now = now_ms();
+        let shown: Option<i64> = tx
+            .query_row(
+                "SELECT shown_ms FROM presentations WHERE participant_id = ?1 AND position = ?2",
+                params![id, r.position],
+                |row| row.get(0),
+            )
+            .optional()
+            .map_err(|e| Self::db_err(&path, e))?;
+        let server_elapsed_ms = shown.map(|s| now - s);
+        if let Some(elapsed) = server_elapsed_ms {
+            // The browser's interval (animation start → click) lies inside the server's (letter
+            // requested → answer received); allow 2 s for clock granularity and scheduling.
+            if r.duration_ms > elapsed + 2000 {
+                return Ok(Err(Refusal::Invalid(format!(
+                    "duration_ms {} is longer than the {elapsed} ms since the letter was shown",
+                    r.duration_ms
+                ))));
+            }
+        }
+        tx.execute(
+            "INSERT INTO responses (participant_id, position, letter, answer, confidence, duration_ms, \
+             server_elapsed_ms, created_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+            params![id, r.position, r.letter, r.answer, r.confidence, r.duration_ms, server_elapsed_ms, now],
+        )
+        .map_err(|e| Self::db_err(&path, e))?;
+        tx.commit().map_err(|e| Self::db_err(&path, e))?;
+        let position = p.position + 1;
+        let done = position >= p.sequence.chars().count();
+        Ok(Ok(ParticipantState { position, done, ..p }))
+    }
+
+    /// Every response of study `study_id` (all studies when `None`), in participant arrival and
+    /// position order, in the export schema.
+    pub fn responses(&self, study_id: Option<i64>) -> Result<Vec<ResponseRow>, StudyError> {
+        let mut st = self
+            .conn
+            .prepare(
+                "SELECT r.participant_id, p.sequence, r.position, r.letter, r.answer, r.confidence, r.duration_ms \
+                 FROM responses r JOIN participants p ON p.id = r.participant_id \
+                 WHERE ?1 IS NULL OR p.study_id = ?1 ORDER BY p.study_id, p.arrival, r.position",
+            )
+            .map_err(|e| self.err(e))?;
+        let rows = st
+            .query_map(params![study_id], |r| {
+                Ok(ResponseRow {
+                    participant_id: r.get(0)?,
+                    sequence: r.get(1)?,
+                    position: r.get(2)?,
+                    letter: r.get(3)?,
+                    answer: r.get(4)?,
+                    confidence: r.get(5)?,
+                    duration_ms: r.get(6)?,
+                })
+            })
+            .map_err(|e| self.err(e))?
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| self.err(e))?;
+        Ok(rows)
+    }
+
+    /// Progress of the current study.
+    pub fn progress(&self) -> Result<Progress, StudyError> {
+        let (study_id, config) = self.current_study()?;
+        let mut st = self
+            .conn
+            .prepare(
+                "SELECT p.sequence, COUNT(r.position) FROM participants p \
+                 LEFT JOIN responses r ON r.participant_id = p.id WHERE p.study_id = ?1 GROUP BY p.id",
+            )
+            .map_err(|e| self.err(e))?;
+        let per: Vec<(String, i64)> = st
+            .query_map(params![study_id], |r| Ok((r.get(0)?, r.get(1)?)))
+            .map_err(|e| self.err(e))?
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| self.err(e))?;
+        let is_done = |s: &str, n: i64| n as usize >= s.chars().count();
+        let by_sequence = config
+            .sequences
+            .iter()
+            .map(|s| {
+                let of: Vec<_> = per.iter().filter(|(q, _)| q == s).collect();
+                (s.clone(), of.len(), of.iter().filter(|(q, n)| is_done(q, *n)).count())
+            })
+            .collect();
+        Ok(Progress {
+            study_id,
+            name: config.name,
+            participants: per.len(),
+            completed: per.iter().filter(|(s, n)| is_done(s, *n)).count(),
+            responses: per.iter().map(|(_, n)| *n as usize).sum(),
+            by_sequence,
+        })
+    }
+
+    /// Stores an uploaded file (a video stimulus) and returns its id.
+    pub fn add_asset(&self, name: &str, mime: &str, data: &[u8]) -> Result<i64, StudyError> {
+        self.conn
+            .execute(
+                "INSERT INTO assets (name, mime, data, created_ms) VALUES (?1, ?2, ?3, ?4)",
+                params![name, mime, data, now_ms()],
+            )
+            .map_err(|e| self.err(e))?;
+        Ok(self.conn.last_insert_rowid())
+    }
+
+    /// An uploaded file: (mime type, bytes).
+    pub fn asset(&self, id: i64) -> Result<Option<(String, Vec<u8>)>, StudyError> {
+        self.conn
+            .query_row("SELECT mime, data FROM assets WHERE id = ?1", params![id], |r| {
+                Ok((r.get(0)?, r.get(1)?))
+            })
+            .optional()
+            .map_err(|e| self.err(e))
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    fn answer(letter: &str, position: i64) -> NewResponse {
+        NewResponse {
+            letter: letter.into(),
+            position,
+            answer: letter.into(),
+            confidence: 3,
+            duration_ms: 1000,
+        }
+    }
+
+    #[test]
+    fn round_robin_and_ordered_answers() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut s = Store::open(&dir.path().join("s.db")).unwrap();
+        let seqs: Vec<String> = (0..5).map(|_| s.create_participant().unwrap().sequence).collect();
+        assert_eq!(seqs, ["NOSE", "OSEN", "SENO", "ENOS", "NOSE"]);
+        let p = s.create_participant().unwrap(); // OSEN
+        assert!(matches!(s.add_response(&p.id, &answer("S", 1)).unwrap(), Err(Refusal::Conflict(_))));
+        assert!(matches!(s.add_response(&p.id, &answer("N", 0)).unwrap(), Err(Refusal::Invalid(_))));
+        assert!(s.add_response(&p.id, &answer("O", 0)).unwrap().is_ok());
+        assert!(matches!(s.add_response(&p.id, &answer("O", 0)).unwrap(), Err(Refusal::Conflict(_))));
+        let mut bad = answer("S", 1);
+        bad.confidence = 0;
+        assert!(matches!(s.add_response(&p.id, &bad).unwrap(), Err(Refusal::Invalid(_))));
+        bad = answer("S", 1);
+        bad.answer = "x".repeat(201);
+        assert!(matches!(s.add_response(&p.id, &bad).unwrap(), Err(Refusal::Invalid(_))));
+        bad = answer("S", 1);
+        bad.duration_ms = -1;
+        assert!(matches!(s.add_response(&p.id, &bad).unwrap(), Err(Refusal::Invalid(_))));
+        assert!(matches!(
+            s.add_response("nope", &answer("N", 0)).unwrap(),
+            Err(Refusal::UnknownParticipant(_))
+        ));
+        assert_eq!(s.responses(None).unwrap().len(), 1);
+        assert_eq!(s.participant(&p.id).unwrap().unwrap().position, 1);
+    }
+
+    #[test]
+    fn reopened_store_keeps_everything() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.db");
+        let id = {
+            let mut s = Store::open(&path).unwrap();
+            let p = s.create_participant().unwrap();
+            s.add_response(&p.id, &answer("N", 0)).unwrap().unwrap();
+            p.id
+        };
+        let mut s = Store::open(&path).unwrap();
+        assert_eq!(s.participant(&id).unwrap().unwrap().position, 1);
+        assert_eq!(s.create_participant().unwrap().sequence, "OSEN");
+        assert_eq!(s.studies().unwrap().len(), 1);
+    }
+
+    #[test]
+    fn duration_longer_than_the_server_saw_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut s = Store::open(&dir.path().join("s.db")).unwrap();
+        let p = s.create_participant().unwrap();
+        s.record_presentation(&p.id, 0).unwrap().unwrap();
+        let mut r = answer("N", 0);
+        r.duration_ms = 60_000;
+        assert!(matches!(s.add_response(&p.id, &r).unwrap(), Err(Refusal::Invalid(_))));
+        r.duration_ms = 10;
+        assert!(s.add_response(&p.id, &r).unwrap().is_ok());
+    }
+}
