@@ -1,0 +1,28 @@
+//! Planning speed: all 26 letters with trajectories at 30 fps, the paper's settings.
+//!
+//! `cargo bench -p fls-mopl --bench plan`; the figures are recorded in docs/benchmarks.md next to
+//! the original Python planner's (0.35–0.47 s for the 26 letters, N alone 1.8–3.3 ms).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use fls_mopl::{letters, plan_shape, PlannerSettings, Profile};
+
+fn bench(c: &mut Criterion) {
+    let shapes = letters::shapes_for_text("ABCDEFGHIJKLMNOPQRSTUVWXYZ").expect("built-in letters");
+    for profile in [Profile::Reference, Profile::Exact] {
+        let settings = PlannerSettings { profile, ..Default::default() };
+        c.bench_function(&format!("plan_26_letters_{}", profile.as_str()), |b| {
+            b.iter(|| {
+                for s in &shapes {
+                    std::hint::black_box(plan_shape(s, &settings).expect("plan"));
+                }
+            })
+        });
+        let n = letters::builtin('N').expect("N");
+        c.bench_function(&format!("plan_N_{}", profile.as_str()), |b| {
+            b.iter(|| std::hint::black_box(plan_shape(&n, &settings).expect("plan")))
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

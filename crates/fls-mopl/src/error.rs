@@ -1,0 +1,80 @@
+//! The error type of the planner.
+
+/// Everything the planner can refuse. Each variant names the offending input and value.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// A setting is outside its allowed range.
+    #[error("invalid setting `{field}` = {value}: {bound}")]
+    InvalidSetting {
+        /// The setting's name as on the command line (`fps`, `speed`, …).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The bound it breaks, in words.
+        bound: &'static str,
+    },
+    /// The text to plan is empty.
+    #[error("no letter given: the text to plan is empty")]
+    EmptyText,
+    /// A character has no built-in strokes.
+    #[error("unknown letter {letter:?}: built-in letters are A–Z (use --strokes FILE for other shapes)")]
+    UnknownLetter {
+        /// The character.
+        letter: char,
+    },
+    /// The shape has no strokes.
+    #[error("{what}: no strokes")]
+    NoStrokes {
+        /// Where the strokes came from.
+        what: String,
+    },
+    /// A stroke has fewer than two control points.
+    #[error("{what}: stroke {stroke} has {count} control point(s); a stroke needs at least 2")]
+    TooFewPoints {
+        /// Where the strokes came from.
+        what: String,
+        /// 0-based stroke index.
+        stroke: usize,
+        /// How many it has.
+        count: usize,
+    },
+    /// Two consecutive control points of a stroke coincide, so the stroke has no direction there.
+    #[error("{what}: stroke {stroke} has coincident control points {first} and {second} at {point:?}")]
+    CoincidentPoints {
+        /// Where the strokes came from.
+        what: String,
+        /// 0-based stroke index.
+        stroke: usize,
+        /// 0-based index of the first of the two points.
+        first: usize,
+        /// 0-based index of the second.
+        second: usize,
+        /// Their position.
+        point: [f64; 3],
+    },
+    /// A control point is not a finite number.
+    #[error("{what}: stroke {stroke} point {point} has a non-finite coordinate")]
+    NonFinite {
+        /// Where the strokes came from.
+        what: String,
+        /// 0-based stroke index.
+        stroke: usize,
+        /// 0-based point index.
+        point: usize,
+    },
+    /// A strokes file is not valid JSON or not of the expected shape.
+    #[error("{what}: {message}")]
+    StrokesFile {
+        /// The file.
+        what: String,
+        /// What is wrong, naming the field or the line and column.
+        message: String,
+    },
+    /// The spline interpolation system is singular (should not happen for distinct points).
+    #[error("stroke {stroke}: the interpolating spline could not be computed (singular system)")]
+    SingularSpline {
+        /// 0-based stroke index.
+        stroke: usize,
+    },
+}

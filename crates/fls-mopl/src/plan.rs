@@ -1,0 +1,238 @@
+//! From a shape and settings to a sampled trajectory.
+
+use nalgebra::{Point3, Vector3};
+
+use crate::letters::Shape;
+use crate::path::{line_length, Curve, WritingPath};
+use crate::profile::{exact_distances, exact_distances_curved, linspace01, reference_constant_count, reference_distances};
+use crate::{PlanError, PlannerSettings, Profile};
+use fls_core::trajectory::Animation;
+use fls_core::{Fragment, SegmentState, Trajectory, TrajectoryMeta};
+
+/// The result of planning one shape.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The shape's name.
+    pub name: String,
+    /// The settings used.
+    pub settings: PlannerSettings,
+    /// The writing path (letter frame, before centring).
+    pub path: WritingPath,
+    /// Each segment's samples (its sampled path, first sample included; before centring).
+    pub samples: Vec<Vec<Point3<f64>>>,
+    /// The x offset added to trajectory positions (−width/2 for design shapes).
+    pub x_offset_m: f64,
+    /// The trajectory.
+    pub trajectory: Trajectory,
+}
+
+impl Plan {
+    /// The reference animation data: each segment's whole sampled path, no offset.
+    pub fn animation(&self) -> Animation {
+        Animation {
+            duration_s: self.trajectory.reference_duration_s,
+            segments: self.path.segments.iter().zip(&self.samples).map(|(seg, s)| (seg.state, s.clone())).collect(),
+        }
+    }
+
+    /// Control points of each lit segment, centred like the trajectory (for figures).
+    pub fn centred_control_points(&self) -> Vec<Vec<Point3<f64>>> {
+        let off = Vector3::new(self.x_offset_m, 0.0, 0.0);
+        self.path
+            .segments
+            .iter()
+            .filter(|s| s.state == SegmentState::Lit)
+            .map(|s| s.control_points.iter().map(|p| p + off).collect())
+            .collect()
+    }
+
+    /// Each segment's state and sampled path, centred like the trajectory (for figures).
+    pub fn centred_segments(&self) -> Vec<(SegmentState, Vec<Point3<f64>>)> {
+        let off = Vector3::new(self.x_offset_m, 0.0, 0.0);
+        self.path
+            .segments
+            .iter()
+            .zip(&self.samples)
+            .map(|(seg, s)| (seg.state, s.iter().map(|p| p + off).collect()))
+            .collect()
+    }
+}
+
+/// Samples one segment's curve under the settings.
+fn sample_segment(curve: &Curve, settings: &PlannerSettings) -> Vec<Point3<f64>> {
+    let dt = settings.tau_s();
+    match settings.profile {
+        Profile::Exact => {
+            let length = curve.length();
+            let distances = match curve {
+                Curve::Spline(c) if settings.accel_mps2 > 0.0 => {
+                    // About 1 mm cells: fine enough that the per-cell constant-acceleration profile
+                    // follows the curvature of letter-sized strokes.
+                    let cells = ((length / 1e-3).ceil() as usize).clamp(64, 20_000);
+                    exact_distances_curved(length, settings.speed_mps, settings.accel_mps2, dt, cells, |s| {
+                        c.curvature(c.u_at_length(s))
+                    })
+                }
+                _ => exact_distances(length, settings.speed_mps, settings.accel_mps2, dt),
+            };
+            let mut points: Vec<Point3<f64>> = distances.iter().map(|&s| curve.point_at_length(s)).collect();
+            // Both ends exactly at the segment's control points.
+            if let Some(first) = points.first_mut() {
+                *first = curve_first_point(curve);
+            }
+            if let Some(last) = points.last_mut() {
+                *last = curve_last_point(curve);
+            }
+            points
+        }
+        Profile::Reference if settings.accel_mps2 > 0.0 => match curve {
+            Curve::Line { from, to } => {
+                let length = line_length(from, to);
+                if length < 1e-6 {
+                    return vec![*from];
+                }
+                let direction = (to - from) / length;
+                reference_distances(length, settings.speed_mps, settings.accel_mps2, dt)
+                    .into_iter()
+                    .map(|d| from + direction * d)
+                    .collect()
+            }
+            Curve::Spline(c) => {
+                // The original tabulates |C'(u)| at 2000 equally spaced u, integrates cumulatively
+                // with the trapezoid rule, and maps distances to u by linear interpolation.
+                let us = linspace01(2000);
+                let speeds: Vec<f64> = us.iter().map(|&u| c.speed(u)).collect();
+                let mut table = Vec::with_capacity(us.len());
+                table.push(0.0);
+                for i in 1..us.len() {
+                    let prev = table[i - 1];
+                    table.push(prev + (us[i] - us[i - 1]) * (speeds[i] + speeds[i - 1]) / 2.0);
+                }
+                let length = table[table.len() - 1];
+                reference_distances(length, settings.speed_mps, settings.accel_mps2, dt)
+                    .into_iter()
+                    .map(|d| c.spline.point(interp(d, &table, &us)))
+                    .collect()
+            }
+        },
+        Profile::Reference => match curve {
+            Curve::Line { from, to } => {
+                let n = reference_constant_count(line_length(from, to), settings.speed_mps, settings.fps);
+                let delta = to - from;
+                linspace01(n).into_iter().map(|t| from + delta * t).collect()
+            }
+            Curve::Spline(c) => {
+                let n = reference_constant_count(c.length_adaptive(), settings.speed_mps, settings.fps);
+                linspace01(n).into_iter().map(|u| c.spline.point(u)).collect()
+            }
+        },
+    }
+}
+
+fn curve_first_point(curve: &Curve) -> Point3<f64> {
+    curve.start()
+}
+
+fn curve_last_point(curve: &Curve) -> Point3<f64> {
+    match curve {
+        Curve::Line { to, .. } => *to,
+        Curve::Spline(c) => c.spline.point(1.0),
+    }
+}
+
+/// numpy's `interp(x, xp, fp)` for increasing `xp`: clamps outside, linear inside.
+fn interp(x: f64, xp: &[f64], fp: &[f64]) -> f64 {
+    let n = xp.len();
+    if x <= xp[0] {
+        return fp[0];
+    }
+    if x >= xp[n - 1] {
+        return fp[n - 1];
+    }
+    let j = xp.partition_point(|&v| v <= x) - 1;
+    let (x0, x1) = (xp[j], xp[j + 1]);
+    if x1 == x0 {
+        return fp[j];
+    }
+    let slope = (fp[j + 1] - fp[j]) / (x1 - x0);
+    slope * (x - x0) + fp[j]
+}
+
+/// Plans one shape: writing path, per-segment samples, trajectory.
+pub fn plan_shape(shape: &Shape, settings: &PlannerSettings) -> Result<Plan, PlanError> {
+    settings.validate()?;
+    let strokes = shape.scaled_strokes(settings.width_m, settings.height_m);
+    crate::letters::validate_strokes(&strokes, &shape.name)?;
+    let path = WritingPath::from_strokes(&strokes)?;
+    let samples: Vec<Vec<Point3<f64>>> = path.segments.iter().map(|s| sample_segment(&s.curve, settings)).collect();
+    let x_offset_m = shape.x_offset_m(settings.width_m);
+    let trajectory = assemble(&path, &samples, x_offset_m, settings, &shape.name);
+    Ok(Plan { name: shape.name.clone(), settings: *settings, path, samples, x_offset_m, trajectory })
+}
+
+/// Builds the trajectory from segment samples (reference/mopl/ALGORITHM.md, "From segment samples
+/// to the trajectory file"): offset, drop each fragment's first sample, cyclic forward-difference
+/// velocities, the reference `duration`.
+fn assemble(
+    path: &WritingPath,
+    samples: &[Vec<Point3<f64>>],
+    x_offset_m: f64,
+    settings: &PlannerSettings,
+    name: &str,
+) -> Trajectory {
+    let offset = Vector3::new(x_offset_m, 0.0, 0.0);
+    let dt = settings.tau_s();
+    let start_position = samples.first().and_then(|s| s.first()).map_or(Point3::origin(), |p| p + offset);
+    let mut fragments: Vec<Fragment> = path
+        .segments
+        .iter()
+        .zip(samples)
+        .map(|(seg, s)| Fragment {
+            state: seg.state,
+            positions: s.iter().skip(1).map(|p| p + offset).collect(),
+            velocities: Vec::new(),
+        })
+        .collect();
+    // Cyclic forward difference over the concatenated positions.
+    let flat: Vec<Point3<f64>> = fragments.iter().flat_map(|f| f.positions.iter().copied()).collect();
+    let mut k = 0;
+    for f in &mut fragments {
+        f.velocities = (0..f.positions.len())
+            .map(|i| {
+                let next = flat[(k + i + 1) % flat.len()];
+                (next - f.positions[i]) / dt
+            })
+            .collect();
+        k += f.positions.len();
+    }
+    let polyline: f64 = samples.iter().map(|s| s.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>()).sum();
+    Trajectory {
+        fps: settings.fps,
+        reference_duration_s: polyline / settings.speed_mps,
+        start_position,
+        fragments,
+        meta: TrajectoryMeta {
+            letter: Some(name.to_string()),
+            profile: Some(settings.profile.as_str().to_string()),
+            speed_mps: Some(settings.speed_mps),
+            accel_mps2: Some(settings.accel_mps2),
+            width_m: Some(settings.width_m),
+            height_m: Some(settings.height_m),
+        },
+    }
+}
+
+/// The original's file name for a plan: `N_0.4x0.6m_fps30_speed0.75_accel0.1`, without the accel
+/// part for constant speed.
+pub fn reference_name(name: &str, s: &PlannerSettings) -> String {
+    let accel = if s.accel_mps2 > 0.0 { format!("_accel{}", py_num(s.accel_mps2)) } else { String::new() };
+    format!("{name}_{}x{}m_fps{}_speed{}{accel}", py_num(s.width_m), py_num(s.height_m), py_num(s.fps), py_num(s.speed_mps))
+}
+
+fn py_num(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v}")
+    }
+}

@@ -1,0 +1,208 @@
+//! `fls plan`: letters or strokes → writing path → trajectory files and pictures.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use fls_mopl::letters::{self, Shape};
+use fls_mopl::{plan_shape, Plan, PlannerSettings, Profile};
+
+use crate::exit::bad_input;
+
+/// Sampling profile (see `--profile`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ProfileArg {
+    /// The analytic profile sampled exactly at multiples of τ.
+    Exact,
+    /// The original planner's discretisation, to regenerate the paper's trajectories.
+    Reference,
+}
+
+/// Output file format (see `--format`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormatArg {
+    /// The reference trajectory JSON the original offboard controller flies (fps, duration,
+    /// start_position, segments of position/velocity), plus our versioned settings.
+    Reference,
+    /// The reference animation JSON (each segment's whole smoothed path, first sample included).
+    Animation,
+    /// One CSV row per setpoint: t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,state.
+    Csv,
+}
+
+/// The planner options shared by `fls plan` and `fls illuminate`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct PlannerOptions {
+    /// Setpoints per second (τ = 1/fps, s).
+    #[arg(long, default_value_t = 30.0, value_name = "HZ")]
+    pub fps: f64,
+    /// Maximum speed along the path, m/s.
+    #[arg(long, value_name = "M_PER_S")]
+    pub speed: Option<f64>,
+    /// Acceleration and deceleration, m/s²; 0 means constant speed (the paper's S and O).
+    #[arg(long, value_name = "M_PER_S2")]
+    pub accel: Option<f64>,
+    /// Letter width, m.
+    #[arg(long, default_value_t = 0.4, value_name = "M")]
+    pub width: f64,
+    /// Letter height, m.
+    #[arg(long, default_value_t = 0.6, value_name = "M")]
+    pub height: f64,
+    /// How setpoints are sampled: `exact` keeps the speed and acceleration limits and ends every
+    /// fragment exactly at its segment's end; `reference` reproduces the original planner.
+    #[arg(long, value_enum, default_value_t = ProfileArg::Exact)]
+    pub profile: ProfileArg,
+    /// Plan a shape from a strokes file instead of built-in letters: JSON, either a list of strokes
+    /// or {"strokes": [...], "frame": "design"|"metres"}; each stroke a list of [x, y, z] control
+    /// points. `design` (default) is the built-in letters' 0.8 × 2 box, scaled to --width × --height
+    /// and centred; `metres` is the letter frame (x right, y depth, z up), used as given. TEXT then
+    /// names the shape.
+    #[arg(long, value_name = "FILE")]
+    pub strokes: Option<PathBuf>,
+}
+
+impl PlannerOptions {
+    /// The settings for one letter: --speed/--accel when given, else the defaults (0.75 m/s,
+    /// 0.1 m/s²), or with `paper_defaults` the paper's per-letter choice (S and O: 0.25 m/s at
+    /// constant speed; every other letter 0.75 m/s and 0.1 m/s²).
+    pub fn settings_for(&self, name: &str, paper_defaults: bool) -> PlannerSettings {
+        let constant = paper_defaults && matches!(name, "S" | "O");
+        let (speed, accel) = if constant { (0.25, 0.0) } else { (0.75, 0.1) };
+        PlannerSettings {
+            fps: self.fps,
+            speed_mps: self.speed.unwrap_or(speed),
+            accel_mps2: self.accel.unwrap_or(accel),
+            width_m: self.width,
+            height_m: self.height,
+            profile: match self.profile {
+                ProfileArg::Exact => Profile::Exact,
+                ProfileArg::Reference => Profile::Reference,
+            },
+        }
+    }
+
+    /// The shapes named by `text` (built-in letters, or the strokes file's shape).
+    pub fn shapes(&self, text: &str) -> Result<Vec<Shape>> {
+        match &self.strokes {
+            Some(path) => {
+                if text.is_empty() {
+                    return Err(bad_input("TEXT is empty: name the shape of the strokes file (e.g. `fls plan LOGO --strokes logo.json`)"));
+                }
+                let body = std::fs::read_to_string(path)
+                    .map_err(|e| bad_input(format!("--strokes {}: cannot read the file: {e}", path.display())))?;
+                Ok(vec![letters::parse_strokes(&body, text, &format!("--strokes {}", path.display()))
+                    .map_err(|e| bad_input(e.to_string()))?])
+            }
+            None => letters::shapes_for_text(text).map_err(|e| bad_input(e.to_string())),
+        }
+    }
+
+    /// Plans every shape of `text`, failing before anything is written if any input is bad.
+    pub fn plan_all(&self, text: &str, paper_defaults: bool) -> Result<Vec<Plan>> {
+        self.shapes(text)?
+            .iter()
+            .map(|shape| {
+                let settings = self.settings_for(&shape.name, paper_defaults);
+                plan_shape(shape, &settings).map_err(|e| bad_input(e.to_string()))
+            })
+            .collect()
+    }
+}
+
+/// Arguments of `fls plan`.
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  fls plan N --profile reference -o N.json\n  fls plan NOSE -o plans/ --svg plans/\n  fls plan LOGO --strokes logo.json --png logo.png")]
+pub struct PlanArgs {
+    /// Letters to plan (A–Z, case-insensitive), or the shape's name with --strokes.
+    #[arg(value_name = "TEXT")]
+    text: String,
+    #[command(flatten)]
+    planner: PlannerOptions,
+    /// File format of -o.
+    #[arg(long, value_enum, default_value_t = FormatArg::Reference)]
+    format: FormatArg,
+    /// Where to write: a file for one letter; a folder (created) for several, with <L>.json or <L>.csv
+    /// inside. Without -o nothing is written and a summary is printed.
+    #[arg(short = 'o', long = "output", value_name = "PATH")]
+    output: Option<PathBuf>,
+    /// Draw the writing path and trajectory as SVG (a file, or a folder for several letters).
+    #[arg(long, value_name = "PATH")]
+    svg: Option<PathBuf>,
+    /// Draw the writing path and trajectory as PNG (a file, or a folder for several letters).
+    #[arg(long, value_name = "PATH")]
+    png: Option<PathBuf>,
+}
+
+/// Runs `fls plan`.
+pub fn run(args: PlanArgs) -> Result<()> {
+    let plans = args.planner.plan_all(&args.text, false)?;
+    let many = plans.len() > 1;
+    let ext = match args.format {
+        FormatArg::Reference | FormatArg::Animation => "json",
+        FormatArg::Csv => "csv",
+    };
+    println!("letter  lit  dark  return  setpoints  duration_s  lit_s   file");
+    for plan in &plans {
+        let mut written = Vec::new();
+        if let Some(out) = &args.output {
+            let path = target(out, many, &plan.name, ext)?;
+            write_plan(plan, args.format, &path)?;
+            written.push(path.display().to_string());
+        }
+        if let Some(svg) = &args.svg {
+            let path = target(svg, many, &plan.name, "svg")?;
+            crate::cmd::figures::write_plan_svg(plan, &path)?;
+            written.push(path.display().to_string());
+        }
+        if let Some(png) = &args.png {
+            let path = target(png, many, &plan.name, "png")?;
+            crate::cmd::figures::write_plan_png(plan, &path)?;
+            written.push(path.display().to_string());
+        }
+        let n = plan.path.counts();
+        let t = &plan.trajectory;
+        println!(
+            "{:>6}  {:>3}  {:>4}  {:>6}  {:>9}  {:>10.2}  {:>5.2}   {}",
+            plan.name,
+            n.lit,
+            n.dark,
+            n.return_,
+            t.setpoint_count(),
+            t.duration_s(),
+            t.lit_duration_s(),
+            if written.is_empty() { "-".to_string() } else { written.join(", ") }
+        );
+    }
+    Ok(())
+}
+
+/// The output path for one plan: `out` itself for a single plan, `out/<name>.<ext>` for several.
+fn target(out: &Path, many: bool, name: &str, ext: &str) -> Result<PathBuf> {
+    if many || out.is_dir() {
+        std::fs::create_dir_all(out).with_context(|| format!("creating the folder {}", out.display()))?;
+        Ok(out.join(format!("{name}.{ext}")))
+    } else {
+        if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).with_context(|| format!("creating the folder {}", parent.display()))?;
+        }
+        Ok(out.to_path_buf())
+    }
+}
+
+/// Writes one plan in the chosen format, atomically (a temporary file renamed into place).
+pub fn write_plan(plan: &Plan, format: FormatArg, path: &Path) -> Result<()> {
+    let mut buf = Vec::with_capacity(64 * 1024);
+    match format {
+        FormatArg::Reference => plan.trajectory.write_reference_json(&mut buf)?,
+        FormatArg::Animation => plan.animation().write_json(&mut buf)?,
+        FormatArg::Csv => plan.trajectory.write_csv(&mut buf)?,
+    }
+    write_atomic(path, &buf)
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder, so a reader never sees a
+/// half-written file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("out")));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+}
