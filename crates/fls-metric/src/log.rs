@@ -206,7 +206,15 @@ impl FlownLog {
         } else {
             first == Some(b'{')
         };
-        let bad = |e: fls_core::CoreError| MetricError::BadLog { what: name.into(), message: e.to_string() };
+        // The core error names the file too; keep only what it says about the content.
+        let bad = |e: fls_core::CoreError| {
+            let message = match e {
+                fls_core::CoreError::Parse { message, .. } => message,
+                fls_core::CoreError::Invalid { field, problem, .. } => format!("field `{field}` {problem}"),
+                other => other.to_string(),
+            };
+            MetricError::BadLog { what: name.into(), message }
+        };
         if json {
             let log = ViconLog::read_json(bytes, name).map_err(bad)?;
             if log.frames.is_empty() {

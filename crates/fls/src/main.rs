@@ -24,6 +24,8 @@ enum Command {
     Plan(cmd::plan::PlanArgs),
     /// Localize the camera from frames of the 4-LED floor marker (PNG/PGM files or folders).
     Localize(cmd::localize::LocalizeArgs),
+    /// Measure Δ_Traj of a flight log (flight.csv or vicon.json) against its trajectory (DESIGN §6).
+    Metric(cmd::metric::MetricArgs),
 }
 
 fn main() {
@@ -41,6 +43,7 @@ fn main() {
         Command::Letters(args) => cmd::letters::run(args),
         Command::Plan(args) => cmd::plan::run(args),
         Command::Localize(args) => cmd::localize::run(args),
+        Command::Metric(args) => cmd::metric::run(args),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

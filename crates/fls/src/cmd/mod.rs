@@ -2,4 +2,5 @@
 
 pub mod letters;
 pub mod localize;
+pub mod metric;
 pub mod plan;
