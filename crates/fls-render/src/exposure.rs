@@ -143,7 +143,7 @@ pub fn trajectory_light_timed(trajectory: &Trajectory) -> Vec<(f64, Point3<f64>,
 /// `trajectory`, of one pass (`Some(n)`, 1-based) or of all passes (`None`), with their times (s).
 pub fn flight_light_timed(rows: &[FlightRow], pass: Option<u32>) -> Vec<(f64, Point3<f64>, bool)> {
     rows.iter()
-        .filter(|r| r.phase == Phase::Trajectory && pass.is_none_or_eq(r.pass))
+        .filter(|r| r.phase == Phase::Trajectory && (pass.is_none() || pass == Some(r.pass)))
         .map(|r| (r.t_s, r.position(), r.led != 0))
         .collect()
 }
@@ -151,19 +151,6 @@ pub fn flight_light_timed(rows: &[FlightRow], pass: Option<u32>) -> Vec<(f64, Po
 /// [`flight_light_timed`] without the times.
 pub fn flight_light(rows: &[FlightRow], pass: Option<u32>) -> Vec<(Point3<f64>, bool)> {
     flight_light_timed(rows, pass).into_iter().map(|(_, p, on)| (p, on)).collect()
-}
-
-trait PassFilter {
-    fn is_none_or_eq(&self, pass: u32) -> bool;
-}
-
-impl PassFilter for Option<u32> {
-    fn is_none_or_eq(&self, pass: u32) -> bool {
-        match self {
-            None => true,
-            Some(p) => *p == pass,
-        }
-    }
 }
 
 /// A drawn long exposure and where it put the letter.

@@ -1,0 +1,212 @@
+//! The Skybrush show export: each golden trajectory becomes a show that passes validation, opens
+//! as a ZIP with `show.json` in the specification's structure, and reads back equal; limits and
+//! malformed files give errors that name what is wrong.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::io::{Cursor, Read, Write};
+
+use fls_render::skyc::{read_skyc, show_from_trajectory, validate_show, write_skyc, ShowLimits, SkycOptions};
+use fls_render::RenderError;
+
+/// The cases whose setpoints stay within the default limits: every letter with an acceleration,
+/// and O at constant speed (a closed curve without corners).
+const FLYABLE: [&str; 5] = [
+    "E_0.4x0.6m_fps30_speed0.75_accel0.1",
+    "N_0.4x0.6m_fps30_speed0.75_accel0.1",
+    "O_0.4x0.6m_fps30_speed0.25",
+    "O_0.4x0.6m_fps30_speed0.75_accel0.1",
+    "S_0.4x0.6m_fps30_speed0.75_accel0.1",
+];
+
+#[test]
+fn constant_speed_through_a_sharp_corner_is_refused() {
+    // At a constant 0.25 m/s, E and N turn 90° or more between two setpoints, and S turns
+    // sharply from its stroke's end into the return: 7–10 m/s² between two setpoints, above
+    // the 5.66 m/s² the FLS reaches at its 30° lean limit. (The paper's flights of S relied on
+    // ArduPilot's controller to round that corner.) The export says so, naming the limit, instead
+    // of writing a show the drone cannot follow; a raised limit lets it through.
+    for name in ["E_0.4x0.6m_fps30_speed0.25", "N_0.4x0.6m_fps30_speed0.25", "S_0.4x0.6m_fps30_speed0.25"] {
+        let t = common::trajectory(name);
+        let err = show_from_trajectory(&t, &SkycOptions::default()).unwrap_err().to_string();
+        assert!(err.contains("acceleration") && err.contains("max_accel_mps2"), "{name}: {err}");
+        let limits = ShowLimits { max_accel_mps2: 20.0, ..ShowLimits::default() };
+        let relaxed = SkycOptions { limits, ..SkycOptions::default() };
+        assert!(show_from_trajectory(&t, &relaxed).is_ok(), "{name} with max_accel_mps2 = 20");
+    }
+}
+
+fn write(show: &fls_render::skyc::Show, limits: &ShowLimits) -> Vec<u8> {
+    let mut buf = Cursor::new(Vec::new());
+    write_skyc(show, limits, &mut buf).unwrap();
+    buf.into_inner()
+}
+
+#[test]
+fn golden_trajectories_export_validate_and_round_trip() {
+    for name in FLYABLE {
+        let t = common::trajectory(name);
+        let opts = SkycOptions {
+            title: name.into(),
+            sources: vec![format!("{name}.json")],
+            ..SkycOptions::default()
+        };
+        let (show, stats) = show_from_trajectory(&t, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let bytes = write(&show, &opts.limits);
+        // A ZIP whose show.json has the specification's shape.
+        let mut zip = zip::ZipArchive::new(Cursor::new(bytes.clone())).unwrap();
+        let mut text = String::new();
+        zip.by_name("show.json").unwrap().read_to_string(&mut text).unwrap();
+        let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(json["version"], 1);
+        assert_eq!(json["environment"]["type"], "indoor");
+        let drone = &json["swarm"]["drones"][0];
+        assert_eq!(drone["type"], "generic");
+        let traj = &drone["settings"]["trajectory"];
+        assert_eq!(traj["version"], 1);
+        let points = traj["points"].as_array().unwrap();
+        assert!(points
+            .iter()
+            .all(|p| p.as_array().unwrap().len() == 3 && p[1].as_array().unwrap().len() == 3));
+        assert_eq!(points[0][2], serde_json::json!([]));
+        assert_eq!(drone["settings"]["lights"]["version"], 1);
+        assert!(drone["settings"]["lights"]["data"].is_string());
+        // Round trip through our reader.
+        let back = read_skyc(Cursor::new(bytes), name).unwrap();
+        assert_eq!(back.title, show.title, "{name}: title");
+        assert_eq!(back.environment, show.environment, "{name}: environment");
+        // serde_json's default float parser may be one ULP off the written shortest form, so
+        // numbers round-trip to within 1e-12 (m, s), not bit for bit.
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * (1.0 + x.abs());
+        assert_eq!(back.cues.len(), show.cues.len());
+        assert!(back.cues.iter().zip(&show.cues).all(|(a, b)| close(a.0, b.0) && a.1 == b.1), "{name}: cues");
+        assert_eq!(back.validation, show.validation, "{name}: validation");
+        assert_eq!(back.sources, show.sources, "{name}: sources");
+        assert_eq!(back.drones.len(), 1);
+        let (b, d) = (&back.drones[0], &show.drones[0]);
+        assert_eq!((&b.name, b.home, b.land_at), (&d.name, d.home, d.land_at), "{name}: drone settings");
+        assert_eq!(b.points.len(), d.points.len(), "{name}: point count");
+        let first_diff = b
+            .points
+            .iter()
+            .zip(&d.points)
+            .position(|((t1, p1), (t2, p2))| !(close(*t1, *t2) && (0..3).all(|k| close(p1[k], p2[k]))));
+        assert_eq!(first_diff, None, "{name}: points differ");
+        assert_eq!(b.lights, d.lights, "{name}: lights");
+        // The lit time is the trajectory's lit time per pass (light clock: 20 ms).
+        let lit_s: f64 =
+            show.drones[0].lights.iter().filter(|l| l.color != [0, 0, 0]).map(|l| l.end_s - l.start_s).sum();
+        let n_lit_fragments = t.fragments.iter().filter(|f| f.state.is_lit()).count() as f64;
+        assert!(
+            (lit_s - 3.0 * t.lit_duration_s()).abs() <= 3.0 * n_lit_fragments * 0.02 + 1e-9,
+            "{name}: lit {lit_s} s"
+        );
+        // Validation figures of a letter of the paper stay inside the defaults.
+        println!("{name}: {stats:?}");
+        assert!(stats.max_speed_xy_mps <= 1.0 && stats.max_accel_mps2 <= 5.66, "{name}: {stats:?}");
+        // 1.0 m + the 0.6 m letter, plus the few centimetres of easing out of the last step.
+        assert!(stats.max_altitude_m <= 1.65, "{name}: {stats:?}");
+        // The splines of S and O dip a few millimetres below their bottom control points.
+        assert!(stats.min_lit_altitude_m >= 1.0 - 0.02, "{name}: {stats:?}");
+        // Takeoff from the ground, landing on it.
+        let d = &show.drones[0];
+        assert_eq!(d.points[0].1[2], 0.0);
+        assert!(d.points.last().unwrap().1[2].abs() < 1e-12);
+    }
+}
+
+#[test]
+fn lit_spans_cover_exactly_the_lit_setpoints() {
+    let t = common::trajectory("E_0.4x0.6m_fps30_speed0.75_accel0.1");
+    let opts = SkycOptions { repeat: 1, ..SkycOptions::default() };
+    let (show, _) = show_from_trajectory(&t, &opts).unwrap();
+    let drone = &show.drones[0];
+    let lit_at =
+        |time: f64| drone.lights.iter().any(|l| l.color != [0, 0, 0] && time > l.start_s && time <= l.end_s);
+    // Each trajectory setpoint appears once, lifted by the takeoff altitude; find the first.
+    let first = t.fragments[0].positions[0];
+    let k0 = drone
+        .points
+        .iter()
+        .position(|(_, p)| (p[0] - first.x).abs() < 1e-12 && (p[2] - 1.0 - first.z).abs() < 1e-12)
+        .unwrap();
+    let mut wrong = 0;
+    let mut n = 0;
+    for (sp, (time, _)) in t.setpoints().zip(&drone.points[k0..]) {
+        // Away from span edges (the 20 ms clock), the light matches the setpoint's state.
+        let near_edge =
+            drone.lights.iter().any(|l| (l.start_s - time).abs() < 0.05 || (l.end_s - time).abs() < 0.05);
+        if !near_edge {
+            n += 1;
+            wrong += (lit_at(*time) != sp.state.is_lit()) as usize;
+        }
+    }
+    assert!(n > 600);
+    assert_eq!(wrong, 0);
+}
+
+#[test]
+fn limits_are_checked_with_named_errors() {
+    let t = common::trajectory("N_0.4x0.6m_fps30_speed0.75_accel0.1");
+    let cases: [(ShowLimits, &str); 4] = [
+        (ShowLimits { max_speed_xy_mps: 0.1, ..ShowLimits::default() }, "max_speed_xy_mps"),
+        (ShowLimits { max_altitude_m: 1.2, ..ShowLimits::default() }, "max_altitude_m"),
+        (ShowLimits { max_accel_mps2: 0.01, ..ShowLimits::default() }, "max_accel_mps2"),
+        (ShowLimits { max_speed_z_mps: 0.05, ..ShowLimits::default() }, "max_speed_z_mps"),
+    ];
+    for (limits, field) in cases {
+        let opts = SkycOptions { limits, ..SkycOptions::default() };
+        let err = show_from_trajectory(&t, &opts).unwrap_err();
+        assert!(matches!(err, RenderError::Validation(_)), "{err}");
+        assert!(err.is_bad_input());
+        assert!(err.to_string().contains(field) && err.to_string().contains("t = "), "{err}");
+    }
+    let low = SkycOptions { takeoff_altitude_m: 0.1, ..SkycOptions::default() };
+    assert!(show_from_trajectory(&t, &low).unwrap_err().to_string().contains("min_flight_altitude_m"));
+    let bad = SkycOptions { repeat: 0, ..SkycOptions::default() };
+    assert!(show_from_trajectory(&t, &bad).unwrap_err().to_string().contains("repeat"));
+    // Writing validates too.
+    let (show, _) = show_from_trajectory(&t, &SkycOptions::default()).unwrap();
+    let strict = ShowLimits { max_altitude_m: 1.0, ..ShowLimits::default() };
+    assert!(write_skyc(&show, &strict, Cursor::new(Vec::new())).is_err());
+    assert!(validate_show(&show, &ShowLimits::default()).is_ok());
+}
+
+fn zip_of(members: &[(&str, &str)]) -> Vec<u8> {
+    let mut zip = zip::ZipWriter::new(Cursor::new(Vec::new()));
+    for (name, text) in members {
+        zip.start_file(*name, zip::write::SimpleFileOptions::default()).unwrap();
+        zip.write_all(text.as_bytes()).unwrap();
+    }
+    zip.finish().unwrap().into_inner()
+}
+
+#[test]
+fn reader_follows_refs_and_names_what_is_malformed() {
+    // The layout other tools write: the trajectory in its own member, referenced from show.json.
+    let show = r#"{"version": 1, "environment": {"type": "indoor"}, "swarm": {"drones": [{"type": "generic",
+        "settings": {"name": "d0", "trajectory": {"$ref": "./drones/drone_0/trajectory.json#"}}}]}}"#;
+    let traj = r#"{"version": 1, "points": [[0, [0, 0, 0], []], [2, [0, 0, 1], []]], "takeoffTime": 0}"#;
+    let parsed = read_skyc(
+        Cursor::new(zip_of(&[("show.json", show), ("drones/drone_0/trajectory.json", traj)])),
+        "x.skyc",
+    )
+    .unwrap();
+    assert_eq!(parsed.drones[0].points, vec![(0.0, [0.0, 0.0, 0.0]), (2.0, [0.0, 0.0, 1.0])]);
+    assert_eq!(parsed.drones[0].home, [0.0, 0.0, 0.0]);
+
+    let err = |bytes: Vec<u8>| read_skyc(Cursor::new(bytes), "x.skyc").unwrap_err().to_string();
+    assert!(err(b"not a zip".to_vec()).contains("not a ZIP"));
+    assert!(err(zip_of(&[("other.json", "{}")])).contains("show.json"));
+    assert!(err(zip_of(&[("show.json", r#"{"version": 2, "swarm": {"drones": []}}"#)]))
+        .contains("version must be 1"));
+    assert!(err(zip_of(&[("show.json", r#"{"version": 1, "swarm": {"drones": []}}"#)])).contains("empty"));
+    assert!(err(zip_of(&[("show.json", r#"{"version": 1, "swarm": {"drones": [{"settings": {}}]}}"#)]))
+        .contains("trajectory is missing"));
+    let bezier = r#"{"version": 1, "swarm": {"drones": [{"settings": {"trajectory": {"version": 1,
+        "points": [[0, [0, 0, 0], []], [1, [1, 0, 1], [[0.5, 0, 0.5]]]]}}}]}}"#;
+    assert!(err(zip_of(&[("show.json", bezier)])).contains("control points"));
+    let bad_point = r#"{"version": 1, "swarm": {"drones": [{"settings": {"trajectory": {"version": 1, "points": [[0, [0, 0]]]}}}]}}"#;
+    assert!(err(zip_of(&[("show.json", bad_point)])).contains("points[0][1]"));
+}
