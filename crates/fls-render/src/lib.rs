@@ -8,6 +8,8 @@
 //!   ([`flight_over_plan_png`]) and the error over time ([`error_over_time_png`]).
 //! - [`blender`]: a self-contained Blender script that animates a trajectory or a flight
 //!   ([`blender::blender_script`]).
+//! - [`frames`]: per-frame animation data in the reference's Blender-baked shape, read and
+//!   written, and converted to a trajectory that can be flown.
 //! - [`skyc`]: the Skybrush show file (`.skyc`): export with validation, and a reader.
 //! - [`exposure`]: what a viewer sees: the long exposure of the LED's trail ([`long_exposure_png`])
 //!   and an animation of the light with its fading trail ([`exposure::write_gif`]).
@@ -38,6 +40,7 @@ pub mod blender;
 pub mod error;
 pub mod exposure;
 pub mod flight;
+pub mod frames;
 pub mod plan;
 pub mod raster;
 pub mod skyc;
