@@ -39,6 +39,6 @@ pub use delta::{
 };
 pub use error::MetricError;
 pub use log::{
-    delta_traj_lit_mm, delta_traj_mm, flown_positions, lit_form, paper_form, vicon_form, vicon_positions,
-    FlownLog, Samples, Window,
+    delta_traj_lit_mm, delta_traj_mm, flown_positions, lit_form, paper_form, vicon_form, vicon_from_rows,
+    vicon_positions, FlownLog, Samples, Window,
 };

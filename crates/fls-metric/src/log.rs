@@ -176,6 +176,19 @@ pub fn delta_traj_lit_mm(rows: &[FlightRow], trajectory: &Trajectory) -> Result<
     Ok(lit_form(rows, trajectory, &DeltaOptions::default(), None)?.delta_traj_m * 1e3)
 }
 
+/// A motion-capture log made from a flight log: the true positions of the rows that `samples`
+/// admits, with their times. With [`Samples::TrajectoryPhase`] (the window the paper cut from its
+/// Vicon log), [`vicon_form`] on the result equals [`paper_form`] on the rows exactly.
+pub fn vicon_from_rows(rows: &[FlightRow], samples: Samples) -> ViconLog {
+    ViconLog {
+        frames: rows
+            .iter()
+            .filter(|r| samples.admits(r))
+            .map(|r| fls_core::flight_log::ViconFrame { t_s: r.t_s, tvec: [r.x_m, r.y_m, r.z_m] })
+            .collect(),
+    }
+}
+
 /// A flight log of either kind.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FlownLog {
@@ -302,6 +315,33 @@ mod tests {
             flown_positions(&rows, Samples::TrajectoryPhase, Some(&w)),
             vec![Point3::new(2.0, 0.0, 0.0)]
         );
+    }
+
+    #[test]
+    fn vicon_of_the_trajectory_phase_gives_the_paper_form() {
+        let p = |x: f64, z: f64| Point3::new(x, 0.0, z);
+        let t = Trajectory {
+            fps: 30.0,
+            reference_duration_s: 0.0,
+            start_position: p(0.0, 0.0),
+            fragments: vec![fls_core::Fragment {
+                state: fls_core::SegmentState::Lit,
+                positions: vec![p(0.0, 0.1), p(0.0, 0.2), p(0.1, 0.2)],
+                velocities: vec![nalgebra::Vector3::zeros(); 3],
+            }],
+            meta: Default::default(),
+        };
+        let rows = vec![
+            row(0.0, Phase::Hold, 0, 0.5),
+            row(1.0, Phase::Trajectory, 1, 0.01),
+            row(2.0, Phase::Trajectory, 1, 0.03),
+            row(3.0, Phase::Trajectory, 0, 0.12),
+            row(4.0, Phase::Land, 0, 0.4),
+        ];
+        let v = vicon_from_rows(&rows, Samples::TrajectoryPhase);
+        assert_eq!(v.frames.len(), 3);
+        let opts = DeltaOptions::default();
+        assert_eq!(vicon_form(&v, &t, &opts, None).unwrap(), paper_form(&rows, &t, &opts, None).unwrap());
     }
 
     #[test]

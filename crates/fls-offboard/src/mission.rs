@@ -255,6 +255,8 @@ pub struct MissionReport {
     pub failsafe: Option<Failsafe>,
     /// The vehicle's message when a command or state read failed.
     pub error: Option<String>,
+    /// Passes asked for (`MissionConfig::repeat`).
+    pub repeats: u32,
     /// Passes flown to their end.
     pub passes_completed: u32,
     /// Time from the first arming attempt to the disarm (or the end of the log), s.
@@ -427,6 +429,7 @@ impl<'o> MissionRunner<'o> {
             landed,
             failsafe,
             error,
+            repeats: self.config.repeat,
             passes_completed,
             flight_s,
             illumination_s,

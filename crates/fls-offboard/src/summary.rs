@@ -93,12 +93,7 @@ pub struct RunSummary {
 
 /// Builds the summary of one flown letter. Δ_Traj is computed from the report's rows (true
 /// positions) exactly as `fls metric` computes it; a form with no samples is `None`.
-pub fn summarize(
-    report: &MissionReport,
-    trajectory: &Trajectory,
-    repeats: u32,
-    context: &RunContext,
-) -> RunSummary {
+pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunContext) -> RunSummary {
     let m = &trajectory.meta;
     RunSummary {
         format: SUMMARY_FORMAT.into(),
@@ -110,7 +105,7 @@ pub fn summarize(
         illumination_s: report.illumination_s,
         lit_s: trajectory.lit_duration_s(),
         flight_s: report.flight_s,
-        repeats,
+        repeats: report.repeats,
         passes_completed: report.passes_completed,
         landed: report.landed,
         failsafe: report.failsafe.map(|f| f.as_str().to_string()),

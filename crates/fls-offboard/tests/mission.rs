@@ -318,7 +318,7 @@ fn golden_n_summary_has_small_delta_traj() {
     let r = fly(&t, &mut mock, MissionConfig::default());
     assert!(r.landed && r.failsafe.is_none(), "{r:?}");
     let ctx = RunContext { letter: "N".into(), seed: 1, localization: Localization::Truth };
-    let s = summarize(&r, &t, 3, &ctx);
+    let s = summarize(&r, &t, &ctx);
     let json = serde_json::to_value(&s).unwrap();
     for key in [
         "letter",
