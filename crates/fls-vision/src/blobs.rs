@@ -1,6 +1,7 @@
 //! Bright-blob detection on 8-bit frames: threshold, 8-connected components in one pass over the
 //! frame (run-length encoding with union–find), an area filter on the border polygon (the
 //! original's `m00 > 3`), and intensity-weighted sub-pixel centroids with background subtraction.
+//! The pass reads every other row and only the rows around bright ones in full (see `detect`).
 //!
 //! Work is bounded whatever the frame: a cap on runs, on components and on blobs, so a flooded or
 //! noisy frame returns [`Detection::Flooded`] quickly instead of stalling the 120 Hz loop. After the
@@ -121,6 +122,7 @@ pub struct BlobDetector {
     comps: Vec<Comp>,
     blobs: Vec<Blob>,
     border: Vec<u8>,
+    hot: Vec<bool>,
 }
 
 fn find(comps: &mut [Comp], mut i: u32) -> u32 {
@@ -165,6 +167,7 @@ impl BlobDetector {
             comps: Vec::new(),
             blobs: Vec::new(),
             border: Vec::new(),
+            hot: Vec::new(),
         })
     }
 
@@ -186,13 +189,24 @@ impl BlobDetector {
         let thr = self.params.threshold;
         let (w, h) = (frame.width(), frame.height());
         let mut runs_total = 0usize;
+        // Pass 1 reads every other row. A blob that can pass the area filter spans at least two
+        // rows (a one-row polygon through pixel centres has area 0), and a connected blob has
+        // pixels in every row between its first and last, so it has pixels in an even row. Only
+        // the even rows with bright pixels and their two neighbours are then scanned in full: the
+        // same components as a full scan, for half the memory traffic on a dark frame.
+        self.hot.clear();
+        self.hot.extend((0..h).step_by(2).map(|y| row_has_bright(frame.row(y), thr)));
         let mut prev_row_y = usize::MAX;
         for y in 0..h {
-            let row = frame.row(y);
-            // Fast reject of dark rows: the max over 64-byte chunks vectorizes (no branch per pixel).
-            if !row_has_bright(row, thr) {
+            let active = if y % 2 == 0 {
+                self.hot[y / 2]
+            } else {
+                self.hot[y / 2] || self.hot.get(y / 2 + 1).copied().unwrap_or(false)
+            };
+            if !active {
                 continue;
             }
+            let row = frame.row(y);
             if prev_row_y.wrapping_add(1) != y {
                 self.prev.clear();
             }
@@ -214,7 +228,7 @@ impl BlobDetector {
                     x += 1;
                 }
                 runs_total += 1;
-                if runs_total > self.params.max_runs || self.comps.len() >= u32::MAX as usize - 1 {
+                if runs_total > self.params.max_runs {
                     return self.flooded();
                 }
                 let label = self.comps.len() as u32;
@@ -322,13 +336,8 @@ impl BlobDetector {
 
 #[inline]
 fn row_has_bright(row: &[u8], thr: u8) -> bool {
-    let mut chunks = row.chunks_exact(64);
-    for c in &mut chunks {
-        if c.iter().fold(0u8, |m, &b| m.max(b)) > thr {
-            return true;
-        }
-    }
-    chunks.remainder().iter().any(|&b| b > thr)
+    // A max-reduction over the whole row vectorizes (pmaxub/umax) without a branch per pixel.
+    row.iter().fold(0u8, |m, &b| m.max(b)) > thr
 }
 
 #[cfg(test)]

@@ -10,8 +10,11 @@
 //! root with the smallest reprojection error of that point is kept (what OpenCV's solvePnP does
 //! with AP3P and 4 points). Derivation: `docs/notes/vision.md`.
 
+use super::lm::{refine_pose, LmParams};
 use super::Pose;
-use nalgebra::{Matrix3, Matrix4, Point3, Rotation3, Vector2, Vector3};
+
+const POLISH: LmParams = LmParams { max_iterations: 8, step_tolerance: 1e-15 };
+use nalgebra::{Matrix3, Matrix4, Point3, Vector2, Vector3};
 
 /// All poses (up to 4) placing `object[0..3]` on the rays through `image[0..3]` (undistorted
 /// normalized coordinates). Poses with a point behind the camera are dropped.
@@ -87,9 +90,13 @@ pub fn solve3(object: &[Point3<f64>; 3], image: &[Vector2<f64>; 3]) -> Vec<Pose>
         let cm = cos_phi * k3 + sin_phi * d.cross(&k3);
         let cam = Matrix3::from_columns(&[d, cm, d.cross(&cm)]);
         let rot = cam * world.transpose();
-        let rot = Rotation3::from_matrix_eps(&rot, 1e-14, 10, Rotation3::identity());
+        let rot = super::orthonormalize(&rot);
         let t = lambda1 * b[0] - rot * p1;
         let pose = Pose { camera_from_marker: rot, t_m: t };
+        // Near a double root (the two planar "flip" solutions close together) the quartic's root
+        // is only good to ~sqrt(ε); a few Gauss–Newton steps on the three exactly-determined
+        // correspondences restore full precision without changing which solution this is.
+        let (pose, _) = refine_pose(&pose, object, image, (1.0, 1.0), &POLISH);
         if pose.is_finite() && object.iter().all(|o| pose.to_camera(o).z > 0.0) {
             out.push(pose);
         }
@@ -138,7 +145,9 @@ pub fn real_roots_quartic(c: [f64; 5]) -> Vec<f64> {
             let sub = comp.view((0, 0), (deg, deg)).into_owned();
             if let Some(eig) = sub.try_schur(1e-15, 200).map(|s| s.complex_eigenvalues()) {
                 for z in eig.iter() {
-                    if z.im.abs() <= 1e-7 * (1.0 + z.re.abs()) {
+                    // Near-double real roots can come out as a complex pair with a small imaginary
+                    // part; their real part is polished below and by the pose refinement.
+                    if z.im.abs() <= 1e-4 * (1.0 + z.re.abs()) {
                         roots.push(z.re);
                     }
                 }

@@ -122,7 +122,7 @@ fn rotations_from_jacobian(v: Vector2<f64>, j: Matrix2<f64>) -> Vec<Rotation3<f6
         let c3 = c1.cross(&c2);
         let m = Matrix3::from_columns(&[c1, c2, c3]);
         // Re-orthonormalize against rounding (the columns are orthonormal up to ~1e-12).
-        let r = Rotation3::from_matrix_eps(&(rvm * m), 1e-12, 20, Rotation3::identity());
+        let r = super::orthonormalize(&(rvm * m));
         out.push(r);
     }
     out

@@ -1,4 +1,4 @@
-//! Levelenberg–Marquardt refinement of reprojection error, for the full 6-DoF pose and for the
+//! Levenberg–Marquardt refinement of reprojection error, for the full 6-DoF pose and for the
 //! attitude-aided 4-DoF pose (yaw + position with roll and pitch held). Residuals are normalized
 //! image residuals scaled by `(fx, fy)`, i.e. close to pixels for a lens with moderate distortion.
 //! Analytic Jacobians; the rotation is updated multiplicatively (`R ← exp([ω]×) R`).
@@ -34,6 +34,7 @@ fn lm_loop<const N: usize, S: Copy>(
 ) -> (S, f64) {
     let Some((mut cost, mut jtj, mut jtr)) = eval(&state, true) else { return (state, f64::INFINITY) };
     let mut lambda = 1e-3;
+    let mut rejected = 0;
     for _ in 0..params.max_iterations {
         if cost < 1e-30 {
             break;
@@ -50,7 +51,10 @@ fn lm_loop<const N: usize, S: Copy>(
         match eval(&cand, true) {
             Some((c, j2, r2)) if c <= cost => {
                 state = cand;
-                let done = step.norm() < params.step_tolerance || cost - c <= 1e-16 * cost;
+                rejected = 0;
+                // Converged when the step is negligible or the cost no longer drops measurably
+                // (rounding floor); without this, LM spends its iterations on rejected steps.
+                let done = step.norm() < params.step_tolerance || cost - c <= 1e-10 * cost;
                 cost = c;
                 jtj = j2;
                 jtr = r2;
@@ -61,7 +65,9 @@ fn lm_loop<const N: usize, S: Copy>(
             }
             _ => {
                 lambda *= 10.0;
-                if lambda > 1e12 {
+                rejected += 1;
+                // Four rejections in a row (damping up 10⁴): at the minimum to rounding already.
+                if rejected >= 4 {
                     break;
                 }
             }

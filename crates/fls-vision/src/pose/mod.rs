@@ -105,3 +105,14 @@ pub(crate) fn translation_for_rotation(
     }
     ata.try_inverse().map(|inv| inv * atb)
 }
+
+/// The rotation nearest a matrix whose columns are orthonormal up to rounding, by Gram–Schmidt on
+/// the first two columns (the third is their cross product). Unlike an iterative polar
+/// decomposition started at the identity, this is exact for rotations near 180°.
+pub(crate) fn orthonormalize(m: &nalgebra::Matrix3<f64>) -> Rotation3<f64> {
+    let c1 = m.column(0).normalize();
+    let c2 = m.column(1) - c1 * c1.dot(&m.column(1));
+    let c2 = c2.normalize();
+    let c3 = c1.cross(&c2);
+    Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[c1, c2, c3]))
+}
