@@ -665,7 +665,9 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             if done(&state) {
                 return Ok(Some(state));
             }
-            if state.time_s >= deadline {
+            // Judged on the log schedule, not the vehicle's clock, so a vehicle whose clock stalls
+            // cannot make this wait forever.
+            if self.next_log_time() >= deadline {
                 return Ok(None);
             }
         }
@@ -746,7 +748,8 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             velocity: Vector3::zeros(),
             lit: false,
         };
-        let n_hold = (cfg.hold_s / tau).round() as usize;
+        // Whole setpoint periods only, so no hold setpoint falls after the hold ends.
+        let n_hold = (cfg.hold_s / tau + 1e-9).floor() as usize;
         let holds: Vec<StreamPoint> =
             (1..=n_hold).map(|k| StreamPoint { due_s: k as f64 * tau, ..hold }).collect();
         self.stream(start, &holds, cfg.hold_s)?;
@@ -771,7 +774,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         self.phase = Phase::Return;
         self.pass = 0;
         let mut back = move_stream(self.sp_letter, hover_letter, cfg.return_s, tau);
-        let n_hover = (cfg.hover_s / tau).round() as usize;
+        let n_hover = (cfg.hover_s / tau + 1e-9).floor() as usize;
         back.extend((1..=n_hover).map(|k| StreamPoint {
             due_s: cfg.return_s + k as f64 * tau,
             position: hover_letter,

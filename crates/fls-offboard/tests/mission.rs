@@ -33,6 +33,8 @@ struct Mock {
     last_fix_s: Option<f64>,
     arm_failures: u32,
     takeoff_stuck: bool,
+    /// The clock never advances (a broken vehicle): the runner must still finish.
+    frozen: bool,
     /// (time, setpoint, LED on when sent)
     sent: Vec<(f64, NedSetpoint, bool)>,
     led: LedCommand,
@@ -54,6 +56,7 @@ impl Mock {
             last_fix_s: None,
             arm_failures: 0,
             takeoff_stuck: false,
+            frozen: false,
             sent: Vec::new(),
             led: LedCommand::OFF,
             led_changes: Vec::new(),
@@ -147,6 +150,9 @@ impl Vehicle for Mock {
     }
     fn wait_until(&mut self, time_s: f64) -> Result<(), MockError> {
         assert!(time_s >= self.time_s - 1e-9, "time went backwards: {time_s} < {}", self.time_s);
+        if self.frozen {
+            return Ok(());
+        }
         while self.time_s < time_s {
             let dt = (time_s - self.time_s).min(1.0 / 1000.0);
             self.step(dt);
@@ -450,6 +456,18 @@ fn takeoff_that_never_reaches_altitude_times_out_and_lands() {
     assert!(r.landed && !mock.armed);
     let takeoff_rows = r.rows.iter().filter(|row| row.phase == Phase::Takeoff).count();
     assert!((takeoff_rows as f64 - 5.0 * 120.0).abs() <= 2.0, "{takeoff_rows}");
+}
+
+#[test]
+fn a_vehicle_whose_clock_stalls_cannot_hang_the_runner() {
+    // Regression guard: waits are bounded by the log schedule, not by the vehicle's clock.
+    let t = small_letter();
+    let mut mock = Mock::new();
+    mock.frozen = true;
+    mock.last_fix_s = Some(100.0);
+    let r = fly(&t, &mut mock, MissionConfig::default());
+    assert_eq!(r.failsafe, Some(Failsafe::TakeoffTimeout));
+    assert!(!r.landed);
 }
 
 #[test]
