@@ -180,7 +180,6 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
         )),
         None => Box::new(BufWriter::new(std::io::stdout().lock())),
     };
-    let t0 = std::time::SystemTime::now();
     let mut valid = 0usize;
     for (f, frame) in files.iter().zip(&frames) {
         let prior = prior_for(f);
@@ -197,7 +196,6 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
     }
     sink.flush()?;
     drop(sink);
-    let _ = t0;
     if args.json_out.is_some() {
         println!("frames={} valid={} method={:?}", files.len(), valid, args.method);
     }
@@ -220,4 +218,107 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
         println!("median_us={:.1} p99_us={:.1} frames={}", q(0.5), q(0.99), frames.len());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: LocalizeArgs,
+    }
+
+    fn fixtures() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../fls-vision/tests/fixtures")
+    }
+
+    fn parse(extra: &[&str]) -> LocalizeArgs {
+        let cfg = fixtures().join("innomaker_gs_camera_config.json");
+        let frames = fixtures().join("frames");
+        let mut argv = vec!["localize".to_string(), "--config".into(), cfg.display().to_string()];
+        argv.extend(extra.iter().map(|s| s.to_string()));
+        argv.push(frames.display().to_string());
+        Cli::try_parse_from(argv).unwrap().args
+    }
+
+    fn lines(p: &Path) -> Vec<serde_json::Value> {
+        std::fs::read_to_string(p).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+    }
+
+    #[test]
+    fn json_out_has_one_line_per_frame_with_the_contract_fields() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("a.jsonl");
+        let shm = dir.path().join("shm");
+        let out_s = out.display().to_string();
+        let shm_s = format!("--shm={}", shm.display());
+        run(parse(&["--json-out", &out_s, &shm_s])).unwrap();
+        let rows = lines(&out);
+        assert_eq!(rows.len(), 14);
+        assert_eq!(rows.iter().filter(|r| r["valid"] == true).count(), 6);
+        for r in &rows {
+            for k in ["file", "valid", "position_m", "rotation_rpy_rad", "reprojection_px"] {
+                assert!(r.get(k).is_some(), "{k} missing in {r}");
+            }
+            if r["valid"] == true {
+                assert_eq!(r["position_m"].as_array().unwrap().len(), 3);
+            }
+        }
+        // The last frame written to the record is frame_0123 (decoy): an invalid record.
+        let rec = std::fs::read(&shm).unwrap();
+        assert_eq!(rec.len(), 40);
+        assert_eq!(rec[0], 0);
+    }
+
+    #[test]
+    fn reference_method_and_prior_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let prior = dir.path().join("p.jsonl");
+        std::fs::write(
+            &prior,
+            "{\"file\": \"frame_0000.png\", \"roll_rad\": 0.0339, \"pitch_rad\": 0.1458}\n",
+        )
+        .unwrap();
+        let out = dir.path().join("b.jsonl");
+        let (p, o) = (prior.display().to_string(), out.display().to_string());
+        run(parse(&["--attitude-prior", &p, "--json-out", &o])).unwrap();
+        let rows = lines(&out);
+        assert_eq!(rows[0]["attitude_prior"], true);
+        assert_eq!(rows[1]["attitude_prior"], false);
+        run(parse(&["--method", "reference", "--json-out", &o])).unwrap();
+        assert_eq!(lines(&out).iter().filter(|r| r["valid"] == true).count(), 9);
+    }
+
+    #[test]
+    fn bad_inputs_exit_2_and_name_the_argument() {
+        let dir = tempfile::tempdir().unwrap();
+        let bad_cfg = dir.path().join("c.json");
+        std::fs::write(&bad_cfg, r#"{"camera_matrix": [[1,0,0],[0,1,0],[0,0,1]], "dist_coeffs": [0,0,0]}"#)
+            .unwrap();
+        let mut a = parse(&[]);
+        a.config = bad_cfg;
+        let e = run(a).unwrap_err();
+        assert_eq!(crate::exit::code_for(&e), 2);
+        assert!(e.to_string().contains("dist_coeffs"), "{e}");
+
+        let prior = dir.path().join("p.jsonl");
+        std::fs::write(&prior, "{\"file\": \"x.png\", \"roll_rad\": \"a\", \"pitch_rad\": 0}\n").unwrap();
+        let p = prior.display().to_string();
+        let e = run(parse(&["--attitude-prior", &p])).unwrap_err();
+        assert_eq!(crate::exit::code_for(&e), 2);
+        assert!(e.to_string().contains("roll_rad") && e.to_string().contains("line 1"), "{e}");
+
+        let mut a = parse(&[]);
+        a.inputs = vec![dir.path().join("missing")];
+        let e = run(a).unwrap_err();
+        assert_eq!(crate::exit::code_for(&e), 2);
+        assert!(e.to_string().contains("FILES|DIR"), "{e}");
+
+        let e = run(parse(&["--max-reprojection-px=-1"])).unwrap_err();
+        assert_eq!(crate::exit::code_for(&e), 2);
+    }
 }
