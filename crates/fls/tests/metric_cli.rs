@@ -122,6 +122,14 @@ fn vicon_and_flight_logs_match_the_oracle() {
     let d = ours["delta_traj_mm"].as_f64().unwrap();
     assert!(d > 0.5 && d < 20.0, "{d}");
 
+    // The trajectory CSV gives the same numbers as the reference JSON it was written from.
+    let tr = fls_core::Trajectory::read_reference_file(&traj_path).unwrap();
+    let traj_csv = dir.path().join("trajectory.csv");
+    tr.write_csv(std::fs::File::create(&traj_csv).unwrap()).unwrap();
+    let from_csv = fls_metric_json(&["--flight", f, "--trajectory", traj_csv.to_str().unwrap()]);
+    assert_eq!(from_csv["delta_traj_mm"], ours["delta_traj_mm"]);
+    assert_eq!(from_csv["delta_traj_lit_mm"], ours["delta_traj_lit_mm"]);
+
     // The human table names both forms.
     let out = Command::cargo_bin("fls")
         .unwrap()
