@@ -122,6 +122,9 @@ impl LongExposureOptions {
     }
 }
 
+/// Timed light samples: `(t_s, position, led_on)` in time order (letter frame, m).
+pub type TimedLight = Vec<(f64, Point3<f64>, bool)>;
+
 /// The light samples of a trajectory: `start_position`, then every setpoint, each flagged with its
 /// fragment's state (lit = on). The start takes the first fragment's state.
 pub fn trajectory_light(trajectory: &Trajectory) -> Vec<(Point3<f64>, bool)> {
@@ -132,7 +135,7 @@ pub fn trajectory_light(trajectory: &Trajectory) -> Vec<(Point3<f64>, bool)> {
 }
 
 /// As [`trajectory_light`] with the due time of each sample (s): the start at 0, setpoint k at k·τ.
-pub fn trajectory_light_timed(trajectory: &Trajectory) -> Vec<(f64, Point3<f64>, bool)> {
+pub fn trajectory_light_timed(trajectory: &Trajectory) -> TimedLight {
     let first_lit = trajectory.fragments.first().is_some_and(|f| f.state.is_lit());
     std::iter::once((0.0, trajectory.start_position, first_lit))
         .chain(trajectory.setpoints().map(|sp| (sp.t_s, sp.position, sp.state.is_lit())))
@@ -141,7 +144,7 @@ pub fn trajectory_light_timed(trajectory: &Trajectory) -> Vec<(f64, Point3<f64>,
 
 /// The light samples of a flight log: the true position and `led` of the rows in phase
 /// `trajectory`, of one pass (`Some(n)`, 1-based) or of all passes (`None`), with their times (s).
-pub fn flight_light_timed(rows: &[FlightRow], pass: Option<u32>) -> Vec<(f64, Point3<f64>, bool)> {
+pub fn flight_light_timed(rows: &[FlightRow], pass: Option<u32>) -> TimedLight {
     rows.iter()
         .filter(|r| r.phase == Phase::Trajectory && (pass.is_none() || pass == Some(r.pass)))
         .map(|r| (r.t_s, r.position(), r.led != 0))

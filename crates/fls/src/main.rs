@@ -24,6 +24,9 @@ enum Command {
     Plan(cmd::plan::PlanArgs),
     /// Localize the camera from frames of the 4-LED floor marker (PNG/PGM files or folders).
     Localize(cmd::localize::LocalizeArgs),
+    /// Export a trajectory or flight log for other tools: a Blender script, a long-exposure PNG, an
+    /// animated GIF, a Skybrush show (.skyc), per-frame animation data (and back to a trajectory).
+    Export(cmd::export::ExportArgs),
     /// Measure Δ_Traj of a flight log (flight.csv or vicon.json) against its trajectory (DESIGN §6).
     Metric(cmd::metric::MetricArgs),
 }
@@ -43,6 +46,7 @@ fn main() {
         Command::Letters(args) => cmd::letters::run(args),
         Command::Plan(args) => cmd::plan::run(args),
         Command::Localize(args) => cmd::localize::run(args),
+        Command::Export(args) => cmd::export::run(args),
         Command::Metric(args) => cmd::metric::run(args),
     };
     if let Err(err) = result {

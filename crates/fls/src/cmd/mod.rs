@@ -1,5 +1,6 @@
 //! One module per subcommand: its clap arguments and a `run` function.
 
+pub mod export;
 pub mod letters;
 pub mod localize;
 pub mod metric;

@@ -1,0 +1,49 @@
+//! The error type of `fls-sim`.
+
+/// Everything that can go wrong configuring or commanding the simulated vehicle.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A line of a parameter file could not be read.
+    #[error("parameter file line {line}: {problem}")]
+    ParamSyntax {
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong, quoting the text.
+        problem: String,
+    },
+    /// A parameter the simulator needs is missing from the parameter set (under every name it has had).
+    #[error("parameter {name} is missing (also looked for {aliases:?})")]
+    ParamMissing {
+        /// The parameter's name in ArduCopter 4.5.
+        name: String,
+        /// The other names it is known by.
+        aliases: Vec<String>,
+    },
+    /// A parameter or configuration field has a value outside what the simulator accepts.
+    #[error("{field} = {value} is out of range: {bound}")]
+    OutOfRange {
+        /// The field or parameter, e.g. `physics_rate_hz` or `PSC_POSXY_P`.
+        field: String,
+        /// The offending value.
+        value: f64,
+        /// The bound it violates, in words (`must be a multiple of 400`).
+        bound: String,
+    },
+    /// The flight controller refused a command (as ArduCopter would, with its reason).
+    #[error("{command} rejected: {reason}")]
+    CommandRejected {
+        /// The command (`arm`, `takeoff`, `set_mode`, …).
+        command: &'static str,
+        /// Why, in ArduCopter's spirit (`not in GUIDED`, `position estimate not healthy`).
+        reason: String,
+    },
+    /// `wait_until` was asked to go back in time.
+    #[error("wait_until({requested_s} s) is before the vehicle clock {now_s} s")]
+    TimeTravel {
+        /// The requested time, s.
+        requested_s: f64,
+        /// The vehicle clock, s.
+        now_s: f64,
+    },
+}

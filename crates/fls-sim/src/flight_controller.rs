@@ -1,0 +1,965 @@
+//! An ArduCopter-style flight controller, driven by the parameter file.
+//!
+//! The cascade is ArduCopter 4.5's (`AC_PosControl`, `AC_AttitudeControl_Multi`,
+//! `AP_MotorsMatrix`), reduced to what shapes a slow indoor flight:
+//!
+//! 1. **GUIDED targets** (position + velocity) are extrapolated along their velocity every loop and
+//!    fed to the **kinematic shaper** (`WPNAV_SPEED*`, `WPNAV_ACCEL*`, `PSC_JERK_*`), which produces
+//!    the controller's target position, velocity and acceleration. Without an acceleration
+//!    feed-forward in the setpoints (the FLS sends none), curves lag and swing outward.
+//! 2. **Position P** (`PSC_POSXY_P`, `PSC_POSZ_P`, square-root limited) → **velocity PID**
+//!    (`PSC_VELXY_*`, `PSC_VELZ_*`) plus the shaped velocity → acceleration target plus the shaped
+//!    acceleration. Horizontal acceleration → lean angles (`ANGLE_MAX`), vertical → **acceleration
+//!    PID** (`PSC_ACCZ_*`) around the hover throttle (`MOT_THST_HOVER`, learned in flight when
+//!    `MOT_HOVER_LEARN` ≠ 0), low-passed at 2 Hz and boosted by 1/cos(tilt) (`ATC_ANGLE_BOOST`).
+//! 3. **Attitude**: input shaping with time constant `ATC_INPUT_TC`, angle P (`ATC_ANG_*_P`) plus
+//!    rate feed-forward (`ATC_RATE_FF_ENAB`) → **rate PID** (`ATC_RAT_*`, with its filters).
+//! 4. **Mixer** for QUAD X with voltage compensation (`MOT_BAT_VOLT_MAX/MIN`) and the thrust
+//!    curve (`MOT_THST_EXPO`, `MOT_SPIN_MIN/MAX`); `MOT_SPIN_ARM` on the ground.
+//!
+//! Modes: disarmed; GUIDED (idle on the ground, take-off with the `TKOFF_SLEW_TIME` throttle ramp,
+//! position + velocity targets with `GUID_TIMEOUT`); LAND (hold horizontal position, descend at
+//! `LAND_SPEED`, detect touchdown as ArduCopter's land detector does, disarm).
+//!
+//! The controller sees only sensor data (gyro, accelerometer, the estimate of [`crate::estimator`],
+//! battery voltage and current); the attitude it uses is the true one (ArduPilot's attitude
+//! estimate is accurate to a fraction of a degree, far below the effects modelled here).
+
+use fls_core::vehicle::FlightMode;
+use nalgebra::{Point3, UnitQuaternion, Vector2, Vector3};
+
+use crate::control::{
+    limit_length, lowpass_alpha, shape_pos_vel_accel, shape_pos_vel_accel_2d, shape_vel_accel,
+    sqrt_controller, sqrt_controller_2d, Pid, Pid2, PidGains, ShaperLimits,
+};
+use crate::estimator::{Estimator, EstimatorConfig};
+use crate::params::Params;
+use crate::physics::GRAVITY_MPS2;
+use crate::SimError;
+
+/// ArduCopter's land detector: all conditions must hold this long, s (`LAND_DETECTOR_TRIGGER_SEC`).
+const LAND_DETECTOR_TRIGGER_S: f64 = 1.0;
+/// Largest filtered acceleration for "not moving", m/s² (`LAND_DETECTOR_ACCEL_MAX`).
+const LAND_DETECTOR_ACCEL_MAX_MPS2: f64 = 1.0;
+/// Largest vertical speed for "landed", m/s (`LAND_DETECTOR_VEL_Z_MAX`, 1 m/s in ArduCopter).
+const LAND_DETECTOR_VEL_Z_MAX_MPS: f64 = 1.0;
+/// Throttle filter of the position-controlled modes, Hz (`POSCONTROL_THROTTLE_CUTOFF_FREQ_HZ`).
+const THROTTLE_CUTOFF_HZ: f64 = 2.0;
+/// Hover-throttle learning time constant, s (`AP_MOTORS_THST_HOVER_TC`).
+const HOVER_LEARN_TC_S: f64 = 10.0;
+/// Battery-voltage filter for the compensation, Hz (`AP_MOTORS_BATT_VOLT_FILT_HZ`).
+const BATT_VOLT_FILT_HZ: f64 = 0.5;
+
+/// The controller's settings, read from the parameter file (units converted to SI).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FcParams {
+    /// Main loop rate, Hz (`SCHED_LOOP_RATE`).
+    pub loop_rate_hz: f64,
+    /// Horizontal position P, 1/s (`PSC_POSXY_P`).
+    pub pos_xy_p: f64,
+    /// Vertical position P, 1/s (`PSC_POSZ_P`).
+    pub pos_z_p: f64,
+    /// Horizontal velocity PID (`PSC_VELXY_*`; `IMAX` in m/s²).
+    pub vel_xy: PidGains,
+    /// Vertical velocity PID (`PSC_VELZ_*`).
+    pub vel_z: PidGains,
+    /// Vertical acceleration PID in throttle per m/s² (`PSC_ACCZ_*` × 0.1, `IMAX` × 0.001).
+    pub accel_z: PidGains,
+    /// Lean-angle limit, rad (`PSC_ANGLE_MAX` when set, else `ANGLE_MAX`).
+    pub angle_max_rad: f64,
+    /// Angle P gains roll, pitch, yaw, 1/s (`ATC_ANG_RLL_P`, `ATC_ANG_PIT_P`, `ATC_ANG_YAW_P`).
+    pub ang_p: Vector3<f64>,
+    /// Attitude input time constant, s (`ATC_INPUT_TC`).
+    pub input_tc_s: f64,
+    /// Rate feed-forward enabled (`ATC_RATE_FF_ENAB`).
+    pub rate_ff_enabled: bool,
+    /// Rate PIDs roll, pitch, yaw (`ATC_RAT_*`).
+    pub rate: [PidGains; 3],
+    /// Largest yaw slew, rad/s (`ATC_SLEW_YAW`).
+    pub yaw_slew_radps: f64,
+    /// Angle boost (`ATC_ANGLE_BOOST`).
+    pub angle_boost: bool,
+    /// Hover throttle (`MOT_THST_HOVER`).
+    pub thst_hover: f64,
+    /// Learn the hover throttle in flight (`MOT_HOVER_LEARN` ≠ 0).
+    pub hover_learn: bool,
+    /// Thrust-curve exponent (`MOT_THST_EXPO`).
+    pub thst_expo: f64,
+    /// Actuator output when armed on the ground (`MOT_SPIN_ARM`).
+    pub spin_arm: f64,
+    /// Lowest flying actuator output (`MOT_SPIN_MIN`).
+    pub spin_min: f64,
+    /// Highest actuator output (`MOT_SPIN_MAX`).
+    pub spin_max: f64,
+    /// Voltage compensation range, V (`MOT_BAT_VOLT_MAX`, `MOT_BAT_VOLT_MIN`; 0 = off).
+    pub batt_volt_max_v: f64,
+    /// See `batt_volt_max_v`.
+    pub batt_volt_min_v: f64,
+    /// Yaw headroom kept by the mixer, fraction (`MOT_YAW_HEADROOM` / 1000).
+    pub yaw_headroom: f64,
+    /// Horizontal speed limit, m/s (`WPNAV_SPEED`).
+    pub speed_xy_mps: f64,
+    /// Climb-rate limit, m/s (`WPNAV_SPEED_UP`).
+    pub speed_up_mps: f64,
+    /// Descent-rate limit, m/s (`WPNAV_SPEED_DN`).
+    pub speed_down_mps: f64,
+    /// Horizontal acceleration limit, m/s² (`WPNAV_ACCEL`).
+    pub accel_xy_mps2: f64,
+    /// Vertical acceleration limit, m/s² (`WPNAV_ACCEL_Z`).
+    pub accel_z_mps2: f64,
+    /// Horizontal jerk limit, m/s³ (`PSC_JERK_XY`).
+    pub jerk_xy_mps3: f64,
+    /// Vertical jerk limit, m/s³ (`PSC_JERK_Z`).
+    pub jerk_z_mps3: f64,
+    /// Final descent speed, m/s (`LAND_SPEED`).
+    pub land_speed_mps: f64,
+    /// GUIDED velocity timeout, s (`GUID_TIMEOUT`).
+    pub guid_timeout_s: f64,
+    /// Take-off throttle ramp time, s (`TKOFF_SLEW_TIME`).
+    pub takeoff_slew_s: f64,
+    /// Take-off throttle limit (`TKOFF_THR_MAX`).
+    pub takeoff_thr_max: f64,
+    /// Battery cells (`OSD_CELL_COUNT` when > 0, else 2 — DESIGN §5).
+    pub battery_cells: u32,
+}
+
+fn pid_from(params: &Params, prefix: &str, scale: f64, imax_scale: f64) -> PidGains {
+    let g = |s: &str| params.get(&format!("{prefix}_{s}")).unwrap_or(0.0);
+    PidGains {
+        kp: g("P") * scale,
+        ki: g("I") * scale,
+        kd: g("D") * scale,
+        ff: g("FF") * scale,
+        imax: g("IMAX") * imax_scale,
+        filt_t_hz: g("FLTT"),
+        filt_e_hz: g("FLTE"),
+        filt_d_hz: g("FLTD"),
+    }
+}
+
+impl FcParams {
+    /// Reads and converts the parameters.
+    ///
+    /// # Errors
+    /// [`SimError::ParamMissing`] for a gain the cascade cannot do without, [`SimError::OutOfRange`]
+    /// for values the model cannot fly (e.g. a non-positive loop rate or hover throttle).
+    pub fn from_params(p: &Params) -> Result<Self, SimError> {
+        let req = |n: &str| p.require(n);
+        let opt = |n: &str, d: f64| p.get(n).unwrap_or(d);
+        let positive = |field: &str, v: f64| -> Result<f64, SimError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(SimError::OutOfRange { field: field.into(), value: v, bound: "must be > 0".into() })
+            }
+        };
+        let angle_cd = match p.get("PSC_ANGLE_MAX") {
+            Some(deg) if deg > 0.0 => deg * 100.0,
+            _ => opt("ANGLE_MAX", 3000.0),
+        };
+        if !(1000.0..=8000.0).contains(&angle_cd) {
+            return Err(SimError::OutOfRange {
+                field: "ANGLE_MAX".into(),
+                value: angle_cd,
+                bound: "must be in [1000, 8000] centidegrees".into(),
+            });
+        }
+        let cells = match p.get("OSD_CELL_COUNT") {
+            Some(c) if c >= 1.0 => c.round() as u32,
+            _ => 2,
+        };
+        let mut vel_xy = pid_from(p, "PSC_VELXY", 1.0, 0.01);
+        vel_xy.kp = req("PSC_VELXY_P")?;
+        let mut vel_z = pid_from(p, "PSC_VELZ", 1.0, 0.01);
+        vel_z.kp = req("PSC_VELZ_P")?;
+        // PSC_ACCZ works in cm/s² in and throttle × 1000 out.
+        let mut accel_z = pid_from(p, "PSC_ACCZ", 0.1, 0.001);
+        accel_z.kp = req("PSC_ACCZ_P")? * 0.1;
+        accel_z.ki = req("PSC_ACCZ_I")? * 0.1;
+        let rate = [
+            pid_from(p, "ATC_RAT_RLL", 1.0, 1.0),
+            pid_from(p, "ATC_RAT_PIT", 1.0, 1.0),
+            pid_from(p, "ATC_RAT_YAW", 1.0, 1.0),
+        ];
+        for (name, g) in ["ATC_RAT_RLL_P", "ATC_RAT_PIT_P", "ATC_RAT_YAW_P"].iter().zip(&rate) {
+            positive(name, g.kp)?;
+        }
+        let volt_max = opt("MOT_BAT_VOLT_MAX", 0.0);
+        let volt_min = opt("MOT_BAT_VOLT_MIN", 0.0);
+        let thst_hover = req("MOT_THST_HOVER")?;
+        if !(0.05..=0.9).contains(&thst_hover) {
+            return Err(SimError::OutOfRange {
+                field: "MOT_THST_HOVER".into(),
+                value: thst_hover,
+                bound: "must be in [0.05, 0.9]".into(),
+            });
+        }
+        Ok(Self {
+            loop_rate_hz: positive("SCHED_LOOP_RATE", opt("SCHED_LOOP_RATE", 400.0))?,
+            pos_xy_p: positive("PSC_POSXY_P", req("PSC_POSXY_P")?)?,
+            pos_z_p: positive("PSC_POSZ_P", req("PSC_POSZ_P")?)?,
+            vel_xy,
+            vel_z,
+            accel_z,
+            angle_max_rad: (angle_cd / 100.0).to_radians(),
+            ang_p: Vector3::new(
+                positive("ATC_ANG_RLL_P", req("ATC_ANG_RLL_P")?)?,
+                positive("ATC_ANG_PIT_P", req("ATC_ANG_PIT_P")?)?,
+                positive("ATC_ANG_YAW_P", req("ATC_ANG_YAW_P")?)?,
+            ),
+            input_tc_s: opt("ATC_INPUT_TC", 0.15).max(0.01),
+            rate_ff_enabled: opt("ATC_RATE_FF_ENAB", 1.0) != 0.0,
+            rate,
+            yaw_slew_radps: (opt("ATC_SLEW_YAW", 6000.0) / 100.0).to_radians(),
+            angle_boost: opt("ATC_ANGLE_BOOST", 1.0) != 0.0,
+            thst_hover,
+            hover_learn: opt("MOT_HOVER_LEARN", 2.0) != 0.0,
+            thst_expo: opt("MOT_THST_EXPO", 0.65).clamp(0.0, 1.0),
+            spin_arm: opt("MOT_SPIN_ARM", 0.10),
+            spin_min: opt("MOT_SPIN_MIN", 0.15),
+            spin_max: opt("MOT_SPIN_MAX", 0.95),
+            batt_volt_max_v: volt_max,
+            batt_volt_min_v: volt_min,
+            yaw_headroom: opt("MOT_YAW_HEADROOM", 200.0) / 1000.0,
+            speed_xy_mps: positive("WPNAV_SPEED", opt("WPNAV_SPEED", 1000.0) / 100.0)?,
+            speed_up_mps: positive("WPNAV_SPEED_UP", opt("WPNAV_SPEED_UP", 250.0) / 100.0)?,
+            speed_down_mps: positive("WPNAV_SPEED_DN", opt("WPNAV_SPEED_DN", 150.0) / 100.0)?,
+            accel_xy_mps2: positive("WPNAV_ACCEL", opt("WPNAV_ACCEL", 250.0) / 100.0)?,
+            accel_z_mps2: positive("WPNAV_ACCEL_Z", opt("WPNAV_ACCEL_Z", 100.0) / 100.0)?,
+            jerk_xy_mps3: positive("PSC_JERK_XY", opt("PSC_JERK_XY", 5.0))?,
+            jerk_z_mps3: positive("PSC_JERK_Z", opt("PSC_JERK_Z", 5.0))?,
+            land_speed_mps: positive("LAND_SPEED", opt("LAND_SPEED", 50.0) / 100.0)?,
+            guid_timeout_s: positive("GUID_TIMEOUT", opt("GUID_TIMEOUT", 3.0))?,
+            takeoff_slew_s: opt("TKOFF_SLEW_TIME", 2.0).max(0.0),
+            takeoff_thr_max: opt("TKOFF_THR_MAX", 0.9).clamp(0.1, 1.0),
+            battery_cells: cells,
+        })
+    }
+}
+
+/// What the flight controller's sensors report in one loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorInput {
+    /// Gyro, body FRD, rad/s.
+    pub gyro_body_radps: Vector3<f64>,
+    /// Accelerometer (specific force), body FRD, m/s².
+    pub accel_body_mps2: Vector3<f64>,
+    /// Attitude (body → NED).
+    pub attitude: UnitQuaternion<f64>,
+    /// Battery voltage, V.
+    pub battery_v: f64,
+    /// Battery current, A.
+    pub battery_a: f64,
+    /// Pack resistance the battery monitor has learned, Ω (ArduPilot estimates it in flight).
+    pub battery_resistance_ohm: f64,
+}
+
+/// GUIDED sub-modes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum GuidedSub {
+    /// On the ground, motors at ground idle.
+    Idle,
+    /// Take-off to an altitude (up, m above the EKF origin); `spool_s` counts the throttle ramp.
+    Takeoff { alt_up_m: f64, throttle: f64 },
+    /// Position + velocity targets.
+    PosVel,
+}
+
+/// A snapshot of the controller's internals (for logs and tests).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FcTelemetry {
+    /// Throttle demand before voltage compensation (ArduPilot's `get_throttle()`).
+    pub throttle: f64,
+    /// Learned hover throttle.
+    pub thst_hover: f64,
+    /// Shaped target position, NED, m.
+    pub target_position_ned_m: Point3<f64>,
+    /// Shaped target velocity, NED, m/s.
+    pub target_velocity_ned_mps: Vector3<f64>,
+    /// Commanded roll and pitch (after shaping), rad.
+    pub target_roll_pitch_rad: Vector2<f64>,
+    /// Land-detector verdict.
+    pub land_complete: bool,
+}
+
+/// The flight controller.
+#[derive(Debug, Clone)]
+pub struct FlightController {
+    p: FcParams,
+    dt_s: f64,
+    mode: FlightMode,
+    armed: bool,
+    guided: GuidedSub,
+    land_complete: bool,
+    land_counter_s: f64,
+    estimator: Estimator,
+    // Guided command (extrapolated each loop).
+    cmd_pos_ned: Point3<f64>,
+    cmd_vel_ned: Vector3<f64>,
+    last_cmd_s: f64,
+    // Shaped targets: horizontal (NE) and vertical (up).
+    pos_target_ne: Vector2<f64>,
+    vel_desired_ne: Vector2<f64>,
+    accel_desired_ne: Vector2<f64>,
+    pos_target_up: f64,
+    vel_desired_up: f64,
+    accel_desired_up: f64,
+    vel_pid_ne: Pid2,
+    vel_pid_up: Pid,
+    accel_pid_up: Pid,
+    accel_limit_ne: Vector2<f64>,
+    // Attitude.
+    euler_target: Vector3<f64>,
+    rate_pid: [Pid; 3],
+    gyro_filt: Vector3<f64>,
+    accel_up_filt: f64,
+    accel_ned_land_filt: Vector3<f64>,
+    throttle_in: f64,
+    throttle_filt: f64,
+    thst_hover: f64,
+    batt_volt_filt: f64,
+    limit_throttle_lower: bool,
+    limit_throttle_upper: bool,
+    time_s: f64,
+}
+
+impl FlightController {
+    /// A disarmed controller at the NED origin.
+    ///
+    /// # Errors
+    /// As [`FcParams::from_params`] and [`EstimatorConfig::from_params`].
+    pub fn new(params: &Params) -> Result<Self, SimError> {
+        let p = FcParams::from_params(params)?;
+        let dt_s = 1.0 / p.loop_rate_hz;
+        let estimator = Estimator::new(EstimatorConfig::from_params(params)?, dt_s);
+        let mut accel_pid_up = Pid::new(p.accel_z);
+        // ArduPilot keeps IMAX large enough to overpower the hover throttle.
+        accel_pid_up.gains.imax = accel_pid_up.gains.imax.max(p.thst_hover);
+        Ok(Self {
+            vel_pid_ne: Pid2::new(p.vel_xy),
+            vel_pid_up: Pid::new(p.vel_z),
+            accel_pid_up,
+            rate_pid: [Pid::new(p.rate[0]), Pid::new(p.rate[1]), Pid::new(p.rate[2])],
+            thst_hover: p.thst_hover,
+            p,
+            dt_s,
+            mode: FlightMode::Disarmed,
+            armed: false,
+            guided: GuidedSub::Idle,
+            land_complete: true,
+            land_counter_s: 0.0,
+            estimator,
+            cmd_pos_ned: Point3::origin(),
+            cmd_vel_ned: Vector3::zeros(),
+            last_cmd_s: f64::NEG_INFINITY,
+            pos_target_ne: Vector2::zeros(),
+            vel_desired_ne: Vector2::zeros(),
+            accel_desired_ne: Vector2::zeros(),
+            pos_target_up: 0.0,
+            vel_desired_up: 0.0,
+            accel_desired_up: 0.0,
+            accel_limit_ne: Vector2::zeros(),
+            euler_target: Vector3::zeros(),
+            gyro_filt: Vector3::zeros(),
+            accel_up_filt: 0.0,
+            accel_ned_land_filt: Vector3::zeros(),
+            throttle_in: 0.0,
+            throttle_filt: 0.0,
+            batt_volt_filt: 1.0,
+            limit_throttle_lower: false,
+            limit_throttle_upper: false,
+            time_s: 0.0,
+        })
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &FcParams {
+        &self.p
+    }
+
+    /// Loop period, s.
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// The selected mode (`Disarmed` before a mode is chosen and after a landing disarms).
+    pub fn mode(&self) -> FlightMode {
+        self.mode
+    }
+
+    /// Armed flag.
+    pub fn armed(&self) -> bool {
+        self.armed
+    }
+
+    /// The land detector's verdict (true on the ground).
+    pub fn land_complete(&self) -> bool {
+        self.land_complete
+    }
+
+    /// The estimator.
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
+    }
+
+    /// Whether a take-off is in progress.
+    pub fn taking_off(&self) -> bool {
+        matches!(self.guided, GuidedSub::Takeoff { .. })
+    }
+
+    /// Internals for logs and tests.
+    pub fn telemetry(&self) -> FcTelemetry {
+        FcTelemetry {
+            throttle: self.throttle_filt,
+            thst_hover: self.thst_hover,
+            target_position_ned_m: Point3::new(
+                self.pos_target_ne.x,
+                self.pos_target_ne.y,
+                -self.pos_target_up,
+            ),
+            target_velocity_ned_mps: Vector3::new(
+                self.vel_desired_ne.x,
+                self.vel_desired_ne.y,
+                -self.vel_desired_up,
+            ),
+            target_roll_pitch_rad: Vector2::new(self.euler_target.x, self.euler_target.y),
+            land_complete: self.land_complete,
+        }
+    }
+
+    /// Selects a mode. `Disarmed` disarms (refused in flight); `Other` modes are not simulated.
+    ///
+    /// # Errors
+    /// [`SimError::CommandRejected`].
+    pub fn set_mode(&mut self, mode: FlightMode) -> Result<(), SimError> {
+        match mode {
+            FlightMode::Guided => {
+                if self.mode != FlightMode::Guided {
+                    self.mode = FlightMode::Guided;
+                    self.enter_guided_hold();
+                }
+                Ok(())
+            }
+            FlightMode::Land => {
+                self.start_land();
+                Ok(())
+            }
+            FlightMode::Disarmed => {
+                if self.armed && !self.land_complete {
+                    return Err(SimError::CommandRejected {
+                        command: "set_mode",
+                        reason: "cannot disarm in flight".into(),
+                    });
+                }
+                self.disarm();
+                Ok(())
+            }
+            FlightMode::Other(name) => Err(SimError::CommandRejected {
+                command: "set_mode",
+                reason: format!("mode {name} is not simulated (GUIDED and LAND are)"),
+            }),
+        }
+    }
+
+    /// Arms. `estimate_healthy` is the vehicle's verdict on the position estimate.
+    ///
+    /// # Errors
+    /// [`SimError::CommandRejected`] outside GUIDED or without a healthy estimate.
+    pub fn arm(&mut self, estimate_healthy: bool) -> Result<(), SimError> {
+        if self.armed {
+            return Ok(());
+        }
+        if self.mode != FlightMode::Guided {
+            return Err(SimError::CommandRejected {
+                command: "arm",
+                reason: format!("mode is {}; set GUIDED first", self.mode.name()),
+            });
+        }
+        if !estimate_healthy {
+            return Err(SimError::CommandRejected {
+                command: "arm",
+                reason: "position estimate not healthy (no recent external position)".into(),
+            });
+        }
+        self.armed = true;
+        self.land_complete = true;
+        self.guided = GuidedSub::Idle;
+        Ok(())
+    }
+
+    /// Starts a take-off to `altitude_m` above the current position.
+    ///
+    /// # Errors
+    /// [`SimError::CommandRejected`] unless armed, in GUIDED and on the ground.
+    pub fn takeoff(&mut self, altitude_m: f64) -> Result<(), SimError> {
+        if !(altitude_m.is_finite() && altitude_m > 0.0) {
+            return Err(SimError::OutOfRange {
+                field: "altitude_m".into(),
+                value: altitude_m,
+                bound: "must be finite and > 0".into(),
+            });
+        }
+        if !self.armed {
+            return Err(SimError::CommandRejected { command: "takeoff", reason: "not armed".into() });
+        }
+        if self.mode != FlightMode::Guided {
+            return Err(SimError::CommandRejected {
+                command: "takeoff",
+                reason: format!("mode is {}; take-off needs GUIDED", self.mode.name()),
+            });
+        }
+        if !self.land_complete {
+            return Err(SimError::CommandRejected { command: "takeoff", reason: "already flying".into() });
+        }
+        let est = self.estimator.position_ned_m();
+        self.guided = GuidedSub::Takeoff { alt_up_m: -est.z + altitude_m, throttle: 0.0 };
+        Ok(())
+    }
+
+    /// A GUIDED position + velocity target (NED). Ignored unless flying in GUIDED, as ArduCopter
+    /// ignores targets while landed.
+    pub fn set_target(&mut self, position_ned_m: Point3<f64>, velocity_ned_mps: Vector3<f64>) {
+        if self.mode != FlightMode::Guided || !self.armed || self.land_complete {
+            return;
+        }
+        if self.guided != GuidedSub::PosVel {
+            self.guided = GuidedSub::PosVel;
+        }
+        self.cmd_pos_ned = position_ned_m;
+        self.cmd_vel_ned = velocity_ned_mps;
+        self.last_cmd_s = self.time_s;
+    }
+
+    /// Hands a fix of the external position source (arrived now) to the estimator.
+    pub fn fuse_position(&mut self, position_ned_m: &Point3<f64>) -> bool {
+        self.estimator.fuse(position_ned_m, self.time_s)
+    }
+
+    fn disarm(&mut self) {
+        self.armed = false;
+        self.mode = FlightMode::Disarmed;
+        self.guided = GuidedSub::Idle;
+        self.land_complete = true;
+    }
+
+    fn start_land(&mut self) {
+        self.mode = FlightMode::Land;
+        if !self.armed || self.land_complete {
+            // LAND on the ground disarms at once.
+            if self.armed {
+                self.disarm();
+                self.mode = FlightMode::Land;
+            }
+            return;
+        }
+        // Hold the horizontal position where the shaped target is.
+        self.cmd_pos_ned = Point3::new(self.pos_target_ne.x, self.pos_target_ne.y, -self.pos_target_up);
+        self.cmd_vel_ned = Vector3::zeros();
+    }
+
+    fn enter_guided_hold(&mut self) {
+        if self.armed && !self.land_complete {
+            self.guided = GuidedSub::PosVel;
+            self.cmd_pos_ned = Point3::new(self.pos_target_ne.x, self.pos_target_ne.y, -self.pos_target_up);
+            self.cmd_vel_ned = Vector3::zeros();
+            self.last_cmd_s = self.time_s;
+        } else {
+            self.guided = GuidedSub::Idle;
+        }
+    }
+
+    /// Resets the position controller's targets to the estimate (ArduPilot's `init_*_controller`).
+    fn init_position_controller(&mut self) {
+        let p = self.estimator.position_ned_m();
+        let v = self.estimator.velocity_ned_mps();
+        self.pos_target_ne = Vector2::new(p.x, p.y);
+        self.vel_desired_ne = Vector2::new(v.x, v.y);
+        self.accel_desired_ne = Vector2::zeros();
+        self.pos_target_up = -p.z;
+        self.vel_desired_up = -v.z;
+        self.accel_desired_up = 0.0;
+        self.vel_pid_ne.reset();
+        self.vel_pid_up.reset();
+        self.accel_pid_up.reset();
+        self.accel_pid_up.set_integrator(self.throttle_in - self.thst_hover);
+    }
+
+    fn relax_attitude(&mut self) {
+        self.euler_target = Vector3::new(0.0, 0.0, self.euler_target.z);
+        for pid in &mut self.rate_pid {
+            pid.reset();
+        }
+    }
+
+    /// One loop: estimator, mode logic, cascade, mixer. Returns the four actuator outputs (0–1),
+    /// or `None` when disarmed (motors unpowered).
+    pub fn update(&mut self, sensors: &SensorInput) -> Option<[f64; 4]> {
+        let dt = self.dt_s;
+        self.time_s += dt;
+        let p = self.p.clone();
+
+        // Sensors: gyro filter (INS_GYRO_FILTER, 1st order here), earth-frame acceleration.
+        self.gyro_filt += (sensors.gyro_body_radps - self.gyro_filt) * lowpass_alpha(dt, 100.0);
+        let accel_ned = sensors.attitude * sensors.accel_body_mps2 + Vector3::new(0.0, 0.0, GRAVITY_MPS2);
+        self.accel_up_filt += (-accel_ned.z - self.accel_up_filt) * lowpass_alpha(dt, 10.0);
+        self.accel_ned_land_filt += (accel_ned - self.accel_ned_land_filt) * lowpass_alpha(dt, 1.0);
+        self.estimator.predict(&accel_ned, self.land_complete && !self.taking_off_airborne());
+
+        // Battery voltage for the compensation: a resting-voltage estimate (ArduPilot's
+        // `voltage_resting_estimate`, V + I·R with its learned R), normalised and filtered.
+        if p.batt_volt_max_v > 0.0 {
+            let rest = sensors.battery_v + sensors.battery_a * sensors.battery_resistance_ohm;
+            let v = rest.clamp(p.batt_volt_min_v, p.batt_volt_max_v) / p.batt_volt_max_v;
+            self.batt_volt_filt += (v - self.batt_volt_filt) * lowpass_alpha(dt, BATT_VOLT_FILT_HZ);
+        }
+
+        if !self.armed {
+            self.throttle_in = 0.0;
+            self.throttle_filt = 0.0;
+            self.init_position_controller();
+            self.relax_attitude();
+            return None;
+        }
+
+        let est_p = self.estimator.position_ned_m();
+        let est_v = self.estimator.velocity_ned_mps();
+        let (_, _, yaw_now) = sensors.attitude.euler_angles();
+
+        // Which vertical/horizontal inputs this loop.
+        let flying = match (self.mode, self.guided) {
+            (FlightMode::Land, _) => !self.land_complete,
+            (FlightMode::Guided, GuidedSub::PosVel) => !self.land_complete,
+            (FlightMode::Guided, GuidedSub::Takeoff { .. }) => true,
+            _ => false,
+        };
+        if !flying {
+            // Ground idle: MOT_SPIN_ARM, controllers relaxed.
+            self.throttle_in = 0.0;
+            self.throttle_filt = 0.0;
+            self.init_position_controller();
+            self.relax_attitude();
+            self.euler_target.z = yaw_now;
+            return Some([p.spin_arm; 4]);
+        }
+
+        // Take-off throttle ramp while still on the ground.
+        if let GuidedSub::Takeoff { alt_up_m, throttle } = self.guided {
+            if self.land_complete {
+                let ramp = if p.takeoff_slew_s > 0.0 { p.takeoff_thr_max / p.takeoff_slew_s } else { 1e9 };
+                let thr = (throttle + ramp * dt).min(p.takeoff_thr_max);
+                self.guided = GuidedSub::Takeoff { alt_up_m, throttle: thr };
+                let climbing = -est_v.z > 0.1;
+                if thr >= 0.9 * self.thst_hover || climbing {
+                    // Lift-off: hand over to the position controller, continuous in throttle.
+                    self.land_complete = false;
+                    self.throttle_in = thr;
+                    self.init_position_controller();
+                    self.cmd_pos_ned = Point3::new(est_p.x, est_p.y, -alt_up_m);
+                    self.cmd_vel_ned = Vector3::zeros();
+                } else {
+                    self.throttle_in = thr;
+                    self.throttle_filt = thr;
+                    self.relax_attitude();
+                    self.euler_target.z = yaw_now;
+                    return Some(self.mix(sensors, thr, Vector3::zeros()));
+                }
+            }
+        }
+
+        // --- Position controller inputs.
+        let mut vertical_velocity_only: Option<f64> = None;
+        match (self.mode, self.guided) {
+            (FlightMode::Land, _) => {
+                vertical_velocity_only = Some(-p.land_speed_mps);
+            }
+            (FlightMode::Guided, GuidedSub::PosVel) => {
+                if self.time_s - self.last_cmd_s > p.guid_timeout_s {
+                    self.cmd_vel_ned = Vector3::zeros();
+                }
+                self.cmd_pos_ned += self.cmd_vel_ned * dt;
+            }
+            (FlightMode::Guided, GuidedSub::Takeoff { alt_up_m, .. })
+                if (self.pos_target_up - alt_up_m).abs() < 0.01 && self.vel_desired_up.abs() < 0.02 =>
+            {
+                self.guided = GuidedSub::PosVel;
+                self.cmd_pos_ned.z = -alt_up_m;
+                self.cmd_vel_ned = Vector3::zeros();
+                self.last_cmd_s = self.time_s;
+            }
+            _ => {}
+        }
+
+        // Advance the shaped targets by their own kinematics, then shape towards the command.
+        self.pos_target_ne += self.vel_desired_ne * dt + self.accel_desired_ne * (0.5 * dt * dt);
+        self.vel_desired_ne += self.accel_desired_ne * dt;
+        self.pos_target_up += self.vel_desired_up * dt + self.accel_desired_up * (0.5 * dt * dt);
+        self.vel_desired_up += self.accel_desired_up * dt;
+
+        let lim_xy = ShaperLimits {
+            vel_min: -p.speed_xy_mps,
+            vel_max: p.speed_xy_mps,
+            accel_min: -p.accel_xy_mps2,
+            accel_max: p.accel_xy_mps2,
+            jerk_max: p.jerk_xy_mps3,
+        };
+        let lim_z = ShaperLimits {
+            vel_min: -p.speed_down_mps,
+            vel_max: p.speed_up_mps,
+            accel_min: -p.accel_z_mps2,
+            accel_max: p.accel_z_mps2,
+            jerk_max: p.jerk_z_mps3,
+        };
+        shape_pos_vel_accel_2d(
+            Vector2::new(self.cmd_pos_ned.x, self.cmd_pos_ned.y),
+            Vector2::new(self.cmd_vel_ned.x, self.cmd_vel_ned.y),
+            Vector2::zeros(),
+            self.pos_target_ne,
+            self.vel_desired_ne,
+            &mut self.accel_desired_ne,
+            &lim_xy,
+            dt,
+        );
+        match vertical_velocity_only {
+            Some(climb_mps) => {
+                let mut lim = lim_z;
+                lim.vel_min = lim.vel_min.min(climb_mps);
+                shape_vel_accel(climb_mps, 0.0, self.vel_desired_up, &mut self.accel_desired_up, &lim, dt);
+            }
+            None => shape_pos_vel_accel(
+                -self.cmd_pos_ned.z,
+                -self.cmd_vel_ned.z,
+                0.0,
+                self.pos_target_up,
+                self.vel_desired_up,
+                &mut self.accel_desired_up,
+                &lim_z,
+                dt,
+            ),
+        }
+
+        // --- Horizontal: position P → velocity PID → acceleration → lean angles.
+        let pos_ne = Vector2::new(est_p.x, est_p.y);
+        let vel_ne = Vector2::new(est_v.x, est_v.y);
+        let mut vel_target = sqrt_controller_2d(self.pos_target_ne - pos_ne, p.pos_xy_p, p.accel_xy_mps2, dt);
+        vel_target = limit_length(vel_target, p.speed_xy_mps) + self.vel_desired_ne;
+        let accel_pid = self.vel_pid_ne.update(vel_target, vel_ne, dt, self.accel_limit_ne);
+        let mut accel_ne = accel_pid + self.accel_desired_ne;
+        let accel_max = GRAVITY_MPS2 * p.angle_max_rad.tan();
+        if accel_ne.norm() > accel_max {
+            self.accel_limit_ne = accel_ne;
+            accel_ne = limit_length(accel_ne, accel_max);
+        } else {
+            self.accel_limit_ne = Vector2::zeros();
+        }
+        let yaw_target = 0.0_f64;
+        let (sy, cy) = yaw_target.sin_cos();
+        let accel_fwd = accel_ne.x * cy + accel_ne.y * sy;
+        let accel_right = -accel_ne.x * sy + accel_ne.y * cy;
+        let pitch_des = (-accel_fwd / GRAVITY_MPS2).atan();
+        let roll_des = (accel_right * pitch_des.cos() / GRAVITY_MPS2).atan();
+
+        // --- Vertical: position P → velocity P → acceleration PID → throttle.
+        let alt = -est_p.z;
+        let climb = -est_v.z;
+        let mut vel_up_target = match vertical_velocity_only {
+            Some(_) => self.vel_desired_up,
+            None => {
+                sqrt_controller(self.pos_target_up - alt, p.pos_z_p, p.accel_z_mps2, dt) + self.vel_desired_up
+            }
+        };
+        if vertical_velocity_only.is_some() {
+            // LAND: the target position follows the vehicle (ArduPilot's land_at_climb_rate keeps
+            // the position error small), the velocity loop does the work.
+            self.pos_target_up = alt;
+            vel_up_target += 0.0;
+        }
+        let accel_up_target = self.vel_pid_up.update(
+            vel_up_target,
+            climb,
+            dt,
+            self.limit_throttle_lower,
+            self.limit_throttle_upper,
+        ) + self.accel_desired_up;
+        let thr_pid = self.accel_pid_up.update(
+            accel_up_target,
+            self.accel_up_filt,
+            dt,
+            self.limit_throttle_lower,
+            self.limit_throttle_upper,
+        );
+        let mut thr = thr_pid + self.thst_hover;
+        if let GuidedSub::Takeoff { .. } = self.guided {
+            thr = thr.min(p.takeoff_thr_max.max(self.thst_hover));
+        }
+        // Angle boost with the present tilt.
+        let (roll_now, pitch_now, _) = sensors.attitude.euler_angles();
+        if p.angle_boost {
+            let cos_tilt = (roll_now.cos() * pitch_now.cos()).clamp(0.1, 1.0);
+            thr /= cos_tilt;
+        }
+        self.throttle_in = thr.clamp(0.0, 1.0);
+        self.throttle_filt += (self.throttle_in - self.throttle_filt) * lowpass_alpha(dt, THROTTLE_CUTOFF_HZ);
+
+        // Hover-throttle learning (MOT_HOVER_LEARN), in steady flight only.
+        if p.hover_learn && climb.abs() < 0.6 && roll_now.abs() < 0.087 && pitch_now.abs() < 0.087 {
+            self.thst_hover += dt / (dt + HOVER_LEARN_TC_S) * (self.throttle_filt - self.thst_hover);
+            self.thst_hover = self.thst_hover.clamp(0.125, 0.6875);
+        }
+
+        // --- Attitude: input shaping, angle P + feed-forward → rate PID.
+        let desired = Vector3::new(
+            roll_des.clamp(-p.angle_max_rad, p.angle_max_rad),
+            pitch_des.clamp(-p.angle_max_rad, p.angle_max_rad),
+            yaw_target,
+        );
+        let mut euler_rate = Vector3::zeros();
+        for axis in 0..3 {
+            let mut err = desired[axis] - self.euler_target[axis];
+            if axis == 2 {
+                err = wrap_pi(err);
+            }
+            let mut rate = sqrt_controller(err, 1.0 / p.input_tc_s, 0.0, dt);
+            if axis == 2 {
+                rate = rate.clamp(-p.yaw_slew_radps, p.yaw_slew_radps);
+            }
+            euler_rate[axis] = rate;
+            self.euler_target[axis] += rate * dt;
+        }
+        let (r, pt, y) = (self.euler_target.x, self.euler_target.y, self.euler_target.z);
+        let q_target = UnitQuaternion::from_euler_angles(r, pt, y);
+        let err_body = (sensors.attitude.inverse() * q_target).scaled_axis();
+        let ff_body = if p.rate_ff_enabled {
+            Vector3::new(
+                euler_rate.x - euler_rate.z * pt.sin(),
+                euler_rate.y * r.cos() + euler_rate.z * r.sin() * pt.cos(),
+                -euler_rate.y * r.sin() + euler_rate.z * r.cos() * pt.cos(),
+            )
+        } else {
+            Vector3::zeros()
+        };
+        let rate_target = err_body.component_mul(&p.ang_p) + ff_body;
+        let mut rpy = Vector3::zeros();
+        for axis in 0..3 {
+            rpy[axis] = self.rate_pid[axis].update(rate_target[axis], self.gyro_filt[axis], dt, false, false);
+            rpy[axis] = rpy[axis].clamp(-1.0, 1.0);
+        }
+
+        let out = self.mix(sensors, self.throttle_filt, rpy);
+
+        // --- Land detector (ArduCopter land_detector.cpp, simplified).
+        if !self.land_complete {
+            let accel_stationary = self.accel_ned_land_filt.norm() <= LAND_DETECTOR_ACCEL_MAX_MPS2;
+            let descent_low = climb.abs() < LAND_DETECTOR_VEL_Z_MAX_MPS;
+            let low = alt < 2.0;
+            if self.limit_throttle_lower && accel_stationary && descent_low && low && !self.taking_off() {
+                self.land_counter_s += dt;
+            } else {
+                self.land_counter_s = 0.0;
+            }
+            if self.land_counter_s >= LAND_DETECTOR_TRIGGER_S {
+                self.land_complete = true;
+                self.land_counter_s = 0.0;
+                if self.mode == FlightMode::Land {
+                    self.disarm();
+                    return None;
+                }
+                self.guided = GuidedSub::Idle;
+            }
+        }
+        Some(out)
+    }
+
+    fn taking_off_airborne(&self) -> bool {
+        matches!(self.guided, GuidedSub::Takeoff { .. }) && !self.land_complete
+    }
+
+    /// QUAD X mixer with voltage compensation and the thrust curve (`AP_MotorsMatrix`).
+    fn mix(&mut self, _sensors: &SensorInput, throttle: f64, rpy: Vector3<f64>) -> [f64; 4] {
+        let p = &self.p;
+        let e = p.thst_expo;
+        let v = if p.batt_volt_max_v > 0.0 { self.batt_volt_filt } else { 1.0 };
+        let lift_max = v * (1.0 - e) + e * v * v;
+        let comp = 1.0 / lift_max.max(0.1);
+        let thr = throttle * comp;
+        // Roll, pitch factors of QUAD X normalised to ±0.5, yaw ±0.5 (ArduPilot's normalisation).
+        const ROLL: [f64; 4] = [-0.5, 0.5, 0.5, -0.5];
+        const PITCH: [f64; 4] = [0.5, -0.5, 0.5, -0.5];
+        const YAW: [f64; 4] = [0.5, 0.5, -0.5, -0.5];
+        let mut rp = [0.0; 4];
+        for i in 0..4 {
+            rp[i] = comp * (rpy.x * ROLL[i] + rpy.y * PITCH[i]);
+        }
+        let (lo, hi) = rp.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        let range = hi - lo;
+        if range > 1.0 {
+            for x in &mut rp {
+                *x /= range;
+            }
+        }
+        let range = range.min(1.0);
+        let yaw_room = (1.0 - range).max(p.yaw_headroom.min(1.0));
+        let yaw = (comp * rpy.z).clamp(-yaw_room, yaw_room);
+        let mut rpy_out = [0.0; 4];
+        for i in 0..4 {
+            rpy_out[i] = rp[i] + yaw * YAW[i];
+        }
+        let (lo, hi) = rpy_out.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        let thr_lo = (-lo).max(0.0);
+        let thr_hi = (1.0 - hi).min(1.0);
+        let thr_used = if thr_lo <= thr_hi { thr.clamp(thr_lo, thr_hi) } else { 0.5 * (thr_lo + thr_hi) };
+        self.limit_throttle_lower = throttle <= 1e-6 || thr <= thr_lo + 1e-6;
+        self.limit_throttle_upper = thr >= thr_hi - 1e-6;
+        let mut out = [0.0; 4];
+        for i in 0..4 {
+            let thrust = (thr_used + rpy_out[i]).clamp(0.0, 1.0);
+            // apply_thrust_curve_and_volt_scaling
+            let ratio = if e > 0.0 {
+                ((e - 1.0) + ((1.0 - e) * (1.0 - e) + 4.0 * e * lift_max * thrust).max(0.0).sqrt())
+                    / (2.0 * e)
+            } else {
+                lift_max * thrust
+            };
+            let ratio = (ratio / v).clamp(0.0, 1.0);
+            out[i] = p.spin_min + (p.spin_max - p.spin_min) * ratio;
+        }
+        out
+    }
+}
+
+fn wrap_pi(a: f64) -> f64 {
+    let mut x = a % std::f64::consts::TAU;
+    if x > std::f64::consts::PI {
+        x -= std::f64::consts::TAU;
+    } else if x < -std::f64::consts::PI {
+        x += std::f64::consts::TAU;
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameters_of_the_fls_file() {
+        let p = FcParams::from_params(&Params::fls_default()).unwrap();
+        assert_eq!(p.loop_rate_hz, 400.0);
+        assert_eq!(p.pos_xy_p, 1.5);
+        assert!((p.accel_z.kp - 0.025).abs() < 1e-12);
+        assert!((p.angle_max_rad - 30f64.to_radians()).abs() < 1e-12);
+        assert_eq!(p.battery_cells, 2);
+        assert!((p.land_speed_mps - 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn arming_rules() {
+        let mut fc = FlightController::new(&Params::fls_default()).unwrap();
+        assert!(fc.arm(true).is_err());
+        fc.set_mode(FlightMode::Guided).unwrap();
+        assert!(fc.arm(false).is_err());
+        assert!(fc.takeoff(1.0).is_err());
+        fc.arm(true).unwrap();
+        fc.takeoff(1.0).unwrap();
+        assert!(fc.set_mode(FlightMode::Other("ACRO")).is_err());
+    }
+}

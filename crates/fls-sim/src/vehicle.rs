@@ -1,0 +1,474 @@
+//! [`SimVehicle`]: the simulated FLS behind `fls_core::vehicle::Vehicle` — physics, flight
+//! controller, disturbances and the localization source, stepped in process.
+
+use std::collections::VecDeque;
+
+use fls_core::vehicle::{FlightMode, LedCommand, NedSetpoint, Vehicle, VehicleState};
+use serde::{Deserialize, Serialize};
+
+use crate::battery::Battery;
+use crate::disturbance::{DisturbanceConfig, DisturbanceModel};
+use crate::flight_controller::{FcParams, FcTelemetry, FlightController, SensorInput};
+use crate::localization::{LocalizationNoise, LocalizationSource, PositionFix, TruthSample, TruthWithNoise};
+use crate::params::Params;
+use crate::physics::{Airframe, Quadrotor, ResolvedAirframe, GRAVITY_MPS2};
+use crate::SimError;
+
+/// Fixes needed before the estimate counts as healthy (0.1 s at 120 Hz).
+const HEALTHY_MIN_FIXES: u64 = 12;
+/// Largest age of the newest fix for a healthy estimate, s.
+const HEALTHY_MAX_AGE_S: f64 = 0.2;
+
+fn default_params() -> Params {
+    Params::fls_default()
+}
+
+/// Everything that configures a simulated flight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SimConfig {
+    /// Seed of every random process (disturbances, IMU noise, localization). Default 1.
+    pub seed: u64,
+    /// Autopilot parameters. Default: the FLS v5.3 file (`Params::fls_default`).
+    #[serde(default = "default_params")]
+    pub params: Params,
+    /// The airframe. Default: the reference drone (DESIGN §5).
+    pub airframe: Airframe,
+    /// Open-circuit battery voltage at the start, V. Default 8.4 (full 2S). Range: 3.27–4.20 V
+    /// per cell.
+    pub initial_battery_v: f64,
+    /// Gusts, turbulence and IMU noise on. Default true.
+    pub disturbances: bool,
+    /// Disturbance strengths (used when `disturbances` is true).
+    pub disturbance: DisturbanceConfig,
+    /// The truth-plus-noise localization's settings.
+    pub localization: LocalizationNoise,
+    /// No position estimates reach the flight controller from `start_s` for `duration_s`
+    /// (the localization failsafe test). Default `None`.
+    pub blackout: Option<(f64, f64)>,
+    /// Physics integration rate, Hz. Default 1200; must be a whole multiple of the flight
+    /// controller's loop rate (`SCHED_LOOP_RATE`, 400 Hz) and ≥ 400.
+    pub physics_rate_hz: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            params: Params::fls_default(),
+            airframe: Airframe::default(),
+            initial_battery_v: 8.4,
+            disturbances: true,
+            disturbance: DisturbanceConfig::default(),
+            localization: LocalizationNoise::default(),
+            blackout: None,
+            physics_rate_hz: 1200.0,
+        }
+    }
+}
+
+impl SimConfig {
+    /// Checks every field; the error names the field, the value and the bound.
+    ///
+    /// # Errors
+    /// [`SimError::OutOfRange`], or a parameter error of the flight controller.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.airframe.validate()?;
+        self.localization.validate()?;
+        let fc = FcParams::from_params(&self.params)?;
+        let cells = f64::from(self.airframe.battery.cells);
+        let (lo, hi) = (3.27 * cells, 4.2 * cells + 1e-9);
+        if !(self.initial_battery_v.is_finite() && (lo..=hi).contains(&self.initial_battery_v)) {
+            return Err(SimError::OutOfRange {
+                field: "initial_battery_v".into(),
+                value: self.initial_battery_v,
+                bound: format!("must be in [{lo:.2}, {:.2}] V for {cells} cells", 4.2 * cells),
+            });
+        }
+        let ratio = self.physics_rate_hz / fc.loop_rate_hz;
+        if !(self.physics_rate_hz.is_finite() && ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-9)
+            || self.physics_rate_hz > 20_000.0
+        {
+            return Err(SimError::OutOfRange {
+                field: "physics_rate_hz".into(),
+                value: self.physics_rate_hz,
+                bound: format!(
+                    "must be a whole multiple of SCHED_LOOP_RATE = {} Hz, at most 20000",
+                    fc.loop_rate_hz
+                ),
+            });
+        }
+        if let Some((start_s, duration_s)) = self.blackout {
+            if !(start_s.is_finite() && start_s >= 0.0) {
+                return Err(SimError::OutOfRange {
+                    field: "blackout.start_s".into(),
+                    value: start_s,
+                    bound: "must be ≥ 0".into(),
+                });
+            }
+            if !(duration_s.is_finite() && duration_s > 0.0) {
+                return Err(SimError::OutOfRange {
+                    field: "blackout.duration_s".into(),
+                    value: duration_s,
+                    bound: "must be > 0".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What the vehicle can fly: the limits a planner check needs before a flight.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct VehicleLimits {
+    /// Largest horizontal speed, m/s: `WPNAV_SPEED`, or less when drag at `ANGLE_MAX` limits it.
+    pub max_horizontal_speed_mps: f64,
+    /// Largest climb rate, m/s (`WPNAV_SPEED_UP`).
+    pub max_climb_mps: f64,
+    /// Largest descent rate, m/s (`WPNAV_SPEED_DN`).
+    pub max_descent_mps: f64,
+    /// Largest horizontal acceleration of the shaped target, m/s² (`WPNAV_ACCEL`, at most
+    /// g·tan(`ANGLE_MAX`)).
+    pub max_horizontal_accel_mps2: f64,
+    /// Largest vertical acceleration of the shaped target, m/s² (`WPNAV_ACCEL_Z`).
+    pub max_vertical_accel_mps2: f64,
+    /// Lean-angle limit, rad (`ANGLE_MAX`).
+    pub max_lean_rad: f64,
+    /// GUIDED velocity timeout, s (`GUID_TIMEOUT`): setpoints must come faster than this.
+    pub guided_timeout_s: f64,
+}
+
+impl VehicleLimits {
+    /// The limits of a configuration (no vehicle needed).
+    ///
+    /// # Errors
+    /// A parameter error of the flight controller.
+    pub fn from_config(config: &SimConfig) -> Result<Self, SimError> {
+        let fc = FcParams::from_params(&config.params)?;
+        let a = &config.airframe;
+        // Terminal speed in level flight at the lean limit: c_l·v + c_q·v² = m·g·tan(θ).
+        let f = a.mass_kg * GRAVITY_MPS2 * fc.angle_max_rad.tan();
+        let v_drag = if a.drag_quadratic_nspm2 > 0.0 {
+            let (cq, cl) = (a.drag_quadratic_nspm2, a.drag_linear_nspm);
+            (-cl + (cl * cl + 4.0 * cq * f).sqrt()) / (2.0 * cq)
+        } else if a.drag_linear_nspm > 0.0 {
+            f / a.drag_linear_nspm
+        } else {
+            f64::INFINITY
+        };
+        Ok(Self {
+            max_horizontal_speed_mps: fc.speed_xy_mps.min(v_drag),
+            max_climb_mps: fc.speed_up_mps,
+            max_descent_mps: fc.speed_down_mps,
+            max_horizontal_accel_mps2: fc.accel_xy_mps2.min(GRAVITY_MPS2 * fc.angle_max_rad.tan()),
+            max_vertical_accel_mps2: fc.accel_z_mps2,
+            max_lean_rad: fc.angle_max_rad,
+            guided_timeout_s: fc.guid_timeout_s,
+        })
+    }
+}
+
+/// The simulated FLS: it starts disarmed, resting on the floor at the NED origin, nose north.
+pub struct SimVehicle {
+    quad: Quadrotor,
+    fc: FlightController,
+    disturbance: DisturbanceModel,
+    source: Box<dyn LocalizationSource + Send>,
+    in_flight: VecDeque<PositionFix>,
+    blackout: Option<(f64, f64)>,
+    substeps: u32,
+    physics_dt_s: f64,
+    substep_count: u64,
+    last_fix_arrival_s: Option<f64>,
+    fixes_received: u64,
+    actuators: Option<[f64; 4]>,
+    led: LedCommand,
+    limits: VehicleLimits,
+    seed: u64,
+}
+
+impl std::fmt::Debug for SimVehicle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimVehicle")
+            .field("time_s", &self.time_s())
+            .field("mode", &self.fc.mode())
+            .field("armed", &self.fc.armed())
+            .field("localization", &self.source.name())
+            .finish_non_exhaustive()
+    }
+}
+
+impl SimVehicle {
+    /// A vehicle with the truth-plus-noise localization of `config.localization`.
+    ///
+    /// # Errors
+    /// [`SimConfig::validate`]'s errors.
+    pub fn new(config: SimConfig) -> Result<Self, SimError> {
+        let source = TruthWithNoise::new(config.localization, config.seed);
+        Self::with_source(config, Box::new(source))
+    }
+
+    /// A vehicle with another localization source (e.g. the camera pipeline).
+    ///
+    /// # Errors
+    /// [`SimConfig::validate`]'s errors.
+    pub fn with_source(
+        config: SimConfig,
+        source: Box<dyn LocalizationSource + Send>,
+    ) -> Result<Self, SimError> {
+        config.validate()?;
+        let frame = ResolvedAirframe::new(&config.airframe, &config.params)?;
+        let fc = FlightController::new(&config.params)?;
+        let substeps = (config.physics_rate_hz * fc.dt_s()).round() as u32;
+        let limits = VehicleLimits::from_config(&config)?;
+        Ok(Self {
+            quad: Quadrotor::new(frame, config.initial_battery_v),
+            physics_dt_s: 1.0 / config.physics_rate_hz,
+            fc,
+            disturbance: DisturbanceModel::new(config.disturbance, config.disturbances, config.seed),
+            source,
+            in_flight: VecDeque::new(),
+            blackout: config.blackout,
+            substeps,
+            substep_count: 0,
+            last_fix_arrival_s: None,
+            fixes_received: 0,
+            actuators: None,
+            led: LedCommand::OFF,
+            limits,
+            seed: config.seed,
+        })
+    }
+
+    /// The vehicle clock, s.
+    pub fn time_s(&self) -> f64 {
+        self.substep_count as f64 * self.physics_dt_s
+    }
+
+    /// The seed it was made with.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// What the vehicle can fly.
+    pub fn limits(&self) -> VehicleLimits {
+        self.limits
+    }
+
+    /// Largest horizontal speed, m/s (see [`VehicleLimits`]).
+    pub fn max_speed_mps(&self) -> f64 {
+        self.limits.max_horizontal_speed_mps
+    }
+
+    /// The true state now.
+    pub fn truth(&self) -> TruthSample {
+        let s = self.quad.state();
+        TruthSample {
+            time_s: self.time_s(),
+            position_ned_m: s.position_ned_m,
+            velocity_ned_mps: s.velocity_ned_mps,
+            attitude: s.attitude,
+        }
+    }
+
+    /// The physical body (motor speeds, contact, …).
+    pub fn body(&self) -> &crate::physics::BodyState {
+        self.quad.state()
+    }
+
+    /// The battery.
+    pub fn battery(&self) -> &Battery {
+        self.quad.battery()
+    }
+
+    /// The flight controller's internals.
+    pub fn fc_telemetry(&self) -> FcTelemetry {
+        self.fc.telemetry()
+    }
+
+    /// The last actuator outputs (0–1), `None` when disarmed.
+    pub fn actuators(&self) -> Option<[f64; 4]> {
+        self.actuators
+    }
+
+    /// The LED as last commanded.
+    pub fn led(&self) -> LedCommand {
+        self.led
+    }
+
+    /// The localization source's name (`truth`, `camera`).
+    pub fn localization_name(&self) -> &'static str {
+        self.source.name()
+    }
+
+    /// Whether the flight controller's position estimate is healthy (enough recent fixes).
+    pub fn estimate_healthy(&self) -> bool {
+        let now = self.time_s();
+        self.fixes_received >= HEALTHY_MIN_FIXES
+            && self.last_fix_arrival_s.is_some_and(|t| now - t <= HEALTHY_MAX_AGE_S)
+    }
+
+    fn in_blackout(&self, t: f64) -> bool {
+        self.blackout.is_some_and(|(start, dur)| t >= start && t < start + dur)
+    }
+
+    /// Advances by one flight-controller loop (1/`SCHED_LOOP_RATE`).
+    pub fn step(&mut self) {
+        let dt = self.physics_dt_s;
+        for _ in 0..self.substeps {
+            let d = self.disturbance.step(dt);
+            self.quad.step(self.actuators, &d, dt);
+            self.substep_count += 1;
+            let truth = self.truth();
+            if let Some(fix) = self.source.poll(&truth) {
+                self.in_flight.push_back(fix);
+            }
+        }
+        let now = self.time_s();
+        while let Some(fix) = self.in_flight.front().copied() {
+            if fix.arrival_time_s > now + 1e-12 {
+                break;
+            }
+            self.in_flight.pop_front();
+            if self.in_blackout(fix.arrival_time_s) {
+                continue;
+            }
+            self.fc.fuse_position(&fix.position_ned_m);
+            self.last_fix_arrival_s = Some(fix.arrival_time_s);
+            self.fixes_received += 1;
+        }
+        let s = self.quad.state();
+        let (gyro, accel) = self.disturbance.imu(s.rate_body_radps, self.quad.specific_force_body_mps2());
+        let b = self.quad.battery();
+        let sensors = SensorInput {
+            gyro_body_radps: gyro,
+            accel_body_mps2: accel,
+            attitude: s.attitude,
+            battery_v: b.voltage_v,
+            battery_a: b.current_a,
+            battery_resistance_ohm: b.spec.resistance_ohm,
+        };
+        self.actuators = self.fc.update(&sensors);
+    }
+
+    /// Steps until the clock reads at least `time_s`.
+    pub fn run_until(&mut self, time_s: f64) {
+        let half = 0.5 * self.physics_dt_s;
+        while self.time_s() + half < time_s {
+            self.step();
+        }
+    }
+}
+
+impl Vehicle for SimVehicle {
+    type Error = SimError;
+
+    fn arm(&mut self) -> Result<(), SimError> {
+        let healthy = self.estimate_healthy();
+        self.fc.arm(healthy)
+    }
+
+    fn set_mode(&mut self, mode: FlightMode) -> Result<(), SimError> {
+        self.fc.set_mode(mode)
+    }
+
+    fn takeoff(&mut self, altitude_m: f64) -> Result<(), SimError> {
+        self.fc.takeoff(altitude_m)
+    }
+
+    fn send_setpoint(&mut self, setpoint: &NedSetpoint) -> Result<(), SimError> {
+        let ok = setpoint.position_m.coords.iter().chain(setpoint.velocity_mps.iter()).all(|v| v.is_finite());
+        if !ok {
+            return Err(SimError::CommandRejected {
+                command: "send_setpoint",
+                reason: "non-finite value".into(),
+            });
+        }
+        self.fc.set_target(setpoint.position_m, setpoint.velocity_mps);
+        Ok(())
+    }
+
+    fn land(&mut self) -> Result<(), SimError> {
+        self.fc.set_mode(FlightMode::Land)
+    }
+
+    fn set_led(&mut self, led: LedCommand) -> Result<(), SimError> {
+        self.led = led;
+        Ok(())
+    }
+
+    fn state(&mut self) -> Result<VehicleState, SimError> {
+        let now = self.time_s();
+        let est = self.fc.estimator();
+        Ok(VehicleState {
+            time_s: now,
+            armed: self.fc.armed(),
+            mode: self.fc.mode(),
+            position_ned_m: est.position_ned_m(),
+            velocity_ned_mps: est.velocity_ned_mps(),
+            true_position_ned_m: Some(self.quad.state().position_ned_m),
+            battery_v: self.quad.battery().voltage_v,
+            battery_cells: self.fc.params().battery_cells,
+            position_estimate_age_s: self.last_fix_arrival_s.map(|t| (now - t).max(0.0)),
+            landed: self.fc.land_complete(),
+        })
+    }
+
+    fn wait_until(&mut self, time_s: f64) -> Result<(), SimError> {
+        if !time_s.is_finite() {
+            return Err(SimError::TimeTravel { requested_s: time_s, now_s: self.time_s() });
+        }
+        if time_s + self.physics_dt_s * f64::from(self.substeps) < self.time_s() {
+            return Err(SimError::TimeTravel { requested_s: time_s, now_s: self.time_s() });
+        }
+        self.run_until(time_s);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn config_validation_names_the_field() {
+        let mut c = SimConfig { physics_rate_hz: 1000.0, ..Default::default() };
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("physics_rate_hz") && e.contains("1000"), "{e}");
+        c.physics_rate_hz = 1200.0;
+        c.initial_battery_v = 9.0;
+        assert!(c.validate().unwrap_err().to_string().contains("initial_battery_v"));
+        c.initial_battery_v = 7.55;
+        c.blackout = Some((25.0, 0.0));
+        assert!(c.validate().unwrap_err().to_string().contains("blackout.duration_s"));
+        c.blackout = Some((25.0, 2.0));
+        c.validate().unwrap();
+    }
+
+    #[test]
+    fn config_round_trips_through_json() {
+        let c = SimConfig { seed: 9, blackout: Some((1.0, 2.0)), ..Default::default() };
+        let text = serde_json::to_string(&c).unwrap();
+        let back: SimConfig = serde_json::from_str(&text).unwrap();
+        assert_eq!(
+            (back.seed, back.blackout, back.airframe.clone()),
+            (c.seed, c.blackout, c.airframe.clone())
+        );
+        // serde_json parses floats to within an ulp or so, not always bit-exactly.
+        for ((n1, v1), (n2, v2)) in back.params.iter().zip(c.params.iter()) {
+            assert_eq!(n1, n2);
+            assert!((v1 - v2).abs() <= 1e-12 * v2.abs().max(1.0), "{n1}");
+        }
+        let partial: SimConfig = serde_json::from_str(r#"{"seed": 3}"#).unwrap();
+        assert_eq!(partial.seed, 3);
+        assert_eq!(partial.params.len(), Params::fls_default().len());
+    }
+
+    #[test]
+    fn limits_of_the_fls() {
+        let l = VehicleLimits::from_config(&SimConfig::default()).unwrap();
+        assert!(l.max_horizontal_speed_mps > 5.0 && l.max_horizontal_speed_mps <= 10.0);
+        assert_eq!(l.max_climb_mps, 2.5);
+        assert_eq!(l.max_descent_mps, 1.5);
+    }
+}

@@ -1,0 +1,463 @@
+//! `fls export`: pictures, animations and files for other tools, made by `fls-render` from a
+//! trajectory file or a flight log. This file only reads arguments and files and writes results.
+//!
+//! ```text
+//! fls export blender --trajectory E.json -o E.py          # Blender script (DESIGN §4)
+//! fls export blender --flight run/E/flight.csv -o E.py    # ... of what was flown
+//! fls export long-exposure --trajectory E.json -o E.png   # what a viewer sees
+//! fls export gif --trajectory E.json -o E.gif             # the light moving, at true timing
+//! fls export skyc --trajectory E.json -o E.skyc           # Skybrush show, validated first
+//! fls export frames --trajectory E.json -o E.frames.json  # per-frame data, Blender-baked shape
+//! fls export trajectory --frames baked.json --fps 24 -o T.json   # ... and back, to fly it
+//! ```
+
+use std::fs::File;
+use std::io::{BufReader, Cursor};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use fls_core::flight_log::{read_flight_csv, FlightRow};
+use fls_core::Trajectory;
+use fls_render::blender::{blender_script, BlenderOptions, BlenderScene};
+use fls_render::exposure::{flight_light_timed, trajectory_light_timed, TimedLight};
+use fls_render::frames::BakedAnimation;
+use fls_render::skyc::{show_from_trajectory, write_skyc, ShowLimits, SkycOptions};
+use fls_render::{AnimationOptions, LongExposureOptions, RenderError};
+
+use crate::exit::bad_input;
+
+/// Arguments of `fls export`.
+#[derive(clap::Args, Debug)]
+pub struct ExportArgs {
+    /// What to export.
+    #[command(subcommand)]
+    pub what: ExportCommand,
+}
+
+/// The exports.
+#[derive(clap::Subcommand, Debug)]
+pub enum ExportCommand {
+    /// Write a self-contained Blender script (3.4+) that builds the scene: the object "FLS" keyed at
+    /// every setpoint (frame k+1 = setpoint k), lit exactly in lit fragments, a faint trail, a
+    /// camera and a dark world. Run it with `blender -b --python SCRIPT.py [-- --render OUT.png]`.
+    Blender(BlenderArgs),
+    /// Write a long-exposure PNG: the LED's trail over one pass on black, lit parts only, with glow.
+    LongExposure(LongExposureArgs),
+    /// Write an animated GIF of the light moving with its fading trail, at true timing.
+    Gif(GifArgs),
+    /// Write a Skybrush show file (.skyc): takeoff, the passes with the light program, landing;
+    /// validated against speed, acceleration and altitude limits first.
+    Skyc(SkycArgs),
+    /// Write per-frame animation data in the Blender-baked shape {"1": {"pos": [x,y,z], "led": {...}}, ...}.
+    Frames(FramesArgs),
+    /// Turn per-frame (Blender-baked) animation data into a trajectory file that can be flown.
+    Trajectory(FromFramesArgs),
+}
+
+/// Where the light's path comes from: a trajectory or a flight log.
+#[derive(clap::Args, Debug)]
+#[group(required = true, multiple = false)]
+pub struct SourceArgs {
+    /// A trajectory: reference JSON (as `fls plan` writes) or the trajectory CSV (`.csv`).
+    #[arg(long, value_name = "FILE")]
+    pub trajectory: Option<PathBuf>,
+    /// A flight log (`flight.csv` of `fls illuminate` or a real flight).
+    #[arg(long, value_name = "FILE")]
+    pub flight: Option<PathBuf>,
+}
+
+/// Arguments of `fls export blender`.
+#[derive(clap::Args, Debug)]
+pub struct BlenderArgs {
+    #[command(flatten)]
+    pub source: SourceArgs,
+    /// The script to write.
+    #[arg(short, long, value_name = "SCRIPT.py")]
+    pub output: PathBuf,
+    /// Frames per second when animating a flight log (the trajectory's own fps is used for a
+    /// trajectory). Default 30.
+    #[arg(long, default_value_t = 30.0, value_name = "FPS")]
+    pub fps: f64,
+    /// The LED's colour, #RRGGBB. Default #FFA500.
+    #[arg(long, default_value = "#FFA500", value_parser = parse_color, value_name = "#RRGGBB")]
+    pub color: [u8; 3],
+    /// Emission strength while lit (Blender units). Default 20.
+    #[arg(long, default_value_t = 20.0)]
+    pub strength: f64,
+    /// Leave out the faint trail curve along the lit path.
+    #[arg(long)]
+    pub no_trail: bool,
+}
+
+/// Picture options shared by `long-exposure` and `gif`.
+#[derive(clap::Args, Debug)]
+pub struct PictureArgs {
+    /// Image width, pixels.
+    #[arg(long, default_value_t = 480)]
+    pub width: u32,
+    /// Image height, pixels.
+    #[arg(long, default_value_t = 640)]
+    pub height: u32,
+    /// The LED's colour, #RRGGBB.
+    #[arg(long, default_value = "#FFA500", value_parser = parse_color, value_name = "#RRGGBB")]
+    pub color: [u8; 3],
+    /// Background colour, #RRGGBB.
+    #[arg(long, default_value = "#000000", value_parser = parse_color, value_name = "#RRGGBB")]
+    pub background: [u8; 3],
+    /// Width of the trail's bright core, pixels.
+    #[arg(long, default_value_t = 4.0)]
+    pub core_width: f64,
+    /// Full width of the glow around it, pixels (0 or the core width: no glow).
+    #[arg(long, default_value_t = 22.0)]
+    pub glow_width: f64,
+    /// Brightness of the glow, 0..1.
+    #[arg(long, default_value_t = 0.5)]
+    pub glow_strength: f64,
+    /// For a flight log: which pass of the trajectory to show (1-based), or 0 for all passes.
+    #[arg(long = "pass", default_value_t = 1, value_name = "N")]
+    pub pass: u32,
+}
+
+impl PictureArgs {
+    fn options(&self) -> LongExposureOptions {
+        LongExposureOptions {
+            width_px: self.width,
+            height_px: self.height,
+            color: self.color,
+            background: self.background,
+            core_width_px: self.core_width,
+            glow_width_px: self.glow_width.max(self.core_width),
+            glow_strength: if self.glow_width <= self.core_width { 0.0 } else { self.glow_strength },
+            // 40 px around a picture of the default size, less around a small one.
+            margin_px: (self.width.min(self.height) as f64 / 8.0).min(40.0),
+            ..LongExposureOptions::default()
+        }
+    }
+}
+
+/// Arguments of `fls export long-exposure`.
+#[derive(clap::Args, Debug)]
+pub struct LongExposureArgs {
+    #[command(flatten)]
+    pub source: SourceArgs,
+    /// The PNG to write.
+    #[arg(short, long, value_name = "OUT.png")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub picture: PictureArgs,
+}
+
+/// Arguments of `fls export gif`.
+#[derive(clap::Args, Debug)]
+pub struct GifArgs {
+    #[command(flatten)]
+    pub source: SourceArgs,
+    /// The GIF to write.
+    #[arg(short, long, value_name = "OUT.gif")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub picture: PictureArgs,
+    /// Frames per second of the animation (20 and 25 are exact in GIF's centiseconds).
+    #[arg(long, default_value_t = 20.0)]
+    pub fps: f64,
+    /// Time constant of the trail's fading, s (0: only the light itself).
+    #[arg(long, default_value_t = 1.5, value_name = "S")]
+    pub trail: f64,
+}
+
+/// Arguments of `fls export skyc`.
+#[derive(clap::Args, Debug)]
+pub struct SkycArgs {
+    /// The trajectory: reference JSON or trajectory CSV.
+    #[arg(long, value_name = "FILE")]
+    pub trajectory: PathBuf,
+    /// The show file to write.
+    #[arg(short, long, value_name = "SHOW.skyc")]
+    pub output: PathBuf,
+    /// Passes of the letter (the last without its return, as the reference flies).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: u32,
+    /// Altitude of the letter's bottom (z = 0), m.
+    #[arg(long, default_value_t = 1.0, value_name = "M")]
+    pub takeoff_altitude: f64,
+    /// The LED's colour in lit fragments, #RRGGBB.
+    #[arg(long, default_value = "#FFFFFF", value_parser = parse_color, value_name = "#RRGGBB")]
+    pub color: [u8; 3],
+    /// The show's title (default: the trajectory file's name).
+    #[arg(long)]
+    pub title: Option<String>,
+    /// Maximum horizontal speed, m/s.
+    #[arg(long, default_value_t = ShowLimits::default().max_speed_xy_mps, value_name = "MPS")]
+    pub max_speed_xy: f64,
+    /// Maximum vertical speed, m/s.
+    #[arg(long, default_value_t = ShowLimits::default().max_speed_z_mps, value_name = "MPS")]
+    pub max_speed_z: f64,
+    /// Maximum acceleration, m/s² (default: g·tan 30°, the FLS's lean limit ANGLE_MAX).
+    #[arg(long, default_value_t = ShowLimits::default().max_accel_mps2, value_name = "MPS2")]
+    pub max_accel: f64,
+    /// Maximum altitude, m.
+    #[arg(long, default_value_t = ShowLimits::default().max_altitude_m, value_name = "M")]
+    pub max_altitude: f64,
+    /// Lowest altitude while the letter is lit, m.
+    #[arg(long, default_value_t = ShowLimits::default().min_flight_altitude_m, value_name = "M")]
+    pub min_altitude: f64,
+}
+
+/// Arguments of `fls export frames`.
+#[derive(clap::Args, Debug)]
+pub struct FramesArgs {
+    /// The trajectory: reference JSON or trajectory CSV.
+    #[arg(long, value_name = "FILE")]
+    pub trajectory: PathBuf,
+    /// The per-frame JSON to write.
+    #[arg(short, long, value_name = "FRAMES.json")]
+    pub output: PathBuf,
+    /// The LED's colour in lit frames, #RRGGBB (written as r, g, b intensities 0..1).
+    #[arg(long, default_value = "#FFFFFF", value_parser = parse_color, value_name = "#RRGGBB")]
+    pub color: [u8; 3],
+}
+
+/// Arguments of `fls export trajectory`.
+#[derive(clap::Args, Debug)]
+pub struct FromFramesArgs {
+    /// Per-frame animation data ({"1": {"pos": [x,y,z], "led": {...}}, ...}, letter frame, m).
+    #[arg(long, value_name = "FILE")]
+    pub frames: PathBuf,
+    /// Frames per second of the animation (Blender's scene fps); one setpoint per frame.
+    #[arg(long, value_name = "FPS")]
+    pub fps: f64,
+    /// The trajectory file to write (reference JSON; `.csv` writes the trajectory CSV).
+    #[arg(short, long, value_name = "OUT.json")]
+    pub output: PathBuf,
+}
+
+/// Parses `#RRGGBB` (the `#` optional).
+fn parse_color(text: &str) -> std::result::Result<[u8; 3], String> {
+    let hex = format!("#{}", text.trim_start_matches('#'));
+    fls_render::raster::parse_hex_color(&hex)
+        .ok_or_else(|| format!("{text:?} is not a colour: use #RRGGBB, e.g. #FFA500"))
+}
+
+/// Runs `fls export`.
+pub fn run(args: ExportArgs) -> Result<()> {
+    match args.what {
+        ExportCommand::Blender(a) => run_blender(a),
+        ExportCommand::LongExposure(a) => run_long_exposure(a),
+        ExportCommand::Gif(a) => run_gif(a),
+        ExportCommand::Skyc(a) => run_skyc(a),
+        ExportCommand::Frames(a) => run_frames(a),
+        ExportCommand::Trajectory(a) => run_from_frames(a),
+    }
+}
+
+/// Reads a trajectory (reference JSON, or the CSV by extension); fls-core's errors already say
+/// which file and field and count as bad input.
+fn read_trajectory(path: &Path) -> Result<Trajectory> {
+    if !path.is_file() {
+        return Err(bad_input(format!("--trajectory {}: no such file", path.display())));
+    }
+    let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    let trajectory = if is_csv {
+        let file =
+            File::open(path).map_err(|e| bad_input(format!("--trajectory {}: {e}", path.display())))?;
+        Trajectory::read_csv(BufReader::new(file), &path.display().to_string())?
+    } else {
+        Trajectory::read_reference_file(path)?
+    };
+    Ok(trajectory)
+}
+
+fn read_flight(path: &Path) -> Result<Vec<FlightRow>> {
+    if !path.is_file() {
+        return Err(bad_input(format!("--flight {}: no such file", path.display())));
+    }
+    let file = File::open(path).map_err(|e| bad_input(format!("--flight {}: {e}", path.display())))?;
+    let rows = read_flight_csv(BufReader::new(file), &path.display().to_string())?;
+    if rows.is_empty() {
+        return Err(bad_input(format!(
+            "--flight {}: the log has no rows (expected flight.csv with a header t_s,x_m,y_m,z_m,...)",
+            path.display()
+        )));
+    }
+    Ok(rows)
+}
+
+/// Turns a render error into the CLI's: bad input (exit 2) when it is about the input, naming
+/// the file it concerns.
+fn render_err(what: &Path, err: RenderError) -> anyhow::Error {
+    // The library names its option fields; say which flag sets each.
+    const FLAGS: [(&str, &str); 12] = [
+        ("width_px", "--width"),
+        ("height_px", "--height"),
+        ("core_width_px", "--core-width"),
+        ("glow_width_px", "--glow-width"),
+        ("glow_strength", "--glow-strength"),
+        ("trail_s", "--trail"),
+        ("max_speed_xy_mps", "--max-speed-xy"),
+        ("max_speed_z_mps", "--max-speed-z"),
+        ("max_accel_mps2", "--max-accel"),
+        ("max_altitude_m", "--max-altitude"),
+        ("min_flight_altitude_m", "--min-altitude"),
+        ("takeoff_altitude_m", "--takeoff-altitude"),
+    ];
+    let mut message = err.to_string();
+    for (field, flag) in FLAGS {
+        message = message.replace(field, flag);
+    }
+    let path = what.display().to_string();
+    let message = if message.contains(&path) { message } else { format!("{path}: {message}") };
+    if err.is_bad_input() {
+        bad_input(message)
+    } else {
+        anyhow::anyhow!(message)
+    }
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+fn title_of(path: &Path) -> String {
+    path.file_stem().map_or_else(|| "FLS".to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// The source's light samples `(t_s, position, led_on)` and the file they came from.
+fn timed_light(source: &SourceArgs, pass: u32) -> Result<(TimedLight, PathBuf)> {
+    match (&source.trajectory, &source.flight) {
+        (Some(path), _) => Ok((trajectory_light_timed(&read_trajectory(path)?), path.clone())),
+        (None, Some(path)) => {
+            let rows = read_flight(path)?;
+            let selected = if pass == 0 { None } else { Some(pass) };
+            let light = flight_light_timed(&rows, selected);
+            if light.is_empty() {
+                let which = if pass == 0 { "any pass".to_string() } else { format!("pass {pass}") };
+                return Err(bad_input(format!(
+                    "--flight {}: no rows with phase `trajectory` in {which} (use --pass 0 for all passes)",
+                    path.display()
+                )));
+            }
+            Ok((light, path.clone()))
+        }
+        (None, None) => Err(bad_input("give --trajectory FILE or --flight FILE")),
+    }
+}
+
+fn run_blender(a: BlenderArgs) -> Result<()> {
+    let (scene, from) = match (&a.source.trajectory, &a.source.flight) {
+        (Some(path), _) => {
+            (BlenderScene::from_trajectory(&read_trajectory(path)?, &title_of(path)), path.clone())
+        }
+        (None, Some(path)) => {
+            let rows = read_flight(path)?;
+            let scene =
+                BlenderScene::from_flight(&rows, a.fps, &title_of(path)).map_err(|e| render_err(path, e))?;
+            (scene, path.clone())
+        }
+        (None, None) => return Err(bad_input("give --trajectory FILE or --flight FILE")),
+    };
+    let opts = BlenderOptions {
+        led_color: a.color,
+        emission_strength: a.strength,
+        trail: !a.no_trail,
+        ..BlenderOptions::default()
+    };
+    let script = blender_script(&scene, &opts).map_err(|e| render_err(&from, e))?;
+    write_file(&a.output, script.as_bytes())?;
+    println!("wrote {} ({} frames at {} fps)", a.output.display(), scene.positions.len(), scene.fps);
+    Ok(())
+}
+
+fn run_long_exposure(a: LongExposureArgs) -> Result<()> {
+    let (timed, from) = timed_light(&a.source, a.picture.pass)?;
+    let light: Vec<_> = timed.iter().map(|(_, p, on)| (*p, *on)).collect();
+    let png =
+        fls_render::long_exposure_png(&light, &a.picture.options()).map_err(|e| render_err(&from, e))?;
+    write_file(&a.output, &png)?;
+    println!("wrote {}", a.output.display());
+    Ok(())
+}
+
+fn run_gif(a: GifArgs) -> Result<()> {
+    let (timed, from) = timed_light(&a.source, a.picture.pass)?;
+    let opts = AnimationOptions {
+        exposure: a.picture.options(),
+        fps: a.fps,
+        trail_s: a.trail,
+        show_dark_head: true,
+    };
+    let mut bytes = Vec::new();
+    fls_render::exposure::write_gif(&timed, &opts, &mut bytes).map_err(|e| render_err(&from, e))?;
+    write_file(&a.output, &bytes)?;
+    println!("wrote {}", a.output.display());
+    Ok(())
+}
+
+fn run_skyc(a: SkycArgs) -> Result<()> {
+    let trajectory = read_trajectory(&a.trajectory)?;
+    let limits = ShowLimits {
+        max_speed_xy_mps: a.max_speed_xy,
+        max_speed_z_mps: a.max_speed_z,
+        max_accel_mps2: a.max_accel,
+        max_altitude_m: a.max_altitude,
+        min_flight_altitude_m: a.min_altitude,
+    };
+    let opts = SkycOptions {
+        title: a.title.clone().unwrap_or_else(|| title_of(&a.trajectory)),
+        repeat: a.repeat,
+        takeoff_altitude_m: a.takeoff_altitude,
+        led_color: a.color,
+        sources: vec![a
+            .trajectory
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())],
+        limits: limits.clone(),
+        ..SkycOptions::default()
+    };
+    let (show, _) = show_from_trajectory(&trajectory, &opts).map_err(|e| render_err(&a.trajectory, e))?;
+    let mut buf = Cursor::new(Vec::new());
+    let stats = write_skyc(&show, &limits, &mut buf).map_err(|e| render_err(&a.trajectory, e))?;
+    write_file(&a.output, &buf.into_inner())?;
+    println!(
+        "wrote {}: {:.1} s; max speed {:.2} m/s horizontal, {:.2} m/s vertical; max acceleration {:.2} m/s²; altitude ≤ {:.2} m, ≥ {:.2} m while lit",
+        a.output.display(),
+        stats.duration_s,
+        stats.max_speed_xy_mps,
+        stats.max_speed_z_mps,
+        stats.max_accel_mps2,
+        stats.max_altitude_m,
+        stats.min_lit_altitude_m,
+    );
+    Ok(())
+}
+
+fn run_frames(a: FramesArgs) -> Result<()> {
+    let trajectory = read_trajectory(&a.trajectory)?;
+    let baked = BakedAnimation::from_trajectory(&trajectory, a.color);
+    write_file(&a.output, baked.to_json().as_bytes())?;
+    println!("wrote {} ({} frames)", a.output.display(), baked.frames.len());
+    Ok(())
+}
+
+fn run_from_frames(a: FromFramesArgs) -> Result<()> {
+    let what = a.frames.display().to_string();
+    let text = std::fs::read_to_string(&a.frames).map_err(|e| bad_input(format!("--frames {what}: {e}")))?;
+    let baked = BakedAnimation::from_json(&text, &what).map_err(|e| render_err(&a.frames, e))?;
+    let trajectory = baked.to_trajectory(a.fps, &what).map_err(|e| render_err(&a.frames, e))?;
+    let mut bytes = Vec::new();
+    if a.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        trajectory.write_csv(&mut bytes).context("encoding the trajectory CSV")?;
+    } else {
+        trajectory.write_reference_json(&mut bytes)?;
+    }
+    write_file(&a.output, &bytes)?;
+    println!(
+        "wrote {} ({} setpoints in {} fragments)",
+        a.output.display(),
+        trajectory.setpoint_count(),
+        trajectory.fragments.len()
+    );
+    Ok(())
+}
