@@ -249,6 +249,18 @@ fn path_of(run: &[(f32, f32)]) -> Option<tiny_skia::Path> {
 /// Strokes the runs: glow layers (additive), then the core and a whiter centre; `intensity` (0…1)
 /// dims the whole trail (the animation's fading).
 fn draw_trail(pixmap: &mut Pixmap, runs: &[Vec<(f32, f32)>], opts: &LongExposureOptions, intensity: f64) {
+    draw_trail_capped(pixmap, runs, opts, intensity, LineCap::Round);
+}
+
+/// [`draw_trail`] with a chosen line cap: butt caps where pieces of one trail meet end to end (the
+/// animation's age levels), so their ends do not add up into bright dots.
+fn draw_trail_capped(
+    pixmap: &mut Pixmap,
+    runs: &[Vec<(f32, f32)>],
+    opts: &LongExposureOptions,
+    intensity: f64,
+    cap: LineCap,
+) {
     let [r, g, b] = opts.color;
     let scaled = |k: f64| {
         let k = k.clamp(0.0, 1.0);
@@ -260,12 +272,8 @@ fn draw_trail(pixmap: &mut Pixmap, runs: &[Vec<(f32, f32)>], opts: &LongExposure
         paint.set_color(color);
         paint.blend_mode = blend;
         paint.anti_alias = true;
-        let stroke = Stroke {
-            width: width as f32,
-            line_cap: LineCap::Round,
-            line_join: LineJoin::Round,
-            ..Stroke::default()
-        };
+        let stroke =
+            Stroke { width: width as f32, line_cap: cap, line_join: LineJoin::Round, ..Stroke::default() };
         for path in &paths {
             pixmap.stroke_path(path, &paint, &stroke, Transform::identity(), None);
         }
@@ -419,7 +427,8 @@ impl<'a> Animation<'a> {
             for (level, list) in by_level.iter().enumerate() {
                 if !list.is_empty() {
                     let runs = lit_runs(list, &self.map);
-                    draw_trail(&mut pixmap, &runs, &opts.exposure, (level + 1) as f64 / LEVELS as f64);
+                    let intensity = (level + 1) as f64 / LEVELS as f64;
+                    draw_trail_capped(&mut pixmap, &runs, &opts.exposure, intensity, LineCap::Butt);
                 }
             }
         }
