@@ -42,6 +42,15 @@ pub struct LocalizerParams {
     pub min_distance_m: f64,
     /// See `min_distance_m`.
     pub max_distance_m: f64,
+    /// Up to this many blobs beyond the marker's four are tolerated: every 4-subset is fitted and
+    /// the one passing the gate (or, if several do, continuing the last pose) is the marker.
+    /// Default 0: a frame with more than four bright blobs is rejected, as the reference data
+    /// set's contract requires (`bright` frames must be rejected). At most 4.
+    pub max_extra_blobs: usize,
+    /// With extra blobs and several consistent subsets, the one whose camera position is within
+    /// this distance of the last valid pose wins, metres. Default 0.1 (at 120 Hz the drone moves
+    /// < 1 cm per frame at its 0.75 m/s top speed; DESIGN §5).
+    pub continuity_m: f64,
     /// LM refinement limits.
     #[serde(skip)]
     pub lm: LmParams,
@@ -55,6 +64,8 @@ impl Default for LocalizerParams {
             max_reprojection_px: 0.5,
             min_distance_m: 0.05,
             max_distance_m: 20.0,
+            max_extra_blobs: 0,
+            continuity_m: 0.1,
             lm: LmParams::default(),
         }
     }
@@ -73,9 +84,18 @@ impl LocalizerParams {
         if !(self.min_distance_m >= 0.0) || !(self.max_distance_m > self.min_distance_m) {
             return bad("max_distance_m", self.max_distance_m, "must be > min_distance_m >= 0");
         }
+        if self.max_extra_blobs > MAX_EXTRA_BLOBS {
+            return bad("max_extra_blobs", self.max_extra_blobs as f64, "must be <= 4");
+        }
+        if !(self.continuity_m >= 0.0) {
+            return bad("continuity_m", self.continuity_m, "must be >= 0");
+        }
         Ok(())
     }
 }
+
+/// The largest [`LocalizerParams::max_extra_blobs`]: C(8, 4) = 70 subset fits at most.
+pub const MAX_EXTRA_BLOBS: usize = 4;
 
 /// Roll and pitch of the camera from the flight controller (dataset convention:
 /// `marker_from_camera = Rz(yaw) Ry(pitch) Rx(roll)`), radians.
@@ -104,6 +124,11 @@ pub enum Status {
     Inconsistent {
         /// Its reprojection RMS, pixels.
         reprojection_px: f64,
+    },
+    /// Several 4-subsets of the blobs fit the marker and none continues the last pose.
+    Ambiguous {
+        /// Subsets that passed the gate.
+        candidates: usize,
     },
     /// No solver produced a pose (degenerate points, prior pointing away from the floor).
     NoSolution,
@@ -160,6 +185,7 @@ pub struct Localizer {
     detector: BlobDetector,
     tracer: BorderTracer,
     last_yaw_rad: Option<f64>,
+    last_position_m: Option<Point3<f64>>,
     yaw_hint_rad: Option<f64>,
 }
 
@@ -182,6 +208,7 @@ impl Localizer {
             detector: BlobDetector::new(params.blobs)?,
             tracer: BorderTracer::new(),
             last_yaw_rad: None,
+            last_position_m: None,
             yaw_hint_rad: None,
         })
     }
@@ -204,6 +231,7 @@ impl Localizer {
     /// Forgets the previous pose (call between unrelated frames or after a gap).
     pub fn reset(&mut self) {
         self.last_yaw_rad = None;
+        self.last_position_m = None;
     }
 
     /// An external yaw (e.g. the flight controller's heading mapped to camera yaw, radians) used
@@ -227,6 +255,7 @@ impl Localizer {
         };
         if let (true, Some(p)) = (out.is_valid(), out.pose) {
             self.last_yaw_rad = Some(p.camera_rpy_rad().2);
+            self.last_position_m = Some(p.camera_position_m());
         }
         out
     }
@@ -265,13 +294,114 @@ impl Localizer {
         }
         let blobs = self.detector.blobs();
         let n = blobs.len();
-        if n != 4 {
+        if n < 4 || n > 4 + self.params.max_extra_blobs {
             return LocalizerOutput::reject(Status::BlobCount { found: n }, n);
         }
-        let px: [Point2<f64>; 4] = [0, 1, 2, 3].map(|i| blobs[i].centroid_px);
+        let mut px = [Point2::origin(); 4 + MAX_EXTRA_BLOBS];
+        for (p, b) in px.iter_mut().zip(blobs) {
+            *p = b.centroid_px;
+        }
+        let mut out = LocalizerOutput::reject(Status::Valid, n);
+        out.used_attitude_prior = prior.is_some();
+        let gate = self.params.max_reprojection_px;
+        let chosen = if n == 4 {
+            let Some((rms, pose)) = self.fit4([px[0], px[1], px[2], px[3]], prior) else {
+                return LocalizerOutput::reject(Status::NoSolution, n);
+            };
+            out.reprojection_px = Some(rms);
+            if !(rms <= gate) {
+                out.status = Status::Inconsistent { reprojection_px: rms };
+                return out;
+            }
+            pose
+        } else {
+            // Extra blobs (opt-in): every 4-subset is fitted; the marker is the subset that passes
+            // the gate — if several do, the one continuing the last pose, else the frame is
+            // ambiguous and rejected (a wrong pose is worse than none for the flight controller).
+            let mut passing: [(f64, Option<Pose>); 2] = [(f64::INFINITY, None); 2];
+            let mut n_pass = 0usize;
+            let mut best_rms = f64::INFINITY;
+            let mut best_continuity = (f64::INFINITY, None);
+            for a in 0..n {
+                for b in a + 1..n {
+                    for c in b + 1..n {
+                        for d in c + 1..n {
+                            let Some((rms, pose)) = self.fit4([px[a], px[b], px[c], px[d]], prior) else {
+                                continue;
+                            };
+                            best_rms = best_rms.min(rms);
+                            if !(rms <= gate) || !self.plausible(&pose) {
+                                continue;
+                            }
+                            if n_pass < 2 {
+                                passing[n_pass] = (rms, Some(pose));
+                            }
+                            n_pass += 1;
+                            if let Some(last) = self.last_position_m {
+                                let pose = self.resolve_turn(&pose).0;
+                                let dist = (pose.camera_position_m() - last).norm();
+                                if dist < best_continuity.0 {
+                                    best_continuity = (dist, Some((rms, pose)));
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            match (n_pass, best_continuity) {
+                (0, _) => {
+                    out.reprojection_px = best_rms.is_finite().then_some(best_rms);
+                    out.status = if best_rms.is_finite() {
+                        Status::Inconsistent { reprojection_px: best_rms }
+                    } else {
+                        Status::NoSolution
+                    };
+                    return out;
+                }
+                (1, _) => {
+                    out.reprojection_px = Some(passing[0].0);
+                    match passing[0].1 {
+                        Some(p) => p,
+                        None => return LocalizerOutput::reject(Status::NoSolution, n),
+                    }
+                }
+                (_, (dist, Some((rms, pose)))) if dist <= self.params.continuity_m => {
+                    out.reprojection_px = Some(rms);
+                    pose
+                }
+                _ => {
+                    out.status = Status::Ambiguous { candidates: n_pass };
+                    return out;
+                }
+            }
+        };
+        let (pose, ambiguous) = self.resolve_turn(&chosen);
+        out.yaw_ambiguous = ambiguous;
+        if !self.plausible(&pose) {
+            out.status = Status::Implausible;
+            return out;
+        }
+        out.pose = Some(pose);
+        out
+    }
+
+    /// For a square marker, the 90° turn continuing the previous yaw (or the yaw hint); the flag
+    /// says that neither was available.
+    fn resolve_turn(&self, pose: &Pose) -> (Pose, bool) {
+        if !self.symmetric {
+            return (*pose, false);
+        }
+        match self.last_yaw_rad.or(self.yaw_hint_rad) {
+            Some(yaw_ref) => (closest_turn(pose, yaw_ref), false),
+            None => (*pose, true),
+        }
+    }
+
+    /// Orders four blobs to the marker points and solves; returns the best fit's pixel RMS and pose.
+    fn fit4(&self, px: [Point2<f64>; 4], prior: Option<AttitudePrior>) -> Option<(f64, Pose)> {
         let order = angle_order(&px);
         let f = self.focal();
-        let mut best: Option<(f64, Pose, [Point2<f64>; 4])> = None;
+        let mut best: Option<(f64, Pose)> = None;
         // A square's four cyclic labelings fit equally well (they differ by a 90° turn of the
         // marker frame): solve one. An asymmetric marker: try all four and keep the best.
         let shifts = if self.symmetric { 1 } else { 4 };
@@ -293,33 +423,11 @@ impl Localizer {
             if let Some(pose) = candidate {
                 let rms = self.pixel_rms(&pose, &ordered_px);
                 if !matches!(&best, Some(b) if b.0 <= rms) {
-                    best = Some((rms, pose, ordered_px));
+                    best = Some((rms, pose));
                 }
             }
         }
-        let Some((rms, mut pose, _)) = best else {
-            return LocalizerOutput::reject(Status::NoSolution, n);
-        };
-        let mut out = LocalizerOutput::reject(Status::Valid, n);
-        out.reprojection_px = Some(rms);
-        out.used_attitude_prior = prior.is_some();
-        if !(rms <= self.params.max_reprojection_px) {
-            out.status = Status::Inconsistent { reprojection_px: rms };
-            return out;
-        }
-        if self.symmetric {
-            let reference = self.last_yaw_rad.or(self.yaw_hint_rad);
-            match reference {
-                Some(yaw_ref) => pose = closest_turn(&pose, yaw_ref),
-                None => out.yaw_ambiguous = true,
-            }
-        }
-        if !self.plausible(&pose) {
-            out.status = Status::Implausible;
-            return out;
-        }
-        out.pose = Some(pose);
-        out
+        best
     }
 
     /// Full 6-DoF pose: both IPPE solutions refined by LM, the lower reprojection error kept.

@@ -54,6 +54,11 @@ pub struct LocalizeArgs {
     /// Reject a marker fit whose reprojection RMS exceeds this, pixels (fls method). Default 0.5.
     #[arg(long, default_value_t = 0.5, value_name = "PX")]
     pub max_reprojection_px: f64,
+    /// Tolerate up to N bright blobs beyond the marker's four (0–4): every 4-subset is fitted and
+    /// the consistent one kept (several: the one continuing the previous frame, else rejected).
+    /// Default 0 rejects any frame with more than four blobs, as the reference data set requires.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub max_extra_blobs: usize,
 }
 
 /// `--method` values.
@@ -116,6 +121,7 @@ fn status_name(s: &Status) -> String {
         Status::Inconsistent { .. } => "inconsistent".into(),
         Status::NoSolution => "no_solution".into(),
         Status::Implausible => "implausible".into(),
+        Status::Ambiguous { candidates } => format!("ambiguous:{candidates}"),
         _ => "other".into(),
     }
 }
@@ -157,6 +163,7 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
             MethodArg::Reference => Method::Reference,
         },
         max_reprojection_px: args.max_reprojection_px,
+        max_extra_blobs: args.max_extra_blobs,
         ..LocalizerParams::default()
     };
     params.blobs.threshold = args.threshold;
@@ -173,6 +180,9 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
         frames.push(load_gray(f).map_err(vision_err)?);
     }
     let prior_for = |f: &Path| priors.as_ref().and_then(|m| m.get(&file_key(f)).copied());
+    if args.max_extra_blobs > fls_vision::localizer::MAX_EXTRA_BLOBS {
+        return Err(bad_input(format!("--max-extra-blobs must be 0..=4, got {}", args.max_extra_blobs)));
+    }
     let mut loc = Localizer::new(&config, params).map_err(vision_err)?;
     let mut sink: Box<dyn Write> = match &args.json_out {
         Some(p) => Box::new(BufWriter::new(
