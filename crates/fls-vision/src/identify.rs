@@ -55,7 +55,7 @@ pub fn angle_order(pts: &[Point2<f64>; 4]) -> [usize; 4] {
     let cx = pts.iter().map(|p| p.x).sum::<f64>() / 4.0;
     let cy = pts.iter().map(|p| p.y).sum::<f64>() / 4.0;
     let mut idx = [0usize, 1, 2, 3];
-    idx.sort_by(|&a, &b| {
+    idx.sort_unstable_by(|&a, &b| {
         let ta = (pts[a].y - cy).atan2(pts[a].x - cx);
         let tb = (pts[b].y - cy).atan2(pts[b].x - cx);
         ta.total_cmp(&tb)

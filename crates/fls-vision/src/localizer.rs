@@ -433,8 +433,8 @@ impl Localizer {
     /// Full 6-DoF pose: both IPPE solutions refined by LM, the lower reprojection error kept.
     fn solve_6dof(&self, undist: &[Vector2<f64>; 4], f: (f64, f64)) -> Option<Pose> {
         let mut best: Option<(f64, Pose)> = None;
-        for start in ippe::solve(&self.marker, undist) {
-            let (p, sse) = refine_pose(&start, &self.marker, undist, f, &self.params.lm);
+        for start in ippe::solve(&self.marker, undist).as_slice() {
+            let (p, sse) = refine_pose(start, &self.marker, undist, f, &self.params.lm);
             if p.is_finite() && sse.is_finite() && !matches!(&best, Some(b) if b.0 <= sse) {
                 best = Some((sse, p));
             }

@@ -49,18 +49,31 @@ pub fn homography(plane: &[Vector2<f64>], image: &[Vector2<f64>]) -> Option<Matr
     Some(full / s)
 }
 
+/// At most this many points go into [`solve`] (the marker has 4); more are ignored.
+pub const MAX_POINTS: usize = 16;
+
 /// The two IPPE poses for a planar marker (points with z = 0), best first by reprojection error
-/// in normalized units. Empty when the points are degenerate.
-pub fn solve(object: &[Point3<f64>], image: &[Vector2<f64>]) -> Vec<Pose> {
-    let n = object.len().min(image.len());
+/// in normalized units; fewer when the points are degenerate. Allocation-free (the per-frame
+/// path of the localizer).
+pub fn solve(object: &[Point3<f64>], image: &[Vector2<f64>]) -> Solutions {
+    let mut out = Solutions {
+        poses: [Pose { camera_from_marker: Rotation3::identity(), t_m: Vector3::zeros() }; 2],
+        len: 0,
+    };
+    let n = object.len().min(image.len()).min(MAX_POINTS);
     if n < 4 {
-        return Vec::new();
+        return out;
     }
     // IPPE works about the model's origin; centre the model so the Jacobian is taken at the marker
     // centre, where the approximation is best.
     let centre = object[..n].iter().map(|p| p.coords).sum::<Vector3<f64>>() / n as f64;
-    let plane: Vec<Vector2<f64>> = object[..n].iter().map(|p| (p.coords - centre).xy()).collect();
-    let Some(h) = homography(&plane, &image[..n]) else { return Vec::new() };
+    let mut plane = [Vector2::zeros(); MAX_POINTS];
+    let mut centred = [Point3::origin(); MAX_POINTS];
+    for i in 0..n {
+        centred[i] = Point3::from(object[i].coords - centre);
+        plane[i] = centred[i].coords.xy();
+    }
+    let Some(h) = homography(&plane[..n], &image[..n]) else { return out };
     let v = Vector2::new(h[(0, 2)], h[(1, 2)]);
     let j = Matrix2::new(
         h[(0, 0)] - h[(2, 0)] * v.x,
@@ -68,24 +81,52 @@ pub fn solve(object: &[Point3<f64>], image: &[Vector2<f64>]) -> Vec<Pose> {
         h[(1, 0)] - h[(2, 0)] * v.y,
         h[(1, 1)] - h[(2, 1)] * v.y,
     );
-    let rotations = rotations_from_jacobian(v, j);
-    let centred: Vec<Point3<f64>> = object[..n].iter().map(|p| Point3::from(p.coords - centre)).collect();
-    let mut poses: Vec<(f64, Pose)> = rotations
-        .iter()
-        .filter_map(|r| {
-            let t_c = translation_for_rotation(r, &centred, &image[..n])?;
-            // Back to the marker's own origin: X = R (P − c) + t_c.
-            let pose = Pose { camera_from_marker: *r, t_m: t_c - r * centre };
-            pose.is_finite()
-                .then(|| (super::reprojection_sse(&pose, &object[..n], &image[..n], (1.0, 1.0)), pose))
-        })
-        .collect();
-    poses.sort_by(|a, b| a.0.total_cmp(&b.0));
-    poses.into_iter().map(|(_, p)| p).collect()
+    let mut errs = [f64::INFINITY; 2];
+    for r in rotations_from_jacobian(v, j).into_iter().flatten() {
+        let Some(t_c) = translation_for_rotation(&r, &centred[..n], &image[..n]) else { continue };
+        // Back to the marker's own origin: X = R (P − c) + t_c.
+        let pose = Pose { camera_from_marker: r, t_m: t_c - r * centre };
+        if !pose.is_finite() {
+            continue;
+        }
+        errs[out.len] = super::reprojection_sse(&pose, &object[..n], &image[..n], (1.0, 1.0));
+        out.poses[out.len] = pose;
+        out.len += 1;
+    }
+    if out.len == 2 && errs[1] < errs[0] {
+        out.poses.swap(0, 1);
+    }
+    out
+}
+
+/// Up to two poses (IPPE's pair), best first.
+#[derive(Debug, Clone, Copy)]
+pub struct Solutions {
+    poses: [Pose; 2],
+    len: usize,
+}
+
+impl Solutions {
+    /// The poses found, best first.
+    pub fn as_slice(&self) -> &[Pose] {
+        &self.poses[..self.len]
+    }
+
+    /// Whether none was found.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+impl std::ops::Index<usize> for Solutions {
+    type Output = Pose;
+    fn index(&self, i: usize) -> &Pose {
+        &self.as_slice()[i]
+    }
 }
 
 /// IPPE's closed form: the two rotations whose plane Jacobian at the image point `v` is `j`.
-fn rotations_from_jacobian(v: Vector2<f64>, j: Matrix2<f64>) -> Vec<Rotation3<f64>> {
+fn rotations_from_jacobian(v: Vector2<f64>, j: Matrix2<f64>) -> [Option<Rotation3<f64>>; 2] {
     let p = Vector3::new(v.x, v.y, 1.0).normalize();
     // Rv turns the optical axis onto the ray through v.
     let rv = Rotation3::rotation_between(&Vector3::z(), &p).unwrap_or_else(Rotation3::identity);
@@ -97,7 +138,7 @@ fn rotations_from_jacobian(v: Vector2<f64>, j: Matrix2<f64>) -> Vec<Rotation3<f6
         rvm[(1, 0)] - v.y * rvm[(2, 0)],
         rvm[(1, 1)] - v.y * rvm[(2, 1)],
     );
-    let Some(binv) = b.try_inverse() else { return Vec::new() };
+    let Some(binv) = b.try_inverse() else { return [None, None] };
     let a = binv * j;
     // Largest singular value of the 2×2 A, in closed form.
     let fro2 = a.norm_squared();
@@ -105,7 +146,7 @@ fn rotations_from_jacobian(v: Vector2<f64>, j: Matrix2<f64>) -> Vec<Rotation3<f6
     let disc = (fro2 * fro2 - 4.0 * det * det).max(0.0);
     let gamma = ((fro2 + disc.sqrt()) / 2.0).sqrt();
     if !(gamma > 0.0) || !gamma.is_finite() {
-        return Vec::new();
+        return [None, None];
     }
     let q = a / gamma;
     // Complete the 3×2 orthonormal matrix [q; bᵀ]: G = I − QᵀQ = b bᵀ.
@@ -115,15 +156,15 @@ fn rotations_from_jacobian(v: Vector2<f64>, j: Matrix2<f64>) -> Vec<Rotation3<f6
     if g[(0, 1)] < 0.0 {
         b1 = -b1;
     }
-    let mut out = Vec::with_capacity(2);
-    for sign in [1.0, -1.0] {
+    let mut out = [None, None];
+    for (slot, sign) in out.iter_mut().zip([1.0, -1.0]) {
         let c1 = Vector3::new(q[(0, 0)], q[(1, 0)], sign * b0);
         let c2 = Vector3::new(q[(0, 1)], q[(1, 1)], sign * b1);
         let c3 = c1.cross(&c2);
         let m = Matrix3::from_columns(&[c1, c2, c3]);
         // Re-orthonormalize against rounding (the columns are orthonormal up to ~1e-12).
         let r = super::orthonormalize(&(rvm * m));
-        out.push(r);
+        *slot = Some(r);
     }
     out
 }
