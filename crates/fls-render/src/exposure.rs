@@ -555,3 +555,35 @@ pub fn write_gif(
     }
     Ok(())
 }
+
+/// Writes the animation as a looping APNG (animated PNG): lossless colours and exact timing, each
+/// frame shown for 1/fps s (delay fps⁻¹ as a fraction; a non-integer fps is rounded to 1 ms).
+/// Browsers and most image viewers play it; others show the first frame.
+pub fn write_apng(
+    samples: &[(f64, Point3<f64>, bool)],
+    opts: &AnimationOptions,
+    writer: impl Write,
+) -> Result<(), RenderError> {
+    let animation = Animation::new(samples, opts)?;
+    let n = u32::try_from(animation.frame_count())
+        .map_err(|_| RenderError::invalid("fps", opts.fps, "gives too many frames"))?;
+    let image_err = |e: png::EncodingError| RenderError::Image(e.to_string());
+    let mut encoder = png::Encoder::new(writer, opts.exposure.width_px, opts.exposure.height_px);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_animated(n, 0).map_err(image_err)?;
+    let (num, den) = if (opts.fps - opts.fps.round()).abs() < 1e-9 {
+        (1u16, opts.fps.round() as u16)
+    } else {
+        ((1000.0 / opts.fps).round() as u16, 1000u16)
+    };
+    encoder.set_frame_delay(num, den).map_err(image_err)?;
+    let mut png_writer = encoder.write_header().map_err(image_err)?;
+    for k in 0..animation.frame_count() {
+        let frame = animation.frame(k)?;
+        // Opaque pixmap: premultiplied RGBA equals RGBA; drop alpha.
+        let rgb: Vec<u8> = frame.data().chunks_exact(4).flat_map(|px| [px[0], px[1], px[2]]).collect();
+        png_writer.write_image_data(&rgb).map_err(image_err)?;
+    }
+    png_writer.finish().map_err(image_err)
+}

@@ -247,3 +247,30 @@ fn flight_light_keeps_only_the_chosen_pass() {
     assert!(one.iter().all(|(time, _, _)| *time > t.duration_s()));
     assert_eq!(flight_light_timed(&rows, None).len(), rows.iter().filter(|r| r.pass > 0).count());
 }
+
+#[test]
+fn apng_has_one_frame_per_step_with_exact_delays() {
+    let t = common::trajectory("S_0.4x0.6m_fps30_speed0.25");
+    let samples = trajectory_light_timed(&t);
+    let opts = AnimationOptions {
+        exposure: LongExposureOptions {
+            width_px: 60,
+            height_px: 80,
+            margin_px: 5.0,
+            core_width_px: 2.0,
+            glow_width_px: 6.0,
+            ..LongExposureOptions::default()
+        },
+        fps: 4.0,
+        ..AnimationOptions::default()
+    };
+    let mut bytes = Vec::new();
+    fls_render::exposure::write_apng(&samples, &opts, &mut bytes).unwrap();
+    let decoder = png::Decoder::new(bytes.as_slice());
+    let reader = decoder.read_info().unwrap();
+    let info = reader.info();
+    let control = info.animation_control().unwrap();
+    assert_eq!(control.num_frames as usize, (t.duration_s() * 4.0).ceil() as usize + 1);
+    let fc = info.frame_control().unwrap();
+    assert_eq!((fc.delay_num, fc.delay_den), (1, 4));
+}

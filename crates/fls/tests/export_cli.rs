@@ -40,6 +40,15 @@ fn every_export_writes_its_file() {
         .assert()
         .success();
     assert!(std::fs::read(out("E.gif")).unwrap().starts_with(b"GIF89a"));
+    fls()
+        .args(["export", "animation", "--width", "64", "--height", "80", "--fps", "2", "--trajectory"])
+        .arg(&t)
+        .arg("-o")
+        .arg(out("E.apng"))
+        .assert()
+        .success();
+    let apng = std::fs::read(out("E.apng")).unwrap();
+    assert!(apng.starts_with(b"\x89PNG") && apng.windows(4).any(|w| w == b"acTL"), "an animated PNG");
     fls().args(["export", "skyc", "--trajectory"]).arg(&t).arg("-o").arg(out("E.skyc")).assert().success();
     let show = fls_render::skyc::read_skyc(std::fs::File::open(out("E.skyc")).unwrap(), "E.skyc").unwrap();
     assert_eq!(show.drones.len(), 1);

@@ -6,6 +6,7 @@
 //! fls export blender --flight run/E/flight.csv -o E.py    # ... of what was flown
 //! fls export long-exposure --trajectory E.json -o E.png   # what a viewer sees
 //! fls export gif --trajectory E.json -o E.gif             # the light moving, at true timing
+//! fls export gif --trajectory E.json -o E.apng            # ... as an animated PNG
 //! fls export skyc --trajectory E.json -o E.skyc           # Skybrush show, validated first
 //! fls export frames --trajectory E.json -o E.frames.json  # per-frame data, Blender-baked shape
 //! fls export trajectory --frames baked.json --fps 24 -o T.json   # ... and back, to fly it
@@ -43,7 +44,9 @@ pub enum ExportCommand {
     Blender(BlenderArgs),
     /// Write a long-exposure PNG: the LED's trail over one pass on black, lit parts only, with glow.
     LongExposure(LongExposureArgs),
-    /// Write an animated GIF of the light moving with its fading trail, at true timing.
+    /// Write an animation of the light moving with its fading trail, at true timing: a GIF, or an
+    /// APNG (animated PNG: exact colours and timing) when the output ends in .png or .apng.
+    #[command(visible_alias = "animation")]
     Gif(GifArgs),
     /// Write a Skybrush show file (.skyc): takeoff, the passes with the light program, landing;
     /// validated against speed, acceleration and altitude limits first.
@@ -152,7 +155,7 @@ pub struct LongExposureArgs {
 pub struct GifArgs {
     #[command(flatten)]
     pub source: SourceArgs,
-    /// The GIF to write.
+    /// The animation to write: OUT.gif, or OUT.png / OUT.apng for an animated PNG.
     #[arg(short, long, value_name = "OUT.gif")]
     pub output: PathBuf,
     #[command(flatten)]
@@ -389,7 +392,13 @@ fn run_gif(a: GifArgs) -> Result<()> {
         show_dark_head: true,
     };
     let mut bytes = Vec::new();
-    fls_render::exposure::write_gif(&timed, &opts, &mut bytes).map_err(|e| render_err(&from, e))?;
+    let apng =
+        a.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("apng"));
+    if apng {
+        fls_render::exposure::write_apng(&timed, &opts, &mut bytes).map_err(|e| render_err(&from, e))?;
+    } else {
+        fls_render::exposure::write_gif(&timed, &opts, &mut bytes).map_err(|e| render_err(&from, e))?;
+    }
     write_file(&a.output, &bytes)?;
     println!("wrote {}", a.output.display());
     Ok(())
