@@ -51,6 +51,18 @@ pub struct LocalizerParams {
     /// this distance of the last valid pose wins, metres. Default 0.1 (at 120 Hz the drone moves
     /// < 1 cm per frame at its 0.75 m/s top speed; DESIGN §5).
     pub continuity_m: f64,
+    /// σ of the attitude prior's roll and pitch, radians. `Some(σ)`: the attitude-aided pose
+    /// (yaw and position with roll and pitch held) is refined in all six degrees of freedom with
+    /// the prior as a Gaussian (MAP), so the image's own tilt information is not thrown away.
+    /// `None`: roll and pitch are taken as exact. Default 0.5° — a conservative figure for a
+    /// hovering multicopter's EKF attitude; on the public frames with their 0.3° prior the result
+    /// hardly depends on it (median 6.0 / 5.2 / 5.3 mm for σ = 0.15° / 0.3° / 0.6°, against 7.2
+    /// mm with the prior taken as exact).
+    pub attitude_sigma_rad: Option<f64>,
+    /// σ of a blob centroid per coordinate, pixels, weighing the image against the attitude prior
+    /// in the MAP refinement. Default 0.02 (the detector's error on the reference frames: median
+    /// 0.015 px, p95 0.03 px from the true LED centres).
+    pub centroid_sigma_px: f64,
     /// LM refinement limits.
     #[serde(skip)]
     pub lm: LmParams,
@@ -66,6 +78,8 @@ impl Default for LocalizerParams {
             max_distance_m: 20.0,
             max_extra_blobs: 0,
             continuity_m: 0.1,
+            attitude_sigma_rad: Some(0.5f64.to_radians()),
+            centroid_sigma_px: 0.02,
             lm: LmParams::default(),
         }
     }
@@ -83,6 +97,14 @@ impl LocalizerParams {
         }
         if !(self.min_distance_m >= 0.0) || !(self.max_distance_m > self.min_distance_m) {
             return bad("max_distance_m", self.max_distance_m, "must be > min_distance_m >= 0");
+        }
+        if let Some(sig) = self.attitude_sigma_rad {
+            if !(sig > 0.0) || !sig.is_finite() {
+                return bad("attitude_sigma_rad", sig, "must be finite and > 0 (None for an exact prior)");
+            }
+        }
+        if !(self.centroid_sigma_px > 0.0) || !self.centroid_sigma_px.is_finite() {
+            return bad("centroid_sigma_px", self.centroid_sigma_px, "must be finite and > 0");
         }
         if self.max_extra_blobs > MAX_EXTRA_BLOBS {
             return bad("max_extra_blobs", self.max_extra_blobs as f64, "must be <= 4");
@@ -415,8 +437,25 @@ impl Localizer {
             let undist = ordered_px.map(|p| self.camera.undistort(p, Undistort::Converge));
             let candidate = match prior {
                 Some(a) => {
-                    attitude::solve(&self.marker, &undist, a.roll_rad, a.pitch_rad, f, &self.params.lm)
-                        .map(|(p, _)| p)
+                    let hard =
+                        attitude::solve(&self.marker, &undist, a.roll_rad, a.pitch_rad, f, &self.params.lm)
+                            .map(|(p, _)| p);
+                    match (hard, self.params.attitude_sigma_rad) {
+                        (Some(p), Some(sigma)) => {
+                            let (fused, _) = crate::pose::lm::refine_pose_with_tilt_prior(
+                                &p,
+                                &self.marker,
+                                &undist,
+                                f,
+                                (a.roll_rad, a.pitch_rad),
+                                self.params.centroid_sigma_px,
+                                sigma,
+                                &self.params.lm,
+                            );
+                            Some(fused).filter(Pose::is_finite).or(Some(p))
+                        }
+                        (h, _) => h,
+                    }
                 }
                 None => self.solve_6dof(&undist, f),
             };

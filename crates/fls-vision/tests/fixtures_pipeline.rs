@@ -45,6 +45,10 @@ fn fls_method_accepts_exactly_the_localizable_frames_and_is_accurate() {
     let gt = json("ground_truth.json");
     let cfg = config();
     let mut loc = Localizer::new(&cfg, LocalizerParams::default()).unwrap();
+    // The prior below is the truth, so take it as exact (no MAP fusion with the image's tilt).
+    let mut exact =
+        Localizer::new(&cfg, LocalizerParams { attitude_sigma_rad: None, ..LocalizerParams::default() })
+            .unwrap();
     let mut errs = Vec::new();
     let mut errs_prior = Vec::new();
     for f in gt["frames"].as_array().unwrap() {
@@ -59,7 +63,8 @@ fn fls_method_accepts_exactly_the_localizable_frames_and_is_accurate() {
             roll_rad: rpy[0].as_f64().unwrap().to_radians(),
             pitch_rad: rpy[1].as_f64().unwrap().to_radians(),
         };
-        let out_p = loc.process(&frame.view(), Some(prior));
+        exact.reset();
+        let out_p = exact.process(&frame.view(), Some(prior));
         assert_eq!(out_p.is_valid(), expect, "{name} with prior {:?}", out_p.status);
         if f["scenario"] == "decoy" {
             assert!(matches!(out.status, Status::Inconsistent { .. }), "{name}: {:?}", out.status);

@@ -4,7 +4,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
-use fls_vision::pose::lm::{refine_pose, refine_yaw_position, LmParams, YawPosition};
+use fls_vision::pose::lm::{
+    refine_pose, refine_pose_with_tilt_prior, refine_yaw_position, LmParams, YawPosition,
+};
 use fls_vision::pose::{ap3p, attitude, ippe, Pose};
 use fls_vision::{CameraModel, Undistort};
 use nalgebra::{Point3, Rotation3, Vector2, Vector3};
@@ -122,6 +124,10 @@ proptest! {
         let perturbed = YawPosition { yaw_rad: lin.yaw_rad + 0.05, position_m: lin.position_m + Vector3::new(0.02, -0.02, 0.05) };
         let (yp, _) = refine_yaw_position(perturbed, &tilt, &m, &obs, f, &LmParams::default());
         prop_assert!(pose_err(&yp.to_pose(&tilt), &truth) < TOL);
+
+        // MAP with the prior as a Gaussian: at the truth both terms vanish, so it stays there.
+        let (map, _) = refine_pose_with_tilt_prior(&start, &m, &obs, f, (roll, pitch), 0.02, 0.5f64.to_radians(), &LmParams::default());
+        prop_assert!(pose_err(&map, &truth) < TOL, "MAP {:e}", pose_err(&map, &truth));
 
         // The conventions: camera position and roll/pitch/yaw read back.
         let (r, p, y) = ap.camera_rpy_rad();

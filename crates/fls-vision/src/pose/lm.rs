@@ -181,3 +181,65 @@ impl YawPosition {
         Pose { camera_from_marker: r, t_m: -(r * self.position_m) }
     }
 }
+
+/// Refines all six degrees of freedom with a Gaussian prior on the camera's roll and pitch: the
+/// maximum a posteriori pose when image residuals have σ `sigma_px` per coordinate and the prior
+/// angles σ `sigma_rad`. The prior enters as two residuals `(σ_px/σ_rad)(angle − prior)`, so the
+/// cost stays in pixel units. Returns the refined pose and its SSE (prior terms included).
+#[allow(clippy::too_many_arguments)]
+pub fn refine_pose_with_tilt_prior(
+    pose: &Pose,
+    object: &[Point3<f64>],
+    image: &[Vector2<f64>],
+    f: (f64, f64),
+    prior_rp_rad: (f64, f64),
+    sigma_px: f64,
+    sigma_rad: f64,
+    params: &LmParams,
+) -> (Pose, f64) {
+    let w = sigma_px / sigma_rad;
+    let tilt_residual = |p: &Pose| {
+        let (r, pi, _) = p.camera_rpy_rad();
+        Vector2::new(
+            w * crate::localizer::angle_diff(r, prior_rp_rad.0),
+            w * crate::localizer::angle_diff(pi, prior_rp_rad.1),
+        )
+    };
+    let eval = |p: &Pose, _: bool| {
+        let mut acc = (0.0, SMatrix::<f64, 6, 6>::zeros(), SVector::<f64, 6>::zeros());
+        for (pm, q) in object.iter().zip(image) {
+            let rp = p.camera_from_marker * pm.coords;
+            let x = rp + p.t_m;
+            let mut dx = SMatrix::<f64, 3, 6>::zeros();
+            dx.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew(&rp)));
+            dx.fixed_view_mut::<3, 3>(0, 3).copy_from(&nalgebra::Matrix3::identity());
+            accumulate(&x, q, &dx, f, &mut acc)?;
+        }
+        // Prior residuals; their Jacobian in ω by central differences (angles are smooth away
+        // from pitch = ±90°, far outside a flying camera's range).
+        let r0 = tilt_residual(p);
+        let mut j = SMatrix::<f64, 2, 6>::zeros();
+        let h = 1e-7;
+        for k in 0..3 {
+            let mut w = Vector3::zeros();
+            w[k] = h;
+            let plus = Pose { camera_from_marker: Rotation3::new(w) * p.camera_from_marker, t_m: p.t_m };
+            let minus = Pose { camera_from_marker: Rotation3::new(-w) * p.camera_from_marker, t_m: p.t_m };
+            let d = (tilt_residual(&plus) - tilt_residual(&minus)) / (2.0 * h);
+            j[(0, k)] = d.x;
+            j[(1, k)] = d.y;
+        }
+        acc.0 += r0.norm_squared();
+        acc.1 += j.transpose() * j;
+        acc.2 += j.transpose() * r0;
+        Some(acc)
+    };
+    let apply = |p: &Pose, s: &SVector<f64, 6>| {
+        let w = Vector3::new(s[0], s[1], s[2]);
+        Pose {
+            camera_from_marker: Rotation3::new(w) * p.camera_from_marker,
+            t_m: p.t_m + Vector3::new(s[3], s[4], s[5]),
+        }
+    };
+    lm_loop(*pose, params, eval, apply)
+}

@@ -59,6 +59,11 @@ pub struct LocalizeArgs {
     /// Default 0 rejects any frame with more than four blobs, as the reference data set requires.
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub max_extra_blobs: usize,
+    /// 1σ of the --attitude-prior's roll and pitch, degrees: the attitude-aided pose is refined
+    /// in all six degrees of freedom with the prior as a Gaussian. 0 takes the prior as exact
+    /// (only yaw and position are solved). Default 0.5.
+    #[arg(long, default_value_t = 0.5, value_name = "DEG")]
+    pub attitude_sigma_deg: f64,
 }
 
 /// `--method` values.
@@ -164,6 +169,7 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
         },
         max_reprojection_px: args.max_reprojection_px,
         max_extra_blobs: args.max_extra_blobs,
+        attitude_sigma_rad: (args.attitude_sigma_deg > 0.0).then(|| args.attitude_sigma_deg.to_radians()),
         ..LocalizerParams::default()
     };
     params.blobs.threshold = args.threshold;
@@ -180,6 +186,9 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
         frames.push(load_gray(f).map_err(vision_err)?);
     }
     let prior_for = |f: &Path| priors.as_ref().and_then(|m| m.get(&file_key(f)).copied());
+    if !args.attitude_sigma_deg.is_finite() || args.attitude_sigma_deg < 0.0 {
+        return Err(bad_input(format!("--attitude-sigma-deg must be >= 0, got {}", args.attitude_sigma_deg)));
+    }
     if args.max_extra_blobs > fls_vision::localizer::MAX_EXTRA_BLOBS {
         return Err(bad_input(format!("--max-extra-blobs must be 0..=4, got {}", args.max_extra_blobs)));
     }
