@@ -57,13 +57,13 @@ pub struct Airframe {
     /// Propeller diameter, m. Default 0.040 (the largest that fits a 60 mm diagonal quad X without
     /// overlap: adjacent motors are 42 mm apart).
     pub prop_diameter_m: f64,
-    /// Rotor figure of merit (ideal / actual induced power). Default 0.50 (small propellers
+    /// Rotor figure of merit (ideal / actual induced power). Default 0.55 (small propellers
     /// measure 0.4–0.6).
     pub figure_of_merit: f64,
-    /// Motor × ESC efficiency. Default 0.75 (micro brushless motor ≈ 80 %, ESC ≈ 94 %).
+    /// Motor × ESC efficiency. Default 0.78 (micro brushless motor ≈ 83 %, ESC ≈ 94 %).
     pub drive_efficiency: f64,
-    /// Electrical power of everything but the motors, W. Default 6.0 (Raspberry Pi 5 under
-    /// load ≈ 4.5 W, camera 0.5 W, flight controller + LEDs ≈ 1 W).
+    /// Electrical power of everything but the motors, W. Default 5.0 (Raspberry Pi 5 running the
+    /// light localizer ≈ 3.5 W, camera 0.5 W, flight controller + LED ring ≈ 1 W).
     pub avionics_power_w: f64,
     /// Linear (rotor) drag, N per m/s of air-relative velocity. Default 0.05 (rotor drag of the
     /// Crazyflie, ≈ 0.01 N/(m/s) at 30 g, scaled with hover thrust to 153 g). Assumption.
@@ -88,9 +88,9 @@ impl Default for Airframe {
             motor_max_speed_radps: 4000.0,
             torque_per_thrust_m: 0.006,
             prop_diameter_m: 0.040,
-            figure_of_merit: 0.50,
-            drive_efficiency: 0.75,
-            avionics_power_w: 6.0,
+            figure_of_merit: 0.55,
+            drive_efficiency: 0.78,
+            avionics_power_w: 5.0,
             drag_linear_nspm: 0.05,
             drag_quadratic_nspm2: 0.006,
             rotational_damping_nmps: 2e-5,
