@@ -64,6 +64,9 @@ impl BlobParams {
         if self.max_runs == 0 || self.max_runs > 1 << 24 {
             return bad("max_runs", self.max_runs.to_string(), "must be in 1..=16777216");
         }
+        if self.border_margin_px > 64 {
+            return bad("border_margin_px", self.border_margin_px.to_string(), "must be <= 64");
+        }
         if self.window_margin_px > 32 {
             return bad("window_margin_px", self.window_margin_px.to_string(), "must be <= 32");
         }

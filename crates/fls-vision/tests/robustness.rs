@@ -206,3 +206,87 @@ fn renderer_round_trip_and_decoy_rejection() {
     assert!(!out.is_valid(), "{:?}", out.status);
     assert_eq!(out.blob_count, 4);
 }
+
+/// Full-frame 8-connected labelling by flood fill: the slow, obvious oracle for the detector's
+/// half-row pass.
+fn naive_blobs(img: &[u8], w: usize, h: usize, p: &BlobParams) -> Vec<(u32, f64)> {
+    use fls_vision::contours::outer_border_moments;
+    let mut seen = vec![false; w * h];
+    let mut out = Vec::new();
+    for y0 in 0..h {
+        for x0 in 0..w {
+            if seen[y0 * w + x0] || img[y0 * w + x0] <= p.threshold {
+                continue;
+            }
+            let (mut n, mut xmin, mut xmax, mut ymin, mut ymax) = (0u32, x0, x0, y0, y0);
+            let mut stack = vec![(x0, y0)];
+            seen[y0 * w + x0] = true;
+            while let Some((x, y)) = stack.pop() {
+                n += 1;
+                (xmin, xmax, ymin, ymax) = (xmin.min(x), xmax.max(x), ymin.min(y), ymax.max(y));
+                for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                        if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                            continue;
+                        }
+                        let i = ny as usize * w + nx as usize;
+                        if !seen[i] && img[i] > p.threshold {
+                            seen[i] = true;
+                            stack.push((nx as usize, ny as usize));
+                        }
+                    }
+                }
+            }
+            let m = p.border_margin_px;
+            if xmin < m
+                || ymin < m
+                || xmax + m >= w
+                || ymax + m >= h
+                || f64::from(n) <= p.min_polygon_area_px2
+            {
+                continue;
+            }
+            let fg = |x: isize, y: isize| {
+                x >= 0
+                    && y >= 0
+                    && (x as usize) < w
+                    && (y as usize) < h
+                    && img[y as usize * w + x as usize] > p.threshold
+            };
+            let area = outer_border_moments(fg, (x0 as isize, y0 as isize), 1 << 20).area();
+            if area > p.min_polygon_area_px2 {
+                out.push((n, area));
+            }
+        }
+    }
+    out.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, .. ProptestConfig::default() })]
+
+    #[test]
+    fn half_row_pass_finds_the_same_blobs_as_a_full_scan(
+        spots in prop::collection::vec((0.0..80.0f64, 0.0..60.0f64, 0.2..3.0f64), 0..12),
+        w in 8usize..90, h in 8usize..70, threshold in 150u8..250,
+        speckle_seed in any::<u64>(), speckle_density in 0u8..80,
+    ) {
+        // Round spots plus random speckle, which makes irregular, thin and one-row components.
+        let mut img = make_frame(&Kind::Spots(spots), w, h);
+        let noise = make_frame(&Kind::Noise(speckle_seed), w, h);
+        for (p, n) in img.iter_mut().zip(&noise) {
+            if *n < speckle_density {
+                *p = 255;
+            }
+        }
+        let params = BlobParams { threshold, max_blobs: 4096, ..BlobParams::default() };
+        let mut det = fls_vision::BlobDetector::new(params).unwrap();
+        let view = GrayView::new(&img, w, h).unwrap();
+        prop_assert_eq!(det.detect(&view), fls_vision::Detection::Ok);
+        let mut got: Vec<(u32, f64)> = det.blobs().iter().map(|b| (b.pixels, b.polygon_area_px2)).collect();
+        got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        prop_assert_eq!(got, naive_blobs(&img, w, h, &params));
+    }
+}
