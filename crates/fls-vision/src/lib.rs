@@ -12,7 +12,8 @@
 //! - [`pose`]: AP3P, IPPE, Levenberg–Marquardt, and the attitude-aided solver.
 //! - [`localizer`]: the per-frame pipeline ([`Localizer::process`]), both our method and the
 //!   original's (`Method::Reference`).
-//! - [`kalman`]: constant-velocity filter for position and velocity (ODOMETRY).
+//! - [`kalman`]: constant-velocity filter for position and velocity (ODOMETRY); [`tracker`]
+//!   chains it after the localizer for a camera loop.
 //! - [`shm`]: the original's shared-memory record (DESIGN §3).
 //! - [`source`]: PNG/PGM files and folders.
 //! - [`render`]: a camera renderer (LEDs as blurred spots through the lens, with noise) for the
@@ -55,6 +56,7 @@ pub mod pose;
 pub mod render;
 pub mod shm;
 pub mod source;
+pub mod tracker;
 
 pub use blobs::{Blob, BlobDetector, BlobParams, Detection};
 pub use camera::{CameraConfig, CameraModel, Undistort};
@@ -65,3 +67,4 @@ pub use localizer::{AttitudePrior, Localizer, LocalizerOutput, LocalizerParams, 
 pub use pose::Pose;
 pub use shm::ShmRecord;
 pub use source::GrayFrame;
+pub use tracker::{Tracker, TrackerOutput};
