@@ -125,7 +125,7 @@ pub struct BlobDetector {
     comps: Vec<Comp>,
     blobs: Vec<Blob>,
     border: Vec<u8>,
-    hot: Vec<bool>,
+    hot: Vec<Option<(usize, usize)>>,
 }
 
 fn find(comps: &mut [Comp], mut i: u32) -> u32 {
@@ -194,34 +194,40 @@ impl BlobDetector {
         let mut runs_total = 0usize;
         // Pass 1 reads every other row. A blob that can pass the area filter spans at least two
         // rows (a one-row polygon through pixel centres has area 0), and a connected blob has
-        // pixels in every row between its first and last, so it has pixels in an even row. Only
-        // the even rows with bright pixels and their two neighbours are then scanned in full: the
-        // same components as a full scan, for half the memory traffic on a dark frame.
+        // pixels in every row between its first and last, so it has pixels in an even row. Pass 2
+        // then scans the even rows' bright spans and, on the odd rows between, only the columns
+        // next to those spans (a run on an odd row that belongs to a multi-row blob touches a
+        // bright pixel of an adjacent even row; odd rows never touch each other), extending runs
+        // that cross the span's ends. The same components as a full scan (an oracle test checks
+        // this), for about half the memory traffic and few cold cache lines on the odd rows.
         self.hot.clear();
-        self.hot.extend((0..h).step_by(2).map(|y| row_has_bright(frame.row(y), thr)));
+        self.hot.extend((0..h).step_by(2).map(|y| bright_span(frame.row(y), thr)));
         let mut prev_row_y = usize::MAX;
         for y in 0..h {
-            let active = if y % 2 == 0 {
+            let span = if y % 2 == 0 {
                 self.hot[y / 2]
             } else {
-                self.hot[y / 2] || self.hot.get(y / 2 + 1).copied().unwrap_or(false)
+                let a = self.hot[y / 2];
+                let b = self.hot.get(y / 2 + 1).copied().flatten();
+                match (a, b) {
+                    (Some(a), Some(b)) => Some((a.0.min(b.0), a.1.max(b.1))),
+                    (a, b) => a.or(b),
+                }
+                .map(|(lo, hi)| (lo.saturating_sub(1), (hi + 1).min(w - 1)))
             };
-            if !active {
-                continue;
-            }
+            let Some((lo, hi)) = span else { continue };
             let row = frame.row(y);
             if prev_row_y.wrapping_add(1) != y {
                 self.prev.clear();
             }
             prev_row_y = y;
             self.cur.clear();
-            let mut x = 0usize;
-            while x < w {
-                // Skip dark 16-byte chunks quickly.
-                if x + 16 <= w && row[x..x + 16].iter().fold(0u8, |m, &b| m.max(b)) <= thr {
-                    x += 16;
-                    continue;
-                }
+            let mut x = lo;
+            // A run crossing the span's left end starts further left.
+            while x > 0 && row[x] > thr && row[x - 1] > thr {
+                x -= 1;
+            }
+            while x <= hi {
                 if row[x] <= thr {
                     x += 1;
                     continue;
@@ -337,10 +343,22 @@ impl BlobDetector {
     }
 }
 
+/// The first and last column above `thr`, or `None` for a dark row.
 #[inline]
-fn row_has_bright(row: &[u8], thr: u8) -> bool {
-    // A max-reduction over the whole row vectorizes (pmaxub/umax) without a branch per pixel.
-    row.iter().fold(0u8, |m, &b| m.max(b)) > thr
+fn bright_span(row: &[u8], thr: u8) -> Option<(usize, usize)> {
+    // A max-reduction over the whole row vectorizes (pmaxub/umax) without a branch per pixel;
+    // only the rare bright row is searched for its ends.
+    if row.iter().fold(0u8, |m, &b| m.max(b)) <= thr {
+        return None;
+    }
+    // Chunked, so the search for the ends also runs 16 bytes at a time.
+    let bright = |c: &[u8]| c.iter().fold(0u8, |m, &b| m.max(b)) > thr;
+    let first = row.chunks(16).position(bright)? * 16;
+    let first = first + row[first..].iter().position(|&b| b > thr)?;
+    let k = row.rchunks(16).position(bright)?;
+    let (start, end) = (row.len().saturating_sub(16 * (k + 1)), row.len() - 16 * k);
+    let last = start + row[start..end].iter().rposition(|&b| b > thr)?;
+    Some((first, last))
 }
 
 #[cfg(test)]
