@@ -29,6 +29,8 @@ enum Command {
     Export(cmd::export::ExportArgs),
     /// Measure Δ_Traj of a flight log (flight.csv or vicon.json) against its trajectory (DESIGN §6).
     Metric(cmd::metric::MetricArgs),
+    /// Run the human-subject study (web app, SQLite store) and analyse its responses.
+    Study(cmd::study::StudyArgs),
 }
 
 fn main() {
@@ -48,6 +50,7 @@ fn main() {
         Command::Localize(args) => cmd::localize::run(args),
         Command::Export(args) => cmd::export::run(args),
         Command::Metric(args) => cmd::metric::run(args),
+        Command::Study(args) => cmd::study::run(args),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

@@ -5,3 +5,4 @@ pub mod letters;
 pub mod localize;
 pub mod metric;
 pub mod plan;
+pub mod study;

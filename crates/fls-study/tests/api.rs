@@ -1,0 +1,207 @@
+//! The JSON API of the study server, in process: round-robin design, bad input refused with 4xx and a
+//! message and nothing stored, admin routes need the token, studies with generated designs, videos.
+
+mod common;
+
+use common::{client, start_server, TOKEN};
+use serde_json::{json, Value};
+
+fn post(base: &str, path: &str, body: Value) -> (u16, Value) {
+    let r = client().post(format!("{base}{path}")).json(&body).send().unwrap();
+    let status = r.status().as_u16();
+    (status, r.json().unwrap_or(Value::Null))
+}
+
+fn get(base: &str, path: &str) -> (u16, Value) {
+    let r = client().get(format!("{base}{path}")).send().unwrap();
+    let status = r.status().as_u16();
+    (status, r.json().unwrap_or(Value::Null))
+}
+
+fn csv(base: &str) -> String {
+    let r = client().get(format!("{base}/api/admin/responses.csv")).bearer_auth(TOKEN).send().unwrap();
+    assert_eq!(r.status().as_u16(), 200);
+    r.text().unwrap()
+}
+
+fn answer(letter: char, position: usize) -> Value {
+    json!({"letter": letter.to_string(), "position": position, "answer": letter.to_string(), "confidence": 3, "duration_ms": 1500})
+}
+
+#[test]
+fn participants_get_the_papers_sequences_round_robin() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = start_server(&dir.path().join("s.db"));
+    let mut seqs = Vec::new();
+    for _ in 0..8 {
+        let (s, p) = post(&base, "/api/participants", json!({}));
+        assert_eq!(s, 201);
+        assert_eq!(p["position"], 0);
+        assert_eq!(p["id"].as_str().unwrap().len(), 32);
+        seqs.push(p["sequence"].as_str().unwrap().to_string());
+    }
+    assert_eq!(seqs, ["NOSE", "OSEN", "SENO", "ENOS", "NOSE", "OSEN", "SENO", "ENOS"]);
+    let (s, page) = {
+        let r = client().get(format!("{base}/")).send().unwrap();
+        (r.status().as_u16(), r.text().unwrap())
+    };
+    assert_eq!(s, 200);
+    assert!(page.contains("/static/study.js"));
+}
+
+#[test]
+fn bad_input_is_refused_with_a_message_and_nothing_is_stored() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = start_server(&dir.path().join("s.db"));
+    let (_, p) = post(&base, "/api/participants", json!({}));
+    let id = p["id"].as_str().unwrap().to_string();
+    let path = format!("/api/participants/{id}/responses");
+    let (s, _) = post(&base, &path, answer('N', 0));
+    assert_eq!(s, 201);
+    let long = "x".repeat(201);
+    let cases = [
+        (json!({"letter": "O", "position": 1, "answer": long, "confidence": 3, "duration_ms": 5}), "over-long answer", 422),
+        (json!({"letter": "O", "position": 1, "answer": "x".repeat(100_000), "confidence": 3, "duration_ms": 5}), "huge answer", 422),
+        (json!({"letter": "O", "position": 1, "answer": "O", "confidence": 0, "duration_ms": 5}), "confidence 0", 422),
+        (json!({"letter": "O", "position": 1, "answer": "O", "confidence": 6, "duration_ms": 5}), "confidence 6", 422),
+        (json!({"letter": "O", "position": 1, "answer": "O", "confidence": 3, "duration_ms": -1}), "negative duration", 422),
+        (json!({"letter": "O", "position": 1, "answer": "O", "confidence": 3, "duration_ms": 1_000_000_000_000i64}), "absurd duration", 422),
+        (json!({"letter": "O", "position": 1, "answer": "   ", "confidence": 3, "duration_ms": 5}), "blank answer", 422),
+        (json!({"letter": "S", "position": 1, "answer": "S", "confidence": 3, "duration_ms": 5}), "wrong letter", 422),
+        (json!({"letter": "S", "position": 2, "answer": "S", "confidence": 3, "duration_ms": 5}), "skipped position", 409),
+        (json!({"letter": "N", "position": 0, "answer": "N", "confidence": 3, "duration_ms": 5}), "second answer", 409),
+        (json!({"letter": "O", "position": 1, "answer": "O", "confidence": "high", "duration_ms": 5}), "confidence not a number", 400),
+        (json!({"letter": "O", "position": 1}), "missing fields", 400),
+        (json!({"letter": "O", "position": 1, "answer": "O'); DROP TABLE responses; --", "confidence": 9, "duration_ms": 5}), "SQL in a bad answer", 422),
+    ];
+    for (body, what, want) in cases {
+        let (s, b) = post(&base, &path, body);
+        assert_eq!(s, want, "{what}: {b}");
+        assert!(b["error"].as_str().is_some_and(|m| !m.is_empty()), "{what}: no message in {b}");
+    }
+    let (s, b) = post(&base, "/api/participants/no-such-id/responses", answer('N', 0));
+    assert_eq!(s, 404, "{b}");
+    assert!(b["error"].as_str().unwrap().contains("no-such-id"));
+    let r = client().post(format!("{base}{path}")).body("not json").send().unwrap();
+    assert_eq!(r.status().as_u16(), 400);
+    // Only the one good answer is stored, and the participant is at position 1.
+    let text = csv(&base);
+    assert_eq!(text.lines().count(), 2, "{text}");
+    let (s, st) = get(&base, &format!("/api/participants/{id}"));
+    assert_eq!((s, st["position"].as_u64(), st["done"].as_bool()), (200, Some(1), Some(false)));
+    // A quote in an answer is stored as text (parameterised SQL).
+    let (s, _) = post(&base, &path, json!({"letter": "O", "position": 1, "answer": "O'); DROP TABLE responses; --", "confidence": 2, "duration_ms": 5}));
+    assert_eq!(s, 201);
+    assert!(csv(&base).contains("DROP TABLE"));
+}
+
+#[test]
+fn a_participant_finishes_and_cannot_answer_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = start_server(&dir.path().join("s.db"));
+    let (_, p) = post(&base, "/api/participants", json!({}));
+    let id = p["id"].as_str().unwrap().to_string();
+    let seq: Vec<char> = p["sequence"].as_str().unwrap().chars().collect();
+    for (pos, &l) in seq.iter().enumerate() {
+        let (s, st) = post(&base, &format!("/api/participants/{id}/presentations"), json!({"position": pos}));
+        assert_eq!(s, 200, "{st}");
+        assert_eq!(st["letter"], l.to_string());
+        assert_eq!(st["stimulus"]["kind"], "path");
+        let (s, st) = post(&base, &format!("/api/participants/{id}/responses"), json!({"letter": l.to_string(), "position": pos, "answer": "x", "confidence": 5, "duration_ms": 0}));
+        assert_eq!(s, 201, "{st}");
+        assert_eq!(st["position"], pos + 1);
+    }
+    let (_, st) = get(&base, &format!("/api/participants/{id}"));
+    assert_eq!(st["done"], true);
+    let (s, _) = post(&base, &format!("/api/participants/{id}/responses"), answer('N', 4));
+    assert_eq!(s, 409);
+    // A duration longer than the server saw since showing the letter is refused.
+    let (_, q) = post(&base, "/api/participants", json!({}));
+    let qid = q["id"].as_str().unwrap();
+    let l = q["sequence"].as_str().unwrap().chars().next().unwrap();
+    post(&base, &format!("/api/participants/{qid}/presentations"), json!({"position": 0}));
+    let (s, b) = post(&base, &format!("/api/participants/{qid}/responses"), json!({"letter": l.to_string(), "position": 0, "answer": "N", "confidence": 3, "duration_ms": 600_000}));
+    assert_eq!(s, 422, "{b}");
+}
+
+#[test]
+fn admin_routes_need_the_token() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = start_server(&dir.path().join("s.db"));
+    for path in ["/api/admin/responses.csv", "/api/admin/progress", "/api/admin/analysis.json", "/api/admin/boxplot.svg", "/api/admin/studies", "/admin", "/admin/analysis"] {
+        let r = client().get(format!("{base}{path}")).send().unwrap();
+        assert_eq!(r.status().as_u16(), 401, "{path} without token");
+        let r = client().get(format!("{base}{path}")).bearer_auth("wrong").send().unwrap();
+        assert_eq!(r.status().as_u16(), 401, "{path} with a wrong token");
+        let r = client().get(format!("{base}{path}")).bearer_auth(TOKEN).send().unwrap();
+        assert_eq!(r.status().as_u16(), 200, "{path} with the token");
+    }
+    let r = client().post(format!("{base}/api/admin/studies")).json(&json!({})).send().unwrap();
+    assert_eq!(r.status().as_u16(), 401);
+    let r = client().post(format!("{base}/api/admin/assets")).header("content-type", "video/mp4").body(vec![0u8; 10]).send().unwrap();
+    assert_eq!(r.status().as_u16(), 401);
+    let text = csv(&base);
+    assert_eq!(text.trim(), "participant_id,sequence,position,letter,answer,confidence,duration_ms");
+    // Sign-in with the cookie.
+    let c = reqwest::blocking::Client::builder().redirect(reqwest::redirect::Policy::none()).build().unwrap();
+    let r = c.post(format!("{base}/admin/login")).form(&[("token", "wrong")]).send().unwrap();
+    assert_eq!(r.status().as_u16(), 401);
+    let r = c.post(format!("{base}/admin/login")).form(&[("token", TOKEN)]).send().unwrap();
+    assert_eq!(r.status().as_u16(), 303);
+    let cookie = r.headers()["set-cookie"].to_str().unwrap().split(';').next().unwrap().to_string();
+    let r = c.get(format!("{base}/api/admin/progress")).header("cookie", cookie).send().unwrap();
+    assert_eq!(r.status().as_u16(), 200);
+}
+
+#[test]
+fn admin_creates_a_williams_study_with_a_video_and_the_analysis_follows() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = start_server(&dir.path().join("s.db"));
+    let r = client().post(format!("{base}/api/admin/assets?name=clip.webm")).bearer_auth(TOKEN).header("content-type", "video/webm").body(vec![1u8, 2, 3, 4]).send().unwrap();
+    assert_eq!(r.status().as_u16(), 201);
+    let asset: Value = r.json().unwrap();
+    let body = json!({
+        "name": "Williams NOSE", "letters": ["N", "O", "S", "E"], "design": "williams",
+        "assignment": {"kind": "seeded_random", "seed": 7},
+        "acceptance": {"synonyms": {"O": ["circular"]}, "eight_as_s": true},
+        "stimuli": {"E": asset["stimulus"]},
+    });
+    let r = client().post(format!("{base}/api/admin/studies")).bearer_auth(TOKEN).json(&body).send().unwrap();
+    assert_eq!(r.status().as_u16(), 201);
+    let created: Value = r.json().unwrap();
+    assert_eq!(created["config"]["sequences"], json!(["NOES", "OSNE", "SEON", "ENSO"]));
+    // Seeded random permuted blocks: the first four participants get the four sequences.
+    let mut seqs: Vec<String> = (0..4).map(|_| post(&base, "/api/participants", json!({})).1["sequence"].as_str().unwrap().to_string()).collect();
+    seqs.sort();
+    assert_eq!(seqs, ["ENSO", "NOES", "OSNE", "SEON"]);
+    // The video is served to participants.
+    let (_, p) = post(&base, "/api/participants", json!({}));
+    let id = p["id"].as_str().unwrap();
+    let seq: Vec<char> = p["sequence"].as_str().unwrap().chars().collect();
+    for (pos, &l) in seq.iter().enumerate() {
+        let (_, st) = post(&base, &format!("/api/participants/{id}/presentations"), json!({"position": pos}));
+        if l == 'E' {
+            assert_eq!(st["stimulus"]["kind"], "video");
+            let url = st["stimulus"]["url"].as_str().unwrap();
+            let bytes = client().get(format!("{base}{url}")).send().unwrap().bytes().unwrap();
+            assert_eq!(&bytes[..], &[1, 2, 3, 4]);
+        }
+        let ans = match l { 'O' => "circular", 'S' => "8", _ => "?" };
+        let (s, _) = post(&base, &format!("/api/participants/{id}/responses"), json!({"letter": l.to_string(), "position": pos, "answer": ans, "confidence": 4, "duration_ms": 1000}));
+        assert_eq!(s, 201);
+    }
+    // The analysis uses the study's acceptance rules: O and S count, N and E do not.
+    let r = client().get(format!("{base}/api/admin/analysis.json")).bearer_auth(TOKEN).send().unwrap();
+    let rep: Value = r.json().unwrap();
+    assert_eq!(rep["letters"]["O"]["detected"], 1);
+    assert_eq!(rep["letters"]["S"]["detected"], 1);
+    assert_eq!(rep["letters"]["N"]["detected"], 0);
+    let r = client().get(format!("{base}/admin/analysis")).bearer_auth(TOKEN).send().unwrap();
+    let html = r.text().unwrap();
+    assert!(html.contains("Per letter") && html.contains("<svg"), "{html}");
+    // A bad study is refused with a message naming the field.
+    let r = client().post(format!("{base}/api/admin/studies")).bearer_auth(TOKEN).json(&json!({"letters": ["N", "O"], "sequences": ["NX"]})).send().unwrap();
+    assert_eq!(r.status().as_u16(), 422);
+    let e: Value = r.json().unwrap();
+    assert!(e["error"].as_str().unwrap().contains("sequences"), "{e}");
+}

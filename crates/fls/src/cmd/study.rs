@@ -1,0 +1,260 @@
+//! `fls study`: run the human-subject study's web app and analyse its responses (DESIGN §4).
+
+use std::io::Write;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+use fls_study::analysis::{self, Acceptance, Report};
+use fls_study::{Store, StudyError};
+
+use crate::exit::bad_input;
+
+/// Arguments of `fls study`.
+#[derive(Args)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    command: StudyCommand,
+}
+
+#[derive(Subcommand)]
+enum StudyCommand {
+    /// Serve the participant pages, their JSON API and the admin pages (SQLite in WAL mode).
+    ///
+    /// With no study configured in the database it runs the paper's: letters N, O, S, E animated
+    /// from the planner's trajectories, sequences NOSE, OSEN, SENO, ENOS assigned round-robin.
+    Serve(ServeArgs),
+    /// Analyse responses: the paper's tables, chi-square tests, ANOVA and Tukey's HSD.
+    Analyze(AnalyzeArgs),
+    /// Print the sequences of a design for a set of letters.
+    Design(DesignArgs),
+}
+
+#[derive(Args)]
+struct ServeArgs {
+    /// The SQLite database (created when missing).
+    #[arg(long, value_name = "FILE")]
+    db: PathBuf,
+    /// Address to listen on.
+    #[arg(long, default_value = "127.0.0.1:8080", value_name = "HOST:PORT")]
+    listen: String,
+    /// Token for the admin pages and API (`Authorization: Bearer TOKEN`). When omitted, a random
+    /// one is generated and printed.
+    #[arg(long, value_name = "TOKEN")]
+    admin_token: Option<String>,
+}
+
+#[derive(Args)]
+#[command(group(clap::ArgGroup::new("source").required(true).args(["db", "csv"])))]
+struct AnalyzeArgs {
+    /// Read responses from the study database.
+    #[arg(long, value_name = "FILE")]
+    db: Option<PathBuf>,
+    /// Read responses from a CSV with the header
+    /// participant_id,sequence,position,letter,answer,confidence,duration_ms.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    /// With --db: the study to analyse (its id, or `all`); default the current (newest) study.
+    #[arg(long, value_name = "ID|all")]
+    study: Option<String>,
+    /// Print one JSON object instead of tables.
+    #[arg(long)]
+    json: bool,
+    /// Also accept ANSWER for LETTER (repeatable), e.g. --synonym O=circular.
+    #[arg(long, value_name = "LETTER=ANSWER")]
+    synonym: Vec<String>,
+    /// Count the answer "8" as S (the paper reports S both ways).
+    #[arg(long)]
+    eight_as_s: bool,
+    /// Write the box plot of correct answers' durations per sequence (SVG) here.
+    #[arg(long, value_name = "PATH")]
+    svg: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct DesignArgs {
+    /// The letters, e.g. NOSE.
+    letters: String,
+    /// `cyclic` (the paper's Latin square) or `williams` (balanced for first-order carry-over).
+    #[arg(long, default_value = "cyclic")]
+    kind: String,
+}
+
+/// Runs `fls study …`.
+pub fn run(args: StudyArgs) -> Result<()> {
+    match args.command {
+        StudyCommand::Serve(a) => serve(a),
+        StudyCommand::Analyze(a) => analyze(a),
+        StudyCommand::Design(a) => design(a),
+    }
+}
+
+/// Library errors about the input exit with 2, the rest with 1.
+fn lift(e: StudyError) -> anyhow::Error {
+    if e.is_bad_input() {
+        bad_input(e.to_string())
+    } else {
+        anyhow::Error::new(e)
+    }
+}
+
+fn serve(a: ServeArgs) -> Result<()> {
+    let listen: SocketAddr =
+        a.listen.parse().map_err(|_| bad_input(format!("--listen: {:?} is not HOST:PORT", a.listen)))?;
+    let token = match a.admin_token {
+        Some(t) if t.trim().is_empty() => return Err(bad_input("--admin-token: empty")),
+        Some(t) => t,
+        None => {
+            let t = fls_study::server::random_token();
+            eprintln!("admin token (none was given): {t}");
+            t
+        }
+    };
+    let db = a.db.clone();
+    fls_study::server::serve(&a.db, listen, &token, |addr| {
+        eprintln!(
+            "fls study: serving http://{addr}/ (admin: http://{addr}/admin), database {}",
+            db.display()
+        );
+    })
+    .map_err(lift)
+    .with_context(|| format!("serving the study from {}", a.db.display()))
+}
+
+fn analyze(a: AnalyzeArgs) -> Result<()> {
+    let mut acc = Acceptance::default();
+    let rows = if let Some(path) = &a.csv {
+        let f = std::fs::File::open(path)
+            .map_err(|e| bad_input(format!("--csv: cannot open {}: {e}", path.display())))?;
+        analysis::read_csv(f, &path.display().to_string()).map_err(lift)?
+    } else if let Some(path) = &a.db {
+        if !path.is_file() {
+            return Err(bad_input(format!("--db: {} does not exist", path.display())));
+        }
+        let store = Store::open(path).map_err(lift)?;
+        let (current, config) = store.current_study().map_err(lift)?;
+        let study = match a.study.as_deref() {
+            None => Some(current),
+            Some("all") => None,
+            Some(v) => Some(
+                v.parse::<i64>()
+                    .map_err(|_| bad_input(format!("--study: {v:?} is not a study id or all")))?,
+            ),
+        };
+        acc = match study {
+            Some(id) if id == current => config.acceptance,
+            Some(id) => store.study(id).map_err(|_| bad_input(format!("--study: no study {id}")))?.acceptance,
+            None => config.acceptance,
+        };
+        store.responses(study).map_err(lift)?
+    } else {
+        return Err(bad_input("give --db FILE or --csv FILE"));
+    };
+    if a.study.is_some() && a.csv.is_some() {
+        return Err(bad_input("--study applies to --db only"));
+    }
+    for s in &a.synonym {
+        let (letter, answer) = s
+            .split_once('=')
+            .filter(|(l, ans)| l.chars().count() == 1 && !ans.trim().is_empty())
+            .ok_or_else(|| bad_input(format!("--synonym: {s:?} is not LETTER=ANSWER")))?;
+        acc.synonyms.entry(letter.to_uppercase()).or_default().push(answer.to_string());
+    }
+    if a.eight_as_s {
+        acc.eight_as_s = true;
+    }
+    let report = analysis::analyze(&rows, &acc);
+    if let Some(path) = &a.svg {
+        let svg = analysis::boxplot_svg(
+            &analysis::correct_durations_by_sequence(&rows, &acc),
+            "Duration of correct answers by sequence",
+        );
+        std::fs::write(path, svg).with_context(|| format!("writing {}", path.display()))?;
+    }
+    let mut out = std::io::stdout().lock();
+    if a.json {
+        serde_json::to_writer_pretty(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        print_tables(&mut out, &report)?;
+    }
+    Ok(())
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".to_string(), |x| format!("{x:.digits$}"))
+}
+
+fn print_tables(out: &mut impl Write, r: &Report) -> Result<()> {
+    writeln!(out, "{} responses from {} subjects\n", r.responses, r.subjects)?;
+    writeln!(
+        out,
+        "letter  answers  detected  %detected  mean confidence (correct)  mean duration correct (s)"
+    )?;
+    for (l, s) in &r.letters {
+        writeln!(
+            out,
+            "{l:<6}  {:>7}  {:>8}  {:>8.1}%  {:>25}  {:>25}",
+            s.n,
+            s.detected,
+            s.detected_pct,
+            opt(s.mean_confidence_correct, 2),
+            opt(s.mean_duration_s, 2)
+        )?;
+    }
+    writeln!(out, "\nsequence  subjects  %detected  mean duration correct (s)")?;
+    for (q, s) in &r.sequences {
+        writeln!(
+            out,
+            "{q:<8}  {:>8}  {:>8.1}%  {:>25}",
+            s.subjects,
+            s.detected_pct,
+            opt(s.mean_duration_s, 2)
+        )?;
+    }
+    writeln!(out, "\ncorrect letters  subjects")?;
+    for (k, n) in &r.subjects_by_correct {
+        writeln!(out, "{k:>15}  {n:>8}")?;
+    }
+    let c = &r.chi_square;
+    writeln!(
+        out,
+        "\nchi-square (letter x detected): X2({}, N={}) = {}, p = {}",
+        c.dof,
+        c.n,
+        opt(c.statistic, 4),
+        opt(c.p, 4)
+    )?;
+    for p in &r.pairwise {
+        writeln!(out, "  {} vs {} (Yates): X2 = {}, p = {}", p.a, p.b, opt(p.statistic, 4), opt(p.p, 4))?;
+    }
+    let an = &r.anova;
+    writeln!(
+        out,
+        "one-way ANOVA, correct durations by sequence: F({}, {}) = {}, p = {}",
+        an.df_between,
+        an.df_within,
+        opt(an.f, 4),
+        opt(an.p, 4)
+    )?;
+    for t in &r.tukey {
+        writeln!(out, "  Tukey HSD {} vs {}: diff = {:.2} s, p = {:.4}", t.a, t.b, t.mean_diff_s, t.p)?;
+    }
+    Ok(())
+}
+
+fn design(a: DesignArgs) -> Result<()> {
+    let letters: Vec<char> = a.letters.chars().collect();
+    let rows = match a.kind.as_str() {
+        "cyclic" => fls_study::design::cyclic_latin_square(&letters),
+        "williams" => fls_study::design::williams_design(&letters),
+        other => return Err(bad_input(format!("--kind: {other:?} is not cyclic or williams"))),
+    }
+    .map_err(lift)?;
+    let mut out = std::io::stdout().lock();
+    for r in rows {
+        writeln!(out, "{r}")?;
+    }
+    Ok(())
+}
