@@ -105,6 +105,8 @@ pub struct BorderTracer {
     f: Vec<i32>,
     w: usize,
     h: usize,
+    // Padded rows of `f` that may hold non-zero values (to clear on the next frame).
+    dirty: Vec<bool>,
     moments: Vec<PolygonMoments>,
 }
 
@@ -135,10 +137,59 @@ impl BorderTracer {
                 *v = i32::from(binary(x, y));
             }
         }
+        self.dirty.clear();
+        self.dirty.resize(h, true);
+        self.scan(max_borders)
+    }
+
+    /// [`Self::trace`] for `pixel > threshold` on a frame, faster: only rows with a bright pixel
+    /// are binarized and scanned (an all-zero row starts no border), and only the rows dirtied by
+    /// the previous frame are cleared. Same borders, same order.
+    pub fn trace_frame(
+        &mut self,
+        frame: &crate::frame::GrayView<'_>,
+        threshold: u8,
+        max_borders: usize,
+    ) -> (&[PolygonMoments], bool) {
+        let (width, height) = (frame.width(), frame.height());
+        let (w, h) = (width + 2, height + 2);
+        if self.w != w || self.h != h || self.f.len() != w * h || self.dirty.len() != h {
+            self.w = w;
+            self.h = h;
+            self.f.clear();
+            self.f.resize(w * h, 0);
+            self.dirty.clear();
+            self.dirty.resize(h, false);
+        }
+        for y in 0..h {
+            if self.dirty[y] {
+                self.f[y * w..(y + 1) * w].fill(0);
+                self.dirty[y] = false;
+            }
+        }
+        for y in 0..height {
+            let row = frame.row(y);
+            if row.iter().fold(0u8, |m, &b| m.max(b)) <= threshold {
+                continue;
+            }
+            self.dirty[y + 1] = true;
+            let dst = &mut self.f[(y + 1) * w + 1..(y + 1) * w + 1 + width];
+            for (d, &v) in dst.iter_mut().zip(row) {
+                *d = i32::from(v > threshold);
+            }
+        }
+        self.scan(max_borders)
+    }
+
+    fn scan(&mut self, max_borders: usize) -> (&[PolygonMoments], bool) {
+        let (w, h) = (self.w, self.h);
         self.moments.clear();
         let mut nbd: i32 = 1;
         let mut capped = false;
-        'scan: for y in 1..h - 1 {
+        'scan: for y in 1..h.saturating_sub(1) {
+            if !self.dirty[y] {
+                continue;
+            }
             for x in 1..w - 1 {
                 let i = y * w + x;
                 let v = self.f[i];

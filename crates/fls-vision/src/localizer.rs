@@ -483,8 +483,7 @@ impl Localizer {
 
     fn process_reference(&mut self, frame: &GrayView<'_>) -> LocalizerOutput {
         let thr = self.params.blobs.threshold;
-        let (moments, capped) =
-            self.tracer.trace(frame.width(), frame.height(), |x, y| frame.row(y)[x] > thr, 4096);
+        let (moments, capped) = self.tracer.trace_frame(frame, thr, 4096);
         if capped {
             return LocalizerOutput::reject(Status::Flooded, 0);
         }

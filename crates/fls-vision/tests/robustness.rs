@@ -290,3 +290,31 @@ proptest! {
         prop_assert_eq!(got, naive_blobs(&img, w, h, &params));
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, .. ProptestConfig::default() })]
+
+    #[test]
+    fn fast_reference_tracing_equals_the_plain_one_across_frames(
+        frames in prop::collection::vec((prop::collection::vec((0.0..80.0f64, 0.0..60.0f64, 0.2..3.0f64), 0..8), any::<u64>(), 0u8..60), 1..4),
+        w in 1usize..90, h in 1usize..70, threshold in 150u8..250,
+    ) {
+        use fls_vision::contours::BorderTracer;
+        let mut fast = BorderTracer::new();
+        let mut plain = BorderTracer::new();
+        for (spots, seed, density) in frames {
+            let mut img = make_frame(&Kind::Spots(spots), w, h);
+            for (p, n) in img.iter_mut().zip(&make_frame(&Kind::Noise(seed), w, h)) {
+                if *n < density {
+                    *p = 255;
+                }
+            }
+            let view = GrayView::new(&img, w, h).unwrap();
+            let (a, ca) = fast.trace_frame(&view, threshold, 4096);
+            let a = a.to_vec();
+            let (b, cb) = plain.trace(w, h, |x, y| img[y * w + x] > threshold, 4096);
+            prop_assert_eq!(ca, cb);
+            prop_assert_eq!(a, b.to_vec());
+        }
+    }
+}
