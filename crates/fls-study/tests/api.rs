@@ -1,5 +1,6 @@
 //! The JSON API of the study server, in process: round-robin design, bad input refused with 4xx and a
 //! message and nothing stored, admin routes need the token, studies with generated designs, videos.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
@@ -60,19 +61,67 @@ fn bad_input_is_refused_with_a_message_and_nothing_is_stored() {
     assert_eq!(s, 201);
     let long = "x".repeat(201);
     let cases = [
-        (json!({"letter": "O", "position": 1, "answer": long, "confidence": 3, "duration_ms": 5}), "over-long answer", 422),
-        (json!({"letter": "O", "position": 1, "answer": "x".repeat(100_000), "confidence": 3, "duration_ms": 5}), "huge answer", 422),
-        (json!({"letter": "O", "position": 1, "answer": "O", "confidence": 0, "duration_ms": 5}), "confidence 0", 422),
-        (json!({"letter": "O", "position": 1, "answer": "O", "confidence": 6, "duration_ms": 5}), "confidence 6", 422),
-        (json!({"letter": "O", "position": 1, "answer": "O", "confidence": 3, "duration_ms": -1}), "negative duration", 422),
-        (json!({"letter": "O", "position": 1, "answer": "O", "confidence": 3, "duration_ms": 1_000_000_000_000i64}), "absurd duration", 422),
-        (json!({"letter": "O", "position": 1, "answer": "   ", "confidence": 3, "duration_ms": 5}), "blank answer", 422),
-        (json!({"letter": "S", "position": 1, "answer": "S", "confidence": 3, "duration_ms": 5}), "wrong letter", 422),
-        (json!({"letter": "S", "position": 2, "answer": "S", "confidence": 3, "duration_ms": 5}), "skipped position", 409),
-        (json!({"letter": "N", "position": 0, "answer": "N", "confidence": 3, "duration_ms": 5}), "second answer", 409),
-        (json!({"letter": "O", "position": 1, "answer": "O", "confidence": "high", "duration_ms": 5}), "confidence not a number", 400),
+        (
+            json!({"letter": "O", "position": 1, "answer": long, "confidence": 3, "duration_ms": 5}),
+            "over-long answer",
+            422,
+        ),
+        (
+            json!({"letter": "O", "position": 1, "answer": "x".repeat(100_000), "confidence": 3, "duration_ms": 5}),
+            "huge answer",
+            422,
+        ),
+        (
+            json!({"letter": "O", "position": 1, "answer": "O", "confidence": 0, "duration_ms": 5}),
+            "confidence 0",
+            422,
+        ),
+        (
+            json!({"letter": "O", "position": 1, "answer": "O", "confidence": 6, "duration_ms": 5}),
+            "confidence 6",
+            422,
+        ),
+        (
+            json!({"letter": "O", "position": 1, "answer": "O", "confidence": 3, "duration_ms": -1}),
+            "negative duration",
+            422,
+        ),
+        (
+            json!({"letter": "O", "position": 1, "answer": "O", "confidence": 3, "duration_ms": 1_000_000_000_000i64}),
+            "absurd duration",
+            422,
+        ),
+        (
+            json!({"letter": "O", "position": 1, "answer": "   ", "confidence": 3, "duration_ms": 5}),
+            "blank answer",
+            422,
+        ),
+        (
+            json!({"letter": "S", "position": 1, "answer": "S", "confidence": 3, "duration_ms": 5}),
+            "wrong letter",
+            422,
+        ),
+        (
+            json!({"letter": "S", "position": 2, "answer": "S", "confidence": 3, "duration_ms": 5}),
+            "skipped position",
+            409,
+        ),
+        (
+            json!({"letter": "N", "position": 0, "answer": "N", "confidence": 3, "duration_ms": 5}),
+            "second answer",
+            409,
+        ),
+        (
+            json!({"letter": "O", "position": 1, "answer": "O", "confidence": "high", "duration_ms": 5}),
+            "confidence not a number",
+            400,
+        ),
         (json!({"letter": "O", "position": 1}), "missing fields", 400),
-        (json!({"letter": "O", "position": 1, "answer": "O'); DROP TABLE responses; --", "confidence": 9, "duration_ms": 5}), "SQL in a bad answer", 422),
+        (
+            json!({"letter": "O", "position": 1, "answer": "O'); DROP TABLE responses; --", "confidence": 9, "duration_ms": 5}),
+            "SQL in a bad answer",
+            422,
+        ),
     ];
     for (body, what, want) in cases {
         let (s, b) = post(&base, &path, body);
@@ -90,7 +139,11 @@ fn bad_input_is_refused_with_a_message_and_nothing_is_stored() {
     let (s, st) = get(&base, &format!("/api/participants/{id}"));
     assert_eq!((s, st["position"].as_u64(), st["done"].as_bool()), (200, Some(1), Some(false)));
     // A quote in an answer is stored as text (parameterised SQL).
-    let (s, _) = post(&base, &path, json!({"letter": "O", "position": 1, "answer": "O'); DROP TABLE responses; --", "confidence": 2, "duration_ms": 5}));
+    let (s, _) = post(
+        &base,
+        &path,
+        json!({"letter": "O", "position": 1, "answer": "O'); DROP TABLE responses; --", "confidence": 2, "duration_ms": 5}),
+    );
     assert_eq!(s, 201);
     assert!(csv(&base).contains("DROP TABLE"));
 }
@@ -107,7 +160,11 @@ fn a_participant_finishes_and_cannot_answer_again() {
         assert_eq!(s, 200, "{st}");
         assert_eq!(st["letter"], l.to_string());
         assert_eq!(st["stimulus"]["kind"], "path");
-        let (s, st) = post(&base, &format!("/api/participants/{id}/responses"), json!({"letter": l.to_string(), "position": pos, "answer": "x", "confidence": 5, "duration_ms": 0}));
+        let (s, st) = post(
+            &base,
+            &format!("/api/participants/{id}/responses"),
+            json!({"letter": l.to_string(), "position": pos, "answer": "x", "confidence": 5, "duration_ms": 0}),
+        );
         assert_eq!(s, 201, "{st}");
         assert_eq!(st["position"], pos + 1);
     }
@@ -120,7 +177,11 @@ fn a_participant_finishes_and_cannot_answer_again() {
     let qid = q["id"].as_str().unwrap();
     let l = q["sequence"].as_str().unwrap().chars().next().unwrap();
     post(&base, &format!("/api/participants/{qid}/presentations"), json!({"position": 0}));
-    let (s, b) = post(&base, &format!("/api/participants/{qid}/responses"), json!({"letter": l.to_string(), "position": 0, "answer": "N", "confidence": 3, "duration_ms": 600_000}));
+    let (s, b) = post(
+        &base,
+        &format!("/api/participants/{qid}/responses"),
+        json!({"letter": l.to_string(), "position": 0, "answer": "N", "confidence": 3, "duration_ms": 600_000}),
+    );
     assert_eq!(s, 422, "{b}");
 }
 
@@ -128,7 +189,15 @@ fn a_participant_finishes_and_cannot_answer_again() {
 fn admin_routes_need_the_token() {
     let dir = tempfile::tempdir().unwrap();
     let base = start_server(&dir.path().join("s.db"));
-    for path in ["/api/admin/responses.csv", "/api/admin/progress", "/api/admin/analysis.json", "/api/admin/boxplot.svg", "/api/admin/studies", "/admin", "/admin/analysis"] {
+    for path in [
+        "/api/admin/responses.csv",
+        "/api/admin/progress",
+        "/api/admin/analysis.json",
+        "/api/admin/boxplot.svg",
+        "/api/admin/studies",
+        "/admin",
+        "/admin/analysis",
+    ] {
         let r = client().get(format!("{base}{path}")).send().unwrap();
         assert_eq!(r.status().as_u16(), 401, "{path} without token");
         let r = client().get(format!("{base}{path}")).bearer_auth("wrong").send().unwrap();
@@ -138,7 +207,12 @@ fn admin_routes_need_the_token() {
     }
     let r = client().post(format!("{base}/api/admin/studies")).json(&json!({})).send().unwrap();
     assert_eq!(r.status().as_u16(), 401);
-    let r = client().post(format!("{base}/api/admin/assets")).header("content-type", "video/mp4").body(vec![0u8; 10]).send().unwrap();
+    let r = client()
+        .post(format!("{base}/api/admin/assets"))
+        .header("content-type", "video/mp4")
+        .body(vec![0u8; 10])
+        .send()
+        .unwrap();
     assert_eq!(r.status().as_u16(), 401);
     let text = csv(&base);
     assert_eq!(text.trim(), "participant_id,sequence,position,letter,answer,confidence,duration_ms");
@@ -157,7 +231,13 @@ fn admin_routes_need_the_token() {
 fn admin_creates_a_williams_study_with_a_video_and_the_analysis_follows() {
     let dir = tempfile::tempdir().unwrap();
     let base = start_server(&dir.path().join("s.db"));
-    let r = client().post(format!("{base}/api/admin/assets?name=clip.webm")).bearer_auth(TOKEN).header("content-type", "video/webm").body(vec![1u8, 2, 3, 4]).send().unwrap();
+    let r = client()
+        .post(format!("{base}/api/admin/assets?name=clip.webm"))
+        .bearer_auth(TOKEN)
+        .header("content-type", "video/webm")
+        .body(vec![1u8, 2, 3, 4])
+        .send()
+        .unwrap();
     assert_eq!(r.status().as_u16(), 201);
     let asset: Value = r.json().unwrap();
     let body = json!({
@@ -171,7 +251,9 @@ fn admin_creates_a_williams_study_with_a_video_and_the_analysis_follows() {
     let created: Value = r.json().unwrap();
     assert_eq!(created["config"]["sequences"], json!(["NOES", "OSNE", "SEON", "ENSO"]));
     // Seeded random permuted blocks: the first four participants get the four sequences.
-    let mut seqs: Vec<String> = (0..4).map(|_| post(&base, "/api/participants", json!({})).1["sequence"].as_str().unwrap().to_string()).collect();
+    let mut seqs: Vec<String> = (0..4)
+        .map(|_| post(&base, "/api/participants", json!({})).1["sequence"].as_str().unwrap().to_string())
+        .collect();
     seqs.sort();
     assert_eq!(seqs, ["ENSO", "NOES", "OSNE", "SEON"]);
     // The video is served to participants.
@@ -186,8 +268,16 @@ fn admin_creates_a_williams_study_with_a_video_and_the_analysis_follows() {
             let bytes = client().get(format!("{base}{url}")).send().unwrap().bytes().unwrap();
             assert_eq!(&bytes[..], &[1, 2, 3, 4]);
         }
-        let ans = match l { 'O' => "circular", 'S' => "8", _ => "?" };
-        let (s, _) = post(&base, &format!("/api/participants/{id}/responses"), json!({"letter": l.to_string(), "position": pos, "answer": ans, "confidence": 4, "duration_ms": 1000}));
+        let ans = match l {
+            'O' => "circular",
+            'S' => "8",
+            _ => "?",
+        };
+        let (s, _) = post(
+            &base,
+            &format!("/api/participants/{id}/responses"),
+            json!({"letter": l.to_string(), "position": pos, "answer": ans, "confidence": 4, "duration_ms": 1000}),
+        );
         assert_eq!(s, 201);
     }
     // The analysis uses the study's acceptance rules: O and S count, N and E do not.
@@ -200,7 +290,12 @@ fn admin_creates_a_williams_study_with_a_video_and_the_analysis_follows() {
     let html = r.text().unwrap();
     assert!(html.contains("Per letter") && html.contains("<svg"), "{html}");
     // A bad study is refused with a message naming the field.
-    let r = client().post(format!("{base}/api/admin/studies")).bearer_auth(TOKEN).json(&json!({"letters": ["N", "O"], "sequences": ["NX"]})).send().unwrap();
+    let r = client()
+        .post(format!("{base}/api/admin/studies"))
+        .bearer_auth(TOKEN)
+        .json(&json!({"letters": ["N", "O"], "sequences": ["NX"]}))
+        .send()
+        .unwrap();
     assert_eq!(r.status().as_u16(), 422);
     let e: Value = r.json().unwrap();
     assert!(e["error"].as_str().unwrap().contains("sequences"), "{e}");

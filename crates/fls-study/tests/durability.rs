@@ -96,7 +96,11 @@ fn acknowledged_responses_survive_sigkill_and_participants_resume() {
     // Kill in the middle of the session: after about 100 of the 240 answers.
     let t0 = std::time::Instant::now();
     while acks.load(Ordering::SeqCst) < 100 {
-        assert!(t0.elapsed().as_secs() < 60, "only {} answers acknowledged in 60 s", acks.load(Ordering::SeqCst));
+        assert!(
+            t0.elapsed().as_secs() < 60,
+            "only {} answers acknowledged in 60 s",
+            acks.load(Ordering::SeqCst)
+        );
         assert!(!workers.iter().all(|w| w.is_finished()), "the workers stopped early");
         std::thread::sleep(std::time::Duration::from_millis(2));
     }
@@ -112,7 +116,13 @@ fn acknowledged_responses_survive_sigkill_and_participants_resume() {
     let (mut server, base) = spawn_server(&db);
     let c = client();
     let stored = |c: &reqwest::blocking::Client| -> BTreeMap<(String, usize), Vec<String>> {
-        let text = c.get(format!("{base}/api/admin/responses.csv")).bearer_auth(TOKEN).send().unwrap().text().unwrap();
+        let text = c
+            .get(format!("{base}/api/admin/responses.csv"))
+            .bearer_auth(TOKEN)
+            .send()
+            .unwrap()
+            .text()
+            .unwrap();
         let mut rdr = csv::Reader::from_reader(text.as_bytes());
         rdr.records()
             .map(|r| {
@@ -149,7 +159,8 @@ fn acknowledged_responses_survive_sigkill_and_participants_resume() {
     }
     assert_eq!(stored(&c).len(), 240);
     // The round-robin continues after the restart.
-    let r: Value = c.post(format!("{base}/api/participants")).json(&json!({})).send().unwrap().json().unwrap();
+    let r: Value =
+        c.post(format!("{base}/api/participants")).json(&json!({})).send().unwrap().json().unwrap();
     assert_eq!(r["sequence"], "NOSE"); // participant 61 → 60 mod 4 = 0
     server.kill().unwrap();
     server.wait().unwrap();

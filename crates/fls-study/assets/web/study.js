@@ -25,10 +25,14 @@
     return { status: res.status, data };
   }
 
+  // The header shows a progress bar (the item count is beside the question).
   function setProgress() {
-    if (!participant || participant.done) { $("progress").textContent = ""; return; }
+    const bar = $("progress");
+    if (!participant) { bar.style.setProperty("--done", "0"); bar.hidden = true; return; }
     const n = participant.sequence.length;
-    $("progress").textContent = `Item ${participant.position + 1} of ${n}`;
+    bar.hidden = false;
+    bar.style.setProperty("--done", String(Math.min(participant.position, n) / n));
+    bar.setAttribute("aria-label", `${Math.min(participant.position, n)} of ${n} items answered`);
   }
 
   function startKey() { return `${KEY}-start-${participant.id}-${participant.position}`; }
