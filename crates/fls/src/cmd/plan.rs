@@ -33,19 +33,21 @@ pub enum FormatArg {
 #[derive(clap::Args, Clone, Debug)]
 pub struct PlannerOptions {
     /// Setpoints per second (τ = 1/fps, s).
-    #[arg(long, default_value_t = 30.0, value_name = "HZ")]
+    #[arg(long, default_value_t = 30.0, value_name = "HZ", allow_negative_numbers = true)]
     pub fps: f64,
-    /// Maximum speed along the path, m/s.
-    #[arg(long, value_name = "M_PER_S")]
+    /// Maximum speed along the path, m/s [default: 0.75; `fls illuminate` without it uses the
+    /// paper's per-letter choice: 0.25 for S and O, 0.75 for the rest].
+    #[arg(long, value_name = "M_PER_S", allow_negative_numbers = true)]
     pub speed: Option<f64>,
-    /// Acceleration and deceleration, m/s²; 0 means constant speed (the paper's S and O).
-    #[arg(long, value_name = "M_PER_S2")]
+    /// Acceleration and deceleration, m/s²; 0 means constant speed [default: 0.1; `fls illuminate`
+    /// without it uses the paper's per-letter choice: 0 (constant speed) for S and O, 0.1 for the rest].
+    #[arg(long, value_name = "M_PER_S2", allow_negative_numbers = true)]
     pub accel: Option<f64>,
     /// Letter width, m.
-    #[arg(long, default_value_t = 0.4, value_name = "M")]
+    #[arg(long, default_value_t = 0.4, value_name = "M", allow_negative_numbers = true)]
     pub width: f64,
     /// Letter height, m.
-    #[arg(long, default_value_t = 0.6, value_name = "M")]
+    #[arg(long, default_value_t = 0.6, value_name = "M", allow_negative_numbers = true)]
     pub height: f64,
     /// How setpoints are sampled: `exact` keeps the speed and acceleration limits and ends every
     /// fragment exactly at its segment's end; `reference` reproduces the original planner.

@@ -1,0 +1,134 @@
+//! `fls plan` and `fls letters` through the binary: outputs, formats, pictures and bad input
+//! (exit code 2, a message, no file, no panic).
+
+use std::path::Path;
+
+use assert_cmd::Command;
+use fls_core::Trajectory;
+
+fn fls() -> Command {
+    Command::cargo_bin("fls").unwrap()
+}
+
+fn golden(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fls-mopl/tests/fixtures/trajectory_data").join(format!("{name}.json"))
+}
+
+#[test]
+fn plan_reference_reproduces_golden_n() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("N.json");
+    fls()
+        .args(["plan", "N", "--fps", "30", "--speed", "0.75", "--accel", "0.1", "--profile", "reference", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    let got = Trajectory::read_reference_file(&out).unwrap();
+    let want = Trajectory::read_reference_file(&golden("N_0.4x0.6m_fps30_speed0.75_accel0.1")).unwrap();
+    assert_eq!(got.setpoint_count(), want.setpoint_count());
+    for (g, w) in got.fragments.iter().zip(&want.fragments) {
+        assert_eq!(g.state, w.state);
+        for (p, q) in g.positions.iter().zip(&w.positions) {
+            assert!((p - q).abs().max() < 1e-4);
+        }
+    }
+    // Our versioned keys are there, and the reference keys too.
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["format"], "fls-trajectory");
+    assert_eq!(v["profile"], "reference");
+    assert!(v["duration"].is_number() && v["duration_s"].is_number());
+}
+
+#[test]
+fn several_letters_write_a_folder_with_every_format_and_picture() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("plans");
+    fls().args(["plan", "NOSE", "--format", "csv", "-o"]).arg(&out).arg("--svg").arg(&out).assert().success();
+    for l in ["N", "O", "S", "E"] {
+        let csv = std::fs::read_to_string(out.join(format!("{l}.csv"))).unwrap();
+        assert!(csv.starts_with("t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,state\n"));
+        let t = Trajectory::read_csv(csv.as_bytes(), l).unwrap();
+        assert!(t.setpoint_count() > 100);
+        let svg = std::fs::read_to_string(out.join(format!("{l}.svg"))).unwrap();
+        assert!(svg.contains("#FFA500"), "{l}.svg has no lit segment colour");
+    }
+    let png = dir.path().join("E.png");
+    fls().args(["plan", "E", "--format", "animation", "--png"]).arg(&png).assert().success();
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+}
+
+#[test]
+fn letters_json_lists_26_letters() {
+    let out = fls().args(["letters", "--json"]).assert().success().get_output().stdout.clone();
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 26);
+    let n = rows.iter().find(|r| r["letter"] == "N").unwrap();
+    assert_eq!((n["lit"].as_u64(), n["dark"].as_u64(), n["return"].as_u64(), n["total"].as_u64()), (Some(3), Some(0), Some(1), Some(4)));
+}
+
+#[test]
+fn strokes_file_in_metres_is_planned_as_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let strokes = dir.path().join("v.json");
+    std::fs::write(&strokes, r#"{"frame": "metres", "strokes": [[[-0.1, 0, 0.3], [0, 0, 0], [0.1, 0, 0.3]]]}"#).unwrap();
+    let out = dir.path().join("v_plan.json");
+    fls().args(["plan", "V", "--strokes"]).arg(&strokes).arg("-o").arg(&out).assert().success();
+    let t = Trajectory::read_reference_file(&out).unwrap();
+    assert_eq!(t.start_position, nalgebra::Point3::new(-0.1, 0.0, 0.3));
+    let last = *t.fragments[0].positions.last().unwrap();
+    assert_eq!(last, nalgebra::Point3::new(0.1, 0.0, 0.3));
+}
+
+#[test]
+fn bad_input_exits_2_with_a_message_and_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let files = [
+        ("one_point.json", "[[[0,0,0]]]"),
+        ("truncated.json", "[[[0,0,0],[0,1"),
+        ("wrong_shape.json", r#"{"x": 1}"#),
+        ("coincident.json", "[[[0,0,0],[0,0,0]]]"),
+        ("string.json", r#"[[[0,0,0],["a",1,0]]]"#),
+    ];
+    for (name, text) in files {
+        std::fs::write(d.join(name), text).unwrap();
+    }
+    let s = |name: &str| d.join(name).display().to_string();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (vec!["7".into()], "unknown letter"),
+        (vec!["".into()], "empty"),
+        (vec!["N".into(), "--fps".into(), "0".into()], "fps"),
+        (vec!["N".into(), "--fps".into(), "-30".into()], "fps"),
+        (vec!["N".into(), "--speed".into(), "0".into()], "speed"),
+        (vec!["N".into(), "--speed".into(), "nan".into()], "speed"),
+        (vec!["N".into(), "--accel".into(), "-1".into()], "accel"),
+        (vec!["N".into(), "--width".into(), "0".into()], "width"),
+        (vec!["N".into(), "--height".into(), "inf".into()], "height"),
+        (vec!["N".into(), "--profile".into(), "bogus".into()], "bogus"),
+        (vec!["X".into(), "--strokes".into(), s("one_point.json")], "at least 2"),
+        (vec!["X".into(), "--strokes".into(), s("truncated.json")], "line 1"),
+        (vec!["X".into(), "--strokes".into(), s("wrong_shape.json")], "strokes"),
+        (vec!["X".into(), "--strokes".into(), s("coincident.json")], "coincident"),
+        (vec!["X".into(), "--strokes".into(), s("string.json")], "strokes[0][1][0]"),
+        (vec!["X".into(), "--strokes".into(), s("missing.json")], "missing.json"),
+    ];
+    for (args, want) in cases {
+        let out = d.join("out.json");
+        let assert = fls().arg("plan").args(&args).arg("-o").arg(&out).assert().code(2);
+        let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+        assert!(stderr.contains(want), "{args:?}: stderr {stderr:?} lacks {want:?}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?} wrote a file");
+    }
+}
+
+#[test]
+fn help_explains_units_and_defaults() {
+    let out = fls().args(["plan", "--help"]).assert().success().get_output().stdout.clone();
+    let help = String::from_utf8_lossy(&out);
+    for want in ["m/s", "m/s²", "[default: 30]", "--strokes", "reference"] {
+        assert!(help.contains(want), "--help lacks {want:?}");
+    }
+}
