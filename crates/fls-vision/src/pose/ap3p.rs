@@ -174,3 +174,51 @@ pub fn real_roots_quartic(c: [f64; 5]) -> Vec<f64> {
     roots.retain(|r| r.is_finite());
     roots
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(a: &Pose, b: &Pose) -> f64 {
+        (a.camera_from_marker.matrix() - b.camera_from_marker.matrix())
+            .abs()
+            .max()
+            .max((a.t_m - b.t_m).abs().max())
+    }
+
+    #[test]
+    fn rotation_near_180_degrees_yaw_is_recovered() {
+        // Regression: the rotation was assembled with nalgebra's iterative `from_matrix_eps`
+        // started at the identity, which does not converge in 10 iterations for rotations near
+        // 180° (a downward camera with yaw ≈ ±π); every AP3P root then came out ~0.1 off. Found by
+        // the round-trip proptest (camera 0.5 m above the centre, roll −8.7°, yaw 160.7°).
+        let m = [[-0.02, -0.02], [0.02, -0.02], [0.02, 0.02], [-0.02, 0.02]]
+            .map(|p| Point3::new(p[0], p[1], 0.0));
+        for yaw in [2.8051215853352787, std::f64::consts::PI - 1e-6, -3.1] {
+            let truth = Pose::from_camera(Point3::new(0.0, 0.0, -0.5), -0.1515, 0.0067, yaw);
+            let obs = m.map(|p| truth.project_normalized(&p).unwrap());
+            let best = solve3(&[m[0], m[1], m[2]], &[obs[0], obs[1], obs[2]])
+                .iter()
+                .map(|p| err(p, &truth))
+                .fold(f64::INFINITY, f64::min);
+            assert!(best < 1e-9, "yaw {yaw}: {best:e}");
+            assert!(err(&solve4(&m, &obs, (670.0, 670.0)).unwrap(), &truth) < 1e-9);
+        }
+    }
+
+    #[test]
+    fn quartic_roots() {
+        // (x − 1)(x + 2)(x − 3)(x − 0.5).
+        let c = [1.0, -2.5, -4.0, 8.5, -3.0];
+        let mut r = real_roots_quartic(c);
+        r.sort_by(f64::total_cmp);
+        let want = [-2.0, 0.5, 1.0, 3.0];
+        assert_eq!(r.len(), 4);
+        for (a, b) in r.iter().zip(want) {
+            assert!((a - b).abs() < 1e-12, "{r:?}");
+        }
+        // Degree drops when the leading coefficient vanishes: 2x − 4.
+        assert_eq!(real_roots_quartic([0.0, 0.0, 0.0, 2.0, -4.0]), vec![2.0]);
+        assert!(real_roots_quartic([0.0; 5]).is_empty());
+    }
+}
