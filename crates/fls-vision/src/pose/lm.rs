@@ -17,7 +17,7 @@ pub struct LmParams {
 
 impl Default for LmParams {
     fn default() -> Self {
-        LmParams { max_iterations: 30, step_tolerance: 1e-13 }
+        LmParams { max_iterations: 30, step_tolerance: 1e-10 }
     }
 }
 
@@ -54,7 +54,7 @@ fn lm_loop<const N: usize, S: Copy>(
                 rejected = 0;
                 // Converged when the step is negligible or the cost no longer drops measurably
                 // (rounding floor); without this, LM spends its iterations on rejected steps.
-                let done = step.norm() < params.step_tolerance || cost - c <= 1e-10 * cost;
+                let done = step.norm() < params.step_tolerance || cost - c <= 1e-8 * cost;
                 cost = c;
                 jtj = j2;
                 jtr = r2;
@@ -198,13 +198,6 @@ pub fn refine_pose_with_tilt_prior(
     params: &LmParams,
 ) -> (Pose, f64) {
     let w = sigma_px / sigma_rad;
-    let tilt_residual = |p: &Pose| {
-        let (r, pi, _) = p.camera_rpy_rad();
-        Vector2::new(
-            w * crate::localizer::angle_diff(r, prior_rp_rad.0),
-            w * crate::localizer::angle_diff(pi, prior_rp_rad.1),
-        )
-    };
     let eval = |p: &Pose, _: bool| {
         let mut acc = (0.0, SMatrix::<f64, 6, 6>::zeros(), SVector::<f64, 6>::zeros());
         for (pm, q) in object.iter().zip(image) {
@@ -215,20 +208,26 @@ pub fn refine_pose_with_tilt_prior(
             dx.fixed_view_mut::<3, 3>(0, 3).copy_from(&nalgebra::Matrix3::identity());
             accumulate(&x, q, &dx, f, &mut acc)?;
         }
-        // Prior residuals; their Jacobian in ω by central differences (angles are smooth away
-        // from pitch = ±90°, far outside a flying camera's range).
-        let r0 = tilt_residual(p);
-        let mut j = SMatrix::<f64, 2, 6>::zeros();
-        let h = 1e-7;
-        for k in 0..3 {
-            let mut w = Vector3::zeros();
-            w[k] = h;
-            let plus = Pose { camera_from_marker: Rotation3::new(w) * p.camera_from_marker, t_m: p.t_m };
-            let minus = Pose { camera_from_marker: Rotation3::new(-w) * p.camera_from_marker, t_m: p.t_m };
-            let d = (tilt_residual(&plus) - tilt_residual(&minus)) / (2.0 * h);
-            j[(0, k)] = d.x;
-            j[(1, k)] = d.y;
+        // Roll and pitch depend only on the marker's z axis seen from the camera, r3 = R e_z
+        // (the third row of Rᵀ = Rz Ry Rx): roll = atan2(r3.y, r3.z), pitch = −asin(r3.x). With
+        // R ← exp([ω]×) R, dr3/dω = −[r3]×.
+        let r3 = p.camera_from_marker.matrix().column(2).into_owned();
+        let yz2 = r3.y * r3.y + r3.z * r3.z;
+        if !(yz2 > 1e-12) {
+            return None;
         }
+        let cx = (1.0 - r3.x * r3.x).max(1e-12).sqrt();
+        let (roll, pitch) = (r3.y.atan2(r3.z), -r3.x.clamp(-1.0, 1.0).asin());
+        let r0 = Vector2::new(
+            w * crate::localizer::angle_diff(roll, prior_rp_rad.0),
+            w * crate::localizer::angle_diff(pitch, prior_rp_rad.1),
+        );
+        let d_roll = Vector3::new(0.0, r3.z, -r3.y) / yz2;
+        let d_pitch = Vector3::new(-1.0 / cx, 0.0, 0.0);
+        let dr3 = -skew(&r3);
+        let mut j = SMatrix::<f64, 2, 6>::zeros();
+        j.fixed_view_mut::<1, 3>(0, 0).copy_from(&(w * d_roll.transpose() * dr3));
+        j.fixed_view_mut::<1, 3>(1, 0).copy_from(&(w * d_pitch.transpose() * dr3));
         acc.0 += r0.norm_squared();
         acc.1 += j.transpose() * j;
         acc.2 += j.transpose() * r0;
