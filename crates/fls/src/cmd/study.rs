@@ -123,6 +123,17 @@ fn serve(a: ServeArgs) -> Result<()> {
 }
 
 fn analyze(a: AnalyzeArgs) -> Result<()> {
+    if a.study.is_some() && a.csv.is_some() {
+        return Err(bad_input("--study applies to --db only"));
+    }
+    let mut extra = Vec::new();
+    for s in &a.synonym {
+        let (letter, answer) = s
+            .split_once('=')
+            .filter(|(l, ans)| l.chars().count() == 1 && !ans.trim().is_empty())
+            .ok_or_else(|| bad_input(format!("--synonym: {s:?} is not LETTER=ANSWER")))?;
+        extra.push((letter.to_uppercase(), answer.to_string()));
+    }
     let mut acc = Acceptance::default();
     let rows = if let Some(path) = &a.csv {
         let f = std::fs::File::open(path)
@@ -151,15 +162,8 @@ fn analyze(a: AnalyzeArgs) -> Result<()> {
     } else {
         return Err(bad_input("give --db FILE or --csv FILE"));
     };
-    if a.study.is_some() && a.csv.is_some() {
-        return Err(bad_input("--study applies to --db only"));
-    }
-    for s in &a.synonym {
-        let (letter, answer) = s
-            .split_once('=')
-            .filter(|(l, ans)| l.chars().count() == 1 && !ans.trim().is_empty())
-            .ok_or_else(|| bad_input(format!("--synonym: {s:?} is not LETTER=ANSWER")))?;
-        acc.synonyms.entry(letter.to_uppercase()).or_default().push(answer.to_string());
+    for (letter, answer) in extra {
+        acc.synonyms.entry(letter).or_default().push(answer);
     }
     if a.eight_as_s {
         acc.eight_as_s = true;
