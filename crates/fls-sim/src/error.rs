@@ -38,8 +38,8 @@ pub enum SimError {
         /// Why, in ArduCopter's spirit (`not in GUIDED`, `position estimate not healthy`).
         reason: String,
     },
-    /// `wait_until` was asked to go back in time.
-    #[error("wait_until({requested_s} s) is before the vehicle clock {now_s} s")]
+    /// `wait_until` was given a time that is not a finite number.
+    #[error("wait_until({requested_s} s): not a usable time (vehicle clock {now_s} s)")]
     TimeTravel {
         /// The requested time, s.
         requested_s: f64,

@@ -259,7 +259,8 @@ pub struct SensorInput {
 enum GuidedSub {
     /// On the ground, motors at ground idle.
     Idle,
-    /// Take-off to an altitude (up, m above the EKF origin); `spool_s` counts the throttle ramp.
+    /// Take-off to an altitude (up, m above the EKF origin); `throttle` is the ramp's present
+    /// value while still on the ground.
     Takeoff { alt_up_m: f64, throttle: f64 },
     /// Position + velocity targets.
     PosVel,
@@ -603,7 +604,7 @@ impl FlightController {
         let accel_ned = sensors.attitude * sensors.accel_body_mps2 + Vector3::new(0.0, 0.0, GRAVITY_MPS2);
         self.accel_up_filt += (-accel_ned.z - self.accel_up_filt) * lowpass_alpha(dt, 10.0);
         self.accel_ned_land_filt += (accel_ned - self.accel_ned_land_filt) * lowpass_alpha(dt, 1.0);
-        self.estimator.predict(&accel_ned, self.land_complete && !self.taking_off_airborne());
+        self.estimator.predict(&accel_ned, self.land_complete);
 
         // Battery voltage for the compensation: a resting-voltage estimate (ArduPilot's
         // `voltage_resting_estimate`, V + I·R with its learned R), normalised and filtered.
@@ -661,7 +662,7 @@ impl FlightController {
                     self.throttle_filt = thr;
                     self.relax_attitude();
                     self.euler_target.z = yaw_now;
-                    return Some(self.mix(sensors, thr, Vector3::zeros()));
+                    return Some(self.mix(thr, Vector3::zeros()));
                 }
             }
         }
@@ -761,18 +762,17 @@ impl FlightController {
         // --- Vertical: position P → velocity P → acceleration PID → throttle.
         let alt = -est_p.z;
         let climb = -est_v.z;
-        let mut vel_up_target = match vertical_velocity_only {
-            Some(_) => self.vel_desired_up,
+        let vel_up_target = match vertical_velocity_only {
+            Some(_) => {
+                // LAND: the target position follows the vehicle (ArduPilot's land_at_climb_rate
+                // keeps the position error small), the velocity loop does the work.
+                self.pos_target_up = alt;
+                self.vel_desired_up
+            }
             None => {
                 sqrt_controller(self.pos_target_up - alt, p.pos_z_p, p.accel_z_mps2, dt) + self.vel_desired_up
             }
         };
-        if vertical_velocity_only.is_some() {
-            // LAND: the target position follows the vehicle (ArduPilot's land_at_climb_rate keeps
-            // the position error small), the velocity loop does the work.
-            self.pos_target_up = alt;
-            vel_up_target += 0.0;
-        }
         let accel_up_target = self.vel_pid_up.update(
             vel_up_target,
             climb,
@@ -844,7 +844,7 @@ impl FlightController {
             rpy[axis] = rpy[axis].clamp(-1.0, 1.0);
         }
 
-        let out = self.mix(sensors, self.throttle_filt, rpy);
+        let out = self.mix(self.throttle_filt, rpy);
 
         // --- Land detector (ArduCopter land_detector.cpp, simplified).
         if !self.land_complete {
@@ -869,12 +869,8 @@ impl FlightController {
         Some(out)
     }
 
-    fn taking_off_airborne(&self) -> bool {
-        matches!(self.guided, GuidedSub::Takeoff { .. }) && !self.land_complete
-    }
-
     /// QUAD X mixer with voltage compensation and the thrust curve (`AP_MotorsMatrix`).
-    fn mix(&mut self, _sensors: &SensorInput, throttle: f64, rpy: Vector3<f64>) -> [f64; 4] {
+    fn mix(&mut self, throttle: f64, rpy: Vector3<f64>) -> [f64; 4] {
         let p = &self.p;
         let e = p.thst_expo;
         let v = if p.batt_volt_max_v > 0.0 { self.batt_volt_filt } else { 1.0 };

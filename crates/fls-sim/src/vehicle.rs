@@ -414,11 +414,13 @@ impl Vehicle for SimVehicle {
         })
     }
 
+    /// Steps the simulation until the clock reads at least `time_s` (in whole flight-controller
+    /// loops of 2.5 ms); a time already past returns at once, as sleeping until it would.
+    ///
+    /// # Errors
+    /// [`SimError::TimeTravel`] for a non-finite time.
     fn wait_until(&mut self, time_s: f64) -> Result<(), SimError> {
         if !time_s.is_finite() {
-            return Err(SimError::TimeTravel { requested_s: time_s, now_s: self.time_s() });
-        }
-        if time_s + self.physics_dt_s * f64::from(self.substeps) < self.time_s() {
             return Err(SimError::TimeTravel { requested_s: time_s, now_s: self.time_s() });
         }
         self.run_until(time_s);

@@ -37,7 +37,11 @@ fn arducopter_command_rules() {
     assert_eq!(v.state().unwrap().true_position_ned_m, Some(Point3::origin()));
     v.takeoff(1.0).unwrap();
     assert!(v.takeoff(1.0).is_err() || v.state().unwrap().landed);
-    assert!(v.wait_until(0.2).is_err(), "went back in time");
+    // A time already past returns at once; a non-finite one is an error.
+    let now = v.time_s();
+    v.wait_until(0.2).unwrap();
+    assert_eq!(v.time_s(), now);
+    assert!(v.wait_until(f64::NAN).is_err());
 }
 
 #[test]
@@ -51,6 +55,13 @@ fn takes_off_hovers_and_lands_on_the_floor() {
     let s = v.state().unwrap();
     println!("landing from 1 m took {took:.1} s");
     assert!(s.landed && !s.armed);
+    assert_eq!(s.mode, FlightMode::Disarmed);
+    // It stays put on the floor afterwards; setpoints do nothing.
+    let sp = NedSetpoint { position_m: Point3::new(0.0, 0.0, -1.0), velocity_mps: Vector3::zeros() };
+    v.send_setpoint(&sp).unwrap();
+    let p0 = v.state().unwrap().true_position_ned_m.unwrap();
+    v.wait_until(v.time_s() + 2.0).unwrap();
+    assert_eq!(v.state().unwrap().true_position_ned_m.unwrap(), p0);
     assert_eq!(s.true_position_ned_m.unwrap().z, 0.0);
     // 1 m at LAND_SPEED 0.3 m/s plus touchdown detection (≈ 1–2 s).
     assert!(took > 3.0 && took < 9.0, "{took}");
