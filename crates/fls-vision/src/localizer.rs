@@ -506,7 +506,23 @@ impl Localizer {
         let order = angle_order(&pts);
         let sorted = order.map(|i| pts[i]);
         let undist = sorted.map(|p| self.camera.undistort(p, Undistort::FixedPoint(5)));
-        let Some(pose) = ap3p::solve4(&self.marker, &undist, self.focal()) else {
+        // AP3P on points 0–2; of its roots, OpenCV's solvePnP keeps the one with the lowest
+        // reprojection RMS of *all four* points projected through the full lens model against the
+        // measured (distorted) pixels. That usually equals "the 4th point's error picks", but not
+        // always: points 0–2 are off by the 5-iteration undistortion's residual, which differs
+        // per root. Found on synthetic frames where the two rules disagree (3 of 243); with this
+        // rule all of them match OpenCV 5.1.
+        let roots = ap3p::solve3(
+            &[self.marker[0], self.marker[1], self.marker[2]],
+            &[undist[0], undist[1], undist[2]],
+        );
+        let Some(pose) = roots
+            .into_iter()
+            .map(|p| (self.pixel_rms(&p, &sorted), p))
+            .filter(|(e, _)| e.is_finite())
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, p)| p)
+        else {
             return LocalizerOutput::reject(Status::NoSolution, n);
         };
         let mut out = LocalizerOutput::reject(Status::Valid, n);

@@ -161,3 +161,24 @@ fn all_reference_camera_configs_load() {
         assert_eq!(c.marker_points_m.len(), 4, "{name}");
     }
 }
+
+#[test]
+fn reference_root_choice_follows_opencv_all_point_rms() {
+    // Regression: the reference method kept the AP3P root with the smallest error of the 4th
+    // point (as the data set's README describes); OpenCV ranks roots by the RMS of all four points
+    // through the lens model, which differs when two roots fit the 4th point within ~1 %. These
+    // frames came out 0.3–1.1 m away from OpenCV's position.
+    let want = json("root_choice/opencv_estimates.json");
+    let mut loc = Localizer::new(
+        &config(),
+        LocalizerParams { method: Method::Reference, ..LocalizerParams::default() },
+    )
+    .unwrap();
+    for (name, w) in want["frames"].as_object().unwrap() {
+        let frame = load_gray(&dir().join("root_choice").join(name)).unwrap();
+        let out = loc.process(&frame.view(), None);
+        let p = out.pose.expect("accepted").camera_position_m();
+        let d = (p.coords - v3(&w["pos"])).norm();
+        assert!(d < 1e-3, "{name}: {d} m from OpenCV");
+    }
+}
