@@ -313,7 +313,9 @@ impl Trajectory {
     }
 
     /// Reads the trajectory CSV written by [`Trajectory::write_csv`]. Consecutive rows of the same
-    /// state form one fragment; `fps` comes from the time step of the first two rows.
+    /// state form one fragment (the CSV has no fragment column, so two adjacent lit fragments read
+    /// back as one; every setpoint and its state are kept exactly); `fps` comes from the time step
+    /// of the first two rows.
     pub fn read_csv(reader: impl Read, what: &str) -> Result<Self, CoreError> {
         let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(reader);
         let expected = ["t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "state"];

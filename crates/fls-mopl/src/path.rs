@@ -93,12 +93,28 @@ impl SplineCurve {
         d1.cross(&d2).norm() / (n * n * n)
     }
 
-    fn gauss_length(&self, a: f64, b: f64) -> f64 {
+    fn gauss_once(&self, a: f64, b: f64) -> f64 {
         let (h, c) = (0.5 * (b - a), 0.5 * (a + b));
         GL8.iter().map(|(x, w)| w * self.speed(c + h * x)).sum::<f64>() * h
     }
 
-    /// Arc length, m (Gauss–Legendre per sub-span; error far below 1e-12 m for letter-sized curves).
+    /// ∫ₐᵇ |C′| by adaptive Gauss–Legendre: a piece is split in two until both halves agree with it
+    /// to 1e-14 m. The speed is smooth except where C′ vanishes (a cusp, where |C′| has a kink), and
+    /// there the subdivision concentrates.
+    fn gauss_length(&self, a: f64, b: f64) -> f64 {
+        fn refine(c: &SplineCurve, a: f64, b: f64, whole: f64, depth: u32) -> f64 {
+            let m = 0.5 * (a + b);
+            let (l, r) = (c.gauss_once(a, m), c.gauss_once(m, b));
+            if depth == 0 || (l + r - whole).abs() <= 1e-14 {
+                l + r
+            } else {
+                refine(c, a, m, l, depth - 1) + refine(c, m, b, r, depth - 1)
+            }
+        }
+        refine(self, a, b, self.gauss_once(a, b), 30)
+    }
+
+    /// Arc length, m (adaptive Gauss–Legendre per sub-span; error far below 1e-12 m).
     pub fn length(&self) -> f64 {
         self.table_s.last().copied().unwrap_or(0.0)
     }

@@ -3,7 +3,7 @@
 use nalgebra::{Point3, Vector3};
 
 use crate::letters::Shape;
-use crate::path::{line_length, Curve, WritingPath};
+use crate::path::{line_length, Curve, Segment, WritingPath};
 use crate::profile::{exact_distances, exact_distances_curved, linspace01, reference_constant_count, reference_distances};
 use crate::{PlanError, PlannerSettings, Profile};
 use fls_core::trajectory::Animation;
@@ -22,6 +22,10 @@ pub struct Plan {
     pub samples: Vec<Vec<Point3<f64>>>,
     /// The x offset added to trajectory positions (−width/2 for design shapes).
     pub x_offset_m: f64,
+    /// With the exact profile: each segment's sample distances along its curve, m (sample k is the
+    /// curve's point at `distances_m[segment][k]`). `None` for the reference profile, which samples
+    /// constant-speed splines by parameter rather than distance.
+    pub distances_m: Option<Vec<Vec<f64>>>,
     /// The trajectory.
     pub trajectory: Trajectory,
 }
@@ -58,30 +62,37 @@ impl Plan {
     }
 }
 
+/// The exact profile's distances along a segment's curve.
+fn exact_segment_distances(curve: &Curve, settings: &PlannerSettings) -> Vec<f64> {
+    let length = curve.length();
+    match curve {
+        Curve::Spline(c) if settings.accel_mps2 > 0.0 => {
+            // About 1 mm cells: fine enough that the per-cell constant-acceleration profile
+            // follows the curvature of letter-sized strokes.
+            let cells = ((length / 1e-3).ceil() as usize).clamp(64, 20_000);
+            exact_distances_curved(length, settings.speed_mps, settings.accel_mps2, settings.tau_s(), cells, |s| {
+                c.curvature(c.u_at_length(s))
+            })
+        }
+        _ => exact_distances(length, settings.speed_mps, settings.accel_mps2, settings.tau_s()),
+    }
+}
+
 /// Samples one segment's curve under the settings.
-fn sample_segment(curve: &Curve, settings: &PlannerSettings) -> Vec<Point3<f64>> {
+fn sample_segment(segment: &Segment, settings: &PlannerSettings) -> Vec<Point3<f64>> {
+    let curve = &segment.curve;
     let dt = settings.tau_s();
     match settings.profile {
         Profile::Exact => {
-            let length = curve.length();
-            let distances = match curve {
-                Curve::Spline(c) if settings.accel_mps2 > 0.0 => {
-                    // About 1 mm cells: fine enough that the per-cell constant-acceleration profile
-                    // follows the curvature of letter-sized strokes.
-                    let cells = ((length / 1e-3).ceil() as usize).clamp(64, 20_000);
-                    exact_distances_curved(length, settings.speed_mps, settings.accel_mps2, dt, cells, |s| {
-                        c.curvature(c.u_at_length(s))
-                    })
-                }
-                _ => exact_distances(length, settings.speed_mps, settings.accel_mps2, dt),
-            };
+            let distances = exact_segment_distances(curve, settings);
             let mut points: Vec<Point3<f64>> = distances.iter().map(|&s| curve.point_at_length(s)).collect();
-            // Both ends exactly at the segment's control points.
-            if let Some(first) = points.first_mut() {
-                *first = curve_first_point(curve);
+            // Both ends exactly at the segment's control points (the spline reaches them only up to
+            // rounding).
+            if let (Some(first), Some(p)) = (points.first_mut(), segment.control_points.first()) {
+                *first = *p;
             }
-            if let Some(last) = points.last_mut() {
-                *last = curve_last_point(curve);
+            if let (Some(last), Some(p)) = (points.last_mut(), segment.control_points.last()) {
+                *last = *p;
             }
             points
         }
@@ -129,17 +140,6 @@ fn sample_segment(curve: &Curve, settings: &PlannerSettings) -> Vec<Point3<f64>>
     }
 }
 
-fn curve_first_point(curve: &Curve) -> Point3<f64> {
-    curve.start()
-}
-
-fn curve_last_point(curve: &Curve) -> Point3<f64> {
-    match curve {
-        Curve::Line { to, .. } => *to,
-        Curve::Spline(c) => c.spline.point(1.0),
-    }
-}
-
 /// numpy's `interp(x, xp, fp)` for increasing `xp`: clamps outside, linear inside.
 fn interp(x: f64, xp: &[f64], fp: &[f64]) -> f64 {
     let n = xp.len();
@@ -164,10 +164,12 @@ pub fn plan_shape(shape: &Shape, settings: &PlannerSettings) -> Result<Plan, Pla
     let strokes = shape.scaled_strokes(settings.width_m, settings.height_m);
     crate::letters::validate_strokes(&strokes, &shape.name)?;
     let path = WritingPath::from_strokes(&strokes)?;
-    let samples: Vec<Vec<Point3<f64>>> = path.segments.iter().map(|s| sample_segment(&s.curve, settings)).collect();
+    let samples: Vec<Vec<Point3<f64>>> = path.segments.iter().map(|s| sample_segment(s, settings)).collect();
+    let distances_m = (settings.profile == Profile::Exact)
+        .then(|| path.segments.iter().map(|s| exact_segment_distances(&s.curve, settings)).collect());
     let x_offset_m = shape.x_offset_m(settings.width_m);
     let trajectory = assemble(&path, &samples, x_offset_m, settings, &shape.name);
-    Ok(Plan { name: shape.name.clone(), settings: *settings, path, samples, x_offset_m, trajectory })
+    Ok(Plan { name: shape.name.clone(), settings: *settings, path, samples, x_offset_m, distances_m, trajectory })
 }
 
 /// Builds the trajectory from segment samples (reference/mopl/ALGORITHM.md, "From segment samples

@@ -98,3 +98,26 @@ fn segment_counts_of_all_26_letters_match_the_original() {
         assert_eq!(counts, want["counts"][c.to_string()], "{c}");
     }
 }
+
+#[test]
+fn planned_trajectories_survive_write_and_read_exactly() {
+    for profile in [Profile::Exact, Profile::Reference] {
+        for accel in [0.0, 0.1] {
+            let settings = PlannerSettings { profile, accel_mps2: accel, ..Default::default() };
+            for c in letters::builtin_letters() {
+                let t = plan_shape(&letters::builtin(c).unwrap(), &settings).unwrap().trajectory;
+                let mut buf = Vec::new();
+                t.write_reference_json(&mut buf).unwrap();
+                assert_eq!(Trajectory::read_reference_json(buf.as_slice(), "json").unwrap(), t, "{c} json");
+                let mut csv = Vec::new();
+                t.write_csv(&mut csv).unwrap();
+                // The CSV keeps every setpoint and its state exactly; it has no fragment column (the
+                // contract's header), so consecutive fragments of one state read back as one.
+                let back = Trajectory::read_csv(csv.as_slice(), "csv").unwrap();
+                let flat = |t: &Trajectory| t.setpoints().map(|s| (s.position, s.velocity, s.state)).collect::<Vec<_>>();
+                assert_eq!(flat(&back), flat(&t), "{c} csv");
+                assert_eq!(back.start_position, t.start_position);
+            }
+        }
+    }
+}
