@@ -8,7 +8,7 @@ use fls_sim::{SimConfig, SimVehicle};
 use nalgebra::{Point3, Vector3};
 
 fn main() -> Result<(), fls_sim::SimError> {
-    let disturbances = std::env::args().nth(1).is_none_or(|a| a != "calm");
+    let disturbances = !matches!(std::env::args().nth(1).as_deref(), Some("calm"));
     let mut cfg = SimConfig { disturbances, ..SimConfig::default() };
     for a in std::env::args().skip(1) {
         match a.as_str() {
