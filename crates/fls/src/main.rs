@@ -22,6 +22,8 @@ enum Command {
     Letters(cmd::letters::LettersArgs),
     /// Plan the writing path and trajectory of one or more letters and write them to files.
     Plan(cmd::plan::PlanArgs),
+    /// Plan, fly in the built-in simulator, log and measure letters (the paper's experiment).
+    Illuminate(cmd::illuminate::IlluminateArgs),
     /// Localize the camera from frames of the 4-LED floor marker (PNG/PGM files or folders).
     Localize(cmd::localize::LocalizeArgs),
     /// Export a trajectory or flight log for other tools: a Blender script, a long-exposure PNG, an
@@ -47,6 +49,7 @@ fn main() {
     let result = match cli.command {
         Command::Letters(args) => cmd::letters::run(args),
         Command::Plan(args) => cmd::plan::run(args),
+        Command::Illuminate(args) => cmd::illuminate::run(args),
         Command::Localize(args) => cmd::localize::run(args),
         Command::Export(args) => cmd::export::run(args),
         Command::Metric(args) => cmd::metric::run(args),

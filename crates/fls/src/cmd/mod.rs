@@ -1,6 +1,8 @@
 //! One module per subcommand: its clap arguments and a `run` function.
 
 pub mod export;
+pub mod figures;
+pub mod illuminate;
 pub mod letters;
 pub mod localize;
 pub mod metric;

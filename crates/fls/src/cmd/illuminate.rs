@@ -1,0 +1,382 @@
+//! `fls illuminate`: plan → fly in the simulator → log → measure → pictures, per letter (the
+//! paper's whole experiment on a laptop).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use fls_core::flight_log::{write_flight_csv, FlightRow, Phase, ViconFrame, ViconLog};
+use fls_core::Trajectory;
+use fls_metric::{flown_positions, DeltaOptions, Samples, TrajectoryTarget};
+use fls_mopl::Plan;
+use fls_offboard::summary::{Localization, RunContext, RunSummary};
+use fls_offboard::{summarize, MissionConfig, MissionRunner};
+use fls_sim::{Params, SimConfig, SimVehicle, VehicleLimits};
+use serde::Serialize;
+
+use crate::cmd::plan::{write_atomic, PlannerOptions};
+use crate::exit::bad_input;
+
+/// Where the FLS's position estimates come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum LocalizationArg {
+    /// The simulator's true position plus the modelled error of an attitude-aided marker localizer
+    /// (docs/simulator.md).
+    Truth,
+    /// Rendered camera frames through the vision pipeline (not wired into the simulator yet).
+    Camera,
+}
+
+/// Arguments of `fls illuminate`.
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  fls illuminate                  # NOSE with the paper's settings per letter\n  fls illuminate N --seed 7 --out runs/n7\n  fls illuminate N --initial-battery-v 7.55      # battery failsafe\n  fls illuminate N --localization-blackout 25:2  # localization failsafe")]
+pub struct IlluminateArgs {
+    /// Letters to illuminate (A–Z), one flight each; with --strokes, the shape's name.
+    #[arg(value_name = "LETTERS", default_value = "NOSE")]
+    letters: String,
+    /// Passes over each trajectory; the last pass skips its return segment.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    repeat: u32,
+    /// Seed of every random process (gusts, turbulence, sensor and localization noise).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    seed: u64,
+    /// Position source of the simulated FLS.
+    #[arg(long, value_enum, default_value_t = LocalizationArg::Truth)]
+    localization: LocalizationArg,
+    /// Output folder [default: runs/<UTC timestamp>].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print the run's summary as JSON on stdout instead of the table.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    planner: PlannerOptions,
+    /// Open-circuit battery voltage at the start, V [default: 8.4, a full 2S pack].
+    #[arg(long, value_name = "V", allow_negative_numbers = true)]
+    initial_battery_v: Option<f64>,
+    /// No position estimates reach the flight controller from START_S for DURATION_S seconds
+    /// (simulation time), e.g. 25:2.
+    #[arg(long, value_name = "START_S:DURATION_S")]
+    localization_blackout: Option<String>,
+    /// Turn off gusts and turbulence.
+    #[arg(long)]
+    no_disturbances: bool,
+    /// ArduPilot parameter file (QGroundControl format) [default: the FLS v5.3 file, built in].
+    #[arg(long, value_name = "FILE")]
+    params: Option<PathBuf>,
+    /// Takeoff altitude, m; also the letter's bottom.
+    #[arg(long, default_value_t = 1.0, value_name = "M")]
+    takeoff_altitude: f64,
+    /// Flight volume: highest allowed altitude of any setpoint, m (an indoor lab's ceiling margin).
+    #[arg(long, default_value_t = 2.5, value_name = "M")]
+    max_altitude: f64,
+    /// Flight volume: largest allowed sideways distance of any setpoint from the takeoff point, m.
+    #[arg(long, default_value_t = 1.5, value_name = "M")]
+    max_lateral: f64,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// One letter's result, for the run's table.
+#[derive(Serialize)]
+struct RunRow {
+    letter: String,
+    illumination_s: f64,
+    delta_traj_mm: Option<f64>,
+    delta_traj_lit_mm: Option<f64>,
+    flight_s: f64,
+    landed: bool,
+    failsafe: Option<String>,
+    folder: String,
+}
+
+/// The whole run's `summary.json`.
+#[derive(Serialize)]
+struct RunFile<'a> {
+    format: &'static str,
+    version: u32,
+    seed: u64,
+    localization: Localization,
+    repeats: u32,
+    letters: &'a [RunSummary],
+    table: &'a [RunRow],
+    paper_table_1: [(&'static str, f64, f64); 4],
+    simulated_s: f64,
+    wall_s: f64,
+}
+
+fn parse_blackout(text: &str) -> Result<(f64, f64)> {
+    let bad = || bad_input(format!("--localization-blackout {text:?}: expected START_S:DURATION_S, e.g. 25:2"));
+    let (a, b) = text.split_once(':').ok_or_else(bad)?;
+    let start: f64 = a.trim().parse().map_err(|_| bad())?;
+    let duration: f64 = b.trim().parse().map_err(|_| bad())?;
+    if !(start.is_finite() && start >= 0.0) {
+        return Err(bad_input(format!("--localization-blackout: START_S must be ≥ 0, got {start}")));
+    }
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(bad_input(format!("--localization-blackout: DURATION_S must be > 0, got {duration}")));
+    }
+    Ok((start, duration))
+}
+
+/// Refuses, before any flight, a trajectory the vehicle cannot fly or that leaves the volume.
+fn check_feasible(plan: &Plan, limits: &VehicleLimits, args: &IlluminateArgs) -> Result<()> {
+    let t = &plan.trajectory;
+    let name = &plan.name;
+    let tau = t.tau_s();
+    let pts = t.all_points();
+    let mut top = f64::NEG_INFINITY;
+    let mut lateral: f64 = 0.0;
+    for p in &pts {
+        top = top.max(args.takeoff_altitude + p.z);
+        lateral = lateral.max(p.x.abs()).max(p.y.abs());
+    }
+    if top > args.max_altitude {
+        return Err(bad_input(format!(
+            "{name}: the letter reaches {top:.2} m altitude (takeoff {} m + height), above the flight volume's --max-altitude {} m",
+            args.takeoff_altitude, args.max_altitude
+        )));
+    }
+    if lateral > args.max_lateral {
+        return Err(bad_input(format!(
+            "{name}: the letter reaches {lateral:.2} m sideways, beyond the flight volume's --max-lateral {} m",
+            args.max_lateral
+        )));
+    }
+    if args.takeoff_altitude + pts.iter().map(|p| p.z).fold(f64::INFINITY, f64::min) < 0.3 {
+        return Err(bad_input(format!("{name}: the letter comes within 0.3 m of the floor; raise --takeoff-altitude")));
+    }
+    for w in pts.windows(2) {
+        let d = w[1] - w[0];
+        let horizontal = (d.x * d.x + d.y * d.y).sqrt() / tau;
+        let vertical = d.z / tau;
+        if horizontal > limits.max_horizontal_speed_mps {
+            return Err(bad_input(format!(
+                "{name}: a setpoint moves sideways at {horizontal:.2} m/s, faster than the vehicle can fly ({:.2} m/s, WPNAV_SPEED and drag at ANGLE_MAX); lower --speed",
+                limits.max_horizontal_speed_mps
+            )));
+        }
+        if vertical > limits.max_climb_mps || -vertical > limits.max_descent_mps {
+            return Err(bad_input(format!(
+                "{name}: a setpoint moves vertically at {:.2} m/s, beyond the vehicle's climb {:.2} / descent {:.2} m/s (WPNAV_SPEED_UP/DN); lower --speed",
+                vertical.abs(),
+                limits.max_climb_mps,
+                limits.max_descent_mps
+            )));
+        }
+    }
+    if tau >= limits.guided_timeout_s {
+        return Err(bad_input(format!(
+            "--fps {}: setpoints {tau:.2} s apart exceed GUID_TIMEOUT {} s",
+            t.fps, limits.guided_timeout_s
+        )));
+    }
+    Ok(())
+}
+
+fn default_out() -> PathBuf {
+    PathBuf::from("runs").join(chrono::Utc::now().format("%Y%m%dT%H%M%SZ").to_string())
+}
+
+/// Runs `fls illuminate`.
+pub fn run(args: IlluminateArgs) -> Result<()> {
+    if args.localization == LocalizationArg::Camera {
+        return Err(bad_input(
+            "--localization camera: the rendered-camera loop is not part of this build yet; use --localization truth",
+        ));
+    }
+    if args.repeat == 0 {
+        return Err(bad_input("--repeat 0: fly the trajectory at least once"));
+    }
+    let blackout = args.localization_blackout.as_deref().map(parse_blackout).transpose()?;
+    let params = match &args.params {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| bad_input(format!("--params {}: cannot read the file: {e}", path.display())))?;
+            Params::parse(&text).map_err(|e| bad_input(format!("--params {}: {e}", path.display())))?
+        }
+        None => Params::fls_default(),
+    };
+    let mut sim_config = SimConfig { seed: args.seed, params, disturbances: !args.no_disturbances, blackout, ..SimConfig::default() };
+    if let Some(v) = args.initial_battery_v {
+        sim_config.initial_battery_v = v;
+    }
+    sim_config.validate().map_err(|e| bad_input(format!("simulator settings: {e}")))?;
+    let limits = VehicleLimits::from_config(&sim_config).map_err(|e| bad_input(format!("parameters: {e}")))?;
+    let mission = MissionConfig { repeat: args.repeat, takeoff_altitude_m: args.takeoff_altitude, ..MissionConfig::default() };
+    mission.validate().map_err(|e| bad_input(e.to_string()))?;
+
+    // Plan and check everything before the first flight.
+    let paper_defaults = args.planner.speed.is_none() && args.planner.accel.is_none();
+    let plans = args.planner.plan_all(&args.letters, paper_defaults)?;
+    for plan in &plans {
+        check_feasible(plan, &limits, &args)?;
+    }
+
+    let out = args.out.clone().unwrap_or_else(default_out);
+    std::fs::create_dir_all(&out).with_context(|| format!("creating the output folder {}", out.display()))?;
+    let started = std::time::Instant::now();
+    let mut summaries = Vec::new();
+    let mut table = Vec::new();
+    let mut simulated_s = 0.0;
+    let progress = progress_bar(&plans, &mission, args.quiet || args.json);
+    for plan in &plans {
+        let dir = out.join(&plan.name);
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let mut vehicle = SimVehicle::new(sim_config.clone()).context("starting the simulator")?;
+        progress.set_message(format!("flying {}", plan.name));
+        let report = MissionRunner::new(mission.clone())
+            .with_observer(|row: &FlightRow| {
+                if (row.t_s * 120.0).round() as u64 % 12 == 0 {
+                    progress.inc(1);
+                }
+            })
+            .fly(&mut vehicle, &plan.trajectory)
+            .with_context(|| format!("flying {}", plan.name))?;
+        simulated_s += report.rows.last().map_or(0.0, |r| r.t_s);
+        let context = RunContext { letter: plan.name.clone(), seed: args.seed, localization: Localization::Truth };
+        let summary = summarize(&report, &plan.trajectory, &context);
+        write_letter(&dir, plan, &report.rows, &summary)?;
+        table.push(RunRow {
+            letter: plan.name.clone(),
+            illumination_s: summary.illumination_s,
+            delta_traj_mm: summary.delta_traj_mm,
+            delta_traj_lit_mm: summary.delta_traj_lit_mm,
+            flight_s: summary.flight_s,
+            landed: summary.landed,
+            failsafe: summary.failsafe.clone(),
+            folder: dir.display().to_string(),
+        });
+        summaries.push(summary);
+    }
+    progress.finish_and_clear();
+    let wall_s = started.elapsed().as_secs_f64();
+    let run = RunFile {
+        format: "fls-illuminate-run",
+        version: 1,
+        seed: args.seed,
+        localization: Localization::Truth,
+        repeats: args.repeat,
+        letters: &summaries,
+        table: &table,
+        paper_table_1: [("S", 7.0, 51.0), ("E", 25.0, 42.0), ("O", 8.0, 56.0), ("N", 18.0, 46.0)],
+        simulated_s,
+        wall_s,
+    };
+    let json = serde_json::to_string_pretty(&run)?;
+    write_atomic(&out.join("summary.json"), json.as_bytes())?;
+    let md = table_markdown(&table, simulated_s, wall_s);
+    write_atomic(&out.join("table.md"), md.as_bytes())?;
+    if args.json {
+        println!("{json}");
+    } else {
+        print!("{md}");
+        println!("\nwritten to {}", out.display());
+    }
+    if let Some(row) = table.iter().find(|r| !r.landed) {
+        anyhow::bail!("{} did not end landed and disarmed (failsafe: {:?}); see {}", row.letter, row.failsafe, row.folder);
+    }
+    Ok(())
+}
+
+fn progress_bar(plans: &[Plan], mission: &MissionConfig, hidden: bool) -> indicatif::ProgressBar {
+    if hidden {
+        return indicatif::ProgressBar::hidden();
+    }
+    // Ticks every 0.1 s of simulated flight; the estimate: passes plus takeoff, approach, landing.
+    let estimate_s: f64 =
+        plans.iter().map(|p| p.trajectory.duration_s() * f64::from(mission.repeat) + 20.0).sum();
+    let bar = indicatif::ProgressBar::new((estimate_s * 10.0) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} × 0.1 s simulated")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+/// Writes one letter's files: trajectory, flight log, motion-capture log, summary and pictures.
+fn write_letter(dir: &Path, plan: &Plan, rows: &[FlightRow], summary: &RunSummary) -> Result<()> {
+    let t = &plan.trajectory;
+    let mut buf = Vec::new();
+    t.write_reference_json(&mut buf)?;
+    write_atomic(&dir.join("trajectory.json"), &buf)?;
+    let mut csv = Vec::new();
+    write_flight_csv(rows, &mut csv)?;
+    write_atomic(&dir.join("flight.csv"), &csv)?;
+    // The whole flight as a motion-capture system records it; `trajectory_window_s` in the summary
+    // gives the window that the paper form uses (`fls metric --window`).
+    let vicon = ViconLog { frames: rows.iter().map(|r| ViconFrame { t_s: r.t_s, tvec: [r.x_m, r.y_m, r.z_m] }).collect() };
+    let mut vbuf = Vec::new();
+    vicon.write_json(&mut vbuf)?;
+    write_atomic(&dir.join("vicon.json"), &vbuf)?;
+    let window = trajectory_window(rows);
+    let mut value = serde_json::to_value(summary)?;
+    if let (Some(obj), Some((a, b))) = (value.as_object_mut(), window) {
+        obj.insert("trajectory_window_s".into(), serde_json::json!([a, b]));
+    }
+    write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
+    write_pictures(dir, plan.name.as_str(), t, rows, summary)
+}
+
+fn trajectory_window(rows: &[FlightRow]) -> Option<(f64, f64)> {
+    let mut it = rows.iter().filter(|r| r.phase == Phase::Trajectory).map(|r| r.t_s);
+    let first = it.next()?;
+    Some((first, it.last().unwrap_or(first)))
+}
+
+fn write_pictures(dir: &Path, name: &str, t: &Trajectory, rows: &[FlightRow], summary: &RunSummary) -> Result<()> {
+    let fmt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1} mm"));
+    let title = format!("{name}: flown (true position) over intended — Δ_Traj {}", fmt(summary.delta_traj_mm));
+    if rows.iter().any(|r| r.phase == Phase::Trajectory) {
+        let png = fls_render::flight_over_plan_png(t, rows, &title)?;
+        write_atomic(&dir.join("flight_over_plan.png"), &png)?;
+        let flown = flown_positions(rows, Samples::TrajectoryPhase, None);
+        let errors = fls_metric::flown_errors_m(&flown, &TrajectoryTarget::all(t), &DeltaOptions::default())?;
+        let times = rows.iter().filter(|r| r.phase == Phase::Trajectory).map(|r| r.t_s);
+        let samples: Vec<(f64, f64)> = times.zip(errors).map(|(t_s, e)| (t_s, e * 1000.0)).collect();
+        let png = fls_render::error_over_time_png(&samples, &format!("{name}: distance to the nearest setpoint (centroid-aligned)"))?;
+        write_atomic(&dir.join("delta_traj_over_time.png"), &png)?;
+    }
+    let light = fls_render::exposure::flight_light(rows, None);
+    if light.iter().any(|(_, on)| *on) {
+        let png = fls_render::long_exposure_png(&light, &fls_render::LongExposureOptions::default())?;
+        write_atomic(&dir.join("long_exposure.png"), &png)?;
+    }
+    Ok(())
+}
+
+fn table_markdown(table: &[RunRow], simulated_s: f64, wall_s: f64) -> String {
+    let paper = |l: &str| match l {
+        "S" => "7 / 51",
+        "E" => "25 / 42",
+        "O" => "8 / 56",
+        "N" => "18 / 46",
+        _ => "–",
+    };
+    let fmt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1}"));
+    let mut s = String::new();
+    let _ = writeln!(s, "| Letter | Illumination duration (s) | Δ_Traj (mm) | Δ_Traj lit (mm) | Flight (s) | Landed | Failsafe | Paper: duration / Δ_Traj |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    for r in table {
+        let _ = writeln!(
+            s,
+            "| {} | {:.1} | {} | {} | {:.1} | {} | {} | {} |",
+            r.letter,
+            r.illumination_s,
+            fmt(r.delta_traj_mm),
+            fmt(r.delta_traj_lit_mm),
+            r.flight_s,
+            r.landed,
+            r.failsafe.as_deref().unwrap_or("–"),
+            paper(&r.letter)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nΔ_Traj: centroid-aligned RMS distance of the true positions to the nearest setpoint (paper form: phase `trajectory`, all setpoints; lit form: LED on, lit setpoints). {simulated_s:.0} s simulated in {wall_s:.2} s ({:.0}× real time).",
+        simulated_s / wall_s.max(1e-9)
+    );
+    s
+}
