@@ -39,7 +39,13 @@ fn rows(subjects: usize) -> Vec<ResponseRow> {
 fn main() {
     let rep = analyze(&rows(20), &Acceptance::default());
     let c = &rep.chi_square;
-    println!("chi-square({}, N = {}) = {:.4}, p = {:.6}   (paper: 9.58, p = 0.023)", c.dof, c.n, c.statistic.unwrap(), c.p.unwrap());
+    println!(
+        "chi-square({}, N = {}) = {:.4}, p = {:.6}   (paper: 9.58, p = 0.023)",
+        c.dof,
+        c.n,
+        c.statistic.unwrap(),
+        c.p.unwrap()
+    );
     for p in &rep.pairwise {
         println!("  {} vs {} (Yates): chi2 = {:.4}, p = {:.6}", p.a, p.b, p.statistic.unwrap(), p.p.unwrap());
     }
@@ -59,5 +65,8 @@ fn main() {
     for i in 0..100 {
         s += studentized_range_sf(2.0 + f64::from(i) * 0.03, 4, 28.0);
     }
-    println!("\nstudentized range sf (k = 4, df = 28): {:.3} ms per call (checksum {s:.6})", t0.elapsed().as_secs_f64() * 10.0);
+    println!(
+        "\nstudentized range sf (k = 4, df = 28): {:.3} ms per call (checksum {s:.6})",
+        t0.elapsed().as_secs_f64() * 10.0
+    );
 }

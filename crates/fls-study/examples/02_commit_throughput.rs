@@ -13,7 +13,8 @@ fn main() {
     let (tx, rx) = std::sync::mpsc::channel::<SocketAddr>();
     let db2 = db.clone();
     std::thread::spawn(move || {
-        fls_study::server::serve(&db2, "127.0.0.1:0".parse().unwrap(), "t", move |a| tx.send(a).unwrap()).unwrap();
+        fls_study::server::serve(&db2, "127.0.0.1:0".parse().unwrap(), "t", move |a| tx.send(a).unwrap())
+            .unwrap();
     });
     let base = format!("http://{}", rx.recv().unwrap());
     println!("database on {}", dir.path().display());

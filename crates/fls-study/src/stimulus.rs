@@ -124,6 +124,46 @@ mod tests {
     }
 
     #[test]
+    fn flight_log_keeps_the_trajectory_phase_at_its_own_timing() {
+        use fls_core::flight_log::{write_flight_csv, FlightRow, Phase};
+        // 400 Hz for 3 s: 1 s of hold, then 2 s of trajectory (lit for the first second).
+        let rows: Vec<FlightRow> = (0..1200)
+            .map(|i| {
+                let t = f64::from(i) / 400.0;
+                let phase = if t < 1.0 { Phase::Hold } else { Phase::Trajectory };
+                FlightRow {
+                    t_s: t,
+                    x_m: t.sin() * 0.2,
+                    y_m: 0.0,
+                    z_m: 0.3 + t.cos() * 0.3,
+                    est_x_m: 0.0,
+                    est_y_m: 0.0,
+                    est_z_m: 0.0,
+                    sp_x_m: 0.0,
+                    sp_y_m: 0.0,
+                    sp_z_m: 0.0,
+                    led: u8::from(phase == Phase::Trajectory && t < 2.0),
+                    battery_v: 8.0,
+                    mode: "GUIDED".into(),
+                    phase,
+                    pass: u32::from(phase == Phase::Trajectory),
+                }
+            })
+            .collect();
+        let mut csv = Vec::new();
+        write_flight_csv(&rows, &mut csv).unwrap();
+        let stim = Stimulus::FlightLog { csv: String::from_utf8(csv).unwrap() };
+        let PageStimulus::Path(p) = compile(&stim).unwrap() else { panic!("not a path") };
+        assert!((p.duration_s - (1199.0 / 400.0 - 1.0)).abs() < 1e-9);
+        assert_eq!(p.t_s[0], 0.0);
+        // Decimated to at most 120 Hz, times kept.
+        assert!(p.t_s.len() <= 2 * 120 + 2 && p.t_s.len() >= 2 * 100, "{}", p.t_s.len());
+        assert!(p.t_s.windows(2).all(|w| w[1] > w[0]));
+        let lit_until = p.t_s.iter().zip(&p.lit).filter(|(_, &l)| l).map(|(t, _)| *t).fold(0.0, f64::max);
+        assert!((lit_until - 1.0).abs() < 0.02, "{lit_until}");
+    }
+
+    #[test]
     fn garbage_trajectory_is_refused() {
         assert!(compile(&Stimulus::Trajectory { json: "{\"fps\": 30}".into() }).is_err());
     }

@@ -257,6 +257,22 @@ async fn a_participant_takes_the_papers_study_in_chromium() {
 async fn admin_pages_refuse_the_browser_without_the_token() {
     let dir = tempfile::tempdir().unwrap();
     let base = start_server(&dir.path().join("study.db"));
+    // Eight participants answer, so the analysis page has something to show.
+    let seed_base = base.clone();
+    tokio::task::spawn_blocking(move || {
+        let c = common::client();
+        for i in 0..8 {
+            let p: Value = c.post(format!("{seed_base}/api/participants")).json(&json!({})).send().unwrap().json().unwrap();
+            let id = p["id"].as_str().unwrap();
+            for (pos, l) in p["sequence"].as_str().unwrap().chars().enumerate() {
+                let answer = if (i + pos) % 3 == 0 { "?".to_string() } else { l.to_string() };
+                let body = json!({"letter": l.to_string(), "position": pos, "answer": answer, "confidence": 1 + (i + pos) % 5, "duration_ms": 30_000 + 9_000 * i + 4_000 * pos});
+                c.post(format!("{seed_base}/api/participants/{id}/responses")).json(&body).send().unwrap();
+            }
+        }
+    })
+    .await
+    .unwrap();
     let (_driver, port) = start_chromedriver();
     let c = browser(port, &dir.path().join("profile")).await;
 
@@ -278,7 +294,7 @@ async fn admin_pages_refuse_the_browser_without_the_token() {
     loop {
         let s = c.find(Locator::Id("summary")).await.ok();
         if let Some(s) = s {
-            if s.text().await.unwrap_or_default().contains("participants") {
+            if s.text().await.unwrap_or_default().contains("8 participants") {
                 break;
             }
         }
@@ -288,5 +304,8 @@ async fn admin_pages_refuse_the_browser_without_the_token() {
     c.goto(&format!("{base}/admin/analysis")).await.unwrap();
     let h1 = c.find(Locator::Css("h1")).await.unwrap().text().await.unwrap();
     assert_eq!(h1, "Analysis");
+    if let Ok(path) = std::env::var("FLS_STUDY_ADMIN_SCREENSHOT") {
+        std::fs::write(&path, c.screenshot().await.unwrap()).unwrap();
+    }
     c.close().await.unwrap();
 }
