@@ -57,7 +57,9 @@ impl CoreError {
         match self {
             Self::Io { source, .. } => matches!(
                 source.kind(),
-                std::io::ErrorKind::NotFound | std::io::ErrorKind::InvalidData | std::io::ErrorKind::UnexpectedEof
+                std::io::ErrorKind::NotFound
+                    | std::io::ErrorKind::InvalidData
+                    | std::io::ErrorKind::UnexpectedEof
             ),
             Self::Parse { .. } | Self::Invalid { .. } | Self::Unsupported { .. } => true,
         }

@@ -106,7 +106,10 @@ pub fn read_flight_csv(reader: impl Read, what: &str) -> Result<Vec<FlightRow>, 
     let mut rdr = csv::Reader::from_reader(reader);
     let mut rows = Vec::new();
     for (i, rec) in rdr.deserialize::<FlightRow>().enumerate() {
-        let row = rec.map_err(|e| CoreError::Parse { what: what.into(), message: format!("row {} (line {}): {e}", i + 1, i + 2) })?;
+        let row = rec.map_err(|e| CoreError::Parse {
+            what: what.into(),
+            message: format!("row {} (line {}): {e}", i + 1, i + 2),
+        })?;
         rows.push(row);
     }
     Ok(rows)
@@ -131,8 +134,8 @@ pub struct ViconLog {
 impl ViconLog {
     /// Reads a `vicon.json`.
     pub fn read_json(reader: impl Read, what: &str) -> Result<Self, CoreError> {
-        let log: ViconLog =
-            serde_json::from_reader(reader).map_err(|e| CoreError::Parse { what: what.into(), message: e.to_string() })?;
+        let log: ViconLog = serde_json::from_reader(reader)
+            .map_err(|e| CoreError::Parse { what: what.into(), message: e.to_string() })?;
         for (i, f) in log.frames.iter().enumerate() {
             if !f.t_s.is_finite() || f.tvec.iter().any(|v| !v.is_finite()) {
                 return Err(CoreError::invalid(what, format!("frames[{i}]"), "holds a non-finite number"));
@@ -143,7 +146,8 @@ impl ViconLog {
 
     /// Writes a `vicon.json`.
     pub fn write_json(&self, writer: impl Write) -> Result<(), CoreError> {
-        serde_json::to_writer(writer, self).map_err(|e| CoreError::Parse { what: "vicon.json".into(), message: e.to_string() })
+        serde_json::to_writer(writer, self)
+            .map_err(|e| CoreError::Parse { what: "vicon.json".into(), message: e.to_string() })
     }
 }
 
@@ -177,7 +181,9 @@ mod tests {
         let mut buf = Vec::new();
         write_flight_csv(&rows, &mut buf).unwrap();
         let text = String::from_utf8(buf.clone()).unwrap();
-        assert!(text.starts_with("t_s,x_m,y_m,z_m,est_x_m,est_y_m,est_z_m,sp_x_m,sp_y_m,sp_z_m,led,battery_v,mode,phase,pass\n"));
+        assert!(text.starts_with(
+            "t_s,x_m,y_m,z_m,est_x_m,est_y_m,est_z_m,sp_x_m,sp_y_m,sp_z_m,led,battery_v,mode,phase,pass\n"
+        ));
         assert!(text.contains(",trajectory,2"));
         assert_eq!(read_flight_csv(buf.as_slice(), "t").unwrap(), rows);
     }

@@ -38,6 +38,12 @@ pub fn ned_from_localizer_record(record_xyz: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(record_xyz.y, -record_xyz.x, -record_xyz.z)
 }
 
+/// The inverse of [`ned_from_localizer_record`]: the record `(x, y, z)` a level localizer writes for
+/// a NED position, `(−y, x, −z)` (the simulator's virtual localizer uses it).
+pub fn localizer_record_from_ned(p_ned: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(-p_ned.y, p_ned.x, -p_ned.z)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -66,5 +72,7 @@ mod tests {
     #[test]
     fn localizer_record_conversion() {
         assert_eq!(ned_from_localizer_record(&Vector3::new(1.0, 2.0, 3.0)), Vector3::new(2.0, -1.0, -3.0));
+        let ned = Vector3::new(0.3, -0.2, -1.1);
+        assert_eq!(ned_from_localizer_record(&localizer_record_from_ned(&ned)), ned);
     }
 }

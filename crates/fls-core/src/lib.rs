@@ -24,6 +24,7 @@
 pub mod error;
 pub mod flight_log;
 pub mod frames;
+pub mod shm;
 pub mod trajectory;
 pub mod vehicle;
 

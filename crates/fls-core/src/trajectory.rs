@@ -180,7 +180,11 @@ impl Trajectory {
     /// Checks the invariants every trajectory must hold; `what` names the source in the error.
     pub fn validate(&self, what: &str) -> Result<(), CoreError> {
         if !(self.fps.is_finite() && self.fps > 0.0) {
-            return Err(CoreError::invalid(what, "fps", format!("must be a positive number, got {}", self.fps)));
+            return Err(CoreError::invalid(
+                what,
+                "fps",
+                format!("must be a positive number, got {}", self.fps),
+            ));
         }
         if !self.reference_duration_s.is_finite() || self.reference_duration_s < 0.0 {
             return Err(CoreError::invalid(
@@ -191,7 +195,11 @@ impl Trajectory {
         }
         check_finite(what, "start_position", self.start_position.coords.as_slice())?;
         if self.fragments.is_empty() {
-            return Err(CoreError::invalid(what, "segments", "is empty: a trajectory needs at least one fragment"));
+            return Err(CoreError::invalid(
+                what,
+                "segments",
+                "is empty: a trajectory needs at least one fragment",
+            ));
         }
         for (i, f) in self.fragments.iter().enumerate() {
             if f.positions.len() != f.velocities.len() {
@@ -295,7 +303,8 @@ impl Trajectory {
             width_m: self.meta.width_m,
             height_m: self.meta.height_m,
         };
-        serde_json::to_writer(writer, &file).map_err(|e| CoreError::Parse { what: "trajectory".into(), message: e.to_string() })
+        serde_json::to_writer(writer, &file)
+            .map_err(|e| CoreError::Parse { what: "trajectory".into(), message: e.to_string() })
     }
 
     /// Writes the trajectory CSV: `t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,state`, one row per setpoint.
@@ -319,26 +328,45 @@ impl Trajectory {
     pub fn read_csv(reader: impl Read, what: &str) -> Result<Self, CoreError> {
         let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(reader);
         let expected = ["t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "state"];
-        let headers = rdr.headers().map_err(|e| CoreError::Parse { what: what.into(), message: e.to_string() })?;
+        let headers =
+            rdr.headers().map_err(|e| CoreError::Parse { what: what.into(), message: e.to_string() })?;
         if headers.iter().collect::<Vec<_>>() != expected {
-            return Err(CoreError::invalid(what, "header", format!("must be {}, got {:?}", expected.join(","), headers)));
+            return Err(CoreError::invalid(
+                what,
+                "header",
+                format!("must be {}, got {:?}", expected.join(","), headers),
+            ));
         }
         let mut rows = Vec::new();
         for (i, rec) in rdr.records().enumerate() {
             let line = i + 2;
-            let rec = rec.map_err(|e| CoreError::Parse { what: what.into(), message: format!("line {line}: {e}") })?;
+            let rec = rec
+                .map_err(|e| CoreError::Parse { what: what.into(), message: format!("line {line}: {e}") })?;
             let num = |k: usize| -> Result<f64, CoreError> {
                 rec[k].parse::<f64>().map_err(|_| {
-                    CoreError::invalid(what, format!("line {line} column {}", expected[k]), format!("is not a number: {:?}", &rec[k]))
+                    CoreError::invalid(
+                        what,
+                        format!("line {line} column {}", expected[k]),
+                        format!("is not a number: {:?}", &rec[k]),
+                    )
                 })
             };
             let state: SegmentState = rec[7]
                 .parse()
                 .map_err(|e: String| CoreError::invalid(what, format!("line {line} column state"), e))?;
-            rows.push((num(0)?, Point3::new(num(1)?, num(2)?, num(3)?), Vector3::new(num(4)?, num(5)?, num(6)?), state));
+            rows.push((
+                num(0)?,
+                Point3::new(num(1)?, num(2)?, num(3)?),
+                Vector3::new(num(4)?, num(5)?, num(6)?),
+                state,
+            ));
         }
         if rows.len() < 2 {
-            return Err(CoreError::invalid(what, "rows", "a trajectory CSV needs the start row and at least one setpoint"));
+            return Err(CoreError::invalid(
+                what,
+                "rows",
+                "a trajectory CSV needs the start row and at least one setpoint",
+            ));
         }
         let dt = rows[1].0 - rows[0].0;
         if !(dt.is_finite() && dt > 0.0) {
@@ -384,10 +412,14 @@ impl Animation {
             segments: self
                 .segments
                 .iter()
-                .map(|(state, path)| AnimationSegment { state: *state, path: path.iter().map(|p| (*p).into()).collect() })
+                .map(|(state, path)| AnimationSegment {
+                    state: *state,
+                    path: path.iter().map(|p| (*p).into()).collect(),
+                })
                 .collect(),
         };
-        serde_json::to_writer(writer, &file).map_err(|e| CoreError::Parse { what: "animation".into(), message: e.to_string() })
+        serde_json::to_writer(writer, &file)
+            .map_err(|e| CoreError::Parse { what: "animation".into(), message: e.to_string() })
     }
 
     /// Reads the reference animation JSON.
@@ -519,7 +551,8 @@ mod tests {
 
     #[test]
     fn truncated_file_names_position() {
-        let err = Trajectory::read_reference_json(&b"{\"fps\": 30, \"duration\": 1, \"segm"[..], "t.json").unwrap_err();
+        let err = Trajectory::read_reference_json(&b"{\"fps\": 30, \"duration\": 1, \"segm"[..], "t.json")
+            .unwrap_err();
         let msg = err.to_string();
         assert!(msg.contains("t.json") && msg.contains("line 1"), "{msg}");
     }

@@ -48,7 +48,9 @@ impl Shape {
                 .iter()
                 .map(|s| {
                     s.iter()
-                        .map(|p| Point3::new(p.x / DESIGN_WIDTH * width_m, p.z, p.y / DESIGN_HEIGHT * height_m))
+                        .map(|p| {
+                            Point3::new(p.x / DESIGN_WIDTH * width_m, p.z, p.y / DESIGN_HEIGHT * height_m)
+                        })
                         .collect()
                 })
                 .collect(),
@@ -72,8 +74,11 @@ struct LetterTable {
     strokes: std::collections::BTreeMap<String, Vec<Vec<[f64; 3]>>>,
 }
 
-fn table() -> &'static Vec<(char, Vec<Vec<Point3<f64>>>)> {
-    static TABLE: OnceLock<Vec<(char, Vec<Vec<Point3<f64>>>)>> = OnceLock::new();
+/// A letter and its strokes of control points.
+type LetterStrokes = (char, Vec<Vec<Point3<f64>>>);
+
+fn table() -> &'static Vec<LetterStrokes> {
+    static TABLE: OnceLock<Vec<LetterStrokes>> = OnceLock::new();
     TABLE.get_or_init(|| {
         // The embedded table is part of the build and checked by `builtin_table_has_26_letters`.
         let parsed: LetterTable = match serde_json::from_str(include_str!("../data/letters.json")) {
@@ -103,7 +108,11 @@ pub fn builtin(letter: char) -> Result<Shape, PlanError> {
     table()
         .iter()
         .find(|(c, _)| *c == upper)
-        .map(|(c, strokes)| Shape { name: c.to_string(), strokes: strokes.clone(), frame: StrokeFrame::Design })
+        .map(|(c, strokes)| Shape {
+            name: c.to_string(),
+            strokes: strokes.clone(),
+            frame: StrokeFrame::Design,
+        })
         .ok_or(PlanError::UnknownLetter { letter })
 }
 
@@ -119,36 +128,55 @@ pub fn shapes_for_text(text: &str) -> Result<Vec<Shape>, PlanError> {
 /// each stroke a list of `[x, y, z]` numbers. `what` names the file in messages.
 pub fn parse_strokes(text: &str, name: &str, what: &str) -> Result<Shape, PlanError> {
     let err = |message: String| PlanError::StrokesFile { what: what.to_string(), message };
-    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| err(format!("not valid JSON: {e}")))?;
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| err(format!("not valid JSON: {e}")))?;
     let (strokes_value, frame) = match &value {
         serde_json::Value::Array(_) => (&value, StrokeFrame::Design),
         serde_json::Value::Object(map) => {
-            let strokes = map
-                .get("strokes")
-                .ok_or_else(|| err("field `strokes` is missing (expected a list of strokes or {\"strokes\": [...]})".into()))?;
+            let strokes = map.get("strokes").ok_or_else(|| {
+                err("field `strokes` is missing (expected a list of strokes or {\"strokes\": [...]})".into())
+            })?;
             let frame = match map.get("frame") {
                 None => StrokeFrame::Design,
                 Some(serde_json::Value::String(s)) if s == "design" => StrokeFrame::Design,
                 Some(serde_json::Value::String(s)) if s == "metres" || s == "meters" => StrokeFrame::Metres,
-                Some(other) => return Err(err(format!("field `frame` is {other}, expected \"design\" or \"metres\""))),
+                Some(other) => {
+                    return Err(err(format!("field `frame` is {other}, expected \"design\" or \"metres\"")))
+                }
             };
             (strokes, frame)
         }
-        other => return Err(err(format!("expected a list of strokes or an object with `strokes`, got {}", kind(other)))),
+        other => {
+            return Err(err(format!(
+                "expected a list of strokes or an object with `strokes`, got {}",
+                kind(other)
+            )))
+        }
     };
-    let list = strokes_value.as_array().ok_or_else(|| err(format!("field `strokes` is {}, expected a list", kind(strokes_value))))?;
+    let list = strokes_value
+        .as_array()
+        .ok_or_else(|| err(format!("field `strokes` is {}, expected a list", kind(strokes_value))))?;
     let mut strokes = Vec::with_capacity(list.len());
     for (i, stroke) in list.iter().enumerate() {
-        let points = stroke.as_array().ok_or_else(|| err(format!("strokes[{i}] is {}, expected a list of points", kind(stroke))))?;
+        let points = stroke
+            .as_array()
+            .ok_or_else(|| err(format!("strokes[{i}] is {}, expected a list of points", kind(stroke))))?;
         let mut pts = Vec::with_capacity(points.len());
         for (j, p) in points.iter().enumerate() {
-            let coords = p.as_array().ok_or_else(|| err(format!("strokes[{i}][{j}] is {}, expected [x, y, z]", kind(p))))?;
+            let coords = p
+                .as_array()
+                .ok_or_else(|| err(format!("strokes[{i}][{j}] is {}, expected [x, y, z]", kind(p))))?;
             if coords.len() != 3 {
-                return Err(err(format!("strokes[{i}][{j}] has {} numbers, expected 3 ([x, y, z])", coords.len())));
+                return Err(err(format!(
+                    "strokes[{i}][{j}] has {} numbers, expected 3 ([x, y, z])",
+                    coords.len()
+                )));
             }
             let mut xyz = [0.0; 3];
             for (c, v) in coords.iter().enumerate() {
-                xyz[c] = v.as_f64().ok_or_else(|| err(format!("strokes[{i}][{j}][{c}] is {v}, expected a number")))?;
+                xyz[c] = v
+                    .as_f64()
+                    .ok_or_else(|| err(format!("strokes[{i}][{j}][{c}] is {v}, expected a number")))?;
             }
             pts.push(Point3::from(xyz));
         }
@@ -233,7 +261,8 @@ mod tests {
     fn strokes_file_forms() {
         let list = parse_strokes("[[[0,0,0],[0.8,2,0]]]", "X", "f").unwrap();
         assert_eq!(list.frame, StrokeFrame::Design);
-        let obj = parse_strokes(r#"{"strokes": [[[0,0,0],[0.1,0,0.2]]], "frame": "metres"}"#, "X", "f").unwrap();
+        let obj =
+            parse_strokes(r#"{"strokes": [[[0,0,0],[0.1,0,0.2]]], "frame": "metres"}"#, "X", "f").unwrap();
         assert_eq!(obj.frame, StrokeFrame::Metres);
         assert_eq!(obj.scaled_strokes(0.4, 0.6)[0][1], Point3::new(0.1, 0.0, 0.2));
     }

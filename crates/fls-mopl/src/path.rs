@@ -66,7 +66,11 @@ impl SplineCurve {
         for w in breaks.windows(2) {
             for i in 0..PIECES_PER_SPAN {
                 let a = w[0] + (w[1] - w[0]) * i as f64 / PIECES_PER_SPAN as f64;
-                let b = if i + 1 == PIECES_PER_SPAN { w[1] } else { w[0] + (w[1] - w[0]) * (i + 1) as f64 / PIECES_PER_SPAN as f64 };
+                let b = if i + 1 == PIECES_PER_SPAN {
+                    w[1]
+                } else {
+                    w[0] + (w[1] - w[0]) * (i + 1) as f64 / PIECES_PER_SPAN as f64
+                };
                 s += curve.gauss_length(a, b);
                 curve.table_u.push(b);
                 curve.table_s.push(s);
@@ -135,8 +139,11 @@ impl SplineCurve {
         let target = s - base;
         let seg_len = self.table_s[i + 1] - base;
         let mut u = lo + (hi - lo) * if seg_len > 0.0 { target / seg_len } else { 0.5 };
+        // f(u) = length(table_u[i], u) − target, kept up to date incrementally: each Newton step is
+        // short, so one Gauss–Legendre rule over it is exact to rounding unless it straddles a cusp,
+        // which the bracket check below catches (then the full adaptive integral is recomputed).
+        let mut f = self.gauss_length(self.table_u[i], u) - target;
         for _ in 0..60 {
-            let f = self.gauss_length(self.table_u[i], u) - target;
             if f.abs() < 1e-15 {
                 break;
             }
@@ -145,14 +152,38 @@ impl SplineCurve {
             } else {
                 lo = u;
             }
-            let d = self.speed(u);
-            let newton = u - f / d;
-            u = if d > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
             if hi - lo < 1e-16 {
                 break;
             }
+            let d = self.speed(u);
+            let newton = u - f / d;
+            if d > 0.0 && newton > lo && newton < hi {
+                let step = self.gauss_once(u.min(newton), u.max(newton));
+                f += if newton > u { step } else { -step };
+                u = newton;
+            } else {
+                u = 0.5 * (lo + hi);
+                f = self.gauss_length(self.table_u[i], u) - target;
+            }
         }
         u
+    }
+
+    /// The parameter u at arc length `s`, by linear interpolation in the arc-length table (32 pieces
+    /// per knot span): cheap and accurate to a small fraction of a piece, which is all a speed limit
+    /// from curvature needs. Positions use the exact [`SplineCurve::u_at_length`].
+    pub fn u_at_length_approx(&self, s: f64) -> f64 {
+        let n = self.table_s.len();
+        if s <= 0.0 {
+            return 0.0;
+        }
+        if s >= self.table_s[n - 1] {
+            return 1.0;
+        }
+        let i = self.table_s.partition_point(|&x| x <= s).saturating_sub(1).min(n - 2);
+        let (s0, s1) = (self.table_s[i], self.table_s[i + 1]);
+        let f = if s1 > s0 { (s - s0) / (s1 - s0) } else { 0.0 };
+        self.table_u[i] + f * (self.table_u[i + 1] - self.table_u[i])
     }
 
     /// Arc length by adaptive quadrature per knot span, as the original's constant-speed rule uses
@@ -312,7 +343,12 @@ mod tests {
 
     #[test]
     fn closed_letter_has_no_return() {
-        let o = vec![vec![Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.5, 0.0, 1.0), Point3::new(0.0, 0.0, 0.0)]];
+        let o = vec![vec![
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(0.5, 0.0, 1.0),
+            Point3::new(0.0, 0.0, 0.0),
+        ]];
         let p = WritingPath::from_strokes(&o).unwrap();
         assert_eq!(p.counts(), SegmentCounts { lit: 1, dark: 0, return_: 0, total: 1 });
     }
@@ -326,12 +362,20 @@ mod tests {
         let p = WritingPath::from_strokes(&s).unwrap();
         let states: Vec<_> = p.segments.iter().map(|s| s.state).collect();
         assert_eq!(states, [SegmentState::Lit, SegmentState::Dark, SegmentState::Lit, SegmentState::Return]);
-        assert_eq!(p.segments[1].control_points, vec![Point3::new(0.0, 0.0, 1.0), Point3::new(1.0, 0.0, 0.0)]);
+        assert_eq!(
+            p.segments[1].control_points,
+            vec![Point3::new(0.0, 0.0, 1.0), Point3::new(1.0, 0.0, 0.0)]
+        );
     }
 
     #[test]
     fn arc_length_inversion_is_consistent() {
-        let pts = vec![Point3::new(0.0, 0.0, 0.0), Point3::new(0.2, 0.0, 0.3), Point3::new(0.0, 0.0, 0.6), Point3::new(0.3, 0.0, 0.8)];
+        let pts = vec![
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(0.2, 0.0, 0.3),
+            Point3::new(0.0, 0.0, 0.6),
+            Point3::new(0.3, 0.0, 0.8),
+        ];
         let Curve::Spline(c) = Curve::through(&pts, 0).unwrap() else { panic!("expected a spline") };
         assert_relative_eq!(c.length(), c.length_adaptive(), epsilon = 1e-10);
         for k in 1..20 {

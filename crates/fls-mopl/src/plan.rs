@@ -4,7 +4,9 @@ use nalgebra::{Point3, Vector3};
 
 use crate::letters::Shape;
 use crate::path::{line_length, Curve, Segment, WritingPath};
-use crate::profile::{exact_distances, exact_distances_curved, linspace01, reference_constant_count, reference_distances};
+use crate::profile::{
+    exact_distances, exact_distances_curved, linspace01, reference_constant_count, reference_distances,
+};
 use crate::{PlanError, PlannerSettings, Profile};
 use fls_core::trajectory::Animation;
 use fls_core::{Fragment, SegmentState, Trajectory, TrajectoryMeta};
@@ -35,7 +37,13 @@ impl Plan {
     pub fn animation(&self) -> Animation {
         Animation {
             duration_s: self.trajectory.reference_duration_s,
-            segments: self.path.segments.iter().zip(&self.samples).map(|(seg, s)| (seg.state, s.clone())).collect(),
+            segments: self
+                .path
+                .segments
+                .iter()
+                .zip(&self.samples)
+                .map(|(seg, s)| (seg.state, s.clone()))
+                .collect(),
         }
     }
 
@@ -70,9 +78,14 @@ fn exact_segment_distances(curve: &Curve, settings: &PlannerSettings) -> Vec<f64
             // About 1 mm cells: fine enough that the per-cell constant-acceleration profile
             // follows the curvature of letter-sized strokes.
             let cells = ((length / 1e-3).ceil() as usize).clamp(64, 20_000);
-            exact_distances_curved(length, settings.speed_mps, settings.accel_mps2, settings.tau_s(), cells, |s| {
-                c.curvature(c.u_at_length(s))
-            })
+            exact_distances_curved(
+                length,
+                settings.speed_mps,
+                settings.accel_mps2,
+                settings.tau_s(),
+                cells,
+                |s| c.curvature(c.u_at_length_approx(s)),
+            )
         }
         _ => exact_distances(length, settings.speed_mps, settings.accel_mps2, settings.tau_s()),
     }
@@ -169,7 +182,15 @@ pub fn plan_shape(shape: &Shape, settings: &PlannerSettings) -> Result<Plan, Pla
         .then(|| path.segments.iter().map(|s| exact_segment_distances(&s.curve, settings)).collect());
     let x_offset_m = shape.x_offset_m(settings.width_m);
     let trajectory = assemble(&path, &samples, x_offset_m, settings, &shape.name);
-    Ok(Plan { name: shape.name.clone(), settings: *settings, path, samples, x_offset_m, distances_m, trajectory })
+    Ok(Plan {
+        name: shape.name.clone(),
+        settings: *settings,
+        path,
+        samples,
+        x_offset_m,
+        distances_m,
+        trajectory,
+    })
 }
 
 /// Builds the trajectory from segment samples (reference/mopl/ALGORITHM.md, "From segment samples
@@ -228,7 +249,13 @@ fn assemble(
 /// part for constant speed.
 pub fn reference_name(name: &str, s: &PlannerSettings) -> String {
     let accel = if s.accel_mps2 > 0.0 { format!("_accel{}", py_num(s.accel_mps2)) } else { String::new() };
-    format!("{name}_{}x{}m_fps{}_speed{}{accel}", py_num(s.width_m), py_num(s.height_m), py_num(s.fps), py_num(s.speed_mps))
+    format!(
+        "{name}_{}x{}m_fps{}_speed{}{accel}",
+        py_num(s.width_m),
+        py_num(s.height_m),
+        py_num(s.fps),
+        py_num(s.speed_mps)
+    )
 }
 
 fn py_num(v: f64) -> String {

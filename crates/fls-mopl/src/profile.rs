@@ -138,7 +138,9 @@ mod tests {
     #[test]
     fn exact_profile_limits() {
         let tau = 1.0 / 30.0;
-        for &(l, v, a) in &[(0.6, 0.75, 0.1), (0.6, 0.5, 0.25), (2.0, 0.5, 1.0), (0.01, 0.5, 0.25), (0.6, 0.25, 0.0)] {
+        for &(l, v, a) in
+            &[(0.6, 0.75, 0.1), (0.6, 0.5, 0.25), (2.0, 0.5, 1.0), (0.01, 0.5, 0.25), (0.6, 0.25, 0.0)]
+        {
             let d = exact_distances(l, v, a, tau);
             assert_eq!(d[0], 0.0);
             assert_eq!(*d.last().unwrap(), l);
@@ -245,7 +247,13 @@ mod curved_tests {
     fn tight_curve_slows_down() {
         let tau = 1.0 / 30.0;
         // κ = 100 1/m (1 cm radius) in the middle third: v ≤ √(0.25/100) = 0.05 m/s there.
-        let d = exact_distances_curved(0.9, 0.5, 0.25, tau, 900, |s| if (0.3..0.6).contains(&s) { 100.0 } else { 0.0 });
+        let d = exact_distances_curved(0.9, 0.5, 0.25, tau, 900, |s| {
+            if (0.3..0.6).contains(&s) {
+                100.0
+            } else {
+                0.0
+            }
+        });
         for w in d.windows(2) {
             let mid = 0.5 * (w[0] + w[1]);
             if (0.32..0.58).contains(&mid) {

@@ -46,7 +46,14 @@ pub struct PlannerSettings {
 
 impl Default for PlannerSettings {
     fn default() -> Self {
-        Self { fps: 30.0, speed_mps: 0.75, accel_mps2: 0.1, width_m: 0.4, height_m: 0.6, profile: Profile::Exact }
+        Self {
+            fps: 30.0,
+            speed_mps: 0.75,
+            accel_mps2: 0.1,
+            width_m: 0.4,
+            height_m: 0.6,
+            profile: Profile::Exact,
+        }
     }
 }
 
@@ -58,10 +65,19 @@ impl PlannerSettings {
 
     /// Checks every field; the error names the field, its value and the bound.
     pub fn validate(&self) -> Result<(), PlanError> {
-        let positive = [("fps", self.fps), ("speed", self.speed_mps), ("width", self.width_m), ("height", self.height_m)];
+        let positive = [
+            ("fps", self.fps),
+            ("speed", self.speed_mps),
+            ("width", self.width_m),
+            ("height", self.height_m),
+        ];
         for (field, value) in positive {
             if !value.is_finite() || value <= 0.0 {
-                return Err(PlanError::InvalidSetting { field, value, bound: "must be a finite number greater than 0" });
+                return Err(PlanError::InvalidSetting {
+                    field,
+                    value,
+                    bound: "must be a finite number greater than 0",
+                });
             }
         }
         if !self.accel_mps2.is_finite() || self.accel_mps2 < 0.0 {
@@ -72,7 +88,11 @@ impl PlannerSettings {
             });
         }
         if self.fps > 10_000.0 {
-            return Err(PlanError::InvalidSetting { field: "fps", value: self.fps, bound: "must be at most 10000" });
+            return Err(PlanError::InvalidSetting {
+                field: "fps",
+                value: self.fps,
+                bound: "must be at most 10000",
+            });
         }
         Ok(())
     }
@@ -91,7 +111,8 @@ mod tests {
 
     #[test]
     fn each_bad_field_is_named() {
-        let cases: [(fn(&mut PlannerSettings), &str); 6] = [
+        type Breaker = fn(&mut PlannerSettings);
+        let cases: [(Breaker, &str); 6] = [
             (|s| s.fps = 0.0, "fps"),
             (|s| s.speed_mps = f64::NAN, "speed"),
             (|s| s.width_m = -1.0, "width"),

@@ -86,7 +86,11 @@ impl BSpline {
         let mut coeffs = Vec::with_capacity(n - 1);
         for j in 0..n - 1 {
             let dt = self.knots[j + k + 1] - self.knots[j + 1];
-            let d = if dt > 0.0 { (self.coeffs[j + 1] - self.coeffs[j]) * (k as f64 / dt) } else { Vector3::zeros() };
+            let d = if dt > 0.0 {
+                (self.coeffs[j + 1] - self.coeffs[j]) * (k as f64 / dt)
+            } else {
+                Vector3::zeros()
+            };
             coeffs.push(d);
         }
         Self { degree: k - 1, knots: self.knots[1..self.knots.len() - 1].to_vec(), coeffs }
@@ -182,22 +186,37 @@ fn de_boor(knots: &[f64], k: usize, coeffs: &[Vector3<f64>], u: f64) -> Vector3<
 
 /// ∫ₐᵇ f by adaptive Simpson quadrature with absolute tolerance `tol`.
 pub fn adaptive_simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> f64 {
-    fn step(f: &dyn Fn(f64) -> f64, a: f64, b: f64, fa: f64, fm: f64, fb: f64, whole: f64, tol: f64, depth: u32) -> f64 {
-        let m = 0.5 * (a + b);
-        let (lm, rm) = (0.5 * (a + m), 0.5 * (m + b));
+    /// One interval with its end and middle values and its Simpson estimate.
+    struct Piece {
+        a: f64,
+        b: f64,
+        fa: f64,
+        fm: f64,
+        fb: f64,
+        whole: f64,
+    }
+    fn step(f: &dyn Fn(f64) -> f64, p: Piece, tol: f64, depth: u32) -> f64 {
+        let m = 0.5 * (p.a + p.b);
+        let (lm, rm) = (0.5 * (p.a + m), 0.5 * (m + p.b));
         let (flm, frm) = (f(lm), f(rm));
-        let left = (m - a) / 6.0 * (fa + 4.0 * flm + fm);
-        let right = (b - m) / 6.0 * (fm + 4.0 * frm + fb);
-        let delta = left + right - whole;
+        let left = (m - p.a) / 6.0 * (p.fa + 4.0 * flm + p.fm);
+        let right = (p.b - m) / 6.0 * (p.fm + 4.0 * frm + p.fb);
+        let delta = left + right - p.whole;
         if depth == 0 || delta.abs() <= 15.0 * tol {
             left + right + delta / 15.0
         } else {
-            step(f, a, m, fa, flm, fm, left, tol / 2.0, depth - 1) + step(f, m, b, fm, frm, fb, right, tol / 2.0, depth - 1)
+            step(f, Piece { a: p.a, b: m, fa: p.fa, fm: flm, fb: p.fm, whole: left }, tol / 2.0, depth - 1)
+                + step(
+                    f,
+                    Piece { a: m, b: p.b, fa: p.fm, fm: frm, fb: p.fb, whole: right },
+                    tol / 2.0,
+                    depth - 1,
+                )
         }
     }
     let (fa, fb, fm) = (f(a), f(b), f(0.5 * (a + b)));
     let whole = (b - a) / 6.0 * (fa + 4.0 * fm + fb);
-    step(f, a, b, fa, fm, fb, whole, tol, 40)
+    step(f, Piece { a, b, fa, fm, fb, whole }, tol, 40)
 }
 
 #[cfg(test)]
@@ -212,8 +231,9 @@ mod tests {
     #[test]
     fn interpolates_its_points() {
         for n in 3..9 {
-            let p: Vec<Point3<f64>> =
-                (0..n).map(|i| Point3::new((i as f64 * 0.7).sin(), i as f64 * 0.3, (i as f64).cos() * 0.2)).collect();
+            let p: Vec<Point3<f64>> = (0..n)
+                .map(|i| Point3::new((i as f64 * 0.7).sin(), i as f64 * 0.3, (i as f64).cos() * 0.2))
+                .collect();
             let s = BSpline::interpolate(&p).unwrap();
             let u = chord_parameters(&p);
             for (pi, ui) in p.iter().zip(&u) {

@@ -19,7 +19,13 @@ fn stroke_strategy() -> impl Strategy<Value = Vec<Point3<f64>>> {
 
 fn settings_strategy() -> impl Strategy<Value = PlannerSettings> {
     (10.0..120.0f64, 0.05..1.5f64, prop_oneof![Just(0.0), 0.02..2.0f64]).prop_map(|(fps, speed, accel)| {
-        PlannerSettings { fps, speed_mps: speed, accel_mps2: accel, profile: Profile::Exact, ..Default::default() }
+        PlannerSettings {
+            fps,
+            speed_mps: speed,
+            accel_mps2: accel,
+            profile: Profile::Exact,
+            ..Default::default()
+        }
     })
 }
 

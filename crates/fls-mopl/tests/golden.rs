@@ -21,7 +21,13 @@ fn cases() -> Vec<(char, PlannerSettings)> {
         for (speed, accel) in [(0.75, 0.1), (0.25, 0.0)] {
             out.push((
                 letter,
-                PlannerSettings { fps: 30.0, speed_mps: speed, accel_mps2: accel, profile: Profile::Reference, ..Default::default() },
+                PlannerSettings {
+                    fps: 30.0,
+                    speed_mps: speed,
+                    accel_mps2: accel,
+                    profile: Profile::Reference,
+                    ..Default::default()
+                },
             ));
         }
     }
@@ -36,10 +42,14 @@ fn max_diff(a: &[f64], b: &[f64]) -> f64 {
 fn reference_profile_matches_every_golden_trajectory() {
     for (letter, settings) in cases() {
         let name = reference_name(&letter.to_string(), &settings);
-        let want = Trajectory::read_reference_file(&fixtures().join(format!("trajectory_data/{name}.json"))).unwrap();
+        let want = Trajectory::read_reference_file(&fixtures().join(format!("trajectory_data/{name}.json")))
+            .unwrap();
         let got = plan_shape(&letters::builtin(letter).unwrap(), &settings).unwrap().trajectory;
         assert_eq!(got.fps, want.fps, "{name}");
-        assert!(max_diff(got.start_position.coords.as_slice(), want.start_position.coords.as_slice()) <= TOL, "{name}");
+        assert!(
+            max_diff(got.start_position.coords.as_slice(), want.start_position.coords.as_slice()) <= TOL,
+            "{name}"
+        );
         assert_eq!(got.fragments.len(), want.fragments.len(), "{name}: fragment count");
         let mut worst: f64 = 0.0;
         for (i, (g, w)) in got.fragments.iter().zip(&want.fragments).enumerate() {
@@ -114,7 +124,9 @@ fn planned_trajectories_survive_write_and_read_exactly() {
                 // The CSV keeps every setpoint and its state exactly; it has no fragment column (the
                 // contract's header), so consecutive fragments of one state read back as one.
                 let back = Trajectory::read_csv(csv.as_slice(), "csv").unwrap();
-                let flat = |t: &Trajectory| t.setpoints().map(|s| (s.position, s.velocity, s.state)).collect::<Vec<_>>();
+                let flat = |t: &Trajectory| {
+                    t.setpoints().map(|s| (s.position, s.velocity, s.state)).collect::<Vec<_>>()
+                };
                 assert_eq!(flat(&back), flat(&t), "{c} csv");
                 assert_eq!(back.start_position, t.start_position);
             }

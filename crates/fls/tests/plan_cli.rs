@@ -11,7 +11,9 @@ fn fls() -> Command {
 }
 
 fn golden(name: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fls-mopl/tests/fixtures/trajectory_data").join(format!("{name}.json"))
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fls-mopl/tests/fixtures/trajectory_data")
+        .join(format!("{name}.json"))
 }
 
 #[test]
@@ -19,7 +21,19 @@ fn plan_reference_reproduces_golden_n() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("N.json");
     fls()
-        .args(["plan", "N", "--fps", "30", "--speed", "0.75", "--accel", "0.1", "--profile", "reference", "-o"])
+        .args([
+            "plan",
+            "N",
+            "--fps",
+            "30",
+            "--speed",
+            "0.75",
+            "--accel",
+            "0.1",
+            "--profile",
+            "reference",
+            "-o",
+        ])
         .arg(&out)
         .assert()
         .success();
@@ -65,14 +79,21 @@ fn letters_json_lists_26_letters() {
     let rows = v.as_array().unwrap();
     assert_eq!(rows.len(), 26);
     let n = rows.iter().find(|r| r["letter"] == "N").unwrap();
-    assert_eq!((n["lit"].as_u64(), n["dark"].as_u64(), n["return"].as_u64(), n["total"].as_u64()), (Some(3), Some(0), Some(1), Some(4)));
+    assert_eq!(
+        (n["lit"].as_u64(), n["dark"].as_u64(), n["return"].as_u64(), n["total"].as_u64()),
+        (Some(3), Some(0), Some(1), Some(4))
+    );
 }
 
 #[test]
 fn strokes_file_in_metres_is_planned_as_given() {
     let dir = tempfile::tempdir().unwrap();
     let strokes = dir.path().join("v.json");
-    std::fs::write(&strokes, r#"{"frame": "metres", "strokes": [[[-0.1, 0, 0.3], [0, 0, 0], [0.1, 0, 0.3]]]}"#).unwrap();
+    std::fs::write(
+        &strokes,
+        r#"{"frame": "metres", "strokes": [[[-0.1, 0, 0.3], [0, 0, 0], [0.1, 0, 0.3]]]}"#,
+    )
+    .unwrap();
     let out = dir.path().join("v_plan.json");
     fls().args(["plan", "V", "--strokes"]).arg(&strokes).arg("-o").arg(&out).assert().success();
     let t = Trajectory::read_reference_file(&out).unwrap();

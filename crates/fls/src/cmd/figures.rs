@@ -20,7 +20,12 @@ fn with_figure<T>(plan: &Plan, f: impl FnOnce(&PlanFigure) -> T) -> T {
     let title = title(plan);
     let control_points = plan.centred_control_points();
     let segments = plan.centred_segments();
-    let fig = PlanFigure { title: &title, control_points: &control_points, segments: &segments, trajectory: &plan.trajectory };
+    let fig = PlanFigure {
+        title: &title,
+        control_points: &control_points,
+        segments: &segments,
+        trajectory: &plan.trajectory,
+    };
     f(&fig)
 }
 

@@ -29,7 +29,9 @@ pub enum LocalizationArg {
 
 /// Arguments of `fls illuminate`.
 #[derive(clap::Args)]
-#[command(after_help = "Examples:\n  fls illuminate                  # NOSE with the paper's settings per letter\n  fls illuminate N --seed 7 --out runs/n7\n  fls illuminate N --initial-battery-v 7.55      # battery failsafe\n  fls illuminate N --localization-blackout 25:2  # localization failsafe")]
+#[command(
+    after_help = "Examples:\n  fls illuminate                  # NOSE with the paper's settings per letter\n  fls illuminate N --seed 7 --out runs/n7\n  fls illuminate N --initial-battery-v 7.55      # battery failsafe\n  fls illuminate N --localization-blackout 25:2  # localization failsafe"
+)]
 pub struct IlluminateArgs {
     /// Letters to illuminate (A–Z), one flight each; with --strokes, the shape's name.
     #[arg(value_name = "LETTERS", default_value = "NOSE")]
@@ -107,7 +109,8 @@ struct RunFile<'a> {
 }
 
 fn parse_blackout(text: &str) -> Result<(f64, f64)> {
-    let bad = || bad_input(format!("--localization-blackout {text:?}: expected START_S:DURATION_S, e.g. 25:2"));
+    let bad =
+        || bad_input(format!("--localization-blackout {text:?}: expected START_S:DURATION_S, e.g. 25:2"));
     let (a, b) = text.split_once(':').ok_or_else(bad)?;
     let start: f64 = a.trim().parse().map_err(|_| bad())?;
     let duration: f64 = b.trim().parse().map_err(|_| bad())?;
@@ -145,7 +148,9 @@ fn check_feasible(plan: &Plan, limits: &VehicleLimits, args: &IlluminateArgs) ->
         )));
     }
     if args.takeoff_altitude + pts.iter().map(|p| p.z).fold(f64::INFINITY, f64::min) < 0.3 {
-        return Err(bad_input(format!("{name}: the letter comes within 0.3 m of the floor; raise --takeoff-altitude")));
+        return Err(bad_input(format!(
+            "{name}: the letter comes within 0.3 m of the floor; raise --takeoff-altitude"
+        )));
     }
     for w in pts.windows(2) {
         let d = w[1] - w[0];
@@ -198,13 +203,24 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         }
         None => Params::fls_default(),
     };
-    let mut sim_config = SimConfig { seed: args.seed, params, disturbances: !args.no_disturbances, blackout, ..SimConfig::default() };
+    let mut sim_config = SimConfig {
+        seed: args.seed,
+        params,
+        disturbances: !args.no_disturbances,
+        blackout,
+        ..SimConfig::default()
+    };
     if let Some(v) = args.initial_battery_v {
         sim_config.initial_battery_v = v;
     }
     sim_config.validate().map_err(|e| bad_input(format!("simulator settings: {e}")))?;
-    let limits = VehicleLimits::from_config(&sim_config).map_err(|e| bad_input(format!("parameters: {e}")))?;
-    let mission = MissionConfig { repeat: args.repeat, takeoff_altitude_m: args.takeoff_altitude, ..MissionConfig::default() };
+    let limits =
+        VehicleLimits::from_config(&sim_config).map_err(|e| bad_input(format!("parameters: {e}")))?;
+    let mission = MissionConfig {
+        repeat: args.repeat,
+        takeoff_altitude_m: args.takeoff_altitude,
+        ..MissionConfig::default()
+    };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
 
     // Plan and check everything before the first flight.
@@ -235,7 +251,8 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
             .fly(&mut vehicle, &plan.trajectory)
             .with_context(|| format!("flying {}", plan.name))?;
         simulated_s += report.rows.last().map_or(0.0, |r| r.t_s);
-        let context = RunContext { letter: plan.name.clone(), seed: args.seed, localization: Localization::Truth };
+        let context =
+            RunContext { letter: plan.name.clone(), seed: args.seed, localization: Localization::Truth };
         let summary = summarize(&report, &plan.trajectory, &context);
         write_letter(&dir, plan, &report.rows, &summary)?;
         table.push(RunRow {
@@ -275,7 +292,12 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         println!("\nwritten to {}", out.display());
     }
     if let Some(row) = table.iter().find(|r| !r.landed) {
-        anyhow::bail!("{} did not end landed and disarmed (failsafe: {:?}); see {}", row.letter, row.failsafe, row.folder);
+        anyhow::bail!(
+            "{} did not end landed and disarmed (failsafe: {:?}); see {}",
+            row.letter,
+            row.failsafe,
+            row.folder
+        );
     }
     Ok(())
 }
@@ -307,7 +329,9 @@ fn write_letter(dir: &Path, plan: &Plan, rows: &[FlightRow], summary: &RunSummar
     write_atomic(&dir.join("flight.csv"), &csv)?;
     // The whole flight as a motion-capture system records it; `trajectory_window_s` in the summary
     // gives the window that the paper form uses (`fls metric --window`).
-    let vicon = ViconLog { frames: rows.iter().map(|r| ViconFrame { t_s: r.t_s, tvec: [r.x_m, r.y_m, r.z_m] }).collect() };
+    let vicon = ViconLog {
+        frames: rows.iter().map(|r| ViconFrame { t_s: r.t_s, tvec: [r.x_m, r.y_m, r.z_m] }).collect(),
+    };
     let mut vbuf = Vec::new();
     vicon.write_json(&mut vbuf)?;
     write_atomic(&dir.join("vicon.json"), &vbuf)?;
@@ -326,9 +350,16 @@ fn trajectory_window(rows: &[FlightRow]) -> Option<(f64, f64)> {
     Some((first, it.last().unwrap_or(first)))
 }
 
-fn write_pictures(dir: &Path, name: &str, t: &Trajectory, rows: &[FlightRow], summary: &RunSummary) -> Result<()> {
+fn write_pictures(
+    dir: &Path,
+    name: &str,
+    t: &Trajectory,
+    rows: &[FlightRow],
+    summary: &RunSummary,
+) -> Result<()> {
     let fmt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1} mm"));
-    let title = format!("{name}: flown (true position) over intended — Δ_Traj {}", fmt(summary.delta_traj_mm));
+    let title =
+        format!("{name}: flown (true position) over intended — Δ_Traj {}", fmt(summary.delta_traj_mm));
     if rows.iter().any(|r| r.phase == Phase::Trajectory) {
         let png = fls_render::flight_over_plan_png(t, rows, &title)?;
         write_atomic(&dir.join("flight_over_plan.png"), &png)?;
@@ -336,7 +367,10 @@ fn write_pictures(dir: &Path, name: &str, t: &Trajectory, rows: &[FlightRow], su
         let errors = fls_metric::flown_errors_m(&flown, &TrajectoryTarget::all(t), &DeltaOptions::default())?;
         let times = rows.iter().filter(|r| r.phase == Phase::Trajectory).map(|r| r.t_s);
         let samples: Vec<(f64, f64)> = times.zip(errors).map(|(t_s, e)| (t_s, e * 1000.0)).collect();
-        let png = fls_render::error_over_time_png(&samples, &format!("{name}: distance to the nearest setpoint (centroid-aligned)"))?;
+        let png = fls_render::error_over_time_png(
+            &samples,
+            &format!("{name}: distance to the nearest setpoint (centroid-aligned)"),
+        )?;
         write_atomic(&dir.join("delta_traj_over_time.png"), &png)?;
     }
     let light = fls_render::exposure::flight_light(rows, None);

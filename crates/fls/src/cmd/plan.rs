@@ -89,8 +89,9 @@ impl PlannerOptions {
                 if text.is_empty() {
                     return Err(bad_input("TEXT is empty: name the shape of the strokes file (e.g. `fls plan LOGO --strokes logo.json`)"));
                 }
-                let body = std::fs::read_to_string(path)
-                    .map_err(|e| bad_input(format!("--strokes {}: cannot read the file: {e}", path.display())))?;
+                let body = std::fs::read_to_string(path).map_err(|e| {
+                    bad_input(format!("--strokes {}: cannot read the file: {e}", path.display()))
+                })?;
                 Ok(vec![letters::parse_strokes(&body, text, &format!("--strokes {}", path.display()))
                     .map_err(|e| bad_input(e.to_string()))?])
             }
@@ -112,7 +113,9 @@ impl PlannerOptions {
 
 /// Arguments of `fls plan`.
 #[derive(clap::Args)]
-#[command(after_help = "Examples:\n  fls plan N --profile reference -o N.json\n  fls plan NOSE -o plans/ --svg plans/\n  fls plan LOGO --strokes logo.json --png logo.png")]
+#[command(
+    after_help = "Examples:\n  fls plan N --profile reference -o N.json\n  fls plan NOSE -o plans/ --svg plans/\n  fls plan LOGO --strokes logo.json --png logo.png"
+)]
 pub struct PlanArgs {
     /// Letters to plan (A–Z, case-insensitive), or the shape's name with --strokes.
     #[arg(value_name = "TEXT")]
@@ -184,7 +187,8 @@ fn target(out: &Path, many: bool, name: &str, ext: &str) -> Result<PathBuf> {
         Ok(out.join(format!("{name}.{ext}")))
     } else {
         if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent).with_context(|| format!("creating the folder {}", parent.display()))?;
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("creating the folder {}", parent.display()))?;
         }
         Ok(out.to_path_buf())
     }
@@ -204,7 +208,8 @@ pub fn write_plan(plan: &Plan, format: FormatArg, path: &Path) -> Result<()> {
 /// Writes `bytes` to `path` through a temporary file in the same folder, so a reader never sees a
 /// half-written file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("out")));
+    let tmp =
+        path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("out")));
     std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
