@@ -110,6 +110,22 @@ async fn wait_visible(c: &Client, id: &str) {
     }
 }
 
+/// Waits (the page may still be navigating) until the body's text contains `want`.
+async fn wait_body_contains(c: &Client, want: &str) {
+    let t0 = Instant::now();
+    loop {
+        let text = match c.find(Locator::Css("body")).await {
+            Ok(b) => b.text().await.unwrap_or_default(),
+            Err(_) => String::new(),
+        };
+        if text.contains(want) {
+            return;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(20), "the page never said {want:?}; it says {text:?}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
 async fn item_text(c: &Client) -> String {
     c.find(Locator::Id("item-count")).await.unwrap().text().await.unwrap()
 }
@@ -286,8 +302,7 @@ async fn admin_pages_refuse_the_browser_without_the_token() {
     c.goto(&format!("{base}/admin")).await.unwrap();
     c.find(Locator::Id("token")).await.unwrap().send_keys("wrong").await.unwrap();
     c.find(Locator::Css("button[type=submit]")).await.unwrap().click().await.unwrap();
-    let body = c.find(Locator::Css("body")).await.unwrap().text().await.unwrap();
-    assert!(body.contains("not right"), "{body}");
+    wait_body_contains(&c, "not right").await;
     c.find(Locator::Id("token")).await.unwrap().send_keys(TOKEN).await.unwrap();
     c.find(Locator::Css("button[type=submit]")).await.unwrap().click().await.unwrap();
     let t0 = Instant::now();
