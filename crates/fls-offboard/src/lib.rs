@@ -6,7 +6,11 @@
 //!   [`fls_core::vehicle::Vehicle`] trait so the simulator and a real MAVLink link fly the same code.
 //!   It logs the flight (`flight.csv` rows) at ≥ 100 Hz.
 //! - [`summary`]: the per-letter `summary.json` (DESIGN §3) from a mission report.
-//! - (later) `mavlink`: the [`Vehicle`](fls_core::vehicle::Vehicle) implementation over a real link.
+//! - [`link`]: MAVLink transports (`serial:`, `udpin:`, `udpout:`, `tcp:`), MAVLink 2 framing, `.tlog`.
+//! - [`mavlink_vehicle`]: [`MavlinkVehicle`](mavlink_vehicle::MavlinkVehicle), the
+//!   [`Vehicle`](fls_core::vehicle::Vehicle) implementation over a real link, and the ODOMETRY
+//!   forwarding from a position source.
+//! - [`led`]: the LED trait, a logging LED and the WS2812-over-SPI encoding.
 //!
 //! ```no_run
 //! use fls_offboard::mission::{MissionConfig, MissionRunner};
@@ -16,11 +20,15 @@
 //! # }
 //! ```
 //!
-//! Depends on `fls-core` and `fls-metric` only (DESIGN §1); never prints, exits or reads a clock —
-//! time is the vehicle's.
+//! Depends on `fls-core` and `fls-metric` only among the fls crates (DESIGN §1); never prints or
+//! exits. The mission runner reads no clock (time is the vehicle's); the MAVLink vehicle's clock is
+//! a monotonic `Instant`.
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod led;
+pub mod link;
+pub mod mavlink_vehicle;
 pub mod mission;
 pub mod summary;
 

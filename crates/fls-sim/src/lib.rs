@@ -49,6 +49,7 @@ pub mod error;
 pub mod estimator;
 pub mod flight_controller;
 pub mod localization;
+pub mod mavlink_server;
 pub mod params;
 pub mod physics;
 pub mod vehicle;

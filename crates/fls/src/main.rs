@@ -31,6 +31,11 @@ enum Command {
     Export(cmd::export::ExportArgs),
     /// Measure Δ_Traj of a flight log (flight.csv or vicon.json) against its trajectory (DESIGN §6).
     Metric(cmd::metric::MetricArgs),
+    /// Fly a trajectory on the FLS (or a MAVLink autopilot such as `fls sim serve` or ArduPilot
+    /// SITL): the reference flight procedure over MAVLink 2, with localization forwarding and failsafes.
+    Fly(cmd::fly::FlyArgs),
+    /// The simulated FLS as a MAVLink autopilot (`fls sim serve`), in real time.
+    Sim(cmd::sim::SimArgs),
     /// Run the human-subject study (web app, SQLite store) and analyse its responses.
     Study(cmd::study::StudyArgs),
 }
@@ -54,6 +59,8 @@ fn main() {
         Command::Export(args) => cmd::export::run(args),
         Command::Metric(args) => cmd::metric::run(args),
         Command::Study(args) => cmd::study::run(args),
+        Command::Fly(args) => cmd::fly::run(args),
+        Command::Sim(args) => cmd::sim::run(args),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

@@ -2,9 +2,11 @@
 
 pub mod export;
 pub mod figures;
+pub mod fly;
 pub mod illuminate;
 pub mod letters;
 pub mod localize;
 pub mod metric;
 pub mod plan;
+pub mod sim;
 pub mod study;

@@ -1,0 +1,802 @@
+//! [`MavlinkVehicle`]: the [`Vehicle`] trait over a MAVLink 2 link to ArduCopter (or `fls sim serve`).
+//!
+//! Threads: a reader that keeps the latest vehicle state (HEARTBEAT mode and armed flag,
+//! LOCAL_POSITION_NED, ATTITUDE, SYS_STATUS, BATTERY_STATUS, EKF_STATUS_REPORT, GLOBAL_POSITION_INT,
+//! STATUSTEXT, PARAM_VALUE, COMMAND_ACK); our HEARTBEAT at 1 Hz; and the localization forwarder,
+//! which reads a [`PositionSource`] at 120 Hz on a monotonic schedule and sends each new valid
+//! estimate as ODOMETRY. Commands are sent from the caller's thread. Every frame in both directions
+//! can go to a [`Tlog`].
+//!
+//! ArduPilot references: ExternalNav ODOMETRY must use `frame_id = MAV_FRAME_LOCAL_FRD` and
+//! `child_frame_id = MAV_FRAME_BODY_FRD` with the velocity in the body frame
+//! (<https://ardupilot.org/dev/docs/mavlink-odometry.html>; shared/reference/ardupilot/NOTES.md);
+//! without GPS the EKF needs SET_GPS_GLOBAL_ORIGIN
+//! (<https://ardupilot.org/dev/docs/mavlink-get-set-home-and-origin.html>); GUIDED targets are
+//! SET_POSITION_TARGET_LOCAL_NED in MAV_FRAME_LOCAL_NED
+//! (<https://ardupilot.org/dev/docs/copter-commands-in-guided-mode.html>); modes are ArduCopter's
+//! custom-mode numbers in MAV_CMD_DO_SET_MODE (GUIDED 4, LAND 9,
+//! <https://ardupilot.org/copter/docs/parameters.html#fltmode1>).
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use fls_core::frames::ned_from_localizer_record;
+use fls_core::vehicle::{FlightMode, LedCommand, NedSetpoint, Vehicle, VehicleState};
+use mavlink::ardupilotmega::*;
+use mavlink::MavHeader;
+use nalgebra::{Point3, Rotation3, Vector3};
+
+use crate::led::{Led, LedError};
+use crate::link::{self, Address, FrameReader, LinkError, Tlog};
+
+/// ArduCopter's GUIDED custom mode.
+pub const COPTER_MODE_GUIDED: u32 = 4;
+/// ArduCopter's LAND custom mode.
+pub const COPTER_MODE_LAND: u32 = 9;
+/// The reference controller's type mask 0b100111000000 = 2496: position and velocity used,
+/// acceleration and yaw rate ignored, yaw commanded (DESIGN §5; ArduPilot's
+/// `POSITION_TARGET_TYPEMASK` bits).
+pub const TYPE_MASK_POS_VEL_YAW: u16 = 0b1001_1100_0000;
+/// EKF_STATUS_REPORT flags of a healthy ExternalNav EKF: attitude, horizontal and vertical velocity,
+/// relative and absolute horizontal position, absolute vertical position (0x3f; ArduPilot SITL
+/// reports 0x033f, the extra bits being the predicted-position ones; NOTES.md).
+pub const EKF_HEALTHY_FLAGS: u16 = 0x003f;
+
+/// The name of an ArduCopter custom mode (<https://ardupilot.org/copter/docs/parameters.html#fltmode1>).
+pub fn copter_mode_name(custom_mode: u32) -> &'static str {
+    match custom_mode {
+        0 => "STABILIZE",
+        1 => "ACRO",
+        2 => "ALT_HOLD",
+        3 => "AUTO",
+        4 => "GUIDED",
+        5 => "LOITER",
+        6 => "RTL",
+        7 => "CIRCLE",
+        9 => "LAND",
+        11 => "DRIFT",
+        13 => "SPORT",
+        16 => "POSHOLD",
+        17 => "BRAKE",
+        18 => "THROW",
+        20 => "GUIDED_NOGPS",
+        21 => "SMART_RTL",
+        _ => "UNKNOWN",
+    }
+}
+
+/// What can go wrong on the link.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MavlinkError {
+    /// Opening the transport or the log failed.
+    #[error(transparent)]
+    Link(#[from] LinkError),
+    /// No HEARTBEAT from a flight controller after connecting.
+    #[error("no HEARTBEAT from the flight controller within {seconds:.1} s of connecting")]
+    NoHeartbeat {
+        /// How long we waited, s.
+        seconds: f64,
+    },
+    /// The flight controller's HEARTBEAT stopped.
+    #[error("no HEARTBEAT from the flight controller for {seconds:.1} s (link lost or autopilot stopped)")]
+    HeartbeatLost {
+        /// Time since the last heartbeat, s.
+        seconds: f64,
+    },
+    /// A command was answered with something other than MAV_RESULT_ACCEPTED.
+    #[error("{command} refused by the flight controller: {result}{}", statustext.as_deref().map(|t| format!(" ({t})")).unwrap_or_default())]
+    CommandRefused {
+        /// The command.
+        command: &'static str,
+        /// The MAV_RESULT.
+        result: String,
+        /// The latest STATUSTEXT, which ArduPilot uses to say why.
+        statustext: Option<String>,
+    },
+    /// A command got no COMMAND_ACK.
+    #[error("{command}: no COMMAND_ACK after {attempts} attempts")]
+    NoAck {
+        /// The command.
+        command: &'static str,
+        /// Attempts made.
+        attempts: u32,
+    },
+    /// The EKF did not become healthy.
+    #[error("the flight controller's EKF did not become healthy within {seconds:.0} s (EKF_STATUS_REPORT flags {flags:#06x}, want {want:#06x})")]
+    EkfNotHealthy {
+        /// How long we waited, s.
+        seconds: f64,
+        /// The last flags seen.
+        flags: u16,
+        /// The flags wanted.
+        want: u16,
+    },
+    /// Writing to the link failed.
+    #[error("sending {message}: {source}")]
+    Send {
+        /// The message.
+        message: &'static str,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+    /// A setpoint had a non-finite value.
+    #[error("setpoint with a non-finite value")]
+    NonFinite,
+    /// The LED failed.
+    #[error(transparent)]
+    Led(#[from] LedError),
+}
+
+/// One position estimate of a [`PositionSource`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionSample {
+    /// Position, NED, m (after the DESIGN §2 conversion).
+    pub position_ned_m: Point3<f64>,
+    /// The source's time stamp, s, when it has one.
+    pub timestamp_s: Option<f64>,
+}
+
+/// Where the position estimates that are forwarded as ODOMETRY come from.
+pub trait PositionSource: Send {
+    /// The newest valid estimate if it is new since the last call, else `None`.
+    fn poll(&mut self) -> Option<PositionSample>;
+}
+
+/// The reference localizer's shared-memory record (DESIGN §3) read from a file, converted with
+/// `ned_from_localizer_record` (DESIGN §2). A record counts as new when its bytes changed.
+#[derive(Debug)]
+pub struct ShmSource {
+    path: std::path::PathBuf,
+    last: Vec<u8>,
+}
+
+impl ShmSource {
+    /// A source reading `path` (e.g. `/dev/shm/pos_shared_mem`).
+    pub fn new(path: impl Into<std::path::PathBuf>) -> Self {
+        Self { path: path.into(), last: Vec::new() }
+    }
+}
+
+impl PositionSource for ShmSource {
+    fn poll(&mut self) -> Option<PositionSample> {
+        let bytes = std::fs::read(&self.path).ok()?;
+        if bytes == self.last {
+            return None;
+        }
+        self.last = bytes;
+        let rec = fls_core::shm::decode_record(&self.last)?;
+        if !rec.valid || !rec.xyz_m.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let xyz = Vector3::new(f64::from(rec.xyz_m[0]), f64::from(rec.xyz_m[1]), f64::from(rec.xyz_m[2]));
+        Some(PositionSample { position_ned_m: Point3::from(ned_from_localizer_record(&xyz)), timestamp_s: rec.timestamp_s })
+    }
+}
+
+/// Settings of the link. Times in seconds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkConfig {
+    /// Our system id. Default 1: a companion computer shares its vehicle's system id (MAVLink
+    /// "Components" docs).
+    pub system_id: u8,
+    /// Our component id. Default 191, MAV_COMP_ID_ONBOARD_COMPUTER.
+    pub component_id: u8,
+    /// ODOMETRY forwarding rate, Hz. Default 120, the localizer's rate (DESIGN §5).
+    pub odometry_rate_hz: f64,
+    /// FC silence after which every call fails, s. Default 2 (issue 5).
+    pub heartbeat_timeout_s: f64,
+    /// Wait for the first HEARTBEAT, s. Default 10.
+    pub connect_timeout_s: f64,
+    /// Wait for one COMMAND_ACK, s. Default 1.5.
+    pub ack_timeout_s: f64,
+    /// Attempts per command. Default 3.
+    pub command_attempts: u32,
+    /// Wait for a healthy EKF, s. Default 30 (SITL takes ≈ 7.5 s, NOTES.md).
+    pub ekf_timeout_s: f64,
+    /// Rate requested for LOCAL_POSITION_NED and ATTITUDE, Hz. Default 50.
+    pub telemetry_rate_hz: f64,
+    /// EKF origin sent with SET_GPS_GLOBAL_ORIGIN: latitude, longitude (degrees), altitude (m).
+    /// Any fixed place works indoors; default the reference's lab coordinates are not known, so
+    /// a point in Los Angeles (34.02° N, 118.29° W, 70 m).
+    pub origin: (f64, f64, f64),
+}
+
+impl Default for LinkConfig {
+    fn default() -> Self {
+        Self {
+            system_id: 1,
+            component_id: 191,
+            odometry_rate_hz: 120.0,
+            heartbeat_timeout_s: 2.0,
+            connect_timeout_s: 10.0,
+            ack_timeout_s: 1.5,
+            command_attempts: 3,
+            ekf_timeout_s: 30.0,
+            telemetry_rate_hz: 50.0,
+            origin: (34.0205, -118.2856, 70.0),
+        }
+    }
+}
+
+/// The latest state the reader has seen.
+#[derive(Debug, Default)]
+struct Telemetry {
+    fc: Option<(u8, u8)>,
+    last_heartbeat: Option<Instant>,
+    custom_mode: u32,
+    armed: bool,
+    position_ned_m: Point3<f64>,
+    velocity_ned_mps: Vector3<f64>,
+    last_local_position: Option<Instant>,
+    rpy_rad: Vector3<f64>,
+    battery_v: Option<f64>,
+    ekf_flags: u16,
+    latitude_e7: i32,
+    params: HashMap<String, f32>,
+    acks: Vec<(u32, MavResult)>,
+    statustext: Vec<String>,
+    /// When the forwarder last sent a valid position.
+    last_position_sent: Option<Instant>,
+    /// Frames received, for tests.
+    frames_received: u64,
+}
+
+/// Sends frames with our header and sequence numbers, logging each.
+struct Outbox {
+    writer: Mutex<(Box<dyn std::io::Write + Send>, u8)>,
+    tlog: Option<Arc<Tlog>>,
+    system_id: u8,
+    component_id: u8,
+}
+
+impl Outbox {
+    fn send(&self, name: &'static str, msg: &MavMessage) -> Result<(), MavlinkError> {
+        let mut w = self.writer.lock().map_err(|_| MavlinkError::Send {
+            message: name,
+            source: std::io::Error::new(std::io::ErrorKind::Other, "writer lock poisoned"),
+        })?;
+        let header = MavHeader { system_id: self.system_id, component_id: self.component_id, sequence: w.1 };
+        w.1 = w.1.wrapping_add(1);
+        let bytes = link::encode(header, msg);
+        w.0.write_all(&bytes).map_err(|source| MavlinkError::Send { message: name, source })?;
+        if let Some(t) = &self.tlog {
+            t.record(&bytes);
+        }
+        Ok(())
+    }
+}
+
+/// The vehicle over MAVLink. [`MavlinkVehicle::connect`], then [`MavlinkVehicle::prepare`], then fly
+/// it with the mission runner.
+pub struct MavlinkVehicle {
+    config: LinkConfig,
+    start: Instant,
+    telemetry: Arc<Mutex<Telemetry>>,
+    outbox: Arc<Outbox>,
+    stop: Arc<AtomicBool>,
+    threads: Vec<JoinHandle<()>>,
+    led: Box<dyn Led>,
+    has_source: bool,
+    battery_cells: u32,
+    tlog: Option<Arc<Tlog>>,
+}
+
+impl std::fmt::Debug for MavlinkVehicle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MavlinkVehicle").field("config", &self.config).finish_non_exhaustive()
+    }
+}
+
+fn lock(t: &Mutex<Telemetry>) -> std::sync::MutexGuard<'_, Telemetry> {
+    // A panicking reader thread cannot leave the telemetry half-written in a way that matters here.
+    t.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+fn text_of(bytes: &[u8]) -> String {
+    let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    String::from_utf8_lossy(&bytes[..end]).into_owned()
+}
+
+fn param_id(name: &str) -> [u8; 16] {
+    let mut id = [0u8; 16];
+    for (d, s) in id.iter_mut().zip(name.bytes()) {
+        *d = s;
+    }
+    id
+}
+
+impl MavlinkVehicle {
+    /// Opens the link and starts the reader, heartbeat and (with a source) ODOMETRY threads.
+    ///
+    /// # Errors
+    /// [`MavlinkError::Link`] when the transport cannot be opened.
+    pub fn connect(
+        address: &Address,
+        config: LinkConfig,
+        source: Option<Box<dyn PositionSource>>,
+        led: Box<dyn Led>,
+        tlog: Option<Tlog>,
+    ) -> Result<Self, MavlinkError> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let transport = link::open(address, stop.clone())?;
+        Ok(Self::with_transport(transport, config, source, led, tlog, stop))
+    }
+
+    /// Like [`MavlinkVehicle::connect`] over an already open transport (tests, benches).
+    pub fn with_transport(
+        transport: link::Transport,
+        config: LinkConfig,
+        source: Option<Box<dyn PositionSource>>,
+        led: Box<dyn Led>,
+        tlog: Option<Tlog>,
+        stop: Arc<AtomicBool>,
+    ) -> Self {
+        let start = Instant::now();
+        let tlog = tlog.map(Arc::new);
+        let telemetry = Arc::new(Mutex::new(Telemetry::default()));
+        let outbox = Arc::new(Outbox {
+            writer: Mutex::new((transport.writer, 0)),
+            tlog: tlog.clone(),
+            system_id: config.system_id,
+            component_id: config.component_id,
+        });
+        let mut threads = Vec::new();
+        {
+            let (telemetry, tlog, stop) = (telemetry.clone(), tlog.clone(), stop.clone());
+            let reader = transport.reader;
+            threads.push(std::thread::spawn(move || read_loop(reader, &telemetry, tlog.as_deref(), &stop)));
+        }
+        {
+            let (outbox, stop) = (outbox.clone(), stop.clone());
+            threads.push(std::thread::spawn(move || heartbeat_loop(&outbox, &stop)));
+        }
+        let has_source = source.is_some();
+        if let Some(source) = source {
+            let (outbox, telemetry, stop) = (outbox.clone(), telemetry.clone(), stop.clone());
+            let rate = config.odometry_rate_hz;
+            threads.push(std::thread::spawn(move || {
+                odometry_loop(source, rate, start, &outbox, &telemetry, &stop);
+            }));
+        }
+        Self { config, start, telemetry, outbox, stop, threads, led, has_source, battery_cells: 2, tlog }
+    }
+
+    fn now_s(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    fn fc(&self) -> (u8, u8) {
+        lock(&self.telemetry).fc.unwrap_or((1, 1))
+    }
+
+    /// Fails when the flight controller has been silent for `heartbeat_timeout_s`.
+    fn check_heartbeat(&self) -> Result<(), MavlinkError> {
+        let t = lock(&self.telemetry);
+        let age = t.last_heartbeat.map_or(self.start.elapsed(), |h| h.elapsed()).as_secs_f64();
+        if age > self.config.heartbeat_timeout_s {
+            return Err(MavlinkError::HeartbeatLost { seconds: age });
+        }
+        Ok(())
+    }
+
+    /// Frames received so far (any message).
+    pub fn frames_received(&self) -> u64 {
+        lock(&self.telemetry).frames_received
+    }
+
+    /// The STATUSTEXT messages received so far.
+    pub fn statustexts(&self) -> Vec<String> {
+        lock(&self.telemetry).statustext.clone()
+    }
+
+    /// Battery cells in use (from `OSD_CELL_COUNT` after [`MavlinkVehicle::prepare`], else 2).
+    pub fn battery_cells(&self) -> u32 {
+        self.battery_cells
+    }
+
+    /// Sends a COMMAND_LONG and waits for its COMMAND_ACK, retrying (with `confirmation` counting
+    /// up, as the MAVLink command protocol asks) when none comes.
+    ///
+    /// # Errors
+    /// [`MavlinkError::CommandRefused`], [`MavlinkError::NoAck`], [`MavlinkError::HeartbeatLost`].
+    pub fn command(&self, name: &'static str, command: MavCmd, params: [f32; 7]) -> Result<(), MavlinkError> {
+        let (sys, comp) = self.fc();
+        for attempt in 0..self.config.command_attempts {
+            self.check_heartbeat()?;
+            lock(&self.telemetry).acks.retain(|(c, _)| *c != command as u32);
+            let msg = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+                param1: params[0],
+                param2: params[1],
+                param3: params[2],
+                param4: params[3],
+                param5: params[4],
+                param6: params[5],
+                param7: params[6],
+                command,
+                target_system: sys,
+                target_component: comp,
+                confirmation: attempt.min(255) as u8,
+            });
+            self.outbox.send("COMMAND_LONG", &msg)?;
+            let deadline = Instant::now() + Duration::from_secs_f64(self.config.ack_timeout_s);
+            while Instant::now() < deadline {
+                let found = lock(&self.telemetry).acks.iter().find(|(c, _)| *c == command as u32).map(|a| a.1);
+                match found {
+                    Some(MavResult::MAV_RESULT_ACCEPTED) => return Ok(()),
+                    Some(MavResult::MAV_RESULT_IN_PROGRESS) => {
+                        lock(&self.telemetry).acks.retain(|(c, _)| *c != command as u32);
+                    }
+                    Some(other) => {
+                        return Err(MavlinkError::CommandRefused {
+                            command: name,
+                            result: format!("{other:?}"),
+                            statustext: lock(&self.telemetry).statustext.last().cloned(),
+                        })
+                    }
+                    None => {}
+                }
+                std::thread::sleep(Duration::from_millis(2));
+            }
+        }
+        Err(MavlinkError::NoAck { command: name, attempts: self.config.command_attempts })
+    }
+
+    /// Reads one parameter (PARAM_REQUEST_READ → PARAM_VALUE), `None` when the FC does not answer.
+    pub fn read_param(&self, name: &str, timeout_s: f64) -> Option<f32> {
+        let (sys, comp) = self.fc();
+        let msg = MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+            param_index: -1,
+            target_system: sys,
+            target_component: comp,
+            param_id: param_id(name),
+        });
+        let deadline = Instant::now() + Duration::from_secs_f64(timeout_s);
+        let mut next_send = Instant::now();
+        while Instant::now() < deadline {
+            if Instant::now() >= next_send {
+                self.outbox.send("PARAM_REQUEST_READ", &msg).ok()?;
+                next_send = Instant::now() + Duration::from_millis(500);
+            }
+            if let Some(v) = lock(&self.telemetry).params.get(name) {
+                return Some(*v);
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        None
+    }
+
+    /// The reference procedure before arming (DESIGN §5): wait for a heartbeat, request the
+    /// streams, read `OSD_CELL_COUNT`, set the EKF origin and home (ExternalNav without GPS needs
+    /// them), wait for a healthy EKF.
+    ///
+    /// # Errors
+    /// [`MavlinkError::NoHeartbeat`], [`MavlinkError::EkfNotHealthy`], or a send error.
+    pub fn prepare(&mut self) -> Result<(), MavlinkError> {
+        let deadline = Instant::now() + Duration::from_secs_f64(self.config.connect_timeout_s);
+        while lock(&self.telemetry).last_heartbeat.is_none() {
+            if Instant::now() > deadline {
+                return Err(MavlinkError::NoHeartbeat { seconds: self.config.connect_timeout_s });
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        // MAV_CMD_SET_MESSAGE_INTERVAL: param1 message id, param2 interval in µs
+        // (<https://mavlink.io/en/messages/common.html#MAV_CMD_SET_MESSAGE_INTERVAL>).
+        let fast = (1e6 / self.config.telemetry_rate_hz) as f32;
+        for (id, interval_us) in [(32.0, fast), (30.0, fast), (1.0, 2e5), (147.0, 2e5), (193.0, 2e5), (33.0, 2e5)] {
+            // ArduPilot versions without the command fall back to their SRn_ rates; not fatal.
+            let _ = self.command("MAV_CMD_SET_MESSAGE_INTERVAL", MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, [id, interval_us, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        }
+        if let Some(cells) = self.read_param("OSD_CELL_COUNT", 2.0) {
+            if cells >= 1.0 && cells <= 14.0 {
+                self.battery_cells = cells as u32;
+            }
+        }
+        // SYSTEM_TIME, then the origin until GLOBAL_POSITION_INT shows it (NOTES.md), and home.
+        let (lat, lon, alt) = self.config.origin;
+        let unix_us = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_micros() as u64);
+        self.outbox.send("SYSTEM_TIME", &MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA { time_unix_usec: unix_us, time_boot_ms: 0 }))?;
+        let (sys, _) = self.fc();
+        let origin = MavMessage::SET_GPS_GLOBAL_ORIGIN(SET_GPS_GLOBAL_ORIGIN_DATA {
+            latitude: (lat * 1e7) as i32,
+            longitude: (lon * 1e7) as i32,
+            altitude: (alt * 1000.0) as i32,
+            target_system: sys,
+        });
+        for _ in 0..10 {
+            self.outbox.send("SET_GPS_GLOBAL_ORIGIN", &origin)?;
+            std::thread::sleep(Duration::from_millis(300));
+            if lock(&self.telemetry).latitude_e7 != 0 {
+                break;
+            }
+        }
+        // MAV_CMD_DO_SET_HOME with param1 = 0 and the origin's coordinates.
+        let _ = self.command("MAV_CMD_DO_SET_HOME", MavCmd::MAV_CMD_DO_SET_HOME, [0.0, 0.0, 0.0, 0.0, lat as f32, lon as f32, alt as f32]);
+        let deadline = Instant::now() + Duration::from_secs_f64(self.config.ekf_timeout_s);
+        loop {
+            self.check_heartbeat()?;
+            let flags = lock(&self.telemetry).ekf_flags;
+            if flags & EKF_HEALTHY_FLAGS == EKF_HEALTHY_FLAGS && flags & 1024 == 0 {
+                return Ok(());
+            }
+            if Instant::now() > deadline {
+                return Err(MavlinkError::EkfNotHealthy { seconds: self.config.ekf_timeout_s, flags, want: EKF_HEALTHY_FLAGS });
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// Stops the threads and flushes the MAVLink log.
+    ///
+    /// # Errors
+    /// The log's write error.
+    pub fn close(mut self) -> Result<(), MavlinkError> {
+        self.shutdown();
+        if let Some(t) = &self.tlog {
+            t.flush()?;
+        }
+        Ok(())
+    }
+
+    fn shutdown(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for MavlinkVehicle {
+    fn drop(&mut self) {
+        self.shutdown();
+    }
+}
+
+fn read_loop(reader: Box<dyn std::io::Read + Send>, telemetry: &Mutex<Telemetry>, tlog: Option<&Tlog>, stop: &AtomicBool) {
+    let mut frames = FrameReader::new(reader);
+    while !stop.load(Ordering::SeqCst) {
+        let Ok((header, msg)) = frames.next_frame() else { return };
+        if let Some(t) = tlog {
+            t.record(&link::encode(header, &msg));
+        }
+        let mut t = lock(telemetry);
+        t.frames_received += 1;
+        if let MavMessage::HEARTBEAT(hb) = &msg {
+            // Only an autopilot's heartbeat counts (a GCS or another companion sends INVALID).
+            if hb.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID && t.fc.map_or(true, |fc| fc == (header.system_id, header.component_id)) {
+                t.fc = Some((header.system_id, header.component_id));
+                t.last_heartbeat = Some(Instant::now());
+                t.custom_mode = hb.custom_mode;
+                t.armed = hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+            }
+            continue;
+        }
+        if t.fc.is_some_and(|(s, _)| s != header.system_id) {
+            continue;
+        }
+        match msg {
+            MavMessage::LOCAL_POSITION_NED(p) => {
+                t.position_ned_m = Point3::new(p.x.into(), p.y.into(), p.z.into());
+                t.velocity_ned_mps = Vector3::new(p.vx.into(), p.vy.into(), p.vz.into());
+                t.last_local_position = Some(Instant::now());
+            }
+            MavMessage::ATTITUDE(a) => t.rpy_rad = Vector3::new(a.roll.into(), a.pitch.into(), a.yaw.into()),
+            MavMessage::SYS_STATUS(s) if s.voltage_battery != u16::MAX => t.battery_v = Some(f64::from(s.voltage_battery) / 1000.0),
+            MavMessage::BATTERY_STATUS(b) if t.battery_v.is_none() && b.voltages[0] != u16::MAX => {
+                t.battery_v = Some(b.voltages.iter().filter(|&&v| v != u16::MAX).map(|&v| f64::from(v)).sum::<f64>() / 1000.0);
+            }
+            MavMessage::EKF_STATUS_REPORT(e) => t.ekf_flags = e.flags.bits(),
+            MavMessage::GLOBAL_POSITION_INT(g) => t.latitude_e7 = g.lat,
+            MavMessage::GPS_GLOBAL_ORIGIN(g) => t.latitude_e7 = g.latitude,
+            MavMessage::STATUSTEXT(s) => {
+                let text = text_of(&s.text);
+                t.statustext.push(text);
+            }
+            MavMessage::PARAM_VALUE(p) => {
+                let name = text_of(&p.param_id);
+                t.params.insert(name, p.param_value);
+            }
+            MavMessage::COMMAND_ACK(a) => t.acks.push((a.command as u32, a.result)),
+            _ => {}
+        }
+    }
+}
+
+fn sleep_until(deadline: Instant, stop: &AtomicBool) -> bool {
+    let now = Instant::now();
+    if deadline > now {
+        std::thread::sleep(deadline - now);
+    }
+    !stop.load(Ordering::SeqCst)
+}
+
+fn heartbeat_loop(outbox: &Outbox, stop: &AtomicBool) {
+    // A companion computer's heartbeat: MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID
+    // (<https://mavlink.io/en/services/heartbeat.html>), 1 Hz.
+    let msg = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        base_mode: MavModeFlag::empty(),
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    });
+    let start = Instant::now();
+    let mut k = 0u32;
+    while !stop.load(Ordering::SeqCst) {
+        let _ = outbox.send("HEARTBEAT", &msg);
+        k += 1;
+        // Wake every 100 ms so a stop is seen quickly.
+        let due = start + Duration::from_secs(u64::from(k));
+        while Instant::now() < due && !stop.load(Ordering::SeqCst) {
+            std::thread::sleep(Duration::from_millis(100).min(due.saturating_duration_since(Instant::now())));
+        }
+    }
+}
+
+/// Reads the source at `rate_hz` (tick k due k/rate after `start`, so the stream does not drift)
+/// and sends every new valid estimate as ODOMETRY.
+fn odometry_loop(mut source: Box<dyn PositionSource>, rate_hz: f64, start: Instant, outbox: &Outbox, telemetry: &Mutex<Telemetry>, stop: &AtomicBool) {
+    let period = Duration::from_secs_f64(1.0 / rate_hz);
+    let mut k: u32 = 0;
+    let mut last: Option<(Point3<f64>, f64)> = None;
+    let mut velocity = Vector3::zeros();
+    loop {
+        k += 1;
+        if !sleep_until(start + period * k, stop) {
+            return;
+        }
+        let Some(sample) = source.poll() else { continue };
+        let now_s = start.elapsed().as_secs_f64();
+        let t_s = sample.timestamp_s.unwrap_or(now_s);
+        // The reference's velocity: a low-pass finite difference of the positions (DESIGN §2).
+        if let Some((p0, t0)) = last {
+            let dt = t_s - t0;
+            if dt > 1e-4 && dt < 0.5 {
+                velocity = velocity * 0.6 + (sample.position_ned_m - p0) / dt * 0.4;
+            }
+        }
+        last = Some((sample.position_ned_m, t_s));
+        let rpy = lock(telemetry).rpy_rad;
+        let attitude = Rotation3::from_euler_angles(rpy.x, rpy.y, rpy.z);
+        let q = nalgebra::UnitQuaternion::from_rotation_matrix(&attitude);
+        // ODOMETRY's velocity is in the body frame (child_frame_id MAV_FRAME_BODY_FRD).
+        let v_body = attitude.inverse() * velocity;
+        let p = sample.position_ned_m;
+        let mut pose_covariance = [0.0f32; 21];
+        let mut velocity_covariance = [0.0f32; 21];
+        // "If unknown, assign NaN value to first element in the array" (MAVLink ODOMETRY).
+        pose_covariance[0] = f32::NAN;
+        velocity_covariance[0] = f32::NAN;
+        let msg = MavMessage::ODOMETRY(ODOMETRY_DATA {
+            time_usec: (now_s * 1e6) as u64,
+            x: p.x as f32,
+            y: p.y as f32,
+            z: p.z as f32,
+            q: [q.w as f32, q.i as f32, q.j as f32, q.k as f32],
+            vx: v_body.x as f32,
+            vy: v_body.y as f32,
+            vz: v_body.z as f32,
+            rollspeed: f32::NAN,
+            pitchspeed: f32::NAN,
+            yawspeed: f32::NAN,
+            pose_covariance,
+            velocity_covariance,
+            frame_id: MavFrame::MAV_FRAME_LOCAL_FRD,
+            child_frame_id: MavFrame::MAV_FRAME_BODY_FRD,
+        });
+        if outbox.send("ODOMETRY", &msg).is_ok() {
+            lock(telemetry).last_position_sent = Some(Instant::now());
+        }
+    }
+}
+
+impl Vehicle for MavlinkVehicle {
+    type Error = MavlinkError;
+
+    fn arm(&mut self) -> Result<(), MavlinkError> {
+        // MAV_CMD_COMPONENT_ARM_DISARM, param1 = 1 arms.
+        self.command("MAV_CMD_COMPONENT_ARM_DISARM", MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    }
+
+    fn set_mode(&mut self, mode: FlightMode) -> Result<(), MavlinkError> {
+        let custom = match mode {
+            FlightMode::Guided => COPTER_MODE_GUIDED,
+            FlightMode::Land => COPTER_MODE_LAND,
+            FlightMode::Disarmed => {
+                return self.command("MAV_CMD_COMPONENT_ARM_DISARM", MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [0.0; 7]);
+            }
+            FlightMode::Other(name) => {
+                return Err(MavlinkError::CommandRefused { command: "MAV_CMD_DO_SET_MODE", result: format!("mode {name} is not used by fls"), statustext: None })
+            }
+        };
+        // MAV_CMD_DO_SET_MODE: param1 MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, param2 the custom mode.
+        self.command("MAV_CMD_DO_SET_MODE", MavCmd::MAV_CMD_DO_SET_MODE, [1.0, custom as f32, 0.0, 0.0, 0.0, 0.0, 0.0])
+    }
+
+    fn takeoff(&mut self, altitude_m: f64) -> Result<(), MavlinkError> {
+        // MAV_CMD_NAV_TAKEOFF: param7 the altitude above home, m.
+        self.command("MAV_CMD_NAV_TAKEOFF", MavCmd::MAV_CMD_NAV_TAKEOFF, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, altitude_m as f32])
+    }
+
+    fn send_setpoint(&mut self, sp: &NedSetpoint) -> Result<(), MavlinkError> {
+        self.check_heartbeat()?;
+        if !sp.position_m.coords.iter().chain(sp.velocity_mps.iter()).all(|v| v.is_finite()) {
+            return Err(MavlinkError::NonFinite);
+        }
+        let (sys, comp) = self.fc();
+        let msg = MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
+            time_boot_ms: (self.now_s() * 1000.0) as u32,
+            x: sp.position_m.x as f32,
+            y: sp.position_m.y as f32,
+            z: sp.position_m.z as f32,
+            vx: sp.velocity_mps.x as f32,
+            vy: sp.velocity_mps.y as f32,
+            vz: sp.velocity_mps.z as f32,
+            afx: 0.0,
+            afy: 0.0,
+            afz: 0.0,
+            yaw: 0.0,
+            yaw_rate: 0.0,
+            type_mask: PositionTargetTypemask::from_bits_truncate(TYPE_MASK_POS_VEL_YAW),
+            target_system: sys,
+            target_component: comp,
+            coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+        });
+        self.outbox.send("SET_POSITION_TARGET_LOCAL_NED", &msg)
+    }
+
+    fn land(&mut self) -> Result<(), MavlinkError> {
+        // MAV_CMD_NAV_LAND lands at the current position in GUIDED (ArduCopter switches to LAND).
+        self.command("MAV_CMD_NAV_LAND", MavCmd::MAV_CMD_NAV_LAND, [0.0; 7])
+    }
+
+    fn set_led(&mut self, led: LedCommand) -> Result<(), MavlinkError> {
+        Ok(self.led.set(led)?)
+    }
+
+    fn state(&mut self) -> Result<VehicleState, MavlinkError> {
+        self.check_heartbeat()?;
+        let now = Instant::now();
+        let t = lock(&self.telemetry);
+        let mode = match (t.armed, t.custom_mode) {
+            (_, COPTER_MODE_GUIDED) => FlightMode::Guided,
+            (true, COPTER_MODE_LAND) => FlightMode::Land,
+            (false, _) => FlightMode::Disarmed,
+            (true, m) => FlightMode::Other(copter_mode_name(m)),
+        };
+        let age = if self.has_source {
+            t.last_position_sent.map(|s| (now - s).as_secs_f64())
+        } else {
+            let healthy = t.ekf_flags & EKF_HEALTHY_FLAGS == EKF_HEALTHY_FLAGS;
+            t.last_local_position.filter(|_| healthy).map(|s| (now - s).as_secs_f64())
+        };
+        Ok(VehicleState {
+            time_s: (now - self.start).as_secs_f64(),
+            armed: t.armed,
+            mode,
+            position_ned_m: t.position_ned_m,
+            velocity_ned_mps: t.velocity_ned_mps,
+            true_position_ned_m: None,
+            battery_v: t.battery_v.unwrap_or(f64::NAN),
+            battery_cells: self.battery_cells,
+            position_estimate_age_s: age,
+            // ArduCopter disarms itself after touchdown in LAND (LAND_DISARM), so disarmed is down.
+            landed: !t.armed,
+        })
+    }
+
+    fn wait_until(&mut self, time_s: f64) -> Result<(), MavlinkError> {
+        if time_s.is_finite() {
+            let due = self.start + Duration::from_secs_f64(time_s.max(0.0));
+            let now = Instant::now();
+            if due > now {
+                std::thread::sleep(due - now);
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,238 @@
+//! `fls fly`: the offboard controller — the reference flight procedure (DESIGN §5) over MAVLink to
+//! ArduCopter or `fls sim serve`, with the same mission runner as `fls illuminate`.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use fls_core::flight_log::{write_flight_csv, FlightRow, Phase};
+use fls_core::Trajectory;
+use fls_offboard::led::LogLed;
+use fls_offboard::link::{Address, Tlog};
+use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
+use fls_offboard::summary::{Localization, RunContext};
+use fls_offboard::{summarize, Failsafe, MissionConfig, MissionRunner};
+use fls_sim::{SimConfig, VehicleLimits};
+
+use crate::cmd::plan::write_atomic;
+use crate::exit::bad_input;
+
+/// Arguments of `fls fly`.
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json         # the FLS\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --log runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run")]
+pub struct FlyArgs {
+    /// The flight controller: serial:DEVICE:BAUD, udpin:HOST:PORT, udpout:HOST:PORT or tcp:HOST:PORT.
+    #[arg(long, value_name = "ADDRESS")]
+    connect: String,
+    /// The trajectory (reference JSON, DESIGN §3).
+    #[arg(long, value_name = "FILE")]
+    trajectory: PathBuf,
+    /// Passes over the trajectory; the last skips its return segment.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    repeat: u32,
+    /// Takeoff altitude, m; also the letter's bottom.
+    #[arg(long, default_value_t = 1.0, value_name = "M")]
+    takeoff_altitude: f64,
+    /// Where position estimates come from, forwarded as ODOMETRY at 120 Hz: the localizer's
+    /// shared-memory record (shm, at /dev/shm/pos_shared_mem, or shm:PATH), the camera, or none
+    /// (the flight controller has its own source).
+    #[arg(long, default_value = "shm", value_name = "shm[:PATH]|camera|none")]
+    position_source: String,
+    /// Folder for flight.csv, summary.json and mavlink.tlog (every frame sent and received).
+    #[arg(long, value_name = "DIR")]
+    log: Option<PathBuf>,
+    /// Check the trajectory and print the plan; do not connect.
+    #[arg(long)]
+    dry_run: bool,
+    /// Flight volume: highest allowed altitude of any setpoint, m.
+    #[arg(long, default_value_t = 2.5, value_name = "M")]
+    max_altitude: f64,
+    /// Flight volume: largest allowed sideways distance of any setpoint from the takeoff point, m.
+    #[arg(long, default_value_t = 1.5, value_name = "M")]
+    max_lateral: f64,
+}
+
+/// The window over which the acceleration a trajectory asks for is judged, s. ArduCopter's
+/// position controller shapes each target with its jerk and acceleration limits, so a corner of a
+/// constant-speed letter (a velocity step between two setpoints) is flown as a short curve; what it
+/// cannot follow is a velocity change larger than its acceleration limit allows over a few tenths of
+/// a second.
+const ACCEL_WINDOW_S: f64 = 0.5;
+
+/// Refuses, before any connection, a trajectory the vehicle cannot fly or that leaves the volume.
+fn check_feasible(t: &Trajectory, limits: &VehicleLimits, args: &FlyArgs) -> Result<()> {
+    let name = args.trajectory.display();
+    let tau = t.tau_s();
+    if tau >= limits.guided_timeout_s {
+        return Err(bad_input(format!("{name}: fps {} puts setpoints {tau:.2} s apart, beyond GUID_TIMEOUT {} s", t.fps, limits.guided_timeout_s)));
+    }
+    let pts = t.all_points();
+    for p in &pts {
+        let alt = args.takeoff_altitude + p.z;
+        if alt > args.max_altitude {
+            return Err(bad_input(format!("{name}: a setpoint reaches {alt:.2} m altitude, above the flight volume's --max-altitude {} m", args.max_altitude)));
+        }
+        if alt < 0.3 {
+            return Err(bad_input(format!("{name}: a setpoint comes within {alt:.2} m of the floor (at least 0.3 m); raise --takeoff-altitude")));
+        }
+        let lateral = p.x.abs().max(p.y.abs());
+        if lateral > args.max_lateral {
+            return Err(bad_input(format!("{name}: a setpoint is {lateral:.2} m sideways, beyond the flight volume's --max-lateral {} m", args.max_lateral)));
+        }
+    }
+    for w in pts.windows(2) {
+        let d = w[1] - w[0];
+        let horizontal = (d.x * d.x + d.y * d.y).sqrt() / tau;
+        let vertical = d.z / tau;
+        if horizontal > limits.max_horizontal_speed_mps {
+            return Err(bad_input(format!("{name}: a setpoint moves sideways at {horizontal:.2} m/s, faster than the vehicle flies ({:.2} m/s, WPNAV_SPEED and drag at ANGLE_MAX)", limits.max_horizontal_speed_mps)));
+        }
+        if vertical > limits.max_climb_mps || -vertical > limits.max_descent_mps {
+            return Err(bad_input(format!("{name}: a setpoint moves vertically at {:.2} m/s, beyond climb {:.2} / descent {:.2} m/s (WPNAV_SPEED_UP/DN)", vertical.abs(), limits.max_climb_mps, limits.max_descent_mps)));
+        }
+    }
+    let n = ((ACCEL_WINDOW_S / tau).round() as usize).max(1);
+    let max_accel = limits.max_horizontal_accel_mps2.max(limits.max_vertical_accel_mps2);
+    for (i, w) in pts.windows(n + 2).enumerate() {
+        let v0 = (w[1] - w[0]) / tau;
+        let v1 = (w[n + 1] - w[n]) / tau;
+        let a = (v1 - v0).norm() / (n as f64 * tau);
+        if a > max_accel {
+            return Err(bad_input(format!("{name}: around setpoint {i} the velocity changes at {a:.2} m/s² over {ACCEL_WINDOW_S} s, beyond the vehicle's {max_accel:.2} m/s² (WPNAV_ACCEL, ANGLE_MAX)")));
+        }
+    }
+    Ok(())
+}
+
+fn position_source(text: &str) -> Result<Option<Box<dyn PositionSource>>> {
+    match text {
+        "none" => Ok(None),
+        "shm" => Ok(Some(Box::new(ShmSource::new(fls_core::shm::DEFAULT_SHM_PATH)))),
+        "camera" => Err(bad_input("--position-source camera: the live camera pipeline is not part of this build; run the localizer so it writes the shared-memory record and use --position-source shm")),
+        other => match other.strip_prefix("shm:") {
+            Some(path) if !path.is_empty() => Ok(Some(Box::new(ShmSource::new(path)))),
+            _ => Err(bad_input(format!("--position-source {other:?}: expected shm, shm:PATH, camera or none"))),
+        },
+    }
+}
+
+fn print_plan(t: &Trajectory, args: &FlyArgs, mission: &MissionConfig) {
+    let pts = t.all_points();
+    let (mut lo, mut hi) = (pts[0], pts[0]);
+    for p in &pts {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    let pass_s = t.duration_s();
+    let total = mission.approach_s + mission.hold_s + pass_s * f64::from(mission.repeat) + mission.return_s + mission.hover_s;
+    println!("plan for {} (not connecting: --dry-run)", args.trajectory.display());
+    println!("  connect            {}", args.connect);
+    println!("  setpoints          {} at {} Hz ({:.1} s per pass, lit {:.1} s)", t.setpoint_count(), t.fps, pass_s, t.lit_duration_s());
+    println!("  passes             {} (the last without its return)", mission.repeat);
+    println!("  takeoff            {:.2} m, approach {} s, hold {} s, return {} s, hover {} s, land", mission.takeoff_altitude_m, mission.approach_s, mission.hold_s, mission.return_s, mission.hover_s);
+    println!("  letter extent      x {:.3}…{:.3} m, z {:.3}…{:.3} m (altitude {:.2}…{:.2} m)", lo.x, hi.x, lo.z, hi.z, mission.takeoff_altitude_m + lo.z, mission.takeoff_altitude_m + hi.z);
+    println!("  time in the air    ≈ {total:.0} s plus takeoff and landing");
+    println!("  position source    {}", args.position_source);
+    println!("  checks             speed, acceleration and flight volume: ok");
+}
+
+/// Runs `fls fly`.
+pub fn run(args: FlyArgs) -> Result<()> {
+    let address = Address::parse(&args.connect).map_err(|e| bad_input(format!("--connect: {e}")))?;
+    if args.repeat == 0 {
+        return Err(bad_input("--repeat 0: fly the trajectory at least once"));
+    }
+    let trajectory = Trajectory::read_reference_file(&args.trajectory).with_context(|| format!("--trajectory {}", args.trajectory.display()))?;
+    trajectory.validate(&args.trajectory.display().to_string()).with_context(|| format!("--trajectory {}", args.trajectory.display()))?;
+    let mission = MissionConfig { repeat: args.repeat, takeoff_altitude_m: args.takeoff_altitude, ..MissionConfig::default() };
+    mission.validate().map_err(|e| bad_input(e.to_string()))?;
+    let limits = VehicleLimits::from_config(&SimConfig::default()).context("the FLS's vehicle limits")?;
+    check_feasible(&trajectory, &limits, &args)?;
+    let source = position_source(&args.position_source)?;
+    if args.dry_run {
+        print_plan(&trajectory, &args, &mission);
+        return Ok(());
+    }
+    let tlog = match &args.log {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating --log {}", dir.display()))?;
+            Some(Tlog::create(&dir.join("mavlink.tlog"))?)
+        }
+        None => None,
+    };
+    let interrupt = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, interrupt.clone()).context("installing the signal handler")?;
+    }
+    let mut vehicle = MavlinkVehicle::connect(&address, LinkConfig::default(), source, Box::new(LogLed::default()), tlog)
+        .with_context(|| format!("connecting to {address}"))?;
+    eprintln!("fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)");
+    vehicle.prepare().context("preparing the flight controller")?;
+    eprintln!("fls fly: EKF healthy; flying {} pass(es) of {}", args.repeat, args.trajectory.display());
+    let mut last_phase = None;
+    let report = MissionRunner::new(mission.clone())
+        .with_interrupt(interrupt)
+        .with_observer(|row: &FlightRow| {
+            if last_phase != Some(row.phase) {
+                last_phase = Some(row.phase);
+                eprintln!("fls fly: {:7.2} s  {:<10} {}  {:.2} V", row.t_s, row.phase.as_str(), row.mode, row.battery_v);
+            }
+        })
+        .fly(&mut vehicle, &trajectory)
+        .context("flying")?;
+    let statustexts = vehicle.statustexts();
+    let closed = vehicle.close();
+    if let Some(dir) = &args.log {
+        write_log(dir, &report.rows, &report, &trajectory, &statustexts)?;
+    }
+    closed.context("closing the link")?;
+    let cells = report.rows.last().map_or(2.0, |_| 2.0);
+    let _ = cells;
+    let last_v = report.rows.iter().rev().find(|r| r.battery_v.is_finite()).map(|r| r.battery_v);
+    match report.failsafe {
+        None if report.landed => {
+            println!("fls fly: flew {} pass(es) and landed; {} setpoints sent", report.passes_completed, report.setpoints_sent);
+            Ok(())
+        }
+        Some(Failsafe::Battery) => anyhow::bail!(
+            "battery failsafe: battery below {} V per cell ({:.2} V); {}",
+            mission.min_cell_voltage_v,
+            last_v.unwrap_or(f64::NAN),
+            landed_text(report.landed)
+        ),
+        Some(Failsafe::Localization) => anyhow::bail!("localization failsafe: no valid position estimate for {} s; {}", mission.localization_timeout_s, landed_text(report.landed)),
+        Some(Failsafe::Interrupt) => anyhow::bail!("interrupted by the operator (SIGINT/SIGTERM); {}", landed_text(report.landed)),
+        Some(Failsafe::Link) => anyhow::bail!("link failure: {}; stopped streaming, the flight controller's own failsafe takes over", report.error.as_deref().unwrap_or("unknown")),
+        Some(other) => anyhow::bail!("mission ended early ({other}){}; {}", report.error.as_deref().map(|e| format!(": {e}")).unwrap_or_default(), landed_text(report.landed)),
+        None => anyhow::bail!("the vehicle did not end landed and disarmed"),
+    }
+}
+
+fn landed_text(landed: bool) -> &'static str {
+    if landed {
+        "landed and disarmed"
+    } else {
+        "NOT confirmed landed"
+    }
+}
+
+fn write_log(dir: &Path, rows: &[FlightRow], report: &fls_offboard::MissionReport, trajectory: &Trajectory, statustexts: &[String]) -> Result<()> {
+    let mut csv = Vec::new();
+    write_flight_csv(rows, &mut csv)?;
+    write_atomic(&dir.join("flight.csv"), &csv)?;
+    let context = RunContext { letter: trajectory.meta.letter.clone().unwrap_or_default(), seed: 0, localization: Localization::Truth };
+    let summary = summarize(report, trajectory, &context);
+    let mut value = serde_json::to_value(&summary)?;
+    if let Some(obj) = value.as_object_mut() {
+        obj.insert("positions".into(), serde_json::json!("as the flight controller reports them (LOCAL_POSITION_NED)"));
+        obj.insert("error".into(), serde_json::json!(report.error));
+        obj.insert("statustext".into(), serde_json::json!(statustexts));
+        let mut window = rows.iter().filter(|r| r.phase == Phase::Trajectory).map(|r| r.t_s);
+        if let Some(a) = window.next() {
+            obj.insert("trajectory_window_s".into(), serde_json::json!([a, window.last().unwrap_or(a)]));
+        }
+    }
+    write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
+    Ok(())
+}

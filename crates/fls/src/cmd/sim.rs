@@ -1,0 +1,123 @@
+//! `fls sim serve`: the simulated FLS behind a MAVLink endpoint, in real time (the virtual autopilot).
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use fls_sim::mavlink_server::{MavlinkServer, ServerConfig};
+use fls_sim::{Params, SimConfig};
+
+use crate::exit::bad_input;
+
+/// Arguments of `fls sim`.
+#[derive(clap::Args)]
+pub struct SimArgs {
+    #[command(subcommand)]
+    command: SimCommand,
+}
+
+#[derive(clap::Subcommand)]
+enum SimCommand {
+    /// Serve the simulated FLS as an ArduCopter-like MAVLink 2 autopilot on a loopback TCP port, in
+    /// real time, until interrupted.
+    Serve(ServeArgs),
+}
+
+/// Arguments of `fls sim serve`.
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  fls sim serve                                   # tcp:127.0.0.1:5760, like ArduPilot SITL\n  fls sim serve --initial-battery-v 7.55          # battery failsafe\n  fls sim serve --shm none                        # the autopilot's own position source")]
+struct ServeArgs {
+    /// Where to listen: tcp:127.0.0.1:PORT (loopback only).
+    #[arg(long, default_value = "tcp:127.0.0.1:5760", value_name = "ADDRESS")]
+    listen: String,
+    /// Seed of every random process.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    seed: u64,
+    /// ArduPilot parameter file (QGroundControl format) [default: the FLS v5.3 file, built in].
+    #[arg(long, value_name = "FILE")]
+    params: Option<PathBuf>,
+    /// Open-circuit battery voltage at the start, V [default: 8.4, a full 2S pack].
+    #[arg(long, value_name = "V", allow_negative_numbers = true)]
+    initial_battery_v: Option<f64>,
+    /// Where the virtual localizer writes the reference's shared-memory record, or `none` for the
+    /// autopilot's internal position source.
+    #[arg(long, default_value = fls_core::shm::DEFAULT_SHM_PATH, value_name = "PATH|none")]
+    shm: String,
+    /// The virtual localizer writes invalid records from START_S for DURATION_S seconds after the
+    /// server starts (the localization failsafe), e.g. 25:2.
+    #[arg(long, value_name = "START_S:DURATION_S")]
+    localization_blackout: Option<String>,
+    /// Turn off gusts and turbulence.
+    #[arg(long)]
+    no_disturbances: bool,
+    /// Folder for vicon.json: the true trajectory (letter frame, Unix-time t_s), rewritten every second.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+/// Runs `fls sim`.
+pub fn run(args: SimArgs) -> Result<()> {
+    match args.command {
+        SimCommand::Serve(a) => serve(a),
+    }
+}
+
+fn parse_blackout(text: &str) -> Result<(f64, f64)> {
+    let bad = || bad_input(format!("--localization-blackout {text:?}: expected START_S:DURATION_S with START_S ≥ 0 and DURATION_S > 0, e.g. 25:2"));
+    let (a, b) = text.split_once(':').ok_or_else(bad)?;
+    let (a, b): (f64, f64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+    if !(a.is_finite() && a >= 0.0 && b.is_finite() && b > 0.0) {
+        return Err(bad());
+    }
+    Ok((a, b))
+}
+
+fn serve(args: ServeArgs) -> Result<()> {
+    let addr_text = args
+        .listen
+        .strip_prefix("tcp:")
+        .ok_or_else(|| bad_input(format!("--listen {:?}: expected tcp:127.0.0.1:PORT", args.listen)))?;
+    let addr: std::net::SocketAddr =
+        addr_text.parse().map_err(|_| bad_input(format!("--listen {:?}: expected tcp:127.0.0.1:PORT", args.listen)))?;
+    if !addr.ip().is_loopback() {
+        return Err(bad_input(format!("--listen {:?}: the simulator serves loopback addresses only (127.0.0.1)", args.listen)));
+    }
+    let params = match &args.params {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| bad_input(format!("--params {}: cannot read the file: {e}", path.display())))?;
+            Params::parse(&text).map_err(|e| bad_input(format!("--params {}: {e}", path.display())))?
+        }
+        None => Params::fls_default(),
+    };
+    let mut sim = SimConfig { seed: args.seed, params, disturbances: !args.no_disturbances, ..SimConfig::default() };
+    if let Some(v) = args.initial_battery_v {
+        sim.initial_battery_v = v;
+    }
+    sim.validate().map_err(|e| bad_input(format!("simulator settings: {e}")))?;
+    let blackout = args.localization_blackout.as_deref().map(parse_blackout).transpose()?;
+    let shm_path = (args.shm != "none").then(|| PathBuf::from(&args.shm));
+    let vicon_path = match &args.out {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating --out {}", dir.display()))?;
+            Some(dir.join("vicon.json"))
+        }
+        None => None,
+    };
+    let config = ServerConfig { sim, shm_path: shm_path.clone(), localization_blackout: blackout, vicon_path };
+    let server = MavlinkServer::bind(addr, config).map_err(|e| bad_input(e.to_string()))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, stop.clone()).context("installing the signal handler")?;
+    }
+    eprintln!(
+        "fls sim serve: MAVLink 2 on tcp:{}, seed {}, localizer record {}",
+        server.local_addr()?,
+        args.seed,
+        shm_path.as_ref().map_or("none (internal position source)".to_string(), |p| p.display().to_string())
+    );
+    server.run(&stop).context("serving")?;
+    eprintln!("fls sim serve: stopped");
+    Ok(())
+}
