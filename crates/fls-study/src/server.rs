@@ -18,6 +18,7 @@
 //! Admin routes accept `Authorization: Bearer TOKEN` or the cookie `/admin/login` sets, and answer
 //! 401 otherwise. Refused input gets a 4xx status and `{"error": "..."}`.
 
+use std::collections::HashMap;
 use std::net::SocketAddr;
 use std::path::Path;
 use std::sync::{Arc, Mutex};
@@ -51,10 +52,15 @@ const ADMIN_COOKIE: &str = "fls_admin";
 /// The largest request body accepted (video uploads go up to this), bytes.
 const MAX_BODY_BYTES: usize = 256 * 1024 * 1024;
 
+/// (study, letter) → what the page is sent for that letter.
+type PageCache = HashMap<(i64, String), Arc<serde_json::Value>>;
+
 #[derive(Clone)]
 struct AppState {
     store: Arc<Mutex<Store>>,
     admin_token: Arc<str>,
+    /// (study, letter) → what the page is sent; studies never change, so this is compiled once.
+    pages: Arc<Mutex<PageCache>>,
 }
 
 /// An error answer: status and message, sent as `{"error": message}`.
@@ -111,7 +117,11 @@ fn parse_json<T: serde::de::DeserializeOwned>(body: &Bytes) -> ApiResult<T> {
 
 /// Builds the app on an open store. `admin_token` guards every admin route.
 pub fn router(store: Store, admin_token: &str) -> Router {
-    let state = AppState { store: Arc::new(Mutex::new(store)), admin_token: Arc::from(admin_token) };
+    let state = AppState {
+        store: Arc::new(Mutex::new(store)),
+        admin_token: Arc::from(admin_token),
+        pages: Arc::default(),
+    };
     Router::new()
         .route("/", get(|| async { Html(INDEX_HTML) }))
         .route(
@@ -230,23 +240,32 @@ async fn present(
     body: Bytes,
 ) -> ApiResult<Json<serde_json::Value>> {
     let b: PresentBody = parse_json(&body)?;
-    let (p, letter, config) = with_store(&st, move |s| {
-        Ok(match s.record_presentation(&id, b.position)? {
-            Ok((p, letter)) => {
-                let config = s.study(p.study_id)?;
-                Ok((p, letter, config))
+    let (p, letter) = with_store(&st, move |s| s.record_presentation(&id, b.position)).await??;
+    let key = (p.study_id, letter.clone());
+    let cached = st.pages.lock().ok().and_then(|m| m.get(&key).cloned());
+    let page = match cached {
+        Some(page) => page,
+        None => {
+            let study_id = p.study_id;
+            let config = with_store(&st, move |s| s.study_shared(study_id)).await?;
+            let stim = config.stimulus_for(&letter).ok_or_else(|| {
+                ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("no stimulus for letter {letter}"))
+            })?;
+            let compiled =
+                stimulus::compile(&stim).map_err(|m| ApiError(StatusCode::INTERNAL_SERVER_ERROR, m))?;
+            let page = Arc::new(json!({
+                "question": config.question, "trail_s": config.trail_s, "stimulus": compiled,
+            }));
+            if let Ok(mut m) = st.pages.lock() {
+                m.insert(key, Arc::clone(&page));
             }
-            Err(r) => Err(r),
-        })
-    })
-    .await??;
-    let stim = config.stimulus_for(&letter).ok_or_else(|| {
-        ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("no stimulus for letter {letter}"))
-    })?;
-    let page = stimulus::compile(&stim).map_err(|m| ApiError(StatusCode::INTERNAL_SERVER_ERROR, m))?;
+            page
+        }
+    };
     Ok(Json(json!({
-        "position": p.position, "letter": letter, "total": p.sequence.chars().count(),
-        "question": config.question, "trail_s": config.trail_s, "stimulus": page,
+        "position": p.position, "letter": p.sequence.chars().nth(p.position).map(String::from),
+        "total": p.sequence.chars().count(),
+        "question": page["question"], "trail_s": page["trail_s"], "stimulus": page["stimulus"],
     })))
 }
 

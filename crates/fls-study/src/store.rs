@@ -9,7 +9,9 @@
 //! come in sequence order, one per position, for the letter at that position; once the sequence is
 //! complete nothing more is accepted.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use rusqlite::{params, Connection, OptionalExtension, TransactionBehavior};
 
@@ -136,6 +138,9 @@ pub struct Progress {
 pub struct Store {
     conn: Connection,
     path: PathBuf,
+    /// Studies never change once created, so their parsed configurations are kept (they may hold
+    /// large stimuli such as flight logs).
+    configs: HashMap<i64, Arc<StudyConfig>>,
 }
 
 fn now_ms() -> i64 {
@@ -150,7 +155,7 @@ impl Store {
     /// database has none.
     pub fn open(path: &Path) -> Result<Self, StudyError> {
         let conn = Connection::open(path).map_err(|e| Self::db_err(path, e))?;
-        let store = Self { conn, path: path.to_path_buf() };
+        let store = Self { conn, path: path.to_path_buf(), configs: HashMap::new() };
         store.init()?;
         Ok(store)
     }
@@ -204,6 +209,32 @@ impl Store {
         Ok(self.conn.last_insert_rowid())
     }
 
+    /// Makes the current study show these flight logs (letter → `flight.csv` text, e.g. from
+    /// `fls illuminate --out DIR`) instead of its other stimuli: creates a new study that differs only
+    /// in those stimuli, unless the current one already has them. Returns the new study's id, if any.
+    pub fn adopt_flight_logs(
+        &mut self,
+        logs: &std::collections::BTreeMap<String, String>,
+    ) -> Result<Option<i64>, StudyError> {
+        let (_, current) = self.current_study()?;
+        let mut next = current.clone();
+        for (letter, csv) in logs {
+            if !next.letters.contains(letter) {
+                return Err(StudyError::InvalidConfig {
+                    message: format!("flight log for {letter:?}, which is not a letter of the current study"),
+                });
+            }
+            next.stimuli.insert(letter.clone(), crate::config::Stimulus::FlightLog { csv: csv.clone() });
+        }
+        if next == current {
+            return Ok(None);
+        }
+        if !next.name.ends_with("(flown)") {
+            next.name = format!("{} (flown)", next.name);
+        }
+        self.create_study(&next).map(Some)
+    }
+
     /// The current study: its id and configuration.
     pub fn current_study(&self) -> Result<(i64, StudyConfig), StudyError> {
         let (id, text): (i64, String) = self
@@ -222,6 +253,16 @@ impl Store {
             .query_row("SELECT config FROM studies WHERE id = ?1", params![id], |r| r.get(0))
             .map_err(|e| self.err(e))?;
         self.parse_config(id, &text)
+    }
+
+    /// The configuration of study `id`, parsed once and then kept.
+    pub fn study_shared(&mut self, id: i64) -> Result<Arc<StudyConfig>, StudyError> {
+        if let Some(c) = self.configs.get(&id) {
+            return Ok(Arc::clone(c));
+        }
+        let c = Arc::new(self.study(id)?);
+        self.configs.insert(id, Arc::clone(&c));
+        Ok(c)
     }
 
     fn parse_config(&self, id: i64, text: &str) -> Result<StudyConfig, StudyError> {
@@ -344,6 +385,16 @@ impl Store {
     /// Validates and stores an answer; returns once it is committed. A refused answer stores nothing.
     pub fn add_response(&mut self, id: &str, r: &NewResponse) -> Checked<ParticipantState> {
         let path = self.path.clone();
+        // A participant's study never changes, so its limits can be read before the transaction.
+        let study_id: Option<i64> = self
+            .conn
+            .query_row("SELECT study_id FROM participants WHERE id = ?1", params![id], |row| row.get(0))
+            .optional()
+            .map_err(|e| Self::db_err(&path, e))?;
+        let max_duration_ms = match study_id {
+            Some(sid) => self.study_shared(sid)?.max_duration_ms,
+            None => StudyConfig::paper().max_duration_ms,
+        };
         let tx = self
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)
@@ -351,12 +402,6 @@ impl Store {
         let Some(p) = Self::participant_in(&tx, id).map_err(|e| Self::db_err(&path, e))? else {
             return Ok(Err(Refusal::UnknownParticipant(format!("no participant with id {id:?}"))));
         };
-        let config_text: String = tx
-            .query_row("SELECT config FROM studies WHERE id = ?1", params![p.study_id], |row| row.get(0))
-            .map_err(|e| Self::db_err(&path, e))?;
-        let max_duration_ms = serde_json::from_str::<StudyConfig>(&config_text)
-            .map(|c| c.max_duration_ms)
-            .unwrap_or(StudyConfig::paper().max_duration_ms);
         if p.done {
             return Ok(Err(Refusal::Conflict("this participant has already answered every letter".into())));
         }
@@ -569,6 +614,40 @@ mod tests {
         assert_eq!(s.participant(&id).unwrap().unwrap().position, 1);
         assert_eq!(s.create_participant().unwrap().sequence, "OSEN");
         assert_eq!(s.studies().unwrap().len(), 1);
+    }
+
+    #[test]
+    fn flight_logs_make_a_new_study_once() {
+        use fls_core::flight_log::{write_flight_csv, FlightRow, Phase};
+        let rows: Vec<FlightRow> = (0..100)
+            .map(|i| FlightRow {
+                t_s: f64::from(i) / 100.0,
+                x_m: f64::from(i) / 500.0,
+                y_m: 0.0,
+                z_m: 0.2,
+                est_x_m: 0.0,
+                est_y_m: 0.0,
+                est_z_m: 0.0,
+                sp_x_m: 0.0,
+                sp_y_m: 0.0,
+                sp_z_m: 0.0,
+                led: 1,
+                battery_v: 8.0,
+                mode: "GUIDED".into(),
+                phase: Phase::Trajectory,
+                pass: 1,
+            })
+            .collect();
+        let mut csv = Vec::new();
+        write_flight_csv(&rows, &mut csv).unwrap();
+        let logs = [("N".to_string(), String::from_utf8(csv).unwrap())].into_iter().collect();
+        let dir = tempfile::tempdir().unwrap();
+        let mut s = Store::open(&dir.path().join("s.db")).unwrap();
+        assert_eq!(s.adopt_flight_logs(&logs).unwrap(), Some(2));
+        assert_eq!(s.adopt_flight_logs(&logs).unwrap(), None);
+        let (_, c) = s.current_study().unwrap();
+        assert!(matches!(c.stimulus_for("N"), Some(crate::config::Stimulus::FlightLog { .. })));
+        assert!(matches!(c.stimulus_for("O"), Some(crate::config::Stimulus::Trajectory { .. })));
     }
 
     #[test]

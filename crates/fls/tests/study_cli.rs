@@ -98,6 +98,17 @@ fn bad_input_exits_2_with_a_message() {
     assert_eq!(out.status.code(), Some(2));
     let out = fls().args(["study", "serve", "--db", "x.db", "--listen", "nowhere"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
+    // --flights pointing at a folder without DIR/<LETTER>/flight.csv.
+    let db = dir.path().join("s.db");
+    let out = fls()
+        .args(["study", "serve", "--listen", "127.0.0.1:0", "--db"])
+        .arg(&db)
+        .arg("--flights")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--flights"));
 }
 
 #[test]

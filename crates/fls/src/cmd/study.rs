@@ -43,6 +43,10 @@ struct ServeArgs {
     /// one is generated and printed.
     #[arg(long, value_name = "TOKEN")]
     admin_token: Option<String>,
+    /// Animate the letters from these flights: DIR/<LETTER>/flight.csv (the layout of
+    /// `fls illuminate --out DIR`). Creates a new study with those stimuli when they are new.
+    #[arg(long, value_name = "DIR")]
+    flights: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -111,6 +115,33 @@ fn serve(a: ServeArgs) -> Result<()> {
             t
         }
     };
+    if let Some(dir) = &a.flights {
+        let mut store = Store::open(&a.db).map_err(lift)?;
+        let (_, config) = store.current_study().map_err(lift)?;
+        let mut logs = std::collections::BTreeMap::new();
+        for l in &config.letters {
+            let path = dir.join(l).join("flight.csv");
+            if path.is_file() {
+                let text =
+                    std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+                logs.insert(l.clone(), text);
+            }
+        }
+        if logs.is_empty() {
+            return Err(bad_input(format!(
+                "--flights: no {}/<LETTER>/flight.csv for any of the letters {}",
+                dir.display(),
+                config.letters.concat()
+            )));
+        }
+        match store.adopt_flight_logs(&logs).map_err(lift)? {
+            Some(id) => eprintln!(
+                "study {id}: letters {} now animated from their flight logs",
+                logs.keys().cloned().collect::<String>()
+            ),
+            None => eprintln!("the current study already shows these flight logs"),
+        }
+    }
     let db = a.db.clone();
     fls_study::server::serve(&a.db, listen, &token, |addr| {
         eprintln!(
