@@ -37,6 +37,9 @@ pub struct SplineCurve {
     table_u: Vec<f64>,
     /// Arc length from u = 0 to each `table_u`, m.
     table_s: Vec<f64>,
+    /// Per table piece: one Gauss–Legendre rule integrates it to 1e-13 m (no cusp inside), so
+    /// lengths within it need no subdivision.
+    piece_smooth: Vec<bool>,
 }
 
 /// Gauss–Legendre nodes and weights on [−1, 1], 8 points (exact for polynomials of degree 15).
@@ -58,7 +61,14 @@ impl SplineCurve {
     fn new(spline: BSpline) -> Self {
         let derivative = spline.derivative();
         let second = (derivative.degree() >= 1).then(|| derivative.derivative());
-        let mut curve = Self { spline, derivative, second, table_u: Vec::new(), table_s: Vec::new() };
+        let mut curve = Self {
+            spline,
+            derivative,
+            second,
+            table_u: Vec::new(),
+            table_s: Vec::new(),
+            piece_smooth: Vec::new(),
+        };
         let breaks = curve.spline.breakpoints();
         let mut s = 0.0;
         curve.table_u.push(0.0);
@@ -71,7 +81,12 @@ impl SplineCurve {
                 } else {
                     w[0] + (w[1] - w[0]) * (i + 1) as f64 / PIECES_PER_SPAN as f64
                 };
-                s += curve.gauss_length(a, b);
+                let whole = curve.gauss_once(a, b);
+                let m = 0.5 * (a + b);
+                let halves = curve.gauss_once(a, m) + curve.gauss_once(m, b);
+                let smooth = (halves - whole).abs() <= 1e-13;
+                s += if smooth { halves } else { curve.gauss_length(a, b) };
+                curve.piece_smooth.push(smooth);
                 curve.table_u.push(b);
                 curve.table_s.push(s);
             }
@@ -142,7 +157,15 @@ impl SplineCurve {
         // f(u) = length(table_u[i], u) − target, kept up to date incrementally: each Newton step is
         // short, so one Gauss–Legendre rule over it is exact to rounding unless it straddles a cusp,
         // which the bracket check below catches (then the full adaptive integral is recomputed).
-        let mut f = self.gauss_length(self.table_u[i], u) - target;
+        let smooth = self.piece_smooth.get(i).copied().unwrap_or(false);
+        let length_in_piece = |c: &Self, to: f64| {
+            if smooth {
+                c.gauss_once(c.table_u[i], to)
+            } else {
+                c.gauss_length(c.table_u[i], to)
+            }
+        };
+        let mut f = length_in_piece(self, u) - target;
         for _ in 0..60 {
             if f.abs() < 1e-15 {
                 break;
@@ -163,7 +186,7 @@ impl SplineCurve {
                 u = newton;
             } else {
                 u = 0.5 * (lo + hi);
-                f = self.gauss_length(self.table_u[i], u) - target;
+                f = length_in_piece(self, u) - target;
             }
         }
         u

@@ -75,9 +75,10 @@ fn exact_segment_distances(curve: &Curve, settings: &PlannerSettings) -> Vec<f64
     let length = curve.length();
     match curve {
         Curve::Spline(c) if settings.accel_mps2 > 0.0 => {
-            // About 1 mm cells: fine enough that the per-cell constant-acceleration profile
-            // follows the curvature of letter-sized strokes.
-            let cells = ((length / 1e-3).ceil() as usize).clamp(64, 20_000);
+            // Cells of about 2 mm: the speed limit from curvature is sampled finely enough for the
+            // tightest turns of letter strokes (radii of a centimetre and more); the acceleration
+            // limit holds exactly whatever the cell size.
+            let cells = ((length / 2e-3).ceil() as usize).clamp(64, 20_000);
             exact_distances_curved(
                 length,
                 settings.speed_mps,
@@ -91,10 +92,10 @@ fn exact_segment_distances(curve: &Curve, settings: &PlannerSettings) -> Vec<f64
     }
 }
 
-/// Samples one segment's curve under the settings.
-fn sample_segment(segment: &Segment, settings: &PlannerSettings) -> Vec<Point3<f64>> {
+/// Samples one segment's curve under the settings; with the exact profile also returns the
+/// samples' distances along the curve.
+fn sample_segment(segment: &Segment, settings: &PlannerSettings) -> (Vec<Point3<f64>>, Option<Vec<f64>>) {
     let curve = &segment.curve;
-    let dt = settings.tau_s();
     match settings.profile {
         Profile::Exact => {
             let distances = exact_segment_distances(curve, settings);
@@ -107,9 +108,18 @@ fn sample_segment(segment: &Segment, settings: &PlannerSettings) -> Vec<Point3<f
             if let (Some(last), Some(p)) = (points.last_mut(), segment.control_points.last()) {
                 *last = *p;
             }
-            points
+            (points, Some(distances))
         }
-        Profile::Reference if settings.accel_mps2 > 0.0 => match curve {
+        Profile::Reference => (sample_reference(curve, settings), None),
+    }
+}
+
+/// The original planner's sampling of one segment (reference/mopl/ALGORITHM.md).
+fn sample_reference(curve: &Curve, settings: &PlannerSettings) -> Vec<Point3<f64>> {
+    let dt = settings.tau_s();
+    let accelerating = settings.accel_mps2 > 0.0;
+    match (accelerating, curve) {
+        (true, _) => match curve {
             Curve::Line { from, to } => {
                 let length = line_length(from, to);
                 if length < 1e-6 {
@@ -139,7 +149,7 @@ fn sample_segment(segment: &Segment, settings: &PlannerSettings) -> Vec<Point3<f
                     .collect()
             }
         },
-        Profile::Reference => match curve {
+        (false, _) => match curve {
             Curve::Line { from, to } => {
                 let n = reference_constant_count(line_length(from, to), settings.speed_mps, settings.fps);
                 let delta = to - from;
@@ -177,9 +187,9 @@ pub fn plan_shape(shape: &Shape, settings: &PlannerSettings) -> Result<Plan, Pla
     let strokes = shape.scaled_strokes(settings.width_m, settings.height_m);
     crate::letters::validate_strokes(&strokes, &shape.name)?;
     let path = WritingPath::from_strokes(&strokes)?;
-    let samples: Vec<Vec<Point3<f64>>> = path.segments.iter().map(|s| sample_segment(s, settings)).collect();
-    let distances_m = (settings.profile == Profile::Exact)
-        .then(|| path.segments.iter().map(|s| exact_segment_distances(&s.curve, settings)).collect());
+    let (samples, distances): (Vec<Vec<Point3<f64>>>, Vec<Option<Vec<f64>>>) =
+        path.segments.iter().map(|s| sample_segment(s, settings)).unzip();
+    let distances_m = distances.into_iter().collect::<Option<Vec<Vec<f64>>>>();
     let x_offset_m = shape.x_offset_m(settings.width_m);
     let trajectory = assemble(&path, &samples, x_offset_m, settings, &shape.name);
     Ok(Plan {
