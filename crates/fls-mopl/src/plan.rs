@@ -187,8 +187,13 @@ pub fn plan_shape(shape: &Shape, settings: &PlannerSettings) -> Result<Plan, Pla
     let strokes = shape.scaled_strokes(settings.width_m, settings.height_m);
     crate::letters::validate_strokes(&strokes, &shape.name)?;
     let path = WritingPath::from_strokes(&strokes)?;
-    let (samples, distances): (Vec<Vec<Point3<f64>>>, Vec<Option<Vec<f64>>>) =
-        path.segments.iter().map(|s| sample_segment(s, settings)).unzip();
+    let mut samples = Vec::with_capacity(path.segments.len());
+    let mut distances = Vec::with_capacity(path.segments.len());
+    for segment in &path.segments {
+        let (points, along) = sample_segment(segment, settings);
+        samples.push(points);
+        distances.push(along);
+    }
     let distances_m = distances.into_iter().collect::<Option<Vec<Vec<f64>>>>();
     let x_offset_m = shape.x_offset_m(settings.width_m);
     let trajectory = assemble(&path, &samples, x_offset_m, settings, &shape.name);
