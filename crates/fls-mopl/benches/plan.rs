@@ -3,6 +3,9 @@
 //! `cargo bench -p fls-mopl --bench plan`; the figures are recorded in docs/benchmarks.md next to
 //! the original Python planner's (0.35–0.47 s for the 26 letters, N alone 1.8–3.3 ms).
 
+#![allow(missing_docs)] // criterion_group! generates undocumented items
+#![allow(clippy::expect_used)] // a bench that cannot plan a built-in letter has nothing to measure
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use fls_mopl::{letters, plan_shape, PlannerSettings, Profile};
 

@@ -114,7 +114,7 @@ fn every_builtin_letter_hits_its_stroke_ends_exactly() {
         let pts = plan.trajectory.all_points();
         for stroke in plan.centred_control_points() {
             for end in [stroke[0], *stroke.last().unwrap()] {
-                assert!(pts.iter().any(|p| *p == end), "{c}: stroke end {end} is not a setpoint");
+                assert!(pts.contains(&end), "{c}: stroke end {end} is not a setpoint");
             }
         }
         // Lit fragments are exactly the lit segments.
