@@ -316,6 +316,9 @@ async fn admin_pages_refuse_the_browser_without_the_token() {
         assert!(t0.elapsed() < Duration::from_secs(20), "the dashboard did not load");
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
+    if let Ok(path) = std::env::var("FLS_STUDY_DASHBOARD_SCREENSHOT") {
+        std::fs::write(&path, c.screenshot().await.unwrap()).unwrap();
+    }
     c.goto(&format!("{base}/admin/analysis")).await.unwrap();
     let h1 = c.find(Locator::Css("h1")).await.unwrap().text().await.unwrap();
     assert_eq!(h1, "Analysis");
