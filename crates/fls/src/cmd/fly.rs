@@ -170,6 +170,9 @@ pub fn run(args: FlyArgs) -> Result<()> {
     eprintln!("fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)");
     vehicle.prepare().context("preparing the flight controller")?;
     eprintln!("fls fly: EKF healthy; flying {} pass(es) of {}", args.repeat, args.trajectory.display());
+    // The Unix time of the log's t = 0 (the runner starts its clock at its first state read, now),
+    // so the log can be matched with a motion-capture log such as `fls sim serve --out`'s vicon.json.
+    let start_unix_s = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64());
     let mut last_phase = None;
     let report = MissionRunner::new(mission.clone())
         .with_interrupt(interrupt)
@@ -184,12 +187,16 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let statustexts = vehicle.statustexts();
     let closed = vehicle.close();
     if let Some(dir) = &args.log {
-        write_log(dir, &report.rows, &report, &trajectory, &statustexts)?;
+        write_log(dir, &report, &trajectory, &statustexts, start_unix_s)?;
     }
     closed.context("closing the link")?;
-    let cells = report.rows.last().map_or(2.0, |_| 2.0);
-    let _ = cells;
     let last_v = report.rows.iter().rev().find(|r| r.battery_v.is_finite()).map(|r| r.battery_v);
+    // A lost flight controller outranks whatever the runner noticed first (a silent autopilot also
+    // stops the localizer's record in the simulator): say so first.
+    if let Some(e) = report.error.as_deref().filter(|e| e.contains("HEARTBEAT")) {
+        let why = report.failsafe.map_or(String::new(), |f| format!(" (mission failsafe: {f})"));
+        anyhow::bail!("link failure: {e}{why}; stopped streaming, the flight controller's own failsafe takes over");
+    }
     match report.failsafe {
         None if report.landed => {
             println!("fls fly: flew {} pass(es) and landed; {} setpoints sent", report.passes_completed, report.setpoints_sent);
@@ -217,7 +224,8 @@ fn landed_text(landed: bool) -> &'static str {
     }
 }
 
-fn write_log(dir: &Path, rows: &[FlightRow], report: &fls_offboard::MissionReport, trajectory: &Trajectory, statustexts: &[String]) -> Result<()> {
+fn write_log(dir: &Path, report: &fls_offboard::MissionReport, trajectory: &Trajectory, statustexts: &[String], start_unix_s: f64) -> Result<()> {
+    let rows = &report.rows;
     let mut csv = Vec::new();
     write_flight_csv(rows, &mut csv)?;
     write_atomic(&dir.join("flight.csv"), &csv)?;
@@ -228,6 +236,7 @@ fn write_log(dir: &Path, rows: &[FlightRow], report: &fls_offboard::MissionRepor
         obj.insert("positions".into(), serde_json::json!("as the flight controller reports them (LOCAL_POSITION_NED)"));
         obj.insert("error".into(), serde_json::json!(report.error));
         obj.insert("statustext".into(), serde_json::json!(statustexts));
+        obj.insert("start_unix_s".into(), serde_json::json!(start_unix_s));
         let mut window = rows.iter().filter(|r| r.phase == Phase::Trajectory).map(|r| r.t_s);
         if let Some(a) = window.next() {
             obj.insert("trajectory_window_s".into(), serde_json::json!([a, window.last().unwrap_or(a)]));

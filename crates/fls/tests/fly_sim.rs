@@ -1,0 +1,292 @@
+//! `fls sim serve` + `fls fly` over a real TCP socket on 127.0.0.1 (issue 5, "What must hold"):
+//! the flight, its Δ_Traj against the in-process `fls illuminate`, the failsafes, bad input, and
+//! pymavlink as an independent peer. Real time: each flight takes 20–30 s; every child process is
+//! killed on drop; ports are free ones; the shared-memory record lives in a temporary folder.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn fls() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_fls"))
+}
+
+struct Kill(Child);
+impl Drop for Kill {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+fn plan_n(dir: &Path) -> PathBuf {
+    let out = dir.join("N.json");
+    let s = Command::new(fls()).args(["plan", "N", "--fps", "30", "--speed", "0.25", "--accel", "0", "-o"]).arg(&out).output().unwrap();
+    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+    out
+}
+
+/// Starts `fls sim serve` on a free port with the record in `dir`; returns it with its port.
+fn serve(dir: &Path, extra: &[&str]) -> (Kill, u16) {
+    let port = free_port();
+    let child = Command::new(fls())
+        .args(["sim", "serve", "--listen", &format!("tcp:127.0.0.1:{port}"), "--shm"])
+        .arg(dir.join("shm"))
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(Instant::now() < deadline, "sim serve did not listen");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // That probe connection was a client; the server drops it when the next one connects.
+    (Kill(child), port)
+}
+
+fn fly(dir: &Path, port: u16, traj: &Path, extra: &[&str]) -> Child {
+    Command::new(fls())
+        .args(["fly", "--connect", &format!("tcp:127.0.0.1:{port}"), "--trajectory"])
+        .arg(traj)
+        .arg("--position-source")
+        .arg(format!("shm:{}", dir.join("shm").display()))
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn wait(child: Child, timeout: Duration) -> Output {
+    let id = child.id();
+    let watchdog = std::thread::spawn(move || {
+        std::thread::sleep(timeout);
+        let _ = Command::new("kill").arg("-9").arg(id.to_string()).status();
+    });
+    let out = child.wait_with_output().unwrap();
+    drop(watchdog);
+    out
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+#[test]
+fn fly_n_over_tcp_lands_and_matches_illuminate() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = plan_n(dir.path());
+    let (_sim, port) = serve(dir.path(), &["--seed", "1", "--out", dir.path().join("sim").to_str().unwrap()]);
+    let log = dir.path().join("fly");
+    let out = wait(fly(dir.path(), port, &traj, &["--repeat", "1", "--log", log.to_str().unwrap()]), Duration::from_secs(90));
+    assert!(out.status.success(), "{}", text(&out));
+    let rows = std::fs::read_to_string(log.join("flight.csv")).unwrap();
+    assert!(rows.lines().count() > 100 * 20, "at least 100 rows per second");
+    for phase in ["takeoff", "approach", "hold", "trajectory", "return", "land"] {
+        assert!(rows.contains(&format!(",{phase},")), "phase {phase}");
+    }
+    assert!(std::fs::metadata(log.join("mavlink.tlog")).unwrap().len() > 10_000);
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(log.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["landed"], true);
+    // The flight's true positions (the simulator's vicon.json) in the log's trajectory window.
+    std::thread::sleep(Duration::from_millis(1200));
+    let start = summary["start_unix_s"].as_f64().unwrap();
+    let w = &summary["trajectory_window_s"];
+    let window = format!("{}:{}", start + w[0].as_f64().unwrap(), start + w[1].as_f64().unwrap());
+    let m = Command::new(fls()).args(["metric", "--json", "--window", &window, "--flight"]).arg(dir.path().join("sim/vicon.json")).arg("--trajectory").arg(&traj).output().unwrap();
+    assert!(m.status.success(), "{}", text(&m));
+    let metric: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
+    let flown = find_number(&metric, "delta_traj_mm").expect("delta_traj_mm in fls metric --json");
+    let ill_dir = dir.path().join("ill");
+    let i = Command::new(fls()).args(["illuminate", "N", "--speed", "0.25", "--accel", "0", "--fps", "30", "--repeat", "1", "--seed", "1", "--quiet", "--json", "--out"]).arg(&ill_dir).output().unwrap();
+    assert!(i.status.success(), "{}", text(&i));
+    let ill: serde_json::Value = serde_json::from_slice(&i.stdout).unwrap();
+    let reference = ill["letters"][0]["delta_traj_mm"].as_f64().unwrap();
+    eprintln!("Δ_Traj over MAVLink {flown:.1} mm (truth), in process {reference:.1} mm");
+    assert!((flown - reference).abs() <= 0.10 * reference, "Δ_Traj {flown:.1} mm vs illuminate {reference:.1} mm");
+}
+
+fn find_number(v: &serde_json::Value, key: &str) -> Option<f64> {
+    match v {
+        serde_json::Value::Object(o) => o.get(key).and_then(|x| x.as_f64()).or_else(|| o.values().find_map(|x| find_number(x, key))),
+        serde_json::Value::Array(a) => a.iter().find_map(|x| find_number(x, key)),
+        _ => None,
+    }
+}
+
+#[test]
+fn low_battery_lands_and_names_the_battery() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = plan_n(dir.path());
+    let (_sim, port) = serve(dir.path(), &["--initial-battery-v", "7.55"]);
+    let log = dir.path().join("fly");
+    let out = wait(fly(dir.path(), port, &traj, &["--repeat", "3", "--log", log.to_str().unwrap()]), Duration::from_secs(120));
+    let t = text(&out);
+    assert!(!out.status.success(), "{t}");
+    assert!(t.contains("battery") && t.contains("landed and disarmed"), "{t}");
+    let summary = std::fs::read_to_string(log.join("summary.json")).unwrap();
+    assert!(summary.contains("\"failsafe\": \"battery\""), "{summary}");
+}
+
+#[test]
+fn localization_blackout_lands() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = plan_n(dir.path());
+    let (_sim, port) = serve(dir.path(), &["--localization-blackout", "12:5"]);
+    let log = dir.path().join("fly");
+    let out = wait(fly(dir.path(), port, &traj, &["--repeat", "1", "--log", log.to_str().unwrap()]), Duration::from_secs(90));
+    let t = text(&out);
+    assert!(!out.status.success(), "{t}");
+    assert!(t.contains("localization failsafe") && t.contains("landed and disarmed"), "{t}");
+    assert!(std::fs::read_to_string(log.join("summary.json")).unwrap().contains("\"failsafe\": \"localization\""));
+}
+
+#[test]
+fn silent_flight_controller_gives_up_within_5_s() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = plan_n(dir.path());
+    let (sim, port) = serve(dir.path(), &[]);
+    let child = fly(dir.path(), port, &traj, &["--repeat", "1"]);
+    std::thread::sleep(Duration::from_secs(12));
+    let pid = sim.0.id().to_string();
+    assert!(Command::new("kill").args(["-STOP", &pid]).status().unwrap().success());
+    let t0 = Instant::now();
+    let out = wait(child, Duration::from_secs(30));
+    let waited = t0.elapsed();
+    let _ = Command::new("kill").args(["-CONT", &pid]).status();
+    let t = text(&out);
+    assert!(!out.status.success(), "{t}");
+    assert!(t.contains("HEARTBEAT"), "{t}");
+    assert!(waited < Duration::from_secs(5), "gave up after {waited:?}");
+}
+
+#[test]
+fn sigterm_lands_then_exits() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = plan_n(dir.path());
+    let (_sim, port) = serve(dir.path(), &[]);
+    let log = dir.path().join("fly");
+    let child = fly(dir.path(), port, &traj, &["--repeat", "3", "--log", log.to_str().unwrap()]);
+    std::thread::sleep(Duration::from_secs(12));
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    let out = wait(child, Duration::from_secs(40));
+    let t = text(&out);
+    assert!(!out.status.success(), "{t}");
+    assert!(t.contains("interrupted") && t.contains("landed and disarmed"), "{t}");
+    let csv = std::fs::read_to_string(log.join("flight.csv")).unwrap();
+    assert!(csv.contains(",land,"));
+    assert!(std::fs::read_to_string(log.join("summary.json")).unwrap().contains("\"failsafe\": \"interrupt\""));
+}
+
+#[test]
+fn bad_input_is_refused_before_connecting() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = plan_n(dir.path());
+    let run = |args: &[&str]| {
+        let o = Command::new(fls()).arg("fly").args(args).output().unwrap();
+        (o.status.code(), text(&o))
+    };
+    let t = traj.to_str().unwrap();
+    // Port 9 on loopback: nothing listens, and nothing is contacted since every case fails first.
+    for (connect, needle) in [("tcp:127.0.0.1", "HOST:PORT"), ("carrier-pigeon:1:2", "unknown scheme"), ("serial:/dev/ttyAMA0:fast", "baud"), ("udpin:127.0.0.1:99999", "port")] {
+        let (code, msg) = run(&["--connect", connect, "--trajectory", t]);
+        assert_eq!(code, Some(2), "{connect}: {msg}");
+        assert!(msg.contains(needle) && msg.contains("--connect"), "{connect}: {msg}");
+    }
+    let (code, msg) = run(&["--connect", "tcp:127.0.0.1:9", "--trajectory", "/nonexistent/N.json"]);
+    assert_eq!(code, Some(2), "{msg}");
+    assert!(msg.contains("/nonexistent/N.json"), "{msg}");
+    let broken = dir.path().join("broken.json");
+    std::fs::write(&broken, "{\"fps\": 30, \"segments\": [").unwrap();
+    let (code, msg) = run(&["--connect", "tcp:127.0.0.1:9", "--trajectory", broken.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{msg}");
+    // Too fast: the N planned at 15 m/s.
+    let fast = dir.path().join("fast.json");
+    let s = Command::new(fls()).args(["plan", "N", "--speed", "15", "--accel", "0", "-o"]).arg(&fast).output().unwrap();
+    if s.status.success() {
+        let (code, msg) = run(&["--connect", "tcp:127.0.0.1:9", "--trajectory", fast.to_str().unwrap()]);
+        assert_eq!(code, Some(2), "{msg}");
+        assert!(msg.contains("m/s"), "{msg}");
+    }
+    // Out of the flight volume: a 2 m tall letter.
+    let tall = dir.path().join("tall.json");
+    let s = Command::new(fls()).args(["plan", "N", "--height", "2", "--speed", "0.25", "--accel", "0", "-o"]).arg(&tall).output().unwrap();
+    assert!(s.status.success(), "{}", text(&s));
+    let (code, msg) = run(&["--connect", "tcp:127.0.0.1:9", "--trajectory", tall.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{msg}");
+    assert!(msg.contains("--max-altitude"), "{msg}");
+    let (code, msg) = run(&["--connect", "tcp:127.0.0.1:9", "--trajectory", t, "--position-source", "shm:"]);
+    assert_eq!(code, Some(2), "{msg}");
+    let (code, msg) = run(&["--connect", "tcp:127.0.0.1:9", "--trajectory", t, "--dry-run"]);
+    assert_eq!(code, Some(0), "{msg}");
+    assert!(msg.contains("setpoints"), "{msg}");
+}
+
+fn pymavlink() -> bool {
+    let ok = Command::new("python3").args(["-c", "import pymavlink"]).status().is_ok_and(|s| s.success());
+    if !ok && std::env::var_os("CI").is_some() {
+        panic!("pymavlink is missing (pip install pymavlink)");
+    }
+    if !ok {
+        eprintln!("skipping: pymavlink not installed (pip install pymavlink)");
+    }
+    ok
+}
+
+#[test]
+fn pymavlink_drives_sim_serve_and_decodes_what_fly_sends() {
+    if !pymavlink() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    // 1. pymavlink (the shared checks' peer) flies `fls sim serve`: GUIDED, takeoff refused while
+    // disarmed, arm, takeoff to 1 m, land, disarm.
+    let (sim, port) = serve(dir.path(), &["--seed", "2"]);
+    let peer = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/mav_peer.py");
+    let o = Command::new("python3").arg(&peer).arg(format!("tcp:127.0.0.1:{port}")).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    drop(sim);
+    // 2. Everything `fls fly` sent and received, decoded by pymavlink from its .tlog.
+    let traj = plan_n(dir.path());
+    let (_sim, port) = serve(dir.path(), &[]);
+    let log = dir.path().join("fly");
+    let child = fly(dir.path(), port, &traj, &["--repeat", "1", "--log", log.to_str().unwrap()]);
+    std::thread::sleep(Duration::from_secs(11));
+    let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    let out = wait(child, Duration::from_secs(40));
+    assert!(text(&out).contains("landed"), "{}", text(&out));
+    let script = r#"
+import sys
+from pymavlink import mavutil
+m = mavutil.mavlink_connection(sys.argv[1], dialect="ardupilotmega")
+seen = {}
+bad = 0
+while True:
+    msg = m.recv_match()
+    if msg is None:
+        break
+    t = msg.get_type()
+    if t == "BAD_DATA":
+        bad += 1
+        continue
+    if msg.get_srcComponent() == 191:
+        seen[t] = seen.get(t, 0) + 1
+        if t == "SET_POSITION_TARGET_LOCAL_NED":
+            assert msg.type_mask == 0b100111000000 and msg.coordinate_frame == 1, msg
+        if t == "ODOMETRY":
+            assert msg.frame_id == 20 and msg.child_frame_id == 12, msg
+need = {"HEARTBEAT", "ODOMETRY", "SET_POSITION_TARGET_LOCAL_NED", "COMMAND_LONG", "SET_GPS_GLOBAL_ORIGIN", "PARAM_REQUEST_READ"}
+missing = need - set(seen)
+print(sorted(seen.items()), "bad", bad)
+sys.exit(1 if missing or bad else 0)
+"#;
+    let o = Command::new("python3").args(["-c", script]).arg(log.join("mavlink.tlog")).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+}
