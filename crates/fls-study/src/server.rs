@@ -13,7 +13,7 @@
 //! | `GET /api/assets/{id}` | an uploaded video |
 //! | `GET /admin`, `GET /admin/analysis` | admin pages (token) |
 //! | `POST /admin/login`, `POST /admin/logout` | sets / clears the admin cookie |
-//! | `GET /api/admin/responses.csv`, `/api/admin/progress`, `/api/admin/analysis.json`, `/api/admin/boxplot.svg`, `GET`/`POST /api/admin/studies`, `POST /api/admin/assets` | admin API (token) |
+//! | `GET /api/admin/responses.csv`, `/api/admin/participants.csv` (sequence and how it was assigned), `/api/admin/progress`, `/api/admin/analysis.json`, `/api/admin/boxplot.svg`, `GET`/`POST /api/admin/studies`, `POST /api/admin/assets` | admin API (token) |
 //!
 //! Admin routes accept `Authorization: Bearer TOKEN` or the cookie `/admin/login` sets, and answer
 //! 401 otherwise. Refused input gets a 4xx status and `{"error": "..."}`.
@@ -148,6 +148,7 @@ pub fn router(store: Store, admin_token: &str) -> Router {
         .route("/admin/analysis", get(admin_analysis_page))
         .route("/api/admin/responses.csv", get(admin_csv))
         .route("/api/admin/progress", get(admin_progress))
+        .route("/api/admin/participants.csv", get(admin_participants_csv))
         .route("/api/admin/analysis.json", get(admin_analysis_json))
         .route("/api/admin/boxplot.svg", get(admin_boxplot))
         .route("/api/admin/studies", get(admin_studies).post(admin_create_study))
@@ -370,6 +371,29 @@ async fn admin_csv(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<
         buf,
     )
         .into_response())
+}
+
+async fn admin_participants_csv(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<Response> {
+    require_admin(&st, &headers)?;
+    let rows = with_store(&st, |s| s.participants()).await?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let header = ["participant_id", "study_id", "arrival", "sequence", "assignment", "created_ms", "answers"];
+    let internal = |e: csv::Error| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string());
+    w.write_record(header).map_err(internal)?;
+    for (id, study, arrival, seq, how, created, answers) in rows {
+        w.write_record([
+            id,
+            study.to_string(),
+            arrival.to_string(),
+            seq,
+            how,
+            created.to_string(),
+            answers.to_string(),
+        ])
+        .map_err(internal)?;
+    }
+    let buf = w.into_inner().map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
+    Ok(([(header::CONTENT_TYPE, "text/csv; charset=utf-8")], buf).into_response())
 }
 
 async fn admin_progress(

@@ -501,6 +501,27 @@ impl Store {
         Ok(rows)
     }
 
+    /// Every participant: (id, study id, arrival number, sequence, how it was assigned, created ms,
+    /// answers stored), in study and arrival order.
+    pub fn participants(&self) -> Result<Vec<(String, i64, i64, String, String, i64, i64)>, StudyError> {
+        let mut st = self
+            .conn
+            .prepare(
+                "SELECT p.id, p.study_id, p.arrival, p.sequence, p.assignment, p.created_ms, \
+                 (SELECT COUNT(*) FROM responses r WHERE r.participant_id = p.id) \
+                 FROM participants p ORDER BY p.study_id, p.arrival",
+            )
+            .map_err(|e| self.err(e))?;
+        let rows = st
+            .query_map([], |r| {
+                Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?, r.get(4)?, r.get(5)?, r.get(6)?))
+            })
+            .map_err(|e| self.err(e))?
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| self.err(e))?;
+        Ok(rows)
+    }
+
     /// Progress of the current study.
     pub fn progress(&self) -> Result<Progress, StudyError> {
         let (study_id, config) = self.current_study()?;

@@ -191,6 +191,7 @@ fn admin_routes_need_the_token() {
     let base = start_server(&dir.path().join("s.db"));
     for path in [
         "/api/admin/responses.csv",
+        "/api/admin/participants.csv",
         "/api/admin/progress",
         "/api/admin/analysis.json",
         "/api/admin/boxplot.svg",
@@ -256,6 +257,11 @@ fn admin_creates_a_williams_study_with_a_video_and_the_analysis_follows() {
         .collect();
     seqs.sort();
     assert_eq!(seqs, ["ENSO", "NOES", "OSNE", "SEON"]);
+    // How each sequence was chosen is recorded.
+    let r = client().get(format!("{base}/api/admin/participants.csv")).bearer_auth(TOKEN).send().unwrap();
+    let text = r.text().unwrap();
+    assert!(text.starts_with("participant_id,study_id,arrival,sequence,assignment"), "{text}");
+    assert!(text.contains("seeded-random (seed 7, block 0)"), "{text}");
     // The video is served to participants.
     let (_, p) = post(&base, "/api/participants", json!({}));
     let id = p["id"].as_str().unwrap();
