@@ -380,15 +380,15 @@ async fn admin_participants_csv(State(st): State<AppState>, headers: HeaderMap) 
     let header = ["participant_id", "study_id", "arrival", "sequence", "assignment", "created_ms", "answers"];
     let internal = |e: csv::Error| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string());
     w.write_record(header).map_err(internal)?;
-    for (id, study, arrival, seq, how, created, answers) in rows {
+    for p in rows {
         w.write_record([
-            id,
-            study.to_string(),
-            arrival.to_string(),
-            seq,
-            how,
-            created.to_string(),
-            answers.to_string(),
+            p.id,
+            p.study_id.to_string(),
+            p.arrival.to_string(),
+            p.sequence,
+            p.assignment,
+            p.created_ms.to_string(),
+            p.answers.to_string(),
         ])
         .map_err(internal)?;
     }

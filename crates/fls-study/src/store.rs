@@ -79,6 +79,25 @@ pub struct ParticipantState {
     pub study_id: i64,
 }
 
+/// A participant as recorded, for the admin export.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParticipantRecord {
+    /// The participant's id.
+    pub id: String,
+    /// Their study.
+    pub study_id: i64,
+    /// 0-based order of arrival in that study.
+    pub arrival: i64,
+    /// Their sequence.
+    pub sequence: String,
+    /// How the sequence was chosen (the design's assignment rule and its inputs).
+    pub assignment: String,
+    /// When they were created, ms since the Unix epoch.
+    pub created_ms: i64,
+    /// Answers stored.
+    pub answers: i64,
+}
+
 /// An answer as submitted.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
 pub struct NewResponse {
@@ -501,9 +520,8 @@ impl Store {
         Ok(rows)
     }
 
-    /// Every participant: (id, study id, arrival number, sequence, how it was assigned, created ms,
-    /// answers stored), in study and arrival order.
-    pub fn participants(&self) -> Result<Vec<(String, i64, i64, String, String, i64, i64)>, StudyError> {
+    /// Every participant, in study and arrival order.
+    pub fn participants(&self) -> Result<Vec<ParticipantRecord>, StudyError> {
         let mut st = self
             .conn
             .prepare(
@@ -514,7 +532,15 @@ impl Store {
             .map_err(|e| self.err(e))?;
         let rows = st
             .query_map([], |r| {
-                Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?, r.get(4)?, r.get(5)?, r.get(6)?))
+                Ok(ParticipantRecord {
+                    id: r.get(0)?,
+                    study_id: r.get(1)?,
+                    arrival: r.get(2)?,
+                    sequence: r.get(3)?,
+                    assignment: r.get(4)?,
+                    created_ms: r.get(5)?,
+                    answers: r.get(6)?,
+                })
             })
             .map_err(|e| self.err(e))?
             .collect::<Result<Vec<_>, _>>()
