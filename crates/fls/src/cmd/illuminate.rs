@@ -341,7 +341,19 @@ fn write_letter(dir: &Path, plan: &Plan, rows: &[FlightRow], summary: &RunSummar
         obj.insert("trajectory_window_s".into(), serde_json::json!([a, b]));
     }
     write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
-    write_pictures(dir, plan.name.as_str(), t, rows, summary)
+    match write_pictures(dir, plan.name.as_str(), t, rows, summary) {
+        // The data files are complete; a machine without fonts only loses the figures with text.
+        Err(e)
+            if matches!(
+                e.downcast_ref::<fls_render::RenderError>(),
+                Some(fls_render::RenderError::NoFonts)
+            ) =>
+        {
+            eprintln!("warning: {}: figures with text skipped ({e}); install fonts-dejavu-core", plan.name);
+            Ok(())
+        }
+        other => other,
+    }
 }
 
 fn trajectory_window(rows: &[FlightRow]) -> Option<(f64, f64)> {
@@ -357,6 +369,12 @@ fn write_pictures(
     rows: &[FlightRow],
     summary: &RunSummary,
 ) -> Result<()> {
+    // The long exposure first: it needs no fonts.
+    let light = fls_render::exposure::flight_light(rows, None);
+    if light.iter().any(|(_, on)| *on) {
+        let png = fls_render::long_exposure_png(&light, &fls_render::LongExposureOptions::default())?;
+        write_atomic(&dir.join("long_exposure.png"), &png)?;
+    }
     let fmt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1} mm"));
     let title =
         format!("{name}: flown (true position) over intended — Δ_Traj {}", fmt(summary.delta_traj_mm));
@@ -372,11 +390,6 @@ fn write_pictures(
             &format!("{name}: distance to the nearest setpoint (centroid-aligned)"),
         )?;
         write_atomic(&dir.join("delta_traj_over_time.png"), &png)?;
-    }
-    let light = fls_render::exposure::flight_light(rows, None);
-    if light.iter().any(|(_, on)| *on) {
-        let png = fls_render::long_exposure_png(&light, &fls_render::LongExposureOptions::default())?;
-        write_atomic(&dir.join("long_exposure.png"), &png)?;
     }
     Ok(())
 }

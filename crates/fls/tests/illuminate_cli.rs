@@ -1,0 +1,114 @@
+//! `fls illuminate` through the binary: files and summary, determinism, failsafes, bad input.
+
+use assert_cmd::Command;
+
+fn fls() -> Command {
+    Command::cargo_bin("fls").unwrap()
+}
+
+fn summary(dir: &std::path::Path, letter: &str) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join(letter).join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn n_flies_lands_and_writes_every_file() {
+    let dir = tempfile::tempdir().unwrap();
+    fls().args(["illuminate", "N", "--seed", "3", "--quiet", "--out"]).arg(dir.path()).assert().success();
+    let n = dir.path().join("N");
+    for f in [
+        "trajectory.json",
+        "flight.csv",
+        "vicon.json",
+        "summary.json",
+        "flight_over_plan.png",
+        "long_exposure.png",
+        "delta_traj_over_time.png",
+    ] {
+        assert!(n.join(f).exists(), "missing {f}");
+    }
+    let s = summary(dir.path(), "N");
+    assert_eq!(s["landed"], true);
+    assert!(s["failsafe"].is_null());
+    assert_eq!(s["localization"], "truth");
+    let d = s["delta_traj_mm"].as_f64().unwrap();
+    assert!(d > 1.0 && d < 100.0, "Δ_Traj {d} mm");
+    // The log has phases, passes and ≥ 100 rows per second.
+    let csv = std::fs::read_to_string(n.join("flight.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    let last_t: f64 = rows.last().unwrap().split(',').next().unwrap().parse().unwrap();
+    assert!(rows.len() as f64 >= 100.0 * last_t);
+    for pass in 1..=3 {
+        assert!(rows.iter().any(|r| r.ends_with(&format!(",trajectory,{pass}"))), "no pass {pass}");
+    }
+    // `fls metric` on the run's own files gives the summary's number.
+    let out = fls()
+        .args(["metric", "--json", "--flight"])
+        .arg(n.join("flight.csv"))
+        .arg("--trajectory")
+        .arg(n.join("trajectory.json"))
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let m: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    assert!((m["delta_traj_mm"].as_f64().unwrap() - d).abs() < 1e-9);
+    let table = std::fs::read_to_string(dir.path().join("table.md")).unwrap();
+    assert!(table.contains("| N |"));
+}
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, seed) in [("a", "5"), ("b", "5"), ("c", "6")] {
+        fls()
+            .args(["illuminate", "N", "--repeat", "1", "--quiet", "--seed", seed, "--out"])
+            .arg(dir.path().join(name))
+            .assert()
+            .success();
+    }
+    let read = |n: &str| std::fs::read(dir.path().join(n).join("N/flight.csv")).unwrap();
+    assert_eq!(read("a"), read("b"));
+    assert_ne!(read("a"), read("c"));
+}
+
+#[test]
+fn battery_and_localization_failsafes_land_and_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let bat = dir.path().join("bat");
+    fls()
+        .args(["illuminate", "N", "--quiet", "--initial-battery-v", "7.55", "--out"])
+        .arg(&bat)
+        .assert()
+        .success();
+    let s = summary(&bat, "N");
+    assert_eq!((s["failsafe"].as_str(), s["landed"].as_bool()), (Some("battery"), Some(true)));
+    let blk = dir.path().join("blk");
+    fls()
+        .args(["illuminate", "N", "--quiet", "--localization-blackout", "25:2", "--out"])
+        .arg(&blk)
+        .assert()
+        .success();
+    let s = summary(&blk, "N");
+    assert_eq!((s["failsafe"].as_str(), s["landed"].as_bool()), (Some("localization"), Some(true)));
+}
+
+#[test]
+fn impossible_settings_are_refused_before_any_flight() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&[&str], &str); 6] = [
+        (&["Q7"], "unknown letter"),
+        (&["N", "--speed", "30", "--accel", "0"], "lower --speed"),
+        (&["N", "--height", "3"], "flight volume"),
+        (&["N", "--width", "5"], "flight volume"),
+        (&["N", "--localization-blackout", "soon"], "START_S:DURATION_S"),
+        (&["N", "--initial-battery-v", "12"], "initial_battery_v"),
+    ];
+    for (args, want) in cases {
+        let out = dir.path().join("never");
+        let a = fls().arg("illuminate").args(args).arg("--out").arg(&out).assert().code(2);
+        let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} created the output folder");
+    }
+}
