@@ -81,14 +81,16 @@ impl Address {
     /// # Errors
     /// [`LinkError::BadAddress`] naming the string and the problem.
     pub fn parse(text: &str) -> Result<Self, LinkError> {
-        let bad = |problem: &str| LinkError::BadAddress { address: text.to_string(), problem: problem.to_string() };
+        let bad =
+            |problem: &str| LinkError::BadAddress { address: text.to_string(), problem: problem.to_string() };
         let (scheme, rest) = text.split_once(':').ok_or_else(|| bad("no scheme"))?;
         let socket = |rest: &str| -> Result<SocketAddr, LinkError> {
             let (host, port) = rest.rsplit_once(':').ok_or_else(|| bad("expected HOST:PORT"))?;
             if host.is_empty() {
                 return Err(bad("empty host"));
             }
-            let port: u16 = port.parse().map_err(|_| bad(&format!("port {port:?} is not a number 0–65535")))?;
+            let port: u16 =
+                port.parse().map_err(|_| bad(&format!("port {port:?} is not a number 0–65535")))?;
             (host, port)
                 .to_socket_addrs()
                 .map_err(|e| bad(&format!("host {host:?}: {e}")))?
@@ -97,7 +99,8 @@ impl Address {
         };
         match scheme {
             "serial" => {
-                let (device, baud) = rest.rsplit_once(':').ok_or_else(|| bad("expected serial:DEVICE:BAUD"))?;
+                let (device, baud) =
+                    rest.rsplit_once(':').ok_or_else(|| bad("expected serial:DEVICE:BAUD"))?;
                 if device.is_empty() {
                     return Err(bad("empty device"));
                 }
@@ -331,7 +334,8 @@ impl Tlog {
     /// # Errors
     /// [`LinkError::Log`].
     pub fn create(path: &Path) -> Result<Self, LinkError> {
-        let file = std::fs::File::create(path).map_err(|source| LinkError::Log { path: path.into(), source })?;
+        let file =
+            std::fs::File::create(path).map_err(|source| LinkError::Log { path: path.into(), source })?;
         Ok(Self { path: path.into(), file: Mutex::new(io::BufWriter::new(file)) })
     }
 
@@ -353,7 +357,7 @@ impl Tlog {
     pub fn flush(&self) -> Result<(), LinkError> {
         let mut f = self.file.lock().map_err(|_| LinkError::Log {
             path: self.path.clone(),
-            source: io::Error::new(io::ErrorKind::Other, "log lock poisoned"),
+            source: io::Error::other("log lock poisoned"),
         })?;
         f.flush().map_err(|source| LinkError::Log { path: self.path.clone(), source })
     }
@@ -370,10 +374,23 @@ mod tests {
             Address::parse("serial:/dev/ttyAMA0:921600").unwrap(),
             Address::Serial { device: "/dev/ttyAMA0".into(), baud: 921_600 }
         );
-        assert_eq!(Address::parse("tcp:127.0.0.1:5760").unwrap(), Address::Tcp("127.0.0.1:5760".parse().unwrap()));
+        assert_eq!(
+            Address::parse("tcp:127.0.0.1:5760").unwrap(),
+            Address::Tcp("127.0.0.1:5760".parse().unwrap())
+        );
         assert!(matches!(Address::parse("udpin:127.0.0.1:14550").unwrap(), Address::UdpIn(_)));
         assert!(matches!(Address::parse("udpout:127.0.0.1:14550").unwrap(), Address::UdpOut(_)));
-        for bad in ["", "tcp", "tcp:127.0.0.1", "tcp:127.0.0.1:port", "tcp::5760", "ftp:x:1", "serial:/dev/x:fast", "serial:/dev/x:12", "tcp:127.0.0.1:70000"] {
+        for bad in [
+            "",
+            "tcp",
+            "tcp:127.0.0.1",
+            "tcp:127.0.0.1:port",
+            "tcp::5760",
+            "ftp:x:1",
+            "serial:/dev/x:fast",
+            "serial:/dev/x:12",
+            "tcp:127.0.0.1:70000",
+        ] {
             let e = Address::parse(bad).unwrap_err().to_string();
             assert!(e.contains(&format!("{bad:?}")), "{e}");
         }

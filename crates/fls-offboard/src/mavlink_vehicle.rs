@@ -173,7 +173,10 @@ impl PositionSource for ShmSource {
             return None;
         }
         let xyz = Vector3::new(f64::from(rec.xyz_m[0]), f64::from(rec.xyz_m[1]), f64::from(rec.xyz_m[2]));
-        Some(PositionSample { position_ned_m: Point3::from(ned_from_localizer_record(&xyz)), timestamp_s: rec.timestamp_s })
+        Some(PositionSample {
+            position_ned_m: Point3::from(ned_from_localizer_record(&xyz)),
+            timestamp_s: rec.timestamp_s,
+        })
     }
 }
 
@@ -257,7 +260,7 @@ impl Outbox {
     fn send(&self, name: &'static str, msg: &MavMessage) -> Result<(), MavlinkError> {
         let mut w = self.writer.lock().map_err(|_| MavlinkError::Send {
             message: name,
-            source: std::io::Error::new(std::io::ErrorKind::Other, "writer lock poisoned"),
+            source: std::io::Error::other("writer lock poisoned"),
         })?;
         let header = MavHeader { system_id: self.system_id, component_id: self.component_id, sequence: w.1 };
         w.1 = w.1.wrapping_add(1);
@@ -424,7 +427,8 @@ impl MavlinkVehicle {
             self.outbox.send("COMMAND_LONG", &msg)?;
             let deadline = Instant::now() + Duration::from_secs_f64(self.config.ack_timeout_s);
             while Instant::now() < deadline {
-                let found = lock(&self.telemetry).acks.iter().find(|(c, _)| *c == command as u32).map(|a| a.1);
+                let found =
+                    lock(&self.telemetry).acks.iter().find(|(c, _)| *c == command as u32).map(|a| a.1);
                 match found {
                     Some(MavResult::MAV_RESULT_ACCEPTED) => return Ok(()),
                     Some(MavResult::MAV_RESULT_IN_PROGRESS) => {
@@ -486,19 +490,30 @@ impl MavlinkVehicle {
         // MAV_CMD_SET_MESSAGE_INTERVAL: param1 message id, param2 interval in µs
         // (<https://mavlink.io/en/messages/common.html#MAV_CMD_SET_MESSAGE_INTERVAL>).
         let fast = (1e6 / self.config.telemetry_rate_hz) as f32;
-        for (id, interval_us) in [(32.0, fast), (30.0, fast), (1.0, 2e5), (147.0, 2e5), (193.0, 2e5), (33.0, 2e5)] {
+        for (id, interval_us) in
+            [(32.0, fast), (30.0, fast), (1.0, 2e5), (147.0, 2e5), (193.0, 2e5), (33.0, 2e5)]
+        {
             // ArduPilot versions without the command fall back to their SRn_ rates; not fatal.
-            let _ = self.command("MAV_CMD_SET_MESSAGE_INTERVAL", MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, [id, interval_us, 0.0, 0.0, 0.0, 0.0, 0.0]);
+            let _ = self.command(
+                "MAV_CMD_SET_MESSAGE_INTERVAL",
+                MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+                [id, interval_us, 0.0, 0.0, 0.0, 0.0, 0.0],
+            );
         }
         if let Some(cells) = self.read_param("OSD_CELL_COUNT", 2.0) {
-            if cells >= 1.0 && cells <= 14.0 {
+            if (1.0..=14.0).contains(&cells) {
                 self.battery_cells = cells as u32;
             }
         }
         // SYSTEM_TIME, then the origin until GLOBAL_POSITION_INT shows it (NOTES.md), and home.
         let (lat, lon, alt) = self.config.origin;
-        let unix_us = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_micros() as u64);
-        self.outbox.send("SYSTEM_TIME", &MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA { time_unix_usec: unix_us, time_boot_ms: 0 }))?;
+        let unix_us = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_micros() as u64);
+        self.outbox.send(
+            "SYSTEM_TIME",
+            &MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA { time_unix_usec: unix_us, time_boot_ms: 0 }),
+        )?;
         let (sys, _) = self.fc();
         let origin = MavMessage::SET_GPS_GLOBAL_ORIGIN(SET_GPS_GLOBAL_ORIGIN_DATA {
             latitude: (lat * 1e7) as i32,
@@ -514,7 +529,11 @@ impl MavlinkVehicle {
             }
         }
         // MAV_CMD_DO_SET_HOME with param1 = 0 and the origin's coordinates.
-        let _ = self.command("MAV_CMD_DO_SET_HOME", MavCmd::MAV_CMD_DO_SET_HOME, [0.0, 0.0, 0.0, 0.0, lat as f32, lon as f32, alt as f32]);
+        let _ = self.command(
+            "MAV_CMD_DO_SET_HOME",
+            MavCmd::MAV_CMD_DO_SET_HOME,
+            [0.0, 0.0, 0.0, 0.0, lat as f32, lon as f32, alt as f32],
+        );
         let deadline = Instant::now() + Duration::from_secs_f64(self.config.ekf_timeout_s);
         loop {
             self.check_heartbeat()?;
@@ -523,7 +542,11 @@ impl MavlinkVehicle {
                 return Ok(());
             }
             if Instant::now() > deadline {
-                return Err(MavlinkError::EkfNotHealthy { seconds: self.config.ekf_timeout_s, flags, want: EKF_HEALTHY_FLAGS });
+                return Err(MavlinkError::EkfNotHealthy {
+                    seconds: self.config.ekf_timeout_s,
+                    flags,
+                    want: EKF_HEALTHY_FLAGS,
+                });
             }
             std::thread::sleep(Duration::from_millis(20));
         }
@@ -555,7 +578,12 @@ impl Drop for MavlinkVehicle {
     }
 }
 
-fn read_loop(reader: Box<dyn std::io::Read + Send>, telemetry: &Mutex<Telemetry>, tlog: Option<&Tlog>, stop: &AtomicBool) {
+fn read_loop(
+    reader: Box<dyn std::io::Read + Send>,
+    telemetry: &Mutex<Telemetry>,
+    tlog: Option<&Tlog>,
+    stop: &AtomicBool,
+) {
     let mut frames = FrameReader::new(reader);
     while !stop.load(Ordering::SeqCst) {
         let Ok((header, msg)) = frames.next_frame() else { return };
@@ -565,8 +593,13 @@ fn read_loop(reader: Box<dyn std::io::Read + Send>, telemetry: &Mutex<Telemetry>
         let mut t = lock(telemetry);
         t.frames_received += 1;
         if let MavMessage::HEARTBEAT(hb) = &msg {
+            // The first autopilot heard is ours (`is_none_or` is newer than our MSRV).
+            let same_fc = match t.fc {
+                None => true,
+                Some(fc) => fc == (header.system_id, header.component_id),
+            };
             // Only an autopilot's heartbeat counts (a GCS or another companion sends INVALID).
-            if hb.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID && t.fc.map_or(true, |fc| fc == (header.system_id, header.component_id)) {
+            if hb.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID && same_fc {
                 t.fc = Some((header.system_id, header.component_id));
                 t.last_heartbeat = Some(Instant::now());
                 t.custom_mode = hb.custom_mode;
@@ -584,9 +617,14 @@ fn read_loop(reader: Box<dyn std::io::Read + Send>, telemetry: &Mutex<Telemetry>
                 t.last_local_position = Some(Instant::now());
             }
             MavMessage::ATTITUDE(a) => t.rpy_rad = Vector3::new(a.roll.into(), a.pitch.into(), a.yaw.into()),
-            MavMessage::SYS_STATUS(s) if s.voltage_battery != u16::MAX => t.battery_v = Some(f64::from(s.voltage_battery) / 1000.0),
+            MavMessage::SYS_STATUS(s) if s.voltage_battery != u16::MAX => {
+                t.battery_v = Some(f64::from(s.voltage_battery) / 1000.0)
+            }
             MavMessage::BATTERY_STATUS(b) if t.battery_v.is_none() && b.voltages[0] != u16::MAX => {
-                t.battery_v = Some(b.voltages.iter().filter(|&&v| v != u16::MAX).map(|&v| f64::from(v)).sum::<f64>() / 1000.0);
+                t.battery_v = Some(
+                    b.voltages.iter().filter(|&&v| v != u16::MAX).map(|&v| f64::from(v)).sum::<f64>()
+                        / 1000.0,
+                );
             }
             MavMessage::EKF_STATUS_REPORT(e) => t.ekf_flags = e.flags.bits(),
             MavMessage::GLOBAL_POSITION_INT(g) => t.latitude_e7 = g.lat,
@@ -639,7 +677,14 @@ fn heartbeat_loop(outbox: &Outbox, stop: &AtomicBool) {
 
 /// Reads the source at `rate_hz` (tick k due k/rate after `start`, so the stream does not drift)
 /// and sends every new valid estimate as ODOMETRY.
-fn odometry_loop(mut source: Box<dyn PositionSource>, rate_hz: f64, start: Instant, outbox: &Outbox, telemetry: &Mutex<Telemetry>, stop: &AtomicBool) {
+fn odometry_loop(
+    mut source: Box<dyn PositionSource>,
+    rate_hz: f64,
+    start: Instant,
+    outbox: &Outbox,
+    telemetry: &Mutex<Telemetry>,
+    stop: &AtomicBool,
+) {
     let period = Duration::from_secs_f64(1.0 / rate_hz);
     let mut k: u32 = 0;
     let mut last: Option<(Point3<f64>, f64)> = None;
@@ -699,7 +744,11 @@ impl Vehicle for MavlinkVehicle {
 
     fn arm(&mut self) -> Result<(), MavlinkError> {
         // MAV_CMD_COMPONENT_ARM_DISARM, param1 = 1 arms.
-        self.command("MAV_CMD_COMPONENT_ARM_DISARM", MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        self.command(
+            "MAV_CMD_COMPONENT_ARM_DISARM",
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        )
     }
 
     fn set_mode(&mut self, mode: FlightMode) -> Result<(), MavlinkError> {
@@ -707,19 +756,35 @@ impl Vehicle for MavlinkVehicle {
             FlightMode::Guided => COPTER_MODE_GUIDED,
             FlightMode::Land => COPTER_MODE_LAND,
             FlightMode::Disarmed => {
-                return self.command("MAV_CMD_COMPONENT_ARM_DISARM", MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [0.0; 7]);
+                return self.command(
+                    "MAV_CMD_COMPONENT_ARM_DISARM",
+                    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                    [0.0; 7],
+                );
             }
             FlightMode::Other(name) => {
-                return Err(MavlinkError::CommandRefused { command: "MAV_CMD_DO_SET_MODE", result: format!("mode {name} is not used by fls"), statustext: None })
+                return Err(MavlinkError::CommandRefused {
+                    command: "MAV_CMD_DO_SET_MODE",
+                    result: format!("mode {name} is not used by fls"),
+                    statustext: None,
+                })
             }
         };
         // MAV_CMD_DO_SET_MODE: param1 MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, param2 the custom mode.
-        self.command("MAV_CMD_DO_SET_MODE", MavCmd::MAV_CMD_DO_SET_MODE, [1.0, custom as f32, 0.0, 0.0, 0.0, 0.0, 0.0])
+        self.command(
+            "MAV_CMD_DO_SET_MODE",
+            MavCmd::MAV_CMD_DO_SET_MODE,
+            [1.0, custom as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+        )
     }
 
     fn takeoff(&mut self, altitude_m: f64) -> Result<(), MavlinkError> {
         // MAV_CMD_NAV_TAKEOFF: param7 the altitude above home, m.
-        self.command("MAV_CMD_NAV_TAKEOFF", MavCmd::MAV_CMD_NAV_TAKEOFF, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, altitude_m as f32])
+        self.command(
+            "MAV_CMD_NAV_TAKEOFF",
+            MavCmd::MAV_CMD_NAV_TAKEOFF,
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, altitude_m as f32],
+        )
     }
 
     fn send_setpoint(&mut self, sp: &NedSetpoint) -> Result<(), MavlinkError> {

@@ -152,7 +152,9 @@ pub struct MavlinkServer {
 
 impl std::fmt::Debug for MavlinkServer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("MavlinkServer").field("addr", &self.listener.local_addr().ok()).finish_non_exhaustive()
+        f.debug_struct("MavlinkServer")
+            .field("addr", &self.listener.local_addr().ok())
+            .finish_non_exhaustive()
     }
 }
 
@@ -172,10 +174,14 @@ impl MavlinkServer {
     /// [`ServerError::Listen`], [`ServerError::Sim`] for invalid settings.
     pub fn bind(addr: SocketAddr, config: ServerConfig) -> Result<Self, ServerError> {
         if !addr.ip().is_loopback() {
-            return Err(ServerError::Listen { address: addr.to_string(), problem: "only loopback addresses (127.0.0.1) are served".into() });
+            return Err(ServerError::Listen {
+                address: addr.to_string(),
+                problem: "only loopback addresses (127.0.0.1) are served".into(),
+            });
         }
         config.sim.validate()?;
-        let listener = TcpListener::bind(addr).map_err(|e| ServerError::Listen { address: addr.to_string(), problem: e.to_string() })?;
+        let listener = TcpListener::bind(addr)
+            .map_err(|e| ServerError::Listen { address: addr.to_string(), problem: e.to_string() })?;
         Ok(Self { listener, config })
     }
 
@@ -201,7 +207,9 @@ impl MavlinkServer {
         let vehicle = SimVehicle::with_source(self.config.sim.clone(), Box::new(source))?;
         let (tx, rx) = channel();
         let client: Arc<Mutex<Option<Client>>> = Arc::new(Mutex::new(None));
-        self.listener.set_nonblocking(true).map_err(|e| ServerError::Listen { address: "listener".into(), problem: e.to_string() })?;
+        self.listener
+            .set_nonblocking(true)
+            .map_err(|e| ServerError::Listen { address: "listener".into(), problem: e.to_string() })?;
         let mut state = Serve::new(vehicle, shared, self.config, client.clone());
         let mut next_id = 0u64;
         while !stop.load(Ordering::SeqCst) {
@@ -217,7 +225,12 @@ impl MavlinkServer {
     }
 }
 
-fn accept(stream: TcpStream, id: u64, client: &Mutex<Option<Client>>, tx: Sender<(u64, MavHeader, MavMessage)>) {
+fn accept(
+    stream: TcpStream,
+    id: u64,
+    client: &Mutex<Option<Client>>,
+    tx: Sender<(u64, MavHeader, MavMessage)>,
+) {
     let _ = stream.set_nonblocking(false);
     let _ = stream.set_nodelay(true);
     // A stalled client must not stall the simulation.
@@ -268,7 +281,12 @@ struct Serve {
 }
 
 impl Serve {
-    fn new(vehicle: SimVehicle, shared: Arc<Mutex<SourceShared>>, config: ServerConfig, client: Arc<Mutex<Option<Client>>>) -> Self {
+    fn new(
+        vehicle: SimVehicle,
+        shared: Arc<Mutex<SourceShared>>,
+        config: ServerConfig,
+        client: Arc<Mutex<Option<Client>>>,
+    ) -> Self {
         let s = |id: u32, hz: f64| Stream { id, interval_s: Some(1.0 / hz), next_s: 0.0 };
         Self {
             vehicle,
@@ -341,7 +359,9 @@ impl Serve {
         if now >= self.next_vicon_s {
             self.next_vicon_s = now + 0.01;
             let p = letter_from_ned(&self.vehicle.truth().position_ned_m, DEFAULT_TAKEOFF_ALTITUDE_M);
-            let unix = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64());
+            let unix = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0.0, |d| d.as_secs_f64());
             self.vicon.push(ViconFrame { t_s: unix, tvec: [p.x, p.y, p.z] });
         }
         if now >= self.next_vicon_write_s {
@@ -356,7 +376,7 @@ impl Serve {
         let io = |source| ServerError::Io { path: path.clone(), source };
         let log = ViconLog { frames: self.vicon.clone() };
         let mut buf = Vec::new();
-        log.write_json(&mut buf).map_err(|e| io(std::io::Error::new(std::io::ErrorKind::Other, e.to_string())))?;
+        log.write_json(&mut buf).map_err(|e| io(std::io::Error::other(e.to_string())))?;
         let tmp = path.with_extension("json.tmp");
         std::fs::write(&tmp, &buf).map_err(io)?;
         std::fs::rename(&tmp, path).map_err(io)
@@ -367,7 +387,12 @@ impl Serve {
         let Some(path) = self.config.shm_path.clone() else { return Ok(()) };
         let io = |source| ServerError::Io { path: path.clone(), source };
         if self.shm.is_none() {
-            let f = std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path).map_err(io)?;
+            let f = std::fs::OpenOptions::new()
+                .create(true)
+                .truncate(false)
+                .write(true)
+                .open(&path)
+                .map_err(io)?;
             self.shm = Some(f);
         }
         if let Some(f) = self.shm.as_mut() {
@@ -389,7 +414,12 @@ impl Serve {
         if blackout {
             if now >= self.next_blackout_write_s {
                 self.next_blackout_write_s = now + 1.0 / 120.0;
-                self.write_record(&LocalizerRecord { valid: false, xyz_m: [0.0; 3], rpy_rad: [0.0; 3], timestamp_s: Some(now) })?;
+                self.write_record(&LocalizerRecord {
+                    valid: false,
+                    xyz_m: [0.0; 3],
+                    rpy_rad: [0.0; 3],
+                    timestamp_s: Some(now),
+                })?;
             }
             return Ok(());
         }
@@ -421,7 +451,8 @@ impl Serve {
             self.next_heartbeat_s += 1.0;
             let armed = self.vehicle.state().is_ok_and(|s| s.armed);
             let custom_mode = self.custom_mode();
-            let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
+            let mut base =
+                MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
             if custom_mode == MODE_GUIDED {
                 base |= MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED;
             }
@@ -457,7 +488,10 @@ impl Serve {
         let cells = f64::from(st.battery_cells.max(1));
         if !self.battery_warned && st.battery_v < 3.7 * cells {
             self.battery_warned = true;
-            self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, &format!("Battery 1 is low {:.2}V", st.battery_v));
+            self.statustext(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                &format!("Battery 1 is low {:.2}V", st.battery_v),
+            );
         }
     }
 
@@ -477,7 +511,13 @@ impl Serve {
             30 => {
                 let t = self.vehicle.truth();
                 let (roll, pitch, yaw) = t.attitude.euler_angles();
-                MavMessage::ATTITUDE(ATTITUDE_DATA { time_boot_ms: boot_ms, roll: roll as f32, pitch: pitch as f32, yaw: yaw as f32, ..Default::default() })
+                MavMessage::ATTITUDE(ATTITUDE_DATA {
+                    time_boot_ms: boot_ms,
+                    roll: roll as f32,
+                    pitch: pitch as f32,
+                    yaw: yaw as f32,
+                    ..Default::default()
+                })
             }
             1 => MavMessage::SYS_STATUS(SYS_STATUS_DATA {
                 voltage_battery: (st.battery_v * 1000.0).round().clamp(0.0, 65534.0) as u16,
@@ -509,7 +549,9 @@ impl Serve {
                 // Small-offset flat-earth conversion of the local position (metres → 1e-7 degrees).
                 let p = st.position_ned_m;
                 let dlat = p.x / 6_378_137.0 * 180.0 / std::f64::consts::PI * 1e7;
-                let dlon = p.y / (6_378_137.0 * (f64::from(lat) * 1e-7).to_radians().cos()) * 180.0 / std::f64::consts::PI * 1e7;
+                let dlon = p.y / (6_378_137.0 * (f64::from(lat) * 1e-7).to_radians().cos()) * 180.0
+                    / std::f64::consts::PI
+                    * 1e7;
                 MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
                     time_boot_ms: boot_ms,
                     lat: lat + dlat as i32,
@@ -532,7 +574,10 @@ impl Serve {
             MODE_GUIDED => self.vehicle.set_mode(FlightMode::Guided),
             MODE_LAND => self.vehicle.set_mode(FlightMode::Land),
             other => {
-                self.statustext(MavSeverity::MAV_SEVERITY_WARNING, &format!("Mode change to {other} failed: not simulated"));
+                self.statustext(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    &format!("Mode change to {other} failed: not simulated"),
+                );
                 return MavResult::MAV_RESULT_DENIED;
             }
         };
@@ -550,25 +595,39 @@ impl Serve {
 
     fn handle(&mut self, _header: MavHeader, msg: MavMessage) {
         match msg {
-            MavMessage::COMMAND_LONG(c) if c.target_system == SYSTEM_ID || c.target_system == 0 => self.command(&c),
+            MavMessage::COMMAND_LONG(c) if c.target_system == SYSTEM_ID || c.target_system == 0 => {
+                self.command(&c)
+            }
             MavMessage::SET_MODE(m) if m.target_system == SYSTEM_ID => {
                 self.set_mode(m.custom_mode);
             }
-            MavMessage::SET_POSITION_TARGET_LOCAL_NED(t) if t.coordinate_frame == MavFrame::MAV_FRAME_LOCAL_NED => {
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(t)
+                if t.coordinate_frame == MavFrame::MAV_FRAME_LOCAL_NED =>
+            {
                 let mask = t.type_mask.bits();
                 let pos_ok = mask & 0b111 == 0;
-                let vel = if mask & 0b111000 == 0 { Vector3::new(t.vx, t.vy, t.vz).cast::<f64>() } else { Vector3::zeros() };
+                let vel = if mask & 0b111000 == 0 {
+                    Vector3::new(t.vx, t.vy, t.vz).cast::<f64>()
+                } else {
+                    Vector3::zeros()
+                };
                 if pos_ok {
-                    let sp = NedSetpoint { position_m: Point3::new(t.x, t.y, t.z).cast::<f64>(), velocity_mps: vel };
+                    let sp = NedSetpoint {
+                        position_m: Point3::new(t.x, t.y, t.z).cast::<f64>(),
+                        velocity_mps: vel,
+                    };
                     let _ = self.vehicle.send_setpoint(&sp);
                 }
             }
             MavMessage::ODOMETRY(o)
-                if o.frame_id == MavFrame::MAV_FRAME_LOCAL_FRD && o.child_frame_id == MavFrame::MAV_FRAME_BODY_FRD =>
+                if o.frame_id == MavFrame::MAV_FRAME_LOCAL_FRD
+                    && o.child_frame_id == MavFrame::MAV_FRAME_BODY_FRD =>
             {
                 self.external_fix(Point3::new(o.x, o.y, o.z).cast::<f64>());
             }
-            MavMessage::VISION_POSITION_ESTIMATE(v) => self.external_fix(Point3::new(v.x, v.y, v.z).cast::<f64>()),
+            MavMessage::VISION_POSITION_ESTIMATE(v) => {
+                self.external_fix(Point3::new(v.x, v.y, v.z).cast::<f64>())
+            }
             MavMessage::PARAM_REQUEST_READ(p) => {
                 let name = {
                     let end = p.param_id.iter().position(|&b| b == 0).unwrap_or(16);
@@ -593,9 +652,16 @@ impl Serve {
             MavMessage::SET_GPS_GLOBAL_ORIGIN(o) => {
                 let first = self.origin.is_none();
                 self.origin = Some((o.latitude, o.longitude, o.altitude));
-                self.send(&MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA { latitude: o.latitude, longitude: o.longitude, altitude: o.altitude, ..Default::default() }));
+                self.send(&MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
+                    latitude: o.latitude,
+                    longitude: o.longitude,
+                    altitude: o.altitude,
+                }));
                 if first {
-                    self.statustext(MavSeverity::MAV_SEVERITY_INFO, &format!("Field Elevation Set: {}m", o.altitude / 1000));
+                    self.statustext(
+                        MavSeverity::MAV_SEVERITY_INFO,
+                        &format!("Field Elevation Set: {}m", o.altitude / 1000),
+                    );
                 }
             }
             _ => {}
@@ -638,7 +704,11 @@ impl Serve {
         let result = match c.command {
             MavCmd::MAV_CMD_DO_SET_MODE => self.set_mode(c.param2 as u32),
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => {
-                let r = if c.param1 >= 0.5 { self.vehicle.arm() } else { self.vehicle.set_mode(FlightMode::Disarmed) };
+                let r = if c.param1 >= 0.5 {
+                    self.vehicle.arm()
+                } else {
+                    self.vehicle.set_mode(FlightMode::Disarmed)
+                };
                 match r {
                     Ok(()) => MAV_RESULT_ACCEPTED,
                     Err(e) => {
@@ -665,7 +735,7 @@ impl Serve {
                 let id = c.param1 as u32;
                 let interval = match c.param2 {
                     x if x < 0.0 => None,
-                    x if x == 0.0 => Some(0.5),
+                    0.0 => Some(0.5),
                     x => Some(f64::from(x) / 1e6),
                 };
                 match self.streams.iter_mut().find(|s| s.id == id) {

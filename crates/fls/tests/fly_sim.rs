@@ -26,7 +26,11 @@ fn free_port() -> u16 {
 
 fn plan_n(dir: &Path) -> PathBuf {
     let out = dir.join("N.json");
-    let s = Command::new(fls()).args(["plan", "N", "--fps", "30", "--speed", "0.25", "--accel", "0", "-o"]).arg(&out).output().unwrap();
+    let s = Command::new(fls())
+        .args(["plan", "N", "--fps", "30", "--speed", "0.25", "--accel", "0", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
     out
 }
@@ -85,7 +89,10 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
     let traj = plan_n(dir.path());
     let (_sim, port) = serve(dir.path(), &["--seed", "1", "--out", dir.path().join("sim").to_str().unwrap()]);
     let log = dir.path().join("fly");
-    let out = wait(fly(dir.path(), port, &traj, &["--repeat", "1", "--log", log.to_str().unwrap()]), Duration::from_secs(90));
+    let out = wait(
+        fly(dir.path(), port, &traj, &["--repeat", "1", "--log", log.to_str().unwrap()]),
+        Duration::from_secs(90),
+    );
     assert!(out.status.success(), "{}", text(&out));
     let rows = std::fs::read_to_string(log.join("flight.csv")).unwrap();
     assert!(rows.lines().count() > 100 * 20, "at least 100 rows per second");
@@ -93,29 +100,61 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
         assert!(rows.contains(&format!(",{phase},")), "phase {phase}");
     }
     assert!(std::fs::metadata(log.join("mavlink.tlog")).unwrap().len() > 10_000);
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(log.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(log.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["landed"], true);
     // The flight's true positions (the simulator's vicon.json) in the log's trajectory window.
     std::thread::sleep(Duration::from_millis(1200));
     let start = summary["start_unix_s"].as_f64().unwrap();
     let w = &summary["trajectory_window_s"];
     let window = format!("{}:{}", start + w[0].as_f64().unwrap(), start + w[1].as_f64().unwrap());
-    let m = Command::new(fls()).args(["metric", "--json", "--window", &window, "--flight"]).arg(dir.path().join("sim/vicon.json")).arg("--trajectory").arg(&traj).output().unwrap();
+    let m = Command::new(fls())
+        .args(["metric", "--json", "--window", &window, "--flight"])
+        .arg(dir.path().join("sim/vicon.json"))
+        .arg("--trajectory")
+        .arg(&traj)
+        .output()
+        .unwrap();
     assert!(m.status.success(), "{}", text(&m));
     let metric: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
     let flown = find_number(&metric, "delta_traj_mm").expect("delta_traj_mm in fls metric --json");
     let ill_dir = dir.path().join("ill");
-    let i = Command::new(fls()).args(["illuminate", "N", "--speed", "0.25", "--accel", "0", "--fps", "30", "--repeat", "1", "--seed", "1", "--quiet", "--json", "--out"]).arg(&ill_dir).output().unwrap();
+    let i = Command::new(fls())
+        .args([
+            "illuminate",
+            "N",
+            "--speed",
+            "0.25",
+            "--accel",
+            "0",
+            "--fps",
+            "30",
+            "--repeat",
+            "1",
+            "--seed",
+            "1",
+            "--quiet",
+            "--json",
+            "--out",
+        ])
+        .arg(&ill_dir)
+        .output()
+        .unwrap();
     assert!(i.status.success(), "{}", text(&i));
     let ill: serde_json::Value = serde_json::from_slice(&i.stdout).unwrap();
     let reference = ill["letters"][0]["delta_traj_mm"].as_f64().unwrap();
     eprintln!("Δ_Traj over MAVLink {flown:.1} mm (truth), in process {reference:.1} mm");
-    assert!((flown - reference).abs() <= 0.10 * reference, "Δ_Traj {flown:.1} mm vs illuminate {reference:.1} mm");
+    assert!(
+        (flown - reference).abs() <= 0.10 * reference,
+        "Δ_Traj {flown:.1} mm vs illuminate {reference:.1} mm"
+    );
 }
 
 fn find_number(v: &serde_json::Value, key: &str) -> Option<f64> {
     match v {
-        serde_json::Value::Object(o) => o.get(key).and_then(|x| x.as_f64()).or_else(|| o.values().find_map(|x| find_number(x, key))),
+        serde_json::Value::Object(o) => {
+            o.get(key).and_then(|x| x.as_f64()).or_else(|| o.values().find_map(|x| find_number(x, key)))
+        }
         serde_json::Value::Array(a) => a.iter().find_map(|x| find_number(x, key)),
         _ => None,
     }
@@ -127,7 +166,10 @@ fn low_battery_lands_and_names_the_battery() {
     let traj = plan_n(dir.path());
     let (_sim, port) = serve(dir.path(), &["--initial-battery-v", "7.55"]);
     let log = dir.path().join("fly");
-    let out = wait(fly(dir.path(), port, &traj, &["--repeat", "3", "--log", log.to_str().unwrap()]), Duration::from_secs(120));
+    let out = wait(
+        fly(dir.path(), port, &traj, &["--repeat", "3", "--log", log.to_str().unwrap()]),
+        Duration::from_secs(120),
+    );
     let t = text(&out);
     assert!(!out.status.success(), "{t}");
     assert!(t.contains("battery") && t.contains("landed and disarmed"), "{t}");
@@ -141,11 +183,16 @@ fn localization_blackout_lands() {
     let traj = plan_n(dir.path());
     let (_sim, port) = serve(dir.path(), &["--localization-blackout", "12:5"]);
     let log = dir.path().join("fly");
-    let out = wait(fly(dir.path(), port, &traj, &["--repeat", "1", "--log", log.to_str().unwrap()]), Duration::from_secs(90));
+    let out = wait(
+        fly(dir.path(), port, &traj, &["--repeat", "1", "--log", log.to_str().unwrap()]),
+        Duration::from_secs(90),
+    );
     let t = text(&out);
     assert!(!out.status.success(), "{t}");
     assert!(t.contains("localization failsafe") && t.contains("landed and disarmed"), "{t}");
-    assert!(std::fs::read_to_string(log.join("summary.json")).unwrap().contains("\"failsafe\": \"localization\""));
+    assert!(std::fs::read_to_string(log.join("summary.json"))
+        .unwrap()
+        .contains("\"failsafe\": \"localization\""));
 }
 
 #[test]
@@ -182,7 +229,9 @@ fn sigterm_lands_then_exits() {
     assert!(t.contains("interrupted") && t.contains("landed and disarmed"), "{t}");
     let csv = std::fs::read_to_string(log.join("flight.csv")).unwrap();
     assert!(csv.contains(",land,"));
-    assert!(std::fs::read_to_string(log.join("summary.json")).unwrap().contains("\"failsafe\": \"interrupt\""));
+    assert!(std::fs::read_to_string(log.join("summary.json"))
+        .unwrap()
+        .contains("\"failsafe\": \"interrupt\""));
 }
 
 #[test]
@@ -195,7 +244,12 @@ fn bad_input_is_refused_before_connecting() {
     };
     let t = traj.to_str().unwrap();
     // Port 9 on loopback: nothing listens, and nothing is contacted since every case fails first.
-    for (connect, needle) in [("tcp:127.0.0.1", "HOST:PORT"), ("carrier-pigeon:1:2", "unknown scheme"), ("serial:/dev/ttyAMA0:fast", "baud"), ("udpin:127.0.0.1:99999", "port")] {
+    for (connect, needle) in [
+        ("tcp:127.0.0.1", "HOST:PORT"),
+        ("carrier-pigeon:1:2", "unknown scheme"),
+        ("serial:/dev/ttyAMA0:fast", "baud"),
+        ("udpin:127.0.0.1:99999", "port"),
+    ] {
         let (code, msg) = run(&["--connect", connect, "--trajectory", t]);
         assert_eq!(code, Some(2), "{connect}: {msg}");
         assert!(msg.contains(needle) && msg.contains("--connect"), "{connect}: {msg}");
@@ -209,7 +263,11 @@ fn bad_input_is_refused_before_connecting() {
     assert_eq!(code, Some(2), "{msg}");
     // Too fast: the N planned at 15 m/s.
     let fast = dir.path().join("fast.json");
-    let s = Command::new(fls()).args(["plan", "N", "--speed", "15", "--accel", "0", "-o"]).arg(&fast).output().unwrap();
+    let s = Command::new(fls())
+        .args(["plan", "N", "--speed", "15", "--accel", "0", "-o"])
+        .arg(&fast)
+        .output()
+        .unwrap();
     if s.status.success() {
         let (code, msg) = run(&["--connect", "tcp:127.0.0.1:9", "--trajectory", fast.to_str().unwrap()]);
         assert_eq!(code, Some(2), "{msg}");
@@ -217,7 +275,11 @@ fn bad_input_is_refused_before_connecting() {
     }
     // Out of the flight volume: a 2 m tall letter.
     let tall = dir.path().join("tall.json");
-    let s = Command::new(fls()).args(["plan", "N", "--height", "2", "--speed", "0.25", "--accel", "0", "-o"]).arg(&tall).output().unwrap();
+    let s = Command::new(fls())
+        .args(["plan", "N", "--height", "2", "--speed", "0.25", "--accel", "0", "-o"])
+        .arg(&tall)
+        .output()
+        .unwrap();
     assert!(s.status.success(), "{}", text(&s));
     let (code, msg) = run(&["--connect", "tcp:127.0.0.1:9", "--trajectory", tall.to_str().unwrap()]);
     assert_eq!(code, Some(2), "{msg}");

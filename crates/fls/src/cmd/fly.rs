@@ -20,7 +20,9 @@ use crate::exit::bad_input;
 
 /// Arguments of `fls fly`.
 #[derive(clap::Args)]
-#[command(after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json         # the FLS\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --log runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run")]
+#[command(
+    after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json         # the FLS\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --log runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run"
+)]
 pub struct FlyArgs {
     /// The flight controller: serial:DEVICE:BAUD, udpin:HOST:PORT, udpout:HOST:PORT or tcp:HOST:PORT.
     #[arg(long, value_name = "ADDRESS")]
@@ -65,7 +67,10 @@ fn check_feasible(t: &Trajectory, limits: &VehicleLimits, args: &FlyArgs) -> Res
     let name = args.trajectory.display();
     let tau = t.tau_s();
     if tau >= limits.guided_timeout_s {
-        return Err(bad_input(format!("{name}: fps {} puts setpoints {tau:.2} s apart, beyond GUID_TIMEOUT {} s", t.fps, limits.guided_timeout_s)));
+        return Err(bad_input(format!(
+            "{name}: fps {} puts setpoints {tau:.2} s apart, beyond GUID_TIMEOUT {} s",
+            t.fps, limits.guided_timeout_s
+        )));
     }
     let pts = t.all_points();
     for p in &pts {
@@ -125,13 +130,34 @@ fn print_plan(t: &Trajectory, args: &FlyArgs, mission: &MissionConfig) {
         hi = hi.sup(p);
     }
     let pass_s = t.duration_s();
-    let total = mission.approach_s + mission.hold_s + pass_s * f64::from(mission.repeat) + mission.return_s + mission.hover_s;
+    let total = mission.approach_s
+        + mission.hold_s
+        + pass_s * f64::from(mission.repeat)
+        + mission.return_s
+        + mission.hover_s;
     println!("plan for {} (not connecting: --dry-run)", args.trajectory.display());
     println!("  connect            {}", args.connect);
-    println!("  setpoints          {} at {} Hz ({:.1} s per pass, lit {:.1} s)", t.setpoint_count(), t.fps, pass_s, t.lit_duration_s());
+    println!(
+        "  setpoints          {} at {} Hz ({:.1} s per pass, lit {:.1} s)",
+        t.setpoint_count(),
+        t.fps,
+        pass_s,
+        t.lit_duration_s()
+    );
     println!("  passes             {} (the last without its return)", mission.repeat);
-    println!("  takeoff            {:.2} m, approach {} s, hold {} s, return {} s, hover {} s, land", mission.takeoff_altitude_m, mission.approach_s, mission.hold_s, mission.return_s, mission.hover_s);
-    println!("  letter extent      x {:.3}…{:.3} m, z {:.3}…{:.3} m (altitude {:.2}…{:.2} m)", lo.x, hi.x, lo.z, hi.z, mission.takeoff_altitude_m + lo.z, mission.takeoff_altitude_m + hi.z);
+    println!(
+        "  takeoff            {:.2} m, approach {} s, hold {} s, return {} s, hover {} s, land",
+        mission.takeoff_altitude_m, mission.approach_s, mission.hold_s, mission.return_s, mission.hover_s
+    );
+    println!(
+        "  letter extent      x {:.3}…{:.3} m, z {:.3}…{:.3} m (altitude {:.2}…{:.2} m)",
+        lo.x,
+        hi.x,
+        lo.z,
+        hi.z,
+        mission.takeoff_altitude_m + lo.z,
+        mission.takeoff_altitude_m + hi.z
+    );
     println!("  time in the air    ≈ {total:.0} s plus takeoff and landing");
     println!("  position source    {}", args.position_source);
     println!("  checks             speed, acceleration and flight volume: ok");
@@ -143,9 +169,16 @@ pub fn run(args: FlyArgs) -> Result<()> {
     if args.repeat == 0 {
         return Err(bad_input("--repeat 0: fly the trajectory at least once"));
     }
-    let trajectory = Trajectory::read_reference_file(&args.trajectory).with_context(|| format!("--trajectory {}", args.trajectory.display()))?;
-    trajectory.validate(&args.trajectory.display().to_string()).with_context(|| format!("--trajectory {}", args.trajectory.display()))?;
-    let mission = MissionConfig { repeat: args.repeat, takeoff_altitude_m: args.takeoff_altitude, ..MissionConfig::default() };
+    let trajectory = Trajectory::read_reference_file(&args.trajectory)
+        .with_context(|| format!("--trajectory {}", args.trajectory.display()))?;
+    trajectory
+        .validate(&args.trajectory.display().to_string())
+        .with_context(|| format!("--trajectory {}", args.trajectory.display()))?;
+    let mission = MissionConfig {
+        repeat: args.repeat,
+        takeoff_altitude_m: args.takeoff_altitude,
+        ..MissionConfig::default()
+    };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
     let limits = VehicleLimits::from_config(&SimConfig::default()).context("the FLS's vehicle limits")?;
     check_feasible(&trajectory, &limits, &args)?;
@@ -165,21 +198,29 @@ pub fn run(args: FlyArgs) -> Result<()> {
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, interrupt.clone()).context("installing the signal handler")?;
     }
-    let mut vehicle = MavlinkVehicle::connect(&address, LinkConfig::default(), source, Box::new(LogLed::default()), tlog)
-        .with_context(|| format!("connecting to {address}"))?;
+    let mut vehicle =
+        MavlinkVehicle::connect(&address, LinkConfig::default(), source, Box::new(LogLed::default()), tlog)
+            .with_context(|| format!("connecting to {address}"))?;
     eprintln!("fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)");
     vehicle.prepare().context("preparing the flight controller")?;
     eprintln!("fls fly: EKF healthy; flying {} pass(es) of {}", args.repeat, args.trajectory.display());
     // The Unix time of the log's t = 0 (the runner starts its clock at its first state read, now),
     // so the log can be matched with a motion-capture log such as `fls sim serve --out`'s vicon.json.
-    let start_unix_s = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64());
+    let start_unix_s =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64());
     let mut last_phase = None;
     let report = MissionRunner::new(mission.clone())
         .with_interrupt(interrupt)
         .with_observer(|row: &FlightRow| {
             if last_phase != Some(row.phase) {
                 last_phase = Some(row.phase);
-                eprintln!("fls fly: {:7.2} s  {:<10} {}  {:.2} V", row.t_s, row.phase.as_str(), row.mode, row.battery_v);
+                eprintln!(
+                    "fls fly: {:7.2} s  {:<10} {}  {:.2} V",
+                    row.t_s,
+                    row.phase.as_str(),
+                    row.mode,
+                    row.battery_v
+                );
             }
         })
         .fly(&mut vehicle, &trajectory)
@@ -195,11 +236,16 @@ pub fn run(args: FlyArgs) -> Result<()> {
     // stops the localizer's record in the simulator): say so first.
     if let Some(e) = report.error.as_deref().filter(|e| e.contains("HEARTBEAT")) {
         let why = report.failsafe.map_or(String::new(), |f| format!(" (mission failsafe: {f})"));
-        anyhow::bail!("link failure: {e}{why}; stopped streaming, the flight controller's own failsafe takes over");
+        anyhow::bail!(
+            "link failure: {e}{why}; stopped streaming, the flight controller's own failsafe takes over"
+        );
     }
     match report.failsafe {
         None if report.landed => {
-            println!("fls fly: flew {} pass(es) and landed; {} setpoints sent", report.passes_completed, report.setpoints_sent);
+            println!(
+                "fls fly: flew {} pass(es) and landed; {} setpoints sent",
+                report.passes_completed, report.setpoints_sent
+            );
             Ok(())
         }
         Some(Failsafe::Battery) => anyhow::bail!(
@@ -208,10 +254,23 @@ pub fn run(args: FlyArgs) -> Result<()> {
             last_v.unwrap_or(f64::NAN),
             landed_text(report.landed)
         ),
-        Some(Failsafe::Localization) => anyhow::bail!("localization failsafe: no valid position estimate for {} s; {}", mission.localization_timeout_s, landed_text(report.landed)),
-        Some(Failsafe::Interrupt) => anyhow::bail!("interrupted by the operator (SIGINT/SIGTERM); {}", landed_text(report.landed)),
-        Some(Failsafe::Link) => anyhow::bail!("link failure: {}; stopped streaming, the flight controller's own failsafe takes over", report.error.as_deref().unwrap_or("unknown")),
-        Some(other) => anyhow::bail!("mission ended early ({other}){}; {}", report.error.as_deref().map(|e| format!(": {e}")).unwrap_or_default(), landed_text(report.landed)),
+        Some(Failsafe::Localization) => anyhow::bail!(
+            "localization failsafe: no valid position estimate for {} s; {}",
+            mission.localization_timeout_s,
+            landed_text(report.landed)
+        ),
+        Some(Failsafe::Interrupt) => {
+            anyhow::bail!("interrupted by the operator (SIGINT/SIGTERM); {}", landed_text(report.landed))
+        }
+        Some(Failsafe::Link) => anyhow::bail!(
+            "link failure: {}; stopped streaming, the flight controller's own failsafe takes over",
+            report.error.as_deref().unwrap_or("unknown")
+        ),
+        Some(other) => anyhow::bail!(
+            "mission ended early ({other}){}; {}",
+            report.error.as_deref().map(|e| format!(": {e}")).unwrap_or_default(),
+            landed_text(report.landed)
+        ),
         None => anyhow::bail!("the vehicle did not end landed and disarmed"),
     }
 }
@@ -224,22 +283,35 @@ fn landed_text(landed: bool) -> &'static str {
     }
 }
 
-fn write_log(dir: &Path, report: &fls_offboard::MissionReport, trajectory: &Trajectory, statustexts: &[String], start_unix_s: f64) -> Result<()> {
+fn write_log(
+    dir: &Path,
+    report: &fls_offboard::MissionReport,
+    trajectory: &Trajectory,
+    statustexts: &[String],
+    start_unix_s: f64,
+) -> Result<()> {
     let rows = &report.rows;
     let mut csv = Vec::new();
     write_flight_csv(rows, &mut csv)?;
     write_atomic(&dir.join("flight.csv"), &csv)?;
-    let context = RunContext { letter: trajectory.meta.letter.clone().unwrap_or_default(), seed: 0, localization: Localization::Truth };
+    let context = RunContext {
+        letter: trajectory.meta.letter.clone().unwrap_or_default(),
+        seed: 0,
+        localization: Localization::Truth,
+    };
     let summary = summarize(report, trajectory, &context);
     let mut value = serde_json::to_value(&summary)?;
     if let Some(obj) = value.as_object_mut() {
-        obj.insert("positions".into(), serde_json::json!("as the flight controller reports them (LOCAL_POSITION_NED)"));
+        obj.insert(
+            "positions".into(),
+            serde_json::json!("as the flight controller reports them (LOCAL_POSITION_NED)"),
+        );
         obj.insert("error".into(), serde_json::json!(report.error));
         obj.insert("statustext".into(), serde_json::json!(statustexts));
         obj.insert("start_unix_s".into(), serde_json::json!(start_unix_s));
         let mut window = rows.iter().filter(|r| r.phase == Phase::Trajectory).map(|r| r.t_s);
         if let Some(a) = window.next() {
-            obj.insert("trajectory_window_s".into(), serde_json::json!([a, window.last().unwrap_or(a)]));
+            obj.insert("trajectory_window_s".into(), serde_json::json!([a, window.next_back().unwrap_or(a)]));
         }
     }
     write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;

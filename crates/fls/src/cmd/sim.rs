@@ -26,7 +26,9 @@ enum SimCommand {
 
 /// Arguments of `fls sim serve`.
 #[derive(clap::Args)]
-#[command(after_help = "Examples:\n  fls sim serve                                   # tcp:127.0.0.1:5760, like ArduPilot SITL\n  fls sim serve --initial-battery-v 7.55          # battery failsafe\n  fls sim serve --shm none                        # the autopilot's own position source")]
+#[command(
+    after_help = "Examples:\n  fls sim serve                                   # tcp:127.0.0.1:5760, like ArduPilot SITL\n  fls sim serve --initial-battery-v 7.55          # battery failsafe\n  fls sim serve --shm none                        # the autopilot's own position source"
+)]
 struct ServeArgs {
     /// Where to listen: tcp:127.0.0.1:PORT (loopback only).
     #[arg(long, default_value = "tcp:127.0.0.1:5760", value_name = "ADDRESS")]
@@ -64,7 +66,9 @@ pub fn run(args: SimArgs) -> Result<()> {
 }
 
 fn parse_blackout(text: &str) -> Result<(f64, f64)> {
-    let bad = || bad_input(format!("--localization-blackout {text:?}: expected START_S:DURATION_S with START_S ≥ 0 and DURATION_S > 0, e.g. 25:2"));
+    let bad = || {
+        bad_input(format!("--localization-blackout {text:?}: expected START_S:DURATION_S with START_S ≥ 0 and DURATION_S > 0, e.g. 25:2"))
+    };
     let (a, b) = text.split_once(':').ok_or_else(bad)?;
     let (a, b): (f64, f64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
     if !(a.is_finite() && a >= 0.0 && b.is_finite() && b > 0.0) {
@@ -78,10 +82,14 @@ fn serve(args: ServeArgs) -> Result<()> {
         .listen
         .strip_prefix("tcp:")
         .ok_or_else(|| bad_input(format!("--listen {:?}: expected tcp:127.0.0.1:PORT", args.listen)))?;
-    let addr: std::net::SocketAddr =
-        addr_text.parse().map_err(|_| bad_input(format!("--listen {:?}: expected tcp:127.0.0.1:PORT", args.listen)))?;
+    let addr: std::net::SocketAddr = addr_text
+        .parse()
+        .map_err(|_| bad_input(format!("--listen {:?}: expected tcp:127.0.0.1:PORT", args.listen)))?;
     if !addr.ip().is_loopback() {
-        return Err(bad_input(format!("--listen {:?}: the simulator serves loopback addresses only (127.0.0.1)", args.listen)));
+        return Err(bad_input(format!(
+            "--listen {:?}: the simulator serves loopback addresses only (127.0.0.1)",
+            args.listen
+        )));
     }
     let params = match &args.params {
         Some(path) => {
@@ -91,7 +99,8 @@ fn serve(args: ServeArgs) -> Result<()> {
         }
         None => Params::fls_default(),
     };
-    let mut sim = SimConfig { seed: args.seed, params, disturbances: !args.no_disturbances, ..SimConfig::default() };
+    let mut sim =
+        SimConfig { seed: args.seed, params, disturbances: !args.no_disturbances, ..SimConfig::default() };
     if let Some(v) = args.initial_battery_v {
         sim.initial_battery_v = v;
     }
@@ -105,7 +114,8 @@ fn serve(args: ServeArgs) -> Result<()> {
         }
         None => None,
     };
-    let config = ServerConfig { sim, shm_path: shm_path.clone(), localization_blackout: blackout, vicon_path };
+    let config =
+        ServerConfig { sim, shm_path: shm_path.clone(), localization_blackout: blackout, vicon_path };
     let server = MavlinkServer::bind(addr, config).map_err(|e| bad_input(e.to_string()))?;
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
