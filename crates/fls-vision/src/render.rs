@@ -133,9 +133,191 @@ pub fn render(
     GrayFrame { data, width, height }
 }
 
+/// A reusable renderer for a camera loop: the same frames as [`render`] (bit for bit, tested) at a
+/// fraction of the cost. [`render`] allocates and writes every pixel of the frame; a 120 Hz loop
+/// only needs the few spot windows redrawn, so this keeps one frame filled with the background,
+/// redraws the windows, and restores them to the background before the next frame. Full-frame
+/// noise (`RenderParams::full_frame_noise`) falls back to [`render`].
+#[derive(Debug, Clone)]
+pub struct Renderer {
+    frame: GrayFrame,
+    background: u8,
+    /// Windows drawn into the current frame: `(x0, y0, x1, y1)`, inclusive.
+    dirty: Vec<(usize, usize, usize, usize)>,
+    /// Spot centres of the current frame.
+    spots: Vec<Point2<f64>>,
+    /// Per row of the current window set: merged x-ranges (scratch).
+    ranges: Vec<(usize, usize)>,
+}
+
+impl Default for Renderer {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Renderer {
+    /// An empty renderer; the first frame sizes it.
+    pub fn new() -> Self {
+        Renderer {
+            frame: GrayFrame { data: Vec::new(), width: 0, height: 0 },
+            background: 0,
+            dirty: Vec::new(),
+            spots: Vec::new(),
+            ranges: Vec::new(),
+        }
+    }
+
+    /// Renders like [`render`] into the renderer's frame and returns it.
+    pub fn render(
+        &mut self,
+        config: &CameraConfig,
+        pose: &Pose,
+        params: &RenderParams,
+        width: usize,
+        height: usize,
+        seed: u64,
+    ) -> &GrayFrame {
+        let bg = (params.background_dn as f32) as f64;
+        let bg_u8 = bg.round().clamp(0.0, 255.0) as u8;
+        if params.full_frame_noise {
+            self.frame = render(config, pose, params, width, height, seed);
+            self.dirty.clear();
+            self.dirty.push((0, 0, width.saturating_sub(1), height.saturating_sub(1)));
+            return &self.frame;
+        }
+        if self.frame.width != width || self.frame.height != height || self.background != bg_u8 {
+            self.frame = GrayFrame { data: vec![bg_u8; width * height], width, height };
+            self.background = bg_u8;
+            self.dirty.clear();
+        }
+        // Restore the previous frame's windows.
+        for &(x0, y0, x1, y1) in &self.dirty {
+            for y in y0..=y1 {
+                self.frame.data[y * width + x0..=y * width + x1].fill(bg_u8);
+            }
+        }
+        self.dirty.clear();
+        self.spots.clear();
+        self.spots.extend(led_pixels(config, pose).into_iter().flatten());
+        self.spots.extend(params.distractors_px.iter().copied());
+        let sigma = params.sigma_px.max(0.05);
+        let reach = (4.0 * sigma).ceil() + params.smear_px.0.abs().max(params.smear_px.1.abs()).ceil();
+        let taps = if params.smear_px == (0.0, 0.0) { 1 } else { 9 };
+        // The same windows as `render`, one per drawable spot (a window per spot, in spot order).
+        let mut windows: Vec<Option<(usize, usize, usize, usize)>> = Vec::with_capacity(self.spots.len());
+        // (One small allocation per frame, a handful of entries.)
+        for c in &self.spots {
+            if !(c.x.is_finite() && c.y.is_finite()) || width == 0 || height == 0 {
+                windows.push(None);
+                continue;
+            }
+            let x0 = (c.x - reach).floor().max(0.0) as usize;
+            let y0 = (c.y - reach).floor().max(0.0) as usize;
+            let x1 = ((c.x + reach).ceil().min(width as f64 - 1.0)).max(-1.0) as isize;
+            let y1 = ((c.y + reach).ceil().min(height as f64 - 1.0)).max(-1.0) as isize;
+            if x1 < x0 as isize || y1 < y0 as isize {
+                windows.push(None);
+                continue;
+            }
+            windows.push(Some((x0, y0, x1 as usize, y1 as usize)));
+        }
+        let Some(ymin) = windows.iter().flatten().map(|w| w.1).min() else {
+            return &self.frame;
+        };
+        let ymax = windows.iter().flatten().map(|w| w.3).max().unwrap_or(ymin);
+        // Noise is drawn for touched pixels in raster order, as `render` does, so the frames agree.
+        let mut rng = SplitMix(seed ^ 0x5EED_F15C_A3E4_0001);
+        for y in ymin..=ymax {
+            self.ranges.clear();
+            for w in windows.iter().flatten() {
+                if w.1 <= y && y <= w.3 {
+                    self.ranges.push((w.0, w.2));
+                }
+            }
+            if self.ranges.is_empty() {
+                continue;
+            }
+            // Merge the row's ranges in place (sorted, overlapping or adjacent ones joined).
+            self.ranges.sort_unstable();
+            let mut n = 0;
+            for i in 0..self.ranges.len() {
+                let (a, b) = self.ranges[i];
+                if n > 0 && a <= self.ranges[n - 1].1 + 1 {
+                    self.ranges[n - 1].1 = self.ranges[n - 1].1.max(b);
+                } else {
+                    self.ranges[n] = (a, b);
+                    n += 1;
+                }
+            }
+            for i in 0..n {
+                let (a, b) = self.ranges[i];
+                self.dirty.push((a, y, b, y));
+                for x in a..=b {
+                    let mut acc = params.background_dn as f32;
+                    for (c, w) in self.spots.iter().zip(&windows) {
+                        let Some(w) = w else { continue };
+                        if x < w.0 || x > w.2 || y < w.1 || y > w.3 {
+                            continue;
+                        }
+                        let mut v = 0.0;
+                        for k in 0..taps {
+                            let f = if taps == 1 { 0.0 } else { k as f64 / (taps - 1) as f64 - 0.5 };
+                            let dx = x as f64 - (c.x + f * params.smear_px.0);
+                            let dy = y as f64 - (c.y + f * params.smear_px.1);
+                            v += (-(dx * dx + dy * dy) / (2.0 * sigma * sigma)).exp();
+                        }
+                        acc += (params.peak_dn * v / taps as f64) as f32;
+                    }
+                    let noisy = f64::from(acc) + params.read_noise_dn * rng.normal();
+                    self.frame.data[y * width + x] = noisy.round().clamp(0.0, 255.0) as u8;
+                }
+            }
+        }
+        &self.frame
+    }
+}
+
 /// A point in the camera frame at `depth_m` along the ray through pixel `px` (for placing
 /// distractors or testing): the inverse of projection.
 pub fn unproject(config: &CameraConfig, px: Point2<f64>, depth_m: f64) -> Point3<f64> {
     let n = config.camera.undistort(px, crate::camera::Undistort::Converge);
     Point3::new(n.x * depth_m, n.y * depth_m, depth_m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn renderer_gives_the_same_frames_as_render() {
+        let cfg = CameraConfig::from_json_str(
+            include_str!("../tests/fixtures/innomaker_gs_camera_config.json"),
+            "innomaker",
+        )
+        .unwrap();
+        let mut r = Renderer::new();
+        // Overlapping spots (close marker), smear, distractors, edge cut, empty view, reuse.
+        let cases = [
+            (Point3::new(0.05, -0.03, -1.2), 0.03, (0.0, 0.0), vec![]),
+            (Point3::new(0.0, 0.0, -0.12), 0.0, (2.5, -1.0), vec![Point2::new(1.0, 3.0)]),
+            (
+                Point3::new(-0.2, 0.1, -1.6),
+                -0.1,
+                (0.3, 0.2),
+                vec![Point2::new(320.0, 240.0), Point2::new(322.0, 241.0)],
+            ),
+            (Point3::new(0.6, 0.0, -1.0), 0.0, (0.0, 0.0), vec![]),
+            (Point3::new(3.0, 0.0, -1.0), 0.0, (0.0, 0.0), vec![]),
+            (Point3::new(0.05, -0.03, -1.2), 0.03, (0.0, 0.0), vec![]),
+        ];
+        for (k, (c, roll, smear, distractors)) in cases.into_iter().enumerate() {
+            let pose = Pose::from_camera(c, roll, 0.02, 0.4);
+            let params =
+                RenderParams { smear_px: smear, distractors_px: distractors, ..RenderParams::default() };
+            let want = render(&cfg, &pose, &params, 640, 480, k as u64);
+            let got = r.render(&cfg, &pose, &params, 640, 480, k as u64);
+            assert!(want.data == got.data, "case {k}");
+        }
+    }
 }
