@@ -11,6 +11,7 @@
 //! - [`estimator`]: the flight controller's position estimate (complementary filter, delayed fixes).
 //! - [`flight_controller`]: the cascade, the modes, the mixer.
 //! - [`localization`]: the [`LocalizationSource`] trait and [`TruthWithNoise`].
+//! - [`camera_loop`]: [`CameraLocalization`], the camera in the loop (rendered frames → `fls-vision`).
 //! - [`vehicle`]: [`SimVehicle`], [`SimConfig`], [`VehicleLimits`].
 //!
 //! ```
@@ -36,13 +37,15 @@
 //!
 //! Everything is deterministic for a given [`SimConfig::seed`]: time advances only when the
 //! caller steps, and every random process draws from its own seeded `ChaCha8` stream. This crate
-//! depends only on `fls-core` among the fls crates; it does no I/O (the parameter file is parsed
+//! depends only on `fls-core` and `fls-vision` (the drone's own localizer, for the camera loop)
+//! among the fls crates, never on `fls-offboard`; it does no I/O (the parameter file is parsed
 //! from a string).
 #![deny(missing_docs)]
 // Tests may unwrap: a failed unwrap is a failed test.
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod battery;
+pub mod camera_loop;
 pub mod control;
 pub mod disturbance;
 pub mod error;
@@ -54,6 +57,7 @@ pub mod params;
 pub mod physics;
 pub mod vehicle;
 
+pub use camera_loop::{CameraLocalization, CameraLoopConfig, CameraLoopError};
 pub use error::SimError;
 pub use localization::{LocalizationNoise, LocalizationSource, PositionFix, TruthSample, TruthWithNoise};
 pub use params::Params;
