@@ -11,7 +11,7 @@ use fls_metric::{flown_positions, DeltaOptions, Samples, TrajectoryTarget};
 use fls_mopl::Plan;
 use fls_offboard::summary::{Localization, RunContext, RunSummary};
 use fls_offboard::{summarize, MissionConfig, MissionRunner};
-use fls_sim::{Params, SimConfig, SimVehicle, VehicleLimits};
+use fls_sim::{CameraLocalization, CameraLoopConfig, Params, SimConfig, SimVehicle, VehicleLimits};
 use serde::Serialize;
 
 use crate::cmd::plan::{write_atomic, PlannerOptions};
@@ -23,7 +23,8 @@ pub enum LocalizationArg {
     /// The simulator's true position plus the modelled error of an attitude-aided marker localizer
     /// (docs/simulator.md).
     Truth,
-    /// Rendered camera frames through the vision pipeline (not wired into the simulator yet).
+    /// Every 120 Hz frame of the downward camera rendered from the simulated pose and localized by
+    /// fls-vision with the flight controller's attitude as prior (docs/simulator.md, camera loop).
     Camera,
 }
 
@@ -45,6 +46,10 @@ pub struct IlluminateArgs {
     /// Position source of the simulated FLS.
     #[arg(long, value_enum, default_value_t = LocalizationArg::Truth)]
     localization: LocalizationArg,
+    /// Side of the square 4-LED floor marker for --localization camera, m [default: 0.04, the
+    /// reference marker].
+    #[arg(long, default_value_t = 0.04, value_name = "M")]
+    marker_side: f64,
     /// Output folder [default: runs/<UTC timestamp>].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -186,11 +191,6 @@ fn default_out() -> PathBuf {
 
 /// Runs `fls illuminate`.
 pub fn run(args: IlluminateArgs) -> Result<()> {
-    if args.localization == LocalizationArg::Camera {
-        return Err(bad_input(
-            "--localization camera: the rendered-camera loop is not part of this build yet; use --localization truth",
-        ));
-    }
     if args.repeat == 0 {
         return Err(bad_input("--repeat 0: fly the trajectory at least once"));
     }
@@ -214,6 +214,16 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         sim_config.initial_battery_v = v;
     }
     sim_config.validate().map_err(|e| bad_input(format!("simulator settings: {e}")))?;
+    let localization = match args.localization {
+        LocalizationArg::Truth => Localization::Truth,
+        LocalizationArg::Camera => Localization::Camera,
+    };
+    let mut camera_config =
+        CameraLoopConfig::from_params(&sim_config.params).context("the camera loop's settings")?;
+    camera_config.marker_side_m = args.marker_side;
+    if args.localization == LocalizationArg::Camera {
+        camera_config.validate().map_err(|e| bad_input(format!("--marker-side: {e}")))?;
+    }
     let limits =
         VehicleLimits::from_config(&sim_config).map_err(|e| bad_input(format!("parameters: {e}")))?;
     let mission = MissionConfig {
@@ -240,7 +250,19 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     for plan in &plans {
         let dir = out.join(&plan.name);
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        let mut vehicle = SimVehicle::new(sim_config.clone()).context("starting the simulator")?;
+        let (mut vehicle, camera_stats) = match args.localization {
+            LocalizationArg::Truth => {
+                (SimVehicle::new(sim_config.clone()).context("starting the simulator")?, None)
+            }
+            LocalizationArg::Camera => {
+                let mut camera = CameraLocalization::new(camera_config.clone(), args.seed)
+                    .context("starting the camera loop")?;
+                let stats = camera.stats_handle();
+                let v = SimVehicle::with_source(sim_config.clone(), Box::new(camera))
+                    .context("starting the simulator")?;
+                (v, Some(stats))
+            }
+        };
         progress.set_message(format!("flying {}", plan.name));
         let report = MissionRunner::new(mission.clone())
             .with_observer(|row: &FlightRow| {
@@ -251,10 +273,18 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
             .fly(&mut vehicle, &plan.trajectory)
             .with_context(|| format!("flying {}", plan.name))?;
         simulated_s += report.rows.last().map_or(0.0, |r| r.t_s);
-        let context =
-            RunContext { letter: plan.name.clone(), seed: args.seed, localization: Localization::Truth };
+        let context = RunContext { letter: plan.name.clone(), seed: args.seed, localization };
         let summary = summarize(&report, &plan.trajectory, &context);
         write_letter(&dir, plan, &report.rows, &summary)?;
+        if let Some(stats) = camera_stats {
+            // Frames rendered and localized (every 120 Hz frame is rendered and localized).
+            let stats = *stats.lock().map_err(|_| anyhow::anyhow!("camera-loop counters poisoned"))?;
+            let value = serde_json::json!({
+                "format": "fls-camera-loop", "version": 1, "rate_hz": camera_config.rate_hz,
+                "marker_side_m": camera_config.marker_side_m, "counters": stats,
+            });
+            write_atomic(&dir.join("camera_loop.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
+        }
         table.push(RunRow {
             letter: plan.name.clone(),
             illumination_s: summary.illumination_s,
@@ -273,7 +303,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         format: "fls-illuminate-run",
         version: 1,
         seed: args.seed,
-        localization: Localization::Truth,
+        localization,
         repeats: args.repeat,
         letters: &summaries,
         table: &table,
