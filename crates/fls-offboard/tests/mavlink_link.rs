@@ -1,0 +1,176 @@
+//! `MavlinkVehicle` against a scripted flight controller on a loopback TCP socket: garbage bytes on
+//! the link, COMMAND_ACK handling, ODOMETRY forwarding, heartbeat loss.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::io::Write;
+use std::net::{TcpListener, TcpStream};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use fls_core::vehicle::{FlightMode, NedSetpoint, Vehicle};
+use fls_offboard::led::LogLed;
+use fls_offboard::link::{self, Address, FrameReader};
+use fls_offboard::mavlink_vehicle::{
+    LinkConfig, MavlinkError, MavlinkVehicle, PositionSample, PositionSource,
+};
+use mavlink::ardupilotmega::*;
+use mavlink::MavHeader;
+use nalgebra::Point3;
+
+fn heartbeat(armed: bool) -> MavMessage {
+    let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
+    if armed {
+        base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+    }
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 4,
+        mavtype: MavType::MAV_TYPE_QUADROTOR,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        base_mode: base,
+        system_status: MavState::MAV_STATE_STANDBY,
+        mavlink_version: 3,
+    })
+}
+
+fn frame(msg: &MavMessage) -> Vec<u8> {
+    link::encode(MavHeader { system_id: 1, component_id: 1, sequence: 0 }, msg)
+}
+
+/// A scripted FC: heartbeats every 100 ms with garbage between frames; acknowledges every
+/// COMMAND_LONG (arming refused); records what it receives. Stops sending when `silent` is set.
+struct FakeFc {
+    received: Arc<Mutex<Vec<(Instant, MavMessage)>>>,
+    silent: Arc<AtomicBool>,
+    port: u16,
+}
+
+fn fake_fc() -> FakeFc {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = listener.local_addr().unwrap().port();
+    let received = Arc::new(Mutex::new(Vec::new()));
+    let silent = Arc::new(AtomicBool::new(false));
+    let (r, s) = (received.clone(), silent.clone());
+    std::thread::spawn(move || {
+        let (stream, _) = listener.accept().unwrap();
+        stream.set_nodelay(true).unwrap();
+        let writer = Arc::new(Mutex::new(stream.try_clone().unwrap()));
+        let (w2, s2) = (writer.clone(), s.clone());
+        std::thread::spawn(move || {
+            let garbage: Vec<u8> =
+                (0..64u8).map(|i| i.wrapping_mul(37) | 0x01).chain([0xFD, 0x20, 0x00, 0xFE]).collect();
+            while !s2.load(Ordering::SeqCst) {
+                let mut bytes = garbage.clone();
+                bytes.extend(frame(&heartbeat(false)));
+                if w2.lock().unwrap().write_all(&bytes).is_err() {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(100));
+            }
+        });
+        let mut frames = FrameReader::new(stream);
+        while let Ok((_, msg)) = frames.next_frame() {
+            if let MavMessage::COMMAND_LONG(c) = &msg {
+                let result = if c.command == MavCmd::MAV_CMD_COMPONENT_ARM_DISARM {
+                    MavResult::MAV_RESULT_FAILED
+                } else {
+                    MavResult::MAV_RESULT_ACCEPTED
+                };
+                if !s.load(Ordering::SeqCst) {
+                    let ack =
+                        frame(&MavMessage::COMMAND_ACK(COMMAND_ACK_DATA { command: c.command, result }));
+                    let _ = writer.lock().unwrap().write_all(&ack);
+                }
+            }
+            r.lock().unwrap().push((Instant::now(), msg));
+        }
+    });
+    FakeFc { received, silent, port }
+}
+
+struct Ticker(u32);
+impl PositionSource for Ticker {
+    fn poll(&mut self) -> Option<PositionSample> {
+        self.0 += 1;
+        Some(PositionSample {
+            position_ned_m: Point3::new(0.0, 0.001 * f64::from(self.0), -1.0),
+            timestamp_s: None,
+        })
+    }
+}
+
+fn connect(port: u16) -> MavlinkVehicle {
+    let addr = Address::parse(&format!("tcp:127.0.0.1:{port}")).unwrap();
+    MavlinkVehicle::connect(
+        &addr,
+        LinkConfig::default(),
+        Some(Box::new(Ticker(0))),
+        Box::new(LogLed::default()),
+        None,
+    )
+    .unwrap()
+}
+
+#[test]
+fn garbage_on_the_link_is_skipped_commands_are_acknowledged_odometry_flows() {
+    let fc = fake_fc();
+    let mut v = connect(fc.port);
+    let t0 = Instant::now();
+    while v.state().is_err() {
+        assert!(t0.elapsed() < Duration::from_secs(3), "no heartbeat decoded through the garbage");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(600));
+    assert!(v.frames_received() >= 4, "heartbeats between garbage: {}", v.frames_received());
+    v.set_mode(FlightMode::Guided).unwrap();
+    match v.arm() {
+        Err(MavlinkError::CommandRefused { result, .. }) => assert!(result.contains("FAILED"), "{result}"),
+        other => panic!("arming must be refused: {other:?}"),
+    }
+    v.send_setpoint(&NedSetpoint {
+        position_m: Point3::new(0.0, 0.1, -1.0),
+        velocity_mps: Default::default(),
+    })
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let s = v.state().unwrap();
+    assert!(s.position_estimate_age_s.unwrap() < 0.05, "ODOMETRY forwarded");
+    let got = fc.received.lock().unwrap();
+    let odometry: Vec<&ODOMETRY_DATA> = got
+        .iter()
+        .filter_map(|(_, m)| if let MavMessage::ODOMETRY(o) = m { Some(o) } else { None })
+        .collect();
+    assert!(odometry.len() > 50, "{} ODOMETRY in ~1 s at 120 Hz", odometry.len());
+    assert!(odometry
+        .iter()
+        .all(|o| o.frame_id == MavFrame::MAV_FRAME_LOCAL_FRD
+            && o.child_frame_id == MavFrame::MAV_FRAME_BODY_FRD));
+    let sp = got
+        .iter()
+        .find_map(|(_, m)| if let MavMessage::SET_POSITION_TARGET_LOCAL_NED(t) = m { Some(t) } else { None })
+        .unwrap();
+    assert_eq!(sp.type_mask.bits(), 0b1001_1100_0000);
+    assert_eq!(sp.coordinate_frame, MavFrame::MAV_FRAME_LOCAL_NED);
+    assert!((sp.y - 0.1).abs() < 1e-6);
+}
+
+#[test]
+fn a_silent_flight_controller_fails_every_call_after_2_s() {
+    let fc = fake_fc();
+    let mut v = connect(fc.port);
+    let t0 = Instant::now();
+    while v.state().is_err() {
+        assert!(t0.elapsed() < Duration::from_secs(3));
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    fc.silent.store(true, Ordering::SeqCst);
+    let t1 = Instant::now();
+    while v.state().is_ok() {
+        assert!(t1.elapsed() < Duration::from_secs(3), "still ok after 3 s of silence");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let e = v.state().unwrap_err().to_string();
+    assert!(e.contains("HEARTBEAT"), "{e}");
+    assert!(t1.elapsed() >= Duration::from_millis(1800));
+    assert!(v.land().unwrap_err().to_string().contains("HEARTBEAT"));
+}
