@@ -352,3 +352,28 @@ sys.exit(1 if missing or bad else 0)
     let o = Command::new("python3").args(["-c", script]).arg(log.join("mavlink.tlog")).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
 }
+
+#[test]
+fn sim_serve_skips_garbage_and_keeps_serving() {
+    use std::io::{Read, Write};
+    let dir = tempfile::tempdir().unwrap();
+    let (mut sim, port) = serve(dir.path(), &[]);
+    let mut s = std::net::TcpStream::connect(("127.0.0.1", port)).unwrap();
+    // Random-looking bytes with false start bytes (0xFD, 0xFE) and a frame with a broken CRC.
+    let mut junk: Vec<u8> = (0..4000u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+    junk.extend([0xFD, 0x09, 0, 0, 0, 1, 1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 0xAA, 0xBB]);
+    s.write_all(&junk).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let mut frames = fls_offboard::link::FrameReader::new(s.try_clone().unwrap());
+    let t0 = Instant::now();
+    let mut heartbeats = 0;
+    while heartbeats < 2 && t0.elapsed() < Duration::from_secs(5) {
+        if let Ok((_, mavlink::ardupilotmega::MavMessage::HEARTBEAT(_))) = frames.next_frame() {
+            heartbeats += 1;
+        }
+    }
+    assert_eq!(heartbeats, 2, "the server kept sending heartbeats after the garbage");
+    let mut buf = [0u8; 1];
+    assert!(s.read(&mut buf).is_ok());
+    assert!(sim.0.try_wait().unwrap().is_none(), "sim serve is still running");
+}
