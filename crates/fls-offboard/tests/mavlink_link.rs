@@ -174,3 +174,76 @@ fn a_silent_flight_controller_fails_every_call_after_2_s() {
     assert!(t1.elapsed() >= Duration::from_millis(1800));
     assert!(v.land().unwrap_err().to_string().contains("HEARTBEAT"));
 }
+
+/// A UDP peer on loopback: sends heartbeats to `to` (or, with `None`, to whoever spoke first) and
+/// counts the frames it receives from the vehicle.
+fn udp_peer(socket: std::net::UdpSocket, to: Option<std::net::SocketAddr>) -> Arc<Mutex<u32>> {
+    let count = Arc::new(Mutex::new(0u32));
+    let c = count.clone();
+    socket.set_read_timeout(Some(Duration::from_millis(50))).unwrap();
+    std::thread::spawn(move || {
+        let mut peer = to;
+        let mut buf = [0u8; 2048];
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(5) {
+            if let Some(p) = peer {
+                let _ = socket.send_to(&frame(&heartbeat(false)), p);
+            }
+            if let Ok((n, from)) = socket.recv_from(&mut buf) {
+                peer = peer.or(Some(from));
+                let mut r = FrameReader::new(&buf[..n]);
+                while r.next_frame().is_ok() {
+                    *c.lock().unwrap() += 1;
+                }
+            }
+        }
+    });
+    count
+}
+
+#[test]
+fn udpout_and_udpin_carry_frames_both_ways() {
+    // udpout: we send to the peer's port; the peer answers to where our datagrams come from.
+    let peer = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let port = peer.local_addr().unwrap().port();
+    let got = udp_peer(peer, None);
+    let addr = Address::parse(&format!("udpout:127.0.0.1:{port}")).unwrap();
+    let mut v = MavlinkVehicle::connect(
+        &addr,
+        LinkConfig::default(),
+        Some(Box::new(Ticker(0))),
+        Box::new(LogLed::default()),
+        None,
+    )
+    .unwrap();
+    let t0 = Instant::now();
+    while v.state().is_err() {
+        assert!(t0.elapsed() < Duration::from_secs(3), "no heartbeat back over udpout");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(*got.lock().unwrap() > 10, "ODOMETRY reached the peer");
+    drop(v);
+    // udpin: we listen; replies go to the peer that spoke.
+    let free = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let listen = free.local_addr().unwrap();
+    drop(free);
+    let addr = Address::parse(&format!("udpin:{listen}")).unwrap();
+    let mut v = MavlinkVehicle::connect(
+        &addr,
+        LinkConfig::default(),
+        Some(Box::new(Ticker(0))),
+        Box::new(LogLed::default()),
+        None,
+    )
+    .unwrap();
+    let peer = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let got = udp_peer(peer, Some(listen));
+    let t0 = Instant::now();
+    while v.state().is_err() {
+        assert!(t0.elapsed() < Duration::from_secs(3), "no heartbeat over udpin");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(*got.lock().unwrap() > 10, "replies reached the peer that spoke");
+}
