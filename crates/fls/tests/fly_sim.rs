@@ -123,6 +123,8 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
         .args([
             "illuminate",
             "N",
+            "--localization",
+            "truth",
             "--speed",
             "0.25",
             "--accel",

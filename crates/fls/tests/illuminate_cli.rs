@@ -29,7 +29,8 @@ fn n_flies_lands_and_writes_every_file() {
     let s = summary(dir.path(), "N");
     assert_eq!(s["landed"], true);
     assert!(s["failsafe"].is_null());
-    assert_eq!(s["localization"], "truth");
+    // The default since the camera loop flies all 26 letters without failsafe.
+    assert_eq!(s["localization"], "camera");
     let d = s["delta_traj_mm"].as_f64().unwrap();
     assert!(d > 1.0 && d < 100.0, "Δ_Traj {d} mm");
     // The log has phases, passes and ≥ 100 rows per second.

@@ -43,8 +43,9 @@ pub struct IlluminateArgs {
     /// Seed of every random process (gusts, turbulence, sensor and localization noise).
     #[arg(long, default_value_t = 1, value_name = "N")]
     seed: u64,
-    /// Position source of the simulated FLS.
-    #[arg(long, value_enum, default_value_t = LocalizationArg::Truth)]
+    /// Position source of the simulated FLS. The default is the camera loop since it flies all 26
+    /// letters without failsafe (docs/simulator.md); `truth` is ≈ 15× faster.
+    #[arg(long, value_enum, default_value_t = LocalizationArg::Camera)]
     localization: LocalizationArg,
     /// Side of the square 4-LED floor marker for --localization camera, m [default: 0.04, the
     /// reference marker].
