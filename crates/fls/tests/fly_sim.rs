@@ -288,6 +288,10 @@ fn bad_input_is_refused_before_connecting() {
     assert!(msg.contains("--max-altitude"), "{msg}");
     let (code, msg) = run(&["--connect", "tcp:127.0.0.1:9", "--trajectory", t, "--position-source", "shm:"]);
     assert_eq!(code, Some(2), "{msg}");
+    for (flag, value) in [("--led-color", "255,0"), ("--led-brightness", "1.5"), ("--led", "neon")] {
+        let (code, msg) = run(&["--connect", "tcp:127.0.0.1:9", "--trajectory", t, flag, value]);
+        assert_eq!(code, Some(2), "{flag} {value}: {msg}");
+    }
     let (code, msg) = run(&["--connect", "tcp:127.0.0.1:9", "--trajectory", t, "--dry-run"]);
     assert_eq!(code, Some(0), "{msg}");
     assert!(msg.contains("setpoints"), "{msg}");

@@ -53,6 +53,52 @@ pub struct FlyArgs {
     /// Flight volume: largest allowed sideways distance of any setpoint from the takeoff point, m.
     #[arg(long, default_value_t = 1.5, value_name = "M")]
     max_lateral: f64,
+    /// The light: `log` (record the commands only) or `spi:DEVICE:N` (a WS2812 strip of N LEDs on a
+    /// Linux SPI device, e.g. spi:/dev/spidev0.0:8; needs the `spidev` cargo feature).
+    #[arg(long, default_value = "log", value_name = "log|spi:DEVICE:N")]
+    led: String,
+    /// LED colour during lit fragments, R,G,B (0–255 each).
+    #[arg(long, default_value = "255,255,255", value_name = "R,G,B")]
+    led_color: String,
+    /// LED brightness during lit fragments, 0–1.
+    #[arg(long, default_value_t = 1.0, value_name = "B")]
+    led_brightness: f32,
+}
+
+fn parse_rgb(text: &str) -> Result<[u8; 3]> {
+    let bad = || bad_input(format!("--led-color {text:?}: expected R,G,B with each 0–255, e.g. 255,160,40"));
+    let v: Vec<u8> =
+        text.split(',').map(|p| p.trim().parse::<u8>()).collect::<Result<_, _>>().map_err(|_| bad())?;
+    <[u8; 3]>::try_from(v).map_err(|_| bad())
+}
+
+fn led_backend(text: &str) -> Result<Box<dyn fls_offboard::led::Led>> {
+    if text == "log" {
+        return Ok(Box::new(LogLed::default()));
+    }
+    let Some(rest) = text.strip_prefix("spi:") else {
+        return Err(bad_input(format!("--led {text:?}: expected log or spi:DEVICE:N")));
+    };
+    let (device, n) =
+        rest.rsplit_once(':').ok_or_else(|| bad_input(format!("--led {text:?}: expected spi:DEVICE:N")))?;
+    let n: usize = n
+        .parse()
+        .ok()
+        .filter(|n| (1..=1000).contains(n))
+        .ok_or_else(|| bad_input(format!("--led {text:?}: N must be 1–1000 LEDs")))?;
+    open_spi(device, n)
+}
+
+#[cfg(feature = "spidev")]
+fn open_spi(device: &str, n: usize) -> Result<Box<dyn fls_offboard::led::Led>> {
+    Ok(Box::new(fls_offboard::led::SpiWs2812::open(device, n)?))
+}
+
+#[cfg(not(feature = "spidev"))]
+fn open_spi(device: &str, _n: usize) -> Result<Box<dyn fls_offboard::led::Led>> {
+    Err(bad_input(format!(
+        "--led spi:{device}: this build has no SPI LED support; build with `--features spidev`"
+    )))
 }
 
 /// The window over which the acceleration a trajectory asks for is judged, s. ArduCopter's
@@ -177,12 +223,15 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let mission = MissionConfig {
         repeat: args.repeat,
         takeoff_altitude_m: args.takeoff_altitude,
+        led_rgb: parse_rgb(&args.led_color)?,
+        led_brightness: args.led_brightness,
         ..MissionConfig::default()
     };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
     let limits = VehicleLimits::from_config(&SimConfig::default()).context("the FLS's vehicle limits")?;
     check_feasible(&trajectory, &limits, &args)?;
     let source = position_source(&args.position_source)?;
+    let led = led_backend(&args.led)?;
     if args.dry_run {
         print_plan(&trajectory, &args, &mission);
         return Ok(());
@@ -198,9 +247,8 @@ pub fn run(args: FlyArgs) -> Result<()> {
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, interrupt.clone()).context("installing the signal handler")?;
     }
-    let mut vehicle =
-        MavlinkVehicle::connect(&address, LinkConfig::default(), source, Box::new(LogLed::default()), tlog)
-            .with_context(|| format!("connecting to {address}"))?;
+    let mut vehicle = MavlinkVehicle::connect(&address, LinkConfig::default(), source, led, tlog)
+        .with_context(|| format!("connecting to {address}"))?;
     eprintln!("fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)");
     vehicle.prepare().context("preparing the flight controller")?;
     eprintln!("fls fly: EKF healthy; flying {} pass(es) of {}", args.repeat, args.trajectory.display());
