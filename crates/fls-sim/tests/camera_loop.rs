@@ -163,3 +163,30 @@ fn same_seed_same_fixes_other_seed_other_fixes() {
     assert_eq!(a, run(1));
     assert_ne!(a, run(2));
 }
+
+#[test]
+fn a_floor_distractor_is_rejected_by_default_and_told_apart_when_allowed() {
+    // A bright reflection on the floor 0.15 m from the marker: in view at 1.2 m.
+    let truth = |k: u64| TruthSample {
+        time_s: k as f64 / 120.0,
+        position_ned_m: Point3::new(0.0, 0.05, -1.2),
+        velocity_ned_mps: Vector3::zeros(),
+        attitude: nalgebra::UnitQuaternion::from_euler_angles(0.01, -0.02, 0.0),
+    };
+    let run = |extra: usize| {
+        let mut cfg = CameraLoopConfig::from_params(&Params::fls_default()).unwrap();
+        cfg.distractors_marker_m = vec![Point3::new(0.15, 0.0, 0.0)];
+        cfg.localizer.max_extra_blobs = extra;
+        let mut cam = CameraLocalization::new(cfg, 4).unwrap();
+        let fixes: Vec<PositionFix> = (0..120).filter_map(|k| cam.poll(&truth(k))).collect();
+        (cam.stats(), fixes)
+    };
+    // The localizer's default contract: more than four bright blobs → no pose.
+    let (stats, fixes) = run(0);
+    assert_eq!((stats.frames, stats.localized, fixes.len()), (120, 0, 0), "{stats:?}");
+    // Allowed one extra blob, it picks the marker among the five.
+    let (stats, fixes) = run(1);
+    assert!(stats.localized >= 118, "{stats:?}");
+    let worst = fixes.iter().map(|f| (f.position_ned_m - truth(0).position_ned_m).norm()).fold(0.0, f64::max);
+    assert!(worst < 0.03, "worst {:.1} mm", worst * 1e3);
+}
