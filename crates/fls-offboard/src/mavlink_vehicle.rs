@@ -126,6 +126,9 @@ pub enum MavlinkError {
     /// A setpoint had a non-finite value.
     #[error("setpoint with a non-finite value")]
     NonFinite,
+    /// The operator interrupted the preparation (before anything was armed).
+    #[error("interrupted by the operator before arming")]
+    Interrupted,
     /// The LED failed.
     #[error(transparent)]
     Led(#[from] LedError),
@@ -480,8 +483,20 @@ impl MavlinkVehicle {
     /// # Errors
     /// [`MavlinkError::NoHeartbeat`], [`MavlinkError::EkfNotHealthy`], or a send error.
     pub fn prepare(&mut self) -> Result<(), MavlinkError> {
+        self.prepare_interruptible(&AtomicBool::new(false))
+    }
+
+    /// [`MavlinkVehicle::prepare`] that gives up with [`MavlinkError::Interrupted`] as soon as
+    /// `interrupt` reads true (Ctrl-C or SIGTERM while waiting for the EKF).
+    ///
+    /// # Errors
+    /// As [`MavlinkVehicle::prepare`], and [`MavlinkError::Interrupted`].
+    pub fn prepare_interruptible(&mut self, interrupt: &AtomicBool) -> Result<(), MavlinkError> {
         let deadline = Instant::now() + Duration::from_secs_f64(self.config.connect_timeout_s);
         while lock(&self.telemetry).last_heartbeat.is_none() {
+            if interrupt.load(Ordering::SeqCst) {
+                return Err(MavlinkError::Interrupted);
+            }
             if Instant::now() > deadline {
                 return Err(MavlinkError::NoHeartbeat { seconds: self.config.connect_timeout_s });
             }
@@ -540,6 +555,9 @@ impl MavlinkVehicle {
             let flags = lock(&self.telemetry).ekf_flags;
             if flags & EKF_HEALTHY_FLAGS == EKF_HEALTHY_FLAGS && flags & 1024 == 0 {
                 return Ok(());
+            }
+            if interrupt.load(Ordering::SeqCst) {
+                return Err(MavlinkError::Interrupted);
             }
             if Instant::now() > deadline {
                 return Err(MavlinkError::EkfNotHealthy {

@@ -250,7 +250,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let mut vehicle = MavlinkVehicle::connect(&address, LinkConfig::default(), source, led, tlog)
         .with_context(|| format!("connecting to {address}"))?;
     eprintln!("fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)");
-    vehicle.prepare().context("preparing the flight controller")?;
+    vehicle.prepare_interruptible(&interrupt).context("preparing the flight controller")?;
     eprintln!("fls fly: EKF healthy; flying {} pass(es) of {}", args.repeat, args.trajectory.display());
     // The Unix time of the log's t = 0 (the runner starts its clock at its first state read, now),
     // so the log can be matched with a motion-capture log such as `fls sim serve --out`'s vicon.json.
@@ -258,7 +258,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
         std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64());
     let mut last_phase = None;
     let report = MissionRunner::new(mission.clone())
-        .with_interrupt(interrupt)
+        .with_interrupt(interrupt.clone())
         .with_observer(|row: &FlightRow| {
             if last_phase != Some(row.phase) {
                 last_phase = Some(row.phase);
