@@ -297,14 +297,11 @@ fn bad_input_is_refused_before_connecting() {
     assert!(msg.contains("setpoints"), "{msg}");
 }
 
+/// The independent peer must be there: a missing pymavlink fails the test (scripts/test installs
+/// it), it never skips silently.
 fn pymavlink() -> bool {
     let ok = Command::new("python3").args(["-c", "import pymavlink"]).status().is_ok_and(|s| s.success());
-    if !ok && std::env::var_os("CI").is_some() {
-        panic!("pymavlink is missing (pip install pymavlink)");
-    }
-    if !ok {
-        eprintln!("skipping: pymavlink not installed (pip install pymavlink)");
-    }
+    assert!(ok, "pymavlink is missing: run scripts/test, or `python3 -m pip install pymavlink`");
     ok
 }
 
