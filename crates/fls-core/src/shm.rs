@@ -1,6 +1,6 @@
 //! The localizer's shared-memory record (DESIGN §3) as bytes: the simulator's virtual localizer
-//! writes it and the offboard controller reads it, so both live here (the vision crate has the
-//! richer `fls_vision::shm`, which speaks the same layout).
+//! writes it, the offboard controller reads it and the vision crate's `fls_vision::shm` builds its
+//! records from poses on top of this encoding, so the layout lives here, once.
 //!
 //! ```text
 //! struct { bool valid; float x, y, z, roll, pitch, yaw; double timestamp; }

@@ -21,12 +21,10 @@ use nalgebra::Vector3;
 use std::io::{Seek, SeekFrom, Write};
 use std::path::Path;
 
-/// Size of the full record, bytes.
-pub const RECORD_LEN: usize = 40;
-/// Bytes the reference controller reads.
-pub const RECORD_LEN_WITHOUT_TIMESTAMP: usize = 28;
-/// Where the reference programs share the record.
-pub const DEFAULT_SHM_PATH: &str = "/dev/shm/pos_shared_mem";
+// The byte layout itself is fls-core's (the simulator writes it and the offboard controller reads
+// it too); this module adds what only the localizer knows: records from poses, and files.
+use fls_core::shm::LocalizerRecord;
+pub use fls_core::shm::{DEFAULT_SHM_PATH, RECORD_LEN, RECORD_LEN_WITHOUT_TIMESTAMP};
 
 /// One shared-memory record.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,39 +47,22 @@ impl ShmRecord {
 
     /// The 40-byte encoding (a missing timestamp is written as 0).
     pub fn encode(&self) -> [u8; RECORD_LEN] {
-        let mut b = [0u8; RECORD_LEN];
-        b[0] = u8::from(self.valid);
-        for (i, v) in self.xyz_m.iter().chain(&self.rpy_rad).enumerate() {
-            b[4 + 4 * i..8 + 4 * i].copy_from_slice(&v.to_le_bytes());
-        }
-        b[32..40].copy_from_slice(&self.timestamp_s.unwrap_or(0.0).to_le_bytes());
-        b
+        fls_core::shm::encode_record(&LocalizerRecord {
+            valid: self.valid,
+            xyz_m: self.xyz_m,
+            rpy_rad: self.rpy_rad,
+            timestamp_s: self.timestamp_s,
+        })
     }
 
     /// Decodes the first 28 bytes, and the timestamp when 40 are given.
     pub fn decode(bytes: &[u8]) -> Result<Self> {
-        if bytes.len() < RECORD_LEN_WITHOUT_TIMESTAMP {
-            return Err(VisionError::InvalidSetting {
-                field: "shm record",
-                value: format!("{} bytes", bytes.len()),
-                reason: format!("needs at least {RECORD_LEN_WITHOUT_TIMESTAMP}"),
-            });
-        }
-        let f = |i: usize| {
-            let o = 4 + 4 * i;
-            f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]])
-        };
-        let timestamp_s = (bytes.len() >= RECORD_LEN).then(|| {
-            let mut t = [0u8; 8];
-            t.copy_from_slice(&bytes[32..40]);
-            f64::from_le_bytes(t)
-        });
-        Ok(ShmRecord {
-            valid: bytes[0] != 0,
-            xyz_m: [f(0), f(1), f(2)],
-            rpy_rad: [f(3), f(4), f(5)],
-            timestamp_s,
-        })
+        let r = fls_core::shm::decode_record(bytes).ok_or_else(|| VisionError::InvalidSetting {
+            field: "shm record",
+            value: format!("{} bytes", bytes.len()),
+            reason: format!("needs at least {RECORD_LEN_WITHOUT_TIMESTAMP}"),
+        })?;
+        Ok(ShmRecord { valid: r.valid, xyz_m: r.xyz_m, rpy_rad: r.rpy_rad, timestamp_s: r.timestamp_s })
     }
 
     /// The record for a localizer output. Non-finite numbers never make a valid record.
