@@ -50,17 +50,8 @@ fn a_bad_marker_side_is_bad_input() {
     let dir = tempfile::tempdir().unwrap();
     Command::cargo_bin("fls")
         .unwrap()
-        .args([
-            "illuminate",
-            "O",
-            "--localization",
-            "camera",
-            "--marker-side",
-            "0",
-            "--quiet",
-            "--out",
-            "/tmp/x",
-        ])
+        .args(["illuminate", "O", "--localization", "camera", "--marker-side", "0", "--quiet", "--out"])
+        .arg(dir.path())
         .assert()
         .code(2)
         .stderr(predicates::str::contains("marker_side_m"));
