@@ -1,4 +1,5 @@
 //! `fls illuminate` through the binary: files and summary, determinism, failsafes, bad input.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failed unwrap is a failed test
 
 use assert_cmd::Command;
 

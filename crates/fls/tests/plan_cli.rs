@@ -1,5 +1,6 @@
 //! `fls plan` and `fls letters` through the binary: outputs, formats, pictures and bad input
 //! (exit code 2, a message, no file, no panic).
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failed unwrap is a failed test
 
 use std::path::Path;
 

@@ -11,10 +11,11 @@ use fls_metric::{flown_positions, DeltaOptions, Samples, TrajectoryTarget};
 use fls_mopl::Plan;
 use fls_offboard::summary::{Localization, RunContext, RunSummary};
 use fls_offboard::{summarize, MissionConfig, MissionRunner};
-use fls_sim::{CameraLocalization, CameraLoopConfig, Params, SimConfig, SimVehicle, VehicleLimits};
+use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle, VehicleLimits};
 use serde::Serialize;
 
 use crate::cmd::plan::{write_atomic, PlannerOptions};
+use crate::cmd::sim_options::{load_params, parse_blackout};
 use crate::exit::bad_input;
 
 /// Where the FLS's position estimates come from.
@@ -114,21 +115,6 @@ struct RunFile<'a> {
     wall_s: f64,
 }
 
-fn parse_blackout(text: &str) -> Result<(f64, f64)> {
-    let bad =
-        || bad_input(format!("--localization-blackout {text:?}: expected START_S:DURATION_S, e.g. 25:2"));
-    let (a, b) = text.split_once(':').ok_or_else(bad)?;
-    let start: f64 = a.trim().parse().map_err(|_| bad())?;
-    let duration: f64 = b.trim().parse().map_err(|_| bad())?;
-    if !(start.is_finite() && start >= 0.0) {
-        return Err(bad_input(format!("--localization-blackout: START_S must be ≥ 0, got {start}")));
-    }
-    if !(duration.is_finite() && duration > 0.0) {
-        return Err(bad_input(format!("--localization-blackout: DURATION_S must be > 0, got {duration}")));
-    }
-    Ok((start, duration))
-}
-
 /// Refuses, before any flight, a trajectory the vehicle cannot fly or that leaves the volume.
 fn check_feasible(plan: &Plan, limits: &VehicleLimits, args: &IlluminateArgs) -> Result<()> {
     let t = &plan.trajectory;
@@ -196,14 +182,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         return Err(bad_input("--repeat 0: fly the trajectory at least once"));
     }
     let blackout = args.localization_blackout.as_deref().map(parse_blackout).transpose()?;
-    let params = match &args.params {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| bad_input(format!("--params {}: cannot read the file: {e}", path.display())))?;
-            Params::parse(&text).map_err(|e| bad_input(format!("--params {}: {e}", path.display())))?
-        }
-        None => Params::fls_default(),
-    };
+    let params = load_params(args.params.as_deref())?;
     let mut sim_config = SimConfig {
         seed: args.seed,
         params,
@@ -267,7 +246,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         progress.set_message(format!("flying {}", plan.name));
         let report = MissionRunner::new(mission.clone())
             .with_observer(|row: &FlightRow| {
-                if (row.t_s * 120.0).round() as u64 % 12 == 0 {
+                if ((row.t_s * 120.0).round() as u64).is_multiple_of(12) {
                     progress.inc(1);
                 }
             })
@@ -390,7 +369,7 @@ fn write_letter(dir: &Path, plan: &Plan, rows: &[FlightRow], summary: &RunSummar
 fn trajectory_window(rows: &[FlightRow]) -> Option<(f64, f64)> {
     let mut it = rows.iter().filter(|r| r.phase == Phase::Trajectory).map(|r| r.t_s);
     let first = it.next()?;
-    Some((first, it.last().unwrap_or(first)))
+    Some((first, it.next_back().unwrap_or(first)))
 }
 
 fn write_pictures(

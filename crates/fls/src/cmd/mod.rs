@@ -9,4 +9,5 @@ pub mod localize;
 pub mod metric;
 pub mod plan;
 pub mod sim;
+pub mod sim_options;
 pub mod study;

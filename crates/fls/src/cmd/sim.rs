@@ -6,8 +6,9 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use fls_sim::mavlink_server::{MavlinkServer, ServerConfig};
-use fls_sim::{Params, SimConfig};
+use fls_sim::SimConfig;
 
+use crate::cmd::sim_options::{load_params, parse_blackout};
 use crate::exit::bad_input;
 
 /// Arguments of `fls sim`.
@@ -65,18 +66,6 @@ pub fn run(args: SimArgs) -> Result<()> {
     }
 }
 
-fn parse_blackout(text: &str) -> Result<(f64, f64)> {
-    let bad = || {
-        bad_input(format!("--localization-blackout {text:?}: expected START_S:DURATION_S with START_S ≥ 0 and DURATION_S > 0, e.g. 25:2"))
-    };
-    let (a, b) = text.split_once(':').ok_or_else(bad)?;
-    let (a, b): (f64, f64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
-    if !(a.is_finite() && a >= 0.0 && b.is_finite() && b > 0.0) {
-        return Err(bad());
-    }
-    Ok((a, b))
-}
-
 fn serve(args: ServeArgs) -> Result<()> {
     let addr_text = args
         .listen
@@ -91,14 +80,7 @@ fn serve(args: ServeArgs) -> Result<()> {
             args.listen
         )));
     }
-    let params = match &args.params {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| bad_input(format!("--params {}: cannot read the file: {e}", path.display())))?;
-            Params::parse(&text).map_err(|e| bad_input(format!("--params {}: {e}", path.display())))?
-        }
-        None => Params::fls_default(),
-    };
+    let params = load_params(args.params.as_deref())?;
     let mut sim =
         SimConfig { seed: args.seed, params, disturbances: !args.no_disturbances, ..SimConfig::default() };
     if let Some(v) = args.initial_battery_v {
