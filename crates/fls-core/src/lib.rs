@@ -7,6 +7,8 @@
 //! - [`trajectory`]: [`Trajectory`] (fragments of setpoints) and its file formats (reference JSON,
 //!   animation JSON, CSV; DESIGN §3).
 //! - [`flight_log`]: the flight log (`flight.csv`) and the motion-capture log (`vicon.json`).
+//! - [`shm`]: the localizer's 40-byte shared-memory record (DESIGN §3), written by the simulator
+//!   and the localizer, read by the offboard controller.
 //! - [`vehicle`]: the small vehicle-command trait the mission runner flies against; the simulator
 //!   implements it in process and the MAVLink link over a real connection.
 //!
