@@ -99,6 +99,26 @@ fn accumulate<const N: usize>(
     Some(())
 }
 
+/// The reprojection SSE, JᵀJ and Jᵀr of a full pose (R ← exp([ω]×)R, t ← t + δt) over all points;
+/// `None` when a point is behind the camera. Shared by the plain and the prior-aware refinement.
+fn pose_reprojection_terms(
+    p: &Pose,
+    object: &[Point3<f64>],
+    image: &[Vector2<f64>],
+    f: (f64, f64),
+) -> Option<(f64, SMatrix<f64, 6, 6>, SVector<f64, 6>)> {
+    let mut acc = (0.0, SMatrix::<f64, 6, 6>::zeros(), SVector::<f64, 6>::zeros());
+    for (pm, q) in object.iter().zip(image) {
+        let rp = p.camera_from_marker * pm.coords;
+        let x = rp + p.t_m;
+        let mut dx = SMatrix::<f64, 3, 6>::zeros();
+        dx.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew(&rp)));
+        dx.fixed_view_mut::<3, 3>(0, 3).copy_from(&nalgebra::Matrix3::identity());
+        accumulate(&x, q, &dx, f, &mut acc)?;
+    }
+    Some(acc)
+}
+
 /// Refines all six degrees of freedom. Returns the refined pose and its SSE (pixel-like units²).
 pub fn refine_pose(
     pose: &Pose,
@@ -107,18 +127,7 @@ pub fn refine_pose(
     f: (f64, f64),
     params: &LmParams,
 ) -> (Pose, f64) {
-    let eval = |p: &Pose, _: bool| {
-        let mut acc = (0.0, SMatrix::<f64, 6, 6>::zeros(), SVector::<f64, 6>::zeros());
-        for (pm, q) in object.iter().zip(image) {
-            let rp = p.camera_from_marker * pm.coords;
-            let x = rp + p.t_m;
-            let mut dx = SMatrix::<f64, 3, 6>::zeros();
-            dx.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew(&rp)));
-            dx.fixed_view_mut::<3, 3>(0, 3).copy_from(&nalgebra::Matrix3::identity());
-            accumulate(&x, q, &dx, f, &mut acc)?;
-        }
-        Some(acc)
-    };
+    let eval = |p: &Pose, _: bool| pose_reprojection_terms(p, object, image, f);
     let apply = |p: &Pose, s: &SVector<f64, 6>| {
         let w = Vector3::new(s[0], s[1], s[2]);
         let dr = Rotation3::new(w);
@@ -199,15 +208,7 @@ pub fn refine_pose_with_tilt_prior(
 ) -> (Pose, f64) {
     let w = sigma_px / sigma_rad;
     let eval = |p: &Pose, _: bool| {
-        let mut acc = (0.0, SMatrix::<f64, 6, 6>::zeros(), SVector::<f64, 6>::zeros());
-        for (pm, q) in object.iter().zip(image) {
-            let rp = p.camera_from_marker * pm.coords;
-            let x = rp + p.t_m;
-            let mut dx = SMatrix::<f64, 3, 6>::zeros();
-            dx.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew(&rp)));
-            dx.fixed_view_mut::<3, 3>(0, 3).copy_from(&nalgebra::Matrix3::identity());
-            accumulate(&x, q, &dx, f, &mut acc)?;
-        }
+        let mut acc = pose_reprojection_terms(p, object, image, f)?;
         // Roll and pitch depend only on the marker's z axis seen from the camera, r3 = R e_z
         // (the third row of Rᵀ = Rz Ry Rx): roll = atan2(r3.y, r3.z), pitch = −asin(r3.x). With
         // R ← exp([ω]×) R, dr3/dω = −[r3]×.
