@@ -16,6 +16,7 @@ use fls_offboard::{summarize, Failsafe, MissionConfig, MissionRunner};
 use fls_sim::{SimConfig, VehicleLimits};
 
 use crate::cmd::plan::write_atomic;
+use crate::cmd::sim_options::{check_feasible, FlightVolume};
 use crate::exit::bad_input;
 
 /// Arguments of `fls fly`.
@@ -101,61 +102,6 @@ fn open_spi(device: &str, _n: usize) -> Result<Box<dyn fls_offboard::led::Led>> 
     )))
 }
 
-/// The window over which the acceleration a trajectory asks for is judged, s. ArduCopter's
-/// position controller shapes each target with its jerk and acceleration limits, so a corner of a
-/// constant-speed letter (a velocity step between two setpoints) is flown as a short curve; what it
-/// cannot follow is a velocity change larger than its acceleration limit allows over a few tenths of
-/// a second.
-const ACCEL_WINDOW_S: f64 = 0.5;
-
-/// Refuses, before any connection, a trajectory the vehicle cannot fly or that leaves the volume.
-fn check_feasible(t: &Trajectory, limits: &VehicleLimits, args: &FlyArgs) -> Result<()> {
-    let name = args.trajectory.display();
-    let tau = t.tau_s();
-    if tau >= limits.guided_timeout_s {
-        return Err(bad_input(format!(
-            "{name}: fps {} puts setpoints {tau:.2} s apart, beyond GUID_TIMEOUT {} s",
-            t.fps, limits.guided_timeout_s
-        )));
-    }
-    let pts = t.all_points();
-    for p in &pts {
-        let alt = args.takeoff_altitude + p.z;
-        if alt > args.max_altitude {
-            return Err(bad_input(format!("{name}: a setpoint reaches {alt:.2} m altitude, above the flight volume's --max-altitude {} m", args.max_altitude)));
-        }
-        if alt < 0.3 {
-            return Err(bad_input(format!("{name}: a setpoint comes within {alt:.2} m of the floor (at least 0.3 m); raise --takeoff-altitude")));
-        }
-        let lateral = p.x.abs().max(p.y.abs());
-        if lateral > args.max_lateral {
-            return Err(bad_input(format!("{name}: a setpoint is {lateral:.2} m sideways, beyond the flight volume's --max-lateral {} m", args.max_lateral)));
-        }
-    }
-    for w in pts.windows(2) {
-        let d = w[1] - w[0];
-        let horizontal = (d.x * d.x + d.y * d.y).sqrt() / tau;
-        let vertical = d.z / tau;
-        if horizontal > limits.max_horizontal_speed_mps {
-            return Err(bad_input(format!("{name}: a setpoint moves sideways at {horizontal:.2} m/s, faster than the vehicle flies ({:.2} m/s, WPNAV_SPEED and drag at ANGLE_MAX)", limits.max_horizontal_speed_mps)));
-        }
-        if vertical > limits.max_climb_mps || -vertical > limits.max_descent_mps {
-            return Err(bad_input(format!("{name}: a setpoint moves vertically at {:.2} m/s, beyond climb {:.2} / descent {:.2} m/s (WPNAV_SPEED_UP/DN)", vertical.abs(), limits.max_climb_mps, limits.max_descent_mps)));
-        }
-    }
-    let n = ((ACCEL_WINDOW_S / tau).round() as usize).max(1);
-    let max_accel = limits.max_horizontal_accel_mps2.max(limits.max_vertical_accel_mps2);
-    for (i, w) in pts.windows(n + 2).enumerate() {
-        let v0 = (w[1] - w[0]) / tau;
-        let v1 = (w[n + 1] - w[n]) / tau;
-        let a = (v1 - v0).norm() / (n as f64 * tau);
-        if a > max_accel {
-            return Err(bad_input(format!("{name}: around setpoint {i} the velocity changes at {a:.2} m/s² over {ACCEL_WINDOW_S} s, beyond the vehicle's {max_accel:.2} m/s² (WPNAV_ACCEL, ANGLE_MAX)")));
-        }
-    }
-    Ok(())
-}
-
 fn position_source(text: &str) -> Result<Option<Box<dyn PositionSource>>> {
     match text {
         "none" => Ok(None),
@@ -229,7 +175,12 @@ pub fn run(args: FlyArgs) -> Result<()> {
     };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
     let limits = VehicleLimits::from_config(&SimConfig::default()).context("the FLS's vehicle limits")?;
-    check_feasible(&trajectory, &limits, &args)?;
+    let volume = FlightVolume {
+        takeoff_altitude_m: args.takeoff_altitude,
+        max_altitude_m: args.max_altitude,
+        max_lateral_m: args.max_lateral,
+    };
+    check_feasible(&args.trajectory.display().to_string(), &trajectory, &limits, &volume)?;
     let source = position_source(&args.position_source)?;
     let led = led_backend(&args.led)?;
     if args.dry_run {

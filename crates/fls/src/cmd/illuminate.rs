@@ -15,7 +15,7 @@ use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle, Vehic
 use serde::Serialize;
 
 use crate::cmd::plan::{write_atomic, PlannerOptions};
-use crate::cmd::sim_options::{load_params, parse_blackout};
+use crate::cmd::sim_options::{check_feasible, load_params, parse_blackout, FlightVolume};
 use crate::exit::bad_input;
 
 /// Where the FLS's position estimates come from.
@@ -115,63 +115,6 @@ struct RunFile<'a> {
     wall_s: f64,
 }
 
-/// Refuses, before any flight, a trajectory the vehicle cannot fly or that leaves the volume.
-fn check_feasible(plan: &Plan, limits: &VehicleLimits, args: &IlluminateArgs) -> Result<()> {
-    let t = &plan.trajectory;
-    let name = &plan.name;
-    let tau = t.tau_s();
-    let pts = t.all_points();
-    let mut top = f64::NEG_INFINITY;
-    let mut lateral: f64 = 0.0;
-    for p in &pts {
-        top = top.max(args.takeoff_altitude + p.z);
-        lateral = lateral.max(p.x.abs()).max(p.y.abs());
-    }
-    if top > args.max_altitude {
-        return Err(bad_input(format!(
-            "{name}: the letter reaches {top:.2} m altitude (takeoff {} m + height), above the flight volume's --max-altitude {} m",
-            args.takeoff_altitude, args.max_altitude
-        )));
-    }
-    if lateral > args.max_lateral {
-        return Err(bad_input(format!(
-            "{name}: the letter reaches {lateral:.2} m sideways, beyond the flight volume's --max-lateral {} m",
-            args.max_lateral
-        )));
-    }
-    if args.takeoff_altitude + pts.iter().map(|p| p.z).fold(f64::INFINITY, f64::min) < 0.3 {
-        return Err(bad_input(format!(
-            "{name}: the letter comes within 0.3 m of the floor; raise --takeoff-altitude"
-        )));
-    }
-    for w in pts.windows(2) {
-        let d = w[1] - w[0];
-        let horizontal = (d.x * d.x + d.y * d.y).sqrt() / tau;
-        let vertical = d.z / tau;
-        if horizontal > limits.max_horizontal_speed_mps {
-            return Err(bad_input(format!(
-                "{name}: a setpoint moves sideways at {horizontal:.2} m/s, faster than the vehicle can fly ({:.2} m/s, WPNAV_SPEED and drag at ANGLE_MAX); lower --speed",
-                limits.max_horizontal_speed_mps
-            )));
-        }
-        if vertical > limits.max_climb_mps || -vertical > limits.max_descent_mps {
-            return Err(bad_input(format!(
-                "{name}: a setpoint moves vertically at {:.2} m/s, beyond the vehicle's climb {:.2} / descent {:.2} m/s (WPNAV_SPEED_UP/DN); lower --speed",
-                vertical.abs(),
-                limits.max_climb_mps,
-                limits.max_descent_mps
-            )));
-        }
-    }
-    if tau >= limits.guided_timeout_s {
-        return Err(bad_input(format!(
-            "--fps {}: setpoints {tau:.2} s apart exceed GUID_TIMEOUT {} s",
-            t.fps, limits.guided_timeout_s
-        )));
-    }
-    Ok(())
-}
-
 fn default_out() -> PathBuf {
     PathBuf::from("runs").join(chrono::Utc::now().format("%Y%m%dT%H%M%SZ").to_string())
 }
@@ -216,8 +159,13 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     // Plan and check everything before the first flight.
     let paper_defaults = args.planner.speed.is_none() && args.planner.accel.is_none();
     let plans = args.planner.plan_all(&args.letters, paper_defaults)?;
+    let volume = FlightVolume {
+        takeoff_altitude_m: args.takeoff_altitude,
+        max_altitude_m: args.max_altitude,
+        max_lateral_m: args.max_lateral,
+    };
     for plan in &plans {
-        check_feasible(plan, &limits, &args)?;
+        check_feasible(&plan.name, &plan.trajectory, &limits, &volume)?;
     }
 
     let out = args.out.clone().unwrap_or_else(default_out);
