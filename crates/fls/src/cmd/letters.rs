@@ -1,7 +1,7 @@
 //! `fls letters`: the built-in letters and their segment counts.
 
 use anyhow::Result;
-use fls_mopl::{letters, plan_shape, PlannerSettings};
+use fls_mopl::{letters, PlannerSettings, WritingPath};
 
 /// Arguments of `fls letters`.
 #[derive(clap::Args)]
@@ -16,8 +16,10 @@ pub fn run(args: LettersArgs) -> Result<()> {
     let mut rows = Vec::new();
     for c in letters::builtin_letters() {
         let shape = letters::builtin(c)?;
-        let plan = plan_shape(&shape, &PlannerSettings::default())?;
-        rows.push((c, plan.path.counts(), shape.strokes.iter().map(Vec::len).sum::<usize>()));
+        // Segment counts need only the writing path, not a sampled trajectory.
+        let s = PlannerSettings::default();
+        let path = WritingPath::from_strokes(&shape.scaled_strokes(s.width_m, s.height_m))?;
+        rows.push((c, path.counts(), shape.strokes.iter().map(Vec::len).sum::<usize>()));
     }
     if args.json {
         let list: Vec<serde_json::Value> = rows
