@@ -314,7 +314,12 @@ impl WritingPath {
     /// stroke; a dark segment between consecutive strokes whose end and start differ; a return
     /// segment from the last end to the first start when they differ.
     pub fn from_strokes(strokes: &[Vec<Point3<f64>>]) -> Result<Self, PlanError> {
-        crate::letters::validate_strokes(strokes, "strokes")?;
+        Self::from_named_strokes(strokes, "strokes")
+    }
+
+    /// [`WritingPath::from_strokes`], naming the shape as `what` in its errors.
+    pub fn from_named_strokes(strokes: &[Vec<Point3<f64>>], what: &str) -> Result<Self, PlanError> {
+        crate::letters::validate_strokes(strokes, what)?;
         let mut segments = Vec::with_capacity(strokes.len() * 2);
         for (i, stroke) in strokes.iter().enumerate() {
             if i > 0 {

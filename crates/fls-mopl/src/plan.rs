@@ -185,8 +185,7 @@ fn interp(x: f64, xp: &[f64], fp: &[f64]) -> f64 {
 pub fn plan_shape(shape: &Shape, settings: &PlannerSettings) -> Result<Plan, PlanError> {
     settings.validate()?;
     let strokes = shape.scaled_strokes(settings.width_m, settings.height_m);
-    crate::letters::validate_strokes(&strokes, &shape.name)?;
-    let path = WritingPath::from_strokes(&strokes)?;
+    let path = WritingPath::from_named_strokes(&strokes, &shape.name)?;
     let mut samples = Vec::with_capacity(path.segments.len());
     let mut distances = Vec::with_capacity(path.segments.len());
     for segment in &path.segments {
