@@ -49,6 +49,14 @@ pub enum VisionError {
         /// Why.
         reason: String,
     },
+    /// A camera could not be opened, configured or read (the V4L2 frame source).
+    #[error("camera {device}: {reason}")]
+    Camera {
+        /// The device node, e.g. `/dev/video0`.
+        device: PathBuf,
+        /// What went wrong, in words (with the formats or sizes the device offers when that helps).
+        reason: String,
+    },
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {

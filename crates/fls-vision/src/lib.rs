@@ -15,7 +15,8 @@
 //! - [`kalman`]: constant-velocity filter for position and velocity (ODOMETRY); [`tracker`]
 //!   chains it after the localizer for a camera loop.
 //! - [`shm`]: the original's shared-memory record (DESIGN §3).
-//! - [`source`]: PNG/PGM files and folders.
+//! - [`source`]: the [`FrameSource`] trait and [`FileSource`] (PNG/PGM files and folders);
+//!   [`v4l2`]: a Linux V4L2 camera source (cargo feature `v4l2`).
 //! - [`render`]: a camera renderer (LEDs as blurred spots through the lens, with noise) for the
 //!   simulator and for tests.
 //!
@@ -36,8 +37,8 @@
 //! # Ok::<(), fls_vision::VisionError>(())
 //! ```
 //!
-//! It depends on no other fls crate: the simulator, the offboard controller and the CLI depend on
-//! it. It never prints or exits; errors are [`VisionError`].
+//! It depends on no other fls crate besides `fls-core`: the simulator, the offboard controller and
+//! the CLI depend on it. It never prints or exits; errors are [`VisionError`].
 
 #![deny(missing_docs)]
 // `!(x > 0.0)` is deliberate throughout: it is also true for NaN, which every check must reject.
@@ -57,6 +58,7 @@ pub mod render;
 pub mod shm;
 pub mod source;
 pub mod tracker;
+pub mod v4l2;
 
 pub use blobs::{Blob, BlobDetector, BlobParams, Detection};
 pub use camera::{CameraConfig, CameraModel, Undistort};
@@ -66,5 +68,5 @@ pub use kalman::{ConstantVelocityKf, KalmanEstimate, KalmanParams};
 pub use localizer::{AttitudePrior, Localizer, LocalizerOutput, LocalizerParams, Method, Status};
 pub use pose::Pose;
 pub use shm::ShmRecord;
-pub use source::GrayFrame;
+pub use source::{FileSource, Frame, FrameSource, GrayFrame};
 pub use tracker::{Tracker, TrackerOutput};

@@ -1,7 +1,81 @@
-//! Frame sources: PNG and PGM files, and folders of them (sorted by file name).
+//! Frame sources: where the localizer's frames come from.
+//!
+//! [`FrameSource`] is the one interface: [`FileSource`] reads PNG and PGM files and folders of
+//! them (sorted by file name); [`crate::v4l2`] captures from a Linux V4L2 camera (cargo feature
+//! `v4l2`); tests and the simulator can implement it on anything that has 8-bit gray pixels.
 
 use crate::error::{Result, VisionError};
+use crate::frame::GrayView;
 use std::path::{Path, PathBuf};
+
+/// One frame handed out by a [`FrameSource`], borrowed from the source's buffer until the next
+/// call.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame<'a> {
+    /// The pixels.
+    pub view: GrayView<'a>,
+    /// When the frame was captured, s, on the source's own monotonic clock (differences are
+    /// meaningful, the epoch is not); `None` when the source does not know (files).
+    pub timestamp_s: Option<f64>,
+    /// What the frame is called in outputs: the file's path as given, or `DEVICE#N` for the N-th
+    /// (0-based) frame of a camera.
+    pub name: &'a str,
+}
+
+/// A stream of 8-bit grayscale frames.
+pub trait FrameSource {
+    /// The next frame; `Ok(None)` at the end of a finite source (a camera never ends, it fails).
+    ///
+    /// # Errors
+    /// The source's errors (an undecodable file, a camera that stopped delivering), naming the
+    /// file or device.
+    fn next_frame(&mut self) -> Result<Option<Frame<'_>>>;
+}
+
+impl<S: FrameSource + ?Sized> FrameSource for Box<S> {
+    fn next_frame(&mut self) -> Result<Option<Frame<'_>>> {
+        (**self).next_frame()
+    }
+}
+
+/// Frames from PNG/PGM files, in the order of [`list_frames`] (folders sorted by name), decoded one
+/// at a time as they are asked for.
+#[derive(Debug, Clone)]
+pub struct FileSource {
+    files: Vec<PathBuf>,
+    next: usize,
+    current: Option<(GrayFrame, String)>,
+}
+
+impl FileSource {
+    /// A source over files and folders (expanded by [`list_frames`]).
+    ///
+    /// # Errors
+    /// [`list_frames`]'s: a path that is neither a file nor a folder, an unreadable folder.
+    pub fn open(inputs: &[PathBuf]) -> Result<Self> {
+        Ok(Self::from_files(list_frames(inputs)?))
+    }
+
+    /// A source over exactly these files, in this order.
+    pub fn from_files(files: Vec<PathBuf>) -> Self {
+        FileSource { files, next: 0, current: None }
+    }
+
+    /// The files, in the order they are read.
+    pub fn files(&self) -> &[PathBuf] {
+        &self.files
+    }
+}
+
+impl FrameSource for FileSource {
+    fn next_frame(&mut self) -> Result<Option<Frame<'_>>> {
+        let Some(path) = self.files.get(self.next) else { return Ok(None) };
+        self.next += 1;
+        let frame = load_gray(path)?;
+        let (frame, name) = self.current.insert((frame, path.display().to_string()));
+        Ok(Some(Frame { view: frame.view(), timestamp_s: None, name }))
+    }
+}
 
 /// An owned 8-bit grayscale frame.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -61,4 +135,63 @@ pub fn load_gray(path: &Path) -> Result<GrayFrame> {
     let g = img.into_luma8();
     let (w, h) = (g.width() as usize, g.height() as usize);
     Ok(GrayFrame { data: g.into_raw(), width: w, height: h })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fixtures() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
+    }
+
+    fn names(source: &mut FileSource) -> Result<Vec<String>> {
+        let mut out = Vec::new();
+        while let Some(f) = source.next_frame()? {
+            assert_eq!((f.view.width(), f.view.height()), (640, 480));
+            out.push(Path::new(f.name).file_name().unwrap().to_string_lossy().into_owned());
+        }
+        Ok(out)
+    }
+
+    #[test]
+    fn file_source_reads_a_folder_in_name_order_then_ends() {
+        // A folder's directory order is the file system's; the source must sort by name.
+        let mut s = FileSource::open(&[fixtures().join("frames")]).unwrap();
+        let got = names(&mut s).unwrap();
+        let mut sorted = got.clone();
+        sorted.sort();
+        assert_eq!(got, sorted);
+        assert_eq!(got.len(), 14);
+        assert_eq!(got[0], "frame_0000.png");
+        assert_eq!(got[13], "frame_0123.png");
+        assert!(s.next_frame().unwrap().is_none(), "a finite source stays ended");
+    }
+
+    #[test]
+    fn file_source_keeps_the_order_of_files_given_and_has_no_timestamps() {
+        let f = fixtures().join("frames");
+        let mut s = FileSource::open(&[f.join("frame_0003.png"), fixtures().join("frame_0000.pgm")]).unwrap();
+        let first = s.next_frame().unwrap().unwrap();
+        assert!(first.name.ends_with("frame_0003.png") && first.timestamp_s.is_none());
+        assert!(s.next_frame().unwrap().unwrap().name.ends_with("frame_0000.pgm"));
+    }
+
+    #[test]
+    fn file_source_errors_name_the_file() {
+        let dir = std::env::temp_dir().join(format!("fls-vision-source-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bad = dir.join("b_broken.png");
+        std::fs::write(&bad, b"not a png").unwrap();
+        std::fs::copy(fixtures().join("frames/frame_0000.png"), dir.join("a_good.png")).unwrap();
+        let mut s = FileSource::open(std::slice::from_ref(&dir)).unwrap();
+        assert!(s.next_frame().unwrap().unwrap().name.ends_with("a_good.png"));
+        let e = s.next_frame().unwrap_err();
+        assert!(e.to_string().contains("b_broken.png"), "{e}");
+        assert!(e.is_bad_input());
+        let missing = dir.join("missing.png");
+        let e = FileSource::open(&[missing]).unwrap_err();
+        assert!(e.to_string().contains("missing.png"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
