@@ -89,6 +89,17 @@ pub struct GrayFrame {
 }
 
 impl GrayFrame {
+    /// An owned copy of a view (rows packed tightly), e.g. to keep a camera frame past the
+    /// source's next call.
+    pub fn from_view(view: &GrayView<'_>) -> Self {
+        let (width, height) = (view.width(), view.height());
+        let mut data = Vec::with_capacity(width * height);
+        for y in 0..height {
+            data.extend_from_slice(view.row(y));
+        }
+        GrayFrame { data, width, height }
+    }
+
     /// A view for [`crate::Localizer::process`].
     pub fn view(&self) -> crate::frame::GrayView<'_> {
         // A frame whose public fields were made inconsistent becomes an empty view (no blobs).
@@ -166,6 +177,13 @@ mod tests {
         assert_eq!(got[0], "frame_0000.png");
         assert_eq!(got[13], "frame_0123.png");
         assert!(s.next_frame().unwrap().is_none(), "a finite source stays ended");
+    }
+
+    #[test]
+    fn from_view_packs_strided_rows() {
+        let data = [1, 2, 0, 3, 4, 0];
+        let v = GrayView::with_stride(&data, 2, 2, 3).unwrap();
+        assert_eq!(GrayFrame::from_view(&v), GrayFrame { data: vec![1, 2, 3, 4], width: 2, height: 2 });
     }
 
     #[test]

@@ -302,10 +302,7 @@ impl V4l2Source {
                 format!(
                     "asked for {}x{}, the driver gives {}x{}; the camera config is calibrated for \
                      one size, so request a size the camera has",
-                    params.width_px,
-                    params.height_px,
-                    got_w,
-                    got_h
+                    params.width_px, params.height_px, got_w, got_h
                 ),
             ));
         }
@@ -379,7 +376,10 @@ impl FrameSource for V4l2Source {
                 if std::time::Instant::now() > deadline {
                     return Err(camera_err(
                         &self.device,
-                        format!("no frame for {:.1} s (camera stalled or unplugged)", self.timeout.as_secs_f64()),
+                        format!(
+                            "no frame for {:.1} s (camera stalled or unplugged)",
+                            self.timeout.as_secs_f64()
+                        ),
                     ));
                 }
                 std::thread::sleep(WAIT_POLL);

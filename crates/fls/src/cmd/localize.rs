@@ -1,13 +1,20 @@
-//! `fls localize`: marker localization on recorded frames (DESIGN §4).
+//! `fls localize`: marker localization on recorded frames or a live camera (DESIGN §4).
+//!
+//! Files and the camera go through the same [`FrameSource`] loop, one JSON line (and one
+//! shared-memory record) per frame. `--timing` on files re-runs the pipeline on the preloaded
+//! frames (decode excluded); on a camera it times each frame's pipeline as it runs (capture
+//! excluded).
 
 use crate::exit::bad_input;
 use anyhow::Context;
 use fls_vision::shm::{write_record, ShmRecord, DEFAULT_SHM_PATH};
-use fls_vision::source::{list_frames, load_gray, GrayFrame};
+use fls_vision::source::{FileSource, FrameSource, GrayFrame};
 use fls_vision::{AttitudePrior, CameraConfig, Localizer, LocalizerOutput, LocalizerParams, Method, Status};
 use std::collections::HashMap;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Localize the camera from frames of the 4-LED floor marker.
@@ -21,29 +28,47 @@ pub struct LocalizeArgs {
     #[arg(long, value_name = "CAMERA.json")]
     pub config: PathBuf,
     /// Frames: PNG or PGM files, or folders of them (taken sorted by name).
-    #[arg(required = true, value_name = "FILES|DIR")]
+    #[arg(required_unless_present = "device", conflicts_with = "device", value_name = "FILES|DIR")]
     pub inputs: Vec<PathBuf>,
+    /// Stream frames from a V4L2 camera instead (e.g. /dev/video0; GREY/Y8, else the Y bytes of
+    /// YUYV/UYVY). Needs a build with `--features v4l2`. Runs until --frames or Ctrl-C.
+    #[arg(long, value_name = "/dev/videoN")]
+    pub device: Option<PathBuf>,
+    /// Camera image width requested from --device, pixels (the size the config was calibrated at).
+    #[arg(long, default_value_t = 640, value_name = "PX")]
+    pub width: u32,
+    /// Camera image height requested from --device, pixels.
+    #[arg(long, default_value_t = 480, value_name = "PX")]
+    pub height: u32,
+    /// Camera frame rate requested from --device, Hz.
+    #[arg(long, default_value_t = 120.0, value_name = "HZ")]
+    pub fps: f64,
+    /// Stop after N frames.
+    #[arg(long, value_name = "N")]
+    pub frames: Option<u64>,
     /// Pipeline: `fls` (ours: sub-pixel centroids, consistency gate, IPPE + LM or the
     /// attitude-aided solver) or `reference` (the original OpenCV pipeline, reproduced).
     #[arg(long, value_enum, default_value = "fls")]
     pub method: MethodArg,
     /// Roll/pitch prior, JSON lines {"file", "roll_rad", "pitch_rad"} (camera attitude, radians,
     /// dataset convention), matched by file name. Frames without a line are solved without one.
-    /// Ignored by --method reference.
-    #[arg(long, value_name = "FILE")]
+    /// Ignored by --method reference; not with --device (its frames have no file names).
+    #[arg(long, value_name = "FILE", conflicts_with = "device")]
     pub attitude_prior: Option<PathBuf>,
     /// Write the per-frame JSON lines to this file instead of standard output (a summary line
     /// goes to standard output).
     #[arg(long, value_name = "FILE")]
     pub json_out: Option<PathBuf>,
     /// After processing, time the per-frame pipeline with all frames preloaded (decode excluded)
-    /// and print `median_us=… p99_us=… frames=…`.
+    /// and print `median_us=… p99_us=… frames=…`. With --device: each frame's pipeline as it
+    /// runs (capture excluded).
     #[arg(long)]
     pub timing: bool,
     /// Passes over the frames for --timing (each frame timed on every pass). Default 5.
     #[arg(long, default_value_t = 5, value_name = "N")]
     pub timing_passes: usize,
-    /// Also write the original's 40-byte shared-memory record after every frame, to
+    /// Also write the original's 40-byte shared-memory record after every frame (the time stamp is
+    /// Unix time, s), to
     /// /dev/shm/pos_shared_mem or `--shm=PATH`.
     #[arg(long, value_name = "PATH", num_args = 0..=1, require_equals = true, default_missing_value = DEFAULT_SHM_PATH)]
     pub shm: Option<PathBuf>,
@@ -147,6 +172,50 @@ fn json_line(file: &Path, out: &LocalizerOutput) -> serde_json::Value {
     })
 }
 
+fn percentiles_us(times_ns: &mut [u64]) -> (f64, f64) {
+    times_ns.sort_unstable();
+    let q = |f: f64| times_ns[((times_ns.len() - 1) as f64 * f).round() as usize] as f64 / 1000.0;
+    (q(0.5), q(0.99))
+}
+
+/// The camera behind --device.
+#[cfg(feature = "v4l2")]
+fn open_camera(device: &Path, args: &LocalizeArgs) -> anyhow::Result<Box<dyn FrameSource>> {
+    let params = fls_vision::v4l2::CaptureParams {
+        width_px: args.width,
+        height_px: args.height,
+        rate_hz: args.fps,
+        ..fls_vision::v4l2::CaptureParams::default()
+    };
+    params.validate().map_err(|e| bad_input(format!("--width/--height/--fps: {e}")))?;
+    let camera = fls_vision::v4l2::V4l2Source::open(device, &params).map_err(|e| {
+        if device.exists() {
+            anyhow::Error::new(e).context("--device")
+        } else {
+            bad_input(format!("--device: {e}"))
+        }
+    })?;
+    eprintln!(
+        "fls localize: {} streaming {} {}x{} at {}",
+        device.display(),
+        camera.format(),
+        camera.size_px().0,
+        camera.size_px().1,
+        camera.rate_hz().map_or("the driver's rate".to_string(), |r| format!("{r:.1} Hz"))
+    );
+    Ok(Box::new(camera))
+}
+
+/// Without the `v4l2` feature there is no camera source.
+#[cfg(not(feature = "v4l2"))]
+fn open_camera(device: &Path, _args: &LocalizeArgs) -> anyhow::Result<Box<dyn FrameSource>> {
+    Err(bad_input(format!(
+        "--device {}: this build has no camera support; build with `--features v4l2` \
+         (cargo build --release --features v4l2)",
+        device.display()
+    )))
+}
+
 /// Runs `fls localize`.
 pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
     let config = CameraConfig::load(&args.config).map_err(|e| match e {
@@ -161,6 +230,15 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
     }
     if args.timing && args.timing_passes == 0 {
         return Err(bad_input("--timing-passes must be >= 1, got 0"));
+    }
+    if !args.attitude_sigma_deg.is_finite() || args.attitude_sigma_deg < 0.0 {
+        return Err(bad_input(format!("--attitude-sigma-deg must be >= 0, got {}", args.attitude_sigma_deg)));
+    }
+    if args.max_extra_blobs > fls_vision::localizer::MAX_EXTRA_BLOBS {
+        return Err(bad_input(format!("--max-extra-blobs must be 0..=4, got {}", args.max_extra_blobs)));
+    }
+    if args.frames == Some(0) {
+        return Err(bad_input("--frames must be >= 1, got 0"));
     }
     let mut params = LocalizerParams {
         method: match args.method {
@@ -177,34 +255,46 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
         Some(p) => Some(read_priors(p)?),
         None => None,
     };
-    let files = list_frames(&args.inputs).map_err(|e| bad_input(format!("FILES|DIR: {e}")))?;
-    if files.is_empty() {
-        return Err(bad_input("FILES|DIR: no PNG or PGM frames found"));
-    }
-    let mut frames: Vec<GrayFrame> = Vec::with_capacity(files.len());
-    for f in &files {
-        frames.push(load_gray(f).map_err(vision_err)?);
-    }
-    let prior_for = |f: &Path| priors.as_ref().and_then(|m| m.get(&file_key(f)).copied());
-    if !args.attitude_sigma_deg.is_finite() || args.attitude_sigma_deg < 0.0 {
-        return Err(bad_input(format!("--attitude-sigma-deg must be >= 0, got {}", args.attitude_sigma_deg)));
-    }
-    if args.max_extra_blobs > fls_vision::localizer::MAX_EXTRA_BLOBS {
-        return Err(bad_input(format!("--max-extra-blobs must be 0..=4, got {}", args.max_extra_blobs)));
-    }
+    let prior_for = |name: &str| priors.as_ref().and_then(|m| m.get(&file_key(Path::new(name))).copied());
+    let live = args.device.is_some();
+    let mut source: Box<dyn FrameSource> = match &args.device {
+        Some(device) => open_camera(device, &args)?,
+        None => {
+            let files = FileSource::open(&args.inputs).map_err(|e| bad_input(format!("FILES|DIR: {e}")))?;
+            if files.files().is_empty() {
+                return Err(bad_input("FILES|DIR: no PNG or PGM frames found"));
+            }
+            Box::new(files)
+        }
+    };
     let mut loc = Localizer::new(&config, params).map_err(vision_err)?;
+    // A camera runs until --frames or Ctrl-C/SIGTERM, which end the loop between frames so the
+    // outputs are complete and flushed.
+    let stop = Arc::new(AtomicBool::new(false));
+    if live {
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            signal_hook::flag::register(sig, stop.clone()).context("installing the signal handler")?;
+        }
+    }
     let mut sink: Box<dyn Write> = match &args.json_out {
         Some(p) => Box::new(BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("--json-out {}", p.display()))?,
         )),
         None => Box::new(BufWriter::new(std::io::stdout().lock())),
     };
-    let mut valid = 0usize;
-    for (f, frame) in files.iter().zip(&frames) {
-        let prior = prior_for(f);
-        let out = loc.process(&frame.view(), prior);
+    let (mut frames, mut valid) = (0u64, 0usize);
+    // --timing: files keep their frames for the timed passes; a camera times as it goes.
+    let mut preloaded: Vec<(GrayFrame, Option<AttitudePrior>)> = Vec::new();
+    let mut live_times_ns: Vec<u64> = Vec::new();
+    while args.frames.map_or(true, |n| frames < n) && !stop.load(Ordering::SeqCst) {
+        let Some(frame) = source.next_frame().map_err(vision_err)? else { break };
+        frames += 1;
+        let prior = prior_for(frame.name);
+        let t = Instant::now();
+        let out = loc.process(&frame.view, prior);
+        let dt = t.elapsed();
         valid += usize::from(out.is_valid());
-        writeln!(sink, "{}", json_line(f, &out))?;
+        writeln!(sink, "{}", json_line(Path::new(frame.name), &out))?;
         if let Some(shm) = &args.shm {
             let ts = std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
@@ -212,19 +302,33 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
             write_record(shm, &ShmRecord::from_output(&out, prior, ts))
                 .with_context(|| format!("--shm {}", shm.display()))?;
         }
+        if args.timing {
+            if live {
+                live_times_ns.push(dt.as_nanos() as u64);
+            } else {
+                preloaded.push((GrayFrame::from_view(&frame.view), prior));
+            }
+        }
+        if live {
+            // Live output is read as it comes (a pipe, a log being tailed).
+            sink.flush()?;
+        }
     }
     sink.flush()?;
     drop(sink);
     if args.json_out.is_some() {
-        println!("frames={} valid={} method={:?}", files.len(), valid, args.method);
+        println!("frames={} valid={} method={:?}", frames, valid, args.method);
     }
-    if args.timing {
-        let mut times_ns: Vec<u64> = Vec::with_capacity(frames.len() * args.timing_passes);
-        let priors_pre: Vec<Option<AttitudePrior>> = files.iter().map(|f| prior_for(f)).collect();
-        let views: Vec<_> = frames.iter().map(|f| f.view()).collect();
+    if args.timing && live && !live_times_ns.is_empty() {
+        let (median, p99) = percentiles_us(&mut live_times_ns);
+        println!("median_us={median:.1} p99_us={p99:.1} frames={}", live_times_ns.len());
+    }
+    if args.timing && !preloaded.is_empty() {
+        let mut times_ns: Vec<u64> = Vec::with_capacity(preloaded.len() * args.timing_passes);
+        let views: Vec<_> = preloaded.iter().map(|(f, p)| (f.view(), *p)).collect();
         for _ in 0..args.timing_passes {
             loc.reset();
-            for (v, p) in views.iter().zip(&priors_pre) {
+            for (v, p) in &views {
                 let t = Instant::now();
                 let out = loc.process(v, *p);
                 let dt = t.elapsed();
@@ -232,9 +336,8 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
                 times_ns.push(dt.as_nanos() as u64);
             }
         }
-        times_ns.sort_unstable();
-        let q = |f: f64| times_ns[((times_ns.len() - 1) as f64 * f).round() as usize] as f64 / 1000.0;
-        println!("median_us={:.1} p99_us={:.1} frames={}", q(0.5), q(0.99), frames.len());
+        let (median, p99) = percentiles_us(&mut times_ns);
+        println!("median_us={median:.1} p99_us={p99:.1} frames={}", preloaded.len());
     }
     Ok(())
 }
@@ -310,6 +413,37 @@ mod tests {
         assert_eq!(rows[1]["attitude_prior"], false);
         run(parse(&["--method", "reference", "--json-out", &o])).unwrap();
         assert_eq!(lines(&out).iter().filter(|r| r["valid"] == true).count(), 9);
+    }
+
+    #[test]
+    fn frames_stops_after_n_frames_in_name_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("n.jsonl");
+        let o = out.display().to_string();
+        run(parse(&["--frames", "3", "--json-out", &o])).unwrap();
+        let rows = lines(&out);
+        let names: Vec<&str> = rows.iter().map(|r| r["file"].as_str().unwrap()).collect();
+        assert_eq!(names.len(), 3);
+        assert!(names[0].ends_with("frame_0000.png") && names[2].ends_with("frame_0002.png"), "{names:?}");
+        assert_eq!(crate::exit::code_for(&run(parse(&["--frames", "0"])).unwrap_err()), 2);
+    }
+
+    #[cfg(not(feature = "v4l2"))]
+    #[test]
+    fn device_without_the_feature_exits_2_and_says_how_to_build() {
+        let cfg = fixtures().join("innomaker_gs_camera_config.json");
+        let argv = ["localize", "--config", cfg.to_str().unwrap(), "--device", "/dev/video0"];
+        let e = run(Cli::try_parse_from(argv).unwrap().args).unwrap_err();
+        assert_eq!(crate::exit::code_for(&e), 2);
+        assert!(e.to_string().contains("--features v4l2") && e.to_string().contains("/dev/video0"), "{e}");
+    }
+
+    #[test]
+    fn device_and_files_exclude_each_other() {
+        let cfg = fixtures().join("innomaker_gs_camera_config.json");
+        let argv = ["localize", "--config", cfg.to_str().unwrap(), "--device", "/dev/video0", "x.png"];
+        assert!(Cli::try_parse_from(argv).is_err());
+        assert!(Cli::try_parse_from(["localize", "--config", cfg.to_str().unwrap()]).is_err());
     }
 
     #[test]
