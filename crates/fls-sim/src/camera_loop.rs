@@ -56,7 +56,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use fls_vision::render::{RenderParams, Renderer};
-use fls_vision::{AttitudePrior, CameraConfig, KalmanParams, LocalizerParams, Pose, Tracker, VisionError};
+use fls_vision::{AttitudePrior, CameraConfig, KalmanParams, LocalizerParams, Pose, Tracker};
 
 use crate::localization::{LocalizationSource, PositionFix, TruthSample};
 use crate::params::Params;
@@ -65,29 +65,6 @@ use crate::SimError;
 /// The reference camera (innomaker global-shutter, 640×480) with the reference 4 cm marker
 /// (`reference/camera/innomaker_gs_camera_config.json`, copied verbatim).
 pub const INNOMAKER_CONFIG_JSON: &str = include_str!("../data/innomaker_gs_camera_config.json");
-
-/// Errors of the camera loop's setup. (Its own enum rather than variants of [`SimError`]: that
-/// file is being extended by another change; fold them together when both have landed.)
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum CameraLoopError {
-    /// The vision pipeline refused a setting or the camera config.
-    #[error("camera loop: {0}")]
-    Vision(#[from] VisionError),
-    /// A parameter of the simulator could not be read.
-    #[error("camera loop: {0}")]
-    Sim(#[from] SimError),
-    /// A field of [`CameraLoopConfig`] is out of range.
-    #[error("camera_loop.{field} = {value} is out of range: {bound}")]
-    OutOfRange {
-        /// The field.
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-        /// The bound, in words.
-        bound: &'static str,
-    },
-}
 
 /// Settings of [`CameraLocalization`]. Defaults are the reference drone's (sources on each field).
 #[derive(Debug, Clone, PartialEq)]
@@ -154,7 +131,7 @@ impl CameraLoopConfig {
     ///
     /// # Errors
     /// The embedded camera config failing to parse (it does not; tested).
-    pub fn from_params(params: &Params) -> Result<Self, CameraLoopError> {
+    pub fn from_params(params: &Params) -> Result<Self, SimError> {
         let camera = CameraConfig::from_json_str(INNOMAKER_CONFIG_JSON, "innomaker_gs_camera_config.json")?;
         let offset = Vector3::new(
             params.get("VISO_POS_X").unwrap_or(0.0),
@@ -207,13 +184,17 @@ impl CameraLoopConfig {
     /// Checks the fields; the error names the field, the value and the bound.
     ///
     /// # Errors
-    /// [`CameraLoopError::OutOfRange`], or the localizer's or filter's setting errors.
-    pub fn validate(&self) -> Result<(), CameraLoopError> {
+    /// [`SimError::OutOfRange`], or the localizer's or filter's setting errors.
+    pub fn validate(&self) -> Result<(), SimError> {
         let check = |field, value: f64, ok: bool, bound| {
             if ok && value.is_finite() {
                 Ok(())
             } else {
-                Err(CameraLoopError::OutOfRange { field, value, bound })
+                Err(SimError::OutOfRange {
+                    field: format!("camera_loop.{field}"),
+                    value,
+                    bound: String::from(bound),
+                })
             }
         };
         check(
@@ -264,10 +245,10 @@ impl CameraLoopConfig {
         self.localizer.validate()?;
         self.filter.validate()?;
         if self.scaled_camera().marker_points_m.len() != 4 {
-            return Err(CameraLoopError::OutOfRange {
-                field: "camera.marker_points",
+            return Err(SimError::OutOfRange {
+                field: "camera_loop.camera.marker_points".into(),
                 value: self.camera.marker_points_m.len() as f64,
-                bound: "must be 4 points",
+                bound: "must be 4 points".into(),
             });
         }
         Ok(())
@@ -372,7 +353,7 @@ impl CameraLocalization {
     ///
     /// # Errors
     /// [`CameraLoopConfig::validate`]'s errors.
-    pub fn new(config: CameraLoopConfig, seed: u64) -> Result<Self, CameraLoopError> {
+    pub fn new(config: CameraLoopConfig, seed: u64) -> Result<Self, SimError> {
         config.validate()?;
         let scaled_camera = config.scaled_camera();
         let tracker = Tracker::new(&scaled_camera, config.localizer, config.filter)?;

@@ -1,7 +1,7 @@
 //! The error type of `fls-sim`.
 
 /// Everything that can go wrong configuring or commanding the simulated vehicle.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
     /// A line of a parameter file could not be read.
@@ -38,6 +38,9 @@ pub enum SimError {
         /// Why, in ArduCopter's spirit (`not in GUIDED`, `position estimate not healthy`).
         reason: String,
     },
+    /// The camera loop's vision pipeline refused a setting or the camera config.
+    #[error("camera loop: {0}")]
+    Vision(#[from] fls_vision::VisionError),
     /// `wait_until` was given a time that is not a finite number.
     #[error("wait_until({requested_s} s): not a usable time (vehicle clock {now_s} s)")]
     TimeTravel {

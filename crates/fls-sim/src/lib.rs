@@ -57,7 +57,7 @@ pub mod params;
 pub mod physics;
 pub mod vehicle;
 
-pub use camera_loop::{CameraLocalization, CameraLoopConfig, CameraLoopError};
+pub use camera_loop::{CameraLocalization, CameraLoopConfig};
 pub use error::SimError;
 pub use localization::{LocalizationNoise, LocalizationSource, PositionFix, TruthSample, TruthWithNoise};
 pub use params::Params;
