@@ -9,10 +9,16 @@
 //! given in the options, so two pictures share a frame). The trail is stroked with tiny-skia in
 //! layers: wide faint strokes added on top of each other (additive blending, like light on a
 //! sensor) for the glow, then the LED's colour as the core and a whiter centre line.
+//!
+//! Samples either carry an on/off flag (drawn in the options' `color`: [`long_exposure`]) or the
+//! [`LedCommand`] in effect ([`long_exposure_led`]): each step is then drawn in its command's
+//! colour with its brightness scaling the light (exposure is linear in intensity), so a letter
+//! whose fragments had different colours shows them.
 
 use std::io::Write;
 
 use fls_core::flight_log::{FlightRow, Phase};
+use fls_core::vehicle::LedCommand;
 use fls_core::Trajectory;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
@@ -156,6 +162,34 @@ pub fn flight_light(rows: &[FlightRow], pass: Option<u32>) -> Vec<(Point3<f64>, 
     flight_light_timed(rows, pass).into_iter().map(|(_, p, on)| (p, on)).collect()
 }
 
+/// As [`flight_light`] with the LED command in effect at each row (`leds[i]` for `rows[i]`, e.g.
+/// the mission report's per-row commands): a row with `led` 1 shows its command's colour and
+/// brightness, a row with `led` 0 is off whatever the command says.
+///
+/// # Errors
+/// [`RenderError::InvalidOption`] when `leds` and `rows` differ in length.
+pub fn flight_light_led(
+    rows: &[FlightRow],
+    leds: &[LedCommand],
+    pass: Option<u32>,
+) -> Result<Vec<(Point3<f64>, LedCommand)>, RenderError> {
+    if leds.len() != rows.len() {
+        return Err(RenderError::invalid(
+            "leds",
+            leds.len(),
+            &format!("must hold one LED command per flight-log row ({} rows)", rows.len()),
+        ));
+    }
+    Ok(rows
+        .iter()
+        .zip(leds)
+        .filter(|(r, _)| r.phase == Phase::Trajectory && (pass.is_none() || pass == Some(r.pass)))
+        .map(|(r, cmd)| {
+            (r.position(), if r.led != 0 { LedCommand { on: true, ..*cmd } } else { LedCommand::OFF })
+        })
+        .collect())
+}
+
 /// A drawn long exposure and where it put the letter.
 #[derive(Debug, Clone)]
 pub struct LongExposure {
@@ -165,9 +199,22 @@ pub struct LongExposure {
     pub map: PlaneMap,
 }
 
-/// Draws the long exposure of `points` (see the module docs for which steps are lit).
+/// Draws the long exposure of `points` in the options' colour (see the module docs for which steps
+/// are lit).
 pub fn long_exposure(
     points: &[(Point3<f64>, bool)],
+    opts: &LongExposureOptions,
+) -> Result<LongExposure, RenderError> {
+    let on = LedCommand { on: true, rgb: opts.color, brightness: 1.0 };
+    let styled: Vec<(Point3<f64>, LedCommand)> =
+        points.iter().map(|&(p, lit)| (p, if lit { on } else { LedCommand::OFF })).collect();
+    long_exposure_led(&styled, opts)
+}
+
+/// Draws the long exposure of `points`, each lit step in the colour and brightness of the command
+/// at the sample that ends it (the options' `color` is not used). A brightness of 0 draws nothing.
+pub fn long_exposure_led(
+    points: &[(Point3<f64>, LedCommand)],
     opts: &LongExposureOptions,
 ) -> Result<LongExposure, RenderError> {
     opts.validate()?;
@@ -179,15 +226,49 @@ pub fn long_exposure(
             "every sample must be finite",
         ));
     }
-    if !points.iter().any(|(_, on)| *on) {
+    if !points.iter().any(|(_, c)| c.on) {
         return Err(RenderError::empty("light samples", "have no sample with the LED on: nothing to expose"));
+    }
+    if let Some((i, (_, c))) = points
+        .iter()
+        .enumerate()
+        .find(|(_, (_, c))| !(c.brightness.is_finite() && (0.0..=1.0).contains(&c.brightness)))
+    {
+        return Err(RenderError::invalid(
+            &format!("points[{i}].brightness"),
+            c.brightness,
+            "must be in [0, 1]",
+        ));
     }
     let all: Vec<Point3<f64>> = points.iter().map(|(p, _)| *p).collect();
     let map = opts.layout(&all);
     let mut pixmap = background(opts)?;
-    let runs = lit_runs(points, &map);
-    draw_trail(&mut pixmap, &runs, opts, 1.0);
+    // One drawing per style, in order of first appearance.
+    let mut styles: Vec<([u8; 3], f32)> = Vec::new();
+    let runs = styled_runs(points, &map);
+    for (cmd, _) in &runs {
+        if !styles.contains(&(cmd.rgb, cmd.brightness)) {
+            styles.push((cmd.rgb, cmd.brightness));
+        }
+    }
+    for (rgb, brightness) in styles {
+        let same: Vec<Vec<(f32, f32)>> = runs
+            .iter()
+            .filter(|(c, _)| (c.rgb, c.brightness) == (rgb, brightness))
+            .map(|(_, run)| run.clone())
+            .collect();
+        let style = LongExposureOptions { color: rgb, ..opts.clone() };
+        draw_trail(&mut pixmap, &same, &style, f64::from(brightness));
+    }
     Ok(LongExposure { pixmap, map })
+}
+
+/// [`long_exposure_led`] as PNG bytes.
+pub fn long_exposure_led_png(
+    points: &[(Point3<f64>, LedCommand)],
+    opts: &LongExposureOptions,
+) -> Result<Vec<u8>, RenderError> {
+    crate::raster::encode_png(&long_exposure_led(points, opts)?.pixmap)
 }
 
 /// [`long_exposure`] as PNG bytes.
@@ -229,6 +310,32 @@ fn lit_runs(points: &[(Point3<f64>, bool)], map: &PlaneMap) -> Vec<Vec<(f32, f32
     if !current.is_empty() {
         runs.push(current);
     }
+    runs
+}
+
+/// As [`lit_runs`], with a run also ending where the command changes (the next run starts where it
+/// ended): each run with the command its steps were lit by.
+fn styled_runs(points: &[(Point3<f64>, LedCommand)], map: &PlaneMap) -> Vec<(LedCommand, Vec<(f32, f32)>)> {
+    let mut runs: Vec<(LedCommand, Vec<(f32, f32)>)> = Vec::new();
+    let mut current: Option<(LedCommand, Vec<(f32, f32)>)> = None;
+    let px = |p: &Point3<f64>| {
+        let (x, y) = map.px(p);
+        (x as f32, y as f32)
+    };
+    for (i, (p, cmd)) in points.iter().enumerate() {
+        let same = current.as_ref().is_some_and(|(c, _)| cmd.on && c == cmd);
+        if !same {
+            runs.extend(current.take());
+            if cmd.on {
+                let start = if i > 0 { &points[i - 1].0 } else { p };
+                current = Some((*cmd, vec![px(start)]));
+            }
+        }
+        if let Some((_, run)) = current.as_mut() {
+            run.push(px(p));
+        }
+    }
+    runs.extend(current);
     runs
 }
 
