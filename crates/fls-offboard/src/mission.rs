@@ -5,7 +5,8 @@
 //! start over `approach_s` (interpolated setpoints at the trajectory's fps, so the stream never
 //! jumps) → hold `hold_s` → fly the trajectory `repeat` times (setpoint `k` of a pass due `k·τ`
 //! after the pass starts; the last pass skips its RETURN fragments; LED on only while a LIT
-//! fragment's setpoint is active) → back to the hover point above the takeoff spot over `return_s`,
+//! fragment's setpoint is active, in that fragment's colour and brightness from the
+//! [`LedPlan`]) → back to the hover point above the takeoff spot over `return_s`,
 //! hover `hover_s` → LAND → wait for disarm.
 //!
 //! The runner ticks at `log_rate_hz` through [`Vehicle::wait_until`] and logs one [`FlightRow`] per
@@ -25,6 +26,7 @@ use fls_core::{SegmentState, Trajectory};
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::led::{LedPlan, LedPlanError, LitFragmentStyle, ResolvedLedPlan};
 use crate::OffboardError;
 
 /// The settings of a mission. All times in seconds on the vehicle's clock, distances in metres.
@@ -49,10 +51,10 @@ pub struct MissionConfig {
     pub hover_s: f64,
     /// Time logged on the ground before arming and after the disarm, s. Default 0.5.
     pub ground_s: f64,
-    /// LED colour during LIT fragments, 8-bit RGB. Default white (the paper's light).
-    pub led_rgb: [u8; 3],
-    /// LED brightness during LIT fragments, 0–1. Default 1.
-    pub led_brightness: f32,
+    /// The LED's colour and brightness in each LIT fragment (DARK and RETURN are always dark): a
+    /// default style and per-fragment overrides. Default white at full brightness everywhere, the
+    /// paper's light.
+    pub led: LedPlan,
     /// Arming attempts before giving up (the reference retries). Default 5.
     pub arm_attempts: u32,
     /// Wait between arming attempts, s. Default 1.
@@ -88,8 +90,7 @@ impl Default for MissionConfig {
             return_s: 3.0,
             hover_s: 1.0,
             ground_s: 0.5,
-            led_rgb: [255, 255, 255],
-            led_brightness: 1.0,
+            led: LedPlan::default(),
             arm_attempts: 5,
             arm_retry_interval_s: 1.0,
             takeoff_reached_fraction: 0.95,
@@ -138,12 +139,7 @@ impl MissionConfig {
         check(pos(self.return_s), "return_s", self.return_s, "must be a positive number of seconds")?;
         check(non_neg(self.hover_s), "hover_s", self.hover_s, "must be a non-negative number of seconds")?;
         check(non_neg(self.ground_s), "ground_s", self.ground_s, "must be a non-negative number of seconds")?;
-        check(
-            self.led_brightness.is_finite() && (0.0..=1.0).contains(&self.led_brightness),
-            "led_brightness",
-            self.led_brightness,
-            "must be between 0 and 1",
-        )?;
+        self.led.validate().map_err(led_error)?;
         check(self.arm_attempts >= 1, "arm_attempts", self.arm_attempts, "must be at least 1")?;
         check(
             non_neg(self.arm_retry_interval_s),
@@ -187,10 +183,14 @@ impl MissionConfig {
         )?;
         Ok(())
     }
+}
 
-    /// The LED command of a LIT fragment.
-    pub fn led_on(&self) -> LedCommand {
-        LedCommand { on: true, rgb: self.led_rgb, brightness: self.led_brightness }
+/// A plan error as a mission-setting error of the field `led`.
+fn led_error(e: LedPlanError) -> OffboardError {
+    match e {
+        LedPlanError::Invalid { path, value, bound } => {
+            OffboardError::InvalidConfig { field: "led", value: format!("{value} (at {path})"), bound }
+        }
     }
 }
 
@@ -271,6 +271,44 @@ pub struct MissionReport {
     pub setpoints_sent: u64,
     /// The largest distance between two consecutive setpoints sent, m (the stream never jumps).
     pub max_setpoint_step_m: f64,
+    /// What each LIT fragment showed (the plan applied to the trajectory), in order.
+    pub led_fragments: Vec<LitFragmentStyle>,
+    /// Every LED command sent, in order.
+    #[serde(skip)]
+    pub led_commands: Vec<LedEvent>,
+}
+
+/// One LED command the runner sent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LedEvent {
+    /// The first row of [`MissionReport::rows`] logged after the command (the first that shows it).
+    pub row: usize,
+    /// When it was sent, s on the log's clock (`t_s` of the rows).
+    pub t_s: f64,
+    /// The pass it was sent in (1-based), 0 outside the passes.
+    pub pass: u32,
+    /// The fragment whose first setpoint it came with; `None` when the LED went off outside a
+    /// fragment (after the last pass, at a failsafe, at the landing).
+    pub fragment: Option<usize>,
+    /// The command.
+    pub command: LedCommand,
+}
+
+impl MissionReport {
+    /// The LED command in effect at each row of [`MissionReport::rows`] ([`LedCommand::OFF`]
+    /// before the first command); its `on` equals the row's `led`.
+    pub fn led_per_row(&self) -> Vec<LedCommand> {
+        let mut out = Vec::with_capacity(self.rows.len());
+        let mut events = self.led_commands.iter().peekable();
+        let mut current = LedCommand::OFF;
+        for i in 0..self.rows.len() {
+            while let Some(e) = events.next_if(|e| e.row <= i) {
+                current = e.command;
+            }
+            out.push(current);
+        }
+        out
+    }
 }
 
 /// Why the flight loop stopped early.
@@ -291,13 +329,14 @@ enum Checks {
 }
 
 /// One setpoint of a stream: due time after the stream's start, letter-frame position and
-/// velocity, and whether the LED is on while it is active.
+/// velocity, and the trajectory fragment it belongs to (`None` for the approach, hold and return),
+/// whose style the LED shows while it is active.
 #[derive(Debug, Clone, Copy)]
 struct StreamPoint {
     due_s: f64,
     position: Point3<f64>,
     velocity: Vector3<f64>,
-    lit: bool,
+    fragment: Option<usize>,
 }
 
 /// The mission runner. Build it with the config, optionally an interrupt flag and an observer, then
@@ -356,6 +395,7 @@ impl<'o> MissionRunner<'o> {
         trajectory
             .validate("trajectory")
             .map_err(|e| OffboardError::InvalidTrajectory { message: e.to_string() })?;
+        let led_plan = self.config.led.resolve(trajectory).map_err(led_error)?;
         let mut flight = Flight {
             vehicle,
             cfg: &self.config,
@@ -368,7 +408,9 @@ impl<'o> MissionRunner<'o> {
             pass: 0,
             sp_letter: Point3::origin(),
             last_sent: None,
-            led_on: false,
+            led_plan: &led_plan,
+            led: LedCommand::OFF,
+            led_events: Vec::new(),
             checks: Checks::Ground,
             battery_low_since: None,
             last_state: None,
@@ -437,6 +479,8 @@ impl<'o> MissionRunner<'o> {
             arm_attempts: flight.arm_attempts,
             setpoints_sent: flight.setpoints_sent,
             max_setpoint_step_m: flight.max_step_m,
+            led_fragments: led_plan.lit_styles(),
+            led_commands: flight.led_events,
             rows: flight.rows,
         })
     }
@@ -458,14 +502,15 @@ fn pass_stream(trajectory: &Trajectory, skip_return: bool) -> Vec<StreamPoint> {
     trajectory
         .fragments
         .iter()
-        .filter(|f| !(skip_return && f.state == SegmentState::Return))
-        .flat_map(|f| f.positions.iter().zip(&f.velocities).map(move |(p, v)| (f.state, *p, *v)))
         .enumerate()
-        .map(|(k, (state, position, velocity))| StreamPoint {
+        .filter(|(_, f)| !(skip_return && f.state == SegmentState::Return))
+        .flat_map(|(i, f)| f.positions.iter().zip(&f.velocities).map(move |(p, v)| (i, *p, *v)))
+        .enumerate()
+        .map(|(k, (fragment, position, velocity))| StreamPoint {
             due_s: (k + 1) as f64 * tau,
             position,
             velocity,
-            lit: state.is_lit(),
+            fragment: Some(fragment),
         })
         .collect()
 }
@@ -483,7 +528,7 @@ fn move_stream(from: Point3<f64>, to: Point3<f64>, duration_s: f64, tau_s: f64) 
             let s = t / duration_s;
             let shape = s * s * (3.0 - 2.0 * s);
             let rate = 6.0 * s * (1.0 - s) / duration_s;
-            StreamPoint { due_s: t, position: from + delta * shape, velocity: delta * rate, lit: false }
+            StreamPoint { due_s: t, position: from + delta * shape, velocity: delta * rate, fragment: None }
         })
         .collect()
 }
@@ -503,7 +548,11 @@ struct Flight<'a, 'o, V: Vehicle> {
     /// The current setpoint, letter frame (logged in `sp_*`).
     sp_letter: Point3<f64>,
     last_sent: Option<Point3<f64>>,
-    led_on: bool,
+    /// The style of each fragment.
+    led_plan: &'a ResolvedLedPlan,
+    /// The LED command in effect (logged as `led` = its `on`).
+    led: LedCommand,
+    led_events: Vec<LedEvent>,
     /// Which checks run on each tick.
     checks: Checks,
     battery_low_since: Option<f64>,
@@ -549,13 +598,13 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             sp_x_m: self.sp_letter.x,
             sp_y_m: self.sp_letter.y,
             sp_z_m: self.sp_letter.z,
-            led: u8::from(self.led_on),
+            led: u8::from(self.led.on),
             battery_v: state.battery_v,
             mode: state.mode.name().to_string(),
             phase: self.phase,
             pass: if self.phase == Phase::Trajectory { self.pass } else { 0 },
         };
-        if self.led_on {
+        if self.led.on {
             self.led_on_ticks += 1;
         }
         if let Some(obs) = self.observer.as_mut() {
@@ -607,17 +656,27 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         Ok(())
     }
 
-    fn set_led(&mut self, on: bool) -> Result<(), Stop> {
-        if on != self.led_on {
-            let cmd = if on { self.cfg.led_on() } else { LedCommand::OFF };
+    /// Shows the style of `fragment` (off for `None` and for DARK and RETURN fragments), sending a
+    /// command only when it differs from the one in effect: at a fragment boundary where the style
+    /// changes, never within a fragment. `at_s` is the vehicle time of the change.
+    fn set_led(&mut self, fragment: Option<usize>, at_s: f64) -> Result<(), Stop> {
+        let cmd = fragment.map_or(LedCommand::OFF, |f| self.led_plan.command(f));
+        if cmd != self.led {
             self.vehicle.set_led(cmd).map_err(link("set LED"))?;
-            self.led_on = on;
+            self.led = cmd;
+            self.led_events.push(LedEvent {
+                row: self.rows.len(),
+                t_s: at_s - self.t0_s,
+                pass: if self.phase == Phase::Trajectory { self.pass } else { 0 },
+                fragment,
+                command: cmd,
+            });
         }
         Ok(())
     }
 
-    fn send(&mut self, p: &StreamPoint) -> Result<(), Stop> {
-        self.set_led(p.lit)?;
+    fn send(&mut self, p: &StreamPoint, at_s: f64) -> Result<(), Stop> {
+        self.set_led(p.fragment, at_s)?;
         let sp = NedSetpoint {
             position_m: ned_from_letter(&p.position, self.alt()),
             velocity_mps: ned_velocity_from_letter(&p.velocity),
@@ -642,7 +701,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             match points.get(k) {
                 Some(p) if start_s + p.due_s <= next_log || next_log >= end => {
                     self.vehicle.wait_until(start_s + p.due_s).map_err(link("wait"))?;
-                    self.send(p)?;
+                    self.send(p, start_s + p.due_s)?;
                     k += 1;
                 }
                 _ if next_log < end => {
@@ -746,7 +805,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             due_s: 0.0,
             position: trajectory.start_position,
             velocity: Vector3::zeros(),
-            lit: false,
+            fragment: None,
         };
         // Whole setpoint periods only, so no hold setpoint falls after the hold ends.
         let n_hold = (cfg.hold_s / tau + 1e-9).floor() as usize;
@@ -768,7 +827,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             pass_start += duration;
             *passes_completed = pass;
         }
-        self.set_led(false)?;
+        self.set_led(None, pass_start)?;
 
         // Back to the hover point above the takeoff spot, hover, then land (in `fly`).
         self.phase = Phase::Return;
@@ -779,7 +838,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             due_s: cfg.return_s + k as f64 * tau,
             position: hover_letter,
             velocity: Vector3::zeros(),
-            lit: false,
+            fragment: None,
         }));
         self.stream(pass_start, &back, cfg.return_s + cfg.hover_s)?;
         Ok(())
@@ -790,7 +849,8 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         self.checks = Checks::None;
         self.pass = 0;
         self.phase = Phase::Land;
-        let led_off = self.set_led(false);
+        let now_s = self.last_state.as_ref().map_or(self.next_log_time(), |s| s.time_s);
+        let led_off = self.set_led(None, now_s);
         let land = self.vehicle.land().map_err(|e| format!("land: {e}"));
         // Keep logging even when a command failed: the state may still tell us we are down.
         let mut first_error = match (led_off, land) {

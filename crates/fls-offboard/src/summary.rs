@@ -5,6 +5,7 @@ use fls_core::Trajectory;
 use fls_metric::{delta_traj_lit_mm, delta_traj_mm, TargetShape};
 use serde::{Deserialize, Serialize};
 
+use crate::led::LitFragmentStyle;
 use crate::mission::MissionReport;
 
 /// The `format` value of run summaries.
@@ -89,6 +90,12 @@ pub struct RunSummary {
     pub planner: PlannerSettings,
     /// Rows in `flight.csv`.
     pub log_rows: usize,
+    /// What the light showed: the colour and brightness of each LIT fragment, in flight order
+    /// (`fragment` is the index among all fragments, `lit` among the LIT ones). The flight log's
+    /// `led` column says only on/off; this says in which style. Every pass shows the same styles;
+    /// `passes_completed` says how many passes showed them in full.
+    #[serde(default)]
+    pub led_fragments: Vec<LitFragmentStyle>,
 }
 
 /// Builds the summary of one flown letter. Δ_Traj is computed from the report's rows (true
@@ -121,5 +128,6 @@ pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunC
             height_m: m.height_m,
         },
         log_rows: report.rows.len(),
+        led_fragments: report.led_fragments.clone(),
     }
 }

@@ -16,7 +16,7 @@ use fls_offboard::{summarize, Failsafe, MissionConfig, MissionRunner};
 use fls_sim::{SimConfig, VehicleLimits};
 
 use crate::cmd::plan::write_atomic;
-use crate::cmd::sim_options::{check_feasible, FlightVolume};
+use crate::cmd::sim_options::{check_feasible, FlightVolume, LedOptions};
 use crate::exit::bad_input;
 
 /// Arguments of `fls fly`.
@@ -58,19 +58,8 @@ pub struct FlyArgs {
     /// Linux SPI device, e.g. spi:/dev/spidev0.0:8; needs the `spidev` cargo feature).
     #[arg(long, default_value = "log", value_name = "log|spi:DEVICE:N")]
     led: String,
-    /// LED colour during lit fragments, R,G,B (0–255 each).
-    #[arg(long, default_value = "255,255,255", value_name = "R,G,B")]
-    led_color: String,
-    /// LED brightness during lit fragments, 0–1.
-    #[arg(long, default_value_t = 1.0, value_name = "B")]
-    led_brightness: f32,
-}
-
-fn parse_rgb(text: &str) -> Result<[u8; 3]> {
-    let bad = || bad_input(format!("--led-color {text:?}: expected R,G,B with each 0–255, e.g. 255,160,40"));
-    let v: Vec<u8> =
-        text.split(',').map(|p| p.trim().parse::<u8>()).collect::<Result<_, _>>().map_err(|_| bad())?;
-    <[u8; 3]>::try_from(v).map_err(|_| bad())
+    #[command(flatten)]
+    led_style: LedOptions,
 }
 
 fn led_backend(text: &str) -> Result<Box<dyn fls_offboard::led::Led>> {
@@ -169,11 +158,11 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let mission = MissionConfig {
         repeat: args.repeat,
         takeoff_altitude_m: args.takeoff_altitude,
-        led_rgb: parse_rgb(&args.led_color)?,
-        led_brightness: args.led_brightness,
+        led: args.led_style.plan()?,
         ..MissionConfig::default()
     };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
+    args.led_style.resolve(&mission.led, &args.trajectory.display().to_string(), &trajectory)?;
     let limits = VehicleLimits::from_config(&SimConfig::default()).context("the FLS's vehicle limits")?;
     let volume = FlightVolume {
         takeoff_altitude_m: args.takeoff_altitude,

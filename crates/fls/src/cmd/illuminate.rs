@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use fls_core::flight_log::{write_flight_csv, FlightRow, Phase, ViconFrame, ViconLog};
+use fls_core::vehicle::LedCommand;
 use fls_core::Trajectory;
 use fls_metric::{flown_positions, DeltaOptions, Samples, TrajectoryTarget};
 use fls_mopl::Plan;
@@ -15,7 +16,7 @@ use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle, Vehic
 use serde::Serialize;
 
 use crate::cmd::plan::{write_atomic, PlannerOptions};
-use crate::cmd::sim_options::{check_feasible, load_params, parse_blackout, FlightVolume};
+use crate::cmd::sim_options::{check_feasible, load_params, parse_blackout, FlightVolume, LedOptions};
 use crate::exit::bad_input;
 
 /// Where the FLS's position estimates come from.
@@ -32,7 +33,7 @@ pub enum LocalizationArg {
 /// Arguments of `fls illuminate`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  fls illuminate                  # NOSE with the paper's settings per letter\n  fls illuminate N --seed 7 --out runs/n7\n  fls illuminate N --initial-battery-v 7.55      # battery failsafe\n  fls illuminate N --localization-blackout 25:2  # localization failsafe"
+    after_help = "Examples:\n  fls illuminate                  # NOSE with the paper's settings per letter\n  fls illuminate N --seed 7 --out runs/n7\n  fls illuminate N --initial-battery-v 7.55      # battery failsafe\n  fls illuminate N --localization-blackout 25:2  # localization failsafe\n  fls illuminate N --led-plan colours.json        # a colour and brightness per stroke"
 )]
 pub struct IlluminateArgs {
     /// Letters to illuminate (A–Z), one flight each; with --strokes, the shape's name.
@@ -85,6 +86,8 @@ pub struct IlluminateArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    #[command(flatten)]
+    led: LedOptions,
 }
 
 /// One letter's result, for the run's table.
@@ -152,6 +155,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     let mission = MissionConfig {
         repeat: args.repeat,
         takeoff_altitude_m: args.takeoff_altitude,
+        led: args.led.plan()?,
         ..MissionConfig::default()
     };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
@@ -166,6 +170,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     };
     for plan in &plans {
         check_feasible(&plan.name, &plan.trajectory, &limits, &volume)?;
+        args.led.resolve(&mission.led, &plan.name, &plan.trajectory)?;
     }
 
     let out = args.out.clone().unwrap_or_else(default_out);
@@ -203,7 +208,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         simulated_s += report.rows.last().map_or(0.0, |r| r.t_s);
         let context = RunContext { letter: plan.name.clone(), seed: args.seed, localization };
         let summary = summarize(&report, &plan.trajectory, &context);
-        write_letter(&dir, plan, &report.rows, &summary)?;
+        write_letter(&dir, plan, &report.rows, &report.led_per_row(), &summary)?;
         if let Some(stats) = camera_stats {
             // Frames rendered and localized (every 120 Hz frame is rendered and localized).
             let stats = *stats.lock().map_err(|_| anyhow::anyhow!("camera-loop counters poisoned"))?;
@@ -276,8 +281,15 @@ fn progress_bar(plans: &[Plan], mission: &MissionConfig, hidden: bool) -> indica
     bar
 }
 
-/// Writes one letter's files: trajectory, flight log, motion-capture log, summary and pictures.
-fn write_letter(dir: &Path, plan: &Plan, rows: &[FlightRow], summary: &RunSummary) -> Result<()> {
+/// Writes one letter's files: trajectory, flight log, motion-capture log, summary and pictures
+/// (`leds`: the LED command in effect at each row).
+fn write_letter(
+    dir: &Path,
+    plan: &Plan,
+    rows: &[FlightRow],
+    leds: &[LedCommand],
+    summary: &RunSummary,
+) -> Result<()> {
     let t = &plan.trajectory;
     let mut buf = Vec::new();
     t.write_reference_json(&mut buf)?;
@@ -299,7 +311,7 @@ fn write_letter(dir: &Path, plan: &Plan, rows: &[FlightRow], summary: &RunSummar
         obj.insert("trajectory_window_s".into(), serde_json::json!([a, b]));
     }
     write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
-    match write_pictures(dir, plan.name.as_str(), t, rows, summary) {
+    match write_pictures(dir, plan.name.as_str(), t, rows, leds, summary) {
         // The data files are complete; a machine without fonts only loses the figures with text.
         Err(e)
             if matches!(
@@ -325,12 +337,15 @@ fn write_pictures(
     name: &str,
     t: &Trajectory,
     rows: &[FlightRow],
+    leds: &[LedCommand],
     summary: &RunSummary,
 ) -> Result<()> {
-    // The long exposure first: it needs no fonts.
-    let light = fls_render::exposure::flight_light(rows, None);
-    if light.iter().any(|(_, on)| *on) {
-        let png = fls_render::long_exposure_png(&light, &fls_render::LongExposureOptions::default())?;
+    // The long exposure first: it needs no fonts. Each step in the colour and brightness the LED
+    // showed (the plan's style of its fragment).
+    let light = fls_render::exposure::flight_light_led(rows, leds, None)?;
+    if light.iter().any(|(_, led)| led.on) {
+        let png =
+            fls_render::exposure::long_exposure_led_png(&light, &fls_render::LongExposureOptions::default())?;
         write_atomic(&dir.join("long_exposure.png"), &png)?;
     }
     let fmt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1} mm"));
