@@ -11,6 +11,9 @@
 //!   [`Vehicle`](fls_core::vehicle::Vehicle) implementation over a real link, and the ODOMETRY
 //!   forwarding from a position source.
 //! - [`led`]: the LED trait, a logging LED and the WS2812-over-SPI encoding.
+//! - [`camera_source`]: [`CameraSource`](camera_source::CameraSource), the live camera localizer
+//!   (`fls-vision` on any frame source, with the flight controller's attitude as the prior) as a
+//!   position source for the ODOMETRY forwarding.
 //!
 //! ```no_run
 //! use fls_offboard::mission::{MissionConfig, MissionRunner};
@@ -20,11 +23,12 @@
 //! # }
 //! ```
 //!
-//! Depends on `fls-core` and `fls-metric` only among the fls crates (DESIGN §1); never prints or
-//! exits. The mission runner reads no clock (time is the vehicle's); the MAVLink vehicle's clock is
-//! a monotonic `Instant`.
+//! Depends on `fls-core`, `fls-metric` and `fls-vision` only among the fls crates (DESIGN §1);
+//! never prints or exits. The mission runner reads no clock (time is the vehicle's); the MAVLink
+//! vehicle's clock is a monotonic `Instant`.
 #![deny(missing_docs)]
 
+pub mod camera_source;
 pub mod error;
 pub mod led;
 pub mod link;

@@ -3,8 +3,9 @@
 //! Threads: a reader that keeps the latest vehicle state (HEARTBEAT mode and armed flag,
 //! LOCAL_POSITION_NED, ATTITUDE, SYS_STATUS, BATTERY_STATUS, EKF_STATUS_REPORT, GLOBAL_POSITION_INT,
 //! STATUSTEXT, PARAM_VALUE, COMMAND_ACK); our HEARTBEAT at 1 Hz; and the localization forwarder,
-//! which reads a [`PositionSource`] at 120 Hz on a monotonic schedule and sends each new valid
-//! estimate as ODOMETRY. Commands are sent from the caller's thread. Every frame in both directions
+//! which reads a [`PositionSource`] at 120 Hz on a monotonic schedule (handing it the newest
+//! ATTITUDE first, [`PositionSource::observe_attitude`]) and sends each new valid estimate as
+//! ODOMETRY. Commands are sent from the caller's thread. Every frame in both directions
 //! can go to a [`Tlog`].
 //!
 //! ArduPilot references: ExternalNav ODOMETRY must use `frame_id = MAV_FRAME_LOCAL_FRD` and
@@ -143,10 +144,29 @@ pub struct PositionSample {
     pub timestamp_s: Option<f64>,
 }
 
+/// The flight controller's attitude, from its ATTITUDE message: the body's roll, pitch and yaw in
+/// its local NED frame, radians, and when it arrived.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FcAttitude {
+    /// Roll, rad (right wing down positive).
+    pub roll_rad: f64,
+    /// Pitch, rad (nose up positive).
+    pub pitch_rad: f64,
+    /// Yaw, rad (from north, clockwise seen from above).
+    pub yaw_rad: f64,
+    /// When the message was received.
+    pub received: Instant,
+}
+
 /// Where the position estimates that are forwarded as ODOMETRY come from.
 pub trait PositionSource: Send {
     /// The newest valid estimate if it is new since the last call, else `None`.
     fn poll(&mut self) -> Option<PositionSample>;
+
+    /// The flight controller's newest attitude (`None` before its first ATTITUDE), handed over by
+    /// the forwarder just before every [`PositionSource::poll`]. A camera source uses it as the
+    /// localizer's roll/pitch prior; the default ignores it.
+    fn observe_attitude(&mut self, _attitude: Option<FcAttitude>) {}
 }
 
 /// The reference localizer's shared-memory record (DESIGN §3) read from a file, converted with
@@ -239,6 +259,7 @@ struct Telemetry {
     velocity_ned_mps: Vector3<f64>,
     last_local_position: Option<Instant>,
     rpy_rad: Vector3<f64>,
+    last_attitude: Option<Instant>,
     battery_v: Option<f64>,
     ekf_flags: u16,
     latitude_e7: i32,
@@ -634,7 +655,10 @@ fn read_loop(
                 t.velocity_ned_mps = Vector3::new(p.vx.into(), p.vy.into(), p.vz.into());
                 t.last_local_position = Some(Instant::now());
             }
-            MavMessage::ATTITUDE(a) => t.rpy_rad = Vector3::new(a.roll.into(), a.pitch.into(), a.yaw.into()),
+            MavMessage::ATTITUDE(a) => {
+                t.rpy_rad = Vector3::new(a.roll.into(), a.pitch.into(), a.yaw.into());
+                t.last_attitude = Some(Instant::now());
+            }
             MavMessage::SYS_STATUS(s) if s.voltage_battery != u16::MAX => {
                 t.battery_v = Some(f64::from(s.voltage_battery) / 1000.0)
             }
@@ -712,6 +736,16 @@ fn odometry_loop(
         if !sleep_until(start + period * k, stop) {
             return;
         }
+        let attitude = {
+            let t = lock(telemetry);
+            t.last_attitude.map(|received| FcAttitude {
+                roll_rad: t.rpy_rad.x,
+                pitch_rad: t.rpy_rad.y,
+                yaw_rad: t.rpy_rad.z,
+                received,
+            })
+        };
+        source.observe_attitude(attitude);
         let Some(sample) = source.poll() else { continue };
         let now_s = start.elapsed().as_secs_f64();
         let t_s = sample.timestamp_s.unwrap_or(now_s);
