@@ -129,6 +129,7 @@ pub struct LedOptions {
     /// i (the index in the trajectory's segments, from 0; it must be LIT), and sets `rgb`,
     /// `brightness` or both; the rest comes from `default`, whose fields default to --led-color
     /// and --led-brightness (give each in one place only). DARK and RETURN fragments stay dark.
+    /// Details: docs/notes/mission.md.
     #[arg(long, value_name = "FILE")]
     led_plan: Option<PathBuf>,
 }
