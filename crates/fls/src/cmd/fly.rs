@@ -8,12 +8,14 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use fls_core::flight_log::{write_flight_csv, FlightRow, Phase};
 use fls_core::Trajectory;
+use fls_offboard::camera_source::{CameraPipeline, CameraSource, CameraSourceConfig, CameraStatsHandle};
 use fls_offboard::led::LogLed;
 use fls_offboard::link::{Address, Tlog};
 use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
 use fls_offboard::summary::{Localization, RunContext};
 use fls_offboard::{summarize, Failsafe, MissionConfig, MissionRunner};
 use fls_sim::{SimConfig, VehicleLimits};
+use fls_vision::CameraConfig;
 
 use crate::cmd::plan::write_atomic;
 use crate::cmd::sim_options::{check_feasible, FlightVolume, LedOptions};
@@ -22,7 +24,7 @@ use crate::exit::bad_input;
 /// Arguments of `fls fly`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json         # the FLS\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --log runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run"
+    after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json         # the FLS\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --log runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json --position-source camera --camera-config CAM.json   # our localizer on the drone's camera (--features v4l2)"
 )]
 pub struct FlyArgs {
     /// The flight controller: serial:DEVICE:BAUD, udpin:HOST:PORT, udpout:HOST:PORT or tcp:HOST:PORT.
@@ -38,10 +40,28 @@ pub struct FlyArgs {
     #[arg(long, default_value_t = 1.0, value_name = "M")]
     takeoff_altitude: f64,
     /// Where position estimates come from, forwarded as ODOMETRY at 120 Hz: the localizer's
-    /// shared-memory record (shm, at /dev/shm/pos_shared_mem, or shm:PATH), the camera, or none
-    /// (the flight controller has its own source).
+    /// shared-memory record (shm, at /dev/shm/pos_shared_mem, or shm:PATH), the camera (our
+    /// localizer on live frames, with the flight controller's attitude as its prior; needs
+    /// --camera-config and a build with `--features v4l2`), or none (the flight controller has its
+    /// own source).
     #[arg(long, default_value = "shm", value_name = "shm[:PATH]|camera|none")]
     position_source: String,
+    /// Camera config for --position-source camera (camera_matrix, dist_coeffs, marker_points;
+    /// DESIGN §3), calibrated at --camera-width × --camera-height.
+    #[arg(long, value_name = "CAM.json")]
+    camera_config: Option<PathBuf>,
+    /// V4L2 device for --position-source camera.
+    #[arg(long, default_value = "/dev/video0", value_name = "/dev/videoN")]
+    camera_device: PathBuf,
+    /// Image width requested from the camera, pixels.
+    #[arg(long, default_value_t = 640, value_name = "PX")]
+    camera_width: u32,
+    /// Image height requested from the camera, pixels.
+    #[arg(long, default_value_t = 480, value_name = "PX")]
+    camera_height: u32,
+    /// Frame rate requested from the camera, Hz.
+    #[arg(long, default_value_t = 120.0, value_name = "HZ")]
+    camera_fps: f64,
     /// Folder for flight.csv, summary.json and mavlink.tlog (every frame sent and received).
     #[arg(long, value_name = "DIR")]
     log: Option<PathBuf>,
@@ -91,16 +111,113 @@ fn open_spi(device: &str, _n: usize) -> Result<Box<dyn fls_offboard::led::Led>> 
     )))
 }
 
-fn position_source(text: &str) -> Result<Option<Box<dyn PositionSource>>> {
-    match text {
-        "none" => Ok(None),
-        "shm" => Ok(Some(Box::new(ShmSource::new(fls_core::shm::DEFAULT_SHM_PATH)))),
-        "camera" => Err(bad_input("--position-source camera: the live camera pipeline is not part of this build; run the localizer so it writes the shared-memory record and use --position-source shm")),
+/// A parsed `--position-source`; opened only when flying (not for --dry-run).
+enum SourceSpec {
+    None,
+    Shm(PathBuf),
+    Camera(CameraConfig),
+}
+
+/// Whether this build can read a camera (`fls fly --position-source camera`).
+const CAMERA_SUPPORT: bool = cfg!(feature = "v4l2");
+
+fn no_camera_support() -> anyhow::Error {
+    bad_input(
+        "--position-source camera: this build has no camera support; build with `--features v4l2` \
+         (cargo build --release --features v4l2)",
+    )
+}
+
+fn position_source(args: &FlyArgs) -> Result<SourceSpec> {
+    let spec = match args.position_source.as_str() {
+        "none" => SourceSpec::None,
+        "shm" => SourceSpec::Shm(fls_core::shm::DEFAULT_SHM_PATH.into()),
+        "camera" => {
+            let Some(path) = &args.camera_config else {
+                return Err(bad_input(
+                    "--position-source camera needs --camera-config CAM.json (the camera's \
+                     camera_matrix, dist_coeffs and marker_points)",
+                ));
+            };
+            let config = CameraConfig::load(path).map_err(|e| match e {
+                fls_vision::VisionError::Io { .. } => bad_input(format!("--camera-config: {e}")),
+                other => bad_input(format!("--camera-config: {other}")),
+            })?;
+            // The localizer's own checks of the config (four marker points, intrinsics), now
+            // rather than after arming.
+            CameraPipeline::new(&config, &CameraSourceConfig::default())
+                .map_err(|e| bad_input(format!("--camera-config {}: {e}", path.display())))?;
+            if !CAMERA_SUPPORT {
+                return Err(no_camera_support());
+            }
+            SourceSpec::Camera(config)
+        }
         other => match other.strip_prefix("shm:") {
-            Some(path) if !path.is_empty() => Ok(Some(Box::new(ShmSource::new(path)))),
-            _ => Err(bad_input(format!("--position-source {other:?}: expected shm, shm:PATH, camera or none"))),
+            Some(path) if !path.is_empty() => SourceSpec::Shm(path.into()),
+            _ => {
+                return Err(bad_input(format!(
+                    "--position-source {other:?}: expected shm, shm:PATH, camera or none"
+                )))
+            }
         },
+    };
+    if args.camera_config.is_some() && !matches!(spec, SourceSpec::Camera(_)) {
+        return Err(bad_input(format!(
+            "--camera-config is only used with --position-source camera (got {})",
+            args.position_source
+        )));
     }
+    Ok(spec)
+}
+
+/// An opened position source and, for the camera, a handle on its counters.
+type OpenedSource = (Option<Box<dyn PositionSource>>, Option<CameraStatsHandle>);
+
+/// Opens the position source.
+fn open_position_source(spec: SourceSpec, args: &FlyArgs) -> Result<OpenedSource> {
+    Ok(match spec {
+        SourceSpec::None => (None, None),
+        SourceSpec::Shm(path) => (Some(Box::new(ShmSource::new(path))), None),
+        SourceSpec::Camera(config) => {
+            let camera = open_camera_source(&config, args)?;
+            let stats = camera.stats_handle();
+            (Some(Box::new(camera)), Some(stats))
+        }
+    })
+}
+
+#[cfg(feature = "v4l2")]
+fn open_camera_source(config: &CameraConfig, args: &FlyArgs) -> Result<CameraSource> {
+    use fls_vision::v4l2::{CaptureParams, V4l2Source};
+    let params = CaptureParams {
+        width_px: args.camera_width,
+        height_px: args.camera_height,
+        rate_hz: args.camera_fps,
+        ..CaptureParams::default()
+    };
+    params.validate().map_err(|e| bad_input(format!("--camera-width/--camera-height/--camera-fps: {e}")))?;
+    let device = &args.camera_device;
+    let frames = V4l2Source::open(device, &params).map_err(|e| {
+        if device.exists() {
+            anyhow::Error::new(e).context("--camera-device")
+        } else {
+            bad_input(format!("--camera-device: {e}"))
+        }
+    })?;
+    eprintln!(
+        "fls fly: camera {} streaming {} {}x{} at {}",
+        device.display(),
+        frames.format(),
+        frames.size_px().0,
+        frames.size_px().1,
+        frames.rate_hz().map_or("the driver's rate".to_string(), |r| format!("{r:.1} Hz"))
+    );
+    Ok(CameraSource::spawn(frames, config, CameraSourceConfig::default())?)
+}
+
+#[cfg(not(feature = "v4l2"))]
+fn open_camera_source(_config: &CameraConfig, _args: &FlyArgs) -> Result<CameraSource> {
+    Err(no_camera_support())
 }
 
 fn print_plan(t: &Trajectory, args: &FlyArgs, mission: &MissionConfig) {
@@ -170,12 +287,13 @@ pub fn run(args: FlyArgs) -> Result<()> {
         max_lateral_m: args.max_lateral,
     };
     check_feasible(&args.trajectory.display().to_string(), &trajectory, &limits, &volume)?;
-    let source = position_source(&args.position_source)?;
+    let source = position_source(&args)?;
     let led = led_backend(&args.led)?;
     if args.dry_run {
         print_plan(&trajectory, &args, &mission);
         return Ok(());
     }
+    let (source, camera_stats) = open_position_source(source, &args)?;
     let tlog = match &args.log {
         Some(dir) => {
             std::fs::create_dir_all(dir).with_context(|| format!("creating --log {}", dir.display()))?;
@@ -215,6 +333,15 @@ pub fn run(args: FlyArgs) -> Result<()> {
         .context("flying")?;
     let statustexts = vehicle.statustexts();
     let closed = vehicle.close();
+    if let Some(stats) = camera_stats.map(|h| h.stats()) {
+        eprintln!(
+            "fls fly: camera: {} frames, {} localized ({} with the flight controller's attitude){}",
+            stats.frames,
+            stats.localized,
+            stats.with_prior,
+            stats.error.map(|e| format!("; stopped: {e}")).unwrap_or_default()
+        );
+    }
     if let Some(dir) = &args.log {
         write_log(dir, &report, &trajectory, &statustexts, start_unix_s)?;
     }

@@ -286,7 +286,8 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
     // --timing: files keep their frames for the timed passes; a camera times as it goes.
     let mut preloaded: Vec<(GrayFrame, Option<AttitudePrior>)> = Vec::new();
     let mut live_times_ns: Vec<u64> = Vec::new();
-    while args.frames.map_or(true, |n| frames < n) && !stop.load(Ordering::SeqCst) {
+    let limit = args.frames.unwrap_or(u64::MAX);
+    while frames < limit && !stop.load(Ordering::SeqCst) {
         let Some(frame) = source.next_frame().map_err(vision_err)? else { break };
         frames += 1;
         let prior = prior_for(frame.name);
