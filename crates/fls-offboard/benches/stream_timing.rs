@@ -21,7 +21,11 @@ use nalgebra::Point3;
 struct Fresh;
 impl PositionSource for Fresh {
     fn poll(&mut self) -> Option<PositionSample> {
-        Some(PositionSample { position_ned_m: Point3::new(0.0, 0.0, -1.0), timestamp_s: None })
+        Some(PositionSample {
+            position_ned_m: Point3::new(0.0, 0.0, -1.0),
+            timestamp_s: None,
+            velocity_ned_mps: None,
+        })
     }
 }
 

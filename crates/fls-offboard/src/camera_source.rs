@@ -302,6 +302,7 @@ fn run<S: FrameSource>(
             fix.map(|f| PositionSample {
                 position_ned_m: f.position_ned_m,
                 timestamp_s: Some(f.timestamp_s),
+                velocity_ned_mps: f.velocity_ned_mps,
             }),
         );
         let mut stats = locked(&shared.stats);

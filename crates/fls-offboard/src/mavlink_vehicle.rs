@@ -142,6 +142,9 @@ pub struct PositionSample {
     pub position_ned_m: Point3<f64>,
     /// The source's time stamp, s, when it has one.
     pub timestamp_s: Option<f64>,
+    /// The source's own velocity estimate, NED, m/s (e.g. its Kalman filter's), when it has one;
+    /// without it ODOMETRY carries the reference's low-passed finite difference of positions.
+    pub velocity_ned_mps: Option<Vector3<f64>>,
 }
 
 /// The flight controller's attitude, from its ATTITUDE message: the body's roll, pitch and yaw in
@@ -199,6 +202,7 @@ impl PositionSource for ShmSource {
         Some(PositionSample {
             position_ned_m: Point3::from(ned_from_localizer_record(&xyz)),
             timestamp_s: rec.timestamp_s,
+            velocity_ned_mps: None,
         })
     }
 }
@@ -749,7 +753,8 @@ fn odometry_loop(
         let Some(sample) = source.poll() else { continue };
         let now_s = start.elapsed().as_secs_f64();
         let t_s = sample.timestamp_s.unwrap_or(now_s);
-        // The reference's velocity: a low-pass finite difference of the positions (DESIGN §2).
+        // The reference's velocity: a low-pass finite difference of the positions (DESIGN §2),
+        // kept up to date even when the source has its own estimate (used instead, below).
         if let Some((p0, t0)) = last {
             let dt = t_s - t0;
             if dt > 1e-4 && dt < 0.5 {
@@ -757,6 +762,8 @@ fn odometry_loop(
             }
         }
         last = Some((sample.position_ned_m, t_s));
+        let velocity =
+            sample.velocity_ned_mps.filter(|v| v.iter().all(|c| c.is_finite())).unwrap_or(velocity);
         let rpy = lock(telemetry).rpy_rad;
         let attitude = Rotation3::from_euler_angles(rpy.x, rpy.y, rpy.z);
         let q = nalgebra::UnitQuaternion::from_rotation_matrix(&attitude);

@@ -95,20 +95,57 @@ impl PositionSource for Ticker {
         Some(PositionSample {
             position_ned_m: Point3::new(0.0, 0.001 * f64::from(self.0), -1.0),
             timestamp_s: None,
+            velocity_ned_mps: None,
         })
     }
 }
 
-fn connect(port: u16) -> MavlinkVehicle {
+/// A source that knows its velocity (as the camera source's Kalman filter does) and whose
+/// positions alone would give a very different finite difference.
+struct WithVelocity(u32);
+impl PositionSource for WithVelocity {
+    fn poll(&mut self) -> Option<PositionSample> {
+        self.0 += 1;
+        Some(PositionSample {
+            position_ned_m: Point3::new(0.01 * f64::from(self.0 % 7), 0.0, -1.0),
+            timestamp_s: None,
+            velocity_ned_mps: Some(nalgebra::Vector3::new(0.3, -0.2, 0.05)),
+        })
+    }
+}
+
+fn connect_with(port: u16, source: Box<dyn PositionSource>) -> MavlinkVehicle {
     let addr = Address::parse(&format!("tcp:127.0.0.1:{port}")).unwrap();
-    MavlinkVehicle::connect(
-        &addr,
-        LinkConfig::default(),
-        Some(Box::new(Ticker(0))),
-        Box::new(LogLed::default()),
-        None,
-    )
-    .unwrap()
+    MavlinkVehicle::connect(&addr, LinkConfig::default(), Some(source), Box::new(LogLed::default()), None)
+        .unwrap()
+}
+
+fn connect(port: u16) -> MavlinkVehicle {
+    connect_with(port, Box::new(Ticker(0)))
+}
+
+#[test]
+fn a_sources_own_velocity_is_what_odometry_carries() {
+    let fc = fake_fc();
+    let v = connect_with(fc.port, Box::new(WithVelocity(0)));
+    std::thread::sleep(Duration::from_millis(400));
+    drop(v);
+    let got = fc.received.lock().unwrap();
+    let odometry: Vec<&ODOMETRY_DATA> = got
+        .iter()
+        .filter_map(|(_, m)| if let MavMessage::ODOMETRY(o) = m { Some(o) } else { None })
+        .collect();
+    assert!(odometry.len() > 20, "{} ODOMETRY in 0.4 s", odometry.len());
+    // No ATTITUDE from this flight controller: level, nose north, so body FRD = NED.
+    for o in &odometry {
+        assert!(
+            (o.vx - 0.3).abs() < 1e-6 && (o.vy + 0.2).abs() < 1e-6 && (o.vz - 0.05).abs() < 1e-6,
+            "ODOMETRY velocity {} {} {}",
+            o.vx,
+            o.vy,
+            o.vz
+        );
+    }
 }
 
 #[test]
