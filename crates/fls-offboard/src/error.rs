@@ -15,6 +15,9 @@ pub enum OffboardError {
         /// The bound it breaks.
         bound: String,
     },
+    /// The LED plan does not fit (a field out of range, or a fragment the trajectory does not light).
+    #[error("mission setting `led`: {0}")]
+    LedPlan(#[from] crate::led::LedPlanError),
     /// The trajectory cannot be flown.
     #[error("trajectory: {message}")]
     InvalidTrajectory {

@@ -26,7 +26,7 @@ use fls_core::{SegmentState, Trajectory};
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::led::{LedPlan, LedPlanError, LitFragmentStyle, ResolvedLedPlan};
+use crate::led::{LedPlan, LitFragmentStyle, ResolvedLedPlan};
 use crate::OffboardError;
 
 /// The settings of a mission. All times in seconds on the vehicle's clock, distances in metres.
@@ -139,7 +139,7 @@ impl MissionConfig {
         check(pos(self.return_s), "return_s", self.return_s, "must be a positive number of seconds")?;
         check(non_neg(self.hover_s), "hover_s", self.hover_s, "must be a non-negative number of seconds")?;
         check(non_neg(self.ground_s), "ground_s", self.ground_s, "must be a non-negative number of seconds")?;
-        self.led.validate().map_err(led_error)?;
+        self.led.validate()?;
         check(self.arm_attempts >= 1, "arm_attempts", self.arm_attempts, "must be at least 1")?;
         check(
             non_neg(self.arm_retry_interval_s),
@@ -182,15 +182,6 @@ impl MissionConfig {
             "must be a positive number of seconds",
         )?;
         Ok(())
-    }
-}
-
-/// A plan error as a mission-setting error of the field `led`.
-fn led_error(e: LedPlanError) -> OffboardError {
-    match e {
-        LedPlanError::Invalid { path, value, bound } => {
-            OffboardError::InvalidConfig { field: "led", value: format!("{value} (at {path})"), bound }
-        }
     }
 }
 
@@ -395,7 +386,7 @@ impl<'o> MissionRunner<'o> {
         trajectory
             .validate("trajectory")
             .map_err(|e| OffboardError::InvalidTrajectory { message: e.to_string() })?;
-        let led_plan = self.config.led.resolve(trajectory).map_err(led_error)?;
+        let led_plan = self.config.led.resolve(trajectory)?;
         let mut flight = Flight {
             vehicle,
             cfg: &self.config,
