@@ -85,6 +85,40 @@ pub struct FlightRow {
 }
 
 impl FlightRow {
+    /// A row at time `t_s` of a vehicle at `position_m` whose estimate and setpoint are that same
+    /// point, LED off, pass 0, battery 0 V and mode empty (not known). The other fields are set with
+    /// struct update syntax: `FlightRow { led: 1, pass: 2, ..FlightRow::at(t, p, Phase::Trajectory) }`.
+    pub fn at(t_s: f64, position_m: Point3<f64>, phase: Phase) -> Self {
+        let p = position_m;
+        FlightRow {
+            t_s,
+            x_m: p.x,
+            y_m: p.y,
+            z_m: p.z,
+            est_x_m: p.x,
+            est_y_m: p.y,
+            est_z_m: p.z,
+            sp_x_m: p.x,
+            sp_y_m: p.y,
+            sp_z_m: p.z,
+            led: 0,
+            battery_v: 0.0,
+            mode: String::new(),
+            phase,
+            pass: 0,
+        }
+    }
+
+    /// The same row with its setpoint at `setpoint_m`.
+    pub fn with_setpoint(self, setpoint_m: Point3<f64>) -> Self {
+        FlightRow { sp_x_m: setpoint_m.x, sp_y_m: setpoint_m.y, sp_z_m: setpoint_m.z, ..self }
+    }
+
+    /// The same row with its estimate at `estimate_m`.
+    pub fn with_estimate(self, estimate_m: Point3<f64>) -> Self {
+        FlightRow { est_x_m: estimate_m.x, est_y_m: estimate_m.y, est_z_m: estimate_m.z, ..self }
+    }
+
     /// The true position as a point.
     pub fn position(&self) -> Point3<f64> {
         Point3::new(self.x_m, self.y_m, self.z_m)
@@ -157,21 +191,13 @@ mod tests {
 
     fn row(t: f64) -> FlightRow {
         FlightRow {
-            t_s: t,
-            x_m: 0.1,
-            y_m: 0.0,
-            z_m: 0.25,
-            est_x_m: 0.1,
-            est_y_m: 0.001,
-            est_z_m: 0.26,
-            sp_x_m: 0.1,
-            sp_y_m: 0.0,
-            sp_z_m: 0.3,
             led: 1,
             battery_v: 7.9,
             mode: "GUIDED".into(),
-            phase: Phase::Trajectory,
             pass: 2,
+            ..FlightRow::at(t, Point3::new(0.1, 0.0, 0.25), Phase::Trajectory)
+                .with_estimate(Point3::new(0.1, 0.001, 0.26))
+                .with_setpoint(Point3::new(0.1, 0.0, 0.3))
         }
     }
 

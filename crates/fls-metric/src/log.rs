@@ -281,21 +281,10 @@ mod tests {
 
     fn row(t: f64, phase: Phase, led: u8, x: f64) -> FlightRow {
         FlightRow {
-            t_s: t,
-            x_m: x,
-            y_m: 0.0,
-            z_m: 0.0,
-            est_x_m: x,
-            est_y_m: 0.0,
-            est_z_m: 0.0,
-            sp_x_m: x,
-            sp_y_m: 0.0,
-            sp_z_m: 0.0,
             led,
             battery_v: 8.0,
             mode: "GUIDED".into(),
-            phase,
-            pass: 0,
+            ..FlightRow::at(t, Point3::new(x, 0.0, 0.0), phase)
         }
     }
 

@@ -40,21 +40,11 @@ fn synthetic_flight(t: &Trajectory) -> Vec<FlightRow> {
     let mut time = 0.0;
     let mut push = |time: f64, p: Point3<f64>, sp: Point3<f64>, led: u8, phase: Phase, pass: u32| {
         rows.push(FlightRow {
-            t_s: time,
-            x_m: p.x,
-            y_m: p.y,
-            z_m: p.z,
-            est_x_m: p.x,
-            est_y_m: p.y,
-            est_z_m: p.z,
-            sp_x_m: sp.x,
-            sp_y_m: sp.y,
-            sp_z_m: sp.z,
             led,
             battery_v: 8.0,
             mode: "GUIDED".into(),
-            phase,
             pass,
+            ..FlightRow::at(time, p, phase).with_setpoint(sp)
         });
     };
     for _ in 0..120 {

@@ -495,21 +495,11 @@ mod tests {
     fn flight_resampling_interpolates_and_holds_the_led() {
         use fls_core::flight_log::Phase;
         let row = |t: f64, x: f64, led: u8| FlightRow {
-            t_s: t,
-            x_m: x,
-            y_m: 0.0,
-            z_m: 0.0,
-            est_x_m: x,
-            est_y_m: 0.0,
-            est_z_m: 0.0,
-            sp_x_m: x,
-            sp_y_m: 0.0,
-            sp_z_m: 0.0,
             led,
             battery_v: 8.0,
             mode: "GUIDED".into(),
-            phase: Phase::Trajectory,
             pass: 1,
+            ..FlightRow::at(t, Point3::new(x, 0.0, 0.0), Phase::Trajectory)
         };
         let rows = vec![row(0.0, 0.0, 0), row(1.0, 1.0, 1), row(2.0, 1.0, 0)];
         let scene = BlenderScene::from_flight(&rows, 2.0, "f").unwrap();

@@ -132,21 +132,13 @@ mod tests {
                 let t = f64::from(i) / 400.0;
                 let phase = if t < 1.0 { Phase::Hold } else { Phase::Trajectory };
                 FlightRow {
-                    t_s: t,
-                    x_m: t.sin() * 0.2,
-                    y_m: 0.0,
-                    z_m: 0.3 + t.cos() * 0.3,
-                    est_x_m: 0.0,
-                    est_y_m: 0.0,
-                    est_z_m: 0.0,
-                    sp_x_m: 0.0,
-                    sp_y_m: 0.0,
-                    sp_z_m: 0.0,
                     led: u8::from(phase == Phase::Trajectory && t < 2.0),
                     battery_v: 8.0,
                     mode: "GUIDED".into(),
-                    phase,
                     pass: u32::from(phase == Phase::Trajectory),
+                    ..FlightRow::at(t, nalgebra::Point3::new(t.sin() * 0.2, 0.0, 0.3 + t.cos() * 0.3), phase)
+                        .with_estimate(nalgebra::Point3::origin())
+                        .with_setpoint(nalgebra::Point3::origin())
                 }
             })
             .collect();

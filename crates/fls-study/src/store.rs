@@ -668,21 +668,17 @@ mod tests {
         use fls_core::flight_log::{write_flight_csv, FlightRow, Phase};
         let rows: Vec<FlightRow> = (0..100)
             .map(|i| FlightRow {
-                t_s: f64::from(i) / 100.0,
-                x_m: f64::from(i) / 500.0,
-                y_m: 0.0,
-                z_m: 0.2,
-                est_x_m: 0.0,
-                est_y_m: 0.0,
-                est_z_m: 0.0,
-                sp_x_m: 0.0,
-                sp_y_m: 0.0,
-                sp_z_m: 0.0,
                 led: 1,
                 battery_v: 8.0,
                 mode: "GUIDED".into(),
-                phase: Phase::Trajectory,
                 pass: 1,
+                ..FlightRow::at(
+                    f64::from(i) / 100.0,
+                    nalgebra::Point3::new(f64::from(i) / 500.0, 0.0, 0.2),
+                    Phase::Trajectory,
+                )
+                .with_estimate(nalgebra::Point3::origin())
+                .with_setpoint(nalgebra::Point3::origin())
             })
             .collect();
         let mut csv = Vec::new();

@@ -77,21 +77,11 @@ pub fn synthetic_flight(t: &Trajectory, passes: u32, wobble_m: f64) -> Vec<fls_c
     let mut rows = Vec::new();
     let row =
         |time: f64, true_p: Point3<f64>, sp: Point3<f64>, led: bool, phase: Phase, pass: u32| FlightRow {
-            t_s: time,
-            x_m: true_p.x,
-            y_m: true_p.y,
-            z_m: true_p.z,
-            est_x_m: true_p.x,
-            est_y_m: true_p.y,
-            est_z_m: true_p.z,
-            sp_x_m: sp.x,
-            sp_y_m: sp.y,
-            sp_z_m: sp.z,
             led: led as u8,
             battery_v: 8.0,
             mode: "GUIDED".into(),
-            phase,
             pass,
+            ..FlightRow::at(time, true_p, phase).with_setpoint(sp)
         };
     let mut time = 0.0;
     for _ in 0..100 {
