@@ -136,3 +136,28 @@ fn fly_checks_the_led_plan_against_the_trajectory_before_connecting() {
     let (code, err) = fly(&good);
     assert_eq!(code, Some(0), "{err}");
 }
+
+#[test]
+fn the_readmes_example_plan_fits_e_and_not_s() {
+    // docs/examples/led-plan-E.json is the plan behind the README's four-colour E.
+    let plan = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/examples/led-plan-E.json");
+    let dir = tempfile::tempdir().unwrap();
+    for (letter, ok) in [("E", true), ("S", false)] {
+        let t = dir.path().join(format!("{letter}.json"));
+        fls().args(["plan", letter, "-o"]).arg(&t).assert().success();
+        let a = fls()
+            .args(["fly", "--connect", "tcp:127.0.0.1:9", "--dry-run", "--trajectory"])
+            .arg(&t)
+            .arg("--led-plan")
+            .arg(&plan)
+            .assert();
+        let o = a.get_output();
+        let err = String::from_utf8_lossy(&o.stderr);
+        if ok {
+            assert_eq!(o.status.code(), Some(0), "{letter}: {err}");
+        } else {
+            assert_eq!(o.status.code(), Some(2), "{letter}: {err}");
+            assert!(err.contains("fragments[1].lit = 1"), "{letter}: {err}");
+        }
+    }
+}
