@@ -321,24 +321,28 @@ impl BlobDetector {
             self.border.push(r[x1]);
         }
         let mid = self.border.len() / 2;
-        let bg = f64::from(*self.border.select_nth_unstable(mid).1);
-        let (mut s, mut sx, mut sy) = (0.0, 0.0, 0.0);
+        let bg = *self.border.select_nth_unstable(mid).1;
+        // Integer sums: the weights are whole numbers, so the sums are exact, and cheaper than f64
+        // ones. Weights ≤ 255 over a window of n pixels with coordinates < n give s < 2⁸·n and
+        // sx, sy < 2⁸·n², far inside u64 for any frame a GrayView can hold in memory.
+        let (mut s, mut sx, mut sy) = (0u64, 0u64, 0u64);
         for y in y0..=y1 {
             let r = &frame.row(y)[x0..=x1];
-            let (mut rs, mut rsx) = (0.0, 0.0);
+            let (mut rs, mut rsx) = (0u64, 0u64);
             for (i, &v) in r.iter().enumerate() {
-                let wgt = (f64::from(v) - bg).max(0.0);
+                let wgt = u64::from(v.saturating_sub(bg));
                 rs += wgt;
-                rsx += wgt * i as f64;
+                rsx += wgt * i as u64;
             }
             s += rs;
             sx += rsx;
-            sy += rs * (y - y0) as f64;
+            sy += rs * (y - y0) as u64;
         }
-        if !(s > 0.0) {
+        if s == 0 {
             // Cannot happen for a blob above threshold with a darker border; fall back to the box centre.
             return (Point2::new((c.x_min + c.x_max) as f64 / 2.0, (c.y_min + c.y_max) as f64 / 2.0), 0.0);
         }
+        let (s, sx, sy) = (s as f64, sx as f64, sy as f64);
         (Point2::new(x0 as f64 + sx / s, y0 as f64 + sy / s), s)
     }
 }
