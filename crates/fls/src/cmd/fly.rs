@@ -188,30 +188,13 @@ fn open_position_source(spec: SourceSpec, args: &FlyArgs) -> Result<OpenedSource
 
 #[cfg(feature = "v4l2")]
 fn open_camera_source(config: &CameraConfig, args: &FlyArgs) -> Result<CameraSource> {
-    use fls_vision::v4l2::{CaptureParams, V4l2Source};
-    let params = CaptureParams {
-        width_px: args.camera_width,
-        height_px: args.camera_height,
-        rate_hz: args.camera_fps,
-        ..CaptureParams::default()
-    };
-    params.validate().map_err(|e| bad_input(format!("--camera-width/--camera-height/--camera-fps: {e}")))?;
-    let device = &args.camera_device;
-    let frames = V4l2Source::open(device, &params).map_err(|e| {
-        if device.exists() {
-            anyhow::Error::new(e).context("--camera-device")
-        } else {
-            bad_input(format!("--camera-device: {e}"))
-        }
-    })?;
-    eprintln!(
-        "fls fly: camera {} streaming {} {}x{} at {}",
-        device.display(),
-        frames.format(),
-        frames.size_px().0,
-        frames.size_px().1,
-        frames.rate_hz().map_or("the driver's rate".to_string(), |r| format!("{r:.1} Hz"))
-    );
+    let frames = super::localize::open_v4l2(
+        &args.camera_device,
+        (args.camera_width, args.camera_height, args.camera_fps),
+        "--camera-device",
+        "--camera-width/--camera-height/--camera-fps",
+        "fls fly: camera",
+    )?;
     Ok(CameraSource::spawn(frames, config, CameraSourceConfig::default())?)
 }
 

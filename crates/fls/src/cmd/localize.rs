@@ -181,29 +181,39 @@ fn percentiles_us(times_ns: &mut [u64]) -> (f64, f64) {
 /// The camera behind --device.
 #[cfg(feature = "v4l2")]
 fn open_camera(device: &Path, args: &LocalizeArgs) -> anyhow::Result<Box<dyn FrameSource>> {
-    let params = fls_vision::v4l2::CaptureParams {
-        width_px: args.width,
-        height_px: args.height,
-        rate_hz: args.fps,
-        ..fls_vision::v4l2::CaptureParams::default()
-    };
-    params.validate().map_err(|e| bad_input(format!("--width/--height/--fps: {e}")))?;
+    let size = (args.width, args.height, args.fps);
+    Ok(Box::new(open_v4l2(device, size, "--device", "--width/--height/--fps", "fls localize")?))
+}
+
+/// Opens a V4L2 camera at `width_px`×`height_px` and `rate_hz` (`fls localize --device`, `fls fly
+/// --position-source camera`) and says on stderr what the driver agreed to. Errors name the flags:
+/// bad sizes or a missing device are bad input (exit 2), a device that exists but fails is not.
+#[cfg(feature = "v4l2")]
+pub(crate) fn open_v4l2(
+    device: &Path,
+    (width_px, height_px, rate_hz): (u32, u32, f64),
+    device_flag: &str,
+    size_flags: &str,
+    who: &str,
+) -> anyhow::Result<fls_vision::v4l2::V4l2Source> {
+    let params = fls_vision::v4l2::CaptureParams { width_px, height_px, rate_hz, ..Default::default() };
+    params.validate().map_err(|e| bad_input(format!("{size_flags}: {e}")))?;
     let camera = fls_vision::v4l2::V4l2Source::open(device, &params).map_err(|e| {
         if device.exists() {
-            anyhow::Error::new(e).context("--device")
+            anyhow::Error::new(e).context(device_flag.to_string())
         } else {
-            bad_input(format!("--device: {e}"))
+            bad_input(format!("{device_flag}: {e}"))
         }
     })?;
     eprintln!(
-        "fls localize: {} streaming {} {}x{} at {}",
+        "{who}: {} streaming {} {}x{} at {}",
         device.display(),
         camera.format(),
         camera.size_px().0,
         camera.size_px().1,
         camera.rate_hz().map_or("the driver's rate".to_string(), |r| format!("{r:.1} Hz"))
     );
-    Ok(Box::new(camera))
+    Ok(camera)
 }
 
 /// Without the `v4l2` feature there is no camera source.
