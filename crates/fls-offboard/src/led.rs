@@ -398,6 +398,13 @@ mod tests {
     use super::ws2812::*;
     use super::*;
 
+    #[cfg(feature = "spidev")]
+    #[test]
+    fn opening_a_missing_spi_device_names_it() {
+        let e = SpiWs2812::open("/dev/spidev-fls-test-missing", 8).err().unwrap().to_string();
+        assert!(e.contains("/dev/spidev-fls-test-missing"), "{e}");
+    }
+
     #[test]
     fn ws2812_bits() {
         // 0x00 → 100 100 100 100 100 100 100 100; 0xFF → 110 × 8; 0x80 → 110 then 100 × 7.

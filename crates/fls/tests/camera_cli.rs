@@ -142,3 +142,22 @@ fn fly_camera_dry_run_checks_the_config_and_opens_no_camera() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("position source    camera"), "{}", text(&o));
 }
+
+#[cfg(feature = "v4l2")]
+#[test]
+fn fly_camera_with_a_missing_device_exits_2_naming_the_flag_before_connecting() {
+    // Port 9 (discard) has no autopilot: the camera must be refused before any connection attempt.
+    let dir = tempfile::tempdir().unwrap();
+    let traj = plan_n(dir.path());
+    let o = fls()
+        .args(["fly", "--connect", "tcp:127.0.0.1:9", "--trajectory"])
+        .arg(traj)
+        .args(["--position-source", "camera", "--camera-config"])
+        .arg(camera_config())
+        .args(["--camera-device", "/dev/video-fls-test-missing"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("--camera-device") && t.contains("/dev/video-fls-test-missing"), "{t}");
+}
