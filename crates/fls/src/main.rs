@@ -40,7 +40,31 @@ enum Command {
     Study(cmd::study::StudyArgs),
 }
 
+/// The exit status when the reader of our standard output goes away (`fls letters | head -1`):
+/// 128 + SIGPIPE, what a shell reports for a tool stopped by that signal.
+const EXIT_BROKEN_PIPE: i32 = 141;
+
+/// `println!` panics when standard output is a closed pipe (Rust ignores SIGPIPE, so the write
+/// fails with EPIPE). That is the reader's choice, not a bug: stop quietly with
+/// [`EXIT_BROKEN_PIPE`]; every other panic keeps the default report.
+fn stop_quietly_on_broken_pipe() {
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let msg = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(EXIT_BROKEN_PIPE);
+        }
+        default_hook(info);
+    }));
+}
+
 fn main() {
+    stop_quietly_on_broken_pipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

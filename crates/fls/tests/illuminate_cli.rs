@@ -114,3 +114,23 @@ fn impossible_settings_are_refused_before_any_flight() {
         assert!(!out.exists(), "{args:?} created the output folder");
     }
 }
+
+#[test]
+fn a_reader_that_goes_away_stops_fls_quietly() {
+    // `fls illuminate N | head -0`: the table is printed after the flight, when the pipe's reader
+    // has already closed it. No panic report; the shell's status for a SIGPIPE'd tool (141).
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_fls"))
+        .args(["illuminate", "N", "--localization", "truth", "--out"])
+        .arg(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(141), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(dir.path().join("N/summary.json").exists(), "the work is done before the table is printed");
+}
