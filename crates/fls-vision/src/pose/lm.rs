@@ -43,7 +43,7 @@ fn lm_loop<const N: usize, S: Copy>(
         for i in 0..N {
             a[(i, i)] += lambda * jtj[(i, i)].max(1e-12);
         }
-        let Some(step) = a.cholesky().map(|c| c.solve(&(-jtr))) else {
+        let Some(step) = cholesky_solve(a, -jtr) else {
             lambda *= 10.0;
             continue;
         };
@@ -76,6 +76,70 @@ fn lm_loop<const N: usize, S: Copy>(
     (state, cost)
 }
 
+/// Solves `a · x = b` for a symmetric positive-definite `a` by Cholesky (`a = L·Lᵀ`), `None` when
+/// `a` is not positive definite. Written out for the fixed N ≤ 6 of the LM steps: nalgebra's
+/// generic `Cholesky` + `solve` were a third of the LM time here (not inlined, copies between
+/// storages), this inlines to a few dozen fused multiply-adds.
+#[inline]
+fn cholesky_solve<const N: usize>(a: SMatrix<f64, N, N>, b: SVector<f64, N>) -> Option<SVector<f64, N>> {
+    // `l` is L below the diagonal; `inv` holds 1 / L[i][i] (one division per row, not per entry).
+    let mut l = [[0.0f64; N]; N];
+    let mut inv = [0.0f64; N];
+    for i in 0..N {
+        for j in 0..i {
+            let mut sum = a[(i, j)];
+            for k in 0..j {
+                sum -= l[i][k] * l[j][k];
+            }
+            l[i][j] = sum * inv[j];
+        }
+        let mut d = a[(i, i)];
+        for k in 0..i {
+            d -= l[i][k] * l[i][k];
+        }
+        if !(d > 0.0) {
+            return None;
+        }
+        inv[i] = 1.0 / d.sqrt();
+    }
+    // L·y = b, then Lᵀ·x = y.
+    let mut y = [0.0f64; N];
+    for i in 0..N {
+        let mut sum = b[i];
+        for k in 0..i {
+            sum -= l[i][k] * y[k];
+        }
+        y[i] = sum * inv[i];
+    }
+    let mut x = SVector::<f64, N>::zeros();
+    for i in (0..N).rev() {
+        let mut sum = y[i];
+        for k in i + 1..N {
+            sum -= l[k][i] * x[k];
+        }
+        x[i] = sum * inv[i];
+    }
+    Some(x)
+}
+
+/// Adds `jᵀj` and `jᵀr` of a 2-row Jacobian to the normal equations, element by element (the
+/// generic matrix products did not inline).
+#[inline]
+fn add_normal_equations<const N: usize>(
+    j: &SMatrix<f64, 2, N>,
+    r: &Vector2<f64>,
+    jtj: &mut SMatrix<f64, N, N>,
+    jtr: &mut SVector<f64, N>,
+) {
+    for a in 0..N {
+        let (ja0, ja1) = (j[(0, a)], j[(1, a)]);
+        jtr[a] += ja0 * r.x + ja1 * r.y;
+        for b in 0..N {
+            jtj[(a, b)] += ja0 * j[(0, b)] + ja1 * j[(1, b)];
+        }
+    }
+}
+
 /// Accumulates one point's residual and its camera-point Jacobian into JᵀJ, Jᵀr.
 /// `dx` is d(camera point)/d(params) (3×N). Returns `None` behind the camera.
 fn accumulate<const N: usize>(
@@ -94,8 +158,7 @@ fn accumulate<const N: usize>(
     let dpi = SMatrix::<f64, 2, 3>::new(f.0 * iz, 0.0, -f.0 * u * iz, 0.0, f.1 * iz, -f.1 * v * iz);
     let j = dpi * dx;
     acc.0 += r.norm_squared();
-    acc.1 += j.transpose() * j;
-    acc.2 += j.transpose() * r;
+    add_normal_equations(&j, &r, &mut acc.1, &mut acc.2);
     Some(())
 }
 
@@ -230,8 +293,7 @@ pub fn refine_pose_with_tilt_prior(
         j.fixed_view_mut::<1, 3>(0, 0).copy_from(&(w * d_roll.transpose() * dr3));
         j.fixed_view_mut::<1, 3>(1, 0).copy_from(&(w * d_pitch.transpose() * dr3));
         acc.0 += r0.norm_squared();
-        acc.1 += j.transpose() * j;
-        acc.2 += j.transpose() * r0;
+        add_normal_equations(&j, &r0, &mut acc.1, &mut acc.2);
         Some(acc)
     };
     let apply = |p: &Pose, s: &SVector<f64, 6>| {
@@ -242,4 +304,42 @@ pub fn refine_pose_with_tilt_prior(
         }
     };
     lm_loop(*pose, params, eval, apply)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solve_matches_nalgebra_and_refuses_indefinite_matrices() {
+        // Deterministic SPD matrices A = MᵀM + εI from a simple generator.
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..200 {
+            let m = SMatrix::<f64, 6, 6>::from_fn(|_, _| next());
+            let a = m.transpose() * m + SMatrix::<f64, 6, 6>::identity() * 1e-3;
+            let b = SVector::<f64, 6>::from_fn(|_, _| next());
+            let ours = cholesky_solve(a, b).expect("SPD");
+            let theirs = a.cholesky().expect("SPD").solve(&b);
+            assert!((ours - theirs).norm() <= 1e-9 * (1.0 + theirs.norm()), "{ours} vs {theirs}");
+            assert!((a * ours - b).norm() < 1e-9, "residual");
+        }
+        let indefinite = SMatrix::<f64, 2, 2>::new(1.0, 2.0, 2.0, 1.0);
+        assert!(cholesky_solve(indefinite, SVector::<f64, 2>::new(1.0, 1.0)).is_none());
+        let nan = SMatrix::<f64, 2, 2>::new(f64::NAN, 0.0, 0.0, 1.0);
+        assert!(cholesky_solve(nan, SVector::<f64, 2>::new(1.0, 1.0)).is_none());
+    }
+
+    #[test]
+    fn normal_equations_are_jt_j_and_jt_r() {
+        let j = SMatrix::<f64, 2, 4>::new(1.0, -2.0, 0.5, 3.0, 0.25, 4.0, -1.0, 2.0);
+        let r = Vector2::new(0.3, -0.7);
+        let (mut jtj, mut jtr) = (SMatrix::<f64, 4, 4>::identity(), SVector::<f64, 4>::zeros());
+        add_normal_equations(&j, &r, &mut jtj, &mut jtr);
+        assert!((jtj - (SMatrix::<f64, 4, 4>::identity() + j.transpose() * j)).norm() < 1e-15);
+        assert!((jtr - j.transpose() * r).norm() < 1e-15);
+    }
 }
