@@ -87,16 +87,10 @@ fn cholesky_solve<const N: usize>(a: SMatrix<f64, N, N>, b: SVector<f64, N>) -> 
     let mut inv = [0.0f64; N];
     for i in 0..N {
         for j in 0..i {
-            let mut sum = a[(i, j)];
-            for k in 0..j {
-                sum -= l[i][k] * l[j][k];
-            }
-            l[i][j] = sum * inv[j];
+            let dot: f64 = l[i][..j].iter().zip(&l[j][..j]).map(|(p, q)| p * q).sum();
+            l[i][j] = (a[(i, j)] - dot) * inv[j];
         }
-        let mut d = a[(i, i)];
-        for k in 0..i {
-            d -= l[i][k] * l[i][k];
-        }
+        let d = a[(i, i)] - l[i][..i].iter().map(|v| v * v).sum::<f64>();
         if !(d > 0.0) {
             return None;
         }
