@@ -199,7 +199,8 @@ impl BlobDetector {
         // next to those spans (a run on an odd row that belongs to a multi-row blob touches a
         // bright pixel of an adjacent even row; odd rows never touch each other), extending runs
         // that cross the span's ends. The same components as a full scan (an oracle test checks
-        // this), for about half the memory traffic and few cold cache lines on the odd rows.
+        // this), reading half the bytes (the hardware prefetcher may fetch the odd rows anyway:
+        // docs/benchmarks.md) and few cold cache lines on the odd rows.
         self.hot.clear();
         self.hot.extend((0..h).step_by(2).map(|y| bright_span(frame.row(y), thr)));
         let mut prev_row_y = usize::MAX;
