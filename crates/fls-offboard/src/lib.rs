@@ -10,7 +10,8 @@
 //! - [`mavlink_vehicle`]: [`MavlinkVehicle`](mavlink_vehicle::MavlinkVehicle), the
 //!   [`Vehicle`](fls_core::vehicle::Vehicle) implementation over a real link, and the ODOMETRY
 //!   forwarding from a position source.
-//! - [`led`]: the LED trait, a logging LED and the WS2812-over-SPI encoding.
+//! - [`led`]: the LED trait, a logging LED, the WS2812-over-SPI encoding, and
+//!   [`LedPlan`](led::LedPlan), the colour and brightness of each lit fragment.
 //! - [`camera_source`]: [`CameraSource`](camera_source::CameraSource), the live camera localizer
 //!   (`fls-vision` on any frame source, with the flight controller's attitude as the prior) as a
 //!   position source for the ODOMETRY forwarding.
