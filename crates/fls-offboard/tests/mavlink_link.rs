@@ -114,6 +114,11 @@ impl PositionSource for WithVelocity {
     }
 }
 
+/// The ODOMETRY messages among what the fake flight controller received.
+fn odometry_of(got: &[(Instant, MavMessage)]) -> Vec<&ODOMETRY_DATA> {
+    got.iter().filter_map(|(_, m)| if let MavMessage::ODOMETRY(o) = m { Some(o) } else { None }).collect()
+}
+
 fn connect_with(port: u16, source: Box<dyn PositionSource>) -> MavlinkVehicle {
     let addr = Address::parse(&format!("tcp:127.0.0.1:{port}")).unwrap();
     MavlinkVehicle::connect(&addr, LinkConfig::default(), Some(source), Box::new(LogLed::default()), None)
@@ -131,10 +136,7 @@ fn a_sources_own_velocity_is_what_odometry_carries() {
     std::thread::sleep(Duration::from_millis(400));
     drop(v);
     let got = fc.received.lock().unwrap();
-    let odometry: Vec<&ODOMETRY_DATA> = got
-        .iter()
-        .filter_map(|(_, m)| if let MavMessage::ODOMETRY(o) = m { Some(o) } else { None })
-        .collect();
+    let odometry = odometry_of(&got);
     assert!(odometry.len() > 20, "{} ODOMETRY in 0.4 s", odometry.len());
     // No ATTITUDE from this flight controller: level, nose north, so body FRD = NED.
     for o in &odometry {
@@ -173,10 +175,7 @@ fn garbage_on_the_link_is_skipped_commands_are_acknowledged_odometry_flows() {
     let s = v.state().unwrap();
     assert!(s.position_estimate_age_s.unwrap() < 0.05, "ODOMETRY forwarded");
     let got = fc.received.lock().unwrap();
-    let odometry: Vec<&ODOMETRY_DATA> = got
-        .iter()
-        .filter_map(|(_, m)| if let MavMessage::ODOMETRY(o) = m { Some(o) } else { None })
-        .collect();
+    let odometry = odometry_of(&got);
     assert!(odometry.len() > 50, "{} ODOMETRY in ~1 s at 120 Hz", odometry.len());
     assert!(odometry
         .iter()
