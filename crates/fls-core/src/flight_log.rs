@@ -125,6 +125,45 @@ impl FlightRow {
     }
 }
 
+/// The trajectory fragment each row was flying, for rows in phase `trajectory`: the fragment of
+/// the setpoint the row logs (`sp_*`, letter frame), matched in flight order within each pass, so
+/// a point the letter passes twice (a RETURN over a stroke, strokes meeting at a corner) goes to
+/// the visit in progress; a setpoint found only behind the cursor (a log that skips around) is
+/// taken from the whole trajectory. `None` for rows in other phases and for rows whose setpoint
+/// is more than `tolerance_m` from every setpoint of `trajectory` (not the trajectory flown).
+/// The trajectory's start position counts as the first fragment's.
+pub fn row_fragments(
+    rows: &[FlightRow],
+    trajectory: &crate::Trajectory,
+    tolerance_m: f64,
+) -> Vec<Option<usize>> {
+    let points: Vec<(Point3<f64>, usize)> = std::iter::once((trajectory.start_position, 0))
+        .chain(trajectory.setpoints().map(|sp| (sp.position, sp.fragment)))
+        .collect();
+    let near = |j: usize, sp: &Point3<f64>| (points[j].0 - sp).norm() <= tolerance_m;
+    let mut cursor = 0usize;
+    let mut pass = None;
+    rows.iter()
+        .map(|r| {
+            if r.phase != Phase::Trajectory || points.is_empty() {
+                return None;
+            }
+            if pass != Some(r.pass) {
+                pass = Some(r.pass);
+                cursor = 0;
+            }
+            let sp = Point3::new(r.sp_x_m, r.sp_y_m, r.sp_z_m);
+            let found = (cursor..points.len()).find(|&j| near(j, &sp)).or_else(|| {
+                (0..points.len())
+                    .filter(|&j| near(j, &sp))
+                    .min_by(|&a, &b| (points[a].0 - sp).norm().total_cmp(&(points[b].0 - sp).norm()))
+            })?;
+            cursor = found;
+            Some(points[found].1)
+        })
+        .collect()
+}
+
 /// Writes `flight.csv` with its header. Numbers use Rust's shortest round-trip formatting, so the
 /// same rows always give the same bytes.
 pub fn write_flight_csv(rows: &[FlightRow], writer: impl Write) -> Result<(), CoreError> {
@@ -199,6 +238,40 @@ mod tests {
                 .with_estimate(Point3::new(0.1, 0.001, 0.26))
                 .with_setpoint(Point3::new(0.1, 0.0, 0.3))
         }
+    }
+
+    #[test]
+    fn rows_are_matched_to_the_fragment_in_progress_even_where_the_letter_passes_twice() {
+        use crate::{Fragment, SegmentState, Trajectory, TrajectoryMeta};
+        use nalgebra::Vector3;
+        let p = |x: f64| Point3::new(x, 0.0, 0.5);
+        let frag = |state, xs: &[f64]| Fragment {
+            state,
+            positions: xs.iter().map(|&x| p(x)).collect(),
+            velocities: vec![Vector3::zeros(); xs.len()],
+        };
+        // Out along x (lit), back over the same points (return), out again (lit).
+        let t = Trajectory {
+            fps: 10.0,
+            reference_duration_s: 0.9,
+            start_position: p(0.0),
+            fragments: vec![
+                frag(SegmentState::Lit, &[0.1, 0.2, 0.3]),
+                frag(SegmentState::Return, &[0.2, 0.1, 0.0]),
+                frag(SegmentState::Lit, &[0.1, 0.2, 0.3]),
+            ],
+            meta: TrajectoryMeta::default(),
+        };
+        let at = |x: f64, phase, pass| FlightRow { pass, ..FlightRow::at(0.0, p(x), phase) };
+        let xs = [0.0, 0.1, 0.1, 0.2, 0.3, 0.2, 0.1, 0.0, 0.1, 0.2, 0.3];
+        let mut rows: Vec<FlightRow> = xs.iter().map(|&x| at(x, Phase::Trajectory, 1)).collect();
+        rows.push(at(0.1, Phase::Trajectory, 2)); // a new pass starts over
+        rows.push(at(0.25, Phase::Trajectory, 2)); // not a setpoint
+        rows.push(at(0.3, Phase::Return, 2)); // not in phase trajectory
+        let got = row_fragments(&rows, &t, 1e-6);
+        let want = [0, 0, 0, 0, 0, 1, 1, 1, 2, 2, 2, 0];
+        let want: Vec<Option<usize>> = want.iter().map(|&f| Some(f)).chain([None, None]).collect();
+        assert_eq!(got, want);
     }
 
     #[test]

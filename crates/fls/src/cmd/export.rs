@@ -141,13 +141,24 @@ impl PictureArgs {
 /// Arguments of `fls export long-exposure`.
 #[derive(clap::Args, Debug)]
 pub struct LongExposureArgs {
-    #[command(flatten)]
-    pub source: SourceArgs,
+    /// A trajectory: reference JSON (as `fls plan` writes) or the trajectory CSV (`.csv`). With
+    /// --flight (only together with --led-plan): the trajectory that was flown.
+    #[arg(long, value_name = "FILE", required_unless_present = "flight")]
+    pub trajectory: Option<PathBuf>,
+    /// A flight log (`flight.csv` of `fls illuminate` or a real flight).
+    #[arg(long, value_name = "FILE")]
+    pub flight: Option<PathBuf>,
     /// The PNG to write.
     #[arg(short, long, value_name = "OUT.png")]
     pub output: PathBuf,
     #[command(flatten)]
     pub picture: PictureArgs,
+    /// Draw each lit fragment in its colour and brightness from an LED plan (the JSON of `fls
+    /// illuminate --led-plan`; --color is then not used). With --trajectory alone: a preview of the
+    /// plan on the trajectory. With --flight, give --trajectory too — the trajectory that was flown:
+    /// each row is matched to its fragment by the setpoint it logs, and lit only where its `led` is 1.
+    #[arg(long, value_name = "FILE")]
+    pub led_plan: Option<PathBuf>,
 }
 
 /// Arguments of `fls export gif`.
@@ -374,10 +385,86 @@ fn run_blender(a: BlenderArgs) -> Result<()> {
 }
 
 fn run_long_exposure(a: LongExposureArgs) -> Result<()> {
-    let (timed, from) = timed_light(&a.source, a.picture.pass)?;
+    if let Some(plan_path) = &a.led_plan {
+        return run_long_exposure_led(&a, plan_path);
+    }
+    if a.trajectory.is_some() && a.flight.is_some() {
+        return Err(bad_input(
+            "give --trajectory FILE or --flight FILE (both together only with --led-plan, which needs the trajectory flown)",
+        ));
+    }
+    let source = SourceArgs { trajectory: a.trajectory.clone(), flight: a.flight.clone() };
+    let (timed, from) = timed_light(&source, a.picture.pass)?;
     let light: Vec<_> = timed.iter().map(|(_, p, on)| (*p, *on)).collect();
     let png =
         fls_render::long_exposure_png(&light, &a.picture.options()).map_err(|e| render_err(&from, e))?;
+    write_file(&a.output, &png)?;
+    println!("wrote {}", a.output.display());
+    Ok(())
+}
+
+/// `fls export long-exposure --led-plan`: every sample in the colour and brightness its fragment
+/// shows under the plan.
+fn run_long_exposure_led(a: &LongExposureArgs, plan_path: &Path) -> Result<()> {
+    use fls_core::vehicle::LedCommand;
+    let Some(traj_path) = &a.trajectory else {
+        return Err(bad_input(
+            "--led-plan needs --trajectory FILE (with --flight: the trajectory that was flown, to know each row's fragment)",
+        ));
+    };
+    let trajectory = read_trajectory(traj_path)?;
+    let options = crate::cmd::sim_options::LedOptions::from_plan_file(plan_path.to_path_buf());
+    let plan = options.plan()?;
+    let resolved = options.resolve(&plan, &traj_path.display().to_string(), &trajectory)?;
+    let style = |fragment: Option<usize>| {
+        fragment
+            .and_then(|f| resolved.by_fragment.get(f).copied().flatten())
+            .map_or(LedCommand::OFF, |s| s.command())
+    };
+    let (light, from): (Vec<_>, &Path) = match &a.flight {
+        None => {
+            let first = std::iter::once((trajectory.start_position, style(Some(0))));
+            (
+                first
+                    .chain(trajectory.setpoints().map(|sp| (sp.position, style(Some(sp.fragment)))))
+                    .collect(),
+                traj_path,
+            )
+        }
+        Some(flight_path) => {
+            let rows = read_flight(flight_path)?;
+            // 1 mm: the log's setpoints are the trajectory's (printed to round-trip precision).
+            let fragments = fls_core::flight_log::row_fragments(&rows, &trajectory, 1e-3);
+            // Every row of a flight of this trajectory logs one of its setpoints; a few matches
+            // (shared corners of two letters) do not make it the trajectory flown.
+            let in_trajectory =
+                rows.iter().filter(|r| r.phase == fls_core::flight_log::Phase::Trajectory).count();
+            let matched = fragments.iter().filter(|f| f.is_some()).count();
+            if in_trajectory == 0 || (matched as f64) < 0.99 * in_trajectory as f64 {
+                return Err(bad_input(format!(
+                    "--flight {}: only {matched} of its {in_trajectory} rows in phase `trajectory` log a setpoint of --trajectory {} (is it the trajectory that was flown?)",
+                    flight_path.display(),
+                    traj_path.display()
+                )));
+            }
+            let pass = a.picture.pass;
+            let light = rows
+                .iter()
+                .zip(&fragments)
+                .filter(|(r, f)| f.is_some() && (pass == 0 || r.pass == pass))
+                .map(|(r, &f)| (r.position(), if r.led != 0 { style(f) } else { LedCommand::OFF }))
+                .collect::<Vec<_>>();
+            if light.is_empty() {
+                return Err(bad_input(format!(
+                    "--flight {}: no rows with phase `trajectory` in pass {pass} (use --pass 0 for all passes)",
+                    flight_path.display()
+                )));
+            }
+            (light, flight_path.as_path())
+        }
+    };
+    let png = fls_render::exposure::long_exposure_led_png(&light, &a.picture.options())
+        .map_err(|e| render_err(from, e))?;
     write_file(&a.output, &png)?;
     println!("wrote {}", a.output.display());
     Ok(())

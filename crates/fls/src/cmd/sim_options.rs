@@ -135,6 +135,11 @@ pub struct LedOptions {
 }
 
 impl LedOptions {
+    /// Only a plan file (`fls export long-exposure --led-plan`), no default flags.
+    pub fn from_plan_file(path: PathBuf) -> Self {
+        LedOptions { led_color: None, led_brightness: None, led_plan: Some(path) }
+    }
+
     /// The plan these options describe, checked as far as it can be without a trajectory.
     pub fn plan(&self) -> Result<LedPlan> {
         let mut plan = match &self.led_plan {
