@@ -40,6 +40,17 @@ fn run(args: &[&str], paths: &[(&str, &Path)]) -> Output {
     c.output().unwrap()
 }
 
+/// Flies `letter` in the simulator (truth localization: fast) into `out` and returns its folder.
+fn illuminate(letter: &str, out: &Path) -> PathBuf {
+    let o = fls()
+        .args(["illuminate", letter, "--localization", "truth", "--quiet", "--out"])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    out.join(letter)
+}
+
 #[test]
 fn the_plans_colours_show_on_the_trajectory_and_on_the_flight() {
     let dir = tempfile::tempdir().unwrap();
@@ -52,19 +63,14 @@ fn the_plans_colours_show_on_the_trajectory_and_on_the_flight() {
     let n = colour_counts(&out);
     assert!(n.iter().all(|&k| k > 100), "each stroke colour drawn: {n:?}");
 
-    // Fly E (truth localization: fast) and draw the log against the trajectory it flew.
-    let o = fls()
-        .args(["illuminate", "E", "--localization", "truth", "--quiet", "--out"])
-        .arg(d.join("run"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
+    // Fly E and draw the log against the trajectory it flew.
+    let e = illuminate("E", &d.join("run"));
     let flown = d.join("flown.png");
     let o = run(
         &["--pass", "0"],
         &[
-            ("--flight", &d.join("run/E/flight.csv")),
-            ("--trajectory", &d.join("run/E/trajectory.json")),
+            ("--flight", &e.join("flight.csv")),
+            ("--trajectory", &e.join("trajectory.json")),
             ("--led-plan", &plan()),
             ("-o", &flown),
         ],
@@ -74,7 +80,7 @@ fn the_plans_colours_show_on_the_trajectory_and_on_the_flight() {
     assert!(m.iter().all(|&k| k > 100), "each stroke colour on the flight: {m:?}");
     // Without the plan the same log is one colour (the figures' orange): no blue stroke.
     let plain = d.join("plain.png");
-    let o = run(&["--pass", "0"], &[("--flight", &d.join("run/E/flight.csv")), ("-o", &plain)]);
+    let o = run(&["--pass", "0"], &[("--flight", &e.join("flight.csv")), ("-o", &plain)]);
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(colour_counts(&plain)[1], 0);
 }
@@ -88,13 +94,8 @@ fn a_plan_needs_the_trajectory_flown_and_must_fit_it() {
         assert!(o.status.success(), "{}", text(&o));
     }
     // A flight log whose setpoints are E's.
-    let o = fls()
-        .args(["illuminate", "E", "--localization", "truth", "--quiet", "--out"])
-        .arg(d.join("run"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
-    let flight = d.join("run/E/flight.csv");
+    let e = illuminate("E", &d.join("run"));
+    let flight = e.join("flight.csv");
     let out = d.join("x.png");
     let (plan, s_json, e_json) = (plan(), d.join("S.json"), d.join("E.json"));
     let cases: [(Vec<(&str, &Path)>, &str); 4] = [
@@ -115,17 +116,12 @@ fn a_plan_needs_the_trajectory_flown_and_must_fit_it() {
         assert!(!out.exists(), "{paths:?}: nothing written");
     }
     // A log of another letter against E's trajectory matches no setpoint.
-    let o = fls()
-        .args(["illuminate", "S", "--localization", "truth", "--quiet", "--out"])
-        .arg(d.join("run_s"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
+    let s = illuminate("S", &d.join("run_s"));
     let o = run(
         &[],
         &[
-            ("--flight", &d.join("run_s/S/flight.csv")),
-            ("--trajectory", &d.join("run/E/trajectory.json")),
+            ("--flight", &s.join("flight.csv")),
+            ("--trajectory", &e.join("trajectory.json")),
             ("--led-plan", &plan),
             ("-o", &out),
         ],
