@@ -20,7 +20,7 @@ use fls_core::vehicle::{NedSetpoint, Vehicle};
 use fls_offboard::led::LogLed;
 use fls_offboard::link::{FrameReader, Transport};
 use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle, PositionSample, PositionSource};
-use mavlink::ardupilotmega::MavMessage;
+use mavlink::dialects::ardupilotmega::MavMessage;
 use nalgebra::Point3;
 
 struct Fresh;
@@ -117,8 +117,8 @@ fn main() {
         let mut w = s.try_clone().unwrap();
         std::thread::spawn(move || {
             use std::io::Write;
-            let hb = MavMessage::HEARTBEAT(mavlink::ardupilotmega::HEARTBEAT_DATA {
-                autopilot: mavlink::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            let hb = MavMessage::HEARTBEAT(mavlink::dialects::ardupilotmega::HEARTBEAT_DATA {
+                autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
                 ..Default::default()
             });
             let bytes = fls_offboard::link::encode(

@@ -22,9 +22,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use mavlink::ardupilotmega::MavMessage;
+use mavlink::dialects::ardupilotmega::MavMessage;
 use mavlink::error::MessageReadError;
-use mavlink::peek_reader::PeekReader;
 use mavlink::MavHeader;
 
 /// What can go wrong opening or using a link.
@@ -282,7 +281,7 @@ fn open_serial(device: &str, baud: u32, stop: StopFlag) -> io::Result<Transport>
 
 /// MAVLink 2 frames from a byte stream.
 pub struct FrameReader<R: Read> {
-    reader: PeekReader<R>,
+    reader: mavlink::MavlinkReader<R>,
 }
 
 impl<R: Read> std::fmt::Debug for FrameReader<R> {
@@ -294,7 +293,7 @@ impl<R: Read> std::fmt::Debug for FrameReader<R> {
 impl<R: Read> FrameReader<R> {
     /// A reader over `reader`.
     pub fn new(reader: R) -> Self {
-        Self { reader: PeekReader::new(reader) }
+        Self { reader: mavlink::MavlinkReader::new(reader) }
     }
 
     /// The next valid frame. Bytes that are not a frame with a valid CRC are skipped, and so are
@@ -304,7 +303,7 @@ impl<R: Read> FrameReader<R> {
     /// The transport's error (end of stream, closed link).
     pub fn next_frame(&mut self) -> io::Result<(MavHeader, MavMessage)> {
         loop {
-            match mavlink::read_v2_msg::<MavMessage, _>(&mut self.reader) {
+            match self.reader.read_message::<MavMessage>(mavlink::MavlinkVersion::V2) {
                 Ok(frame) => return Ok(frame),
                 Err(MessageReadError::Io(e)) => return Err(e),
                 Err(MessageReadError::Parse(_)) => continue,
@@ -366,7 +365,7 @@ impl Tlog {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use mavlink::ardupilotmega::{MavAutopilot, MavModeFlag, MavState, MavType, HEARTBEAT_DATA};
+    use mavlink::dialects::ardupilotmega::{MavAutopilot, MavModeFlag, MavState, MavType, HEARTBEAT_DATA};
 
     #[test]
     fn addresses_parse_and_bad_ones_are_named() {

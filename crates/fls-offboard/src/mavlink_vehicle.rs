@@ -26,7 +26,7 @@ use std::time::{Duration, Instant};
 
 use fls_core::frames::ned_from_localizer_record;
 use fls_core::vehicle::{FlightMode, LedCommand, NedSetpoint, Vehicle, VehicleState};
-use mavlink::ardupilotmega::*;
+use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
 use nalgebra::{Point3, Rotation3, Vector3};
 
@@ -45,6 +45,10 @@ pub const TYPE_MASK_POS_VEL_YAW: u16 = 0b1001_1100_0000;
 /// relative and absolute horizontal position, absolute vertical position (0x3f; ArduPilot SITL
 /// reports 0x033f, the extra bits being the predicted-position ones; NOTES.md).
 pub const EKF_HEALTHY_FLAGS: u16 = 0x003f;
+/// EKF_STATUS_REPORT's EKF_CONST_POS_MODE: the EKF runs but fuses no position (AID_NONE).
+pub const EKF_CONST_POS_MODE: u16 = 0x0080;
+/// EKF_STATUS_REPORT's EKF_UNINITIALIZED: the filter has not initialised yet.
+pub const EKF_UNINITIALIZED: u16 = 0x0400;
 
 /// The name of an ArduCopter custom mode (<https://ardupilot.org/copter/docs/parameters.html#fltmode1>).
 pub fn copter_mode_name(custom_mode: u32) -> &'static str {
@@ -105,6 +109,16 @@ pub enum MavlinkError {
         command: &'static str,
         /// Attempts made.
         attempts: u32,
+    },
+    /// The flight controller never confirmed the EKF origin (no GPS_GLOBAL_ORIGIN answer).
+    #[error("the flight controller did not confirm the EKF origin within {seconds:.0} s (sent SET_GPS_GLOBAL_ORIGIN {attempts} times; no GPS_GLOBAL_ORIGIN came back; EKF_STATUS_REPORT flags {flags:#06x})")]
+    OriginNotSet {
+        /// How long we tried, s.
+        seconds: f64,
+        /// How many times the origin was sent.
+        attempts: u32,
+        /// The last EKF flags seen.
+        flags: u16,
     },
     /// The EKF did not become healthy.
     #[error("the flight controller's EKF did not become healthy within {seconds:.0} s (EKF_STATUS_REPORT flags {flags:#06x}, want {want:#06x})")]
@@ -266,7 +280,14 @@ struct Telemetry {
     last_attitude: Option<Instant>,
     battery_v: Option<f64>,
     ekf_flags: u16,
-    latitude_e7: i32,
+    /// Whether an EKF_STATUS_REPORT arrived at all.
+    ekf_reported: bool,
+    /// GLOBAL_POSITION_INT's latitude: 0 while the AHRS has no location.
+    global_lat_e7: i32,
+    /// Whether GLOBAL_POSITION_INT arrived at all.
+    global_seen: bool,
+    /// GPS_GLOBAL_ORIGIN's latitude: the FC's confirmation that its EKF took the origin.
+    origin_lat_e7: Option<i32>,
     params: HashMap<String, f32>,
     acks: Vec<(u32, MavResult)>,
     statustext: Vec<String>,
@@ -290,7 +311,11 @@ impl Outbox {
             message: name,
             source: std::io::Error::other("writer lock poisoned"),
         })?;
-        let header = MavHeader { system_id: self.system_id, component_id: self.component_id, sequence: w.1 };
+        let header = MavHeader {
+            system_id: u32::from(self.system_id),
+            component_id: self.component_id,
+            sequence: w.1,
+        };
         w.1 = w.1.wrapping_add(1);
         let bytes = link::encode(header, msg);
         w.0.write_all(&bytes).map_err(|source| MavlinkError::Send { message: name, source })?;
@@ -484,7 +509,7 @@ impl MavlinkVehicle {
             param_index: -1,
             target_system: sys,
             target_component: comp,
-            param_id: param_id(name),
+            param_id: param_id(name).into(),
         });
         let deadline = Instant::now() + Duration::from_secs_f64(timeout_s);
         let mut next_send = Instant::now();
@@ -502,8 +527,9 @@ impl MavlinkVehicle {
     }
 
     /// The reference procedure before arming (DESIGN §5): wait for a heartbeat, request the
-    /// streams, read `OSD_CELL_COUNT`, set the EKF origin and home (ExternalNav without GPS needs
-    /// them), wait for a healthy EKF.
+    /// streams, read `OSD_CELL_COUNT`, set the EKF origin once the EKF has started and wait until it
+    /// is confirmed, then until the EKF is healthy and the FC has a location (see
+    /// `wait_for_location`); home is left to ArduCopter, which sets it at arming.
     ///
     /// # Errors
     /// [`MavlinkError::NoHeartbeat`], [`MavlinkError::EkfNotHealthy`], or a send error.
@@ -545,7 +571,25 @@ impl MavlinkVehicle {
                 self.battery_cells = cells as u32;
             }
         }
-        // SYSTEM_TIME, then the origin until GLOBAL_POSITION_INT shows it (NOTES.md), and home.
+        self.wait_for_location(interrupt)
+    }
+
+    /// The EKF part of the pre-arm sequence, in the order real ArduCopter needs it (found on
+    /// ArduCopter SITL, docs/notes/sitl.md):
+    ///
+    /// 1. SYSTEM_TIME, then wait until the EKF has started: ArduPilot drops a SET_GPS_GLOBAL_ORIGIN
+    ///    that arrives before its EKF cores exist, without any answer (GCS_Common.cpp
+    ///    `set_ekf_origin` → AP_NavEKF3.cpp `setOriginLLH` returns false while `core` is null).
+    /// 2. SET_GPS_GLOBAL_ORIGIN, repeated until the FC confirms it with GPS_GLOBAL_ORIGIN (sent only
+    ///    when the origin was taken) — not until GLOBAL_POSITION_INT shows a latitude, which also
+    ///    needs a fused position.
+    /// 3. Wait until the EKF is healthy, out of constant-position mode, *and* GLOBAL_POSITION_INT
+    ///    shows a latitude: only then does the AHRS have a location.
+    ///
+    /// No MAV_CMD_DO_SET_HOME: ArduCopter sets home itself at arming. A home set while the AHRS has
+    /// an origin but no location is what crashed SITL (`Copter::read_inertia` converts an all-zero
+    /// location: "Location cannot be (0, 0, 0)").
+    fn wait_for_location(&mut self, interrupt: &AtomicBool) -> Result<(), MavlinkError> {
         let (lat, lon, alt) = self.config.origin;
         let unix_us = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
@@ -554,42 +598,81 @@ impl MavlinkVehicle {
             "SYSTEM_TIME",
             &MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA { time_unix_usec: unix_us, time_boot_ms: 0 }),
         )?;
+        let deadline = Instant::now() + Duration::from_secs_f64(self.config.ekf_timeout_s);
+        let timeout = |t: &Telemetry| MavlinkError::EkfNotHealthy {
+            seconds: self.config.ekf_timeout_s,
+            flags: t.ekf_flags,
+            want: EKF_HEALTHY_FLAGS,
+        };
+        // 1. The EKF has started (reports, and is past EKF_UNINITIALIZED).
+        self.wait(interrupt, deadline, timeout, |t| t.ekf_reported && t.ekf_flags & EKF_UNINITIALIZED == 0)?;
+        // 2. The origin, until confirmed.
         let (sys, _) = self.fc();
+        // SET_GPS_GLOBAL_ORIGIN is deprecated in MAVLink for MAV_CMD_DO_SET_GLOBAL_ORIGIN, but the
+        // drone's ArduCopter 4.5.7 knows only the message.
+        #[allow(deprecated)]
         let origin = MavMessage::SET_GPS_GLOBAL_ORIGIN(SET_GPS_GLOBAL_ORIGIN_DATA {
             latitude: (lat * 1e7) as i32,
             longitude: (lon * 1e7) as i32,
             altitude: (alt * 1000.0) as i32,
             target_system: sys,
+            time_usec: unix_us,
         });
-        for _ in 0..10 {
-            self.outbox.send("SET_GPS_GLOBAL_ORIGIN", &origin)?;
-            std::thread::sleep(Duration::from_millis(300));
-            if lock(&self.telemetry).latitude_e7 != 0 {
-                break;
-            }
-        }
-        // MAV_CMD_DO_SET_HOME with param1 = 0 and the origin's coordinates.
-        let _ = self.command(
-            "MAV_CMD_DO_SET_HOME",
-            MavCmd::MAV_CMD_DO_SET_HOME,
-            [0.0, 0.0, 0.0, 0.0, lat as f32, lon as f32, alt as f32],
-        );
-        let deadline = Instant::now() + Duration::from_secs_f64(self.config.ekf_timeout_s);
+        let mut attempts = 0u32;
+        let origin_deadline = Instant::now() + Duration::from_secs_f64(self.config.ekf_timeout_s);
         loop {
-            self.check_heartbeat()?;
-            let flags = lock(&self.telemetry).ekf_flags;
-            if flags & EKF_HEALTHY_FLAGS == EKF_HEALTHY_FLAGS && flags & 1024 == 0 {
-                return Ok(());
+            if lock(&self.telemetry).origin_lat_e7.is_some() {
+                break;
             }
             if interrupt.load(Ordering::SeqCst) {
                 return Err(MavlinkError::Interrupted);
             }
-            if Instant::now() > deadline {
-                return Err(MavlinkError::EkfNotHealthy {
+            self.check_heartbeat()?;
+            if Instant::now() > origin_deadline {
+                return Err(MavlinkError::OriginNotSet {
                     seconds: self.config.ekf_timeout_s,
-                    flags,
-                    want: EKF_HEALTHY_FLAGS,
+                    attempts,
+                    flags: lock(&self.telemetry).ekf_flags,
                 });
+            }
+            self.outbox.send("SET_GPS_GLOBAL_ORIGIN", &origin)?;
+            attempts += 1;
+            let next = Instant::now() + Duration::from_millis(500);
+            while Instant::now() < next && lock(&self.telemetry).origin_lat_e7.is_none() {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+        // 3. A healthy EKF that fuses a position, and a location.
+        self.wait(interrupt, deadline, timeout, |t| {
+            t.ekf_flags & EKF_HEALTHY_FLAGS == EKF_HEALTHY_FLAGS
+                && t.ekf_flags & (EKF_CONST_POS_MODE | EKF_UNINITIALIZED) == 0
+                && t.global_seen
+                && t.global_lat_e7 != 0
+        })
+    }
+
+    /// Waits until `done` holds for the telemetry, failing with `timeout` at `deadline`, on a lost
+    /// heartbeat, or when interrupted.
+    fn wait(
+        &self,
+        interrupt: &AtomicBool,
+        deadline: Instant,
+        timeout: impl Fn(&Telemetry) -> MavlinkError,
+        done: impl Fn(&Telemetry) -> bool,
+    ) -> Result<(), MavlinkError> {
+        loop {
+            self.check_heartbeat()?;
+            {
+                let t = lock(&self.telemetry);
+                if done(&t) {
+                    return Ok(());
+                }
+                if Instant::now() > deadline {
+                    return Err(timeout(&t));
+                }
+            }
+            if interrupt.load(Ordering::SeqCst) {
+                return Err(MavlinkError::Interrupted);
             }
             std::thread::sleep(Duration::from_millis(20));
         }
@@ -639,18 +722,18 @@ fn read_loop(
             // The first autopilot heard is ours (`is_none_or` is newer than our MSRV).
             let same_fc = match t.fc {
                 None => true,
-                Some(fc) => fc == (header.system_id, header.component_id),
+                Some(fc) => (u32::from(fc.0), fc.1) == (header.system_id, header.component_id),
             };
             // Only an autopilot's heartbeat counts (a GCS or another companion sends INVALID).
             if hb.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID && same_fc {
-                t.fc = Some((header.system_id, header.component_id));
+                t.fc = Some((u8::try_from(header.system_id).unwrap_or(u8::MAX), header.component_id));
                 t.last_heartbeat = Some(Instant::now());
                 t.custom_mode = hb.custom_mode;
                 t.armed = hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
             }
             continue;
         }
-        if t.fc.is_some_and(|(s, _)| s != header.system_id) {
+        if t.fc.is_some_and(|(s, _)| u32::from(s) != header.system_id) {
             continue;
         }
         match msg {
@@ -672,15 +755,21 @@ fn read_loop(
                         / 1000.0,
                 );
             }
-            MavMessage::EKF_STATUS_REPORT(e) => t.ekf_flags = e.flags.bits(),
-            MavMessage::GLOBAL_POSITION_INT(g) => t.latitude_e7 = g.lat,
-            MavMessage::GPS_GLOBAL_ORIGIN(g) => t.latitude_e7 = g.latitude,
+            MavMessage::EKF_STATUS_REPORT(e) => {
+                t.ekf_flags = e.flags.bits();
+                t.ekf_reported = true;
+            }
+            MavMessage::GLOBAL_POSITION_INT(g) => {
+                t.global_lat_e7 = g.lat;
+                t.global_seen = true;
+            }
+            MavMessage::GPS_GLOBAL_ORIGIN(g) => t.origin_lat_e7 = Some(g.latitude),
             MavMessage::STATUSTEXT(s) => {
-                let text = text_of(&s.text);
+                let text = text_of(&s.text[..]);
                 t.statustext.push(text);
             }
             MavMessage::PARAM_VALUE(p) => {
-                let name = text_of(&p.param_id);
+                let name = text_of(&p.param_id[..]);
                 t.params.insert(name, p.param_value);
             }
             MavMessage::COMMAND_ACK(a) => t.acks.push((a.command as u32, a.result)),
@@ -721,6 +810,12 @@ fn heartbeat_loop(outbox: &Outbox, stop: &AtomicBool) {
     }
 }
 
+/// ODOMETRY.quality of a valid estimate, percent.
+pub const ODOMETRY_QUALITY_VALID: i8 = 100;
+/// A gap between two forwarded estimates longer than this, s, counts as a reset of the localizer
+/// (ODOMETRY.reset_counter goes up by one).
+pub const ODOMETRY_RESET_GAP_S: f64 = 0.5;
+
 /// Reads the source at `rate_hz` (tick k due k/rate after `start`, so the stream does not drift)
 /// and sends every new valid estimate as ODOMETRY.
 fn odometry_loop(
@@ -735,6 +830,8 @@ fn odometry_loop(
     let mut k: u32 = 0;
     let mut last: Option<(Point3<f64>, f64)> = None;
     let mut velocity = Vector3::zeros();
+    let mut reset_counter = 0u8;
+    let mut last_sent_s: Option<f64> = None;
     loop {
         k += 1;
         if !sleep_until(start + period * k, stop) {
@@ -752,6 +849,15 @@ fn odometry_loop(
         source.observe_attitude(attitude);
         let Some(sample) = source.poll() else { continue };
         let now_s = start.elapsed().as_secs_f64();
+        // After a gap the localizer may have re-acquired somewhere else: count a reset, so the
+        // EKF takes the next position as a jump instead of fusing it as a fast motion
+        // (ODOMETRY.reset_counter; AP_VisualOdom handles a change as a position reset).
+        if last_sent_s.is_some_and(|t: f64| now_s - t > ODOMETRY_RESET_GAP_S) {
+            reset_counter = reset_counter.wrapping_add(1);
+            last = None;
+            velocity = Vector3::zeros();
+        }
+        last_sent_s = Some(now_s);
         let t_s = sample.timestamp_s.unwrap_or(now_s);
         // The reference's velocity: a low-pass finite difference of the positions (DESIGN §2),
         // kept up to date even when the source has its own estimate (used instead, below).
@@ -791,6 +897,12 @@ fn odometry_loop(
             velocity_covariance,
             frame_id: MavFrame::MAV_FRAME_LOCAL_FRD,
             child_frame_id: MavFrame::MAV_FRAME_BODY_FRD,
+            reset_counter,
+            estimator_type: MavEstimatorType::MAV_ESTIMATOR_TYPE_VISION,
+            // Only valid estimates are forwarded, so each is of full quality; ArduPilot ignores
+            // ODOMETRY below VISO_QUAL_MIN (libraries/AP_VisualOdom/AP_VisualOdom_MAV.cpp), and
+            // 0 would mean "unknown".
+            quality: ODOMETRY_QUALITY_VALID,
         });
         if outbox.send("ODOMETRY", &msg).is_ok() {
             lock(telemetry).last_position_sent = Some(Instant::now());

@@ -18,7 +18,7 @@ use fls_offboard::link::{self, Transport};
 use fls_offboard::mavlink_vehicle::{FcAttitude, LinkConfig, MavlinkVehicle, PositionSample, PositionSource};
 use fls_vision::source::{load_gray, Frame, FrameSource, GrayFrame};
 use fls_vision::{CameraConfig, LocalizerParams, Pose, VisionError};
-use mavlink::ardupilotmega::*;
+use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
 use nalgebra::{Point3, Rotation3, Vector3};
 use serde_json::Value;

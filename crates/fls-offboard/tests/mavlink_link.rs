@@ -14,7 +14,7 @@ use fls_offboard::link::{self, Address, FrameReader};
 use fls_offboard::mavlink_vehicle::{
     LinkConfig, MavlinkError, MavlinkVehicle, PositionSample, PositionSource,
 };
-use mavlink::ardupilotmega::*;
+use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
 use nalgebra::Point3;
 
@@ -77,8 +77,11 @@ fn fake_fc() -> FakeFc {
                     MavResult::MAV_RESULT_ACCEPTED
                 };
                 if !s.load(Ordering::SeqCst) {
-                    let ack =
-                        frame(&MavMessage::COMMAND_ACK(COMMAND_ACK_DATA { command: c.command, result }));
+                    let ack = frame(&MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+                        command: c.command,
+                        result,
+                        ..Default::default()
+                    }));
                     let _ = writer.lock().unwrap().write_all(&ack);
                 }
             }
@@ -282,4 +285,46 @@ fn udpout_and_udpin_carry_frames_both_ways() {
     }
     std::thread::sleep(Duration::from_millis(300));
     assert!(*got.lock().unwrap() > 10, "replies reached the peer that spoke");
+}
+
+/// A source that goes quiet for 0.7 s after its 30th estimate (a localizer that lost the marker).
+struct WithGap {
+    n: u32,
+    quiet_until: Option<Instant>,
+}
+impl PositionSource for WithGap {
+    fn poll(&mut self) -> Option<PositionSample> {
+        if let Some(t) = self.quiet_until {
+            if Instant::now() < t {
+                return None;
+            }
+        }
+        self.n += 1;
+        if self.n == 30 {
+            self.quiet_until = Some(Instant::now() + Duration::from_millis(700));
+        }
+        Some(PositionSample {
+            position_ned_m: Point3::new(0.0, 0.0, -1.0),
+            timestamp_s: None,
+            velocity_ned_mps: None,
+        })
+    }
+}
+
+#[test]
+fn odometry_carries_quality_estimator_and_a_reset_after_a_gap() {
+    let fc = fake_fc();
+    let v = connect_with(fc.port, Box::new(WithGap { n: 0, quiet_until: None }));
+    std::thread::sleep(Duration::from_millis(1400));
+    drop(v);
+    let got = fc.received.lock().unwrap();
+    let odometry = odometry_of(&got);
+    assert!(odometry.len() > 60, "{} ODOMETRY", odometry.len());
+    assert!(odometry.iter().all(|o| o.quality == 100), "every forwarded estimate has full quality");
+    assert!(odometry.iter().all(|o| o.estimator_type == MavEstimatorType::MAV_ESTIMATOR_TYPE_VISION));
+    let counters: Vec<u8> = odometry.iter().map(|o| o.reset_counter).collect();
+    assert_eq!(counters[0], 0);
+    assert_eq!(counters[..29].iter().filter(|&&c| c != 0).count(), 0, "no reset before the gap");
+    assert_eq!(*counters.last().unwrap(), 1, "one reset after the 0.7 s gap: {counters:?}");
+    assert!(counters.windows(2).all(|w| w[1] == w[0] || w[1] == w[0] + 1));
 }

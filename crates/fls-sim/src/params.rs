@@ -48,6 +48,10 @@ const RENAMES: &[(&str, &str, f64)] = &[
 #[serde(transparent)]
 pub struct Params {
     values: BTreeMap<String, f64>,
+    /// The file's type column: each parameter's MAV_PARAM_TYPE as the firmware that wrote the file
+    /// reported it (2 INT8, 4 INT16, 6 INT32, 9 REAL32).
+    #[serde(skip)]
+    types: BTreeMap<String, u8>,
 }
 
 impl Params {
@@ -58,6 +62,7 @@ impl Params {
     /// that is not a number.
     pub fn parse(text: &str) -> Result<Self, SimError> {
         let mut values = BTreeMap::new();
+        let mut types = BTreeMap::new();
         for (index, raw) in text.lines().enumerate() {
             let line = raw.trim();
             if line.is_empty() || line.starts_with('#') {
@@ -82,8 +87,11 @@ impl Params {
                 });
             }
             values.insert(name.to_string(), value);
+            if let Some(t) = fields.get(4).and_then(|t| t.parse::<u8>().ok()) {
+                types.insert(name.to_string(), t);
+            }
         }
-        Ok(Self { values })
+        Ok(Self { values, types })
     }
 
     /// The FLS v5.3 drone's parameters (the embedded copy of `fls_v5.3.params`).
@@ -145,6 +153,12 @@ impl Params {
                 })
                 .collect(),
         })
+    }
+
+    /// A parameter's MAV_PARAM_TYPE from the file's type column (what ArduPilot sends in
+    /// PARAM_VALUE for it), `None` when the file gave none or the parameter was [`Params::set`].
+    pub fn mavlink_type(&self, name: &str) -> Option<u8> {
+        self.types.get(name).copied()
     }
 
     /// Iterates over (name, value) in name order.

@@ -54,7 +54,10 @@ struct ServeArgs {
     /// Turn off gusts and turbulence.
     #[arg(long)]
     no_disturbances: bool,
-    /// Folder for vicon.json: the true trajectory (letter frame, Unix-time t_s), rewritten every second.
+    /// Folder for vicon.json (the true trajectory, letter frame, Unix-time t_s, rewritten every
+    /// second) and events.jsonl (one JSON object a line: client connections, commands with their
+    /// results, mode changes, arming, origin and home, failsafes, every STATUSTEXT sent, and
+    /// warnings of what would fault real ArduCopter).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
@@ -89,15 +92,21 @@ fn serve(args: ServeArgs) -> Result<()> {
     sim.validate().map_err(|e| bad_input(format!("simulator settings: {e}")))?;
     let blackout = args.localization_blackout.as_deref().map(parse_blackout).transpose()?;
     let shm_path = (args.shm != "none").then(|| PathBuf::from(&args.shm));
-    let vicon_path = match &args.out {
+    let (vicon_path, events_path) = match &args.out {
         Some(dir) => {
             std::fs::create_dir_all(dir).with_context(|| format!("creating --out {}", dir.display()))?;
-            Some(dir.join("vicon.json"))
+            (Some(dir.join("vicon.json")), Some(dir.join("events.jsonl")))
         }
-        None => None,
+        None => (None, None),
     };
-    let config =
-        ServerConfig { sim, shm_path: shm_path.clone(), localization_blackout: blackout, vicon_path };
+    let config = ServerConfig {
+        sim,
+        shm_path: shm_path.clone(),
+        localization_blackout: blackout,
+        vicon_path,
+        events_path,
+        ekf_start_s: fls_sim::mavlink_server::EKF_START_S,
+    };
     let server = MavlinkServer::bind(addr, config).map_err(|e| bad_input(e.to_string()))?;
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
