@@ -21,6 +21,9 @@ use crate::cmd::plan::write_atomic;
 use crate::cmd::sim_options::{check_feasible, FlightVolume, LedOptions};
 use crate::exit::bad_input;
 
+/// Arming attempts (1 s apart) against a real flight controller.
+const REAL_FC_ARM_ATTEMPTS: u32 = 20;
+
 /// Arguments of `fls fly`.
 #[derive(clap::Args)]
 #[command(
@@ -259,6 +262,10 @@ pub fn run(args: FlyArgs) -> Result<()> {
         repeat: args.repeat,
         takeoff_altitude_m: args.takeoff_altitude,
         led: args.led_style.plan()?,
+        // Real ArduCopter refuses to arm for some seconds after its EKF is ready ("Arm: Accels
+        // inconsistent" on SITL until its IMUs have agreed for a while): keep asking for 20 s
+        // instead of the reference's 5.
+        arm_attempts: REAL_FC_ARM_ATTEMPTS,
         ..MissionConfig::default()
     };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
