@@ -103,6 +103,12 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(log.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["landed"], true);
+    // `fls fly` connected as the server booted — the start-up that crashed ArduCopter SITL before
+    // issue 11 — and the server's event log shows the sequence real ArduCopter needs: the origin
+    // taken only after the EKF initialised, home set by the autopilot from its EKF position (never
+    // by command), then arming, LAND and disarming; and no warning of anything that would fault
+    // ArduCopter.
+    assert_start_up_as_ardupilot_needs(&dir.path().join("sim/events.jsonl"), &summary);
     // The flight's true positions (the simulator's vicon.json) in the log's trajectory window.
     std::thread::sleep(Duration::from_millis(1200));
     let start = summary["start_unix_s"].as_f64().unwrap();
@@ -150,6 +156,25 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
         (flown - reference).abs() <= 0.10 * reference,
         "Δ_Traj {flown:.1} mm vs illuminate {reference:.1} mm"
     );
+}
+
+fn assert_start_up_as_ardupilot_needs(events: &Path, fly_summary: &serde_json::Value) {
+    let ev: Vec<serde_json::Value> =
+        std::fs::read_to_string(events).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let at = |pred: &dyn Fn(&serde_json::Value) -> bool| ev.iter().position(pred);
+    let warnings: Vec<_> = ev.iter().filter(|e| e["event"] == "warning").collect();
+    assert!(warnings.is_empty(), "fls sim serve warned: {warnings:?}");
+    let init = at(&|e| e["event"] == "statustext" && e["text"] == "EKF3 IMU0 initialised").expect("EKF init");
+    let origin = at(&|e| e["event"] == "set_gps_global_origin" && e["result"] == "set").expect("origin set");
+    let home = at(&|e| e["event"] == "home").expect("home");
+    let armed = at(&|e| e["event"] == "armed").expect("armed");
+    let land = at(&|e| e["event"] == "mode" && e["to"] == "LAND").expect("LAND");
+    let disarmed = at(&|e| e["event"] == "disarmed").expect("disarmed");
+    assert!(init < origin && origin < home && home < armed && armed < land && land < disarmed, "{ev:?}");
+    assert_eq!(ev[home]["why"], "EKF position", "home comes from the autopilot, not a command");
+    assert!(!ev.iter().any(|e| e["command"] == "MAV_CMD_DO_SET_HOME"), "fls fly sends no DO_SET_HOME");
+    let texts = fly_summary["statustext"].as_array().unwrap();
+    assert!(!texts.iter().any(|t| t.as_str().unwrap_or("").contains("WARNING")), "{texts:?}");
 }
 
 fn find_number(v: &serde_json::Value, key: &str) -> Option<f64> {
@@ -314,6 +339,9 @@ fn pymavlink_drives_sim_serve_and_decodes_what_fly_sends() {
     // 1. pymavlink (the shared checks' peer) flies `fls sim serve`: GUIDED, takeoff refused while
     // disarmed, arm, takeoff to 1 m, land, disarm.
     let (sim, port) = serve(dir.path(), &["--seed", "2"]);
+    // As the acceptance check does: the peer arms at once, so let the autopilot's EKF align first
+    // (1.5 s after boot; ArduCopter SITL takes 5.7 s).
+    std::thread::sleep(Duration::from_secs(2));
     let peer = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/mav_peer.py");
     let o = Command::new("python3").arg(&peer).arg(format!("tcp:127.0.0.1:{port}")).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));

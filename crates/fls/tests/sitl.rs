@@ -218,9 +218,12 @@ fn truth_thread(port: u16, shm: PathBuf, truth: Arc<Mutex<Truth>>, stop: Arc<Ato
     }
 }
 
+/// The letter with the paper's settings, the trajectory `fls illuminate LETTER` flies: constant
+/// 0.25 m/s for S and O, up to 0.75 m/s at 0.1 m/s² for the others.
 fn plan(dir: &Path, letter: &str) -> PathBuf {
     let out = dir.join(format!("{letter}.json"));
-    let o = Command::new(fls()).args(["plan", letter, "-o"]).arg(&out).output().unwrap();
+    let paper: &[&str] = if matches!(letter, "S" | "O") { &["--speed", "0.25", "--accel", "0"] } else { &[] };
+    let o = Command::new(fls()).args(["plan", letter]).args(paper).arg("-o").arg(&out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out
 }
