@@ -99,6 +99,15 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
     for phase in ["takeoff", "approach", "hold", "trajectory", "return", "land"] {
         assert!(rows.contains(&format!(",{phase},")), "phase {phase}");
     }
+    // Airborne: the estimated height (est_z_m, letter frame: 0 at the takeoff altitude) reached the
+    // letter, well above the floor at -1 m.
+    let z_col = rows.lines().next().unwrap().split(',').position(|h| h == "est_z_m").expect("est_z_m column");
+    let top = rows
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').nth(z_col)?.parse::<f64>().ok())
+        .fold(f64::MIN, f64::max);
+    assert!(top > 0.3, "highest estimated z {top:.2} m");
     assert!(std::fs::metadata(log.join("mavlink.tlog")).unwrap().len() > 10_000);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(log.join("summary.json")).unwrap()).unwrap();
