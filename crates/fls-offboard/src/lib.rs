@@ -35,6 +35,7 @@ pub mod led;
 pub mod link;
 pub mod mavlink_vehicle;
 pub mod mission;
+pub mod odometry;
 pub mod summary;
 
 pub use error::OffboardError;

@@ -1,40 +1,10 @@
-//! The virtual autopilot: [`SimVehicle`] behind a MAVLink 2 TCP endpoint, in real time, behaving
-//! like ArduCopter for what the offboard controller uses (`fls sim serve`).
-//!
-//! - HEARTBEAT at 1 Hz with MAV_TYPE_QUADROTOR and MAV_AUTOPILOT_ARDUPILOTMEGA, ArduCopter's custom
-//!   mode numbers (STABILIZE 0, GUIDED 4, LAND 9) and the armed flag, so pymavlink and ground
-//!   stations map the mode names.
-//! - COMMAND_LONG → COMMAND_ACK: MAV_CMD_DO_SET_MODE, MAV_CMD_COMPONENT_ARM_DISARM,
-//!   MAV_CMD_NAV_TAKEOFF (MAV_RESULT_FAILED unless armed in GUIDED, as ArduCopter's
-//!   `do_user_takeoff` refuses), MAV_CMD_NAV_LAND, MAV_CMD_SET_MESSAGE_INTERVAL,
-//!   MAV_CMD_REQUEST_MESSAGE, MAV_CMD_DO_SET_HOME; anything else MAV_RESULT_UNSUPPORTED. Refusals
-//!   come with a STATUSTEXT saying why, as ArduPilot's "Arm: …" messages do.
-//! - SET_MODE, SET_POSITION_TARGET_LOCAL_NED (MAV_FRAME_LOCAL_NED), PARAM_REQUEST_READ/LIST →
-//!   PARAM_VALUE, SET_GPS_GLOBAL_ORIGIN → GPS_GLOBAL_ORIGIN and a "Field Elevation Set" STATUSTEXT.
-//! - ExternalNav: ODOMETRY (only `frame_id` MAV_FRAME_LOCAL_FRD with `child_frame_id`
-//!   MAV_FRAME_BODY_FRD, as ArduPilot; other pairs are dropped) and VISION_POSITION_ESTIMATE are the
-//!   EKF's position fixes. Until the first one arrives the EKF uses the built-in localizer, so a bare
-//!   ground station can fly it (as SITL's simulated sensors allow); from then on, ExternalNav only —
-//!   a forwarder that stops starves the EKF, as on the drone. With no shared-memory path the
-//!   built-in localizer is the only source throughout.
-//! - Streams (rates changeable by MAV_CMD_SET_MESSAGE_INTERVAL): LOCAL_POSITION_NED and ATTITUDE at
-//!   10 Hz, SYS_STATUS, BATTERY_STATUS and EKF_STATUS_REPORT at 2 Hz, GLOBAL_POSITION_INT at 4 Hz
-//!   once the origin is set.
-//! - The virtual localizer: the built-in truth-plus-noise source's output is written as the
-//!   reference's shared-memory record (DESIGN §3) with `fls_core::frames::localizer_record_from_ned`,
-//!   so `fls fly --position-source shm` forwards it — the real drone's data path.
-//!
-//! One TCP client at a time (a new connection replaces the old one, as a serial port has one
-//! peer); the simulation keeps running between clients.
+//! The autopilot's side of one simulated flight: state, telemetry, and the answers to every
+//! message (see the module docs of [`super`]).
 
 use std::collections::VecDeque;
 use std::io::Write;
-use std::net::{SocketAddr, TcpListener, TcpStream};
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use fls_core::flight_log::{ViconFrame, ViconLog};
 use fls_core::frames::{letter_from_ned, localizer_record_from_ned, DEFAULT_TAKEOFF_ALTITUDE_M};
@@ -44,264 +14,13 @@ use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
 use nalgebra::{Point3, Vector3};
 
-use crate::localization::{LocalizationSource, PositionFix, TruthSample, TruthWithNoise};
-use crate::{SimConfig, SimError, SimVehicle};
-
-/// Our system and component id (an autopilot: MAV_COMP_ID_AUTOPILOT1).
-const SYSTEM_ID: u8 = 1;
-const COMPONENT_ID: u8 = 1;
-/// ArduCopter custom modes (<https://ardupilot.org/copter/docs/parameters.html#fltmode1>).
-const MODE_STABILIZE: u32 = 0;
-const MODE_GUIDED: u32 = 4;
-const MODE_LAND: u32 = 9;
-/// EKF_STATUS_REPORT flags (ArduPilot's `NavEKF3_core::send_status_report`,
-/// libraries/AP_NavEKF3/AP_NavEKF3_Outputs.cpp, from `updateFilterStatus` in
-/// AP_NavEKF3_Control.cpp): fusing ExternalNav (AID_ABSOLUTE: attitude, velocities, relative and
-/// absolute horizontal position, vertical position, the two predicted-position bits) — which EKF3
-/// reports with or without an origin; aligned but with nothing to fuse (constant-position mode,
-/// AID_NONE); and before the filter has initialised.
-pub const EKF_FLAGS_HEALTHY: u16 = 0x033f;
-/// Aligned without a position source: attitude, velocities and vertical position, in
-/// constant-position mode (what SITL reported).
-pub const EKF_FLAGS_CONST_POS: u16 = 0x00a7;
-/// EKF_UNINITIALIZED.
-pub const EKF_FLAGS_UNINITIALIZED: u16 = 0x0400;
-/// Where the GPS stand-in says the vehicle is (1e-7 degrees, mm): SITL's default test site's
-/// latitude and longitude are not ours to copy, so the same Los Angeles point as `fls fly`'s default
-/// origin.
-const GPS_STAND_IN_LOCATION: (i32, i32, i32) = (340_205_000, -1_182_856_000, 70_000);
-
-/// Message ids MAV_CMD_REQUEST_MESSAGE can ask for.
-const REQUESTABLE: &[u32] = &[1, 30, 32, 33, 49, 147, 148, 193, 242];
-
-/// The start of every STATUSTEXT that warns of a client doing what would fault real ArduCopter
-/// (our own tests fail on it).
-pub const WARNING_PREFIX: &str = "fls sim: WARNING: ";
-/// How many PARAM_VALUE messages a parameter list sends per second: ArduPilot queues the list and
-/// sends what the link's bandwidth allows each loop (GCS_Param.cpp `queued_param_send`), never the
-/// whole list at once; ArduCopter SITL sent its 1359 over TCP in 0.61 s (≈ 2200 a second).
-pub const PARAM_LIST_RATE_HZ: f64 = 2000.0;
-
-/// What can go wrong serving.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum ServerError {
-    /// The listen address is refused or cannot be bound.
-    #[error("listen address {address}: {problem}")]
-    Listen {
-        /// The address.
-        address: String,
-        /// What is wrong.
-        problem: String,
-    },
-    /// Writing the shared-memory record or the motion-capture log failed.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// What the operating system said.
-        source: std::io::Error,
-    },
-    /// The simulator's settings are invalid.
-    #[error(transparent)]
-    Sim(#[from] SimError),
-}
-
-/// Settings of the virtual autopilot.
-#[derive(Debug, Clone)]
-pub struct ServerConfig {
-    /// The simulated vehicle (seed, parameters, battery, …).
-    pub sim: SimConfig,
-    /// Where the virtual localizer writes its record; `None`: no record, the EKF uses the built-in
-    /// localizer directly. Default `None`.
-    pub shm_path: Option<PathBuf>,
-    /// The virtual localizer writes invalid records from START_S for DURATION_S (wall-clock seconds
-    /// since the server started): the localization failsafe test. Default `None`.
-    pub localization_blackout: Option<(f64, f64)>,
-    /// Where to keep `vicon.json` (the true trajectory, letter frame, Unix-time `t_s`), rewritten
-    /// every second. Default `None`.
-    pub vicon_path: Option<PathBuf>,
-    /// Where to write the event log (JSON lines: modes, arming, commands and their results,
-    /// failsafes, STATUSTEXTs sent, warnings). Default `None`.
-    pub events_path: Option<PathBuf>,
-    /// Seconds after start before the EKF exists and accepts an origin (ArduPilot starts EKF3 once
-    /// the IMUs have settled; an origin sent before is dropped without an answer). Default
-    /// [`EKF_START_S`].
-    pub ekf_start_s: f64,
-}
-
-/// Seconds from boot until the simulated EKF's cores exist (its first EKF_STATUS_REPORT; an origin
-/// sent earlier is dropped). ArduCopter SITL took 3.4 s (docs/notes/sitl.md); here every step takes
-/// a little under half as long as on SITL, so that a client that connects at once can arm within
-/// 2 s (the ground-station peer of the acceptance checks does).
-pub const EKF_START_S: f64 = 0.5;
-/// From the cores existing to the filter's initialisation, which forgets an origin set before it
-/// (AP_NavEKF3.cpp `InitialiseFilter`: `common_origin_valid = false`; AP_NavEKF3_core.cpp
-/// `InitialiseVariables`: `validOrigin = false`). SITL: 3.4 → 4.35 s.
-pub const EKF_INIT_AFTER_S: f64 = 0.5;
-/// From the cores existing to tilt and yaw alignment (the EKF then reports attitude and, without a
-/// position source, constant-position mode). SITL: 3.4 → 5.7 s.
-pub const EKF_ALIGN_AFTER_S: f64 = 1.0;
-
-/// Shared between the server loop and the localization source inside the simulator.
-#[derive(Debug, Default)]
-struct SourceShared {
-    localizer_out: VecDeque<(PositionFix, TruthSample)>,
-    external: VecDeque<Point3<f64>>,
-    external_seen: bool,
-}
-
-struct ServerSource {
-    localizer: TruthWithNoise,
-    shared: Arc<Mutex<SourceShared>>,
-    internal_only: bool,
-}
-
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-impl LocalizationSource for ServerSource {
-    fn poll(&mut self, truth: &TruthSample) -> Option<PositionFix> {
-        let fix = self.localizer.poll(truth);
-        let mut s = lock(&self.shared);
-        if let Some(f) = fix {
-            s.localizer_out.push_back((f, *truth));
-        }
-        if self.internal_only || !s.external_seen {
-            return fix;
-        }
-        s.external.pop_front().map(|p| PositionFix {
-            capture_time_s: truth.time_s,
-            arrival_time_s: truth.time_s,
-            position_ned_m: p,
-        })
-    }
-    fn rate_hz(&self) -> f64 {
-        self.localizer.rate_hz()
-    }
-    fn name(&self) -> &'static str {
-        "truth"
-    }
-}
-
-/// The virtual autopilot, bound and ready to [`MavlinkServer::run`].
-pub struct MavlinkServer {
-    listener: TcpListener,
-    config: ServerConfig,
-}
-
-impl std::fmt::Debug for MavlinkServer {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("MavlinkServer")
-            .field("addr", &self.listener.local_addr().ok())
-            .finish_non_exhaustive()
-    }
-}
-
-type Inbox = Receiver<(u64, MavHeader, MavMessage)>;
-
-struct Client {
-    id: u64,
-    stream: TcpStream,
-    seq: u8,
-}
-
-impl MavlinkServer {
-    /// Binds a TCP listener on `addr`, which must be a loopback address (the simulator is for this
-    /// machine; port 0 picks a free port).
-    ///
-    /// # Errors
-    /// [`ServerError::Listen`], [`ServerError::Sim`] for invalid settings.
-    pub fn bind(addr: SocketAddr, config: ServerConfig) -> Result<Self, ServerError> {
-        if !addr.ip().is_loopback() {
-            return Err(ServerError::Listen {
-                address: addr.to_string(),
-                problem: "only loopback addresses (127.0.0.1) are served".into(),
-            });
-        }
-        config.sim.validate()?;
-        let listener = TcpListener::bind(addr)
-            .map_err(|e| ServerError::Listen { address: addr.to_string(), problem: e.to_string() })?;
-        Ok(Self { listener, config })
-    }
-
-    /// The bound address (with the port chosen when 0 was asked for).
-    ///
-    /// # Errors
-    /// The operating system's error.
-    pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
-        self.listener.local_addr()
-    }
-
-    /// Serves in real time until `stop` is set.
-    ///
-    /// # Errors
-    /// [`ServerError::Io`] when the record or the log cannot be written.
-    pub fn run(self, stop: &AtomicBool) -> Result<(), ServerError> {
-        let shared = Arc::new(Mutex::new(SourceShared::default()));
-        let source = ServerSource {
-            localizer: TruthWithNoise::new(self.config.sim.localization, self.config.sim.seed),
-            shared: shared.clone(),
-            internal_only: self.config.shm_path.is_none(),
-        };
-        let vehicle = SimVehicle::with_source(self.config.sim.clone(), Box::new(source))?;
-        let (tx, rx) = channel();
-        let client: Arc<Mutex<Option<Client>>> = Arc::new(Mutex::new(None));
-        self.listener
-            .set_nonblocking(true)
-            .map_err(|e| ServerError::Listen { address: "listener".into(), problem: e.to_string() })?;
-        let events = self.config.events_path.as_deref().map(EventLog::create).transpose()?;
-        let mut state = Serve::new(vehicle, shared, self.config, client.clone());
-        state.events = events;
-        state.event(
-            "start",
-            serde_json::json!({ "seed": state.config.sim.seed, "ekf_start_s": state.config.ekf_start_s }),
-        );
-        let mut next_id = 0u64;
-        while !stop.load(Ordering::SeqCst) {
-            if let Ok((stream, peer)) = self.listener.accept() {
-                next_id += 1;
-                accept(stream, next_id, &client, tx.clone());
-                state.event("client", serde_json::json!({ "id": next_id, "peer": peer.to_string() }));
-            }
-            state.step(&rx)?;
-            std::thread::sleep(Duration::from_micros(500));
-        }
-        state.event("stop", serde_json::json!({}));
-        state.write_vicon()?;
-        state.event_error.take().map_or(Ok(()), Err)
-    }
-}
-
-fn accept(
-    stream: TcpStream,
-    id: u64,
-    client: &Mutex<Option<Client>>,
-    tx: Sender<(u64, MavHeader, MavMessage)>,
-) {
-    let _ = stream.set_nonblocking(false);
-    let _ = stream.set_nodelay(true);
-    // A stalled client must not stall the simulation.
-    let _ = stream.set_write_timeout(Some(Duration::from_millis(200)));
-    let Ok(reader) = stream.try_clone() else { return };
-    *lock(client) = Some(Client { id, stream, seq: 0 });
-    std::thread::spawn(move || {
-        let mut r = mavlink::MavlinkReader::new(reader);
-        loop {
-            match r.read_message::<MavMessage>(mavlink::MavlinkVersion::V2) {
-                Ok((h, m)) => {
-                    if tx.send((id, h, m)).is_err() {
-                        return;
-                    }
-                }
-                Err(mavlink::error::MessageReadError::Io(_)) => return,
-                // A frame with a good CRC that does not decode: skip it, as ArduPilot does.
-                Err(mavlink::error::MessageReadError::Parse(_)) => {}
-            }
-        }
-    });
-}
+use super::ekf::{EkfModel, Said, WARNING_PREFIX};
+use super::events::EventLog;
+use super::{
+    lock, Client, Inbox, ServerConfig, ServerError, SourceShared, COMPONENT_ID, GPS_STAND_IN_LOCATION,
+    MODE_GUIDED, MODE_LAND, MODE_STABILIZE, PARAM_LIST_RATE_HZ, REQUESTABLE, SYSTEM_ID,
+};
+use crate::{SimError, SimVehicle};
 
 /// A stream of one message id: interval and next due time (s since start).
 #[derive(Debug, Clone, Copy)]
@@ -311,68 +30,40 @@ struct Stream {
     next_s: f64,
 }
 
-struct Serve {
+pub(super) struct Serve {
     vehicle: SimVehicle,
     shared: Arc<Mutex<SourceShared>>,
-    config: ServerConfig,
+    pub(super) config: ServerConfig,
     client: Arc<Mutex<Option<Client>>>,
     start: Instant,
     streams: Vec<Stream>,
     next_heartbeat_s: f64,
     last_custom_mode: u32,
-    origin: Option<(i32, i32, i32)>,
+    ekf: EkfModel,
     shm: Option<std::fs::File>,
     next_blackout_write_s: f64,
     vicon: Vec<ViconFrame>,
     next_vicon_s: f64,
     next_vicon_write_s: f64,
     battery_warned: bool,
-    event_error: Option<ServerError>,
+    pub(super) event_error: Option<ServerError>,
     statustext_id: u16,
-    ekf_init_done: bool,
-    ekf_align_done: bool,
-    home_warned: bool,
-    home: Option<(i32, i32, i32)>,
     param_queue: VecDeque<usize>,
     next_param_s: f64,
-    events: Option<EventLog>,
+    pub(super) events: Option<EventLog>,
     last_armed: bool,
     last_mode: u32,
 }
 
-/// The event log: one JSON object a line, `{"t_s": …, "event": …, …}`, flushed per line so a
-/// killed server loses nothing.
-struct EventLog {
-    path: PathBuf,
-    file: std::io::BufWriter<std::fs::File>,
-}
-
-impl EventLog {
-    fn create(path: &std::path::Path) -> Result<Self, ServerError> {
-        let file = std::fs::File::create(path)
-            .map_err(|source| ServerError::Io { path: path.to_path_buf(), source })?;
-        Ok(Self { path: path.to_path_buf(), file: std::io::BufWriter::new(file) })
-    }
-
-    fn write(&mut self, t_s: f64, event: &str, fields: serde_json::Value) -> Result<(), ServerError> {
-        let mut line = serde_json::json!({ "t_s": (t_s * 1000.0).round() / 1000.0, "event": event });
-        if let (Some(obj), serde_json::Value::Object(more)) = (line.as_object_mut(), fields) {
-            obj.extend(more);
-        }
-        let io = |source| ServerError::Io { path: self.path.clone(), source };
-        writeln!(self.file, "{line}").map_err(io)?;
-        self.file.flush().map_err(io)
-    }
-}
-
 impl Serve {
-    fn new(
+    pub(super) fn new(
         vehicle: SimVehicle,
         shared: Arc<Mutex<SourceShared>>,
         config: ServerConfig,
         client: Arc<Mutex<Option<Client>>>,
     ) -> Self {
         let s = |id: u32, hz: f64| Stream { id, interval_s: Some(1.0 / hz), next_s: 0.0 };
+        let ekf = EkfModel::new(config.ekf_start_s);
         Self {
             vehicle,
             shared,
@@ -382,7 +73,7 @@ impl Serve {
             streams: vec![s(32, 10.0), s(30, 10.0), s(1, 2.0), s(147, 2.0), s(193, 2.0), s(33, 4.0)],
             next_heartbeat_s: 0.0,
             last_custom_mode: MODE_STABILIZE,
-            origin: None,
+            ekf,
             shm: None,
             next_blackout_write_s: 0.0,
             vicon: Vec::new(),
@@ -391,10 +82,6 @@ impl Serve {
             battery_warned: false,
             event_error: None,
             statustext_id: 0,
-            ekf_init_done: false,
-            ekf_align_done: false,
-            home_warned: false,
-            home: None,
             param_queue: VecDeque::new(),
             next_param_s: 0.0,
             events: None,
@@ -404,7 +91,7 @@ impl Serve {
     }
 
     /// Appends to the event log (a write error is kept for [`Serve::step`] to report).
-    fn event(&mut self, event: &str, fields: serde_json::Value) {
+    pub(super) fn event(&mut self, event: &str, fields: serde_json::Value) {
         let now = self.now_s();
         if let Some(log) = self.events.as_mut() {
             if let Err(e) = log.write(now, event, fields) {
@@ -419,27 +106,6 @@ impl Serve {
     fn warn(&mut self, text: &str) {
         self.event("warning", serde_json::json!({ "text": text }));
         self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, &format!("{WARNING_PREFIX}{text}"));
-    }
-
-    /// Whether the EKF has started (it then accepts an origin).
-    fn ekf_started(&self) -> bool {
-        self.now_s() >= self.config.ekf_start_s
-    }
-
-    /// Whether the EKF fuses a position source (ExternalNav, or the built-in localizer when there is
-    /// no record path): ArduPilot's AID_ABSOLUTE.
-    fn ekf_fusing(&self) -> bool {
-        // The built-in position source stands in for SITL's simulated GPS, which the EKF uses only
-        // once it has an origin; ExternalNav is fused with or without one (EKF3's AID_ABSOLUTE:
-        // SITL reported 0x033f on ODOMETRY alone, with GLOBAL_POSITION_INT at latitude 0).
-        let external = lock(&self.shared).external_seen;
-        self.ekf_aligned() && self.vehicle.estimate_healthy() && (external || self.origin.is_some())
-    }
-
-    /// Whether the AHRS has a location (an origin and an aligned filter; in constant-position mode
-    /// the location is the origin): what GLOBAL_POSITION_INT shows and what a home needs.
-    fn has_location(&self) -> bool {
-        self.origin.is_some() && self.ekf_aligned()
     }
 
     fn now_s(&self) -> f64 {
@@ -508,7 +174,7 @@ impl Serve {
         self.last_custom_mode
     }
 
-    fn step(&mut self, inbox: &Inbox) -> Result<(), ServerError> {
+    pub(super) fn step(&mut self, inbox: &Inbox) -> Result<(), ServerError> {
         while let Ok((id, header, msg)) = inbox.try_recv() {
             if lock(&self.client).as_ref().is_some_and(|c| c.id == id) {
                 self.handle(header, msg);
@@ -519,7 +185,10 @@ impl Serve {
         self.localizer_output(now)?;
         self.telemetry(now);
         self.send_queued_params(now);
-        self.ekf_events();
+        let (now, fusing) = (self.now_s(), self.fusing());
+        let mut said = Vec::new();
+        self.ekf.step(now, fusing, &mut said);
+        self.say(said);
         self.log_state_changes();
         if let Some(e) = self.event_error.take() {
             return Err(e);
@@ -578,7 +247,7 @@ impl Serve {
         }
     }
 
-    fn write_vicon(&self) -> Result<(), ServerError> {
+    pub(super) fn write_vicon(&self) -> Result<(), ServerError> {
         let Some(path) = &self.config.vicon_path else { return Ok(()) };
         let io = |source| ServerError::Io { path: path.clone(), source };
         let log = ViconLog { frames: self.vicon.clone() };
@@ -641,57 +310,6 @@ impl Serve {
             })?;
         }
         Ok(())
-    }
-
-    fn ekf_flags(&self) -> u16 {
-        if !self.ekf_initialised() {
-            EKF_FLAGS_UNINITIALIZED
-        } else if !self.ekf_aligned() {
-            0
-        } else if self.ekf_fusing() {
-            EKF_FLAGS_HEALTHY
-        } else {
-            EKF_FLAGS_CONST_POS
-        }
-    }
-
-    /// Whether the filter has initialised (an origin set before is gone).
-    fn ekf_initialised(&self) -> bool {
-        self.now_s() >= self.config.ekf_start_s + EKF_INIT_AFTER_S
-    }
-
-    /// Whether the filter has aligned its tilt and yaw.
-    fn ekf_aligned(&self) -> bool {
-        self.now_s() >= self.config.ekf_start_s + EKF_ALIGN_AFTER_S
-    }
-
-    /// The EKF's start-up as ArduCopter's: the origin set before initialisation is forgotten;
-    /// a home without a location once the EKF has a height is where SITL panics.
-    fn ekf_events(&mut self) {
-        if self.ekf_initialised() && !self.ekf_init_done {
-            self.ekf_init_done = true;
-            self.statustext(MavSeverity::MAV_SEVERITY_INFO, "EKF3 IMU0 initialised");
-            if self.origin.take().is_some() {
-                self.event(
-                    "origin_lost",
-                    serde_json::json!({ "why": "EKF initialised after the origin was set" }),
-                );
-            }
-        }
-        if self.ekf_aligned() && !self.ekf_align_done {
-            self.ekf_align_done = true;
-            self.statustext(MavSeverity::MAV_SEVERITY_INFO, "EKF3 IMU0 tilt alignment complete");
-        }
-        // ArduCopter sets home itself once the EKF has a position and a location
-        // (ArduCopter/commands.cpp `update_home_from_EKF`); arming waits for it.
-        if self.home.is_none() && self.has_location() && self.ekf_fusing() {
-            self.home = self.origin;
-            self.event("home", serde_json::json!({ "home": self.home, "why": "EKF position" }));
-        }
-        if self.ekf_aligned() && self.home.is_some() && !self.has_location() && !self.home_warned {
-            self.home_warned = true;
-            self.warn("home is set but the AHRS has no location: ArduCopter SITL panics here (Location cannot be (0, 0, 0))");
-        }
     }
 
     fn telemetry(&mut self, now: f64) {
@@ -792,9 +410,9 @@ impl Serve {
                 })
             }
             // No report before the EKF's cores exist (as SITL).
-            193 if !self.ekf_started() => return,
+            193 if !self.ekf.started(self.now_s()) => return,
             193 => MavMessage::EKF_STATUS_REPORT(EKF_STATUS_REPORT_DATA {
-                flags: EkfStatusFlags::from_bits_truncate(self.ekf_flags()),
+                flags: EkfStatusFlags::from_bits_truncate(self.ekf.flags(self.now_s(), self.fusing())),
                 velocity_variance: 0.01,
                 pos_horiz_variance: 0.01,
                 pos_vert_variance: 0.01,
@@ -803,7 +421,8 @@ impl Serve {
             33 => {
                 // ArduPilot streams GLOBAL_POSITION_INT from boot; without a location (no origin,
                 // or an EKF that fuses no position yet) its latitude and longitude are 0.
-                let Some((lat, lon, alt)) = self.origin.filter(|_| self.has_location()) else {
+                let Some((lat, lon, alt)) = self.ekf.origin().filter(|_| self.ekf.has_location(self.now_s()))
+                else {
                     self.send(&MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
                         time_boot_ms: boot_ms,
                         hdg: u16::MAX,
@@ -830,7 +449,7 @@ impl Serve {
                 })
             }
             49 => {
-                let Some((lat, lon, alt)) = self.origin else { return };
+                let Some((lat, lon, alt)) = self.ekf.origin() else { return };
                 MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
                     latitude: lat,
                     longitude: lon,
@@ -839,7 +458,7 @@ impl Serve {
                 })
             }
             242 => {
-                let Some((lat, lon, alt)) = self.home else { return };
+                let Some((lat, lon, alt)) = self.ekf.home() else { return };
                 MavMessage::HOME_POSITION(HOME_POSITION_DATA {
                     latitude: lat,
                     longitude: lon,
@@ -1010,11 +629,11 @@ impl Serve {
         let result = match c.command {
             MavCmd::MAV_CMD_DO_SET_MODE => self.set_mode(c.param2 as u32),
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM
-                if c.param1 >= 0.5 && self.home.is_none() && self.gps_stand_in_origin() =>
+                if c.param1 >= 0.5 && self.ekf.home().is_none() && self.gps_stand_in() =>
             {
                 self.arm()
             }
-            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if c.param1 >= 0.5 && self.home.is_none() => {
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if c.param1 >= 0.5 && self.ekf.home().is_none() => {
                 // What SITL answered with no origin (AP_Arming's AHRS check).
                 self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Arm: AHRS: waiting for home");
                 MAV_RESULT_FAILED
@@ -1077,6 +696,71 @@ impl Serve {
         self.ack(c.command, result, from);
     }
 
+    /// Whether the vehicle has fresh position fixes, and whether any came by ExternalNav.
+    fn fixes(&self) -> (bool, bool) {
+        (self.vehicle.estimate_healthy(), lock(&self.shared).external_seen)
+    }
+
+    /// Whether the EKF fuses a position now.
+    fn fusing(&self) -> bool {
+        let (fresh, external) = self.fixes();
+        self.ekf.fusing(self.now_s(), fresh, external)
+    }
+
+    /// Sends and logs what the EKF model said.
+    fn say(&mut self, said: Vec<Said>) {
+        for s in said {
+            match s {
+                Said::Text(severity, text) => self.statustext(severity, &text),
+                Said::Event(kind, fields) => self.event(kind, fields),
+                Said::Warning(text) => self.warn(&text),
+            }
+        }
+    }
+
+    /// [`EkfModel::gps_stand_in`] at an arming request.
+    fn gps_stand_in(&mut self) -> bool {
+        let (fresh, external) = self.fixes();
+        let mut said = Vec::new();
+        let done = self.ekf.gps_stand_in(self.now_s(), fresh, external, GPS_STAND_IN_LOCATION, &mut said);
+        self.say(said);
+        done
+    }
+
+    /// SET_GPS_GLOBAL_ORIGIN ([`EkfModel::set_origin`]); a taken origin is confirmed with
+    /// GPS_GLOBAL_ORIGIN, as ArduPilot does (`send_message(MSG_ORIGIN)`).
+    fn set_origin(&mut self, lat: i32, lon: i32, alt_mm: i32) -> &'static str {
+        let mut said = Vec::new();
+        let result = self.ekf.set_origin(self.now_s(), (lat, lon, alt_mm), &mut said);
+        self.say(said);
+        if result == "set" {
+            let unix_us = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_micros() as u64);
+            self.send(&MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
+                latitude: lat,
+                longitude: lon,
+                altitude: alt_mm,
+                time_usec: unix_us,
+            }));
+        }
+        result
+    }
+
+    /// MAV_CMD_DO_SET_HOME ([`EkfModel::set_home`]): param1 = 1, or a zero latitude and
+    /// longitude, means "here"; otherwise param1 must be 0 and param5–7 are the home.
+    fn set_home(&mut self, c: &COMMAND_LONG_DATA) -> MavResult {
+        let here = (c.param1 - 1.0).abs() < 1e-6 || (c.param5 == 0.0 && c.param6 == 0.0);
+        if !here && c.param1 != 0.0 {
+            return MavResult::MAV_RESULT_FAILED;
+        }
+        let given = ((c.param5 * 1e7) as i32, (c.param6 * 1e7) as i32, (c.param7 * 1000.0) as i32);
+        let mut said = Vec::new();
+        let result = self.ekf.set_home(self.now_s(), here, given, &mut said);
+        self.say(said);
+        result
+    }
+
     fn arm(&mut self) -> MavResult {
         match self.vehicle.arm() {
             Ok(()) => MavResult::MAV_RESULT_ACCEPTED,
@@ -1085,88 +769,6 @@ impl Serve {
                 MavResult::MAV_RESULT_FAILED
             }
         }
-    }
-
-    /// A bare ground station (no ODOMETRY, no origin) flying on the built-in position source:
-    /// that source stands in for SITL's simulated GPS, and gives the EKF its origin and home at
-    /// the first arming request once the EKF is aligned. (SITL with GPS would set them by itself
-    /// some ten seconds after boot; we do it when asked, so that such a client can fly at once.)
-    /// Returns whether it did.
-    fn gps_stand_in_origin(&mut self) -> bool {
-        let external = lock(&self.shared).external_seen;
-        if external || self.origin.is_some() || !self.ekf_aligned() || !self.vehicle.estimate_healthy() {
-            return false;
-        }
-        let (lat, lon, alt) = GPS_STAND_IN_LOCATION;
-        self.origin = Some((lat, lon, alt));
-        self.home = self.origin;
-        self.event(
-            "origin",
-            serde_json::json!({ "origin": self.origin, "why": "the built-in position source (GPS stand-in), at the first arming request of a client that sent no ODOMETRY and no origin" }),
-        );
-        self.event("home", serde_json::json!({ "home": self.home, "why": "GPS stand-in" }));
-        true
-    }
-
-    /// SET_GPS_GLOBAL_ORIGIN as ArduPilot takes it (GCS_Common.cpp `set_ekf_origin`,
-    /// AP_NavEKF3.cpp `setOriginLLH`): dropped without an answer before the EKF has started or
-    /// once an origin is set; otherwise the origin is set, announced by STATUSTEXT and confirmed by
-    /// GPS_GLOBAL_ORIGIN. Returns what happened, for the event log.
-    fn set_origin(&mut self, lat: i32, lon: i32, alt_mm: i32) -> &'static str {
-        if lat == 0 && lon == 0 {
-            return "dropped: zero location";
-        }
-        if !self.ekf_started() {
-            return "dropped: EKF not started";
-        }
-        if self.origin.is_some() {
-            self.statustext(MavSeverity::MAV_SEVERITY_WARNING, "EKF3: origin already set");
-            return "dropped: origin already set";
-        }
-        self.origin = Some((lat, lon, alt_mm));
-        self.statustext(MavSeverity::MAV_SEVERITY_INFO, "EKF3 IMU0 origin set");
-        self.statustext(MavSeverity::MAV_SEVERITY_INFO, &format!("Field Elevation Set: {}m", alt_mm / 1000));
-        let unix_us = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_micros() as u64);
-        self.send(&MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
-            latitude: lat,
-            longitude: lon,
-            altitude: alt_mm,
-            time_usec: unix_us,
-        }));
-        "set"
-    }
-
-    /// MAV_CMD_DO_SET_HOME as ArduCopter takes it (GCS_Common.cpp `handle_command_do_set_home`,
-    /// ArduCopter/commands.cpp `Copter::set_home`): refused without an EKF origin; param1 = 1 (or a
-    /// zero latitude and longitude) means "here", which needs a location. ArduCopter also accepts a
-    /// given home while its AHRS has an origin but no location yet — and then `read_inertia`
-    /// converts an all-zero location, which SITL turns into a panic ("Location cannot be (0, 0,
-    /// 0)"). We accept it as well, but warn loudly.
-    fn set_home(&mut self, c: &COMMAND_LONG_DATA) -> MavResult {
-        let Some((_, _, origin_alt)) = self.origin else { return MavResult::MAV_RESULT_FAILED };
-        let here = (c.param1 - 1.0).abs() < 1e-6 || (c.param5 == 0.0 && c.param6 == 0.0);
-        if here {
-            if !self.has_location() {
-                return MavResult::MAV_RESULT_FAILED;
-            }
-            self.home = self.origin;
-        } else {
-            if c.param1 != 0.0 {
-                return MavResult::MAV_RESULT_FAILED;
-            }
-            if !self.has_location() {
-                self.home_warned = true;
-                self.warn(
-                    "home set while the EKF has an origin but no location: ArduCopter SITL panics here (Location cannot be (0, 0, 0))",
-                );
-            }
-            self.home = Some(((c.param5 * 1e7) as i32, (c.param6 * 1e7) as i32, (c.param7 * 1000.0) as i32));
-            let _ = origin_alt;
-        }
-        self.event("home", serde_json::json!({ "home": self.home }));
-        MavResult::MAV_RESULT_ACCEPTED
     }
 
     /// REQUEST_DATA_STREAM as ArduPilot takes it (GCS_Param.cpp `handle_request_data_stream`; the
