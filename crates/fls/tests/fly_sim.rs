@@ -4,25 +4,12 @@
 //! killed on drop; ports are free ones; the shared-memory record lives in a temporary folder.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+use common::{fls, free_port, text, Kill};
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn fls() -> PathBuf {
-    PathBuf::from(env!("CARGO_BIN_EXE_fls"))
-}
-
-struct Kill(Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
-}
 
 fn plan_n(dir: &Path) -> PathBuf {
     let out = dir.join("N.json");
@@ -77,10 +64,6 @@ fn wait(child: Child, timeout: Duration) -> Output {
     let out = child.wait_with_output().unwrap();
     drop(watchdog);
     out
-}
-
-fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
 #[test]

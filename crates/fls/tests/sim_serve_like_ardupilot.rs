@@ -4,31 +4,22 @@
 //! start-up that crashed SITL (origin at boot, then MAV_CMD_DO_SET_HOME) is warned about loudly.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+use common::{fls, Kill};
+
 use std::io::Write;
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use fls_offboard::link::{encode, FrameReader};
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
 
-fn fls() -> PathBuf {
-    PathBuf::from(env!("CARGO_BIN_EXE_fls"))
-}
-
-struct Kill(Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 /// `fls sim serve` on a free port with its event log in `out`, once it listens.
 fn serve(out: &Path) -> (Kill, u16) {
-    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = common::free_port();
     let child = Command::new(fls())
         .args(["sim", "serve", "--listen", &format!("tcp:127.0.0.1:{port}"), "--shm"])
         .arg(out.join("shm"))

@@ -19,10 +19,13 @@
 //! thread keeps the true path, against which Δ_Traj is measured (centroid-aligned).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+use common::{fls, text, Kill};
+
 use std::io::Write;
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Output, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -39,10 +42,6 @@ use nalgebra::{Point3, Vector3};
 /// SITL's home: `fls fly`'s default EKF origin (any fixed place works indoors).
 const HOME: (f64, f64, f64) = (34.0205, -118.2856, 70.0);
 const EARTH_RADIUS_M: f64 = 6_378_137.0;
-
-fn fls() -> PathBuf {
-    PathBuf::from(env!("CARGO_BIN_EXE_fls"))
-}
 
 /// The SITL binary and its defaults, or a panic that says what to set (an opt-in test that was
 /// asked to run must not pass without its peer).
@@ -64,14 +63,6 @@ fn sitl_setup() -> (PathBuf, String) {
     );
     let ours = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/sitl/extnav.parm");
     (bin, format!("{},{}", copter.display(), ours.display()))
-}
-
-struct Kill(Child);
-impl Drop for Kill {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
 }
 
 /// One SITL instance in its own folder (instance `i`: ports 5760 + 10·i and 5762 + 10·i).
@@ -226,10 +217,6 @@ fn plan(dir: &Path, letter: &str) -> PathBuf {
     let o = Command::new(fls()).args(["plan", letter]).args(paper).arg("-o").arg(&out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out
-}
-
-fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
 /// One flight of `letter` on a fresh SITL: its output, summary and true-path Δ_Traj.

@@ -1,0 +1,31 @@
+//! Helpers shared by the integration tests that run `fls` and its peers as processes
+//! (`mod common;` in each; integration test files share nothing otherwise).
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::{Child, Output};
+
+/// The `fls` binary under test.
+pub fn fls() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_fls"))
+}
+
+/// A child process killed (and reaped) when dropped, so a failing test leaves nothing running.
+pub struct Kill(pub Child);
+
+impl Drop for Kill {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// A free TCP port on 127.0.0.1.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+/// A process's stdout and stderr, for failure messages.
+pub fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
