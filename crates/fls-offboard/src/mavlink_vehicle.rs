@@ -511,9 +511,9 @@ impl MavlinkVehicle {
     /// 1. SYSTEM_TIME, then wait until the EKF has started: ArduPilot drops a SET_GPS_GLOBAL_ORIGIN
     ///    that arrives before its EKF cores exist, without any answer (GCS_Common.cpp
     ///    `set_ekf_origin` → AP_NavEKF3.cpp `setOriginLLH` returns false while `core` is null).
-    /// 2. SET_GPS_GLOBAL_ORIGIN, repeated until the FC confirms it with GPS_GLOBAL_ORIGIN (sent only
-    ///    when the origin was taken) — not until GLOBAL_POSITION_INT shows a latitude, which also
-    ///    needs a fused position.
+    /// 2. SET_GPS_GLOBAL_ORIGIN, repeated until the FC confirms it with GPS_GLOBAL_ORIGIN (sent when
+    ///    the origin was taken, and on request while it holds one) — not until GLOBAL_POSITION_INT
+    ///    shows a latitude, which also needs an aligned EKF.
     /// 3. Wait until the EKF is healthy, out of constant-position mode, *and* GLOBAL_POSITION_INT
     ///    shows a latitude: only then does the AHRS have a location.
     ///
@@ -551,6 +551,20 @@ impl MavlinkVehicle {
         });
         let mut attempts = 0u32;
         let origin_deadline = Instant::now() + Duration::from_secs_f64(self.config.ekf_timeout_s);
+        // Only a GPS_GLOBAL_ORIGIN from now on counts: one from before the EKF initialised may
+        // describe an origin it has since forgotten.
+        lock(&self.telemetry).origin_lat_e7 = None;
+        // After each origin, ask for the FC's origin too (MAV_CMD_REQUEST_MESSAGE, GPS_GLOBAL_ORIGIN):
+        // ArduPilot answers only while it holds one, so this also confirms an origin it already had
+        // (a second flight without rebooting: "EKF3: origin already set", and no other answer).
+        let (sys, comp) = self.fc();
+        let ask_origin = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            command: MavCmd::MAV_CMD_REQUEST_MESSAGE,
+            param1: 49.0,
+            target_system: sys,
+            target_component: comp,
+            ..Default::default()
+        });
         loop {
             if lock(&self.telemetry).origin_lat_e7.is_some() {
                 break;
@@ -567,6 +581,8 @@ impl MavlinkVehicle {
                 });
             }
             self.outbox.send("SET_GPS_GLOBAL_ORIGIN", &origin)?;
+            std::thread::sleep(Duration::from_millis(50));
+            self.outbox.send("COMMAND_LONG", &ask_origin)?;
             attempts += 1;
             let next = Instant::now() + Duration::from_millis(500);
             while Instant::now() < next && lock(&self.telemetry).origin_lat_e7.is_none() {

@@ -148,6 +148,16 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
         (flown - reference).abs() <= 0.10 * reference,
         "Δ_Traj {flown:.1} mm vs illuminate {reference:.1} mm"
     );
+    // A second flight on the same autopilot, without rebooting it (as in a lab): its EKF already
+    // holds the first flight's origin, refuses a new one ("origin already set"), and fls fly must
+    // take the one it has.
+    let again = wait(
+        fly(dir.path(), port, &traj, &["--repeat", "1", "--log", dir.path().join("fly2").to_str().unwrap()]),
+        Duration::from_secs(90),
+    );
+    assert!(again.status.success(), "second flight: {}", text(&again));
+    let texts = std::fs::read_to_string(dir.path().join("fly2/summary.json")).unwrap();
+    assert!(texts.contains("origin already set"), "the FC kept its origin: {texts}");
 }
 
 fn assert_start_up_as_ardupilot_needs(events: &Path, fly_summary: &serde_json::Value) {
