@@ -17,14 +17,16 @@ use fls_offboard::link::{encode, FrameReader};
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
 
-/// `fls sim serve` on a free port with its event log in `out`, once it listens.
-fn serve(out: &Path) -> (Kill, u16) {
+/// `fls sim serve` on a free port with its event log in `out`, once it listens; its EKF exists
+/// `ekf_start_s` after start.
+fn serve(out: &Path, ekf_start_s: &str) -> (Kill, u16) {
     let port = common::free_port();
     let child = Command::new(fls())
         .args(["sim", "serve", "--listen", &format!("tcp:127.0.0.1:{port}"), "--shm"])
         .arg(out.join("shm"))
         .arg("--out")
         .arg(out)
+        .args(["--ekf-start-s", ekf_start_s])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -60,6 +62,9 @@ fn findings(v: &serde_json::Value) -> Vec<(String, bool)> {
     v.as_object().unwrap().iter().filter_map(|(k, v)| v.as_bool().map(|b| (k.clone(), b))).collect()
 }
 
+/// When ArduCopter SITL's EKF cores exist after boot, s (docs/notes/sitl.md).
+const SITL_EKF_START_S: &str = "3.4";
+
 fn events(out: &Path) -> Vec<serde_json::Value> {
     std::fs::read_to_string(out.join("events.jsonl"))
         .unwrap_or_default()
@@ -71,7 +76,9 @@ fn events(out: &Path) -> Vec<serde_json::Value> {
 #[test]
 fn sim_serve_answers_the_probe_as_ardupilot_does() {
     let dir = tempfile::tempdir().unwrap();
-    let (_sim, port) = serve(dir.path());
+    // SITL's EKF timing, so that the probe's boot-time origin comes before the EKF exists on both,
+    // however slowly python starts.
+    let (_sim, port) = serve(dir.path(), SITL_EKF_START_S);
     let v = probe(&format!("tcp:127.0.0.1:{port}"));
     let f = findings(&v);
     assert!(f.len() >= 12, "{v}");
@@ -88,7 +95,13 @@ fn sim_serve_answers_the_probe_as_ardupilot_does() {
         .filter(|e| e["event"] == "set_gps_global_origin")
         .filter_map(|e| e["result"].as_str())
         .collect();
-    assert!(origins.first().is_some_and(|r| r.starts_with("dropped")), "the boot-time origin: {origins:?}");
+    // The boot-time origin did not hold: dropped before the EKF existed, or forgotten when it
+    // initialised.
+    let lost = kinds.contains(&"origin_lost");
+    assert!(
+        origins.first().is_some_and(|r| r.starts_with("dropped")) || lost,
+        "the boot-time origin: {origins:?}"
+    );
     assert_eq!(origins.last(), Some(&"set"), "{origins:?}");
 }
 
@@ -117,7 +130,7 @@ fn sim_serve_and_sitl_give_the_same_answers() {
     std::thread::sleep(Duration::from_secs(2));
     let sitl = probe("tcp:127.0.0.1:5770");
     let sim_dir = tempfile::tempdir().unwrap();
-    let (_sim, port) = serve(sim_dir.path());
+    let (_sim, port) = serve(sim_dir.path(), SITL_EKF_START_S);
     let sim = probe(&format!("tcp:127.0.0.1:{port}"));
     println!("SITL:          {sitl}\nfls sim serve: {sim}");
     assert!(findings(&sitl).iter().all(|(_, ok)| *ok), "the probe's findings do not hold on SITL: {sitl}");
@@ -132,15 +145,19 @@ fn send(w: &mut TcpStream, seq: &mut u8, msg: &MavMessage) {
 }
 
 /// The start-up of `fls fly` before issue 11 — what crashed ArduCopter SITL — replayed against
-/// `fls sim serve`: SYSTEM_TIME and SET_GPS_GLOBAL_ORIGIN from the first second, ten tries 0.3 s
-/// apart until the origin shows, then MAV_CMD_DO_SET_HOME. The home is taken while the EKF has no
+/// `fls sim serve`: SYSTEM_TIME and SET_GPS_GLOBAL_ORIGIN from the start, ten tries until the origin
+/// shows, then MAV_CMD_DO_SET_HOME. (The old code waited 0.3 s between tries; 0.1 s here, so that
+/// one lands in the simulator's half-second window before its EKF initialises even on a loaded
+/// machine, as one landed in SITL's.) The home is taken while the EKF has no
 /// location (and its origin is then forgotten as the EKF initialises): `fls sim serve` must say so
 /// loudly, by STATUSTEXT and in its event log.
 #[test]
 #[allow(deprecated)] // SET_GPS_GLOBAL_ORIGIN: what ArduPilot and the old start-up use
 fn the_start_up_that_crashed_sitl_is_warned_about() {
     let dir = tempfile::tempdir().unwrap();
-    let (_sim, port) = serve(dir.path());
+    // The default timing: the EKF exists 0.5 s after start and initialises at 1.0 s — the window in
+    // which an origin is taken and then forgotten.
+    let (_sim, port) = serve(dir.path(), "0.5");
     let stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
     let mut w = stream.try_clone().unwrap();
     let texts = std::sync::Arc::new(std::sync::Mutex::new(Vec::<String>::new()));
@@ -167,7 +184,6 @@ fn the_start_up_that_crashed_sitl_is_warned_about() {
         });
     }
     let mut seq = 0u8;
-    std::thread::sleep(Duration::from_millis(300));
     send(&mut w, &mut seq, &MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA { time_unix_usec: 1, time_boot_ms: 0 }));
     let origin = MavMessage::SET_GPS_GLOBAL_ORIGIN(SET_GPS_GLOBAL_ORIGIN_DATA {
         latitude: 340_205_000,
@@ -178,7 +194,7 @@ fn the_start_up_that_crashed_sitl_is_warned_about() {
     });
     for _ in 0..10 {
         send(&mut w, &mut seq, &origin);
-        std::thread::sleep(Duration::from_millis(300));
+        std::thread::sleep(Duration::from_millis(100));
         if origin_seen.load(std::sync::atomic::Ordering::SeqCst) {
             break;
         }
@@ -213,4 +229,18 @@ fn the_start_up_that_crashed_sitl_is_warned_about() {
         ev.iter().any(|e| e["event"] == "origin_lost"),
         "the origin set before the EKF initialised is forgotten: {ev:?}"
     );
+}
+
+#[test]
+fn bad_serve_options_exit_2_and_name_the_option() {
+    for (args, names) in [
+        (vec!["--ekf-start-s", "-1"], "--ekf-start-s"),
+        (vec!["--ekf-start-s", "nan"], "--ekf-start-s"),
+        (vec!["--listen", "tcp:0.0.0.0:5760"], "--listen"),
+    ] {
+        let o = Command::new(fls()).args(["sim", "serve"]).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(names), "{args:?}: {err}");
+    }
 }

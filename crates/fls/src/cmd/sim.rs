@@ -54,6 +54,11 @@ struct ServeArgs {
     /// Turn off gusts and turbulence.
     #[arg(long)]
     no_disturbances: bool,
+    /// Seconds from start until the simulated EKF exists and takes an origin; it initialises 0.5 s
+    /// and aligns 1.0 s later. ArduCopter SITL's EKF starts 3.4 s after boot (`--ekf-start-s 3.4`
+    /// gives its timing); the default lets a ground station that connects at once arm within 2 s.
+    #[arg(long, default_value_t = fls_sim::mavlink_server::EKF_START_S, value_name = "S", allow_negative_numbers = true)]
+    ekf_start_s: f64,
     /// Folder for vicon.json (the true trajectory, letter frame, Unix-time t_s, rewritten every
     /// second) and events.jsonl (one JSON object a line: client connections, commands with their
     /// results, mode changes, arming, origin and home, failsafes, every STATUSTEXT sent, and
@@ -91,6 +96,9 @@ fn serve(args: ServeArgs) -> Result<()> {
     }
     sim.validate().map_err(|e| bad_input(format!("simulator settings: {e}")))?;
     let blackout = args.localization_blackout.as_deref().map(parse_blackout).transpose()?;
+    if !(0.0..=60.0).contains(&args.ekf_start_s) {
+        return Err(bad_input(format!("--ekf-start-s {}: expected seconds from 0 to 60", args.ekf_start_s)));
+    }
     let shm_path = (args.shm != "none").then(|| PathBuf::from(&args.shm));
     let (vicon_path, events_path) = match &args.out {
         Some(dir) => {
@@ -105,7 +113,7 @@ fn serve(args: ServeArgs) -> Result<()> {
         localization_blackout: blackout,
         vicon_path,
         events_path,
-        ekf_start_s: fls_sim::mavlink_server::EKF_START_S,
+        ekf_start_s: args.ekf_start_s,
     };
     let server = MavlinkServer::bind(addr, config).map_err(|e| bad_input(e.to_string()))?;
     let stop = Arc::new(AtomicBool::new(false));
