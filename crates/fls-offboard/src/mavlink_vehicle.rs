@@ -460,7 +460,7 @@ impl MavlinkVehicle {
     /// The reference procedure before arming (DESIGN §5): wait for a heartbeat, request the
     /// streams, read `OSD_CELL_COUNT`, set the EKF origin once the EKF has started and wait until it
     /// is confirmed, then until the EKF is healthy and the FC has a location (see
-    /// `wait_for_location`); home is left to ArduCopter, which sets it at arming.
+    /// `wait_for_location`); home is left to ArduCopter, which sets it from its EKF position.
     ///
     /// # Errors
     /// [`MavlinkError::NoHeartbeat`], [`MavlinkError::EkfNotHealthy`], or a send error.
@@ -508,18 +508,20 @@ impl MavlinkVehicle {
     /// The EKF part of the pre-arm sequence, in the order real ArduCopter needs it (found on
     /// ArduCopter SITL, docs/notes/sitl.md):
     ///
-    /// 1. SYSTEM_TIME, then wait until the EKF has started: ArduPilot drops a SET_GPS_GLOBAL_ORIGIN
-    ///    that arrives before its EKF cores exist, without any answer (GCS_Common.cpp
-    ///    `set_ekf_origin` → AP_NavEKF3.cpp `setOriginLLH` returns false while `core` is null).
+    /// 1. SYSTEM_TIME, then wait until the EKF has started and initialised (it reports, without
+    ///    EKF_UNINITIALIZED): ArduPilot drops a SET_GPS_GLOBAL_ORIGIN that arrives before its EKF
+    ///    cores exist, without any answer (GCS_Common.cpp `set_ekf_origin` → AP_NavEKF3.cpp
+    ///    `setOriginLLH` returns false while `core` is null), and forgets one taken before the
+    ///    filter initialises (`InitialiseFilter` clears `common_origin_valid`).
     /// 2. SET_GPS_GLOBAL_ORIGIN, repeated until the FC confirms it with GPS_GLOBAL_ORIGIN (sent when
     ///    the origin was taken, and on request while it holds one) — not until GLOBAL_POSITION_INT
     ///    shows a latitude, which also needs an aligned EKF.
     /// 3. Wait until the EKF is healthy, out of constant-position mode, *and* GLOBAL_POSITION_INT
     ///    shows a latitude: only then does the AHRS have a location.
     ///
-    /// No MAV_CMD_DO_SET_HOME: ArduCopter sets home itself at arming. A home set while the AHRS has
-    /// an origin but no location is what crashed SITL (`Copter::read_inertia` converts an all-zero
-    /// location: "Location cannot be (0, 0, 0)").
+    /// No MAV_CMD_DO_SET_HOME: ArduCopter sets home itself from its EKF position. A home set while
+    /// the AHRS has an origin but no location is what crashed SITL (`Copter::read_inertia` converts
+    /// an all-zero location: "Location cannot be (0, 0, 0)").
     fn wait_for_location(&mut self, interrupt: &AtomicBool) -> Result<(), MavlinkError> {
         let (lat, lon, alt) = self.config.origin;
         let unix_us = std::time::SystemTime::now()
