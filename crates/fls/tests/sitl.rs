@@ -75,6 +75,11 @@ struct Sitl {
 impl Sitl {
     fn start(dir: &Path, instance: u16) -> Self {
         let (bin, defaults) = sitl_setup();
+        let port = 5760 + 10 * instance;
+        assert!(
+            std::net::TcpListener::bind(("0.0.0.0", port)).is_ok(),
+            "port {port} is taken: is another ArduCopter SITL (instance {instance}) still running?"
+        );
         let home = format!("{},{},{},0", HOME.0, HOME.1, HOME.2);
         let log = std::fs::File::create(dir.join("sitl.log")).unwrap();
         let child = Command::new(bin)
@@ -346,35 +351,31 @@ fn sitl_flies_letters_and_lands() {
     }
 }
 
-#[test]
-#[ignore = "needs ArduCopter SITL: set FLS_SITL=/path/to/arducopter (scripts/test runs it then)"]
-fn sitl_battery_failsafe_lands_and_disarms() {
+/// Flies N on SITL, does `fault` to the truth thread 25 s after the start (airborne, in the
+/// approach or the passes), and checks that `fls fly` named the failsafe, landed and disarmed.
+fn failsafe_on_sitl(name: &str, fault: impl FnOnce(&mut Truth) + Send + 'static) {
     let dir = tempfile::tempdir().unwrap();
     let traj = plan(dir.path(), "N");
-    // 25 s after the start (airborne, in the approach or the passes), the simulated battery
-    // drops to 7.0 V: below 3.7 V a cell for the 2-cell default.
-    let f = fly_on_sitl(dir.path(), &traj, &[], |truth, _| {
+    let f = fly_on_sitl(dir.path(), &traj, &[], move |truth, _| {
         std::thread::sleep(Duration::from_secs(25));
-        truth.lock().unwrap().set_battery_v = Some(7.0);
+        fault(&mut truth.lock().unwrap());
     });
     assert_landed_without_panic(&f);
     let all = text(&f.out);
-    assert!(all.to_lowercase().contains("battery"), "the battery failsafe is named:\n{all}");
-    println!("SITL battery failsafe: {}", all.lines().last().unwrap_or_default());
+    assert!(all.to_lowercase().contains(name), "the {name} failsafe is named:\n{all}");
+    println!("SITL {name} failsafe: {}", all.lines().last().unwrap_or_default());
+}
+
+#[test]
+#[ignore = "needs ArduCopter SITL: set FLS_SITL=/path/to/arducopter (scripts/test runs it then)"]
+fn sitl_battery_failsafe_lands_and_disarms() {
+    // The simulated battery drops to 7.0 V: below 3.7 V a cell for the 2-cell default.
+    failsafe_on_sitl("battery", |t| t.set_battery_v = Some(7.0));
 }
 
 #[test]
 #[ignore = "needs ArduCopter SITL: set FLS_SITL=/path/to/arducopter (scripts/test runs it then)"]
 fn sitl_localization_failsafe_lands_and_disarms() {
-    let dir = tempfile::tempdir().unwrap();
-    let traj = plan(dir.path(), "N");
-    // 25 s after the start the localizer stops giving valid records.
-    let f = fly_on_sitl(dir.path(), &traj, &[], |truth, _| {
-        std::thread::sleep(Duration::from_secs(25));
-        truth.lock().unwrap().blackout = true;
-    });
-    assert_landed_without_panic(&f);
-    let all = text(&f.out);
-    assert!(all.to_lowercase().contains("localization"), "the localization failsafe is named:\n{all}");
-    println!("SITL localization failsafe: {}", all.lines().last().unwrap_or_default());
+    // The localizer stops giving valid records.
+    failsafe_on_sitl("localization", |t| t.blackout = true);
 }
