@@ -24,6 +24,7 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+pub use fls_core::vehicle::copter_mode_name;
 use fls_core::vehicle::{FlightMode, LedCommand, NedSetpoint, Vehicle, VehicleState};
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
@@ -48,33 +49,6 @@ pub const TYPE_MASK_POS_VEL_YAW: u16 = 0b1001_1100_0000;
 /// relative and absolute horizontal position, absolute vertical position (0x3f; ArduPilot SITL
 /// reports 0x033f, the extra bits being the predicted-position ones; NOTES.md).
 pub const EKF_HEALTHY_FLAGS: u16 = 0x003f;
-/// EKF_STATUS_REPORT's EKF_CONST_POS_MODE: the EKF runs but fuses no position (AID_NONE).
-pub const EKF_CONST_POS_MODE: u16 = 0x0080;
-/// EKF_STATUS_REPORT's EKF_UNINITIALIZED: the filter has not initialised yet.
-pub const EKF_UNINITIALIZED: u16 = 0x0400;
-
-/// The name of an ArduCopter custom mode (<https://ardupilot.org/copter/docs/parameters.html#fltmode1>).
-pub fn copter_mode_name(custom_mode: u32) -> &'static str {
-    match custom_mode {
-        0 => "STABILIZE",
-        1 => "ACRO",
-        2 => "ALT_HOLD",
-        3 => "AUTO",
-        4 => "GUIDED",
-        5 => "LOITER",
-        6 => "RTL",
-        7 => "CIRCLE",
-        9 => "LAND",
-        11 => "DRIFT",
-        13 => "SPORT",
-        16 => "POSHOLD",
-        17 => "BRAKE",
-        18 => "THROW",
-        20 => "GUIDED_NOGPS",
-        21 => "SMART_RTL",
-        _ => "UNKNOWN",
-    }
-}
 
 /// What can go wrong on the link.
 #[derive(Debug, thiserror::Error)]
@@ -538,7 +512,9 @@ impl MavlinkVehicle {
             want: EKF_HEALTHY_FLAGS,
         };
         // 1. The EKF has started (reports, and is past EKF_UNINITIALIZED).
-        self.wait(interrupt, deadline, timeout, |t| t.ekf_reported && t.ekf_flags & EKF_UNINITIALIZED == 0)?;
+        self.wait(interrupt, deadline, timeout, |t| {
+            t.ekf_reported && t.ekf_flags & EkfStatusFlags::EKF_UNINITIALIZED.bits() == 0
+        })?;
         // 2. The origin, until confirmed.
         let (sys, _) = self.fc();
         // SET_GPS_GLOBAL_ORIGIN is deprecated in MAVLink for MAV_CMD_DO_SET_GLOBAL_ORIGIN, but the
@@ -594,7 +570,9 @@ impl MavlinkVehicle {
         // 3. A healthy EKF that fuses a position, and a location.
         self.wait(interrupt, deadline, timeout, |t| {
             t.ekf_flags & EKF_HEALTHY_FLAGS == EKF_HEALTHY_FLAGS
-                && t.ekf_flags & (EKF_CONST_POS_MODE | EKF_UNINITIALIZED) == 0
+                && t.ekf_flags
+                    & (EkfStatusFlags::EKF_CONST_POS_MODE | EkfStatusFlags::EKF_UNINITIALIZED).bits()
+                    == 0
                 && t.global_seen
                 && t.global_lat_e7 != 0
         })

@@ -12,7 +12,7 @@
 //!   location is accepted, and is what made SITL panic in `Copter::read_inertia`: we accept it too,
 //!   with a warning.
 
-use mavlink::dialects::ardupilotmega::{MavResult, MavSeverity};
+use mavlink::dialects::ardupilotmega::{EkfStatusFlags as F, MavResult, MavSeverity};
 
 /// A location: latitude and longitude in 1e-7 degrees, altitude in mm.
 pub type Location = (i32, i32, i32);
@@ -20,13 +20,25 @@ pub type Location = (i32, i32, i32);
 /// EKF_STATUS_REPORT flags (ArduPilot's `NavEKF3_core::send_status_report`,
 /// libraries/AP_NavEKF3/AP_NavEKF3_Outputs.cpp, from `updateFilterStatus` in
 /// AP_NavEKF3_Control.cpp) while fusing a position source (AID_ABSOLUTE: attitude, velocities,
-/// relative and absolute horizontal position, vertical position, the two predicted-position bits).
-pub const EKF_FLAGS_HEALTHY: u16 = 0x033f;
+/// relative and absolute horizontal position, vertical position, the two predicted-position bits:
+/// 0x033f, as SITL reports).
+pub const EKF_FLAGS_HEALTHY: u16 = F::EKF_ATTITUDE.bits()
+    | F::EKF_VELOCITY_HORIZ.bits()
+    | F::EKF_VELOCITY_VERT.bits()
+    | F::EKF_POS_HORIZ_REL.bits()
+    | F::EKF_POS_HORIZ_ABS.bits()
+    | F::EKF_POS_VERT_ABS.bits()
+    | F::EKF_PRED_POS_HORIZ_REL.bits()
+    | F::EKF_PRED_POS_HORIZ_ABS.bits();
 /// Aligned without a position source: attitude, velocities and vertical position, in
-/// constant-position mode (what SITL reported).
-pub const EKF_FLAGS_CONST_POS: u16 = 0x00a7;
+/// constant-position mode (what SITL reported: 0x00a7).
+pub const EKF_FLAGS_CONST_POS: u16 = F::EKF_ATTITUDE.bits()
+    | F::EKF_VELOCITY_HORIZ.bits()
+    | F::EKF_VELOCITY_VERT.bits()
+    | F::EKF_POS_VERT_ABS.bits()
+    | F::EKF_CONST_POS_MODE.bits();
 /// EKF_UNINITIALIZED.
-pub const EKF_FLAGS_UNINITIALIZED: u16 = 0x0400;
+pub const EKF_FLAGS_UNINITIALIZED: u16 = F::EKF_UNINITIALIZED.bits();
 
 /// Seconds from boot until the EKF's cores exist (its first EKF_STATUS_REPORT; an origin sent
 /// earlier is dropped). ArduCopter SITL took 3.4 s (docs/notes/sitl.md); here every step takes a
@@ -309,6 +321,14 @@ mod tests {
         assert_eq!(e.home(), Some(ORIGIN));
         assert_eq!(e.set_home(ALIGNED + 0.3, true, ORIGIN, &mut said), MavResult::MAV_RESULT_ACCEPTED);
         assert_eq!(warnings(&said), 0);
+    }
+
+    #[test]
+    fn the_flags_are_what_sitl_reported() {
+        assert_eq!(
+            (EKF_FLAGS_HEALTHY, EKF_FLAGS_CONST_POS, EKF_FLAGS_UNINITIALIZED),
+            (0x033f, 0x00a7, 0x0400)
+        );
     }
 
     #[test]

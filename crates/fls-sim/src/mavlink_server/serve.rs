@@ -9,7 +9,7 @@ use std::time::Instant;
 use fls_core::flight_log::{ViconFrame, ViconLog};
 use fls_core::frames::{letter_from_ned, localizer_record_from_ned, DEFAULT_TAKEOFF_ALTITUDE_M};
 use fls_core::shm::{encode_record, LocalizerRecord};
-use fls_core::vehicle::{FlightMode, NedSetpoint, Vehicle};
+use fls_core::vehicle::{copter_mode_name, FlightMode, NedSetpoint, Vehicle};
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
 use nalgebra::{Point3, Vector3};
@@ -48,6 +48,8 @@ pub(super) struct Serve {
     battery_warned: bool,
     pub(super) event_error: Option<ServerError>,
     statustext_id: u16,
+    /// The parameters in the order PARAM_VALUE indexes them (fixed: nothing sets them).
+    params: Vec<(String, f64)>,
     param_queue: VecDeque<usize>,
     next_param_s: f64,
     pub(super) events: Option<EventLog>,
@@ -64,6 +66,7 @@ impl Serve {
     ) -> Self {
         let s = |id: u32, hz: f64| Stream { id, interval_s: Some(1.0 / hz), next_s: 0.0 };
         let ekf = EkfModel::new(config.ekf_start_s);
+        let params = config.sim.params.iter().map(|(n, v)| (n.to_string(), v)).collect();
         Self {
             vehicle,
             shared,
@@ -82,6 +85,7 @@ impl Serve {
             battery_warned: false,
             event_error: None,
             statustext_id: 0,
+            params,
             param_queue: VecDeque::new(),
             next_param_s: 0.0,
             events: None,
@@ -185,7 +189,7 @@ impl Serve {
         self.localizer_output(now)?;
         self.telemetry(now);
         self.send_queued_params(now);
-        let (now, fusing) = (self.now_s(), self.fusing());
+        let fusing = self.fusing();
         let mut said = Vec::new();
         self.ekf.step(now, fusing, &mut said);
         self.say(said);
@@ -223,7 +227,7 @@ impl Serve {
         if mode != self.last_mode {
             self.event(
                 "mode",
-                serde_json::json!({ "from": copter_mode(self.last_mode), "to": copter_mode(mode) }),
+                serde_json::json!({ "from": copter_mode_name(self.last_mode), "to": copter_mode_name(mode) }),
             );
             self.last_mode = mode;
         }
@@ -234,16 +238,13 @@ impl Serve {
         if self.param_queue.is_empty() {
             return;
         }
-        let params = self.vehicle_params();
         while now >= self.next_param_s {
             let Some(i) = self.param_queue.pop_front() else { break };
-            if let Some((n, v)) = params.get(i) {
-                self.param_value(n, *v, i, params.len());
-            }
+            self.param_value(i);
             self.next_param_s += 1.0 / PARAM_LIST_RATE_HZ;
         }
         if self.param_queue.is_empty() {
-            self.event("param_list_sent", serde_json::json!({ "count": params.len() }));
+            self.event("param_list_sent", serde_json::json!({ "count": self.params.len() }));
         }
     }
 
@@ -450,11 +451,12 @@ impl Serve {
             }
             49 => {
                 let Some((lat, lon, alt)) = self.ekf.origin() else { return };
+                // time_usec: time since boot, as ArduPilot stamps it (AP_HAL::micros64).
                 MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
                     latitude: lat,
                     longitude: lon,
                     altitude: alt,
-                    time_usec: 0,
+                    time_usec: (self.now_s() * 1e6) as u64,
                 })
             }
             242 => {
@@ -557,19 +559,18 @@ impl Serve {
                     String::from_utf8_lossy(&p.param_id[..end]).into_owned()
                 };
                 self.event("param_request_read", serde_json::json!({ "name": name, "index": p.param_index }));
-                let params: Vec<(String, f64)> = self.vehicle_params();
                 let found = if p.param_index >= 0 {
-                    params.get(p.param_index as usize).map(|x| (p.param_index as usize, x))
+                    usize::try_from(p.param_index).ok().filter(|&i| i < self.params.len())
                 } else {
-                    params.iter().enumerate().find(|(_, (n, _))| *n == name)
+                    self.params.iter().position(|(n, _)| *n == name)
                 };
-                if let Some((i, (n, v))) = found {
-                    self.param_value(n, *v, i, params.len());
+                if let Some(i) = found {
+                    self.param_value(i);
                 }
             }
             MavMessage::PARAM_REQUEST_LIST(_) => {
                 // Queued and paced (see PARAM_LIST_RATE_HZ); a second request restarts the list.
-                let n = self.vehicle_params().len();
+                let n = self.params.len();
                 self.param_queue = (0..n).collect();
                 self.next_param_s = self.now_s();
                 self.event("param_request_list", serde_json::json!({ "count": n }));
@@ -585,11 +586,10 @@ impl Serve {
         }
     }
 
-    fn vehicle_params(&self) -> Vec<(String, f64)> {
-        self.config.sim.params.iter().map(|(n, v)| (n.to_string(), v)).collect()
-    }
-
-    fn param_value(&self, name: &str, value: f64, index: usize, count: usize) {
+    /// PARAM_VALUE of parameter `index` (of [`Serve::params`]).
+    fn param_value(&self, index: usize) {
+        let Some((name, value)) = self.params.get(index) else { return };
+        let (name, value, count) = (name.as_str(), *value, self.params.len());
         let mut id = [0u8; 16];
         for (d, s) in id.iter_mut().zip(name.bytes()) {
             *d = s;
@@ -628,17 +628,15 @@ impl Serve {
         use MavResult::*;
         let result = match c.command {
             MavCmd::MAV_CMD_DO_SET_MODE => self.set_mode(c.param2 as u32),
-            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM
-                if c.param1 >= 0.5 && self.ekf.home().is_none() && self.gps_stand_in() =>
-            {
-                self.arm()
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if c.param1 >= 0.5 => {
+                if self.ekf.home().is_none() && !self.gps_stand_in() {
+                    // What SITL answered with no origin (AP_Arming's AHRS check).
+                    self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Arm: AHRS: waiting for home");
+                    MAV_RESULT_FAILED
+                } else {
+                    self.arm()
+                }
             }
-            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if c.param1 >= 0.5 && self.ekf.home().is_none() => {
-                // What SITL answered with no origin (AP_Arming's AHRS check).
-                self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Arm: AHRS: waiting for home");
-                MAV_RESULT_FAILED
-            }
-            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if c.param1 >= 0.5 => self.arm(),
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => match self.vehicle.set_mode(FlightMode::Disarmed) {
                 Ok(()) => MAV_RESULT_ACCEPTED,
                 Err(e) => {
@@ -734,15 +732,7 @@ impl Serve {
         let result = self.ekf.set_origin(self.now_s(), (lat, lon, alt_mm), &mut said);
         self.say(said);
         if result == "set" {
-            let unix_us = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_micros() as u64);
-            self.send(&MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
-                latitude: lat,
-                longitude: lon,
-                altitude: alt_mm,
-                time_usec: unix_us,
-            }));
+            self.send_message(49);
         }
         result
     }
@@ -793,16 +783,6 @@ impl Serve {
             s.interval_s = (rate > 0).then(|| 1.0 / f64::from(rate));
         }
         self.event("request_data_stream", serde_json::json!({ "stream_id": stream_id, "rate_hz": rate }));
-    }
-}
-
-/// ArduCopter's name of a custom mode number, for the event log.
-fn copter_mode(custom_mode: u32) -> &'static str {
-    match custom_mode {
-        MODE_STABILIZE => "STABILIZE",
-        MODE_GUIDED => "GUIDED",
-        MODE_LAND => "LAND",
-        _ => "OTHER",
     }
 }
 
