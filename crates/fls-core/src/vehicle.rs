@@ -6,6 +6,11 @@
 
 use nalgebra::{Point3, Vector3};
 
+/// The EKF origin (latitude, longitude in degrees, altitude in m) that `fls fly` gives a flight
+/// controller without GPS, and where `fls sim serve`'s GPS stand-in says it is. Any fixed place works
+/// indoors; the reference lab's coordinates are not known, so a point in Los Angeles.
+pub const DEFAULT_EKF_ORIGIN: (f64, f64, f64) = (34.0205, -118.2856, 70.0);
+
 /// The name of an ArduCopter custom mode (<https://ardupilot.org/copter/docs/parameters.html#fltmode1>).
 pub fn copter_mode_name(custom_mode: u32) -> &'static str {
     match custom_mode {

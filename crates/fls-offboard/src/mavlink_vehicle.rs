@@ -149,8 +149,7 @@ pub struct LinkConfig {
     /// Rate requested for LOCAL_POSITION_NED and ATTITUDE, Hz. Default 50.
     pub telemetry_rate_hz: f64,
     /// EKF origin sent with SET_GPS_GLOBAL_ORIGIN: latitude, longitude (degrees), altitude (m).
-    /// Any fixed place works indoors; default the reference's lab coordinates are not known, so
-    /// a point in Los Angeles (34.02° N, 118.29° W, 70 m).
+    /// Default [`fls_core::vehicle::DEFAULT_EKF_ORIGIN`].
     pub origin: (f64, f64, f64),
 }
 
@@ -166,7 +165,7 @@ impl Default for LinkConfig {
             command_attempts: 3,
             ekf_timeout_s: 30.0,
             telemetry_rate_hz: 50.0,
-            origin: (34.0205, -118.2856, 70.0),
+            origin: fls_core::vehicle::DEFAULT_EKF_ORIGIN,
         }
     }
 }

@@ -68,10 +68,12 @@ const COMPONENT_ID: u8 = 1;
 const MODE_STABILIZE: u32 = 0;
 const MODE_GUIDED: u32 = 4;
 const MODE_LAND: u32 = 9;
-/// Where the GPS stand-in says the vehicle is (1e-7 degrees, mm): SITL's default test site's
-/// latitude and longitude are not ours to copy, so the same Los Angeles point as `fls fly`'s default
-/// origin.
-const GPS_STAND_IN_LOCATION: (i32, i32, i32) = (340_205_000, -1_182_856_000, 70_000);
+/// Where the GPS stand-in says the vehicle is (1e-7 degrees, mm): `fls fly`'s default origin,
+/// [`fls_core::vehicle::DEFAULT_EKF_ORIGIN`].
+fn gps_stand_in_location() -> Location {
+    let (lat, lon, alt) = fls_core::vehicle::DEFAULT_EKF_ORIGIN;
+    ((lat * 1e7).round() as i32, (lon * 1e7).round() as i32, (alt * 1e3).round() as i32)
+}
 
 /// Message ids MAV_CMD_REQUEST_MESSAGE can ask for.
 const REQUESTABLE: &[u32] = &[1, 30, 32, 33, 49, 147, 148, 193, 242];

@@ -17,7 +17,7 @@ use nalgebra::{Point3, Vector3};
 use super::ekf::{EkfModel, Said, WARNING_PREFIX};
 use super::events::EventLog;
 use super::{
-    lock, Client, Inbox, ServerConfig, ServerError, SourceShared, COMPONENT_ID, GPS_STAND_IN_LOCATION,
+    gps_stand_in_location, lock, Client, Inbox, ServerConfig, ServerError, SourceShared, COMPONENT_ID,
     MODE_GUIDED, MODE_LAND, MODE_STABILIZE, PARAM_LIST_RATE_HZ, REQUESTABLE, SYSTEM_ID,
 };
 use crate::{SimError, SimVehicle};
@@ -720,7 +720,7 @@ impl Serve {
     fn gps_stand_in(&mut self) -> bool {
         let (fresh, external) = self.fixes();
         let mut said = Vec::new();
-        let done = self.ekf.gps_stand_in(self.now_s(), fresh, external, GPS_STAND_IN_LOCATION, &mut said);
+        let done = self.ekf.gps_stand_in(self.now_s(), fresh, external, gps_stand_in_location(), &mut said);
         self.say(said);
         done
     }
