@@ -249,6 +249,7 @@ mod tests {
             state,
             positions: xs.iter().map(|&x| p(x)).collect(),
             velocities: vec![Vector3::zeros(); xs.len()],
+            accelerations: None,
         };
         // Out along x (lit), back over the same points (return), out again (lit).
         let t = Trajectory {

@@ -73,6 +73,16 @@ pub struct Fragment {
     pub positions: Vec<Point3<f64>>,
     /// Setpoint velocities, letter frame, m/s; as many as `positions`.
     pub velocities: Vec<Vector3<f64>>,
+    /// Setpoint accelerations (the feed-forward), letter frame, m/s²; as many as `positions` when
+    /// present. `None` for trajectories that carry none (the reference format, CSV files).
+    pub accelerations: Option<Vec<Vector3<f64>>>,
+}
+
+impl Fragment {
+    /// A fragment without accelerations.
+    pub fn new(state: SegmentState, positions: Vec<Point3<f64>>, velocities: Vec<Vector3<f64>>) -> Self {
+        Self { state, positions, velocities, accelerations: None }
+    }
 }
 
 /// The settings a trajectory was planned with; written under our own keys so that the reference
@@ -118,6 +128,8 @@ pub struct Setpoint {
     pub position: Point3<f64>,
     /// Velocity, letter frame, m/s.
     pub velocity: Vector3<f64>,
+    /// Acceleration feed-forward, letter frame, m/s², when the trajectory carries it.
+    pub acceleration: Option<Vector3<f64>>,
     /// The state of the fragment this setpoint belongs to.
     pub state: SegmentState,
     /// Index of that fragment.
@@ -153,16 +165,53 @@ impl Trajectory {
             .iter()
             .enumerate()
             .flat_map(|(fi, f)| {
-                f.positions.iter().zip(&f.velocities).map(move |(p, v)| (fi, f.state, *p, *v))
+                f.positions
+                    .iter()
+                    .zip(&f.velocities)
+                    .enumerate()
+                    .map(move |(j, (p, v))| (fi, f.state, *p, *v, f.accelerations.as_ref().map(|a| a[j])))
             })
             .enumerate()
-            .map(move |(k, (fragment, state, position, velocity))| Setpoint {
+            .map(move |(k, (fragment, state, position, velocity, acceleration))| Setpoint {
                 t_s: (k + 1) as f64 * tau,
                 position,
                 velocity,
+                acceleration,
                 state,
                 fragment,
             })
+    }
+
+    /// True when every fragment carries accelerations.
+    pub fn has_accelerations(&self) -> bool {
+        self.fragments.iter().all(|f| f.accelerations.is_some())
+    }
+
+    /// Fills every fragment's accelerations with the second central difference of the positions,
+    /// a_k = (p_{k+1} − 2·p_k + p_{k−1}) / τ², over `start_position` followed by every setpoint; past
+    /// the last setpoint the path continues with its velocity. This is the path's acceleration at
+    /// t = k·τ to O(τ²) where the path is smooth, and with the planner's forward-difference velocities
+    /// it is their backward difference, so position, velocity and acceleration agree as the flight
+    /// controller extrapolates them.
+    pub fn derive_accelerations(&mut self) {
+        let tau = self.tau_s();
+        let points = self.all_points();
+        let last_velocity = self.fragments.iter().rev().find_map(|f| f.velocities.last().copied());
+        let n = points.len();
+        let mut k = 1;
+        for f in &mut self.fragments {
+            let mut acc = Vec::with_capacity(f.positions.len());
+            for _ in 0..f.positions.len() {
+                let next = if k + 1 < n {
+                    points[k + 1]
+                } else {
+                    points[k] + last_velocity.unwrap_or_else(Vector3::zeros) * tau
+                };
+                acc.push((next.coords - 2.0 * points[k].coords + points[k - 1].coords) / (tau * tau));
+                k += 1;
+            }
+            f.accelerations = Some(acc);
+        }
     }
 
     /// Every point of the trajectory: `start_position` followed by all setpoint positions.
@@ -215,6 +264,18 @@ impl Trajectory {
             for (j, v) in f.velocities.iter().enumerate() {
                 check_finite(what, &format!("segments[{i}].velocity[{j}]"), v.as_slice())?;
             }
+            if let Some(acc) = &f.accelerations {
+                if acc.len() != f.positions.len() {
+                    return Err(CoreError::invalid(
+                        what,
+                        format!("segments[{i}].acceleration"),
+                        format!("has {} entries but position has {}", acc.len(), f.positions.len()),
+                    ));
+                }
+                for (j, a) in acc.iter().enumerate() {
+                    check_finite(what, &format!("segments[{i}].acceleration[{j}]"), a.as_slice())?;
+                }
+            }
         }
         if self.setpoint_count() == 0 {
             return Err(CoreError::invalid(what, "segments", "hold no setpoints"));
@@ -257,6 +318,7 @@ impl Trajectory {
                     state: s.state,
                     positions: s.position.into_iter().map(Point3::from).collect(),
                     velocities: s.velocity.into_iter().map(Vector3::from).collect(),
+                    accelerations: s.acceleration.map(|a| a.into_iter().map(Vector3::from).collect()),
                 })
                 .collect(),
             meta: TrajectoryMeta {
@@ -294,6 +356,7 @@ impl Trajectory {
                     state: f.state,
                     position: f.positions.iter().map(|p| (*p).into()).collect(),
                     velocity: f.velocities.iter().map(|v| (*v).into()).collect(),
+                    acceleration: f.accelerations.as_ref().map(|a| a.iter().map(|v| (*v).into()).collect()),
                 })
                 .collect(),
             letter: self.meta.letter.clone(),
@@ -379,7 +442,7 @@ impl Trajectory {
                     f.positions.push(*p);
                     f.velocities.push(*v);
                 }
-                _ => fragments.push(Fragment { state: *state, positions: vec![*p], velocities: vec![*v] }),
+                _ => fragments.push(Fragment::new(*state, vec![*p], vec![*v])),
             }
         }
         let trajectory = Trajectory {
@@ -481,6 +544,9 @@ struct ReferenceSegment {
     state: SegmentState,
     position: Vec<[f64; 3]>,
     velocity: Vec<[f64; 3]>,
+    /// Our extra key: the acceleration feed-forward per setpoint, m/s².
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    acceleration: Option<Vec<[f64; 3]>>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -505,16 +571,16 @@ mod tests {
             reference_duration_s: 1.5,
             start_position: Point3::new(-0.2, 0.0, 0.0),
             fragments: vec![
-                Fragment {
-                    state: SegmentState::Lit,
-                    positions: vec![Point3::new(-0.2, 0.0, 0.1), Point3::new(-0.2, 0.0, 0.2)],
-                    velocities: vec![Vector3::new(0.0, 0.0, 3.0), Vector3::new(0.3, 0.0, -6.0)],
-                },
-                Fragment {
-                    state: SegmentState::Return,
-                    positions: vec![Point3::new(-0.19, 0.0, 0.0)],
-                    velocities: vec![Vector3::new(0.0, 0.0, 3.0)],
-                },
+                Fragment::new(
+                    SegmentState::Lit,
+                    vec![Point3::new(-0.2, 0.0, 0.1), Point3::new(-0.2, 0.0, 0.2)],
+                    vec![Vector3::new(0.0, 0.0, 3.0), Vector3::new(0.3, 0.0, -6.0)],
+                ),
+                Fragment::new(
+                    SegmentState::Return,
+                    vec![Point3::new(-0.19, 0.0, 0.0)],
+                    vec![Vector3::new(0.0, 0.0, 3.0)],
+                ),
             ],
             meta: TrajectoryMeta { letter: Some("N".into()), ..Default::default() },
         }
@@ -527,6 +593,41 @@ mod tests {
         t.write_reference_json(&mut buf).unwrap();
         let back = Trajectory::read_reference_json(buf.as_slice(), "test").unwrap();
         assert_eq!(back, t);
+    }
+
+    #[test]
+    fn accelerations_are_written_as_an_extra_key_and_read_back() {
+        let mut t = sample();
+        t.derive_accelerations();
+        assert!(t.has_accelerations());
+        // Points (−0.2,0,0) → (−0.2,0,0.1) → (−0.2,0,0.2) → (−0.19,0,0), then on with the last
+        // velocity (0,0,3)·τ; second differences / τ² at τ = 1/30.
+        let a: Vec<Vector3<f64>> = t.setpoints().map(|s| s.acceleration.unwrap()).collect();
+        assert!(a[0].norm() < 1e-9, "{:?}", a[0]);
+        assert!((a[1] - Vector3::new(9.0, 0.0, -270.0)).norm() < 1e-9, "{:?}", a[1]);
+        assert!((a[2] - Vector3::new(-9.0, 0.0, 270.0)).norm() < 1e-9, "{:?}", a[2]);
+        let mut buf = Vec::new();
+        t.write_reference_json(&mut buf).unwrap();
+        let json: serde_json::Value = serde_json::from_slice(&buf).unwrap();
+        assert_eq!(json["segments"][0]["acceleration"].as_array().unwrap().len(), 2);
+        let back = Trajectory::read_reference_json(buf.as_slice(), "test").unwrap();
+        assert_eq!(back, t);
+        // A reader of the reference format sees the keys it knows, unchanged.
+        assert_eq!(json["segments"][0]["velocity"][1], serde_json::json!([0.3, 0.0, -6.0]));
+        // Without accelerations the key is absent and setpoints carry none.
+        let mut buf = Vec::new();
+        sample().write_reference_json(&mut buf).unwrap();
+        assert!(!String::from_utf8(buf).unwrap().contains("acceleration"));
+        assert!(sample().setpoints().all(|s| s.acceleration.is_none()));
+    }
+
+    #[test]
+    fn mismatched_acceleration_count_is_rejected() {
+        let mut t = sample();
+        t.derive_accelerations();
+        t.fragments[1].accelerations.as_mut().unwrap().push(Vector3::zeros());
+        let err = t.validate("x").unwrap_err().to_string();
+        assert!(err.contains("segments[1].acceleration"), "{err}");
     }
 
     #[test]

@@ -102,13 +102,33 @@ pub struct VehicleState {
     pub landed: bool,
 }
 
-/// A position + velocity setpoint in the vehicle frame.
+/// A position + velocity (+ acceleration) setpoint in the vehicle frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NedSetpoint {
     /// Position, NED, m.
     pub position_m: Point3<f64>,
     /// Velocity feed-forward, NED, m/s.
     pub velocity_mps: Vector3<f64>,
+    /// Acceleration feed-forward, NED, m/s²; `None` sends position + velocity only (the paper's
+    /// controller).
+    pub acceleration_mps2: Option<Vector3<f64>>,
+}
+
+impl NedSetpoint {
+    /// A position + velocity setpoint without acceleration.
+    pub fn pos_vel(position_m: Point3<f64>, velocity_mps: Vector3<f64>) -> Self {
+        Self { position_m, velocity_mps, acceleration_mps2: None }
+    }
+
+    /// True when every value is finite.
+    pub fn is_finite(&self) -> bool {
+        self.position_m
+            .coords
+            .iter()
+            .chain(self.velocity_mps.iter())
+            .chain(self.acceleration_mps2.iter().flat_map(|a| a.iter()))
+            .all(|v| v.is_finite())
+    }
 }
 
 /// The commands a mission needs. Each returns when the command was accepted (or failed).

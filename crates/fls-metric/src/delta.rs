@@ -367,6 +367,7 @@ mod tests {
             state,
             velocities: vec![Vector3::zeros(); ps.len()],
             positions: ps,
+            accelerations: None,
         };
         let t = Trajectory {
             fps: 30.0,

@@ -28,11 +28,13 @@
 //! depends only on `fls-core`; it never prints, exits or opens files (callers pass bytes or rows).
 #![deny(missing_docs)]
 
+pub mod attribution;
 pub mod delta;
 pub mod error;
 pub mod log;
 pub mod nearest;
 
+pub use attribution::{ideal_tracker_rows, Attribution, Components};
 pub use delta::{
     centroid, compare, delta_traj_points_m, flown_errors_m, rms, DeltaOptions, DeltaReport, TargetShape,
     TrajectoryTarget,

@@ -317,6 +317,7 @@ mod tests {
                 state: fls_core::SegmentState::Lit,
                 positions: vec![p(0.0, 0.1), p(0.0, 0.2), p(0.1, 0.2)],
                 velocities: vec![nalgebra::Vector3::zeros(); 3],
+                accelerations: None,
             }],
             meta: Default::default(),
         };

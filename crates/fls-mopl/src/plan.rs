@@ -228,6 +228,7 @@ fn assemble(
             state: seg.state,
             positions: s.iter().skip(1).map(|p| p + offset).collect(),
             velocities: Vec::new(),
+            accelerations: None,
         })
         .collect();
     // Cyclic forward difference over the concatenated positions.
@@ -243,7 +244,7 @@ fn assemble(
         k += f.positions.len();
     }
     let polyline: f64 = samples.iter().map(|s| s.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>()).sum();
-    Trajectory {
+    let mut trajectory = Trajectory {
         fps: settings.fps,
         reference_duration_s: polyline / settings.speed_mps,
         start_position,
@@ -256,7 +257,13 @@ fn assemble(
             width_m: Some(settings.width_m),
             height_m: Some(settings.height_m),
         },
+    };
+    // The exact profile carries its acceleration feed-forward; the reference profile stays what the
+    // original planner wrote (position and velocity only).
+    if settings.profile == Profile::Exact {
+        trajectory.derive_accelerations();
     }
+    trajectory
 }
 
 /// The original's file name for a plan: `N_0.4x0.6m_fps30_speed0.75_accel0.1`, without the accel

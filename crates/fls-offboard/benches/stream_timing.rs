@@ -160,7 +160,11 @@ fn main() {
     let (tau, tick) = (1.0 / 30.0, 1.0 / 120.0);
     let (mut k_sp, mut k_tick) = (1u32, 1u32);
     let t0 = 0.5;
-    let sp = NedSetpoint { position_m: Point3::new(0.0, 0.0, -1.0), velocity_mps: Default::default() };
+    let sp = NedSetpoint {
+        position_m: Point3::new(0.0, 0.0, -1.0),
+        velocity_mps: Default::default(),
+        acceleration_mps2: None,
+    };
     while f64::from(k_sp) * tau < seconds {
         let (due_sp, due_tick) = (t0 + f64::from(k_sp) * tau, t0 + f64::from(k_tick) * tick);
         if due_sp <= due_tick {

@@ -437,6 +437,7 @@ mod tests {
             state,
             positions: vec![Point3::new(x, 0.0, 0.1)],
             velocities: vec![Vector3::zeros()],
+            accelerations: None,
         };
         Trajectory {
             fps: 30.0,

@@ -40,4 +40,4 @@ pub mod summary;
 
 pub use error::OffboardError;
 pub use mission::{fly_mission, Failsafe, MissionConfig, MissionReport, MissionRunner};
-pub use summary::{summarize, Localization, RunContext, RunSummary};
+pub use summary::{summarize, Localization, Pipeline, RunContext, RunSummary};

@@ -45,6 +45,12 @@ pub const COPTER_MODE_LAND: u32 = 9;
 /// acceleration and yaw rate ignored, yaw commanded (DESIGN §5; ArduPilot's
 /// `POSITION_TARGET_TYPEMASK` bits).
 pub const TYPE_MASK_POS_VEL_YAW: u16 = 0b1001_1100_0000;
+/// Position, velocity and acceleration used, yaw rate ignored, yaw commanded: 0b100000000000 = 2048.
+/// NOTES.md lists 3072 for position + velocity + acceleration with yaw *ignored*; we keep yaw
+/// commanded (0, as the original controller does), because with yaw ignored ArduCopter falls back to
+/// `WP_YAW_BEHAVIOR`, which is 2 (face the direction of travel) in the FLS's parameter file, and the
+/// FLS would turn towards every stroke.
+pub const TYPE_MASK_POS_VEL_ACCEL_YAW: u16 = 0b1000_0000_0000;
 /// EKF_STATUS_REPORT flags of a healthy ExternalNav EKF: attitude, horizontal and vertical velocity,
 /// relative and absolute horizontal position, absolute vertical position (0x3f; ArduPilot SITL
 /// reports 0x033f, the extra bits being the predicted-position ones; NOTES.md).
@@ -786,10 +792,14 @@ impl Vehicle for MavlinkVehicle {
 
     fn send_setpoint(&mut self, sp: &NedSetpoint) -> Result<(), MavlinkError> {
         self.check_heartbeat()?;
-        if !sp.position_m.coords.iter().chain(sp.velocity_mps.iter()).all(|v| v.is_finite()) {
+        if !sp.is_finite() {
             return Err(MavlinkError::NonFinite);
         }
         let (sys, comp) = self.fc();
+        let (accel, mask) = match sp.acceleration_mps2 {
+            Some(a) => (a.cast::<f32>(), TYPE_MASK_POS_VEL_ACCEL_YAW),
+            None => (Default::default(), TYPE_MASK_POS_VEL_YAW),
+        };
         let msg = MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
             time_boot_ms: (self.now_s() * 1000.0) as u32,
             x: sp.position_m.x as f32,
@@ -798,12 +808,12 @@ impl Vehicle for MavlinkVehicle {
             vx: sp.velocity_mps.x as f32,
             vy: sp.velocity_mps.y as f32,
             vz: sp.velocity_mps.z as f32,
-            afx: 0.0,
-            afy: 0.0,
-            afz: 0.0,
+            afx: accel.x,
+            afy: accel.y,
+            afz: accel.z,
             yaw: 0.0,
             yaw_rate: 0.0,
-            type_mask: PositionTargetTypemask::from_bits_truncate(TYPE_MASK_POS_VEL_YAW),
+            type_mask: PositionTargetTypemask::from_bits_truncate(mask),
             target_system: sys,
             target_component: comp,
             coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,

@@ -327,6 +327,9 @@ struct StreamPoint {
     due_s: f64,
     position: Point3<f64>,
     velocity: Vector3<f64>,
+    /// The acceleration feed-forward; `None` when the trajectory carries none (then nothing of the
+    /// mission sends one).
+    acceleration: Option<Vector3<f64>>,
     fragment: Option<usize>,
 }
 
@@ -495,12 +498,19 @@ fn pass_stream(trajectory: &Trajectory, skip_return: bool) -> Vec<StreamPoint> {
         .iter()
         .enumerate()
         .filter(|(_, f)| !(skip_return && f.state == SegmentState::Return))
-        .flat_map(|(i, f)| f.positions.iter().zip(&f.velocities).map(move |(p, v)| (i, *p, *v)))
+        .flat_map(|(i, f)| {
+            f.positions
+                .iter()
+                .zip(&f.velocities)
+                .enumerate()
+                .map(move |(j, (p, v))| (i, *p, *v, f.accelerations.as_ref().map(|a| a[j])))
+        })
         .enumerate()
-        .map(|(k, (fragment, position, velocity))| StreamPoint {
+        .map(|(k, (fragment, position, velocity, acceleration))| StreamPoint {
             due_s: (k + 1) as f64 * tau,
             position,
             velocity,
+            acceleration,
             fragment: Some(fragment),
         })
         .collect()
@@ -508,9 +518,16 @@ fn pass_stream(trajectory: &Trajectory, skip_return: bool) -> Vec<StreamPoint> {
 
 /// A smooth move from `from` to `to` over `duration_s` sampled every `tau_s` (due τ, 2τ, …, the
 /// last exactly at `duration_s`): the cubic smoothstep 3s² − 2s³, which starts and ends at rest, with
-/// its derivative as the velocity feed-forward. The largest step between setpoints is
-/// 1.5·|to − from|·τ/duration (the peak speed of the smoothstep times τ).
-fn move_stream(from: Point3<f64>, to: Point3<f64>, duration_s: f64, tau_s: f64) -> Vec<StreamPoint> {
+/// its derivative as the velocity feed-forward (and, with `feed_forward`, its second derivative as
+/// the acceleration). The largest step between setpoints is 1.5·|to − from|·τ/duration (the peak
+/// speed of the smoothstep times τ).
+fn move_stream(
+    from: Point3<f64>,
+    to: Point3<f64>,
+    duration_s: f64,
+    tau_s: f64,
+    feed_forward: bool,
+) -> Vec<StreamPoint> {
     let n = (duration_s / tau_s).ceil().max(1.0) as usize;
     let delta = to - from;
     (1..=n)
@@ -519,7 +536,14 @@ fn move_stream(from: Point3<f64>, to: Point3<f64>, duration_s: f64, tau_s: f64) 
             let s = t / duration_s;
             let shape = s * s * (3.0 - 2.0 * s);
             let rate = 6.0 * s * (1.0 - s) / duration_s;
-            StreamPoint { due_s: t, position: from + delta * shape, velocity: delta * rate, fragment: None }
+            let accel = 6.0 * (1.0 - 2.0 * s) / (duration_s * duration_s);
+            StreamPoint {
+                due_s: t,
+                position: from + delta * shape,
+                velocity: delta * rate,
+                acceleration: feed_forward.then(|| delta * accel),
+                fragment: None,
+            }
         })
         .collect()
 }
@@ -671,6 +695,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         let sp = NedSetpoint {
             position_m: ned_from_letter(&p.position, self.alt()),
             velocity_mps: ned_velocity_from_letter(&p.velocity),
+            acceleration_mps2: p.acceleration.as_ref().map(ned_velocity_from_letter),
         };
         self.vehicle.send_setpoint(&sp).map_err(link("send setpoint"))?;
         if let Some(last) = self.last_sent {
@@ -782,12 +807,14 @@ impl<V: Vehicle> Flight<'_, '_, V> {
 
         // Approach the start over `approach_s`, from where the vehicle is, then hold.
         let tau = trajectory.tau_s();
+        let feed_forward = trajectory.has_accelerations();
+        let rest = feed_forward.then(Vector3::zeros);
         let here = letter_from_ned(&state.position_ned_m, self.alt());
         self.phase = Phase::Approach;
         let start = self.next_log_time();
         self.stream(
             start,
-            &move_stream(here, trajectory.start_position, cfg.approach_s, tau),
+            &move_stream(here, trajectory.start_position, cfg.approach_s, tau, feed_forward),
             cfg.approach_s,
         )?;
         self.phase = Phase::Hold;
@@ -796,6 +823,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             due_s: 0.0,
             position: trajectory.start_position,
             velocity: Vector3::zeros(),
+            acceleration: rest,
             fragment: None,
         };
         // Whole setpoint periods only, so no hold setpoint falls after the hold ends.
@@ -823,12 +851,13 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         // Back to the hover point above the takeoff spot, hover, then land (in `fly`).
         self.phase = Phase::Return;
         self.pass = 0;
-        let mut back = move_stream(self.sp_letter, hover_letter, cfg.return_s, tau);
+        let mut back = move_stream(self.sp_letter, hover_letter, cfg.return_s, tau, feed_forward);
         let n_hover = (cfg.hover_s / tau + 1e-9).floor() as usize;
         back.extend((1..=n_hover).map(|k| StreamPoint {
             due_s: cfg.return_s + k as f64 * tau,
             position: hover_letter,
             velocity: Vector3::zeros(),
+            acceleration: rest,
             fragment: None,
         }));
         self.stream(pass_start, &back, cfg.return_s + cfg.hover_s)?;
@@ -903,7 +932,7 @@ mod tests {
     fn move_stream_is_smooth_and_ends_on_target() {
         let from = Point3::new(0.0, 0.0, 0.0);
         let to = Point3::new(-0.2, 0.0, 0.0);
-        let s = move_stream(from, to, 3.0, 1.0 / 30.0);
+        let s = move_stream(from, to, 3.0, 1.0 / 30.0, false);
         assert_eq!(s.len(), 90);
         assert!((s.last().unwrap().position - to).norm() < 1e-12);
         assert!((s.last().unwrap().due_s - 3.0).abs() < 1e-12);

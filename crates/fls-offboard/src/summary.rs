@@ -23,6 +23,28 @@ pub enum Localization {
     Camera,
 }
 
+/// Which planning and tracking pipeline made and flew the setpoints (`fls illuminate --pipeline`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Pipeline {
+    /// Ours: the exact profile with acceleration feed-forward and the tracking levers
+    /// (docs/notes/accuracy.md).
+    #[default]
+    Fls,
+    /// The paper's: the reference profile, position + velocity setpoints only, no compensation.
+    Paper,
+}
+
+impl Pipeline {
+    /// `fls` or `paper`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Fls => "fls",
+            Self::Paper => "paper",
+        }
+    }
+}
+
 /// What the summary needs besides the report and the trajectory.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunContext {
@@ -32,6 +54,8 @@ pub struct RunContext {
     pub seed: u64,
     /// The localization source.
     pub localization: Localization,
+    /// The pipeline, when the run chose one (`fls illuminate`); `None` for a given trajectory file.
+    pub pipeline: Option<Pipeline>,
 }
 
 /// The planner settings the trajectory was made with (from its file; `None` when not recorded).
@@ -86,6 +110,12 @@ pub struct RunSummary {
     pub seed: u64,
     /// `truth` or `camera`.
     pub localization: Localization,
+    /// `fls` or `paper` (`fls illuminate --pipeline`); absent for a given trajectory file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pipeline: Option<Pipeline>,
+    /// The setpoints carried an acceleration feed-forward.
+    #[serde(default)]
+    pub feed_forward: bool,
     /// The planner settings.
     pub planner: PlannerSettings,
     /// Rows in `flight.csv`.
@@ -119,6 +149,8 @@ pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunC
         error: report.error.clone(),
         seed: context.seed,
         localization: context.localization,
+        pipeline: context.pipeline,
+        feed_forward: trajectory.has_accelerations(),
         planner: PlannerSettings {
             fps: trajectory.fps,
             profile: m.profile.clone(),

@@ -104,7 +104,12 @@ fn letter() -> Trajectory {
     let line = |from: Point3<f64>, to: Point3<f64>, n: usize, state| {
         let positions: Vec<Point3<f64>> =
             (1..=n).map(|i| from + (to - from) * (i as f64 / n as f64)).collect();
-        Fragment { state, velocities: vec![(to - from) / (n as f64 * tau); n], positions }
+        Fragment {
+            state,
+            velocities: vec![(to - from) / (n as f64 * tau); n],
+            positions,
+            accelerations: None,
+        }
     };
     let (a, b, c, d, e) = (
         Point3::new(-0.2, 0.0, 0.0),
@@ -237,7 +242,7 @@ fn a_two_colour_plan_switches_the_led_at_exactly_the_fragment_boundaries() {
     }
 
     // The summary says what the run showed.
-    let ctx = RunContext { letter: "Z".into(), seed: 1, localization: Localization::Truth };
+    let ctx = RunContext { letter: "Z".into(), seed: 1, localization: Localization::Truth, pipeline: None };
     let s = serde_json::to_value(summarize(&r, &t, &ctx)).unwrap();
     assert_eq!(
         s["led_fragments"],

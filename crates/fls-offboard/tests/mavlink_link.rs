@@ -16,7 +16,7 @@ use fls_offboard::mavlink_vehicle::{
 };
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 
 fn heartbeat(armed: bool) -> MavMessage {
     let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
@@ -172,6 +172,7 @@ fn garbage_on_the_link_is_skipped_commands_are_acknowledged_odometry_flows() {
     v.send_setpoint(&NedSetpoint {
         position_m: Point3::new(0.0, 0.1, -1.0),
         velocity_mps: Default::default(),
+        acceleration_mps2: None,
     })
     .unwrap();
     std::thread::sleep(Duration::from_millis(300));
@@ -191,6 +192,36 @@ fn garbage_on_the_link_is_skipped_commands_are_acknowledged_odometry_flows() {
     assert_eq!(sp.type_mask.bits(), 0b1001_1100_0000);
     assert_eq!(sp.coordinate_frame, MavFrame::MAV_FRAME_LOCAL_NED);
     assert!((sp.y - 0.1).abs() < 1e-6);
+    assert_eq!((sp.afx, sp.afy, sp.afz), (0.0, 0.0, 0.0));
+    drop(got);
+    // With an acceleration feed-forward: the mask uses it (2048, yaw still commanded) and the
+    // values travel in NED.
+    v.send_setpoint(&NedSetpoint {
+        position_m: Point3::new(0.0, 0.2, -1.0),
+        velocity_mps: Vector3::new(0.1, 0.0, 0.0),
+        acceleration_mps2: Some(Vector3::new(0.5, -0.25, 0.125)),
+    })
+    .unwrap();
+    let non_finite = NedSetpoint {
+        position_m: Point3::new(0.0, 0.2, -1.0),
+        velocity_mps: Vector3::zeros(),
+        acceleration_mps2: Some(Vector3::new(f64::NAN, 0.0, 0.0)),
+    };
+    assert!(matches!(v.send_setpoint(&non_finite), Err(MavlinkError::NonFinite)));
+    std::thread::sleep(Duration::from_millis(300));
+    let got = fc.received.lock().unwrap();
+    let with_accel: Vec<_> = got
+        .iter()
+        .filter_map(
+            |(_, m)| if let MavMessage::SET_POSITION_TARGET_LOCAL_NED(t) = m { Some(t) } else { None },
+        )
+        .filter(|t| (t.y - 0.2).abs() < 1e-6)
+        .collect();
+    assert_eq!(with_accel.len(), 1, "the non-finite setpoint must not be sent");
+    let t = with_accel[0];
+    assert_eq!(t.type_mask.bits(), 0b1000_0000_0000);
+    assert_eq!((t.afx, t.afy, t.afz), (0.5, -0.25, 0.125));
+    assert_eq!(t.vx, 0.1);
 }
 
 #[test]

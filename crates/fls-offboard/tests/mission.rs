@@ -170,7 +170,7 @@ fn small_letter() -> Trajectory {
         let positions: Vec<Point3<f64>> =
             (1..=n).map(|i| from + (to - from) * (i as f64 / n as f64)).collect();
         let v = (to - from) / (n as f64 * tau);
-        Fragment { state, velocities: vec![v; n], positions }
+        Fragment { state, velocities: vec![v; n], positions, accelerations: None }
     };
     let (a, b, c, d) = (
         Point3::new(-0.2, 0.0, 0.0),
@@ -323,7 +323,7 @@ fn golden_n_summary_has_small_delta_traj() {
     let mut mock = Mock::new();
     let r = fly(&t, &mut mock, MissionConfig::default());
     assert!(r.landed && r.failsafe.is_none(), "{r:?}");
-    let ctx = RunContext { letter: "N".into(), seed: 1, localization: Localization::Truth };
+    let ctx = RunContext { letter: "N".into(), seed: 1, localization: Localization::Truth, pipeline: None };
     let s = summarize(&r, &t, &ctx);
     let json = serde_json::to_value(&s).unwrap();
     for key in [

@@ -5,7 +5,7 @@ use fls_core::flight_log::{FlightRow, Phase};
 use fls_core::Trajectory;
 use nalgebra::Point3;
 
-use crate::svg::{colors, state_color, Anchor, Bounds, Chart, PlaneMap, Svg};
+use crate::svg::{colors, state_color, tick_label, ticks, Anchor, Bounds, Chart, PlaneMap, Svg};
 use crate::RenderError;
 
 /// The colour of each pass of the flown path (pass 1, 2, 3, then repeating): blue, purple, green —
@@ -236,4 +236,73 @@ pub fn error_over_time_svg(samples: &[(f64, f64)], title: &str) -> Result<String
 /// [`error_over_time_svg`] as PNG bytes.
 pub fn error_over_time_png(samples: &[(f64, f64)], title: &str) -> Result<Vec<u8>, RenderError> {
     crate::raster::svg_to_png(&error_over_time_svg(samples, title)?)
+}
+
+const BAR_COLORS: [&str; 6] = ["#4C78A8", "#F58518", "#E45756", "#72B7B2", "#54A24B", "#B279A2"];
+
+/// A stacked bar per row (a letter): its parts (name, mm) left to right, the same names in the same
+/// colours on every bar, with a legend and each bar's total. Parts ≤ 0 take no room.
+pub fn stacked_bars_svg(rows: &[(String, Vec<(&str, f64)>)], title: &str) -> Result<String, RenderError> {
+    if rows.is_empty() {
+        return Err(RenderError::empty("bars", "hold no row to draw"));
+    }
+    if let Some((label, (part, v))) = rows
+        .iter()
+        .flat_map(|(l, parts)| parts.iter().map(move |p| (l, p)))
+        .find(|(_, (_, v))| !v.is_finite())
+    {
+        return Err(RenderError::empty("bars", &format!("{label}: {part} is {v}, not a finite number")));
+    }
+    let names: Vec<&str> = rows.first().map(|(_, p)| p.iter().map(|(n, _)| *n).collect()).unwrap_or_default();
+    let total = |parts: &[(&str, f64)]| parts.iter().map(|(_, v)| v.max(0.0)).sum::<f64>();
+    let max = rows.iter().map(|(_, p)| total(p)).fold(0.0, f64::max).max(1.0);
+    let bar_h = 26.0;
+    let width = 900.0;
+    let height = 130.0 + rows.len() as f64 * (bar_h + 10.0);
+    let chart = Chart {
+        left: 70.0,
+        top: 80.0,
+        width: width - 130.0,
+        height: rows.len() as f64 * (bar_h + 10.0),
+        x_range: (0.0, max * 1.08),
+        y_range: (0.0, 1.0),
+    };
+    let mut svg = Svg::new(width, height, "#FFFFFF");
+    svg.text(width / 2.0, 30.0, 20.0, "#111111", Anchor::Middle, true, title);
+    for (i, name) in names.iter().enumerate() {
+        let x = 70.0 + i as f64 * 170.0;
+        svg.rect(x, 48.0, 14.0, 14.0, BAR_COLORS[i % BAR_COLORS.len()], None, "legend");
+        svg.text(x + 20.0, 60.0, 13.0, "#222222", Anchor::Start, false, name);
+    }
+    for (r, (label, parts)) in rows.iter().enumerate() {
+        let y = chart.top + 5.0 + r as f64 * (bar_h + 10.0);
+        svg.text(chart.left - 8.0, y + bar_h * 0.7, 14.0, "#111111", Anchor::End, true, label);
+        let mut acc = 0.0;
+        for (i, (_, v)) in parts.iter().enumerate() {
+            let v = v.max(0.0);
+            let (x0, _) = chart.px(acc, 0.0);
+            let (x1, _) = chart.px(acc + v, 0.0);
+            if x1 > x0 {
+                svg.rect(x0, y, x1 - x0, bar_h, BAR_COLORS[i % BAR_COLORS.len()], None, "bar");
+            }
+            acc += v;
+        }
+        let (xt, _) = chart.px(acc, 0.0);
+        svg.text(xt + 6.0, y + bar_h * 0.7, 12.0, "#333333", Anchor::Start, false, &format!("{acc:.1}"));
+    }
+    let (x0, yb) = chart.px(0.0, 0.0);
+    let (x1, _) = chart.px(chart.x_range.1, 0.0);
+    svg.line(x0, yb, x1, yb, "#888888", 1.0, None);
+    for t in ticks(0.0, chart.x_range.1, 8) {
+        let (x, _) = chart.px(t, 0.0);
+        svg.line(x, yb, x, yb + 4.0, "#888888", 1.0, None);
+        svg.text(x, yb + 18.0, 12.0, "#333333", Anchor::Middle, false, &tick_label(t));
+    }
+    svg.text(chart.left + chart.width / 2.0, yb + 38.0, 13.0, "#222222", Anchor::Middle, false, "mm");
+    Ok(svg.finish())
+}
+
+/// [`stacked_bars_svg`] as PNG bytes.
+pub fn stacked_bars_png(rows: &[(String, Vec<(&str, f64)>)], title: &str) -> Result<Vec<u8>, RenderError> {
+    crate::raster::svg_to_png(&stacked_bars_svg(rows, title)?)
 }

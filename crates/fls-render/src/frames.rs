@@ -143,6 +143,7 @@ impl BakedAnimation {
                     state,
                     positions: vec![Point3::from(f.pos)],
                     velocities: Vec::new(),
+                    accelerations: None,
                 }),
             }
         }

@@ -22,6 +22,7 @@ fn fly_20_s() -> f64 {
         v.send_setpoint(&NedSetpoint {
             position_m: Point3::new(0.0, y, -1.0),
             velocity_mps: Vector3::new(0.0, vy, 0.0),
+            acceleration_mps2: None,
         })
         .expect("setpoint");
         t += 1.0 / 30.0;

@@ -35,7 +35,11 @@ fn main() -> Result<(), fls_sim::SimError> {
         "t_s", "x_m", "y_m", "z_m", "est_z", "batt_v", "thr", "hover", "land"
     );
     let mut t: f64 = 0.5;
-    let mut sp = NedSetpoint { position_m: Point3::new(0.0, 0.0, -1.0), velocity_mps: Vector3::zeros() };
+    let mut sp = NedSetpoint {
+        position_m: Point3::new(0.0, 0.0, -1.0),
+        velocity_mps: Vector3::zeros(),
+        acceleration_mps2: None,
+    };
     let mut streaming = false;
     while t < 40.0 {
         if t >= 8.0 {
@@ -49,6 +53,7 @@ fn main() -> Result<(), fls_sim::SimError> {
             sp = NedSetpoint {
                 position_m: Point3::new(0.0, 0.5 - s, -1.0),
                 velocity_mps: Vector3::new(0.0, vy, 0.0),
+                acceleration_mps2: None,
             };
         }
         if t >= 26.0 && v.state()?.mode == FlightMode::Guided {

@@ -61,7 +61,7 @@ fn main() {
         let f = (k as f64 / n_move as f64).min(1.0);
         let p = hover + (start - hover) * f;
         let vel = if k <= n_move { (start - hover) / 3.0 } else { Vector3::zeros() };
-        v.send_setpoint(&NedSetpoint { position_m: p, velocity_mps: vel }).unwrap();
+        v.send_setpoint(&NedSetpoint { position_m: p, velocity_mps: vel, acceleration_mps2: None }).unwrap();
         t += tau;
         v.wait_until(t).unwrap();
     }
@@ -69,7 +69,7 @@ fn main() {
     for sp in traj.setpoints() {
         let p = ned_from_letter(&sp.position, alt);
         let vel = ned_velocity_from_letter(&sp.velocity);
-        v.send_setpoint(&NedSetpoint { position_m: p, velocity_mps: vel }).unwrap();
+        v.send_setpoint(&NedSetpoint { position_m: p, velocity_mps: vel, acceleration_mps2: None }).unwrap();
         // Log the truth at 120 Hz between setpoints.
         let t_next = t + tau;
         while t < t_next - 1e-9 {

@@ -74,6 +74,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     v.send_setpoint(&NedSetpoint {
                         position_m: Point3::new(0.0, y, -alt),
                         velocity_mps: Vector3::zeros(),
+                        acceleration_mps2: None,
                     })?;
                     t += 1.0 / 30.0;
                     v.wait_until(t)?;

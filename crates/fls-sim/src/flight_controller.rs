@@ -3,10 +3,13 @@
 //! The cascade is ArduCopter 4.5's (`AC_PosControl`, `AC_AttitudeControl_Multi`,
 //! `AP_MotorsMatrix`), reduced to what shapes a slow indoor flight:
 //!
-//! 1. **GUIDED targets** (position + velocity) are extrapolated along their velocity every loop and
-//!    fed to the **kinematic shaper** (`WPNAV_SPEED*`, `WPNAV_ACCEL*`, `PSC_JERK_*`), which produces
-//!    the controller's target position, velocity and acceleration. Without an acceleration
-//!    feed-forward in the setpoints (the FLS sends none), curves lag and swing outward.
+//! 1. **GUIDED targets** (position + velocity, optionally + acceleration) are fed to the
+//!    **kinematic shaper** (`WPNAV_SPEED*`, `WPNAV_ACCEL*`, `PSC_JERK_*`), which produces the
+//!    controller's target position, velocity and acceleration, and are then extrapolated by their own
+//!    velocity and acceleration for the next loop — `ModeGuided::posvelaccel_control_run` →
+//!    `AC_PosControl::input_pos_vel_accel_NE_m/_U_m` (advance the desired state, shape towards the
+//!    command with its acceleration as feed-forward, advance the command). Without an acceleration
+//!    feed-forward (the paper's FLS sends none) curves lag and swing outward.
 //! 2. **Position P** (`PSC_POSXY_P`, `PSC_POSZ_P`, square-root limited) → **velocity PID**
 //!    (`PSC_VELXY_*`, `PSC_VELZ_*`) plus the shaped velocity → acceleration target plus the shaped
 //!    acceleration. Horizontal acceleration → lean angles (`ANGLE_MAX`), vertical → **acceleration
@@ -297,6 +300,7 @@ pub struct FlightController {
     // Guided command (extrapolated each loop).
     cmd_pos_ned: Point3<f64>,
     cmd_vel_ned: Vector3<f64>,
+    cmd_accel_ned: Vector3<f64>,
     last_cmd_s: f64,
     // Shaped targets: horizontal (NE) and vertical (up).
     pos_target_ne: Vector2<f64>,
@@ -352,6 +356,7 @@ impl FlightController {
             estimator,
             cmd_pos_ned: Point3::origin(),
             cmd_vel_ned: Vector3::zeros(),
+            cmd_accel_ned: Vector3::zeros(),
             last_cmd_s: f64::NEG_INFINITY,
             pos_target_ne: Vector2::zeros(),
             vel_desired_ne: Vector2::zeros(),
@@ -517,9 +522,15 @@ impl FlightController {
         Ok(())
     }
 
-    /// A GUIDED position + velocity target (NED). Ignored unless flying in GUIDED, as ArduCopter
-    /// ignores targets while landed.
-    pub fn set_target(&mut self, position_ned_m: Point3<f64>, velocity_ned_mps: Vector3<f64>) {
+    /// A GUIDED position + velocity + acceleration target (NED; zero acceleration for a position +
+    /// velocity target, as ArduCopter zeroes the fields a type mask ignores). Ignored unless flying
+    /// in GUIDED, as ArduCopter ignores targets while landed.
+    pub fn set_target(
+        &mut self,
+        position_ned_m: Point3<f64>,
+        velocity_ned_mps: Vector3<f64>,
+        accel_ned_mps2: Vector3<f64>,
+    ) {
         if self.mode != FlightMode::Guided || !self.armed || self.land_complete {
             return;
         }
@@ -528,6 +539,7 @@ impl FlightController {
         }
         self.cmd_pos_ned = position_ned_m;
         self.cmd_vel_ned = velocity_ned_mps;
+        self.cmd_accel_ned = accel_ned_mps2;
         self.last_cmd_s = self.time_s;
     }
 
@@ -556,6 +568,7 @@ impl FlightController {
         // Hold the horizontal position where the shaped target is.
         self.cmd_pos_ned = Point3::new(self.pos_target_ne.x, self.pos_target_ne.y, -self.pos_target_up);
         self.cmd_vel_ned = Vector3::zeros();
+        self.cmd_accel_ned = Vector3::zeros();
     }
 
     fn enter_guided_hold(&mut self) {
@@ -563,6 +576,7 @@ impl FlightController {
             self.guided = GuidedSub::PosVel;
             self.cmd_pos_ned = Point3::new(self.pos_target_ne.x, self.pos_target_ne.y, -self.pos_target_up);
             self.cmd_vel_ned = Vector3::zeros();
+            self.cmd_accel_ned = Vector3::zeros();
             self.last_cmd_s = self.time_s;
         } else {
             self.guided = GuidedSub::Idle;
@@ -657,6 +671,7 @@ impl FlightController {
                     self.init_position_controller();
                     self.cmd_pos_ned = Point3::new(est_p.x, est_p.y, -alt_up_m);
                     self.cmd_vel_ned = Vector3::zeros();
+                    self.cmd_accel_ned = Vector3::zeros();
                 } else {
                     self.throttle_in = thr;
                     self.throttle_filt = thr;
@@ -673,11 +688,9 @@ impl FlightController {
             (FlightMode::Land, _) => {
                 vertical_velocity_only = Some(-p.land_speed_mps);
             }
-            (FlightMode::Guided, GuidedSub::PosVel) => {
-                if self.time_s - self.last_cmd_s > p.guid_timeout_s {
-                    self.cmd_vel_ned = Vector3::zeros();
-                }
-                self.cmd_pos_ned += self.cmd_vel_ned * dt;
+            (FlightMode::Guided, GuidedSub::PosVel) if self.time_s - self.last_cmd_s > p.guid_timeout_s => {
+                self.cmd_vel_ned = Vector3::zeros();
+                self.cmd_accel_ned = Vector3::zeros();
             }
             (FlightMode::Guided, GuidedSub::Takeoff { alt_up_m, .. })
                 if (self.pos_target_up - alt_up_m).abs() < 0.01 && self.vel_desired_up.abs() < 0.02 =>
@@ -685,6 +698,7 @@ impl FlightController {
                 self.guided = GuidedSub::PosVel;
                 self.cmd_pos_ned.z = -alt_up_m;
                 self.cmd_vel_ned = Vector3::zeros();
+                self.cmd_accel_ned = Vector3::zeros();
                 self.last_cmd_s = self.time_s;
             }
             _ => {}
@@ -713,7 +727,7 @@ impl FlightController {
         shape_pos_vel_accel_2d(
             Vector2::new(self.cmd_pos_ned.x, self.cmd_pos_ned.y),
             Vector2::new(self.cmd_vel_ned.x, self.cmd_vel_ned.y),
-            Vector2::zeros(),
+            Vector2::new(self.cmd_accel_ned.x, self.cmd_accel_ned.y),
             self.pos_target_ne,
             self.vel_desired_ne,
             &mut self.accel_desired_ne,
@@ -729,13 +743,19 @@ impl FlightController {
             None => shape_pos_vel_accel(
                 -self.cmd_pos_ned.z,
                 -self.cmd_vel_ned.z,
-                0.0,
+                -self.cmd_accel_ned.z,
                 self.pos_target_up,
                 self.vel_desired_up,
                 &mut self.accel_desired_up,
                 &lim_z,
                 dt,
             ),
+        }
+        // Advance the command by its own velocity and acceleration for the next loop (the guided
+        // target is extrapolated between setpoints, `update_pos_vel_accel` on the command).
+        if vertical_velocity_only.is_none() {
+            self.cmd_pos_ned += self.cmd_vel_ned * dt + self.cmd_accel_ned * (0.5 * dt * dt);
+            self.cmd_vel_ned += self.cmd_accel_ned * dt;
         }
 
         // --- Horizontal: position P → velocity PID → acceleration → lean angles.

@@ -27,7 +27,7 @@
 //! v.wait_until(6.0)?;
 //! let s = v.state()?;
 //! assert!((s.true_position_ned_m.unwrap().z + 1.0).abs() < 0.05);
-//! v.send_setpoint(&NedSetpoint { position_m: Point3::new(0.0, 0.2, -1.0), velocity_mps: Vector3::zeros() })?;
+//! v.send_setpoint(&NedSetpoint { position_m: Point3::new(0.0, 0.2, -1.0), velocity_mps: Vector3::zeros(), acceleration_mps2: None })?;
 //! v.wait_until(9.0)?;
 //! v.land()?;
 //! v.wait_until(20.0)?;
@@ -57,7 +57,7 @@ pub mod params;
 pub mod physics;
 pub mod vehicle;
 
-pub use camera_loop::{CameraLocalization, CameraLoopConfig};
+pub use camera_loop::{CameraLocalization, CameraLoopConfig, CameraLoopStats};
 pub use error::SimError;
 pub use localization::{LocalizationNoise, LocalizationSource, PositionFix, TruthSample, TruthWithNoise};
 pub use params::Params;

@@ -377,14 +377,17 @@ impl Vehicle for SimVehicle {
     }
 
     fn send_setpoint(&mut self, setpoint: &NedSetpoint) -> Result<(), SimError> {
-        let ok = setpoint.position_m.coords.iter().chain(setpoint.velocity_mps.iter()).all(|v| v.is_finite());
-        if !ok {
+        if !setpoint.is_finite() {
             return Err(SimError::CommandRejected {
                 command: "send_setpoint",
                 reason: "non-finite value".into(),
             });
         }
-        self.fc.set_target(setpoint.position_m, setpoint.velocity_mps);
+        self.fc.set_target(
+            setpoint.position_m,
+            setpoint.velocity_mps,
+            setpoint.acceleration_mps2.unwrap_or_else(nalgebra::Vector3::zeros),
+        );
         Ok(())
     }
 

@@ -118,6 +118,7 @@ fn short_camera_flight_moves_sideways_and_lands() {
             v.send_setpoint(&NedSetpoint {
                 position_m: Point3::new(0.0, y, -1.0),
                 velocity_mps: Vector3::zeros(),
+                acceleration_mps2: None,
             })
             .unwrap();
             t += 1.0 / 30.0;

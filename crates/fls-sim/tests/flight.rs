@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{airborne, hold, land, stream, Sample};
+use common::{airborne, hold, land, stream, stream_with_accel, Sample};
 use fls_core::vehicle::{FlightMode, NedSetpoint, Vehicle};
 use fls_sim::{LocalizationNoise, SimConfig, SimVehicle};
 use nalgebra::{Point3, Vector3};
@@ -31,8 +31,12 @@ fn arducopter_command_rules() {
     v.arm().unwrap();
     assert!(v.set_mode(FlightMode::Other("ACRO")).is_err());
     // Setpoints on the ground are ignored, as ArduCopter ignores them while landed.
-    v.send_setpoint(&NedSetpoint { position_m: Point3::new(1.0, 0.0, -1.0), velocity_mps: Vector3::zeros() })
-        .unwrap();
+    v.send_setpoint(&NedSetpoint {
+        position_m: Point3::new(1.0, 0.0, -1.0),
+        velocity_mps: Vector3::zeros(),
+        acceleration_mps2: None,
+    })
+    .unwrap();
     v.wait_until(1.5).unwrap();
     assert_eq!(v.state().unwrap().true_position_ned_m, Some(Point3::origin()));
     v.takeoff(1.0).unwrap();
@@ -57,7 +61,11 @@ fn takes_off_hovers_and_lands_on_the_floor() {
     assert!(s.landed && !s.armed);
     assert_eq!(s.mode, FlightMode::Disarmed);
     // It stays put on the floor afterwards; setpoints do nothing.
-    let sp = NedSetpoint { position_m: Point3::new(0.0, 0.0, -1.0), velocity_mps: Vector3::zeros() };
+    let sp = NedSetpoint {
+        position_m: Point3::new(0.0, 0.0, -1.0),
+        velocity_mps: Vector3::zeros(),
+        acceleration_mps2: None,
+    };
     v.send_setpoint(&sp).unwrap();
     let p0 = v.state().unwrap().true_position_ned_m.unwrap();
     v.wait_until(v.time_s() + 2.0).unwrap();
@@ -225,6 +233,44 @@ fn curves_lag_and_swing_outward() {
     assert!((radius - r).abs() < 0.08, "{radius}");
 }
 
+/// RMS radial error (m) over the last 12 s of a 20 s circle (r = 0.15 m, 0.25 m/s, east–down
+/// plane), with or without the acceleration feed-forward −ω²·r.
+fn circle_radial_rms(feed_forward: bool) -> f64 {
+    let (r, speed) = (0.15_f64, 0.25_f64);
+    let w = speed / r;
+    let centre = Point3::new(0.0, 0.0, -1.2);
+    let circle = move |t: f64| {
+        let a = w * t;
+        let (s, c) = a.sin_cos();
+        let acc = Vector3::new(0.0, -r * w * w * c, -r * w * w * s);
+        (
+            centre + Vector3::new(0.0, r * c, r * s),
+            Vector3::new(0.0, -r * w * s, r * w * c),
+            feed_forward.then_some(acc),
+        )
+    };
+    let mut v = airborne(calm());
+    stream(&mut v, 3.0, hold(circle(0.0).0));
+    let s = stream_with_accel(&mut v, 20.0, circle);
+    let steady: Vec<_> = s.iter().filter(|s| s.t_s > v.time_s() - 12.0).collect();
+    (steady.iter().map(|s| ((s.truth - centre).norm() - r).powi(2)).sum::<f64>() / steady.len() as f64).sqrt()
+}
+
+#[test]
+fn acceleration_feed_forward_keeps_a_circle_on_its_radius() {
+    let without = circle_radial_rms(false);
+    let with = circle_radial_rms(true);
+    println!(
+        "circle radial RMS: position + velocity {:.1} mm, + acceleration {:.1} mm",
+        without * 1e3,
+        with * 1e3
+    );
+    // Measured: 55.0 mm without, 11.2 mm with (the rest is the unequal lag of the horizontal and
+    // vertical loops, docs/notes/accuracy.md).
+    assert!(with < 0.3 * without, "feed-forward {with} vs without {without}");
+    assert!(with < 0.02, "{with}");
+}
+
 fn run_states(seed: u64) -> Vec<fls_core::vehicle::VehicleState> {
     let mut v = airborne(SimConfig { seed, ..SimConfig::default() });
     let mut out = Vec::new();
@@ -232,6 +278,7 @@ fn run_states(seed: u64) -> Vec<fls_core::vehicle::VehicleState> {
         let sp = NedSetpoint {
             position_m: Point3::new(0.0, 0.005 * k as f64, -1.0),
             velocity_mps: Vector3::new(0.0, 0.15, 0.0),
+            acceleration_mps2: None,
         };
         v.send_setpoint(&sp).unwrap();
         v.wait_until(7.0 + (k + 1) as f64 / 30.0).unwrap();
@@ -309,6 +356,7 @@ fn guided_timeout_stops_the_velocity_command() {
     v.send_setpoint(&NedSetpoint {
         position_m: Point3::new(0.0, 0.0, -1.0),
         velocity_mps: Vector3::new(0.0, 0.1, 0.0),
+        acceleration_mps2: None,
     })
     .unwrap();
     v.wait_until(v.time_s() + 8.0).unwrap();

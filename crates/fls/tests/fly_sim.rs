@@ -363,6 +363,7 @@ from pymavlink import mavutil
 m = mavutil.mavlink_connection(sys.argv[1], dialect="ardupilotmega")
 seen = {}
 bad = 0
+accel = 0
 while True:
     msg = m.recv_match()
     if msg is None:
@@ -374,13 +375,16 @@ while True:
     if msg.get_srcComponent() == 191:
         seen[t] = seen.get(t, 0) + 1
         if t == "SET_POSITION_TARGET_LOCAL_NED":
-            assert msg.type_mask == 0b100111000000 and msg.coordinate_frame == 1, msg
+            # fls plan's exact profile carries its acceleration: position + velocity + acceleration,
+            # yaw commanded (2048).
+            assert msg.type_mask == 0b100000000000 and msg.coordinate_frame == 1, msg
+            accel += abs(msg.afx) + abs(msg.afy) + abs(msg.afz) > 1e-3
         if t == "ODOMETRY":
             assert msg.frame_id == 20 and msg.child_frame_id == 12, msg
 need = {"HEARTBEAT", "ODOMETRY", "SET_POSITION_TARGET_LOCAL_NED", "COMMAND_LONG", "SET_GPS_GLOBAL_ORIGIN", "PARAM_REQUEST_READ"}
 missing = need - set(seen)
-print(sorted(seen.items()), "bad", bad)
-sys.exit(1 if missing or bad else 0)
+print(sorted(seen.items()), "bad", bad, "with acceleration", accel)
+sys.exit(1 if missing or bad or accel < 10 else 0)
 "#;
     let o = Command::new("python3").args(["-c", script]).arg(log.join("mavlink.tlog")).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));

@@ -134,3 +134,96 @@ fn a_reader_that_goes_away_stops_fls_quietly() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(dir.path().join("N/summary.json").exists(), "the work is done before the table is printed");
 }
+
+#[test]
+fn pipelines_are_one_flag_apart_and_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    for p in ["paper", "fls"] {
+        fls()
+            .args(["illuminate", "O", "--localization", "truth", "--quiet", "--pipeline", p, "--out"])
+            .arg(dir.path().join(p))
+            .assert()
+            .success();
+    }
+    let paper = summary(&dir.path().join("paper"), "O");
+    let ours = summary(&dir.path().join("fls"), "O");
+    assert_eq!(paper["pipeline"], "paper");
+    assert_eq!(ours["pipeline"], "fls");
+    assert_eq!(paper["planner"]["profile"], "reference");
+    assert_eq!(ours["planner"]["profile"], "exact");
+    assert_eq!(paper["feed_forward"], false);
+    assert_eq!(ours["feed_forward"], true);
+    // The paper's trajectory file carries no acceleration; ours does, one per setpoint.
+    let traj = |p: &str| std::fs::read_to_string(dir.path().join(p).join("O/trajectory.json")).unwrap();
+    assert!(!traj("paper").contains("acceleration"));
+    let t: serde_json::Value = serde_json::from_str(&traj("fls")).unwrap();
+    for seg in t["segments"].as_array().unwrap() {
+        assert_eq!(seg["acceleration"].as_array().unwrap().len(), seg["position"].as_array().unwrap().len());
+    }
+    // The feed-forward halves O's error at least (measured 52.7 → 21.7 mm, seed 1).
+    let (dp, df) = (paper["delta_traj_mm"].as_f64().unwrap(), ours["delta_traj_mm"].as_f64().unwrap());
+    assert!(df < 0.5 * dp, "fls {df} mm vs paper {dp} mm");
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("fls/summary.json")).unwrap()).unwrap();
+    assert_eq!(run["pipeline"], "fls");
+    // The paper's pipeline flies the reference profile: asking for another is refused.
+    fls()
+        .args(["illuminate", "O", "--pipeline", "paper", "--profile", "exact", "--quiet", "--out"])
+        .arg(dir.path().join("x"))
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("--pipeline paper"));
+}
+
+#[test]
+fn attribution_components_add_up_to_the_summary_error_and_repeat_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["a", "b"] {
+        fls()
+            .args([
+                "illuminate",
+                "SN",
+                "--localization",
+                "truth",
+                "--attribute",
+                "--quiet",
+                "--seed",
+                "2",
+                "--out",
+            ])
+            .arg(dir.path().join(name))
+            .assert()
+            .success();
+    }
+    for letter in ["S", "N"] {
+        let path = dir.path().join("a").join(letter).join("attribution.json");
+        let a: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let s = summary(&dir.path().join("a"), letter);
+        let full = a["full_mm"].as_f64().unwrap();
+        assert_eq!(full, s["delta_traj_mm"].as_f64().unwrap(), "{letter}: full = the summary's Δ_Traj");
+        let c = &a["components_mm"];
+        let parts: Vec<f64> = ["localization", "disturbances", "controller", "planner"]
+            .iter()
+            .map(|k| c[k].as_f64().unwrap_or_else(|| panic!("{letter}: {k} missing")))
+            .collect();
+        assert!(parts.iter().all(|v| v.is_finite() && *v >= 0.0), "{letter}: {parts:?}");
+        // The chain telescopes: the sum is the full error plus what was clamped (stated tolerance:
+        // the clamped amount, reported in the file).
+        let clamped = a["clamped_mm"].as_f64().unwrap();
+        let sum: f64 = parts.iter().sum();
+        assert!((sum - full - clamped).abs() < 1e-9, "{letter}: {sum} vs {full} + {clamped}");
+        assert!(clamped <= 0.15 * full, "{letter}: clamped {clamped} of {full}");
+        // The chain's errors are the ablations' Δ_Traj, each > 0 (an ideal tracker still leaves the
+        // setpoint spacing).
+        let chain: Vec<f64> = a["chain_mm"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert_eq!(chain[0], full);
+        assert!(chain[3] > 0.0 && chain[3] < chain[2], "{letter}: {chain:?}");
+        // Same seed, same attribution, byte for byte.
+        let b = std::fs::read(dir.path().join("b").join(letter).join("attribution.json")).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b);
+    }
+    let table = std::fs::read_to_string(dir.path().join("a/table.md")).unwrap();
+    assert!(table.contains("Attribution") && table.contains("| S |"), "{table}");
+    let png = std::fs::read(dir.path().join("a/attribution.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}

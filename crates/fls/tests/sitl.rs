@@ -10,8 +10,12 @@
 //! (`scripts/test` does this when `FLS_SITL` is set, and says plainly that these tests did not run
 //! when it is not.) `FLS_SITL_DEFAULTS` defaults to `Tools/autotest/default_params/copter.parm`
 //! beside the binary's `build/` folder; `tests/fixtures/sitl/extnav.parm` is added after it
-//! (ExternalNav, no GPS). `FLS_SITL_LETTERS` (default `N`) and `FLS_SITL_RUNS` (default 1) repeat
-//! the flight test for the figures in docs/notes/sitl.md.
+//! (ExternalNav, no GPS), then the files of `FLS_SITL_EXTRA_DEFAULTS` (comma-separated; e.g.
+//! `tests/fixtures/sitl/fls_outer_loops.parm`, the FLS's own position-controller gains).
+//! `FLS_SITL_LETTERS` (default `N`) and `FLS_SITL_RUNS` (default 1) repeat the flight test for the
+//! figures in docs/notes/sitl.md and docs/notes/accuracy.md; `FLS_SITL_PIPELINE` = `fls` (default:
+//! `fls plan`'s exact profile with its acceleration feed-forward) or `paper` (the reference profile,
+//! position + velocity only).
 //!
 //! The drone's localizer is stood in for by a thread that reads SITL's true pose (SIM_STATE, on
 //! SITL's second MAVLink port) and writes it as the localizer's shared-memory record, which
@@ -62,7 +66,15 @@ fn sitl_setup() -> (PathBuf, String) {
         copter.display()
     );
     let ours = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/sitl/extnav.parm");
-    (bin, format!("{},{}", copter.display(), ours.display()))
+    let mut defaults = format!("{},{}", copter.display(), ours.display());
+    if let Ok(extra) = std::env::var("FLS_SITL_EXTRA_DEFAULTS") {
+        for f in extra.split(',').filter(|f| !f.is_empty()) {
+            assert!(Path::new(f).is_file(), "FLS_SITL_EXTRA_DEFAULTS: {f} is not a file");
+            defaults.push(',');
+            defaults.push_str(f);
+        }
+    }
+    (bin, defaults)
 }
 
 /// One SITL instance in its own folder (instance `i`: ports 5760 + 10·i and 5762 + 10·i).
@@ -215,11 +227,24 @@ fn truth_thread(port: u16, shm: PathBuf, truth: Arc<Mutex<Truth>>, stop: Arc<Ato
 }
 
 /// The letter with the paper's settings, the trajectory `fls illuminate LETTER` flies: constant
-/// 0.25 m/s for S and O, up to 0.75 m/s at 0.1 m/s² for the others.
+/// 0.25 m/s for S and O, up to 0.75 m/s at 0.1 m/s² for the others; `FLS_SITL_PIPELINE=paper` plans
+/// it with the reference profile (no acceleration feed-forward), as `--pipeline paper` does.
 fn plan(dir: &Path, letter: &str) -> PathBuf {
     let out = dir.join(format!("{letter}.json"));
     let paper: &[&str] = if matches!(letter, "S" | "O") { &["--speed", "0.25", "--accel", "0"] } else { &[] };
-    let o = Command::new(fls()).args(["plan", letter]).args(paper).arg("-o").arg(&out).output().unwrap();
+    let profile: &[&str] = match std::env::var("FLS_SITL_PIPELINE").as_deref() {
+        Ok("paper") => &["--profile", "reference"],
+        Ok("fls") | Err(_) => &[],
+        Ok(other) => panic!("FLS_SITL_PIPELINE={other}: use fls or paper"),
+    };
+    let o = Command::new(fls())
+        .args(["plan", letter])
+        .args(paper)
+        .args(profile)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out
 }

@@ -536,10 +536,15 @@ impl Serve {
                 } else {
                     Vector3::zeros()
                 };
+                // Bits 6–8 clear: the acceleration is a feed-forward (bit 9, "force", is not
+                // supported by ArduCopter either and is ignored).
+                let accel =
+                    (mask & 0b1_1100_0000 == 0).then(|| Vector3::new(t.afx, t.afy, t.afz).cast::<f64>());
                 if pos_ok {
                     let sp = NedSetpoint {
                         position_m: Point3::new(t.x, t.y, t.z).cast::<f64>(),
                         velocity_mps: vel,
+                        acceleration_mps2: accel,
                     };
                     let _ = self.vehicle.send_setpoint(&sp);
                 }

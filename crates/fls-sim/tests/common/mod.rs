@@ -40,13 +40,24 @@ pub fn stream<F>(v: &mut SimVehicle, duration_s: f64, mut path: F) -> Vec<Sample
 where
     F: FnMut(f64) -> (Point3<f64>, Vector3<f64>),
 {
+    stream_with_accel(v, duration_s, |t| {
+        let (p, vel) = path(t);
+        (p, vel, None)
+    })
+}
+
+/// As [`stream`], with an optional acceleration feed-forward per setpoint.
+pub fn stream_with_accel<F>(v: &mut SimVehicle, duration_s: f64, mut path: F) -> Vec<Sample>
+where
+    F: FnMut(f64) -> (Point3<f64>, Vector3<f64>, Option<Vector3<f64>>),
+{
     let t0 = v.time_s();
     let n = (duration_s * SETPOINT_HZ).round() as usize;
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
         let tau = k as f64 / SETPOINT_HZ;
-        let (p, vel) = path(tau);
-        v.send_setpoint(&NedSetpoint { position_m: p, velocity_mps: vel }).unwrap();
+        let (p, vel, acceleration_mps2) = path(tau);
+        v.send_setpoint(&NedSetpoint { position_m: p, velocity_mps: vel, acceleration_mps2 }).unwrap();
         v.wait_until(t0 + tau + 1.0 / SETPOINT_HZ).unwrap();
         let s: VehicleState = v.state().unwrap();
         out.push(Sample {

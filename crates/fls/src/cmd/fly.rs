@@ -403,6 +403,7 @@ fn write_log(
         letter: trajectory.meta.letter.clone().unwrap_or_default(),
         seed: 0,
         localization: Localization::Truth,
+        pipeline: None,
     };
     let summary = summarize(report, trajectory, &context);
     let mut value = serde_json::to_value(&summary)?;

@@ -10,12 +10,12 @@ use fls_core::vehicle::LedCommand;
 use fls_core::Trajectory;
 use fls_metric::{flown_positions, DeltaOptions, Samples, TrajectoryTarget};
 use fls_mopl::Plan;
-use fls_offboard::summary::{Localization, RunContext, RunSummary};
+use fls_offboard::summary::{Localization, Pipeline, RunContext, RunSummary};
 use fls_offboard::{summarize, MissionConfig, MissionRunner};
 use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle, VehicleLimits};
 use serde::Serialize;
 
-use crate::cmd::plan::{write_atomic, PlannerOptions};
+use crate::cmd::plan::{write_atomic, PlannerOptions, ProfileArg};
 use crate::cmd::sim_options::{check_feasible, load_params, parse_blackout, FlightVolume, LedOptions};
 use crate::exit::bad_input;
 
@@ -28,6 +28,17 @@ pub enum LocalizationArg {
     /// Every 120 Hz frame of the downward camera rendered from the simulated pose and localized by
     /// fls-vision with the flight controller's attitude as prior (docs/simulator.md, camera loop).
     Camera,
+}
+
+/// Which pipeline plans and flies the setpoints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PipelineArg {
+    /// Ours: the exact profile, acceleration feed-forward and the tracking levers
+    /// (docs/notes/accuracy.md).
+    Fls,
+    /// The paper's: the reference profile, position + velocity setpoints only, no compensation (what
+    /// `--profile reference` flew before the pipelines existed).
+    Paper,
 }
 
 /// Arguments of `fls illuminate`.
@@ -59,6 +70,9 @@ pub struct IlluminateArgs {
     /// Print the run's summary as JSON on stdout instead of the table.
     #[arg(long)]
     json: bool,
+    /// Planning and tracking pipeline: `fls` (ours) or `paper` (the paper's, for comparison).
+    #[arg(long, value_enum, default_value_t = PipelineArg::Fls)]
+    pipeline: PipelineArg,
     #[command(flatten)]
     planner: PlannerOptions,
     /// Open-circuit battery voltage at the start, V [default: 8.4, a full 2S pack].
@@ -83,6 +97,11 @@ pub struct IlluminateArgs {
     /// Flight volume: largest allowed sideways distance of any setpoint from the takeoff point, m.
     #[arg(long, default_value_t = 1.5, value_name = "M")]
     max_lateral: f64,
+    /// Also fly each letter under ablations (perfect localization; no disturbances; an ideal
+    /// tracker) with the same seed and report how many mm each source adds:
+    /// `<letter>/attribution.json`, a table and `attribution.png` (docs/notes/accuracy.md).
+    #[arg(long)]
+    attribute: bool,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -110,6 +129,7 @@ struct RunFile<'a> {
     version: u32,
     seed: u64,
     localization: Localization,
+    pipeline: Pipeline,
     repeats: u32,
     letters: &'a [RunSummary],
     table: &'a [RunRow],
@@ -162,7 +182,25 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
 
     // Plan and check everything before the first flight.
     let paper_defaults = args.planner.speed.is_none() && args.planner.accel.is_none();
-    let plans = args.planner.plan_all(&args.letters, paper_defaults)?;
+    let mut planner = args.planner.clone();
+    let pipeline = match args.pipeline {
+        PipelineArg::Fls => Pipeline::Fls,
+        PipelineArg::Paper => {
+            if planner.profile == Some(ProfileArg::Exact) {
+                return Err(bad_input(
+                    "--pipeline paper --profile exact: the paper's pipeline flies the reference profile; drop --profile",
+                ));
+            }
+            planner.profile = Some(ProfileArg::Reference);
+            Pipeline::Paper
+        }
+    };
+    let mut plans = planner.plan_all(&args.letters, paper_defaults)?;
+    if pipeline == Pipeline::Fls {
+        for plan in &mut plans {
+            plan.trajectory.derive_accelerations();
+        }
+    }
     let volume = FlightVolume {
         takeoff_altitude_m: args.takeoff_altitude,
         max_altitude_m: args.max_altitude,
@@ -179,34 +217,22 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     let mut summaries = Vec::new();
     let mut table = Vec::new();
     let mut simulated_s = 0.0;
-    let progress = progress_bar(&plans, &mission, args.quiet || args.json);
+    let mut attributions = Vec::new();
+    let progress = progress_bar(&plans, &mission, args.quiet || args.json, args.attribute);
     for plan in &plans {
         let dir = out.join(&plan.name);
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        let (mut vehicle, camera_stats) = match args.localization {
-            LocalizationArg::Truth => {
-                (SimVehicle::new(sim_config.clone()).context("starting the simulator")?, None)
-            }
-            LocalizationArg::Camera => {
-                let mut camera = CameraLocalization::new(camera_config.clone(), args.seed)
-                    .context("starting the camera loop")?;
-                let stats = camera.stats_handle();
-                let v = SimVehicle::with_source(sim_config.clone(), Box::new(camera))
-                    .context("starting the simulator")?;
-                (v, Some(stats))
-            }
-        };
         progress.set_message(format!("flying {}", plan.name));
-        let report = MissionRunner::new(mission.clone())
-            .with_observer(|row: &FlightRow| {
-                if ((row.t_s * 120.0).round() as u64).is_multiple_of(12) {
-                    progress.inc(1);
-                }
-            })
-            .fly(&mut vehicle, &plan.trajectory)
-            .with_context(|| format!("flying {}", plan.name))?;
+        let flight =
+            Flight { sim: &sim_config, camera: &camera_config, mission: &mission, progress: &progress };
+        let source = match args.localization {
+            LocalizationArg::Truth => Source::Truth,
+            LocalizationArg::Camera => Source::Camera,
+        };
+        let (report, camera_stats) = flight.fly(plan, source)?;
         simulated_s += report.rows.last().map_or(0.0, |r| r.t_s);
-        let context = RunContext { letter: plan.name.clone(), seed: args.seed, localization };
+        let context =
+            RunContext { letter: plan.name.clone(), seed: args.seed, localization, pipeline: Some(pipeline) };
         let summary = summarize(&report, &plan.trajectory, &context);
         write_letter(&dir, plan, &report.rows, &report.led_per_row(), &summary)?;
         if let Some(stats) = camera_stats {
@@ -217,6 +243,12 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
                 "marker_side_m": camera_config.marker_side_m, "counters": stats,
             });
             write_atomic(&dir.join("camera_loop.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
+        }
+        if args.attribute {
+            progress.set_message(format!("ablating {}", plan.name));
+            let a = attribute(&flight, plan, summary.delta_traj_mm)?;
+            write_atomic(&dir.join("attribution.json"), serde_json::to_string_pretty(&a)?.as_bytes())?;
+            attributions.push(a);
         }
         table.push(RunRow {
             letter: plan.name.clone(),
@@ -237,6 +269,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         version: 1,
         seed: args.seed,
         localization,
+        pipeline,
         repeats: args.repeat,
         letters: &summaries,
         table: &table,
@@ -246,7 +279,16 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     };
     let json = serde_json::to_string_pretty(&run)?;
     write_atomic(&out.join("summary.json"), json.as_bytes())?;
-    let md = table_markdown(&table, simulated_s, wall_s);
+    let mut md = table_markdown(&table, simulated_s, wall_s);
+    if !attributions.is_empty() {
+        md.push_str(&attribution_markdown(&attributions));
+        let bars: Vec<(String, Vec<(&str, f64)>)> =
+            attributions.iter().map(|a| (a.letter.clone(), a.components_mm.named().to_vec())).collect();
+        match fls_render::stacked_bars_png(&bars, "Where Δ_Traj comes from (mm each source adds)") {
+            Ok(png) => write_atomic(&out.join("attribution.png"), &png)?,
+            Err(e) => eprintln!("warning: attribution.png skipped ({e})"),
+        }
+    }
     write_atomic(&out.join("table.md"), md.as_bytes())?;
     if args.json {
         println!("{json}");
@@ -265,13 +307,138 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     Ok(())
 }
 
-fn progress_bar(plans: &[Plan], mission: &MissionConfig, hidden: bool) -> indicatif::ProgressBar {
+/// Which position source a flight uses.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Source {
+    /// Truth plus the modelled localizer error.
+    Truth,
+    /// The camera loop.
+    Camera,
+    /// The true position with no error and no latency (attribution).
+    Perfect,
+}
+
+/// What every flight of a run shares.
+struct Flight<'a> {
+    sim: &'a SimConfig,
+    camera: &'a CameraLoopConfig,
+    mission: &'a MissionConfig,
+    progress: &'a indicatif::ProgressBar,
+}
+
+type CameraStats = std::sync::Arc<std::sync::Mutex<fls_sim::CameraLoopStats>>;
+
+impl Flight<'_> {
+    /// Flies `plan` in a fresh simulator from `source`; `disturbances` false turns them off.
+    fn fly_with(
+        &self,
+        plan: &Plan,
+        source: Source,
+        disturbances: bool,
+    ) -> Result<(fls_offboard::MissionReport, Option<CameraStats>)> {
+        let mut sim = self.sim.clone();
+        sim.disturbances = sim.disturbances && disturbances;
+        let (mut vehicle, stats) = match source {
+            Source::Truth => (SimVehicle::new(sim).context("starting the simulator")?, None),
+            Source::Perfect => {
+                sim.localization.perfect = true;
+                sim.localization.capture_latency_s = 0.0;
+                sim.localization.processing_latency_s = 0.0;
+                sim.localization.link_latency_s = 0.0;
+                (SimVehicle::new(sim).context("starting the simulator")?, None)
+            }
+            Source::Camera => {
+                let mut camera = CameraLocalization::new(self.camera.clone(), sim.seed)
+                    .context("starting the camera loop")?;
+                let stats = camera.stats_handle();
+                let v = SimVehicle::with_source(sim, Box::new(camera)).context("starting the simulator")?;
+                (v, Some(stats))
+            }
+        };
+        let progress = self.progress;
+        let report = MissionRunner::new(self.mission.clone())
+            .with_observer(|row: &FlightRow| {
+                if ((row.t_s * 120.0).round() as u64).is_multiple_of(12) {
+                    progress.inc(1);
+                }
+            })
+            .fly(&mut vehicle, &plan.trajectory)
+            .with_context(|| format!("flying {}", plan.name))?;
+        Ok((report, stats))
+    }
+
+    fn fly(&self, plan: &Plan, source: Source) -> Result<(fls_offboard::MissionReport, Option<CameraStats>)> {
+        self.fly_with(plan, source, true)
+    }
+}
+
+/// The attribution chain of one letter (fls-metric `attribution`): the full run's Δ_Traj, then
+/// perfect localization, then also no disturbances, then an ideal tracker on that last run's
+/// setpoint stream.
+fn attribute(flight: &Flight, plan: &Plan, full_mm: Option<f64>) -> Result<fls_metric::Attribution> {
+    let name = &plan.name;
+    let measure = |rows: &[FlightRow], what: &str| {
+        fls_metric::delta_traj_mm(rows, &plan.trajectory)
+            .with_context(|| format!("{name}: attribution, {what}: no trajectory-phase rows to measure"))
+    };
+    let full = full_mm.with_context(|| format!("{name}: attribution: the full run logged no trajectory"))?;
+    let (perfect, _) = flight.fly(plan, Source::Perfect)?;
+    let (calm, _) = flight.fly_with(plan, Source::Perfect, false)?;
+    for (report, what) in [(&perfect, "perfect localization"), (&calm, "no disturbances")] {
+        if !report.landed || report.failsafe.is_some() {
+            anyhow::bail!("{name}: attribution flight with {what} did not land ({:?})", report.failsafe);
+        }
+    }
+    let ideal = fls_metric::ideal_tracker_rows(&calm.rows);
+    let chain = [
+        full,
+        measure(&perfect.rows, "perfect localization")?,
+        measure(&calm.rows, "no disturbances")?,
+        measure(&ideal, "ideal tracker")?,
+    ];
+    Ok(fls_metric::Attribution::from_chain(name, chain))
+}
+
+fn attribution_markdown(attributions: &[fls_metric::Attribution]) -> String {
+    let mut s = String::from(
+        "
+Attribution (mm each source adds; chain: full → perfect localization → no disturbances → ideal tracker):
+
+| Letter | Δ_Traj (mm) | localization | disturbances | controller | planner | sum |
+|---|---|---|---|---|---|---|
+",
+    );
+    for a in attributions {
+        let c = &a.components_mm;
+        let _ = writeln!(
+            s,
+            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
+            a.letter,
+            a.full_mm,
+            c.localization,
+            c.disturbances,
+            c.controller,
+            c.planner,
+            c.sum()
+        );
+    }
+    s
+}
+
+fn progress_bar(
+    plans: &[Plan],
+    mission: &MissionConfig,
+    hidden: bool,
+    attribute: bool,
+) -> indicatif::ProgressBar {
     if hidden {
         return indicatif::ProgressBar::hidden();
     }
-    // Ticks every 0.1 s of simulated flight; the estimate: passes plus takeoff, approach, landing.
+    // Ticks every 0.1 s of simulated flight; the estimate: passes plus takeoff, approach, landing,
+    // three flights per letter with --attribute.
+    let flights = if attribute { 3.0 } else { 1.0 };
     let estimate_s: f64 =
-        plans.iter().map(|p| p.trajectory.duration_s() * f64::from(mission.repeat) + 20.0).sum();
+        plans.iter().map(|p| (p.trajectory.duration_s() * f64::from(mission.repeat) + 20.0) * flights).sum();
     let bar = indicatif::ProgressBar::new((estimate_s * 10.0) as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} × 0.1 s simulated")

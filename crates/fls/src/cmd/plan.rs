@@ -51,8 +51,9 @@ pub struct PlannerOptions {
     pub height: f64,
     /// How setpoints are sampled: `exact` keeps the speed and acceleration limits and ends every
     /// fragment exactly at its segment's end; `reference` reproduces the original planner.
-    #[arg(long, value_enum, default_value_t = ProfileArg::Exact)]
-    pub profile: ProfileArg,
+    /// [default: exact; `fls illuminate --pipeline paper`: reference]
+    #[arg(long, value_enum, value_name = "PROFILE")]
+    pub profile: Option<ProfileArg>,
     /// Plan a shape from a strokes file instead of built-in letters: JSON, either a list of strokes
     /// or {"strokes": [...], "frame": "design"|"metres"}; each stroke a list of [x, y, z] control
     /// points. `design` (default) is the built-in letters' 0.8 × 2 box, scaled to --width × --height
@@ -75,7 +76,7 @@ impl PlannerOptions {
             accel_mps2: self.accel.unwrap_or(accel),
             width_m: self.width,
             height_m: self.height,
-            profile: match self.profile {
+            profile: match self.profile.unwrap_or(ProfileArg::Exact) {
                 ProfileArg::Exact => Profile::Exact,
                 ProfileArg::Reference => Profile::Reference,
             },
