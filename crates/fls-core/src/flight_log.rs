@@ -20,6 +20,9 @@ pub enum Phase {
     Approach,
     /// Holding at the start before the trajectory.
     Hold,
+    /// Flying the trajectory once with the LED off before the measured passes (the fls pipeline's
+    /// rehearsal, docs/notes/accuracy.md); not measured.
+    Rehearsal,
     /// Flying the trajectory (any pass).
     Trajectory,
     /// Going back to the hover point after the last pass.
@@ -36,6 +39,7 @@ impl Phase {
             Self::Takeoff => "takeoff",
             Self::Approach => "approach",
             Self::Hold => "hold",
+            Self::Rehearsal => "rehearsal",
             Self::Trajectory => "trajectory",
             Self::Return => "return",
             Self::Land => "land",

@@ -30,5 +30,5 @@ pub mod spline;
 
 pub use error::PlanError;
 pub use path::{SegmentCounts, WritingPath};
-pub use plan::{plan_shape, reference_name, Plan};
+pub use plan::{plan_shape, plan_shape_with, reference_name, PathOptions, Plan};
 pub use settings::{PlannerSettings, Profile};

@@ -1,7 +1,7 @@
 //! Writing paths (paper §3): lit segments for the strokes, dark segments between them, a return
 //! segment that closes the loop; each segment smoothed into a curve.
 
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 
 use crate::spline::{adaptive_simpson, BSpline};
 use crate::PlanError;
@@ -259,6 +259,17 @@ impl Curve {
         }
     }
 
+    /// The unit direction of travel at the start (`at_end` false) or the end; `None` for a curve of
+    /// no length there.
+    pub fn tangent(&self, at_end: bool) -> Option<Vector3<f64>> {
+        let d = match self {
+            Self::Line { from, to } => to - from,
+            Self::Spline(c) => c.derivative.vector(if at_end { 1.0 } else { 0.0 }),
+        };
+        let n = d.norm();
+        (n > 1e-12).then(|| d / n)
+    }
+
     /// The first point.
     pub fn start(&self) -> Point3<f64> {
         match self {
@@ -350,6 +361,43 @@ impl WritingPath {
             });
         }
         Ok(Self { segments })
+    }
+
+    /// Replaces the straight RETURN move by a curve that leaves the last stroke along its end
+    /// direction and joins the first stroke along its start direction (the interpolating spline
+    /// through 9 points of the cubic Hermite curve with those tangents, each as long as the chord),
+    /// so a constant-speed letter turns no corner at either end of its return. The LIT and DARK
+    /// segments are unchanged; the return becomes longer, which costs flight time but no
+    /// illumination (a pass's illumination excludes its return).
+    pub fn smooth_return(&mut self) -> Result<(), PlanError> {
+        let n = self.segments.len();
+        let Some(ri) = self.segments.iter().position(|s| s.state == SegmentState::Return) else {
+            return Ok(());
+        };
+        let before = if ri > 0 { self.segments[ri - 1].curve.tangent(true) } else { None };
+        let after = self.segments.get((ri + 1) % n).and_then(|s| s.curve.tangent(false));
+        let (Some(t0), Some(t1)) = (before, after) else { return Ok(()) };
+        let (p0, p1) = match self.segments[ri].control_points.as_slice() {
+            [a, .., b] => (*a, *b),
+            _ => return Ok(()),
+        };
+        let chord = (p1 - p0).norm();
+        let points: Vec<Point3<f64>> = (0..=8)
+            .map(|i| {
+                let u = i as f64 / 8.0;
+                let (u2, u3) = (u * u, u * u * u);
+                let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
+                let h10 = u3 - 2.0 * u2 + u;
+                let h01 = -2.0 * u3 + 3.0 * u2;
+                let h11 = u3 - u2;
+                Point3::from(p0.coords * h00 + t0 * (chord * h10) + p1.coords * h01 + t1 * (chord * h11))
+            })
+            .collect();
+        let curve = Curve::through(&points, ri)?;
+        let seg = &mut self.segments[ri];
+        seg.control_points = points;
+        seg.curve = curve;
+        Ok(())
     }
 
     /// Segment counts by state.

@@ -183,9 +183,29 @@ fn interp(x: f64, xp: &[f64], fp: &[f64]) -> f64 {
 
 /// Plans one shape: writing path, per-segment samples, trajectory.
 pub fn plan_shape(shape: &Shape, settings: &PlannerSettings) -> Result<Plan, PlanError> {
+    plan_shape_with(shape, settings, &PathOptions::default())
+}
+
+/// Choices about the writing path beyond the paper's (the fls pipeline's planner levers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PathOptions {
+    /// Make the RETURN move a curve tangent to the strokes it joins
+    /// ([`WritingPath::smooth_return`]). Default false (the paper's straight return).
+    pub smooth_return: bool,
+}
+
+/// [`plan_shape`] with path options.
+pub fn plan_shape_with(
+    shape: &Shape,
+    settings: &PlannerSettings,
+    options: &PathOptions,
+) -> Result<Plan, PlanError> {
     settings.validate()?;
     let strokes = shape.scaled_strokes(settings.width_m, settings.height_m);
-    let path = WritingPath::from_named_strokes(&strokes, &shape.name)?;
+    let mut path = WritingPath::from_named_strokes(&strokes, &shape.name)?;
+    if options.smooth_return {
+        path.smooth_return()?;
+    }
     let mut samples = Vec::with_capacity(path.segments.len());
     let mut distances = Vec::with_capacity(path.segments.len());
     for segment in &path.segments {

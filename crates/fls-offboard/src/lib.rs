@@ -37,6 +37,7 @@ pub mod mavlink_vehicle;
 pub mod mission;
 pub mod odometry;
 pub mod summary;
+pub mod tracking;
 
 pub use error::OffboardError;
 pub use mission::{fly_mission, Failsafe, MissionConfig, MissionReport, MissionRunner};

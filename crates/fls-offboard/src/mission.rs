@@ -27,6 +27,7 @@ use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::led::{LedPlan, LitFragmentStyle, ResolvedLedPlan};
+use crate::tracking::{identify_lead, AxisLead, Lead, OuterState, Timeline, TrackingConfig};
 use crate::OffboardError;
 
 /// The settings of a mission. All times in seconds on the vehicle's clock, distances in metres.
@@ -77,6 +78,9 @@ pub struct MissionConfig {
     pub battery_low_for_s: f64,
     /// Position-estimate age that triggers the localization failsafe, s (DESIGN §5: 1 s). Default 1.
     pub localization_timeout_s: f64,
+    /// The tracking levers: a dark rehearsal pass and a per-axis lead (crate::tracking). Default
+    /// none (the paper's mission).
+    pub tracking: TrackingConfig,
 }
 
 impl Default for MissionConfig {
@@ -100,6 +104,7 @@ impl Default for MissionConfig {
             min_cell_voltage_v: 3.7,
             battery_low_for_s: 0.5,
             localization_timeout_s: 1.0,
+            tracking: TrackingConfig::default(),
         }
     }
 }
@@ -267,6 +272,8 @@ pub struct MissionReport {
     /// Every LED command sent, in order.
     #[serde(skip)]
     pub led_commands: Vec<LedEvent>,
+    /// The lead the measured passes flew with (zero without the tracking levers).
+    pub lead: AxisLead,
 }
 
 /// One LED command the runner sent.
@@ -330,6 +337,8 @@ struct StreamPoint {
     /// The acceleration feed-forward; `None` when the trajectory carries none (then nothing of the
     /// mission sends one).
     acceleration: Option<Vector3<f64>>,
+    /// The plan's point (logged as the setpoint); differs from `position` when the lead moves it.
+    logged: Point3<f64>,
     fragment: Option<usize>,
 }
 
@@ -414,6 +423,9 @@ impl<'o> MissionRunner<'o> {
             arm_attempts: 0,
             armed_at_s: None,
             disarmed_at_s: None,
+            lead: AxisLead::ZERO,
+            outer: OuterState::default(),
+            last_send_s: None,
         };
         let mut failsafe = None;
         let mut error = None;
@@ -475,6 +487,7 @@ impl<'o> MissionRunner<'o> {
             max_setpoint_step_m: flight.max_step_m,
             led_fragments: led_plan.lit_styles(),
             led_commands: flight.led_events,
+            lead: flight.lead,
             rows: flight.rows,
         })
     }
@@ -511,6 +524,7 @@ fn pass_stream(trajectory: &Trajectory, skip_return: bool) -> Vec<StreamPoint> {
             position,
             velocity,
             acceleration,
+            logged: position,
             fragment: Some(fragment),
         })
         .collect()
@@ -542,6 +556,7 @@ fn move_stream(
                 position: from + delta * shape,
                 velocity: delta * rate,
                 acceleration: feed_forward.then(|| delta * accel),
+                logged: from + delta * shape,
                 fragment: None,
             }
         })
@@ -578,6 +593,11 @@ struct Flight<'a, 'o, V: Vehicle> {
     arm_attempts: u32,
     armed_at_s: Option<f64>,
     disarmed_at_s: Option<f64>,
+    /// The lead the measured passes flew with.
+    lead: AxisLead,
+    /// The outer loop's state and the time of the last setpoint.
+    outer: OuterState,
+    last_send_s: Option<f64>,
 }
 
 fn link<E: std::error::Error>(what: &str) -> impl FnOnce(E) -> Stop + '_ {
@@ -692,8 +712,17 @@ impl<V: Vehicle> Flight<'_, '_, V> {
 
     fn send(&mut self, p: &StreamPoint, at_s: f64) -> Result<(), Stop> {
         self.set_led(p.fragment, at_s)?;
+        let mut position = p.position;
+        if let (Some(gains), Phase::Trajectory, Some(state)) =
+            (self.cfg.tracking.outer, self.phase, self.last_state.as_ref())
+        {
+            let est = letter_from_ned(&state.position_ned_m, self.alt());
+            let dt = self.last_send_s.map_or(0.0, |t| at_s - t);
+            position += self.outer.correct(&gains, p.logged - est, dt);
+        }
+        self.last_send_s = Some(at_s);
         let sp = NedSetpoint {
-            position_m: ned_from_letter(&p.position, self.alt()),
+            position_m: ned_from_letter(&position, self.alt()),
             velocity_mps: ned_velocity_from_letter(&p.velocity),
             acceleration_mps2: p.acceleration.as_ref().map(ned_velocity_from_letter),
         };
@@ -702,7 +731,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             self.max_step_m = self.max_step_m.max((p.position - last).norm());
         }
         self.last_sent = Some(p.position);
-        self.sp_letter = p.position;
+        self.sp_letter = p.logged;
         self.setpoints_sent += 1;
         Ok(())
     }
@@ -824,6 +853,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             position: trajectory.start_position,
             velocity: Vector3::zeros(),
             acceleration: rest,
+            logged: trajectory.start_position,
             fragment: None,
         };
         // Whole setpoint periods only, so no hold setpoint falls after the hold ends.
@@ -833,19 +863,78 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         self.stream(start, &holds, cfg.hold_s)?;
 
         // The passes: pass p starts where pass p − 1 ended, so setpoint k of every pass is due k·τ
-        // after its pass starts and the stream keeps its rhythm across passes.
-        self.phase = Phase::Trajectory;
+        // after its pass starts and the stream keeps its rhythm across passes. With a rehearsal, it
+        // is the first of them (LED off, not measured).
         let mut pass_start = start + cfg.hold_s;
         let full = pass_stream(trajectory, false);
         let last_pass = pass_stream(trajectory, true);
-        for pass in 1..=cfg.repeat {
-            self.pass = pass;
-            let points = if pass == cfg.repeat { &last_pass } else { &full };
-            let duration = points.last().map_or(0.0, |p| p.due_s);
-            self.stream(pass_start, points, duration)?;
-            pass_start += duration;
-            *passes_completed = pass;
+        let tracking = cfg.tracking;
+        let mut passes: Vec<(Phase, u32, Vec<StreamPoint>)> = Vec::new();
+        if tracking.rehearsal {
+            let dark = full.iter().map(|p| StreamPoint { fragment: None, ..*p }).collect();
+            passes.push((Phase::Rehearsal, 0, dark));
         }
+        for pass in 1..=cfg.repeat {
+            let skip_return = pass == cfg.repeat && !tracking.full_last_pass;
+            passes.push((
+                Phase::Trajectory,
+                pass,
+                if skip_return { last_pass.clone() } else { full.clone() },
+            ));
+        }
+        // All of them as one timeline, so a lead reaches across pass boundaries.
+        let all: Vec<_> = passes
+            .iter()
+            .flat_map(|(_, _, ps)| ps.iter().map(|p| (p.position, p.velocity, p.acceleration)))
+            .collect();
+        let timeline = Timeline { points: &all, tau_s: tau };
+        let mut lead = match tracking.lead {
+            Lead::Fixed { horizontal_s, vertical_s } => AxisLead { horizontal_s, vertical_s },
+            Lead::None | Lead::Identify => AxisLead::ZERO,
+        };
+        // With a rehearsal the lead comes in over its last quarter (learned on the first three).
+        let rehearsal_len = if tracking.rehearsal { full.len() } else { 0 };
+        let ramp_from = rehearsal_len * 3 / 4;
+        let ramp = |k: usize| {
+            if k >= rehearsal_len {
+                1.0
+            } else if k < ramp_from {
+                0.0
+            } else {
+                (k - ramp_from) as f64 / (rehearsal_len - ramp_from) as f64
+            }
+        };
+        let mut offset = 0;
+        for (phase, pass, points) in &passes {
+            self.phase = *phase;
+            self.pass = *pass;
+            let duration = points.last().map_or(0.0, |p| p.due_s);
+            let led = |range: std::ops::Range<usize>, lead: &AxisLead| -> Vec<StreamPoint> {
+                range
+                    .map(|j| {
+                        let p = points[j];
+                        let (position, velocity, acceleration) =
+                            timeline.led(offset + j, lead, ramp(offset + j));
+                        StreamPoint { position, velocity, acceleration, logged: p.position, ..p }
+                    })
+                    .collect()
+            };
+            if *phase == Phase::Rehearsal && tracking.lead == Lead::Identify {
+                let first_row = self.rows.len();
+                let head = led(0..ramp_from, &AxisLead::ZERO);
+                self.stream(pass_start, &head, head.last().map_or(0.0, |p| p.due_s))?;
+                lead = identify_lead(&self.rows[first_row..]).unwrap_or(AxisLead::ZERO);
+                self.stream(pass_start, &led(ramp_from..points.len(), &lead), duration)?;
+            } else {
+                self.stream(pass_start, &led(0..points.len(), &lead), duration)?;
+            }
+            pass_start += duration;
+            offset += points.len();
+            if *phase == Phase::Trajectory {
+                *passes_completed = *pass;
+            }
+        }
+        self.lead = lead;
         self.set_led(None, pass_start)?;
 
         // Back to the hover point above the takeoff spot, hover, then land (in `fly`).
@@ -858,6 +947,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             position: hover_letter,
             velocity: Vector3::zeros(),
             acceleration: rest,
+            logged: hover_letter,
             fragment: None,
         }));
         self.stream(pass_start, &back, cfg.return_s + cfg.hover_s)?;

@@ -56,6 +56,8 @@ pub struct RunContext {
     pub localization: Localization,
     /// The pipeline, when the run chose one (`fls illuminate`); `None` for a given trajectory file.
     pub pipeline: Option<Pipeline>,
+    /// The fls pipeline's levers in effect (`fls illuminate --levers`); empty otherwise.
+    pub levers: Vec<String>,
 }
 
 /// The planner settings the trajectory was made with (from its file; `None` when not recorded).
@@ -116,6 +118,12 @@ pub struct RunSummary {
     /// The setpoints carried an acceleration feed-forward.
     #[serde(default)]
     pub feed_forward: bool,
+    /// The fls pipeline's levers in effect (empty for the paper's pipeline).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub levers: Vec<String>,
+    /// The per-axis lead the measured passes flew with, s (absent when none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lead_s: Option<crate::tracking::AxisLead>,
     /// The planner settings.
     pub planner: PlannerSettings,
     /// Rows in `flight.csv`.
@@ -151,6 +159,8 @@ pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunC
         localization: context.localization,
         pipeline: context.pipeline,
         feed_forward: trajectory.has_accelerations(),
+        levers: context.levers.clone(),
+        lead_s: (report.lead != crate::tracking::AxisLead::ZERO).then_some(report.lead),
         planner: PlannerSettings {
             fps: trajectory.fps,
             profile: m.profile.clone(),

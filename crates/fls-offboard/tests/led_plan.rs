@@ -242,7 +242,13 @@ fn a_two_colour_plan_switches_the_led_at_exactly_the_fragment_boundaries() {
     }
 
     // The summary says what the run showed.
-    let ctx = RunContext { letter: "Z".into(), seed: 1, localization: Localization::Truth, pipeline: None };
+    let ctx = RunContext {
+        letter: "Z".into(),
+        seed: 1,
+        localization: Localization::Truth,
+        pipeline: None,
+        levers: vec![],
+    };
     let s = serde_json::to_value(summarize(&r, &t, &ctx)).unwrap();
     assert_eq!(
         s["led_fragments"],

@@ -323,7 +323,13 @@ fn golden_n_summary_has_small_delta_traj() {
     let mut mock = Mock::new();
     let r = fly(&t, &mut mock, MissionConfig::default());
     assert!(r.landed && r.failsafe.is_none(), "{r:?}");
-    let ctx = RunContext { letter: "N".into(), seed: 1, localization: Localization::Truth, pipeline: None };
+    let ctx = RunContext {
+        letter: "N".into(),
+        seed: 1,
+        localization: Localization::Truth,
+        pipeline: None,
+        levers: vec![],
+    };
     let s = summarize(&r, &t, &ctx);
     let json = serde_json::to_value(&s).unwrap();
     for key in [
@@ -490,4 +496,61 @@ fn invalid_config_is_an_error_before_flight() {
         .to_string();
     assert!(e.contains("takeoff_altitude_m") && e.contains("-1"), "{e}");
     assert!(mock.sent.is_empty() && !mock.armed);
+}
+
+#[test]
+fn the_rehearsal_is_dark_unmeasured_and_the_last_pass_can_fly_its_return() {
+    use fls_offboard::tracking::{Lead, TrackingConfig};
+    let t = small_letter();
+    let mut mock = Mock::new();
+    let tracking =
+        TrackingConfig { rehearsal: true, lead: Lead::Identify, full_last_pass: true, outer: None };
+    let r = fly(&t, &mut mock, MissionConfig { tracking, ..Default::default() });
+    assert!(r.landed && r.failsafe.is_none(), "{:?}", r.failsafe);
+    let rehearsal: Vec<&FlightRow> = r.rows.iter().filter(|row| row.phase == Phase::Rehearsal).collect();
+    // One whole pass (160 setpoints at 30 Hz = 5.33 s) logged at 120 Hz, LED off, pass 0.
+    assert!((rehearsal.len() as f64 - 160.0 * 4.0).abs() <= 2.0, "{}", rehearsal.len());
+    assert!(rehearsal.iter().all(|row| row.led == 0 && row.pass == 0));
+    // The order: hold, rehearsal, then the measured passes.
+    let p = phases(&r.rows);
+    let hold = p.iter().position(|x| *x == Phase::Hold).unwrap();
+    let reh = p.iter().position(|x| *x == Phase::Rehearsal).unwrap();
+    let traj = p.iter().position(|x| *x == Phase::Trajectory).unwrap();
+    assert!(hold < reh && reh < traj, "{p:?}");
+    // Every measured pass flies all 160 setpoints, the last one its return too.
+    for pass in 1..=3 {
+        let n = r.rows.iter().filter(|row| row.phase == Phase::Trajectory && row.pass == pass).count();
+        assert!((n as f64 - 640.0).abs() <= 2.0, "pass {pass}: {n} rows");
+    }
+    // The mock follows with velocity feed-forward and no lag: the lead found is near zero.
+    assert!(r.lead.horizontal_s < 0.05 && r.lead.vertical_s < 0.05, "{:?}", r.lead);
+}
+
+#[test]
+fn a_lead_sends_each_axis_early_and_logs_the_plan() {
+    use fls_offboard::tracking::{Lead, TrackingConfig};
+    let t = small_letter();
+    let mut mock = Mock::new();
+    let lead = Lead::Fixed { horizontal_s: 0.0, vertical_s: 0.1 };
+    let cfg = MissionConfig { tracking: TrackingConfig { lead, ..Default::default() }, ..Default::default() };
+    let r = fly(&t, &mut mock, cfg);
+    assert!(r.landed);
+    assert_eq!(r.lead.vertical_s, 0.1);
+    // Middle of the first LIT stroke (straight up at 0.6 m / 1.5 s = 0.4 m/s): the setpoint sent is
+    // 0.1 s = 40 mm ahead in height (NED z lower), the log keeps the plan's point.
+    let row = r
+        .rows
+        .iter()
+        .find(|row| row.phase == Phase::Trajectory && row.pass == 2 && row.sp_z_m > 0.29 && row.sp_z_m < 0.31)
+        .unwrap();
+    let sent = mock
+        .sent
+        .iter()
+        .rev()
+        .find(|(time, _, _)| *time <= 100.0 + row.t_s + 1e-9)
+        .map(|(_, sp, _)| sp.position_m)
+        .unwrap();
+    let sent_up = -sent.z - 1.0;
+    assert!((sent_up - row.sp_z_m - 0.04).abs() < 0.002, "sent {sent_up} vs logged {}", row.sp_z_m);
+    assert!((sent.y - row.sp_x_m).abs() < 1e-9, "no horizontal lead");
 }

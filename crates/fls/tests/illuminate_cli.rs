@@ -149,8 +149,16 @@ fn pipelines_are_one_flag_apart_and_recorded() {
     let ours = summary(&dir.path().join("fls"), "O");
     assert_eq!(paper["pipeline"], "paper");
     assert_eq!(ours["pipeline"], "fls");
+    // Both sample the path with the paper's timing (so the same illumination duration).
     assert_eq!(paper["planner"]["profile"], "reference");
-    assert_eq!(ours["planner"]["profile"], "exact");
+    assert_eq!(ours["planner"]["profile"], "reference");
+    assert_eq!(paper["illumination_s"], ours["illumination_s"]);
+    assert!(paper.get("levers").is_none());
+    let levers: Vec<&str> = ours["levers"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert_eq!(levers, ["ff", "smooth", "fullpass", "rehearsal", "lead"]);
+    // O's horizontal loop lags (measured 0.19 s), its vertical one hardly (−0.005 s).
+    let lead = ours["lead_s"]["horizontal_s"].as_f64().unwrap();
+    assert!(lead > 0.05 && lead < 0.6, "{lead}");
     assert_eq!(paper["feed_forward"], false);
     assert_eq!(ours["feed_forward"], true);
     // The paper's trajectory file carries no acceleration; ours does, one per setpoint.
@@ -160,7 +168,7 @@ fn pipelines_are_one_flag_apart_and_recorded() {
     for seg in t["segments"].as_array().unwrap() {
         assert_eq!(seg["acceleration"].as_array().unwrap().len(), seg["position"].as_array().unwrap().len());
     }
-    // The feed-forward halves O's error at least (measured 52.7 → 21.7 mm, seed 1).
+    // The fls pipeline takes at least half off O's error (measured 52.7 → 12.2 mm, seed 1).
     let (dp, df) = (paper["delta_traj_mm"].as_f64().unwrap(), ours["delta_traj_mm"].as_f64().unwrap());
     assert!(df < 0.5 * dp, "fls {df} mm vs paper {dp} mm");
     let run: serde_json::Value =
@@ -173,6 +181,14 @@ fn pipelines_are_one_flag_apart_and_recorded() {
         .assert()
         .code(2)
         .stderr(predicates::str::contains("--pipeline paper"));
+    for (bad, says) in [("ff,warp", "warp"), ("lead", "rehearsal")] {
+        fls()
+            .args(["illuminate", "O", "--levers", bad, "--quiet", "--out"])
+            .arg(dir.path().join("y"))
+            .assert()
+            .code(2)
+            .stderr(predicates::str::contains(says));
+    }
 }
 
 #[test]

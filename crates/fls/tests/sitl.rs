@@ -227,14 +227,16 @@ fn truth_thread(port: u16, shm: PathBuf, truth: Arc<Mutex<Truth>>, stop: Arc<Ato
 }
 
 /// The letter with the paper's settings, the trajectory `fls illuminate LETTER` flies: constant
-/// 0.25 m/s for S and O, up to 0.75 m/s at 0.1 m/s² for the others; `FLS_SITL_PIPELINE=paper` plans
-/// it with the reference profile (no acceleration feed-forward), as `--pipeline paper` does.
+/// 0.25 m/s for S and O, up to 0.75 m/s at 0.1 m/s² for the others. `FLS_SITL_PIPELINE=paper`: the
+/// reference profile, position + velocity (`--pipeline paper`); `fls`: the reference timing with the
+/// acceleration feed-forward and a smooth return, flown with the tracking levers (`--pipeline fls`).
 fn plan(dir: &Path, letter: &str) -> PathBuf {
     let out = dir.join(format!("{letter}.json"));
     let paper: &[&str] = if matches!(letter, "S" | "O") { &["--speed", "0.25", "--accel", "0"] } else { &[] };
     let profile: &[&str] = match std::env::var("FLS_SITL_PIPELINE").as_deref() {
         Ok("paper") => &["--profile", "reference"],
-        Ok("fls") | Err(_) => &[],
+        Ok("fls") => &["--profile", "reference", "--feed-forward", "--smooth-return"],
+        Err(_) => &[],
         Ok(other) => panic!("FLS_SITL_PIPELINE={other}: use fls or paper"),
     };
     let o = Command::new(fls())
@@ -346,7 +348,11 @@ fn sitl_flies_letters_and_lands() {
         for run in 1..=runs {
             let dir = tempfile::tempdir().unwrap();
             let traj = plan(dir.path(), letter);
-            let f = fly_on_sitl(dir.path(), &traj, &[], |_, _| {});
+            let levers: &[&str] = match std::env::var("FLS_SITL_PIPELINE").as_deref() {
+                Ok("fls") => &["--levers", "fullpass,rehearsal,lead"],
+                _ => &[],
+            };
+            let f = fly_on_sitl(dir.path(), &traj, levers, |_, _| {});
             assert!(
                 f.out.status.success(),
                 "fls fly failed:\n{}\nFC said: {}\nSITL:\n{}",

@@ -33,6 +33,13 @@ pub struct FlyArgs {
     /// The flight controller: serial:DEVICE:BAUD, udpin:HOST:PORT, udpout:HOST:PORT or tcp:HOST:PORT.
     #[arg(long, value_name = "ADDRESS")]
     connect: String,
+    /// Tracking levers of the fls pipeline (docs/notes/accuracy.md), comma-separated from
+    /// `fullpass` (the last pass flies its return too), `rehearsal` (one dark pass first), `lead`
+    /// (per-axis lead identified on the rehearsal) and `outer` (offboard outer position loop), or
+    /// `none` (the paper's mission). The acceleration feed-forward comes with the trajectory file
+    /// (`fls plan` writes it for the exact profile).
+    #[arg(long, value_name = "LIST", default_value = "none")]
+    levers: String,
     /// The trajectory (reference JSON, DESIGN §3).
     #[arg(long, value_name = "FILE")]
     trajectory: PathBuf,
@@ -266,6 +273,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
         // inconsistent" on SITL until its IMUs have agreed for a while): keep asking for 20 s
         // instead of the reference's 5.
         arm_attempts: REAL_FC_ARM_ATTEMPTS,
+        tracking: tracking_levers(&args.levers)?,
         ..MissionConfig::default()
     };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
@@ -404,6 +412,7 @@ fn write_log(
         seed: 0,
         localization: Localization::Truth,
         pipeline: None,
+        levers: Vec::new(),
     };
     let summary = summarize(report, trajectory, &context);
     let mut value = serde_json::to_value(&summary)?;
@@ -422,4 +431,16 @@ fn write_log(
     }
     write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
     Ok(())
+}
+
+/// The mission side of `--levers`; the planner-side ones belong to `fls plan`.
+fn tracking_levers(list: &str) -> Result<fls_offboard::tracking::TrackingConfig> {
+    let levers =
+        fls_offboard::tracking::Levers::parse(list).map_err(|e| bad_input(format!("--levers: {e}")))?;
+    if levers.feed_forward || levers.smooth_return {
+        return Err(bad_input(format!(
+            "--levers {list}: `ff` and `smooth` are planner levers; they come with the trajectory file (fls plan)"
+        )));
+    }
+    Ok(levers.tracking())
 }

@@ -11,6 +11,7 @@ use fls_core::Trajectory;
 use fls_metric::{flown_positions, DeltaOptions, Samples, TrajectoryTarget};
 use fls_mopl::Plan;
 use fls_offboard::summary::{Localization, Pipeline, RunContext, RunSummary};
+use fls_offboard::tracking::Levers;
 use fls_offboard::{summarize, MissionConfig, MissionRunner};
 use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle, VehicleLimits};
 use serde::Serialize;
@@ -73,6 +74,13 @@ pub struct IlluminateArgs {
     /// Planning and tracking pipeline: `fls` (ours) or `paper` (the paper's, for comparison).
     #[arg(long, value_enum, default_value_t = PipelineArg::Fls)]
     pipeline: PipelineArg,
+    /// The fls pipeline's levers, to measure them alone or together (docs/notes/accuracy.md):
+    /// comma-separated from `ff` (acceleration feed-forward), `smooth` (a return tangent to the
+    /// strokes, constant-speed letters), `fullpass` (the last pass flies its return too),
+    /// `rehearsal` (one dark pass first), `lead` (per-axis lead identified on the rehearsal; needs
+    /// `rehearsal`), `outer` (an offboard outer position loop, kp 1), or `none`.
+    #[arg(long, value_name = "LIST", default_value = Levers::DEFAULT)]
+    levers: String,
     #[command(flatten)]
     planner: PlannerOptions,
     /// Open-circuit battery voltage at the start, V [default: 8.4, a full 2S pack].
@@ -172,19 +180,24 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     }
     let limits =
         VehicleLimits::from_config(&sim_config).map_err(|e| bad_input(format!("parameters: {e}")))?;
-    let mission = MissionConfig {
+    let mission_base = MissionConfig {
         repeat: args.repeat,
         takeoff_altitude_m: args.takeoff_altitude,
         led: args.led.plan()?,
         ..MissionConfig::default()
     };
-    mission.validate().map_err(|e| bad_input(e.to_string()))?;
+    mission_base.validate().map_err(|e| bad_input(e.to_string()))?;
 
     // Plan and check everything before the first flight.
     let paper_defaults = args.planner.speed.is_none() && args.planner.accel.is_none();
     let mut planner = args.planner.clone();
     let pipeline = match args.pipeline {
-        PipelineArg::Fls => Pipeline::Fls,
+        PipelineArg::Fls => {
+            // The paper's timing: the same sampling, so the same illumination duration; the levers
+            // act on the setpoints' content and on the tracking.
+            planner.profile.get_or_insert(ProfileArg::Reference);
+            Pipeline::Fls
+        }
         PipelineArg::Paper => {
             if planner.profile == Some(ProfileArg::Exact) {
                 return Err(bad_input(
@@ -195,10 +208,25 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
             Pipeline::Paper
         }
     };
+    let levers = match pipeline {
+        Pipeline::Fls => Levers::parse(&args.levers).map_err(|e| bad_input(format!("--levers: {e}")))?,
+        Pipeline::Paper => Levers::default(),
+    };
+    planner.smooth_return |= levers.smooth_return;
+    if pipeline == Pipeline::Paper && args.levers != Levers::DEFAULT {
+        return Err(bad_input(format!(
+            "--levers {}: the paper's pipeline has none; use --pipeline fls",
+            args.levers
+        )));
+    }
     let mut plans = planner.plan_all(&args.letters, paper_defaults)?;
-    if pipeline == Pipeline::Fls {
-        for plan in &mut plans {
+    for plan in &mut plans {
+        if levers.feed_forward {
             plan.trajectory.derive_accelerations();
+        } else {
+            for f in &mut plan.trajectory.fragments {
+                f.accelerations = None;
+            }
         }
     }
     let volume = FlightVolume {
@@ -206,6 +234,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         max_altitude_m: args.max_altitude,
         max_lateral_m: args.max_lateral,
     };
+    let mission = MissionConfig { tracking: levers.tracking(), ..mission_base };
     for plan in &plans {
         check_feasible(&plan.name, &plan.trajectory, &limits, &volume)?;
         args.led.resolve(&mission.led, &plan.name, &plan.trajectory)?;
@@ -231,8 +260,13 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         };
         let (report, camera_stats) = flight.fly(plan, source)?;
         simulated_s += report.rows.last().map_or(0.0, |r| r.t_s);
-        let context =
-            RunContext { letter: plan.name.clone(), seed: args.seed, localization, pipeline: Some(pipeline) };
+        let context = RunContext {
+            letter: plan.name.clone(),
+            seed: args.seed,
+            localization,
+            pipeline: Some(pipeline),
+            levers: levers.names(),
+        };
         let summary = summarize(&report, &plan.trajectory, &context);
         write_letter(&dir, plan, &report.rows, &report.led_per_row(), &summary)?;
         if let Some(stats) = camera_stats {

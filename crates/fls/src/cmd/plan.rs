@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use fls_mopl::letters::{self, Shape};
-use fls_mopl::{plan_shape, Plan, PlannerSettings, Profile};
+use fls_mopl::{plan_shape_with, PathOptions, Plan, PlannerSettings, Profile};
 
 use crate::exit::bad_input;
 
@@ -61,6 +61,17 @@ pub struct PlannerOptions {
     /// names the shape.
     #[arg(long, value_name = "FILE")]
     pub strokes: Option<PathBuf>,
+    /// For a constant-speed letter (--accel 0): make the return move (last stroke's end → first
+    /// stroke's start) a curve tangent to both strokes instead of a straight line, so the letter
+    /// turns no corner at full speed there (the fls pipeline's planner lever; costs flight time, no
+    /// illumination time). With acceleration the profile stops at every segment end, so there is no
+    /// corner to avoid and the return stays straight.
+    #[arg(long)]
+    pub smooth_return: bool,
+    /// Write each setpoint's acceleration (the feed-forward `fls fly` sends) for the reference
+    /// profile too; the exact profile always carries it.
+    #[arg(long)]
+    pub feed_forward: bool,
 }
 
 impl PlannerOptions {
@@ -106,7 +117,13 @@ impl PlannerOptions {
             .iter()
             .map(|shape| {
                 let settings = self.settings_for(&shape.name, paper_defaults);
-                plan_shape(shape, &settings).map_err(|e| bad_input(e.to_string()))
+                let options = PathOptions { smooth_return: self.smooth_return && settings.accel_mps2 == 0.0 };
+                let mut plan =
+                    plan_shape_with(shape, &settings, &options).map_err(|e| bad_input(e.to_string()))?;
+                if self.feed_forward {
+                    plan.trajectory.derive_accelerations();
+                }
+                Ok(plan)
             })
             .collect()
     }

@@ -1,0 +1,402 @@
+//! The tracking levers of the fls pipeline (docs/notes/accuracy.md): a dark rehearsal pass before
+//! the measured passes, and a per-axis lead identified from it.
+//!
+//! With position + velocity + acceleration setpoints ArduCopter's cascade follows a smooth path
+//! closely but late, and not equally late on every axis: the horizontal loops act through the lean
+//! angle (attitude input shaping, `ATC_INPUT_TC`), the vertical one through the throttle (2 Hz
+//! throttle filter). Unequal lags turn a circle into a tilted ellipse. Sending each axis's setpoint
+//! that much *earlier* — the plan at t + L_axis — puts the vehicle on the plan at t. L is measured on
+//! the vehicle, from its own estimated positions (which the real drone has too): during the rehearsal
+//! the plan is streamed unchanged, and L per axis is the delay that best maps the plan onto the
+//! estimate (least squares over a 2.5 ms grid, refined by a parabola through the best three).
+
+use fls_core::flight_log::FlightRow;
+use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Longest lead searched, s.
+pub const MAX_LEAD_S: f64 = 0.6;
+/// Most negative lead searched, s (an axis that runs ahead of the plan is held back).
+pub const MIN_LEAD_S: f64 = -0.2;
+/// Search step, s.
+const LEAD_STEP_S: f64 = 0.0025;
+
+/// How the measured passes are led.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case", tag = "mode")]
+pub enum Lead {
+    /// No lead: the plan as it is (the paper's pipeline).
+    #[default]
+    None,
+    /// A fixed lead, s: horizontal (letter x and y) and vertical (letter z).
+    Fixed {
+        /// Horizontal lead, s.
+        horizontal_s: f64,
+        /// Vertical lead, s.
+        vertical_s: f64,
+    },
+    /// Identified from the rehearsal pass (needs `rehearsal`).
+    Identify,
+}
+
+/// The tracking levers of a mission.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct TrackingConfig {
+    /// Fly the trajectory once with the LED off before the measured passes, so the first measured
+    /// pass starts at speed and the lead can be identified. Default false.
+    pub rehearsal: bool,
+    /// The lead of the measured passes. Default none.
+    pub lead: Lead,
+    /// Fly the last pass's RETURN fragments too (DESIGN §5 skips them). Δ_Traj aligns the flown
+    /// samples' centroid with the setpoints'; when the last pass skips its return the flown samples
+    /// hold the return twice to the other fragments' three times and the centroids part, by up to
+    /// 24 mm (U) — an error that even a perfect tracker shows. Default false (the paper's mission).
+    pub full_last_pass: bool,
+    /// An outer position loop on the offboard computer over the measured passes (not the rehearsal):
+    /// each setpoint is moved by kp·e + ki·∫e, e = plan − estimate (letter frame), limited to
+    /// `limit_m`. It raises the low-frequency gain against slow air currents, which the flight
+    /// controller's own position loop (`PSC_POSXY_P`) leaves. `None`: off (default).
+    pub outer: Option<OuterLoop>,
+}
+
+/// The fls pipeline's levers by name (`--levers`): planner-side `ff` (acceleration feed-forward)
+/// and `smooth` (a tangent return for constant-speed letters), and the tracking levers `fullpass`,
+/// `rehearsal`, `lead` and `outer` (docs/notes/accuracy.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Levers {
+    /// Acceleration feed-forward in the setpoints.
+    pub feed_forward: bool,
+    /// A return tangent to the strokes it joins (constant-speed letters).
+    pub smooth_return: bool,
+    /// The last pass flies its return too.
+    pub full_last_pass: bool,
+    /// One dark pass before the measured ones.
+    pub rehearsal: bool,
+    /// A per-axis lead identified on the rehearsal.
+    pub lead: bool,
+    /// The offboard outer position loop (kp 1).
+    pub outer: bool,
+}
+
+impl Levers {
+    /// The fls pipeline's default: every lever but `outer` (which feeds the camera's noise and
+    /// latency back and makes camera-loop flights worse, docs/notes/accuracy.md).
+    pub const DEFAULT: &'static str = "ff,smooth,fullpass,rehearsal,lead";
+
+    const NAMES: [&'static str; 6] = ["ff", "smooth", "fullpass", "rehearsal", "lead", "outer"];
+
+    fn flags(&mut self) -> [&mut bool; 6] {
+        [
+            &mut self.feed_forward,
+            &mut self.smooth_return,
+            &mut self.full_last_pass,
+            &mut self.rehearsal,
+            &mut self.lead,
+            &mut self.outer,
+        ]
+    }
+
+    /// Parses a comma-separated list (`none` for none).
+    ///
+    /// # Errors
+    /// A message naming an unknown lever, or `lead` without `rehearsal`.
+    pub fn parse(list: &str) -> Result<Self, String> {
+        let mut l = Self::default();
+        for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            if item == "none" {
+                continue;
+            }
+            let Some(i) = Self::NAMES.iter().position(|n| *n == item) else {
+                return Err(format!("unknown lever {item:?} (expected {} or none)", Self::NAMES.join(", ")));
+            };
+            *l.flags()[i] = true;
+        }
+        if l.lead && !l.rehearsal {
+            return Err("`lead` is identified on the rehearsal: add `rehearsal`".into());
+        }
+        Ok(l)
+    }
+
+    /// The names of the levers that are on, in the canonical order.
+    pub fn names(&self) -> Vec<String> {
+        let mut copy = *self;
+        Self::NAMES.iter().zip(copy.flags()).filter(|(_, on)| **on).map(|(n, _)| n.to_string()).collect()
+    }
+
+    /// The mission side of the levers.
+    pub fn tracking(&self) -> TrackingConfig {
+        TrackingConfig {
+            rehearsal: self.rehearsal,
+            lead: if self.lead { Lead::Identify } else { Lead::None },
+            full_last_pass: self.full_last_pass,
+            outer: self.outer.then_some(OuterLoop { kp: 1.0, ki: 0.0, limit_m: 0.05 }),
+        }
+    }
+}
+
+/// Gains of the offboard outer position loop ([`TrackingConfig::outer`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OuterLoop {
+    /// Proportional gain (m of correction per m of error).
+    pub kp: f64,
+    /// Integral gain, 1/s.
+    pub ki: f64,
+    /// Largest correction, m.
+    pub limit_m: f64,
+}
+
+/// The state of the outer loop.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OuterState {
+    integral: Vector3<f64>,
+}
+
+impl OuterState {
+    /// The correction for error `e` (plan − estimate, m) after `dt_s`.
+    pub fn correct(&mut self, gains: &OuterLoop, e: Vector3<f64>, dt_s: f64) -> Vector3<f64> {
+        let lim = gains.limit_m;
+        self.integral += e * (gains.ki * dt_s);
+        self.integral = self.integral.map(|v| v.clamp(-lim, lim));
+        (e * gains.kp + self.integral).map(|v| v.clamp(-lim, lim))
+    }
+}
+
+/// The leads a mission flew with, s (reported in the mission report).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AxisLead {
+    /// Horizontal lead (letter x and y), s.
+    pub horizontal_s: f64,
+    /// Vertical lead (letter z), s.
+    pub vertical_s: f64,
+}
+
+impl AxisLead {
+    /// No lead.
+    pub const ZERO: Self = Self { horizontal_s: 0.0, vertical_s: 0.0 };
+
+    fn of_axis(&self, axis: usize) -> f64 {
+        if axis == 2 {
+            self.vertical_s
+        } else {
+            self.horizontal_s
+        }
+    }
+}
+
+/// The intended position at each row: the logged setpoint in effect, made continuous (on each
+/// setpoint when it takes effect, straight towards the next).
+fn intended(rows: &[FlightRow]) -> Vec<[f64; 3]> {
+    fls_metric::ideal_tracker_rows(rows).iter().map(|r| [r.x_m, r.y_m, r.z_m]).collect()
+}
+
+/// Linear interpolation of `values` (one per row, rows `dt` apart) at fractional row `x`.
+fn at(values: &[f64], x: f64) -> Option<f64> {
+    if x < 0.0 {
+        return None;
+    }
+    let i = x.floor() as usize;
+    let f = x - i as f64;
+    match (values.get(i), values.get(i + 1)) {
+        (Some(a), Some(b)) => Some(a + (b - a) * f),
+        (Some(a), None) if f == 0.0 => Some(*a),
+        _ => None,
+    }
+}
+
+/// The lag of one axis: the delay L ∈ [MIN_LEAD_S, MAX_LEAD_S] minimising Σ (est(t) − plan(t − L))² over the
+/// rows (evenly spaced `dt_s` apart). `None` when the plan does not move on this axis (under 2 cm
+/// of travel) or there are too few rows.
+fn axis_lag(plan: &[f64], est: &[f64], dt_s: f64) -> Option<f64> {
+    let travel = plan.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>();
+    if plan.len() < 20 || travel < 0.02 {
+        return None;
+    }
+    let cost = |lag: f64| -> f64 {
+        let shift = lag / dt_s;
+        let mut sum = 0.0;
+        let mut n = 0usize;
+        for (i, e) in est.iter().enumerate() {
+            if let Some(p) = at(plan, i as f64 - shift) {
+                sum += (e - p) * (e - p);
+                n += 1;
+            }
+        }
+        if n == 0 {
+            f64::INFINITY
+        } else {
+            sum / n as f64
+        }
+    };
+    let steps = ((MAX_LEAD_S - MIN_LEAD_S) / LEAD_STEP_S).round() as usize;
+    let costs: Vec<f64> = (0..=steps).map(|k| cost(MIN_LEAD_S + k as f64 * LEAD_STEP_S)).collect();
+    let (best, _) = costs.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1))?;
+    let mut lag = MIN_LEAD_S + best as f64 * LEAD_STEP_S;
+    if best > 0 && best < steps {
+        let (a, b, c) = (costs[best - 1], costs[best], costs[best + 1]);
+        let denom = a - 2.0 * b + c;
+        if denom > 0.0 {
+            lag += 0.5 * (a - c) / denom * LEAD_STEP_S;
+        }
+    }
+    Some(lag.clamp(MIN_LEAD_S, MAX_LEAD_S))
+}
+
+/// Identifies the lead from rows logged while the plan was streamed unchanged (evenly spaced, the
+/// log rate): the lag of the estimate behind the intended position, horizontal from letter x (the
+/// letter plane's horizontal axis), vertical from z. An axis that does not move gets the other's lag.
+pub fn identify_lead(rows: &[FlightRow]) -> Option<AxisLead> {
+    if rows.len() < 2 {
+        return None;
+    }
+    let dt = (rows[rows.len() - 1].t_s - rows[0].t_s) / (rows.len() - 1) as f64;
+    let plan = intended(rows);
+    let axis = |k: usize| -> (Vec<f64>, Vec<f64>) {
+        let est: Vec<f64> = rows.iter().map(|r| [r.est_x_m, r.est_y_m, r.est_z_m][k]).collect();
+        (plan.iter().map(|p| p[k]).collect(), est)
+    };
+    let (px, ex) = axis(0);
+    let (pz, ez) = axis(2);
+    let h = axis_lag(&px, &ex, dt);
+    let v = axis_lag(&pz, &ez, dt);
+    match (h, v) {
+        (Some(h), Some(v)) => Some(AxisLead { horizontal_s: h, vertical_s: v }),
+        (Some(h), None) => Some(AxisLead { horizontal_s: h, vertical_s: h }),
+        (None, Some(v)) => Some(AxisLead { horizontal_s: v, vertical_s: v }),
+        (None, None) => None,
+    }
+}
+
+/// A setpoint's position, velocity and (optional) acceleration, letter frame.
+pub type Kinematics = (Point3<f64>, Vector3<f64>, Option<Vector3<f64>>);
+
+/// A setpoint stream sampled per axis at a time offset: `points[k]` is due at `(k + 1)·τ`; between
+/// two points the values are interpolated linearly; past the last point the stream holds its last
+/// position at rest (velocity and acceleration 0); before the first it is the first.
+pub struct Timeline<'a> {
+    /// Positions, velocities and (optional) accelerations, one per setpoint.
+    pub points: &'a [Kinematics],
+    /// τ, s.
+    pub tau_s: f64,
+}
+
+impl Timeline<'_> {
+    /// Point `k` with axis `i` taken `lead(i)·ramp` seconds later. With no lead this is exactly
+    /// `points[k]`.
+    pub fn led(
+        &self,
+        k: usize,
+        lead: &AxisLead,
+        ramp: f64,
+    ) -> (Point3<f64>, Vector3<f64>, Option<Vector3<f64>>) {
+        let n = self.points.len();
+        let mut out = self.points[k.min(n.saturating_sub(1))];
+        for axis in 0..3 {
+            let shift = lead.of_axis(axis) * ramp / self.tau_s;
+            if shift == 0.0 {
+                continue;
+            }
+            let x = k as f64 + shift;
+            let (p, v, a) = if x <= 0.0 {
+                let q = &self.points[0];
+                (q.0[axis], q.1[axis], q.2.map_or(0.0, |a| a[axis]))
+            } else if x >= (n - 1) as f64 {
+                (self.points[n - 1].0[axis], 0.0, 0.0)
+            } else {
+                let i = x.floor() as usize;
+                let f = x - i as f64;
+                let (q0, q1) = (&self.points[i], &self.points[i + 1]);
+                let lerp = |u: f64, w: f64| u + (w - u) * f;
+                (
+                    lerp(q0.0[axis], q1.0[axis]),
+                    lerp(q0.1[axis], q1.1[axis]),
+                    lerp(q0.2.map_or(0.0, |a| a[axis]), q1.2.map_or(0.0, |a| a[axis])),
+                )
+            };
+            out.0[axis] = p;
+            out.1[axis] = v;
+            if let Some(acc) = out.2.as_mut() {
+                acc[axis] = a;
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fls_core::flight_log::Phase;
+
+    /// Rows at 120 Hz of a setpoint stream at 30 Hz (a sine on x, a slower one on z) and an estimate
+    /// that follows it `lag_h` / `lag_v` late.
+    fn rows(lag_h: f64, lag_v: f64) -> Vec<FlightRow> {
+        let plan = |t: f64| [0.2 * (2.0 * t).sin(), 0.0, 0.3 + 0.2 * (1.3 * t).cos()];
+        (0..1200)
+            .map(|i| {
+                let t = i as f64 / 120.0;
+                let ts = (t * 30.0).floor() / 30.0; // the setpoint in effect
+                let sp = plan(ts);
+                let eh = plan(t - lag_h);
+                let ev = plan(t - lag_v);
+                let mut r = FlightRow::at(t, Point3::new(eh[0], 0.0, ev[2]), Phase::Rehearsal);
+                (r.sp_x_m, r.sp_y_m, r.sp_z_m) = (sp[0], sp[1], sp[2]);
+                (r.est_x_m, r.est_y_m, r.est_z_m) = (eh[0], 0.0, ev[2]);
+                r
+            })
+            .collect()
+    }
+
+    #[test]
+    fn levers_parse_print_and_refuse() {
+        let l = Levers::parse(Levers::DEFAULT).unwrap();
+        assert_eq!(l.names(), ["ff", "smooth", "fullpass", "rehearsal", "lead"]);
+        assert!(!l.outer && l.tracking().rehearsal && l.tracking().lead == Lead::Identify);
+        assert_eq!(Levers::parse("none").unwrap(), Levers::default());
+        assert!(Levers::parse("ff,warp").unwrap_err().contains("warp"));
+        assert!(Levers::parse("lead").unwrap_err().contains("rehearsal"));
+        assert_eq!(Levers::parse("outer").unwrap().tracking().outer.unwrap().kp, 1.0);
+    }
+
+    #[test]
+    fn the_lag_of_each_axis_is_found() {
+        let lead = identify_lead(&rows(0.12, 0.21)).unwrap();
+        // The ideal tracker reaches each setpoint when the next takes effect: τ/2 of apparent lag
+        // on a staircase sampled at 30 Hz is not there, the interpolation removes it.
+        assert!((lead.horizontal_s - 0.12).abs() < 0.01, "{lead:?}");
+        assert!((lead.vertical_s - 0.21).abs() < 0.01, "{lead:?}");
+    }
+
+    #[test]
+    fn a_still_plan_gives_no_lead() {
+        let mut r = rows(0.1, 0.1);
+        for row in &mut r {
+            (row.sp_x_m, row.sp_z_m) = (0.0, 0.3);
+        }
+        assert_eq!(identify_lead(&r), None);
+        assert_eq!(identify_lead(&r[..1]), None);
+    }
+
+    #[test]
+    fn the_timeline_leads_each_axis_and_holds_at_the_end() {
+        let pts: Vec<_> = (1..=10)
+            .map(|k| {
+                let t = k as f64 * 0.1;
+                (Point3::new(t, 0.0, -t), Vector3::new(1.0, 0.0, -1.0), Some(Vector3::zeros()))
+            })
+            .collect();
+        let tl = Timeline { points: &pts, tau_s: 0.1 };
+        let lead = AxisLead { horizontal_s: 0.05, vertical_s: 0.2 };
+        // Point 4 is due at 0.5 s.
+        let (p, v, a) = tl.led(4, &lead, 1.0);
+        assert!((p.x - 0.55).abs() < 1e-12 && (p.z + 0.7).abs() < 1e-12, "{p}");
+        assert_eq!(v, Vector3::new(1.0, 0.0, -1.0));
+        assert_eq!(a, Some(Vector3::zeros()));
+        // Half the lead at ramp 0.5; none at 0, exactly the point.
+        assert!((tl.led(4, &lead, 0.5).0.z + 0.6).abs() < 1e-12);
+        assert_eq!(tl.led(4, &lead, 0.0), pts[4]);
+        assert_eq!(tl.led(4, &AxisLead::ZERO, 1.0), pts[4]);
+        // Past the end: the last point, at rest.
+        let (p, v, _) = tl.led(8, &lead, 1.0);
+        assert!((p.z + 1.0).abs() < 1e-12 && v.z == 0.0 && (p.x - 0.95).abs() < 1e-12, "{p}");
+    }
+}
