@@ -27,7 +27,7 @@ use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::led::{LedPlan, LitFragmentStyle, ResolvedLedPlan};
-use crate::tracking::{identify_lead, AxisLead, Lead, OuterState, Timeline, TrackingConfig};
+use crate::tracking::{identify_lead, AxisLead, Lead, Learning, OuterState, Timeline, TrackingConfig};
 use crate::OffboardError;
 
 /// The settings of a mission. All times in seconds on the vehicle's clock, distances in metres.
@@ -736,6 +736,31 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         Ok(())
     }
 
+    /// Plan − estimate (letter frame) at each point's due time, from the rows logged since
+    /// `first_row` while `points` were streamed from `start_s` (the nearest row in time).
+    fn pass_errors(
+        &self,
+        first_row: usize,
+        start_s: f64,
+        points: &[StreamPoint],
+    ) -> Vec<Option<Vector3<f64>>> {
+        let rows = &self.rows[first_row.min(self.rows.len())..];
+        points
+            .iter()
+            .map(|p| {
+                let t = start_s + p.due_s - self.t0_s;
+                let i = rows.partition_point(|r| r.t_s < t);
+                let near = [i.checked_sub(1), Some(i)]
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|k| rows.get(k))
+                    .min_by(|a, b| (a.t_s - t).abs().total_cmp(&(b.t_s - t).abs()))?;
+                ((near.t_s - t).abs() <= 1.0 / self.cfg.log_rate_hz)
+                    .then(|| p.logged - Point3::new(near.est_x_m, near.est_y_m, near.est_z_m))
+            })
+            .collect()
+    }
+
     /// Streams `points` (due times after `start_s`) while logging ticks, until `start_s + duration_s`.
     /// A setpoint due at the same time as a tick is sent first, so the row shows it.
     fn stream(&mut self, start_s: f64, points: &[StreamPoint], duration_s: f64) -> Result<(), Stop> {
@@ -871,9 +896,15 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         let tracking = cfg.tracking;
         let mut passes: Vec<(Phase, u32, Vec<StreamPoint>)> = Vec::new();
         if tracking.rehearsal {
-            let dark = full.iter().map(|p| StreamPoint { fragment: None, ..*p }).collect();
+            let dark: Vec<StreamPoint> = full.iter().map(|p| StreamPoint { fragment: None, ..*p }).collect();
+            // Learning needs one rehearsal flown with the lead to learn from before the first
+            // measured pass.
+            if tracking.learn {
+                passes.push((Phase::Rehearsal, 0, dark.clone()));
+            }
             passes.push((Phase::Rehearsal, 0, dark));
         }
+        let mut learning = Learning::new(full.len());
         for pass in 1..=cfg.repeat {
             let skip_return = pass == cfg.repeat && !tracking.full_last_pass;
             passes.push((
@@ -905,28 +936,44 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             }
         };
         let mut offset = 0;
-        for (phase, pass, points) in &passes {
+        for (i, (phase, pass, points)) in passes.iter().enumerate() {
             self.phase = *phase;
             self.pass = *pass;
             let duration = points.last().map_or(0.0, |p| p.due_s);
+            let learned = &learning;
             let led = |range: std::ops::Range<usize>, lead: &AxisLead| -> Vec<StreamPoint> {
                 range
                     .map(|j| {
                         let p = points[j];
                         let (position, velocity, acceleration) =
                             timeline.led(offset + j, lead, ramp(offset + j));
-                        StreamPoint { position, velocity, acceleration, logged: p.position, ..p }
+                        let (du, dv, da) = learned.kinematics(j, tau);
+                        let acceleration = acceleration.map(|a| a + da);
+                        StreamPoint {
+                            position: position + du,
+                            velocity: velocity + dv,
+                            acceleration,
+                            logged: p.position,
+                            ..p
+                        }
                     })
                     .collect()
             };
-            if *phase == Phase::Rehearsal && tracking.lead == Lead::Identify {
-                let first_row = self.rows.len();
+            let first_row = self.rows.len();
+            // The (first) rehearsal identifies the lead.
+            let identify = *phase == Phase::Rehearsal && i == 0;
+            if identify && tracking.lead == Lead::Identify {
                 let head = led(0..ramp_from, &AxisLead::ZERO);
                 self.stream(pass_start, &head, head.last().map_or(0.0, |p| p.due_s))?;
                 lead = identify_lead(&self.rows[first_row..]).unwrap_or(AxisLead::ZERO);
                 self.stream(pass_start, &led(ramp_from..points.len(), &lead), duration)?;
             } else {
                 self.stream(pass_start, &led(0..points.len(), &lead), duration)?;
+            }
+            // Learn from every pass flown with the full lead (not from the first of two rehearsals).
+            if tracking.learn && !identify {
+                let errors = self.pass_errors(first_row, pass_start, points);
+                learning.update(&errors);
             }
             pass_start += duration;
             offset += points.len();

@@ -57,6 +57,11 @@ pub struct TrackingConfig {
     /// `limit_m`. It raises the low-frequency gain against slow air currents, which the flight
     /// controller's own position loop (`PSC_POSXY_P`) leaves. `None`: off (default).
     pub outer: Option<OuterLoop>,
+    /// Learning across passes (iterative learning control, needs `rehearsal`): the rehearsal is
+    /// flown twice — the second time with the lead — and after it and after every measured pass each
+    /// setpoint is moved by the smoothed error the estimate showed there (plan − estimate at the
+    /// setpoint's due time), so a repeating error shrinks pass by pass. Default false.
+    pub learn: bool,
 }
 
 /// The fls pipeline's levers by name (`--levers`): planner-side `ff` (acceleration feed-forward)
@@ -76,6 +81,8 @@ pub struct Levers {
     pub lead: bool,
     /// The offboard outer position loop (kp 1).
     pub outer: bool,
+    /// Learning across passes (needs `rehearsal`).
+    pub learn: bool,
 }
 
 impl Levers {
@@ -83,15 +90,16 @@ impl Levers {
     /// latency back and makes camera-loop flights worse, docs/notes/accuracy.md).
     pub const DEFAULT: &'static str = "ff,smooth,fullpass,rehearsal,lead";
 
-    const NAMES: [&'static str; 6] = ["ff", "smooth", "fullpass", "rehearsal", "lead", "outer"];
+    const NAMES: [&'static str; 7] = ["ff", "smooth", "fullpass", "rehearsal", "lead", "learn", "outer"];
 
-    fn flags(&mut self) -> [&mut bool; 6] {
+    fn flags(&mut self) -> [&mut bool; 7] {
         [
             &mut self.feed_forward,
             &mut self.smooth_return,
             &mut self.full_last_pass,
             &mut self.rehearsal,
             &mut self.lead,
+            &mut self.learn,
             &mut self.outer,
         ]
     }
@@ -111,8 +119,8 @@ impl Levers {
             };
             *l.flags()[i] = true;
         }
-        if l.lead && !l.rehearsal {
-            return Err("`lead` is identified on the rehearsal: add `rehearsal`".into());
+        if (l.lead || l.learn) && !l.rehearsal {
+            return Err("`lead` and `learn` start on the rehearsal: add `rehearsal`".into());
         }
         Ok(l)
     }
@@ -130,6 +138,63 @@ impl Levers {
             lead: if self.lead { Lead::Identify } else { Lead::None },
             full_last_pass: self.full_last_pass,
             outer: self.outer.then_some(OuterLoop { kp: 1.0, ki: 0.0, limit_m: 0.05 }),
+            learn: self.learn,
+        }
+    }
+}
+
+/// Iterative learning across passes: per setpoint a correction, updated after each pass by
+/// `LEARN_GAIN` × the error averaged over ±`LEARN_HALF_WINDOW` setpoints (the noise and the gusts
+/// do not repeat, the shape errors do), each component limited to `LEARN_LIMIT_M`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Learning {
+    corrections: Vec<Vector3<f64>>,
+}
+
+/// Fraction of the observed error corrected per pass.
+pub const LEARN_GAIN: f64 = 0.6;
+/// Half width of the error's moving average, setpoints (±5 = ±0.17 s at 30 Hz).
+pub const LEARN_HALF_WINDOW: usize = 5;
+/// Largest correction per axis, m.
+pub const LEARN_LIMIT_M: f64 = 0.05;
+
+impl Learning {
+    /// No correction yet for a pass of `n` setpoints.
+    pub fn new(n: usize) -> Self {
+        Self { corrections: vec![Vector3::zeros(); n] }
+    }
+
+    /// The correction of setpoint `j` of a pass (zero past the end).
+    pub fn correction(&self, j: usize) -> Vector3<f64> {
+        self.corrections.get(j).copied().unwrap_or_else(Vector3::zeros)
+    }
+
+    /// The correction of setpoint `j` with its rate of change and acceleration (central
+    /// differences over setpoints τ apart), so the flight controller's feed-forward carries it
+    /// instead of its slow position loop.
+    pub fn kinematics(&self, j: usize, tau_s: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let u = |k: isize| if k < 0 { self.correction(0) } else { self.correction(k as usize) };
+        let k = j as isize;
+        let (a, b, c) = (u(k - 1), u(k), u(k + 1));
+        (b, (c - a) / (2.0 * tau_s), (c - 2.0 * b + a) / (tau_s * tau_s))
+    }
+
+    /// Learns from one pass: `errors[j]` = plan − estimate at setpoint j's due time (`None` where
+    /// no estimate was logged); a shorter pass (the last one without its return) updates its part.
+    pub fn update(&mut self, errors: &[Option<Vector3<f64>>]) {
+        let n = errors.len().min(self.corrections.len());
+        let smoothed: Vec<Option<Vector3<f64>>> = (0..n)
+            .map(|j| {
+                let lo = j.saturating_sub(LEARN_HALF_WINDOW);
+                let hi = (j + LEARN_HALF_WINDOW + 1).min(n);
+                let known: Vec<Vector3<f64>> = errors[lo..hi].iter().flatten().copied().collect();
+                (!known.is_empty()).then(|| known.iter().sum::<Vector3<f64>>() / known.len() as f64)
+            })
+            .collect();
+        for (c, e) in self.corrections.iter_mut().zip(smoothed) {
+            if let Some(e) = e {
+                *c = (*c + e * LEARN_GAIN).map(|v| v.clamp(-LEARN_LIMIT_M, LEARN_LIMIT_M));
+            }
         }
     }
 }
@@ -355,6 +420,28 @@ mod tests {
         assert!(Levers::parse("ff,warp").unwrap_err().contains("warp"));
         assert!(Levers::parse("lead").unwrap_err().contains("rehearsal"));
         assert_eq!(Levers::parse("outer").unwrap().tracking().outer.unwrap().kp, 1.0);
+    }
+
+    #[test]
+    fn learning_takes_a_share_of_the_smoothed_error_and_is_limited() {
+        let mut l = Learning::new(30);
+        let e = Vector3::new(0.01, 0.0, -0.02);
+        l.update(&vec![Some(e); 20]);
+        assert!((l.correction(10) - e * LEARN_GAIN).norm() < 1e-12);
+        assert_eq!(l.correction(25), Vector3::zeros(), "beyond the shorter pass: untouched");
+        assert_eq!(l.correction(99), Vector3::zeros());
+        // An isolated spike is averaged over the window.
+        let mut l = Learning::new(30);
+        let mut errs = vec![Some(Vector3::zeros()); 30];
+        errs[15] = Some(Vector3::new(0.11, 0.0, 0.0));
+        l.update(&errs);
+        assert!((l.correction(15).x - 0.11 / 11.0 * LEARN_GAIN).abs() < 1e-12);
+        // Missing estimates are skipped, and the correction saturates.
+        let mut l = Learning::new(3);
+        for _ in 0..50 {
+            l.update(&[None, Some(Vector3::new(1.0, 0.0, 0.0)), None]);
+        }
+        assert_eq!(l.correction(1).x, LEARN_LIMIT_M);
     }
 
     #[test]

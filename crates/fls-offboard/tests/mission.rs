@@ -503,8 +503,13 @@ fn the_rehearsal_is_dark_unmeasured_and_the_last_pass_can_fly_its_return() {
     use fls_offboard::tracking::{Lead, TrackingConfig};
     let t = small_letter();
     let mut mock = Mock::new();
-    let tracking =
-        TrackingConfig { rehearsal: true, lead: Lead::Identify, full_last_pass: true, outer: None };
+    let tracking = TrackingConfig {
+        rehearsal: true,
+        lead: Lead::Identify,
+        full_last_pass: true,
+        outer: None,
+        learn: false,
+    };
     let r = fly(&t, &mut mock, MissionConfig { tracking, ..Default::default() });
     assert!(r.landed && r.failsafe.is_none(), "{:?}", r.failsafe);
     let rehearsal: Vec<&FlightRow> = r.rows.iter().filter(|row| row.phase == Phase::Rehearsal).collect();
