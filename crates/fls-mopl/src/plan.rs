@@ -94,7 +94,11 @@ fn exact_segment_distances(curve: &Curve, settings: &PlannerSettings) -> Vec<f64
 
 /// Samples one segment's curve under the settings; with the exact profile also returns the
 /// samples' distances along the curve.
-fn sample_segment(segment: &Segment, settings: &PlannerSettings) -> (Vec<Point3<f64>>, Option<Vec<f64>>) {
+fn sample_segment(
+    segment: &Segment,
+    settings: &PlannerSettings,
+    options: &PathOptions,
+) -> (Vec<Point3<f64>>, Option<Vec<f64>>) {
     let curve = &segment.curve;
     match settings.profile {
         Profile::Exact => {
@@ -110,12 +114,14 @@ fn sample_segment(segment: &Segment, settings: &PlannerSettings) -> (Vec<Point3<
             }
             (points, Some(distances))
         }
-        Profile::Reference => (sample_reference(curve, settings), None),
+        Profile::Reference => (sample_reference(curve, settings, options.even_spacing), None),
     }
 }
 
-/// The original planner's sampling of one segment (reference/mopl/ALGORITHM.md).
-fn sample_reference(curve: &Curve, settings: &PlannerSettings) -> Vec<Point3<f64>> {
+/// The original planner's sampling of one segment (reference/mopl/ALGORITHM.md). With `even` a
+/// constant-speed spline keeps the original's number of samples but spreads them evenly along its
+/// length instead of evenly in the spline's parameter (which makes the speed vary along the curve).
+fn sample_reference(curve: &Curve, settings: &PlannerSettings, even: bool) -> Vec<Point3<f64>> {
     let dt = settings.tau_s();
     let accelerating = settings.accel_mps2 > 0.0;
     match (accelerating, curve) {
@@ -157,7 +163,17 @@ fn sample_reference(curve: &Curve, settings: &PlannerSettings) -> Vec<Point3<f64
             }
             Curve::Spline(c) => {
                 let n = reference_constant_count(c.length_adaptive(), settings.speed_mps, settings.fps);
-                linspace01(n).into_iter().map(|u| c.spline.point(u)).collect()
+                if even {
+                    let length = c.length();
+                    let mut points: Vec<Point3<f64>> =
+                        linspace01(n).into_iter().map(|f| curve.point_at_length(f * length)).collect();
+                    if let Some(last) = points.last_mut() {
+                        *last = c.spline.point(1.0);
+                    }
+                    points
+                } else {
+                    linspace01(n).into_iter().map(|u| c.spline.point(u)).collect()
+                }
             }
         },
     }
@@ -192,6 +208,10 @@ pub struct PathOptions {
     /// Make the RETURN move a curve tangent to the strokes it joins
     /// ([`WritingPath::smooth_return`]). Default false (the paper's straight return).
     pub smooth_return: bool,
+    /// With the reference profile at constant speed: keep the original's number of setpoints per
+    /// spline (so its timing) but space them evenly along the curve, not evenly in the spline
+    /// parameter. Default false (the original's sampling).
+    pub even_spacing: bool,
 }
 
 /// [`plan_shape`] with path options.
@@ -209,7 +229,7 @@ pub fn plan_shape_with(
     let mut samples = Vec::with_capacity(path.segments.len());
     let mut distances = Vec::with_capacity(path.segments.len());
     for segment in &path.segments {
-        let (points, along) = sample_segment(segment, settings);
+        let (points, along) = sample_segment(segment, settings, options);
         samples.push(points);
         distances.push(along);
     }

@@ -64,15 +64,18 @@ pub struct TrackingConfig {
     pub learn: bool,
 }
 
-/// The fls pipeline's levers by name (`--levers`): planner-side `ff` (acceleration feed-forward)
-/// and `smooth` (a tangent return for constant-speed letters), and the tracking levers `fullpass`,
-/// `rehearsal`, `lead` and `outer` (docs/notes/accuracy.md).
+/// The fls pipeline's levers by name (`--levers`): planner-side `ff` (acceleration feed-forward),
+/// `smooth` (a tangent return for constant-speed letters) and `even` (constant-speed strokes
+/// sampled evenly along their length), and the tracking levers `fullpass`, `rehearsal`, `lead`,
+/// `learn` and `outer` (docs/notes/accuracy.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Levers {
     /// Acceleration feed-forward in the setpoints.
     pub feed_forward: bool,
     /// A return tangent to the strokes it joins (constant-speed letters).
     pub smooth_return: bool,
+    /// Constant-speed strokes sampled evenly along their length (the paper's setpoint count).
+    pub even_spacing: bool,
     /// The last pass flies its return too.
     pub full_last_pass: bool,
     /// One dark pass before the measured ones.
@@ -88,14 +91,16 @@ pub struct Levers {
 impl Levers {
     /// The fls pipeline's default: every lever but `outer` (which feeds the camera's noise and
     /// latency back and makes camera-loop flights worse, docs/notes/accuracy.md).
-    pub const DEFAULT: &'static str = "ff,smooth,fullpass,rehearsal,lead";
+    pub const DEFAULT: &'static str = "ff,smooth,even,fullpass,rehearsal,lead";
 
-    const NAMES: [&'static str; 7] = ["ff", "smooth", "fullpass", "rehearsal", "lead", "learn", "outer"];
+    const NAMES: [&'static str; 8] =
+        ["ff", "smooth", "even", "fullpass", "rehearsal", "lead", "learn", "outer"];
 
-    fn flags(&mut self) -> [&mut bool; 7] {
+    fn flags(&mut self) -> [&mut bool; 8] {
         [
             &mut self.feed_forward,
             &mut self.smooth_return,
+            &mut self.even_spacing,
             &mut self.full_last_pass,
             &mut self.rehearsal,
             &mut self.lead,
@@ -414,7 +419,7 @@ mod tests {
     #[test]
     fn levers_parse_print_and_refuse() {
         let l = Levers::parse(Levers::DEFAULT).unwrap();
-        assert_eq!(l.names(), ["ff", "smooth", "fullpass", "rehearsal", "lead"]);
+        assert_eq!(l.names(), ["ff", "smooth", "even", "fullpass", "rehearsal", "lead"]);
         assert!(!l.outer && l.tracking().rehearsal && l.tracking().lead == Lead::Identify);
         assert_eq!(Levers::parse("none").unwrap(), Levers::default());
         assert!(Levers::parse("ff,warp").unwrap_err().contains("warp"));

@@ -133,6 +133,12 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
             "1",
             "--seed",
             "1",
+            // What `fls plan` wrote and `fls fly` flew: the exact profile with its feed-forward and
+            // no tracking levers.
+            "--profile",
+            "exact",
+            "--levers",
+            "ff",
             "--quiet",
             "--json",
             "--out",

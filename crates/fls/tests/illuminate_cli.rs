@@ -155,7 +155,7 @@ fn pipelines_are_one_flag_apart_and_recorded() {
     assert_eq!(paper["illumination_s"], ours["illumination_s"]);
     assert!(paper.get("levers").is_none());
     let levers: Vec<&str> = ours["levers"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
-    assert_eq!(levers, ["ff", "smooth", "fullpass", "rehearsal", "lead"]);
+    assert_eq!(levers, ["ff", "smooth", "even", "fullpass", "rehearsal", "lead"]);
     // O's horizontal loop lags (measured 0.19 s), its vertical one hardly (−0.005 s).
     let lead = ours["lead_s"]["horizontal_s"].as_f64().unwrap();
     assert!(lead > 0.05 && lead < 0.6, "{lead}");

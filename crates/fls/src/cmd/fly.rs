@@ -35,7 +35,8 @@ pub struct FlyArgs {
     connect: String,
     /// Tracking levers of the fls pipeline (docs/notes/accuracy.md), comma-separated from
     /// `fullpass` (the last pass flies its return too), `rehearsal` (one dark pass first), `lead`
-    /// (per-axis lead identified on the rehearsal) and `outer` (offboard outer position loop), or
+    /// (per-axis lead identified on the rehearsal), `learn` (learning across passes) and `outer`
+    /// (offboard outer position loop), or
     /// `none` (the paper's mission). The acceleration feed-forward comes with the trajectory file
     /// (`fls plan` writes it for the exact profile).
     #[arg(long, value_name = "LIST", default_value = "none")]
@@ -437,9 +438,9 @@ fn write_log(
 fn tracking_levers(list: &str) -> Result<fls_offboard::tracking::TrackingConfig> {
     let levers =
         fls_offboard::tracking::Levers::parse(list).map_err(|e| bad_input(format!("--levers: {e}")))?;
-    if levers.feed_forward || levers.smooth_return {
+    if levers.feed_forward || levers.smooth_return || levers.even_spacing {
         return Err(bad_input(format!(
-            "--levers {list}: `ff` and `smooth` are planner levers; they come with the trajectory file (fls plan)"
+            "--levers {list}: `ff`, `smooth` and `even` are planner levers; they come with the trajectory file (fls plan)"
         )));
     }
     Ok(levers.tracking())

@@ -76,9 +76,11 @@ pub struct IlluminateArgs {
     pipeline: PipelineArg,
     /// The fls pipeline's levers, to measure them alone or together (docs/notes/accuracy.md):
     /// comma-separated from `ff` (acceleration feed-forward), `smooth` (a return tangent to the
-    /// strokes, constant-speed letters), `fullpass` (the last pass flies its return too),
+    /// strokes, constant-speed letters), `even` (constant-speed strokes sampled evenly along their
+    /// length, same number of setpoints), `fullpass` (the last pass flies its return too),
     /// `rehearsal` (one dark pass first), `lead` (per-axis lead identified on the rehearsal; needs
-    /// `rehearsal`), `outer` (an offboard outer position loop, kp 1), or `none`.
+    /// `rehearsal`), `learn` (learning across passes; needs `rehearsal`), `outer` (an offboard
+    /// outer position loop, kp 1), or `none`.
     #[arg(long, value_name = "LIST", default_value = Levers::DEFAULT)]
     levers: String,
     #[command(flatten)]
@@ -213,6 +215,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         Pipeline::Paper => Levers::default(),
     };
     planner.smooth_return |= levers.smooth_return;
+    planner.even_spacing |= levers.even_spacing;
     if pipeline == Pipeline::Paper && args.levers != Levers::DEFAULT {
         return Err(bad_input(format!(
             "--levers {}: the paper's pipeline has none; use --pipeline fls",

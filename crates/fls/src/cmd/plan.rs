@@ -72,6 +72,11 @@ pub struct PlannerOptions {
     /// profile too; the exact profile always carries it.
     #[arg(long)]
     pub feed_forward: bool,
+    /// With the reference profile at constant speed: the original's number of setpoints per
+    /// stroke (its timing), spread evenly along the stroke instead of evenly in the spline's
+    /// parameter, so the speed is constant as planned (the fls pipeline's lever `even`).
+    #[arg(long)]
+    pub even_spacing: bool,
 }
 
 impl PlannerOptions {
@@ -117,7 +122,10 @@ impl PlannerOptions {
             .iter()
             .map(|shape| {
                 let settings = self.settings_for(&shape.name, paper_defaults);
-                let options = PathOptions { smooth_return: self.smooth_return && settings.accel_mps2 == 0.0 };
+                let options = PathOptions {
+                    smooth_return: self.smooth_return && settings.accel_mps2 == 0.0,
+                    even_spacing: self.even_spacing,
+                };
                 let mut plan =
                     plan_shape_with(shape, &settings, &options).map_err(|e| bad_input(e.to_string()))?;
                 if self.feed_forward {
