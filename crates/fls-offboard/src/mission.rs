@@ -947,14 +947,16 @@ impl<V: Vehicle> Flight<'_, '_, V> {
                         let p = points[j];
                         let (position, velocity, acceleration) =
                             timeline.led(offset + j, lead, ramp(offset + j));
+                        let sent = StreamPoint { position, velocity, acceleration, logged: p.position, ..p };
+                        if !tracking.learn {
+                            return sent;
+                        }
                         let (du, dv, da) = learned.kinematics(j, tau);
-                        let acceleration = acceleration.map(|a| a + da);
                         StreamPoint {
                             position: position + du,
                             velocity: velocity + dv,
-                            acceleration,
-                            logged: p.position,
-                            ..p
+                            acceleration: acceleration.map(|a| a + da),
+                            ..sent
                         }
                     })
                     .collect()

@@ -145,6 +145,14 @@ fn pipelines_are_one_flag_apart_and_recorded() {
             .assert()
             .success();
     }
+    // The fls pipeline without its levers flies exactly what the paper's does.
+    fls()
+        .args(["illuminate", "O", "--localization", "truth", "--quiet", "--levers", "none", "--out"])
+        .arg(dir.path().join("none"))
+        .assert()
+        .success();
+    let csv = |p: &str| std::fs::read(dir.path().join(p).join("O/flight.csv")).unwrap();
+    assert_eq!(csv("none"), csv("paper"), "--levers none must fly the paper pipeline byte for byte");
     let paper = summary(&dir.path().join("paper"), "O");
     let ours = summary(&dir.path().join("fls"), "O");
     assert_eq!(paper["pipeline"], "paper");

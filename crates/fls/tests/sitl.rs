@@ -235,7 +235,7 @@ fn plan(dir: &Path, letter: &str) -> PathBuf {
     let paper: &[&str] = if matches!(letter, "S" | "O") { &["--speed", "0.25", "--accel", "0"] } else { &[] };
     let profile: &[&str] = match std::env::var("FLS_SITL_PIPELINE").as_deref() {
         Ok("paper") => &["--profile", "reference"],
-        Ok("fls") => &["--profile", "reference", "--feed-forward", "--smooth-return"],
+        Ok("fls") => &["--profile", "reference", "--feed-forward", "--smooth-return", "--even-spacing"],
         Err(_) => &[],
         Ok(other) => panic!("FLS_SITL_PIPELINE={other}: use fls or paper"),
     };
