@@ -133,6 +133,13 @@ pub fn parse_strokes(text: &str, name: &str, what: &str) -> Result<Shape, PlanEr
     let (strokes_value, frame) = match &value {
         serde_json::Value::Array(_) => (&value, StrokeFrame::Design),
         serde_json::Value::Object(map) => {
+            // A misspelt key (`"Frame"`) would otherwise be ignored and the shape planned in the
+            // wrong frame without a word.
+            if let Some(key) = map.keys().find(|k| !matches!(k.as_str(), "strokes" | "frame")) {
+                return Err(err(format!(
+                    "unknown field `{key}` (expected `strokes` and optionally `frame`; keys are lower case)"
+                )));
+            }
             let strokes = map.get("strokes").ok_or_else(|| {
                 err("field `strokes` is missing (expected a list of strokes or {\"strokes\": [...]})".into())
             })?;
@@ -272,7 +279,8 @@ mod tests {
         let cases = [
             ("[[[0,0,0]]]", "stroke 0 has 1 control point"),
             ("[[[0,0,0],[0,1", "line 1"),
-            (r#"{"x": 1}"#, "`strokes` is missing"),
+            (r#"{"strokes": []}"#, "no strokes"),
+            (r#"{"strokes": [[[0,0,0],[0.8,0,2]]], "Frame": "metres"}"#, "unknown field `Frame`"),
             ("[[[0,0,0],[0,0,0]]]", "coincident"),
             (r#"[[[0,0,0],["a",1,0]]]"#, "strokes[0][1][0]"),
             (r#"{"strokes": [], "frame": "feet"}"#, "`frame`"),

@@ -8,7 +8,8 @@ use clap::{Parser, Subcommand};
 
 /// Plan, simulate, fly, measure and evaluate letters drawn by Flying Light Specks (FLS).
 ///
-/// Units are SI throughout (m, s, m/s, m/s²). Exit codes: 0 success, 2 bad input, 1 other failure.
+/// Units are SI throughout (m, s, m/s, m/s²). Exit codes: 0 success, 2 bad input, 3 a flight ended
+/// early by a failsafe (landed, files written), 1 other failure.
 #[derive(Parser)]
 #[command(name = "fls", version, about, long_about = None, propagate_version = true)]
 struct Cli {
@@ -38,6 +39,17 @@ enum Command {
     Sim(cmd::sim::SimArgs),
     /// Run the human-subject study (web app, SQLite store) and analyse its responses.
     Study(cmd::study::StudyArgs),
+    /// Print a shell completion script: `fls completions bash > /etc/bash_completion.d/fls`, or
+    /// `source <(fls completions bash)`.
+    Completions(CompletionsArgs),
+}
+
+/// Arguments of `fls completions`.
+#[derive(clap::Args)]
+struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    shell: clap_complete::Shell,
 }
 
 /// The exit status when the reader of our standard output goes away (`fls letters | head -1`):
@@ -85,6 +97,11 @@ fn main() {
         Command::Study(args) => cmd::study::run(args),
         Command::Fly(args) => cmd::fly::run(args),
         Command::Sim(args) => cmd::sim::run(args),
+        Command::Completions(args) => {
+            use clap::CommandFactory;
+            clap_complete::generate(args.shell, &mut Cli::command(), "fls", &mut std::io::stdout());
+            Ok(())
+        }
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

@@ -206,7 +206,7 @@ fn low_battery_lands_and_names_the_battery() {
         Duration::from_secs(120),
     );
     let t = text(&out);
-    assert!(!out.status.success(), "{t}");
+    assert_eq!(out.status.code(), Some(3), "a failsafe that landed exits 3: {t}");
     assert!(t.contains("battery") && t.contains("landed and disarmed"), "{t}");
     let summary = std::fs::read_to_string(log.join("summary.json")).unwrap();
     assert!(summary.contains("\"failsafe\": \"battery\""), "{summary}");
@@ -223,7 +223,7 @@ fn localization_blackout_lands() {
         Duration::from_secs(90),
     );
     let t = text(&out);
-    assert!(!out.status.success(), "{t}");
+    assert_eq!(out.status.code(), Some(3), "a failsafe that landed exits 3: {t}");
     assert!(t.contains("localization failsafe") && t.contains("landed and disarmed"), "{t}");
     assert!(std::fs::read_to_string(log.join("summary.json"))
         .unwrap()

@@ -82,15 +82,19 @@ fn battery_and_localization_failsafes_land_and_are_named() {
         .args(["illuminate", "N", "--quiet", "--initial-battery-v", "7.55", "--out"])
         .arg(&bat)
         .assert()
-        .success();
+        .code(3)
+        .stderr(predicates::str::contains("battery failsafe"));
     let s = summary(&bat, "N");
+    // Every file is still written, and the table marks the letter.
+    assert!(bat.join("table.md").exists() && bat.join("N/flight.csv").exists());
+    assert!(std::fs::read_to_string(bat.join("table.md")).unwrap().contains("| battery |"));
     assert_eq!((s["failsafe"].as_str(), s["landed"].as_bool()), (Some("battery"), Some(true)));
     let blk = dir.path().join("blk");
     fls()
         .args(["illuminate", "N", "--quiet", "--localization-blackout", "25:2", "--out"])
         .arg(&blk)
         .assert()
-        .success();
+        .code(3);
     let s = summary(&blk, "N");
     assert_eq!((s["failsafe"].as_str(), s["landed"].as_bool()), (Some("localization"), Some(true)));
 }
@@ -250,4 +254,27 @@ fn attribution_components_add_up_to_the_summary_error_and_repeat_exactly() {
     assert!(table.contains("Attribution") && table.contains("| S |"), "{table}");
     let png = std::fs::read(dir.path().join("a/attribution.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
+}
+
+#[test]
+fn two_runs_started_together_get_two_folders() {
+    let dir = tempfile::tempdir().unwrap();
+    let spawn = |letter: &str| {
+        std::process::Command::new(assert_cmd::cargo::cargo_bin("fls"))
+            .args(["illuminate", letter, "--localization", "truth", "--repeat", "1", "--quiet"])
+            .current_dir(dir.path())
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    let (mut a, mut b) = (spawn("N"), spawn("O"));
+    assert!(a.wait().unwrap().success() && b.wait().unwrap().success());
+    let runs: Vec<_> =
+        std::fs::read_dir(dir.path().join("runs")).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(runs.len(), 2, "{runs:?}");
+    let letters: Vec<bool> = runs.iter().map(|r| r.join("N/summary.json").exists()).collect();
+    assert_eq!(letters.iter().filter(|x| **x).count(), 1, "each run keeps its own letter: {runs:?}");
+    for r in &runs {
+        assert!(r.join("summary.json").exists() && r.join("table.md").exists(), "{r:?}");
+    }
 }

@@ -41,7 +41,8 @@ pub struct FlyArgs {
     /// (`fls plan` writes it for the exact profile).
     #[arg(long, value_name = "LIST", default_value = "none")]
     levers: String,
-    /// The trajectory (reference JSON, DESIGN §3).
+    /// The trajectory: reference JSON (DESIGN §3), or the trajectory CSV (`.csv`, `fls plan --format
+    /// csv`).
     #[arg(long, value_name = "FILE")]
     trajectory: PathBuf,
     /// Passes over the trajectory; the last skips its return segment.
@@ -261,8 +262,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
     if args.repeat == 0 {
         return Err(bad_input("--repeat 0: fly the trajectory at least once"));
     }
-    let trajectory = Trajectory::read_reference_file(&args.trajectory)
-        .with_context(|| format!("--trajectory {}", args.trajectory.display()))?;
+    let trajectory = crate::cmd::read_trajectory(&args.trajectory)?;
     trajectory
         .validate(&args.trajectory.display().to_string())
         .with_context(|| format!("--trajectory {}", args.trajectory.display()))?;
@@ -362,17 +362,23 @@ pub fn run(args: FlyArgs) -> Result<()> {
             );
             Ok(())
         }
-        Some(Failsafe::Battery) => anyhow::bail!(
-            "battery failsafe: battery below {} V per cell ({:.2} V); {}",
-            mission.min_cell_voltage_v,
-            last_v.unwrap_or(f64::NAN),
-            landed_text(report.landed)
-        ),
-        Some(Failsafe::Localization) => anyhow::bail!(
-            "localization failsafe: no valid position estimate for {} s; {}",
-            mission.localization_timeout_s,
-            landed_text(report.landed)
-        ),
+        Some(Failsafe::Battery) => Err(ended_by_failsafe(
+            format!(
+                "battery failsafe: battery below {} V per cell ({:.2} V); {}",
+                mission.min_cell_voltage_v,
+                last_v.unwrap_or(f64::NAN),
+                landed_text(report.landed)
+            ),
+            report.landed,
+        )),
+        Some(Failsafe::Localization) => Err(ended_by_failsafe(
+            format!(
+                "localization failsafe: no valid position estimate for {} s; {}",
+                mission.localization_timeout_s,
+                landed_text(report.landed)
+            ),
+            report.landed,
+        )),
         Some(Failsafe::Interrupt) => {
             anyhow::bail!("interrupted by the operator (SIGINT/SIGTERM); {}", landed_text(report.landed))
         }
@@ -386,6 +392,16 @@ pub fn run(args: FlyArgs) -> Result<()> {
             landed_text(report.landed)
         ),
         None => anyhow::bail!("the vehicle did not end landed and disarmed"),
+    }
+}
+
+/// A failsafe that landed the vehicle exits 3 (the log is complete, the flight is not a result);
+/// one that did not land it is a failure (1).
+fn ended_by_failsafe(message: String, landed: bool) -> anyhow::Error {
+    if landed {
+        crate::exit::failsafe_abort(message)
+    } else {
+        anyhow::anyhow!(message)
     }
 }
 

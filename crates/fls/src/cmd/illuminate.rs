@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use crate::cmd::plan::{write_atomic, PlannerOptions, ProfileArg};
 use crate::cmd::sim_options::{check_feasible, load_params, parse_blackout, FlightVolume, LedOptions};
-use crate::exit::bad_input;
+use crate::exit::{bad_input, failsafe_abort};
 
 /// Where the FLS's position estimates come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -65,7 +65,7 @@ pub struct IlluminateArgs {
     /// reference marker].
     #[arg(long, default_value_t = 0.04, value_name = "M")]
     marker_side: f64,
-    /// Output folder [default: runs/<UTC timestamp>].
+    /// Output folder [default: a new runs/<UTC timestamp> (…-2, -3 when that exists)].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Print the run's summary as JSON on stdout instead of the table.
@@ -148,8 +148,21 @@ struct RunFile<'a> {
     wall_s: f64,
 }
 
-fn default_out() -> PathBuf {
-    PathBuf::from("runs").join(chrono::Utc::now().format("%Y%m%dT%H%M%SZ").to_string())
+/// A new folder `runs/<UTC timestamp>`, or `…-2`, `…-3`, … when that exists: each run gets its own
+/// folder, even two started in the same second (the folder is created here, atomically, so two
+/// processes never both take one name).
+fn new_run_folder(root: &Path) -> Result<PathBuf> {
+    std::fs::create_dir_all(root).with_context(|| format!("creating {}", root.display()))?;
+    let stamp = chrono::Utc::now().format("%Y%m%dT%H%M%SZ").to_string();
+    for n in 1..10_000 {
+        let dir = if n == 1 { root.join(&stamp) } else { root.join(format!("{stamp}-{n}")) };
+        match std::fs::create_dir(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e).with_context(|| format!("creating the output folder {}", dir.display())),
+        }
+    }
+    anyhow::bail!("{}: 10 000 runs in one second; give --out", root.display())
 }
 
 /// Runs `fls illuminate`.
@@ -243,8 +256,14 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         args.led.resolve(&mission.led, &plan.name, &plan.trajectory)?;
     }
 
-    let out = args.out.clone().unwrap_or_else(default_out);
-    std::fs::create_dir_all(&out).with_context(|| format!("creating the output folder {}", out.display()))?;
+    let out = match &args.out {
+        Some(out) => {
+            std::fs::create_dir_all(out)
+                .with_context(|| format!("creating the output folder {}", out.display()))?;
+            out.clone()
+        }
+        None => new_run_folder(Path::new("runs"))?,
+    };
     let started = std::time::Instant::now();
     let mut summaries = Vec::new();
     let mut table = Vec::new();
@@ -340,6 +359,16 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
             row.failsafe,
             row.folder
         );
+    }
+    let aborted: Vec<String> = table
+        .iter()
+        .filter_map(|r| {
+            r.failsafe.as_ref().map(|f| format!("{} ({f} failsafe, landed; {})", r.letter, r.folder))
+        })
+        .collect();
+    if !aborted.is_empty() {
+        // Every file is written; the run is not a result (exit 3).
+        return Err(failsafe_abort(format!("a failsafe ended the flight of {}", aborted.join(", "))));
     }
     Ok(())
 }
@@ -603,4 +632,19 @@ fn table_markdown(table: &[RunRow], simulated_s: f64, wall_s: f64) -> String {
         simulated_s / wall_s.max(1e-9)
     );
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_folders_never_collide() {
+        let root = tempfile::tempdir().unwrap();
+        let dirs: Vec<PathBuf> = (0..3).map(|_| new_run_folder(root.path()).unwrap()).collect();
+        assert!(dirs.iter().all(|d| d.is_dir()));
+        assert_ne!(dirs[0], dirs[1]);
+        assert_ne!(dirs[1], dirs[2]);
+        assert_ne!(dirs[0], dirs[2]);
+    }
 }

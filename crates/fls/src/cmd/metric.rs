@@ -4,7 +4,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use fls_core::Trajectory;
 use fls_metric::{
     compare, flown_positions, vicon_positions, DeltaOptions, DeltaReport, FlownLog, Samples, TargetShape,
     TrajectoryTarget, Window,
@@ -103,22 +102,43 @@ struct MetricJson {
     lit_note: Option<String>,
 }
 
-fn read_trajectory(path: &Path) -> Result<Trajectory> {
-    let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    if is_csv {
-        let file = std::fs::File::open(path)
-            .map_err(|e| bad_input(format!("--trajectory {}: cannot open: {e}", path.display())))?;
-        Trajectory::read_csv(std::io::BufReader::new(file), &path.display().to_string())
-            .with_context(|| format!("reading --trajectory {}", path.display()))
-    } else {
-        Trajectory::read_reference_file(path)
-            .with_context(|| format!("reading --trajectory {}", path.display()))
+/// The run summary (`summary.json`) in the log's folder, when there is one (`fls illuminate` and
+/// `fls fly --log` write it beside `flight.csv` and `vicon.json`).
+fn summary_beside(log: &Path) -> Option<serde_json::Value> {
+    let path = log.parent().unwrap_or(Path::new(".")).join("summary.json");
+    let value: serde_json::Value = serde_json::from_slice(&std::fs::read(path).ok()?).ok()?;
+    (value.get("format").and_then(|f| f.as_str()) == Some(fls_offboard::summary::SUMMARY_FORMAT))
+        .then_some(value)
+}
+
+/// A `flight.csv` whose summary states another row count was cut short (or is not the summary's).
+fn check_row_count(rows: usize, summary: Option<&serde_json::Value>, flight_name: &str) -> Result<()> {
+    let Some(want) = summary.and_then(|s| s.get("log_rows")).and_then(|n| n.as_u64()) else { return Ok(()) };
+    if want as usize != rows {
+        return Err(bad_input(format!(
+            "--flight {flight_name}: {rows} rows, but the summary.json beside it says {want} (`log_rows`): \
+             the log is truncated or not the one the summary describes"
+        )));
     }
+    Ok(())
+}
+
+/// For a `vicon.json` without --window: the trajectory window the summary beside it gives
+/// (`trajectory_window_s`, on the log's clock; plus `start_unix_s` when the frames are stamped in
+/// Unix time, as `fls sim serve` stamps them).
+fn window_from_summary(log: &FlownLog, summary: Option<&serde_json::Value>) -> Option<Window> {
+    let FlownLog::Vicon(v) = log else { return None };
+    let s = summary?;
+    let w = s.get("trajectory_window_s")?.as_array()?;
+    let (a, b) = (w.first()?.as_f64()?, w.get(1)?.as_f64()?);
+    let unix = v.frames.first().is_some_and(|f| f.t_s > 1e8);
+    let offset = if unix { s.get("start_unix_s")?.as_f64()? } else { 0.0 };
+    Window::new(a + offset, b + offset).ok()
 }
 
 /// Runs `fls metric`.
 pub fn run(args: MetricArgs) -> Result<()> {
-    let window = match &args.window {
+    let explicit_window = match &args.window {
         Some(text) => Some(text.parse::<Window>().map_err(|e| bad_input(format!("--window: {e}")))?),
         None => None,
     };
@@ -126,7 +146,20 @@ pub fn run(args: MetricArgs) -> Result<()> {
     let bytes = std::fs::read(&args.flight)
         .map_err(|e| bad_input(format!("--flight {flight_name}: cannot read: {e}")))?;
     let log = FlownLog::parse(&bytes, &flight_name).map_err(|e| bad_input(format!("--flight {e}")))?;
-    let trajectory = read_trajectory(&args.trajectory)?;
+    let summary = summary_beside(&args.flight);
+    if let FlownLog::Flight(rows) = &log {
+        check_row_count(rows.len(), summary.as_ref(), &flight_name)?;
+    }
+    let summary_window =
+        if explicit_window.is_none() { window_from_summary(&log, summary.as_ref()) } else { None };
+    if let Some(w) = &summary_window {
+        eprintln!(
+            "fls metric: {flight_name}: the trajectory window {:.3}:{:.3} s from the summary.json beside it (--window overrides)",
+            w.t0_s, w.t1_s
+        );
+    }
+    let window = explicit_window.or(summary_window);
+    let trajectory = crate::cmd::read_trajectory(&args.trajectory)?;
     let options = DeltaOptions {
         shape: if args.polyline { TargetShape::Polyline } else { TargetShape::Points },
         align_centroids: !args.no_align,

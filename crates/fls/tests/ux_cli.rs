@@ -1,0 +1,104 @@
+//! New-user edges of the redesign issue, through the binary: a truncated log is not measured, a
+//! `vicon.json` is measured in its run's window, `fly` reads every trajectory format, completions.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failed unwrap is a failed test
+
+use assert_cmd::Command;
+use predicates::prelude::PredicateBooleanExt;
+
+fn fls() -> Command {
+    Command::cargo_bin("fls").unwrap()
+}
+
+fn run_n(dir: &std::path::Path) -> std::path::PathBuf {
+    fls()
+        .args(["illuminate", "N", "--localization", "truth", "--repeat", "1", "--quiet", "--out"])
+        .arg(dir)
+        .assert()
+        .success();
+    dir.join("N")
+}
+
+fn summary_mm(n: &std::path::Path) -> f64 {
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(n.join("summary.json")).unwrap()).unwrap();
+    s["delta_traj_mm"].as_f64().unwrap()
+}
+
+#[test]
+fn a_log_cut_short_is_refused_and_names_the_row_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = run_n(&dir.path().join("r"));
+    let full = std::fs::read_to_string(n.join("flight.csv")).unwrap();
+    let lines: Vec<&str> = full.lines().collect();
+    let cut = dir.path().join("r/cut");
+    std::fs::create_dir_all(&cut).unwrap();
+    std::fs::copy(n.join("summary.json"), cut.join("summary.json")).unwrap();
+    std::fs::copy(n.join("trajectory.json"), cut.join("trajectory.json")).unwrap();
+    std::fs::write(cut.join("flight.csv"), lines[..lines.len() / 2].join("\n") + "\n").unwrap();
+    fls()
+        .args(["metric", "--flight"])
+        .arg(cut.join("flight.csv"))
+        .arg("--trajectory")
+        .arg(cut.join("trajectory.json"))
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("truncated").and(predicates::str::contains("log_rows")));
+    // The whole log beside its summary is measured as before.
+    let out = fls()
+        .args(["metric", "--json", "--flight"])
+        .arg(n.join("flight.csv"))
+        .arg("--trajectory")
+        .arg(n.join("trajectory.json"))
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let m: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    assert!((m["delta_traj_mm"].as_f64().unwrap() - summary_mm(&n)).abs() < 1e-9);
+}
+
+#[test]
+fn a_runs_vicon_json_is_measured_in_its_trajectory_window() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = run_n(&dir.path().join("r"));
+    let out = fls()
+        .args(["metric", "--json", "--flight"])
+        .arg(n.join("vicon.json"))
+        .arg("--trajectory")
+        .arg(n.join("trajectory.json"))
+        .assert()
+        .success()
+        .stderr(predicates::str::contains("trajectory window"))
+        .get_output()
+        .stdout
+        .clone();
+    let m: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    let v = m["delta_traj_mm"].as_f64().unwrap();
+    // Same samples as the summary's paper form (every row of the trajectory phase).
+    assert!((v - summary_mm(&n)).abs() < 1e-6, "vicon.json {v} mm vs summary {} mm", summary_mm(&n));
+    assert!(m["window_s"].is_array());
+}
+
+#[test]
+fn fly_reads_the_trajectory_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("N.csv");
+    fls().args(["plan", "N", "--format", "csv", "-o"]).arg(&csv).assert().success();
+    fls()
+        .args(["fly", "--connect", "tcp:127.0.0.1:9", "--dry-run", "--trajectory"])
+        .arg(&csv)
+        .assert()
+        .success()
+        .stdout(predicates::str::contains("not connecting"));
+}
+
+#[test]
+fn completions_are_printed_for_each_shell() {
+    for shell in ["bash", "zsh", "fish"] {
+        let out = fls().args(["completions", shell]).assert().success().get_output().stdout.clone();
+        let text = String::from_utf8(out).unwrap();
+        assert!(text.contains("illuminate") && text.contains("--pipeline"), "{shell}");
+    }
+    fls().args(["completions", "tcsh"]).assert().code(2);
+}
