@@ -1,5 +1,6 @@
 //! The tracking levers of the fls pipeline (docs/notes/accuracy.md): a dark rehearsal pass before
-//! the measured passes, and a per-axis lead identified from it.
+//! the measured passes, a per-axis lead identified on it, the full last pass, learning across passes
+//! and an offboard outer position loop, and the lever names of `--levers` ([`Levers`]).
 //!
 //! With position + velocity + acceleration setpoints ArduCopter's cascade follows a smooth path
 //! closely but late, and not equally late on every axis: the horizontal loops act through the lean
