@@ -42,6 +42,8 @@ enum Command {
     /// Print a shell completion script: `fls completions bash > /etc/bash_completion.d/fls`, or
     /// `source <(fls completions bash)`.
     Completions(CompletionsArgs),
+    /// Print the manual page (roff): `fls manpage > fls.1 && man ./fls.1`.
+    Manpage,
 }
 
 /// Arguments of `fls completions`.
@@ -97,6 +99,12 @@ fn main() {
         Command::Study(args) => cmd::study::run(args),
         Command::Fly(args) => cmd::fly::run(args),
         Command::Sim(args) => cmd::sim::run(args),
+        Command::Manpage => {
+            use clap::CommandFactory;
+            clap_mangen::Man::new(Cli::command())
+                .render(&mut std::io::stdout())
+                .map_err(|e| anyhow::anyhow!("writing the manual page: {e}"))
+        }
         Command::Completions(args) => {
             use clap::CommandFactory;
             clap_complete::generate(args.shell, &mut Cli::command(), "fls", &mut std::io::stdout());

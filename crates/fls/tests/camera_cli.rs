@@ -161,3 +161,12 @@ fn fly_camera_with_a_missing_device_exits_2_naming_the_flag_before_connecting() 
     let t = text(&o);
     assert!(t.contains("--camera-device") && t.contains("/dev/video-fls-test-missing"), "{t}");
 }
+
+#[test]
+fn the_example_camera_config_localizes_the_dataset_frames() {
+    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/examples/camera-config.json");
+    let o =
+        fls().args(["localize", "--config"]).arg(&example).arg(fixtures().join("frames")).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().filter(|l| l.starts_with('{')).count(), 14);
+}

@@ -102,3 +102,11 @@ fn completions_are_printed_for_each_shell() {
     }
     fls().args(["completions", "tcsh"]).assert().code(2);
 }
+
+#[test]
+fn the_manual_page_is_roff_and_names_the_commands() {
+    let out = fls().arg("manpage").assert().success().get_output().stdout.clone();
+    let text = String::from_utf8(out).unwrap();
+    assert!(text.starts_with(".ie") || text.contains(".TH"), "{}", &text[..text.len().min(200)]);
+    assert!(text.contains("illuminate") && text.contains("completions"));
+}
