@@ -101,17 +101,36 @@ fn main() {
         Command::Sim(args) => cmd::sim::run(args),
         Command::Manpage => {
             use clap::CommandFactory;
-            clap_mangen::Man::new(Cli::command())
-                .render(&mut std::io::stdout())
-                .map_err(|e| anyhow::anyhow!("writing the manual page: {e}"))
+            let mut roff = Vec::new();
+            clap_mangen::Man::new(Cli::command()).render(&mut roff).map_err(anyhow::Error::from).and_then(
+                |()| {
+                    anyhow::Context::context(
+                        std::io::Write::write_all(&mut std::io::stdout(), &roff),
+                        "writing the manual page",
+                    )
+                },
+            )
         }
         Command::Completions(args) => {
             use clap::CommandFactory;
-            clap_complete::generate(args.shell, &mut Cli::command(), "fls", &mut std::io::stdout());
-            Ok(())
+            // Into memory first: `generate` panics when its writer fails (a closed pipe).
+            let mut script = Vec::new();
+            clap_complete::generate(args.shell, &mut Cli::command(), "fls", &mut script);
+            anyhow::Context::context(
+                std::io::Write::write_all(&mut std::io::stdout(), &script),
+                "writing the completions",
+            )
         }
     };
     if let Err(err) = result {
+        // A write to a closed pipe that came back as an error (not a `println!` panic): the reader
+        // went away, stop as quietly as the panic hook does.
+        let broken_pipe = err.chain().any(|c| {
+            c.downcast_ref::<std::io::Error>().is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+        });
+        if broken_pipe {
+            std::process::exit(EXIT_BROKEN_PIPE);
+        }
         eprintln!("error: {err:#}");
         std::process::exit(exit::code_for(&err));
     }

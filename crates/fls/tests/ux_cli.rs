@@ -110,3 +110,27 @@ fn the_manual_page_is_roff_and_names_the_commands() {
     assert!(text.starts_with(".ie") || text.contains(".TH"), "{}", &text[..text.len().min(200)]);
     assert!(text.contains("illuminate") && text.contains("completions"));
 }
+
+#[test]
+fn a_reader_that_goes_away_early_gets_no_error() {
+    use std::io::Read;
+    use std::process::{Command as Std, Stdio};
+    for args in [&["manpage"][..], &["completions", "bash"][..], &["study", "analyze", "--help"][..]] {
+        let mut child = Std::new(assert_cmd::cargo::cargo_bin("fls"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Read one byte, then close the pipe as `head -c 1` does.
+        let mut out = child.stdout.take().unwrap();
+        let mut byte = [0u8; 1];
+        let _ = out.read(&mut byte);
+        drop(out);
+        let status = child.wait().unwrap();
+        let mut err = String::new();
+        child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+        assert!(!err.contains("error") && !err.contains("panicked"), "{args:?}: {err}");
+        assert!(status.success() || status.code() == Some(141), "{args:?}: {status:?}");
+    }
+}
