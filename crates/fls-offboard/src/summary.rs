@@ -27,7 +27,7 @@ pub enum Localization {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Pipeline {
-    /// Ours: the exact profile with acceleration feed-forward and the tracking levers
+    /// Ours: the paper's planner timing with acceleration feed-forward and the tracking levers
     /// (docs/notes/accuracy.md).
     #[default]
     Fls,

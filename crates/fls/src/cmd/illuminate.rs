@@ -34,8 +34,8 @@ pub enum LocalizationArg {
 /// Which pipeline plans and flies the setpoints.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum PipelineArg {
-    /// Ours: the exact profile, acceleration feed-forward and the tracking levers
-    /// (docs/notes/accuracy.md).
+    /// Ours: the paper's planner timing with acceleration feed-forward, a smooth return, even
+    /// spacing and the tracking levers (`--levers`, docs/notes/accuracy.md).
     Fls,
     /// The paper's: the reference profile, position + velocity setpoints only, no compensation (what
     /// `--profile reference` flew before the pipelines existed).

@@ -51,7 +51,8 @@ pub struct PlannerOptions {
     pub height: f64,
     /// How setpoints are sampled: `exact` keeps the speed and acceleration limits and ends every
     /// fragment exactly at its segment's end; `reference` reproduces the original planner.
-    /// [default: exact; `fls illuminate --pipeline paper`: reference]
+    /// [default: `fls plan` exact; `fls illuminate` reference for both pipelines (the paper's
+    /// timing, so the paper's illumination duration)]
     #[arg(long, value_enum, value_name = "PROFILE")]
     pub profile: Option<ProfileArg>,
     /// Plan a shape from a strokes file instead of built-in letters: JSON, either a list of strokes
