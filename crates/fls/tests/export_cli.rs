@@ -138,6 +138,15 @@ fn bad_input_exits_2_names_the_problem_and_writes_nothing() {
         ),
     ];
     for (args, needle) in cases {
+        // An output name of the kind the export writes, so the input's error is the one reported.
+        let ext = match args[0].as_str() {
+            "blender" => "py",
+            "skyc" => "skyc",
+            "long-exposure" => "png",
+            "gif" => "gif",
+            _ => "json",
+        };
+        let out = out.with_extension(ext);
         let assert = fls().arg("export").args(&args).arg("-o").arg(&out).assert().code(2);
         let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
         assert!(stderr.contains(needle), "{args:?}: {stderr}");

@@ -98,7 +98,10 @@ fn completions_are_printed_for_each_shell() {
     for shell in ["bash", "zsh", "fish"] {
         let out = fls().args(["completions", shell]).assert().success().get_output().stdout.clone();
         let text = String::from_utf8(out).unwrap();
-        assert!(text.contains("illuminate") && text.contains("--pipeline"), "{shell}");
+        assert!(
+            text.contains("illuminate") && text.contains("pipeline") && text.contains("levers"),
+            "{shell}"
+        );
     }
     fls().args(["completions", "tcsh"]).assert().code(2);
 }
@@ -133,4 +136,32 @@ fn a_reader_that_goes_away_early_gets_no_error() {
         assert!(!err.contains("error") && !err.contains("panicked"), "{args:?}: {err}");
         assert!(status.success() || status.code() == Some(141), "{args:?}: {status:?}");
     }
+}
+
+#[test]
+fn an_output_name_the_export_does_not_write_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = dir.path().join("E.json");
+    fls().args(["plan", "E", "-o"]).arg(&traj).assert().success();
+    for (kind, name, says) in
+        [("long-exposure", "x.jpg", ".png"), ("gif", "x.mp4", ".gif"), ("skyc", "x.zip", ".skyc")]
+    {
+        let out = dir.path().join(name);
+        fls()
+            .args(["export", kind, "--trajectory"])
+            .arg(&traj)
+            .arg("-o")
+            .arg(&out)
+            .assert()
+            .code(2)
+            .stderr(predicates::str::contains(says).and(predicates::str::contains(name)));
+        assert!(!out.exists(), "{kind}: nothing written under {name}");
+    }
+    fls()
+        .args(["export", "long-exposure", "--trajectory"])
+        .arg(&traj)
+        .arg("-o")
+        .arg(dir.path().join("x.PNG"))
+        .assert()
+        .success();
 }

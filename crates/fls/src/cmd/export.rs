@@ -264,21 +264,24 @@ pub fn run(args: ExportArgs) -> Result<()> {
     }
 }
 
-/// Reads a trajectory (reference JSON, or the CSV by extension); fls-core's errors already say
-/// which file and field and count as bad input.
+/// Reads a trajectory (reference JSON, or the CSV by extension), as every command does.
 fn read_trajectory(path: &Path) -> Result<Trajectory> {
-    if !path.is_file() {
-        return Err(bad_input(format!("--trajectory {}: no such file", path.display())));
+    crate::cmd::read_trajectory(path)
+}
+
+/// Refuses an output name whose extension is not one this export writes (`-o x.jpg` for a PNG),
+/// instead of writing another format under it.
+fn require_extension(path: &Path, allowed: &[&str]) -> Result<()> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match ext {
+        Some(e) if allowed.contains(&e.as_str()) => Ok(()),
+        other => Err(bad_input(format!(
+            "-o {}: this export writes {}; got {}",
+            path.display(),
+            allowed.iter().map(|a| format!(".{a}")).collect::<Vec<_>>().join(" or "),
+            other.map_or("no extension".to_string(), |e| format!(".{e}"))
+        ))),
     }
-    let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    let trajectory = if is_csv {
-        let file =
-            File::open(path).map_err(|e| bad_input(format!("--trajectory {}: {e}", path.display())))?;
-        Trajectory::read_csv(BufReader::new(file), &path.display().to_string())?
-    } else {
-        Trajectory::read_reference_file(path)?
-    };
-    Ok(trajectory)
 }
 
 fn read_flight(path: &Path) -> Result<Vec<FlightRow>> {
@@ -360,6 +363,7 @@ fn timed_light(source: &SourceArgs, pass: u32) -> Result<(TimedLight, PathBuf)> 
 }
 
 fn run_blender(a: BlenderArgs) -> Result<()> {
+    require_extension(&a.output, &["py"])?;
     let (scene, from) = match (&a.source.trajectory, &a.source.flight) {
         (Some(path), _) => {
             (BlenderScene::from_trajectory(&read_trajectory(path)?, &title_of(path)), path.clone())
@@ -385,6 +389,7 @@ fn run_blender(a: BlenderArgs) -> Result<()> {
 }
 
 fn run_long_exposure(a: LongExposureArgs) -> Result<()> {
+    require_extension(&a.output, &["png"])?;
     if let Some(plan_path) = &a.led_plan {
         return run_long_exposure_led(&a, plan_path);
     }
@@ -471,6 +476,7 @@ fn run_long_exposure_led(a: &LongExposureArgs, plan_path: &Path) -> Result<()> {
 }
 
 fn run_gif(a: GifArgs) -> Result<()> {
+    require_extension(&a.output, &["gif", "png", "apng"])?;
     let (timed, from) = timed_light(&a.source, a.picture.pass)?;
     let opts = AnimationOptions {
         exposure: a.picture.options(),
@@ -492,6 +498,7 @@ fn run_gif(a: GifArgs) -> Result<()> {
 }
 
 fn run_skyc(a: SkycArgs) -> Result<()> {
+    require_extension(&a.output, &["skyc"])?;
     let trajectory = read_trajectory(&a.trajectory)?;
     let limits = ShowLimits {
         max_speed_xy_mps: a.max_speed_xy,
@@ -530,6 +537,7 @@ fn run_skyc(a: SkycArgs) -> Result<()> {
 }
 
 fn run_frames(a: FramesArgs) -> Result<()> {
+    require_extension(&a.output, &["json"])?;
     let trajectory = read_trajectory(&a.trajectory)?;
     let baked = BakedAnimation::from_trajectory(&trajectory, a.color);
     write_file(&a.output, baked.to_json().as_bytes())?;
@@ -538,6 +546,7 @@ fn run_frames(a: FramesArgs) -> Result<()> {
 }
 
 fn run_from_frames(a: FromFramesArgs) -> Result<()> {
+    require_extension(&a.output, &["json", "csv"])?;
     let what = a.frames.display().to_string();
     let text = std::fs::read_to_string(&a.frames).map_err(|e| bad_input(format!("--frames {what}: {e}")))?;
     let baked = BakedAnimation::from_json(&text, &what).map_err(|e| render_err(&a.frames, e))?;

@@ -16,6 +16,9 @@ pub mod study;
 /// --format csv` writes it) or the reference JSON (anything else).
 pub fn read_trajectory(path: &std::path::Path) -> anyhow::Result<fls_core::Trajectory> {
     use anyhow::Context;
+    if !path.is_file() {
+        return Err(crate::exit::bad_input(format!("--trajectory {}: no such file", path.display())));
+    }
     let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     if is_csv {
         let file = std::fs::File::open(path).map_err(|e| {
