@@ -334,6 +334,18 @@ impl Trajectory {
         Ok(trajectory)
     }
 
+    /// Reads a trajectory file in either format we write: the trajectory CSV when the name ends in
+    /// `.csv` (any case), else the reference JSON.
+    pub fn read_file(path: &std::path::Path) -> Result<Self, CoreError> {
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+            let file =
+                std::fs::File::open(path).map_err(|source| CoreError::Io { path: path.into(), source })?;
+            Self::read_csv(std::io::BufReader::new(file), &path.display().to_string())
+        } else {
+            Self::read_reference_file(path)
+        }
+    }
+
     /// Reads a reference-format trajectory file.
     pub fn read_reference_file(path: &std::path::Path) -> Result<Self, CoreError> {
         let file = std::fs::File::open(path).map_err(|source| CoreError::Io { path: path.into(), source })?;

@@ -133,8 +133,17 @@ impl Levers {
 
     /// The names of the levers that are on, in the canonical order.
     pub fn names(&self) -> Vec<String> {
-        let mut copy = *self;
-        Self::NAMES.iter().zip(copy.flags()).filter(|(_, on)| **on).map(|(n, _)| n.to_string()).collect()
+        let on = [
+            self.feed_forward,
+            self.smooth_return,
+            self.even_spacing,
+            self.full_last_pass,
+            self.rehearsal,
+            self.lead,
+            self.learn,
+            self.outer,
+        ];
+        Self::NAMES.iter().zip(on).filter(|(_, on)| *on).map(|(n, _)| n.to_string()).collect()
     }
 
     /// The mission side of the levers.
@@ -191,10 +200,10 @@ impl Learning {
         let n = errors.len().min(self.corrections.len());
         let smoothed: Vec<Option<Vector3<f64>>> = (0..n)
             .map(|j| {
-                let lo = j.saturating_sub(LEARN_HALF_WINDOW);
-                let hi = (j + LEARN_HALF_WINDOW + 1).min(n);
-                let known: Vec<Vector3<f64>> = errors[lo..hi].iter().flatten().copied().collect();
-                (!known.is_empty()).then(|| known.iter().sum::<Vector3<f64>>() / known.len() as f64)
+                let window = &errors[j.saturating_sub(LEARN_HALF_WINDOW)..(j + LEARN_HALF_WINDOW + 1).min(n)];
+                let (sum, count) =
+                    window.iter().flatten().fold((Vector3::zeros(), 0usize), |(s, c), e| (s + e, c + 1));
+                (count > 0).then(|| sum / count as f64)
             })
             .collect();
         for (c, e) in self.corrections.iter_mut().zip(smoothed) {

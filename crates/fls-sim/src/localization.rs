@@ -112,6 +112,12 @@ impl LocalizationNoise {
         self.capture_latency_s + self.processing_latency_s + self.link_latency_s
     }
 
+    /// The same source without any error: perfect (no noise, bias or dropouts) and no latency — the
+    /// true position as it is, when it is (the attribution's "perfect localization").
+    pub fn exact(self) -> Self {
+        Self { perfect: true, capture_latency_s: 0.0, processing_latency_s: 0.0, link_latency_s: 0.0, ..self }
+    }
+
     /// Checks the fields; the error names the field, its value and the bound.
     ///
     /// # Errors
@@ -230,6 +236,14 @@ impl LocalizationSource for TruthWithNoise {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn exact_has_no_error_and_no_latency() {
+        let n = LocalizationNoise::default().exact();
+        assert!(n.perfect && n.latency_s() == 0.0);
+        assert_eq!(n.rate_hz, LocalizationNoise::default().rate_hz);
+    }
+
     use super::*;
 
     fn truth(t: f64) -> TruthSample {

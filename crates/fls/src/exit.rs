@@ -1,53 +1,42 @@
 //! Exit codes (DESIGN §4): 0 success, 2 bad input, 3 a flight ended early by a failsafe (it
 //! landed; every file is written), 1 any other failure.
 //!
-//! Subcommands return `anyhow::Result`. An error whose chain holds a [`BadInput`] (or a library
-//! error that says it is about the input) exits with 2, one that holds a [`FailsafeAbort`] with 3;
-//! everything else with 1.
+//! Subcommands return `anyhow::Result`. An error built by [`bad_input`] (or a library error that
+//! says it is about the input) exits with 2, one built by [`failsafe_abort`] with 3; everything else
+//! with 1.
 
-/// Marks an error as caused by the user's input (a bad argument, field or file).
+/// An error that carries its exit code: 2 for the user's input (a bad argument, field or file),
+/// 3 for a flight a failsafe ended early.
 #[derive(Debug)]
-pub struct BadInput(pub String);
+struct Coded {
+    code: i32,
+    message: String,
+}
 
-impl std::fmt::Display for BadInput {
+impl std::fmt::Display for Coded {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+        f.write_str(&self.message)
     }
 }
 
-impl std::error::Error for BadInput {}
+impl std::error::Error for Coded {}
 
 /// Builds an `anyhow::Error` that exits with code 2.
 pub fn bad_input(message: impl Into<String>) -> anyhow::Error {
-    anyhow::Error::new(BadInput(message.into()))
+    anyhow::Error::new(Coded { code: 2, message: message.into() })
 }
 
-/// Marks a run whose flight a failsafe ended early (landed, files written): exit 3.
-#[derive(Debug)]
-pub struct FailsafeAbort(pub String);
-
-impl std::fmt::Display for FailsafeAbort {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for FailsafeAbort {}
-
-/// Builds an `anyhow::Error` that exits with code 3.
+/// Builds an `anyhow::Error` that exits with code 3 (the flight landed, its files are written).
 pub fn failsafe_abort(message: impl Into<String>) -> anyhow::Error {
-    anyhow::Error::new(FailsafeAbort(message.into()))
+    anyhow::Error::new(Coded { code: 3, message: message.into() })
 }
 
 /// The exit code for an error: 2 when any cause in its chain is about the input, 3 for a
 /// failsafe-aborted flight.
 pub fn code_for(err: &anyhow::Error) -> i32 {
     for cause in err.chain() {
-        if cause.is::<BadInput>() {
-            return 2;
-        }
-        if cause.is::<FailsafeAbort>() {
-            return 3;
+        if let Some(coded) = cause.downcast_ref::<Coded>() {
+            return coded.code;
         }
         if let Some(core) = cause.downcast_ref::<fls_core::CoreError>() {
             if core.is_bad_input() {

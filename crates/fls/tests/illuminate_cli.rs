@@ -1,6 +1,8 @@
 //! `fls illuminate` through the binary: files and summary, determinism, failsafes, bad input.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failed unwrap is a failed test
 
+mod common;
+
 use assert_cmd::Command;
 
 fn fls() -> Command {
@@ -43,17 +45,7 @@ fn n_flies_lands_and_writes_every_file() {
         assert!(rows.iter().any(|r| r.ends_with(&format!(",trajectory,{pass}"))), "no pass {pass}");
     }
     // `fls metric` on the run's own files gives the summary's number.
-    let out = fls()
-        .args(["metric", "--json", "--flight"])
-        .arg(n.join("flight.csv"))
-        .arg("--trajectory")
-        .arg(n.join("trajectory.json"))
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    let m: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    let m = common::metric_json(&n.join("flight.csv"), &n.join("trajectory.json"));
     assert!((m["delta_traj_mm"].as_f64().unwrap() - d).abs() < 1e-9);
     let table = std::fs::read_to_string(dir.path().join("table.md")).unwrap();
     assert!(table.contains("| N |"));

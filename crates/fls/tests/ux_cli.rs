@@ -2,6 +2,8 @@
 //! `vicon.json` is measured in its run's window, `fly` reads every trajectory format, completions.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failed unwrap is a failed test
 
+mod common;
+
 use assert_cmd::Command;
 use predicates::prelude::PredicateBooleanExt;
 
@@ -44,17 +46,7 @@ fn a_log_cut_short_is_refused_and_names_the_row_counts() {
         .code(2)
         .stderr(predicates::str::contains("truncated").and(predicates::str::contains("log_rows")));
     // The whole log beside its summary is measured as before.
-    let out = fls()
-        .args(["metric", "--json", "--flight"])
-        .arg(n.join("flight.csv"))
-        .arg("--trajectory")
-        .arg(n.join("trajectory.json"))
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    let m: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    let m = common::metric_json(&n.join("flight.csv"), &n.join("trajectory.json"));
     assert!((m["delta_traj_mm"].as_f64().unwrap() - summary_mm(&n)).abs() < 1e-9);
 }
 

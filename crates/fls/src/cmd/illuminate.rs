@@ -407,10 +407,7 @@ impl Flight<'_> {
         let (mut vehicle, stats) = match source {
             Source::Truth => (SimVehicle::new(sim).context("starting the simulator")?, None),
             Source::Perfect => {
-                sim.localization.perfect = true;
-                sim.localization.capture_latency_s = 0.0;
-                sim.localization.processing_latency_s = 0.0;
-                sim.localization.link_latency_s = 0.0;
+                sim.localization = sim.localization.exact();
                 (SimVehicle::new(sim).context("starting the simulator")?, None)
             }
             Source::Camera => {

@@ -29,3 +29,16 @@ pub fn free_port() -> u16 {
 pub fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
+
+/// `fls metric --json` of a flight log against a trajectory (it must succeed).
+pub fn metric_json(flight: &std::path::Path, trajectory: &std::path::Path) -> serde_json::Value {
+    let o = std::process::Command::new(fls())
+        .args(["metric", "--json", "--flight"])
+        .arg(flight)
+        .arg("--trajectory")
+        .arg(trajectory)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
