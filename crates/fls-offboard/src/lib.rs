@@ -41,4 +41,4 @@ pub mod tracking;
 
 pub use error::OffboardError;
 pub use mission::{fly_mission, Failsafe, MissionConfig, MissionReport, MissionRunner};
-pub use summary::{summarize, Localization, Pipeline, RunContext, RunSummary};
+pub use summary::{summarize, LegibilityScore, Localization, Pipeline, RunContext, RunSummary, ScoredChar};

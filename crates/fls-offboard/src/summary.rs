@@ -134,6 +134,34 @@ pub struct RunSummary {
     /// `passes_completed` says how many passes showed them in full.
     #[serde(default)]
     pub led_fragments: Vec<LitFragmentStyle>,
+    /// What a viewer would read in the letter's long exposure (`fls legibility`); absent when the
+    /// LED was never on or the caller did not score it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub legibility: Option<LegibilityScore>,
+}
+
+/// The legibility recogniser's reading of a letter's long exposure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LegibilityScore {
+    /// The character read: the top candidate (`none` when no character is seen).
+    pub read: String,
+    /// The top candidate's score, 0…1.
+    pub score: f64,
+    /// The intended letter's score, 0…1.
+    pub intended_score: f64,
+    /// The intended letter's rank among A–Z, 0–9 and `none` (1 = read as intended).
+    pub intended_rank: usize,
+    /// The best candidates, best first: `[{"char", "score"}, …]`.
+    pub candidates: Vec<ScoredChar>,
+}
+
+/// A candidate character and its score.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScoredChar {
+    /// `A`…`Z`, `0`…`9` or `none`.
+    pub char: String,
+    /// 0…1.
+    pub score: f64,
 }
 
 /// Builds the summary of one flown letter. Δ_Traj is computed from the report's rows (true
@@ -171,5 +199,6 @@ pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunC
         },
         log_rows: report.rows.len(),
         led_fragments: report.led_fragments.clone(),
+        legibility: None,
     }
 }

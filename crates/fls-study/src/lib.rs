@@ -23,14 +23,17 @@
 //! assert_eq!(report.letters["O"].detected, 0);
 //! ```
 //!
-//! Library code here never prints or exits; errors are [`StudyError`]. The crate depends only on
-//! `fls-core` among the fls crates (for reading trajectories); the statistics are pure functions.
+//! Library code here never prints or exits; errors are [`StudyError`]. Among the fls crates it
+//! depends on `fls-core` (reading trajectories), and on `fls-render` and `fls-legibility` for the
+//! machine's reading of each stimulus on the admin pages ([`legibility`]); the statistics are pure
+//! functions.
 #![deny(missing_docs)]
 
 pub mod analysis;
 pub mod config;
 pub mod design;
 pub mod error;
+pub mod legibility;
 mod report_html;
 pub mod server;
 pub mod stats;

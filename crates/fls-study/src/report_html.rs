@@ -1,8 +1,10 @@
 //! The admin analysis page: the paper's tables, the tests and the box plot, as one HTML page.
 
+use std::collections::BTreeMap;
 use std::fmt::Write;
 
 use crate::analysis::{self, Acceptance, Report, ResponseRow};
+use crate::legibility::MachineReading;
 use crate::server::html_escape;
 
 fn num(v: Option<f64>, digits: usize) -> String {
@@ -18,7 +20,15 @@ fn p_cell(p: Option<f64>) -> String {
 }
 
 /// Renders the analysis of `rows` (already analysed into `rep`) as a full HTML page.
-pub fn render(rep: &Report, rows: &[ResponseRow], acc: &Acceptance, title: &str) -> String {
+/// `machine`: the legibility recogniser's reading of each letter's stimulus, shown beside people's
+/// detection rate.
+pub fn render(
+    rep: &Report,
+    rows: &[ResponseRow],
+    acc: &Acceptance,
+    title: &str,
+    machine: &BTreeMap<String, Option<MachineReading>>,
+) -> String {
     let mut h = String::new();
     let _ = write!(
         h,
@@ -46,11 +56,16 @@ pub fn render(rep: &Report, rows: &[ResponseRow], acc: &Acceptance, title: &str)
     );
     h += "<section><h2>Per letter (paper Table 2)</h2><table><thead><tr><th>Letter</th><th>Answers</th>\
           <th>Detected</th><th>% detected</th><th>Mean confidence (correct)</th><th>Mean duration, correct (s)</th>\
-          <th>Mean duration, all (s)</th></tr></thead><tbody>";
+          <th>Mean duration, all (s)</th><th title=\"fls legibility: what the recogniser reads in the stimulus's \
+          long exposure, and the score of the letter\">Machine reading (score)</th></tr></thead><tbody>";
     for (l, s) in &rep.letters {
+        let reading = machine
+            .get(l)
+            .and_then(Option::as_ref)
+            .map_or_else(|| "–".to_string(), |m| format!("{} ({:.2})", html_escape(&m.read), m.score));
         let _ = write!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.0}%</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.0}%</td><td>{}</td><td>{}</td><td>{}</td><td class=\"machine\">{reading}</td></tr>",
             html_escape(l),
             s.n,
             s.detected,

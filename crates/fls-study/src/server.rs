@@ -18,7 +18,7 @@
 //! Admin routes accept `Authorization: Bearer TOKEN` or the cookie `/admin/login` sets, and answer
 //! 401 otherwise. Refused input gets a 4xx status and `{"error": "..."}`.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::net::SocketAddr;
 use std::path::Path;
 use std::sync::{Arc, Mutex};
@@ -29,7 +29,7 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{Html, IntoResponse, Redirect, Response};
 use axum::routing::{get, post};
 use axum::{Form, Json, Router};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use crate::analysis::{self, Acceptance};
@@ -417,7 +417,7 @@ struct AnalysisQuery {
 async fn load_analysis(
     st: &AppState,
     q: AnalysisQuery,
-) -> ApiResult<(Vec<analysis::ResponseRow>, Acceptance, String)> {
+) -> ApiResult<(Vec<analysis::ResponseRow>, Acceptance, String, StudyConfig)> {
     with_store(st, move |s| {
         let (current, config) = s.current_study()?;
         let study = match q.study.as_deref() {
@@ -427,10 +427,11 @@ async fn load_analysis(
             })?),
             None => Some(current),
         };
-        let mut acc = match study {
-            Some(id) => s.study(id)?.acceptance,
-            None => config.acceptance.clone(),
+        let config = match study {
+            Some(id) => s.study(id)?,
+            None => config,
         };
+        let mut acc = config.acceptance.clone();
         if let Some(e) = q.eight_as_s {
             acc.eight_as_s = e;
         }
@@ -438,19 +439,42 @@ async fn load_analysis(
             Some(id) => format!("study {id}: {}", s.study(id)?.name),
             None => "all studies".to_string(),
         };
-        Ok((s.responses(study)?, acc, title))
+        Ok((s.responses(study)?, acc, title, config))
     })
     .await
+}
+
+/// The analysis as JSON: the report's keys, plus `legibility` (letter → the machine's reading of
+/// its stimulus, or null for a video).
+#[derive(Serialize)]
+struct AnalysisJson {
+    #[serde(flatten)]
+    report: analysis::Report,
+    legibility: BTreeMap<String, Option<crate::legibility::MachineReading>>,
+}
+
+/// The machine's readings of the study's stimuli (drawn and read off the async threads).
+async fn machine_readings(
+    config: StudyConfig,
+) -> ApiResult<BTreeMap<String, Option<crate::legibility::MachineReading>>> {
+    tokio::task::spawn_blocking(move || {
+        let recognizer = fls_legibility::Recognizer::builtin()
+            .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
+        Ok(crate::legibility::read_stimuli(&config, &recognizer))
+    })
+    .await
+    .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?
 }
 
 async fn admin_analysis_json(
     State(st): State<AppState>,
     headers: HeaderMap,
     Query(q): Query<AnalysisQuery>,
-) -> ApiResult<Json<analysis::Report>> {
+) -> ApiResult<Json<AnalysisJson>> {
     require_admin(&st, &headers)?;
-    let (rows, acc, _) = load_analysis(&st, q).await?;
-    Ok(Json(analysis::analyze(&rows, &acc)))
+    let (rows, acc, _, config) = load_analysis(&st, q).await?;
+    let legibility = machine_readings(config).await?;
+    Ok(Json(AnalysisJson { report: analysis::analyze(&rows, &acc), legibility }))
 }
 
 async fn admin_boxplot(
@@ -459,7 +483,7 @@ async fn admin_boxplot(
     Query(q): Query<AnalysisQuery>,
 ) -> ApiResult<Response> {
     require_admin(&st, &headers)?;
-    let (rows, acc, _) = load_analysis(&st, q).await?;
+    let (rows, acc, _, _) = load_analysis(&st, q).await?;
     let svg = analysis::boxplot_svg(
         &analysis::correct_durations_by_sequence(&rows, &acc),
         "Duration of correct answers by sequence",
@@ -475,9 +499,13 @@ async fn admin_analysis_page(
     if !is_admin(&st, &headers) {
         return login_page("");
     }
-    match load_analysis(&st, q).await {
-        Ok((rows, acc, title)) => {
-            Html(crate::report_html::render(&analysis::analyze(&rows, &acc), &rows, &acc, &title))
+    let (rows, acc, title, config) = match load_analysis(&st, q).await {
+        Ok(v) => v,
+        Err(e) => return e.into_response(),
+    };
+    match machine_readings(config).await {
+        Ok(machine) => {
+            Html(crate::report_html::render(&analysis::analyze(&rows, &acc), &rows, &acc, &title, &machine))
                 .into_response()
         }
         Err(e) => e.into_response(),

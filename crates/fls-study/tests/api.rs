@@ -292,9 +292,20 @@ fn admin_creates_a_williams_study_with_a_video_and_the_analysis_follows() {
     assert_eq!(rep["letters"]["O"]["detected"], 1);
     assert_eq!(rep["letters"]["S"]["detected"], 1);
     assert_eq!(rep["letters"]["N"]["detected"], 0);
+    // Beside people's rates: the machine's reading of each letter's stimulus (issue 15); E is a
+    // video here, which has no light path to read.
+    assert!(rep["legibility"]["E"].is_null(), "{}", rep["legibility"]);
+    for l in ["N", "O", "S"] {
+        let m = &rep["legibility"][l];
+        assert_eq!(m["read"], l, "{l}: {m}");
+        assert_eq!(m["rank"], 1, "{l}: {m}");
+        let p = m["score"].as_f64().unwrap();
+        assert!(p > 0.0 && p <= 1.0, "{l}: {m}");
+    }
     let r = client().get(format!("{base}/admin/analysis")).bearer_auth(TOKEN).send().unwrap();
     let html = r.text().unwrap();
     assert!(html.contains("Per letter") && html.contains("<svg"), "{html}");
+    assert!(html.contains("Machine reading") && html.contains("<td class=\"machine\">N ("), "{html}");
     // A bad study is refused with a message naming the field.
     let r = client()
         .post(format!("{base}/api/admin/studies"))

@@ -30,6 +30,9 @@ enum Command {
     /// Export a trajectory or flight log for other tools: a Blender script, a long-exposure PNG, an
     /// animated GIF, a Skybrush show (.skyc), per-frame animation data (and back to a trajectory).
     Export(cmd::export::ExportArgs),
+    /// Read long-exposure pictures (or flights' light) as a viewer would: the characters A–Z, 0–9
+    /// it most likely shows, with scores, or `none`.
+    Legibility(cmd::legibility::LegibilityArgs),
     /// Measure Δ_Traj of a flight log (flight.csv or vicon.json) against its trajectory (DESIGN §6).
     Metric(cmd::metric::MetricArgs),
     /// Fly a trajectory on the FLS (or a MAVLink autopilot such as `fls sim serve` or ArduPilot
@@ -96,6 +99,7 @@ fn main() {
         Command::Localize(args) => cmd::localize::run(args),
         Command::Export(args) => cmd::export::run(args),
         Command::Metric(args) => cmd::metric::run(args),
+        Command::Legibility(args) => cmd::legibility::run(args),
         Command::Study(args) => cmd::study::run(args),
         Command::Fly(args) => cmd::fly::run(args),
         Command::Sim(args) => cmd::sim::run(args),

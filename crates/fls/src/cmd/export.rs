@@ -12,12 +12,10 @@
 //! fls export trajectory --frames baked.json --fps 24 -o T.json   # ... and back, to fly it
 //! ```
 
-use std::fs::File;
-use std::io::{BufReader, Cursor};
+use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use fls_core::flight_log::{read_flight_csv, FlightRow};
 use fls_core::Trajectory;
 use fls_render::blender::{blender_script, BlenderOptions, BlenderScene};
 use fls_render::exposure::{flight_light_timed, trajectory_light_timed, TimedLight};
@@ -284,21 +282,6 @@ fn require_extension(path: &Path, allowed: &[&str]) -> Result<()> {
     }
 }
 
-fn read_flight(path: &Path) -> Result<Vec<FlightRow>> {
-    if !path.is_file() {
-        return Err(bad_input(format!("--flight {}: no such file", path.display())));
-    }
-    let file = File::open(path).map_err(|e| bad_input(format!("--flight {}: {e}", path.display())))?;
-    let rows = read_flight_csv(BufReader::new(file), &path.display().to_string())?;
-    if rows.is_empty() {
-        return Err(bad_input(format!(
-            "--flight {}: the log has no rows (expected flight.csv with a header t_s,x_m,y_m,z_m,...)",
-            path.display()
-        )));
-    }
-    Ok(rows)
-}
-
 /// Turns a render error into the CLI's: bad input (exit 2) when it is about the input, naming
 /// the file it concerns.
 fn render_err(what: &Path, err: RenderError) -> anyhow::Error {
@@ -346,7 +329,7 @@ fn timed_light(source: &SourceArgs, pass: u32) -> Result<(TimedLight, PathBuf)> 
     match (&source.trajectory, &source.flight) {
         (Some(path), _) => Ok((trajectory_light_timed(&read_trajectory(path)?), path.clone())),
         (None, Some(path)) => {
-            let rows = read_flight(path)?;
+            let rows = super::read_flight(path)?;
             let selected = if pass == 0 { None } else { Some(pass) };
             let light = flight_light_timed(&rows, selected);
             if light.is_empty() {
@@ -369,7 +352,7 @@ fn run_blender(a: BlenderArgs) -> Result<()> {
             (BlenderScene::from_trajectory(&read_trajectory(path)?, &title_of(path)), path.clone())
         }
         (None, Some(path)) => {
-            let rows = read_flight(path)?;
+            let rows = super::read_flight(path)?;
             let scene =
                 BlenderScene::from_flight(&rows, a.fps, &title_of(path)).map_err(|e| render_err(path, e))?;
             (scene, path.clone())
@@ -437,7 +420,7 @@ fn run_long_exposure_led(a: &LongExposureArgs, plan_path: &Path) -> Result<()> {
             )
         }
         Some(flight_path) => {
-            let rows = read_flight(flight_path)?;
+            let rows = super::read_flight(flight_path)?;
             // 1 mm: the log's setpoints are the trajectory's (printed to round-trip precision).
             let fragments = fls_core::flight_log::row_fragments(&rows, &trajectory, 1e-3);
             // Every row of a flight of this trajectory logs one of its setpoints; a few matches

@@ -129,6 +129,8 @@ struct RunRow {
     flight_s: f64,
     landed: bool,
     failsafe: Option<String>,
+    /// The character read in the long exposure and the intended letter's score.
+    legibility: Option<(String, f64)>,
     folder: String,
 }
 
@@ -267,6 +269,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     let started = std::time::Instant::now();
     let mut summaries = Vec::new();
     let mut table = Vec::new();
+    let recognizer = super::legibility::recognizer(5)?;
     let mut simulated_s = 0.0;
     let mut attributions = Vec::new();
     let progress = progress_bar(&plans, &mission, args.quiet || args.json, args.attribute);
@@ -289,8 +292,8 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
             pipeline: Some(pipeline),
             levers: levers.names(),
         };
-        let summary = summarize(&report, &plan.trajectory, &context);
-        write_letter(&dir, plan, &report.rows, &report.led_per_row(), &summary)?;
+        let mut summary = summarize(&report, &plan.trajectory, &context);
+        write_letter(&dir, plan, &report.rows, &report.led_per_row(), &mut summary, &recognizer)?;
         if let Some(stats) = camera_stats {
             // Frames rendered and localized (every 120 Hz frame is rendered and localized).
             let stats = *stats.lock().map_err(|_| anyhow::anyhow!("camera-loop counters poisoned"))?;
@@ -314,6 +317,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
             flight_s: summary.flight_s,
             landed: summary.landed,
             failsafe: summary.failsafe.clone(),
+            legibility: summary.legibility.as_ref().map(|l| (l.read.clone(), l.intended_score)),
             folder: dir.display().to_string(),
         });
         summaries.push(summary);
@@ -518,9 +522,25 @@ fn write_letter(
     plan: &Plan,
     rows: &[FlightRow],
     leds: &[LedCommand],
-    summary: &RunSummary,
+    summary: &mut RunSummary,
+    recognizer: &fls_legibility::Recognizer,
 ) -> Result<()> {
     let t = &plan.trajectory;
+    // The long exposure: each step in the colour and brightness the LED showed (the plan's style
+    // of its fragment). Read for legibility here; written with the other pictures.
+    let light = fls_render::exposure::flight_light_led(rows, leds, None)?;
+    let exposure = if light.iter().any(|(_, led)| led.on) {
+        Some(
+            fls_render::exposure::long_exposure_led(&light, &fls_render::LongExposureOptions::default())?
+                .pixmap,
+        )
+    } else {
+        None
+    };
+    summary.legibility = exposure.as_ref().map(|pixmap| {
+        let reading = recognizer.read_gray(&fls_legibility::glyph::Gray::from_pixmap(pixmap));
+        super::legibility::score_of(&reading, &plan.name)
+    });
     let mut buf = Vec::new();
     t.write_reference_json(&mut buf)?;
     write_atomic(&dir.join("trajectory.json"), &buf)?;
@@ -536,12 +556,12 @@ fn write_letter(
     vicon.write_json(&mut vbuf)?;
     write_atomic(&dir.join("vicon.json"), &vbuf)?;
     let window = trajectory_window(rows);
-    let mut value = serde_json::to_value(summary)?;
+    let mut value = serde_json::to_value(&*summary)?;
     if let (Some(obj), Some((a, b))) = (value.as_object_mut(), window) {
         obj.insert("trajectory_window_s".into(), serde_json::json!([a, b]));
     }
     write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
-    match write_pictures(dir, plan.name.as_str(), t, rows, leds, summary) {
+    match write_pictures(dir, plan.name.as_str(), t, rows, exposure.as_ref(), summary) {
         // The data files are complete; a machine without fonts only loses the figures with text.
         Err(e)
             if matches!(
@@ -567,16 +587,12 @@ fn write_pictures(
     name: &str,
     t: &Trajectory,
     rows: &[FlightRow],
-    leds: &[LedCommand],
+    exposure: Option<&tiny_skia::Pixmap>,
     summary: &RunSummary,
 ) -> Result<()> {
-    // The long exposure first: it needs no fonts. Each step in the colour and brightness the LED
-    // showed (the plan's style of its fragment).
-    let light = fls_render::exposure::flight_light_led(rows, leds, None)?;
-    if light.iter().any(|(_, led)| led.on) {
-        let png =
-            fls_render::exposure::long_exposure_led_png(&light, &fls_render::LongExposureOptions::default())?;
-        write_atomic(&dir.join("long_exposure.png"), &png)?;
+    // The long exposure first: it needs no fonts.
+    if let Some(pixmap) = exposure {
+        write_atomic(&dir.join("long_exposure.png"), &fls_render::raster::encode_png(pixmap)?)?;
     }
     let fmt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1} mm"));
     let title =
@@ -607,12 +623,12 @@ fn table_markdown(table: &[RunRow], simulated_s: f64, wall_s: f64) -> String {
     };
     let fmt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1}"));
     let mut s = String::new();
-    let _ = writeln!(s, "| Letter | Illumination duration (s) | Δ_Traj (mm) | Δ_Traj lit (mm) | Flight (s) | Landed | Failsafe | Paper: duration / Δ_Traj |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| Letter | Illumination duration (s) | Δ_Traj (mm) | Δ_Traj lit (mm) | Flight (s) | Landed | Failsafe | Read as (score of the letter) | Paper: duration / Δ_Traj |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for r in table {
         let _ = writeln!(
             s,
-            "| {} | {:.1} | {} | {} | {:.1} | {} | {} | {} |",
+            "| {} | {:.1} | {} | {} | {:.1} | {} | {} | {} | {} |",
             r.letter,
             r.illumination_s,
             fmt(r.delta_traj_mm),
@@ -620,6 +636,7 @@ fn table_markdown(table: &[RunRow], simulated_s: f64, wall_s: f64) -> String {
             r.flight_s,
             r.landed,
             r.failsafe.as_deref().unwrap_or("–"),
+            r.legibility.as_ref().map_or("–".to_string(), |(read, p)| format!("{read} ({p:.2})")),
             paper(&r.letter)
         );
     }

@@ -4,6 +4,7 @@ pub mod export;
 pub mod figures;
 pub mod fly;
 pub mod illuminate;
+pub mod legibility;
 pub mod letters;
 pub mod localize;
 pub mod metric;
@@ -20,4 +21,23 @@ pub fn read_trajectory(path: &std::path::Path) -> anyhow::Result<fls_core::Traje
         return Err(crate::exit::bad_input(format!("--trajectory {}: no such file", path.display())));
     }
     fls_core::Trajectory::read_file(path).with_context(|| format!("reading --trajectory {}", path.display()))
+}
+
+/// Reads a flight log given as `--flight` (our `flight.csv`); an empty log is bad input.
+pub fn read_flight(path: &std::path::Path) -> anyhow::Result<Vec<fls_core::flight_log::FlightRow>> {
+    use crate::exit::bad_input;
+    if !path.is_file() {
+        return Err(bad_input(format!("--flight {}: no such file", path.display())));
+    }
+    let file =
+        std::fs::File::open(path).map_err(|e| bad_input(format!("--flight {}: {e}", path.display())))?;
+    let rows =
+        fls_core::flight_log::read_flight_csv(std::io::BufReader::new(file), &path.display().to_string())?;
+    if rows.is_empty() {
+        return Err(bad_input(format!(
+            "--flight {}: the log has no rows (expected flight.csv with a header t_s,x_m,y_m,z_m,...)",
+            path.display()
+        )));
+    }
+    Ok(rows)
 }

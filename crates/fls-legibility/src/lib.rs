@@ -1,0 +1,163 @@
+//! Legibility: which character a viewer would read in a long exposure of FLS light.
+//!
+//! A picture (PNG or JPEG, any size, light on dark) goes through three steps:
+//! [`glyph::extract`] finds the light and scales it into a small square (or says there is none),
+//! [`features::features`] describes its strokes' directions and places, and a small trained network
+//! ([`model::Model`]) gives a probability for each of A–Z, 0–9 and `none`. The network shipped in
+//! `model/legibility.json` was trained by `examples/train.rs` on [`synth`] pictures of
+//! [`templates`] — never on `fls-render`'s pictures — and is loaded, checked and used by
+//! [`Recognizer::builtin`].
+//!
+//! ```
+//! let recognizer = fls_legibility::Recognizer::builtin().unwrap();
+//! let blank = image::DynamicImage::new_luma8(64, 48);
+//! let reading = recognizer.read(&blank, "blank").unwrap();
+//! assert_eq!(reading.candidates[0].char, "none");
+//! ```
+//!
+//! Prints nothing and touches no files except the pictures it is asked to read.
+#![deny(missing_docs)]
+
+pub mod error;
+pub mod features;
+pub mod glyph;
+pub mod model;
+pub mod synth;
+pub mod templates;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+pub use error::LegibilityError;
+pub use model::Model;
+
+/// The `char` of the candidate that says the picture holds no character.
+pub const NONE: &str = "none";
+
+/// The trained network shipped with this crate.
+const BUILTIN_MODEL: &str = include_str!("../model/legibility.json");
+
+/// One reading of a character.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    /// `"A"`…`"Z"`, `"0"`…`"9"` or `"none"`.
+    pub char: String,
+    /// Its probability, 0…1.
+    pub score: f64,
+}
+
+/// What the recogniser reads in one picture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reading {
+    /// The best candidates, best first (at most [`Recognizer::top`]); their scores sum to ≤ 1.
+    pub candidates: Vec<Candidate>,
+    /// Every class's probability, in the model's class order (sums to 1).
+    #[serde(skip)]
+    pub probabilities: Vec<(String, f64)>,
+}
+
+impl Reading {
+    /// The probability of `c` (a character or `none`; letters in either case), 0 when unknown.
+    pub fn score_of(&self, c: &str) -> f64 {
+        let c = normalise(c);
+        self.probabilities.iter().find(|(k, _)| *k == c).map_or(0.0, |(_, p)| *p)
+    }
+
+    /// The 1-based rank of `c` among all classes (1 = read as `c`), `None` when not a class.
+    pub fn rank_of(&self, c: &str) -> Option<usize> {
+        let c = normalise(c);
+        let p = self.probabilities.iter().find(|(k, _)| *k == c)?.1;
+        Some(1 + self.probabilities.iter().filter(|(k, q)| *q > p || (*q == p && *k < c)).count())
+    }
+
+    /// The top candidate's character.
+    pub fn top(&self) -> &str {
+        self.candidates.first().map_or(NONE, |c| c.char.as_str())
+    }
+}
+
+fn normalise(c: &str) -> String {
+    if c.eq_ignore_ascii_case(NONE) {
+        NONE.into()
+    } else {
+        c.to_ascii_uppercase()
+    }
+}
+
+/// A loaded model, ready to read pictures.
+#[derive(Debug, Clone)]
+pub struct Recognizer {
+    model: Model,
+    /// How many candidates a reading lists (default 5).
+    pub top: usize,
+}
+
+impl Recognizer {
+    /// The network shipped with this crate.
+    pub fn builtin() -> Result<Recognizer, LegibilityError> {
+        Ok(Recognizer::new(Model::from_json(BUILTIN_MODEL, "fls-legibility/model/legibility.json")?))
+    }
+
+    /// A recogniser with the given model.
+    pub fn new(model: Model) -> Recognizer {
+        Recognizer { model, top: 5 }
+    }
+
+    /// The model in use.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Reads a picture file (PNG or JPEG).
+    pub fn read_file(&self, path: &Path) -> Result<Reading, LegibilityError> {
+        let what = path.display().to_string();
+        let img = image::ImageReader::open(path)
+            .and_then(|r| r.with_guessed_format())
+            .map_err(|e| LegibilityError::Image { path: what.clone(), message: e.to_string() })?
+            .decode()
+            .map_err(|e| LegibilityError::Image { path: what.clone(), message: e.to_string() })?;
+        self.read(&img, &what)
+    }
+
+    /// Reads an encoded picture held in memory; `what` names it in errors.
+    pub fn read_bytes(&self, bytes: &[u8], what: &str) -> Result<Reading, LegibilityError> {
+        let img = image::load_from_memory(bytes)
+            .map_err(|e| LegibilityError::Image { path: what.into(), message: e.to_string() })?;
+        self.read(&img, what)
+    }
+
+    /// Reads a decoded picture; `what` names it in errors.
+    pub fn read(&self, img: &image::DynamicImage, what: &str) -> Result<Reading, LegibilityError> {
+        if img.width() < 16 || img.height() < 16 {
+            return Err(LegibilityError::TooSmall {
+                what: what.into(),
+                width: img.width(),
+                height: img.height(),
+            });
+        }
+        Ok(self.read_gray(&glyph::Gray::from_image(img)))
+    }
+
+    /// Reads a grey picture.
+    pub fn read_gray(&self, gray: &glyph::Gray) -> Reading {
+        let probabilities: Vec<(String, f64)> = match glyph::extract(gray) {
+            Ok(g) => {
+                let p = self.model.probabilities(&features::features(&g));
+                self.model.classes.iter().cloned().zip(p.into_iter().map(f64::from)).collect()
+            }
+            Err(_) => {
+                self.model.classes.iter().map(|c| (c.clone(), if c == NONE { 1.0 } else { 0.0 })).collect()
+            }
+        };
+        let mut sorted = probabilities.clone();
+        sorted.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        let candidates = sorted
+            .into_iter()
+            .take(self.top.max(1))
+            .filter(|(_, p)| *p > 0.0)
+            .map(|(char, score)| Candidate { char, score: (score * 1e4).floor() / 1e4 })
+            .collect();
+        Reading { candidates, probabilities }
+    }
+}

@@ -1,0 +1,69 @@
+//! The machine's reading of each letter's stimulus, shown on the admin pages next to people's
+//! detection rate: each stimulus's light drawn as one long exposure (`fls-render`, as
+//! `fls illuminate` draws it) and read by `fls-legibility`.
+
+use std::collections::BTreeMap;
+
+use fls_legibility::{glyph::Gray, Recognizer};
+use nalgebra::Point3;
+use serde::Serialize;
+
+use crate::stimulus::{compile, PageStimulus};
+use crate::StudyConfig;
+
+/// What the recogniser reads in one letter's stimulus.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MachineReading {
+    /// The character read (top candidate; `none` when none is seen).
+    pub read: String,
+    /// The score of the letter the stimulus is meant to show, 0…1.
+    pub score: f64,
+    /// Its rank among A–Z, 0–9 and `none` (1 = read as meant).
+    pub rank: usize,
+}
+
+/// The reading of each of the study's letters; `None` for a letter whose stimulus is a video (no
+/// light path to draw) or shows no light.
+pub fn read_stimuli(
+    config: &StudyConfig,
+    recognizer: &Recognizer,
+) -> BTreeMap<String, Option<MachineReading>> {
+    config.letters.iter().map(|l| (l.clone(), read_letter(config, l, recognizer))).collect()
+}
+
+fn read_letter(config: &StudyConfig, letter: &str, recognizer: &Recognizer) -> Option<MachineReading> {
+    let PageStimulus::Path(path) = compile(&config.stimulus_for(letter)?).ok()? else { return None };
+    let light: Vec<(Point3<f64>, bool)> = path
+        .x_m
+        .iter()
+        .zip(&path.z_m)
+        .zip(&path.lit)
+        .map(|((&x, &z), &lit)| (Point3::new(x, 0.0, z), lit))
+        .collect();
+    let exposure =
+        fls_render::exposure::long_exposure(&light, &fls_render::LongExposureOptions::default()).ok()?;
+    let reading = recognizer.read_gray(&Gray::from_pixmap(&exposure.pixmap));
+    Some(MachineReading {
+        read: reading.top().to_string(),
+        score: (reading.score_of(letter) * 1e4).floor() / 1e4,
+        rank: reading.rank_of(letter)?,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_papers_built_in_stimuli_read_as_their_letters() {
+        let r = Recognizer::builtin().unwrap();
+        let readings = read_stimuli(&StudyConfig::paper(), &r);
+        assert_eq!(readings.len(), StudyConfig::paper().letters.len());
+        for (letter, reading) in &readings {
+            let m = reading.as_ref().unwrap_or_else(|| panic!("{letter}: no reading"));
+            assert_eq!(&m.read, letter, "{letter}: {m:?}");
+            assert_eq!(m.rank, 1);
+            assert!(m.score > 0.5 && m.score <= 1.0, "{letter}: {m:?}");
+        }
+    }
+}

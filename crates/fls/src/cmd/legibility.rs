@@ -1,0 +1,212 @@
+//! `fls legibility`: which character a viewer would read in long-exposure pictures (PNG/JPEG) or in
+//! the light of `fls illuminate` flights. The reading comes from `fls-legibility`; this file finds
+//! the pictures, renders flights' long exposures and prints.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use fls_core::flight_log::FlightRow;
+use fls_legibility::{Candidate, Reading, Recognizer};
+use serde::Serialize;
+
+use crate::exit::bad_input;
+
+/// Arguments of `fls legibility`.
+#[derive(clap::Args, Debug)]
+pub struct LegibilityArgs {
+    /// Pictures to read: PNG or JPEG, any size, light on a dark background.
+    #[arg(value_name = "IMAGE")]
+    pub images: Vec<PathBuf>,
+    /// A letter folder of `fls illuminate` (with flight.csv and summary.json), or a run folder
+    /// holding such folders: its flown light is drawn as a long exposure and read; the intended
+    /// letter comes from summary.json. Repeatable.
+    #[arg(long, value_name = "DIR")]
+    pub flight: Vec<PathBuf>,
+    /// The characters the IMAGE pictures are meant to show, one per picture in order (e.g.
+    /// `--intended NOSE` for four pictures): each reading then gives that character's rank and score.
+    #[arg(long, value_name = "CHARS")]
+    pub intended: Option<String>,
+    /// How many candidates to list per picture.
+    #[arg(long, default_value_t = 5, value_name = "N")]
+    pub top: usize,
+    /// Print one JSON array `[{"image", "candidates": [{"char", "score"}, …]}, …]` instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One picture's reading as printed.
+#[derive(Serialize)]
+pub struct ReadingJson {
+    /// The picture's path (for a flight: its folder).
+    pub image: String,
+    /// `image` or `flight`.
+    pub source: &'static str,
+    /// Best first; scores sum to ≤ 1; `none` first when no character is seen.
+    pub candidates: Vec<Candidate>,
+    /// The intended character, when known.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub intended: Option<String>,
+    /// Its rank among A–Z, 0–9 and none (1 = read as intended).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub intended_rank: Option<usize>,
+    /// Its score.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub intended_score: Option<f64>,
+}
+
+impl ReadingJson {
+    /// The printed form of `reading` of `image`, with the intended character's figures when known.
+    pub fn new(image: String, source: &'static str, reading: Reading, intended: Option<String>) -> Self {
+        let intended_rank = intended.as_deref().and_then(|c| reading.rank_of(c));
+        let intended_score = intended.as_deref().map(|c| (reading.score_of(c) * 1e4).floor() / 1e4);
+        ReadingJson { image, source, candidates: reading.candidates, intended, intended_rank, intended_score }
+    }
+}
+
+/// The recogniser shipped with fls, listing `top` candidates.
+pub fn recognizer(top: usize) -> Result<Recognizer> {
+    let mut r = Recognizer::builtin()?;
+    r.top = top;
+    Ok(r)
+}
+
+/// Reads the long exposure of a flight's light (`leds`: the LED command per row, or `None` for the
+/// log's on/off column in the LED's default colour) drawn as `fls illuminate` draws it.
+pub fn read_flight_light(
+    recognizer: &Recognizer,
+    rows: &[FlightRow],
+    leds: Option<&[fls_core::vehicle::LedCommand]>,
+) -> Result<Reading> {
+    let opts = fls_render::LongExposureOptions::default();
+    let pixmap = match leds {
+        Some(leds) => fls_render::exposure::long_exposure_led(
+            &fls_render::exposure::flight_light_led(rows, leds, None)?,
+            &opts,
+        )?,
+        None => fls_render::exposure::long_exposure(&fls_render::exposure::flight_light(rows, None), &opts)?,
+    }
+    .pixmap;
+    Ok(recognizer.read_gray(&fls_legibility::glyph::Gray::from_pixmap(&pixmap)))
+}
+
+/// The summary form of a reading of `letter`'s long exposure.
+pub fn score_of(reading: &Reading, letter: &str) -> fls_offboard::LegibilityScore {
+    let floor4 = |v: f64| (v * 1e4).floor() / 1e4;
+    fls_offboard::LegibilityScore {
+        read: reading.top().to_string(),
+        score: reading.candidates.first().map_or(0.0, |c| c.score),
+        intended_score: floor4(reading.score_of(letter)),
+        intended_rank: reading.rank_of(letter).unwrap_or(reading.probabilities.len() + 1),
+        candidates: reading
+            .candidates
+            .iter()
+            .map(|c| fls_offboard::ScoredChar { char: c.char.clone(), score: c.score })
+            .collect(),
+    }
+}
+
+/// The letter folders under `dir`: itself when it holds flight.csv, else its subfolders that do.
+fn letter_folders(dir: &Path) -> Result<Vec<PathBuf>> {
+    if dir.join("flight.csv").is_file() {
+        return Ok(vec![dir.to_path_buf()]);
+    }
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| bad_input(format!("--flight {}: {e}", dir.display())))?;
+    let mut out: Vec<PathBuf> =
+        entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.join("flight.csv").is_file()).collect();
+    out.sort();
+    if out.is_empty() {
+        return Err(bad_input(format!(
+            "--flight {}: neither it nor a folder in it holds flight.csv (give a letter folder of `fls illuminate`)",
+            dir.display()
+        )));
+    }
+    Ok(out)
+}
+
+fn intended_of_flight(dir: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v.get("letter")?.as_str().map(str::to_string)
+}
+
+/// Runs `fls legibility`.
+pub fn run(args: LegibilityArgs) -> Result<()> {
+    if args.images.is_empty() && args.flight.is_empty() {
+        return Err(bad_input("give at least one IMAGE or --flight DIR (see fls legibility --help)"));
+    }
+    if !(1..=37).contains(&args.top) {
+        return Err(bad_input(format!("--top {}: must be between 1 and 37 (the classes)", args.top)));
+    }
+    let intended: Vec<Option<String>> = match &args.intended {
+        None => vec![None; args.images.len()],
+        Some(chars) => {
+            let cs: Vec<char> = chars.chars().collect();
+            if cs.len() != args.images.len() {
+                return Err(bad_input(format!(
+                    "--intended {chars:?}: {} characters for {} pictures (give one per IMAGE, in order)",
+                    cs.len(),
+                    args.images.len()
+                )));
+            }
+            if let Some(c) = cs.iter().find(|c| !c.is_ascii_alphanumeric()) {
+                return Err(bad_input(format!("--intended {chars:?}: {c:?} is not one of A–Z, 0–9")));
+            }
+            cs.iter().map(|c| Some(c.to_ascii_uppercase().to_string())).collect()
+        }
+    };
+    let recognizer = recognizer(args.top)?;
+    let mut out = Vec::new();
+    for (path, want) in args.images.iter().zip(intended) {
+        let reading = recognizer.read_file(path).map_err(|e| {
+            if e.is_bad_input() {
+                bad_input(e.to_string())
+            } else {
+                anyhow::Error::new(e)
+            }
+        })?;
+        out.push(ReadingJson::new(path.display().to_string(), "image", reading, want));
+    }
+    for dir in &args.flight {
+        for folder in letter_folders(dir)? {
+            let rows = super::read_flight(&folder.join("flight.csv"))?;
+            if !rows.iter().any(|r| r.led != 0) {
+                return Err(bad_input(format!(
+                    "--flight {}: the LED was never on in flight.csv: no light to read",
+                    folder.display()
+                )));
+            }
+            let reading = read_flight_light(&recognizer, &rows, None)?;
+            out.push(ReadingJson::new(
+                folder.display().to_string(),
+                "flight",
+                reading,
+                intended_of_flight(&folder),
+            ));
+        }
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        print!("{}", table(&out));
+    }
+    Ok(())
+}
+
+/// The readings as a text table.
+pub fn table(rows: &[ReadingJson]) -> String {
+    let width = rows.iter().map(|r| r.image.chars().count()).max().unwrap_or(7).max(7);
+    let mut s =
+        format!("{:<width$}  read   score  then                      intended (rank, score)\n", "picture");
+    for r in rows {
+        let (top, score) = r.candidates.first().map_or(("none", 0.0), |c| (c.char.as_str(), c.score));
+        let then: Vec<String> =
+            r.candidates.iter().skip(1).take(3).map(|c| format!("{} {:.2}", c.char, c.score)).collect();
+        let want = match (&r.intended, r.intended_rank, r.intended_score) {
+            (Some(c), Some(k), Some(p)) => format!("{c} ({k}, {p:.2})"),
+            _ => "–".into(),
+        };
+        s += &format!("{:<width$}  {top:<5}  {score:.2}   {:<24}  {want}\n", r.image, then.join(", "));
+    }
+    s
+}
