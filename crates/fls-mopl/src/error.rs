@@ -71,6 +71,32 @@ pub enum PlanError {
         /// What is wrong, naming the field or the line and column.
         message: String,
     },
+    /// A multi-FLS request that cannot be met: more FLSs than the letter can be split for, a
+    /// separation the flight volume cannot hold, a setting out of range.
+    #[error("{setting} = {value}: {problem}")]
+    Fleet {
+        /// The setting as on the command line (`--fls`, `--min-separation`, …).
+        setting: &'static str,
+        /// The value given.
+        value: String,
+        /// Why it cannot be met.
+        problem: String,
+    },
+    /// A timed multi-FLS plan in which two FLSs come closer than the minimum separation, or one
+    /// flies in another's downwash.
+    #[error("FLS {a} and FLS {b} at t = {t_s:.2} s: {what} ({distance_m:.3} m)")]
+    Separation {
+        /// The first FLS (1-based; for downwash, the one below).
+        a: usize,
+        /// The second FLS (1-based; for downwash, the one above).
+        b: usize,
+        /// When, s after the plan's start.
+        t_s: f64,
+        /// The distance that breaks the rule, m (centre to centre, or horizontal for downwash).
+        distance_m: f64,
+        /// Which rule, in words.
+        what: String,
+    },
     /// The spline interpolation system is singular (should not happen for distinct points).
     #[error("stroke {stroke}: the interpolating spline could not be computed (singular system)")]
     SingularSpline {

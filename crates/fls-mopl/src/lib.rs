@@ -21,6 +21,7 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod fleet;
 pub mod letters;
 pub mod path;
 pub mod plan;
@@ -30,5 +31,5 @@ pub mod spline;
 
 pub use error::PlanError;
 pub use path::{SegmentCounts, WritingPath};
-pub use plan::{plan_shape, plan_shape_with, reference_name, PathOptions, Plan};
+pub use plan::{plan_path, plan_shape, plan_shape_with, reference_name, PathOptions, Plan};
 pub use settings::{PlannerSettings, Profile};

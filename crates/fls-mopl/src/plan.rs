@@ -226,6 +226,19 @@ pub fn plan_shape_with(
     if options.smooth_return {
         path.smooth_return()?;
     }
+    Ok(plan_path(&shape.name, path, shape.x_offset_m(settings.width_m), settings, options))
+}
+
+/// Plans a writing path built by the caller (e.g. one FLS's share of a letter, [`crate::fleet`]):
+/// per-segment samples and the trajectory, positions offset by `x_offset_m` in x. The path's
+/// options other than sampling (`smooth_return`) are the caller's to apply first.
+pub fn plan_path(
+    name: &str,
+    path: WritingPath,
+    x_offset_m: f64,
+    settings: &PlannerSettings,
+    options: &PathOptions,
+) -> Plan {
     let mut samples = Vec::with_capacity(path.segments.len());
     let mut distances = Vec::with_capacity(path.segments.len());
     for segment in &path.segments {
@@ -234,17 +247,8 @@ pub fn plan_shape_with(
         distances.push(along);
     }
     let distances_m = distances.into_iter().collect::<Option<Vec<Vec<f64>>>>();
-    let x_offset_m = shape.x_offset_m(settings.width_m);
-    let trajectory = assemble(&path, &samples, x_offset_m, settings, &shape.name);
-    Ok(Plan {
-        name: shape.name.clone(),
-        settings: *settings,
-        path,
-        samples,
-        x_offset_m,
-        distances_m,
-        trajectory,
-    })
+    let trajectory = assemble(&path, &samples, x_offset_m, settings, name);
+    Plan { name: name.to_string(), settings: *settings, path, samples, x_offset_m, distances_m, trajectory }
 }
 
 /// Builds the trajectory from segment samples (reference/mopl/ALGORITHM.md, "From segment samples
@@ -271,18 +275,7 @@ fn assemble(
             accelerations: None,
         })
         .collect();
-    // Cyclic forward difference over the concatenated positions.
-    let flat: Vec<Point3<f64>> = fragments.iter().flat_map(|f| f.positions.iter().copied()).collect();
-    let mut k = 0;
-    for f in &mut fragments {
-        f.velocities = (0..f.positions.len())
-            .map(|i| {
-                let next = flat[(k + i + 1) % flat.len()];
-                (next - f.positions[i]) / dt
-            })
-            .collect();
-        k += f.positions.len();
-    }
+    fill_velocities(&mut fragments, dt);
     let polyline: f64 = samples.iter().map(|s| s.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>()).sum();
     let mut trajectory = Trajectory {
         fps: settings.fps,
@@ -304,6 +297,23 @@ fn assemble(
         trajectory.derive_accelerations();
     }
     trajectory
+}
+
+/// Sets each fragment's velocities to the reference's cyclic forward difference over the
+/// concatenated positions: `velocity[i] = (position[i+1] − position[i]) / dt`, the last pointing at
+/// the first (DESIGN §3).
+pub(crate) fn fill_velocities(fragments: &mut [Fragment], dt: f64) {
+    let flat: Vec<Point3<f64>> = fragments.iter().flat_map(|f| f.positions.iter().copied()).collect();
+    let mut k = 0;
+    for f in fragments.iter_mut() {
+        f.velocities = (0..f.positions.len())
+            .map(|i| {
+                let next = flat[(k + i + 1) % flat.len()];
+                (next - f.positions[i]) / dt
+            })
+            .collect();
+        k += f.positions.len();
+    }
 }
 
 /// The original's file name for a plan: `N_0.4x0.6m_fps30_speed0.75_accel0.1`, without the accel

@@ -31,6 +31,7 @@
 
 pub mod camera_source;
 pub mod error;
+pub mod fleet;
 pub mod led;
 pub mod link;
 pub mod mavlink_vehicle;
@@ -40,5 +41,6 @@ pub mod summary;
 pub mod tracking;
 
 pub use error::OffboardError;
+pub use fleet::{fly_fleet, FleetReport};
 pub use mission::{fly_mission, Failsafe, MissionConfig, MissionReport, MissionRunner};
 pub use summary::{summarize, LegibilityScore, Localization, Pipeline, RunContext, RunSummary, ScoredChar};

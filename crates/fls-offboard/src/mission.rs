@@ -81,6 +81,15 @@ pub struct MissionConfig {
     /// The tracking levers: a dark rehearsal pass and a per-axis lead (crate::tracking). Default
     /// none (the paper's mission).
     pub tracking: TrackingConfig,
+    /// Start the first pass exactly at this time of the mission's log clock (`t_s`: 0 at the
+    /// mission's first vehicle state), s; the hold lasts until then, at least `hold_s`. Several
+    /// FLSs flying one timed plan start together. Default `None` (after
+    /// `hold_s`); a vehicle not ready in time ends with the failsafe `late_start`.
+    pub start_at_s: Option<f64>,
+    /// Fly the last pass's RETURN too (every pass ends back at the start). Default false (the
+    /// paper: the last pass skips its return). Several FLSs keep it, so that their passes stay in
+    /// step and each ends at its own parking spot.
+    pub last_pass_return: bool,
 }
 
 impl Default for MissionConfig {
@@ -105,6 +114,8 @@ impl Default for MissionConfig {
             battery_low_for_s: 0.5,
             localization_timeout_s: 1.0,
             tracking: TrackingConfig::default(),
+            start_at_s: None,
+            last_pass_return: false,
         }
     }
 }
@@ -141,6 +152,9 @@ impl MissionConfig {
         )?;
         check(pos(self.approach_s), "approach_s", self.approach_s, "must be a positive number of seconds")?;
         check(non_neg(self.hold_s), "hold_s", self.hold_s, "must be a non-negative number of seconds")?;
+        if let Some(at) = self.start_at_s {
+            check(non_neg(at), "start_at_s", at, "must be a non-negative number of seconds")?;
+        }
         check(pos(self.return_s), "return_s", self.return_s, "must be a positive number of seconds")?;
         check(non_neg(self.hover_s), "hover_s", self.hover_s, "must be a non-negative number of seconds")?;
         check(non_neg(self.ground_s), "ground_s", self.ground_s, "must be a non-negative number of seconds")?;
@@ -208,11 +222,14 @@ pub enum Failsafe {
     LandTimeout,
     /// A vehicle command or state read failed (the message is in [`MissionReport::error`]).
     Link,
+    /// The vehicle was not holding at the trajectory's start by `start_at_s` (several FLSs start
+    /// together; one that is late would break the timed plan).
+    LateStart,
 }
 
 impl Failsafe {
     /// The reason as written in `summary.json`: `battery`, `localization`, `interrupt`,
-    /// `arm_failed`, `takeoff_timeout`, `land_timeout`, `link`.
+    /// `arm_failed`, `takeoff_timeout`, `land_timeout`, `link`, `late_start`.
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Battery => "battery",
@@ -222,6 +239,7 @@ impl Failsafe {
             Self::TakeoffTimeout => "takeoff_timeout",
             Self::LandTimeout => "land_timeout",
             Self::Link => "link",
+            Self::LateStart => "late_start",
         }
     }
 }
@@ -882,17 +900,22 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             fragment: None,
         };
         // Whole setpoint periods only, so no hold setpoint falls after the hold ends.
-        let n_hold = (cfg.hold_s / tau + 1e-9).floor() as usize;
+        let hold_s = match cfg.start_at_s.map(|at| self.t0_s + at) {
+            Some(at) if at + 1e-9 < start + cfg.hold_s => return Err(Stop::Failsafe(Failsafe::LateStart)),
+            Some(at) => at - start,
+            None => cfg.hold_s,
+        };
+        let n_hold = (hold_s / tau + 1e-9).floor() as usize;
         let holds: Vec<StreamPoint> =
             (1..=n_hold).map(|k| StreamPoint { due_s: k as f64 * tau, ..hold }).collect();
-        self.stream(start, &holds, cfg.hold_s)?;
+        self.stream(start, &holds, hold_s)?;
 
         // The passes: pass p starts where pass p − 1 ended, so setpoint k of every pass is due k·τ
         // after its pass starts and the stream keeps its rhythm across passes. With a rehearsal, it
         // is the first of them (LED off, not measured).
-        let mut pass_start = start + cfg.hold_s;
+        let mut pass_start = start + hold_s;
         let full = pass_stream(trajectory, false);
-        let last_pass = pass_stream(trajectory, true);
+        let last_pass = pass_stream(trajectory, !cfg.last_pass_return);
         let tracking = cfg.tracking;
         let mut passes: Vec<(Phase, u32, Vec<StreamPoint>)> = Vec::new();
         if tracking.rehearsal {

@@ -559,3 +559,32 @@ fn a_lead_sends_each_axis_early_and_logs_the_plan() {
     assert!((sent_up - row.sp_z_m - 0.04).abs() < 0.002, "sent {sent_up} vs logged {}", row.sp_z_m);
     assert!((sent.y - row.sp_x_m).abs() < 1e-9, "no horizontal lead");
 }
+
+#[test]
+fn a_common_start_time_holds_until_then_and_a_late_vehicle_fails_safe() {
+    let t = small_letter();
+    // On time: the first trajectory setpoint goes out at the start time exactly.
+    let mut mock = Mock::new();
+    let cfg = MissionConfig {
+        repeat: 1,
+        start_at_s: Some(20.0),
+        last_pass_return: true,
+        ..MissionConfig::default()
+    };
+    let r = fly(&t, &mut mock, cfg);
+    assert!(r.failsafe.is_none() && r.landed, "{:?}", r.failsafe);
+    let first = r.rows.iter().find(|row| row.phase == Phase::Trajectory).unwrap();
+    assert!((first.t_s - 20.0).abs() < 0.01, "trajectory began at {}", first.t_s);
+    // The last (only) pass flew its return: its last logged setpoint is within one setpoint step
+    // (10 mm here) of the start, not at the last stroke's end 0.4 m away.
+    let last = r.rows.iter().rfind(|row| row.phase == Phase::Trajectory).unwrap();
+    let end = Point3::new(last.sp_x_m, last.sp_y_m, last.sp_z_m);
+    assert!((end - t.start_position).norm() < 0.0101, "ended at {end:?}");
+    // Too early to be ready: never starts the trajectory, lands with `late_start`.
+    let mut mock = Mock::new();
+    let r = fly(&t, &mut mock, MissionConfig { start_at_s: Some(2.0), ..MissionConfig::default() });
+    assert_landed_with(&r, &mock, Failsafe::LateStart);
+    assert!(r.rows.iter().all(|row| row.phase != Phase::Trajectory));
+    let bad = MissionConfig { start_at_s: Some(f64::NAN), ..MissionConfig::default() };
+    assert!(bad.validate().unwrap_err().to_string().contains("start_at_s"));
+}

@@ -49,6 +49,9 @@ pub struct SimConfig {
     /// Physics integration rate, Hz. Default 1200; must be a whole multiple of the flight
     /// controller's loop rate (`SCHED_LOOP_RATE`, 400 Hz) and ≥ 400.
     pub physics_rate_hz: f64,
+    /// Where the vehicle stands at the start: (north, east) on the floor, m. Default (0, 0), the
+    /// floor marker's centre. Several FLSs in one world each take off from their own spot.
+    pub takeoff_spot_ne_m: [f64; 2],
 }
 
 impl Default for SimConfig {
@@ -63,6 +66,7 @@ impl Default for SimConfig {
             localization: LocalizationNoise::default(),
             blackout: None,
             physics_rate_hz: 1200.0,
+            takeoff_spot_ne_m: [0.0, 0.0],
         }
     }
 }
@@ -75,6 +79,15 @@ impl SimConfig {
     pub fn validate(&self) -> Result<(), SimError> {
         self.airframe.validate()?;
         self.localization.validate()?;
+        for (axis, v) in ["north", "east"].iter().zip(self.takeoff_spot_ne_m) {
+            if !(v.is_finite() && v.abs() <= 100.0) {
+                return Err(SimError::OutOfRange {
+                    field: format!("takeoff_spot_ne_m.{axis}"),
+                    value: v,
+                    bound: "must be within ±100 m of the origin".into(),
+                });
+            }
+        }
         let fc = FcParams::from_params(&self.params)?;
         let cells = f64::from(self.airframe.battery.cells);
         let (lo, hi) = (3.27 * cells, 4.2 * cells + 1e-9);
@@ -221,8 +234,11 @@ impl SimVehicle {
         let fc = FlightController::new(&config.params)?;
         let substeps = (config.physics_rate_hz * fc.dt_s()).round() as u32;
         let limits = VehicleLimits::from_config(&config)?;
+        let mut quad = Quadrotor::new(frame, config.initial_battery_v);
+        let [north, east] = config.takeoff_spot_ne_m;
+        quad.state_mut().position_ned_m = nalgebra::Point3::new(north, east, 0.0);
         Ok(Self {
-            quad: Quadrotor::new(frame, config.initial_battery_v),
+            quad,
             physics_dt_s: 1.0 / config.physics_rate_hz,
             fc,
             disturbance: DisturbanceModel::new(config.disturbance, config.disturbances, config.seed),
@@ -467,6 +483,24 @@ mod tests {
         let partial: SimConfig = serde_json::from_str(r#"{"seed": 3}"#).unwrap();
         assert_eq!(partial.seed, 3);
         assert_eq!(partial.params.len(), Params::fls_default().len());
+    }
+
+    #[test]
+    fn a_vehicle_stands_on_its_takeoff_spot_and_a_bad_spot_is_refused() {
+        let mut v =
+            SimVehicle::new(SimConfig { takeoff_spot_ne_m: [-0.6, 0.45], ..Default::default() }).unwrap();
+        let s = v.state().unwrap();
+        let p = s.true_position_ned_m.unwrap();
+        assert!((p.x + 0.6).abs() < 1e-12 && (p.y - 0.45).abs() < 1e-12, "{s:?}");
+        // The flight controller's estimate follows once position fixes arrive.
+        v.wait_until(1.0).unwrap();
+        let e = v.state().unwrap().position_ned_m;
+        assert!((e.x + 0.6).abs() < 0.05 && (e.y - 0.45).abs() < 0.05, "{e:?}");
+        let err = SimVehicle::new(SimConfig { takeoff_spot_ne_m: [f64::NAN, 0.0], ..Default::default() })
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(err.contains("takeoff_spot_ne_m.north"), "{err}");
     }
 
     #[test]

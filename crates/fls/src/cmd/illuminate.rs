@@ -57,10 +57,11 @@ pub struct IlluminateArgs {
     /// Seed of every random process (gusts, turbulence, sensor and localization noise).
     #[arg(long, default_value_t = 1, value_name = "N")]
     seed: u64,
-    /// Position source of the simulated FLS. The default is the camera loop since it flies all 26
-    /// letters without failsafe (docs/simulator.md); `truth` is ≈ 15× faster.
-    #[arg(long, value_enum, default_value_t = LocalizationArg::Camera)]
-    localization: LocalizationArg,
+    /// Position source of the simulated FLS [default: `camera`, the camera loop, since it flies all
+    /// 26 letters without failsafe (docs/simulator.md); `truth` with --fls K ≥ 2, whose FLSs fly
+    /// out of the one floor marker's view]. `truth` is ≈ 15× faster.
+    #[arg(long, value_enum)]
+    localization: Option<LocalizationArg>,
     /// Side of the square 4-LED floor marker for --localization camera, m [default: 0.04, the
     /// reference marker].
     #[arg(long, default_value_t = 0.04, value_name = "M")]
@@ -117,6 +118,8 @@ pub struct IlluminateArgs {
     quiet: bool,
     #[command(flatten)]
     led: LedOptions,
+    #[command(flatten)]
+    fleet: super::fleet::FleetArgs,
 }
 
 /// One letter's result, for the run's table.
@@ -144,6 +147,9 @@ struct RunFile<'a> {
     pipeline: Pipeline,
     repeats: u32,
     letters: &'a [RunSummary],
+    /// Letters flown by several FLSs (`--fls K`), each as its `<letter>/summary.json`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    fleets: Vec<serde_json::Value>,
     table: &'a [RunRow],
     paper_table_1: [(&'static str, f64, f64); 4],
     simulated_s: f64,
@@ -173,6 +179,17 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         return Err(bad_input("--repeat 0: fly the trajectory at least once"));
     }
     let blackout = args.localization_blackout.as_deref().map(parse_blackout).transpose()?;
+    let localization_arg = match (args.localization, args.fleet.fls) {
+        (Some(LocalizationArg::Camera), k) if k > 1 => {
+            return Err(bad_input(format!(
+                "--localization camera with --fls {k}: the camera loop sees one 4-LED floor marker under the \
+                 letter, and several FLSs fly up to a metre from it, out of its view; use --localization truth"
+            )))
+        }
+        (Some(l), _) => l,
+        (None, 1) => LocalizationArg::Camera,
+        (None, _) => LocalizationArg::Truth,
+    };
     let params = load_params(args.params.as_deref())?;
     let mut sim_config = SimConfig {
         seed: args.seed,
@@ -185,14 +202,14 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         sim_config.initial_battery_v = v;
     }
     sim_config.validate().map_err(|e| bad_input(format!("simulator settings: {e}")))?;
-    let localization = match args.localization {
+    let localization = match localization_arg {
         LocalizationArg::Truth => Localization::Truth,
         LocalizationArg::Camera => Localization::Camera,
     };
     let mut camera_config =
         CameraLoopConfig::from_params(&sim_config.params).context("the camera loop's settings")?;
     camera_config.marker_side_m = args.marker_side;
-    if args.localization == LocalizationArg::Camera {
+    if localization_arg == LocalizationArg::Camera {
         camera_config.validate().map_err(|e| bad_input(format!("--marker-side: {e}")))?;
     }
     let limits =
@@ -237,6 +254,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
             args.levers
         )));
     }
+    let shapes = planner.shapes(&args.letters)?;
     let mut plans = planner.plan_all(&args.letters, paper_defaults)?;
     for plan in &mut plans {
         if levers.feed_forward {
@@ -257,6 +275,41 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         check_feasible(&plan.name, &plan.trajectory, &limits, &volume)?;
         args.led.resolve(&mission.led, &plan.name, &plan.trajectory)?;
     }
+    let fleet_mode = args.fleet.fls != 1;
+    if fleet_mode && args.attribute {
+        return Err(bad_input(format!(
+            "--attribute with --fls {}: the attribution flies one FLS per letter",
+            args.fleet.fls
+        )));
+    }
+    let progress = progress_bar(&plans, &mission, args.quiet || args.json, args.attribute);
+    let fleet_flight = super::fleet::FleetFlight {
+        sim: &sim_config,
+        camera: &camera_config,
+        mission: &mission,
+        camera_loop: localization_arg == LocalizationArg::Camera,
+        feed_forward: levers.feed_forward,
+        even_spacing: planner.even_spacing,
+        context: RunContext {
+            letter: String::new(),
+            seed: args.seed,
+            localization,
+            pipeline: Some(pipeline),
+            levers: levers.names(),
+        },
+        progress: &progress,
+    };
+    let mut fleets = Vec::new();
+    if fleet_mode {
+        for (plan, shape) in plans.iter().zip(&shapes) {
+            let fleet = super::fleet::plan_letter(shape, plan, &args.fleet, &fleet_flight)?;
+            for d in &fleet.drones {
+                check_feasible(&format!("{} FLS {}", plan.name, d.index), &d.trajectory, &limits, &volume)?;
+                args.led.resolve(&mission.led, &plan.name, &d.trajectory)?;
+            }
+            fleets.push(fleet);
+        }
+    }
 
     let out = match &args.out {
         Some(out) => {
@@ -272,14 +325,32 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     let recognizer = super::legibility::recognizer(5)?;
     let mut simulated_s = 0.0;
     let mut attributions = Vec::new();
-    let progress = progress_bar(&plans, &mission, args.quiet || args.json, args.attribute);
-    for plan in &plans {
+    let mut fleet_summaries = Vec::new();
+    for (n, plan) in plans.iter().enumerate() {
         let dir = out.join(&plan.name);
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         progress.set_message(format!("flying {}", plan.name));
+        if let Some(fleet) = fleets.get(n) {
+            let row = super::fleet::fly_letter(&dir, plan, fleet, &args.fleet, &fleet_flight, &recognizer)?;
+            simulated_s += row.simulated_s;
+            let text = std::fs::read_to_string(dir.join("summary.json"))?;
+            fleet_summaries.push(serde_json::from_str::<serde_json::Value>(&text)?);
+            table.push(RunRow {
+                letter: plan.name.clone(),
+                illumination_s: row.illumination_s,
+                delta_traj_mm: row.delta_traj_mm,
+                delta_traj_lit_mm: row.delta_traj_mm,
+                flight_s: row.flight_s,
+                landed: row.landed,
+                failsafe: row.failsafe,
+                legibility: row.legibility,
+                folder: dir.display().to_string(),
+            });
+            continue;
+        }
         let flight =
             Flight { sim: &sim_config, camera: &camera_config, mission: &mission, progress: &progress };
-        let source = match args.localization {
+        let source = match localization_arg {
             LocalizationArg::Truth => Source::Truth,
             LocalizationArg::Camera => Source::Camera,
         };
@@ -332,6 +403,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         pipeline,
         repeats: args.repeat,
         letters: &summaries,
+        fleets: fleet_summaries,
         table: &table,
         paper_table_1: [("S", 7.0, 51.0), ("E", 25.0, 42.0), ("O", 8.0, 56.0), ("N", 18.0, 46.0)],
         simulated_s,

@@ -2,6 +2,7 @@
 
 pub mod export;
 pub mod figures;
+pub mod fleet;
 pub mod fly;
 pub mod illuminate;
 pub mod legibility;

@@ -1,0 +1,931 @@
+//! Several FLSs per letter (the paper's second future-work item): split a letter's lit strokes
+//! among k FLSs, time them on one clock, and check their separation over the whole timed plan.
+//!
+//! **Pieces.** The letter's strokes, and — while there are fewer than [`FleetOptions::max_pieces`]
+//! — the longest splittable one cut in two (a line at its middle, a spline of ≥ 5 control points at
+//! the control point nearest its middle, each half keeping ≥ 3). Every piece set from "no cuts" to
+//! "max cuts" is searched.
+//!
+//! **Who draws what.** Each FLS has a parking spot in a lane [`FleetOptions::park_depth_m`] in front
+//! of the letter's plane (letter y < 0) at the letter's bottom height, spots
+//! [`FleetOptions::park_spacing_m`] apart in x. Its writing path keeps the paper's semantics: a
+//! DARK move from its spot to its first piece, its pieces in the designer's stroke order (LIT),
+//! DARK moves between them where they do not join, and a RETURN to its spot. For a piece set, every
+//! assignment of pieces to FLSs (each FLS at least one piece) is enumerated — at most 4⁸ = 65 536 —
+//! and bounded below by its longest FLS's own lit span (first LED on to last LED off of that FLS
+//! alone, from the sampled profile). That bound is exact for an assignment whose FLSs never have to
+//! wait for each other.
+//!
+//! **When.** The best [`FleetOptions::candidates`] assignments by that bound are timed: for each
+//! order of the FLSs (k! ≤ 24), each FLS in turn takes the smallest start delay (a multiple of
+//! [`FleetOptions::delay_step_s`], waiting at its parking spot, off the letter's plane) at which
+//! its whole path keeps clear of the FLSs already placed: centres at least
+//! `min_separation + margin` apart, and never inside the downwash cylinder below another FLS
+//! (radius and depth + margin). The plan kept is the one with the shortest illumination (first LED
+//! on of any FLS to the last LED off), then the shortest flight; every FLS's trajectory is padded at
+//! its spot to the same length, so all passes of all FLSs start together.
+//!
+//! **Optimality gap.** The result is at least the smallest lower bound over all assignments of all
+//! piece sets; [`FleetPlan::lower_bound_s`] reports it, so the gap of each plan is known. The
+//! search is exact over assignments for the bound; waits only at the start (not between pieces) and
+//! cuts only in halves are where a better plan could be missed. For more FLSs or pieces the
+//! enumeration (kⁿ) would not scale; a local search over assignments would replace it.
+//!
+//! [`check_separation`] checks any set of trajectories on one clock and names the FLSs, the time
+//! and the distance of the first violation.
+
+use nalgebra::{Point3, Vector3};
+
+use crate::letters::Shape;
+use crate::path::{Curve, Segment, WritingPath};
+use crate::plan::{fill_velocities, plan_path, PathOptions};
+use crate::{PlanError, PlannerSettings};
+use fls_core::{Fragment, SegmentState, Trajectory};
+
+/// Two points closer than this are the same (as the writing path's rule).
+const SAME_POINT_M: f64 = 1e-9;
+
+/// How a letter is shared among several FLSs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FleetOptions {
+    /// FLSs per letter, 1–4.
+    pub drones: usize,
+    /// Closest two FLSs may come, centre to centre, m. Default 0.25 (the 153 g FLS).
+    pub min_separation_m: f64,
+    /// Radius of the downwash cylinder below each FLS, m. Default 0.15 (see docs/notes/multi-fls.md).
+    pub downwash_radius_m: f64,
+    /// Depth of the downwash cylinder below each FLS, m. Default 0.5.
+    pub downwash_depth_m: f64,
+    /// Planned on top of the separation and the cylinder, for the tracking error, m. Default 0.05.
+    pub margin_m: f64,
+    /// Distance of the parking lane in front of the letter's plane, m. Default 0.6.
+    pub park_depth_m: f64,
+    /// Spacing of parking spots along the lane, m. Default 0.45.
+    pub park_spacing_m: f64,
+    /// Most pieces a letter is cut into. Default 8.
+    pub max_pieces: usize,
+    /// Half the flight volume's width (|x| of every parking spot), m. Default 1.5.
+    pub volume_half_width_m: f64,
+    /// The flight volume's depth in front of the letter (the parking lane must fit), m. Default 1.5.
+    pub volume_depth_m: f64,
+    /// Granularity of start delays, s. Default 0.2.
+    pub delay_step_s: f64,
+    /// Assignments timed in full (the best by lower bound). Default 40.
+    pub candidates: usize,
+}
+
+impl Default for FleetOptions {
+    fn default() -> Self {
+        FleetOptions {
+            drones: 1,
+            min_separation_m: 0.25,
+            downwash_radius_m: 0.15,
+            downwash_depth_m: 0.5,
+            margin_m: 0.05,
+            park_depth_m: 0.6,
+            park_spacing_m: 0.45,
+            max_pieces: 8,
+            volume_half_width_m: 1.5,
+            volume_depth_m: 1.5,
+            delay_step_s: 0.2,
+            candidates: 40,
+        }
+    }
+}
+
+fn fleet_err(setting: &'static str, value: impl std::fmt::Display, problem: impl Into<String>) -> PlanError {
+    PlanError::Fleet { setting, value: value.to_string(), problem: problem.into() }
+}
+
+impl FleetOptions {
+    /// Checks every field; the error names the setting (as on the command line) and its value.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        if !(1..=4).contains(&self.drones) {
+            return Err(fleet_err(
+                "--fls",
+                self.drones,
+                "must be 1 to 4 (the split search is exact up to 4 FLSs)",
+            ));
+        }
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        for (setting, v) in [
+            ("--min-separation", self.min_separation_m),
+            ("--downwash-radius", self.downwash_radius_m),
+            ("--downwash-depth", self.downwash_depth_m),
+            ("park_depth_m", self.park_depth_m),
+            ("park_spacing_m", self.park_spacing_m),
+            ("volume_half_width_m", self.volume_half_width_m),
+            ("volume_depth_m", self.volume_depth_m),
+            ("delay_step_s", self.delay_step_s),
+        ] {
+            if !positive(v) {
+                return Err(fleet_err(setting, v, "must be a positive number"));
+            }
+        }
+        if !(self.margin_m.is_finite() && self.margin_m >= 0.0) {
+            return Err(fleet_err("margin_m", self.margin_m, "must be ≥ 0"));
+        }
+        if !(2..=8).contains(&self.max_pieces) || self.candidates == 0 {
+            return Err(fleet_err(
+                "max_pieces",
+                self.max_pieces,
+                "must be 2 to 8, with at least one candidate",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The separation planned for: the minimum plus the margin.
+    fn planned_separation_m(&self) -> f64 {
+        self.min_separation_m + self.margin_m
+    }
+}
+
+/// The rules [`check_separation`] checks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeparationRules {
+    /// Closest two FLSs may come, centre to centre, m.
+    pub min_separation_m: f64,
+    /// Radius of the downwash cylinder below each FLS, m (0: not checked).
+    pub downwash_radius_m: f64,
+    /// Its depth, m.
+    pub downwash_depth_m: f64,
+}
+
+impl From<&FleetOptions> for SeparationRules {
+    fn from(o: &FleetOptions) -> Self {
+        SeparationRules {
+            min_separation_m: o.min_separation_m,
+            downwash_radius_m: o.downwash_radius_m,
+            downwash_depth_m: o.downwash_depth_m,
+        }
+    }
+}
+
+/// One piece of a letter's lit strokes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Piece {
+    /// The stroke it comes from (0-based, designer order).
+    pub stroke: usize,
+    /// Which part of that stroke (0-based) of how many.
+    pub part: usize,
+    /// Parts the stroke was cut into.
+    pub parts: usize,
+    /// Control points, letter frame (centred like the trajectory), m.
+    pub points: Vec<Point3<f64>>,
+}
+
+impl Piece {
+    fn start(&self) -> Point3<f64> {
+        self.points[0]
+    }
+
+    fn end(&self) -> Point3<f64> {
+        self.points[self.points.len() - 1]
+    }
+
+    fn length_m(&self) -> f64 {
+        self.points.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+    }
+}
+
+/// One FLS's share of the letter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DronePlan {
+    /// 1-based.
+    pub index: usize,
+    /// Its parking spot (the hover point above its takeoff spot; letter frame, z = 0), m.
+    pub spot: Point3<f64>,
+    /// The pieces it draws (indices into [`FleetPlan::pieces`]), in flight order.
+    pub pieces: Vec<usize>,
+    /// How long it waits at its spot before its first move, s.
+    pub start_delay_s: f64,
+    /// How long it waits in all (at its spot and between moves), s.
+    pub wait_s: f64,
+    /// Its trajectory: DARK from its spot (after the wait), LIT pieces, DARK between, RETURN to
+    /// its spot (padded there so every FLS's trajectory has the same length).
+    pub trajectory: Trajectory,
+}
+
+/// The closest approach in a timed plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClosestApproach {
+    /// The smallest centre-to-centre distance, m.
+    pub distance_m: f64,
+    /// When, s after the plan's start.
+    pub t_s: f64,
+    /// The two FLSs (1-based).
+    pub drones: (usize, usize),
+}
+
+/// A letter shared among several FLSs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FleetPlan {
+    /// The letter.
+    pub letter: String,
+    /// The pieces its lit strokes were cut into.
+    pub pieces: Vec<Piece>,
+    /// One plan per FLS.
+    pub drones: Vec<DronePlan>,
+    /// First LED on (any FLS) to last LED off (any FLS) in one pass, s.
+    pub illumination_s: f64,
+    /// The smallest lower bound over every assignment searched, s: no split of these pieces can
+    /// illuminate faster (with these cuts and profiles).
+    pub lower_bound_s: f64,
+    /// The closest two FLSs come in the planned setpoints.
+    pub closest: ClosestApproach,
+    /// Assignments bounded, over all piece sets.
+    pub assignments: usize,
+    /// Assignments timed in full.
+    pub timed: usize,
+}
+
+/// The lit strokes of `shape` as pieces in the trajectory's frame (centred in x).
+fn strokes_of(shape: &Shape, settings: &PlannerSettings) -> Vec<Piece> {
+    let off = Vector3::new(shape.x_offset_m(settings.width_m), 0.0, 0.0);
+    shape
+        .scaled_strokes(settings.width_m, settings.height_m)
+        .into_iter()
+        .enumerate()
+        .map(|(i, s)| Piece { stroke: i, part: 0, parts: 1, points: s.iter().map(|p| p + off).collect() })
+        .collect()
+}
+
+/// Cuts `piece` in two, or `None` when it cannot be cut (a spline of 3 or 4 control points).
+fn cut(piece: &Piece) -> Option<(Piece, Piece)> {
+    let pts = &piece.points;
+    let (a, b) = if pts.len() == 2 {
+        let mid = Point3::from((pts[0].coords + pts[1].coords) / 2.0);
+        (vec![pts[0], mid], vec![mid, pts[1]])
+    } else if pts.len() >= 5 {
+        let total = piece.length_m();
+        let mut along = 0.0;
+        let mut best = (f64::INFINITY, 2);
+        for i in 1..pts.len() - 1 {
+            along += (pts[i] - pts[i - 1]).norm();
+            if i >= 2 && i + 2 < pts.len() && (along - total / 2.0).abs() < best.0 {
+                best = ((along - total / 2.0).abs(), i);
+            }
+        }
+        (pts[..=best.1].to_vec(), pts[best.1..].to_vec())
+    } else {
+        return None;
+    };
+    let half = |points, part| Piece { stroke: piece.stroke, part, parts: piece.parts * 2, points };
+    Some((half(a, piece.part * 2), half(b, piece.part * 2 + 1)))
+}
+
+/// The piece sets searched: the strokes, then one more cut of the longest cuttable piece at a time.
+fn piece_sets(strokes: Vec<Piece>, max_pieces: usize) -> Vec<Vec<Piece>> {
+    let mut sets = vec![strokes];
+    loop {
+        let last = &sets[sets.len() - 1];
+        if last.len() >= max_pieces {
+            break;
+        }
+        let longest = last
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| cut(p).is_some())
+            .max_by(|a, b| a.1.length_m().total_cmp(&b.1.length_m()));
+        let Some((i, _)) = longest else { break };
+        let Some((a, b)) = cut(&last[i]) else { break };
+        let mut next = last.clone();
+        next.splice(i..=i, [a, b]);
+        sets.push(next);
+    }
+    sets
+}
+
+fn line(state: SegmentState, from: Point3<f64>, to: Point3<f64>) -> Segment {
+    Segment { state, control_points: vec![from, to], stroke: None, curve: Curve::Line { from, to } }
+}
+
+/// One FLS's writing path: spot → pieces in order → spot.
+fn drone_path(spot: Point3<f64>, pieces: &[&Piece]) -> Result<WritingPath, PlanError> {
+    let mut segments = Vec::new();
+    let mut at = spot;
+    for (k, p) in pieces.iter().enumerate() {
+        if (p.start() - at).norm() >= SAME_POINT_M {
+            segments.push(line(SegmentState::Dark, at, p.start()));
+        }
+        segments.push(Segment {
+            state: SegmentState::Lit,
+            control_points: p.points.clone(),
+            stroke: Some(k),
+            curve: Curve::through(&p.points, k)?,
+        });
+        at = p.end();
+    }
+    segments.push(line(SegmentState::Return, at, spot));
+    Ok(WritingPath { segments })
+}
+
+/// Setpoints of one segment planned alone (the first sample dropped, as in a trajectory).
+fn segment_ticks(segment: Segment, settings: &PlannerSettings, options: &PathOptions) -> usize {
+    let plan = plan_path("piece", WritingPath { segments: vec![segment] }, 0.0, settings, options);
+    plan.trajectory.setpoint_count()
+}
+
+/// Per-FLS parking spots, centred on the letter: x = (i − (k−1)/2)·spacing, y = −depth, z = 0.
+fn spots(opts: &FleetOptions) -> Result<Vec<Point3<f64>>, PlanError> {
+    let k = opts.drones;
+    let spacing = opts.park_spacing_m.max(opts.planned_separation_m() + 0.05);
+    let depth = opts.park_depth_m.max(opts.planned_separation_m() + 0.1);
+    let half = spacing * (k as f64 - 1.0) / 2.0;
+    if half > opts.volume_half_width_m || depth > opts.volume_depth_m {
+        return Err(fleet_err(
+            "--min-separation",
+            opts.min_separation_m,
+            format!(
+                "{k} parking spots {spacing:.2} m apart, {depth:.2} m in front of the letter, do not fit the flight \
+                 volume (±{:.2} m wide, {:.2} m deep)",
+                opts.volume_half_width_m, opts.volume_depth_m
+            ),
+        ));
+    }
+    Ok((0..k).map(|i| Point3::new(i as f64 * spacing - half, -depth, 0.0)).collect())
+}
+
+/// A lower-bounded assignment of pieces to FLSs.
+#[derive(Debug, Clone)]
+struct Candidate {
+    set: usize,
+    owner: Vec<usize>,
+    bound_ticks: usize,
+    total_ticks: usize,
+}
+
+/// Every assignment of `n` pieces to `k` FLSs in which each FLS gets one, with its bound.
+fn bound_assignments(
+    set: usize,
+    pieces: &[Piece],
+    k: usize,
+    lit: &[usize],
+    dark: &[Vec<usize>],
+    out: &mut Vec<Candidate>,
+) -> usize {
+    let n = pieces.len();
+    let total = k.pow(n as u32);
+    let mut owner = vec![0usize; n];
+    for code in 0..total {
+        let mut c = code;
+        for o in owner.iter_mut() {
+            *o = c % k;
+            c /= k;
+        }
+        let mut span = vec![0usize; k];
+        let mut last: Vec<Option<usize>> = vec![None; k];
+        for (p, &d) in owner.iter().enumerate() {
+            if let Some(q) = last[d] {
+                span[d] += dark[q][p];
+            }
+            span[d] += lit[p];
+            last[d] = Some(p);
+        }
+        if last.iter().any(Option::is_none) {
+            continue;
+        }
+        out.push(Candidate {
+            set,
+            owner: owner.clone(),
+            bound_ticks: span.iter().copied().max().unwrap_or(0),
+            total_ticks: span.iter().sum(),
+        });
+    }
+    total
+}
+
+/// Positions of a trajectory on its clock: tick 0 the start, tick i ≥ 1 setpoint i.
+fn timeline(t: &Trajectory) -> Vec<Point3<f64>> {
+    std::iter::once(t.start_position)
+        .chain(t.fragments.iter().flat_map(|f| f.positions.iter().copied()))
+        .collect()
+}
+
+/// Whether `a` and `b` keep `rules` (with `margin` added), and if not, why.
+fn conflict(
+    a: &Point3<f64>,
+    b: &Point3<f64>,
+    rules: &SeparationRules,
+    margin: f64,
+) -> Option<(f64, &'static str)> {
+    let d = (a - b).norm();
+    if d < rules.min_separation_m + margin {
+        return Some((d, "closer than the minimum separation"));
+    }
+    if rules.downwash_radius_m > 0.0 {
+        let horizontal = ((a.x - b.x).powi(2) + (a.y - b.y).powi(2)).sqrt();
+        let dz = (a.z - b.z).abs();
+        if horizontal < rules.downwash_radius_m + margin && dz < rules.downwash_depth_m {
+            return Some((horizontal, "in the downwash of the one above"));
+        }
+    }
+    None
+}
+
+/// The first tick at which drone `a` (shifted by `shift_a` ticks, holding its start before and its
+/// end after) conflicts with any of `placed` (each with its shift), or `None`.
+fn first_conflict(
+    a: &[Point3<f64>],
+    shift_a: usize,
+    placed: &[(&[Point3<f64>], usize)],
+    horizon: usize,
+    rules: &SeparationRules,
+    margin: f64,
+) -> Option<usize> {
+    let at = |tl: &[Point3<f64>], shift: usize, t: usize| tl[t.saturating_sub(shift).min(tl.len() - 1)];
+    (0..horizon).find(|&t| {
+        let p = at(a, shift_a, t);
+        placed.iter().any(|(tl, s)| conflict(&p, &at(tl, *s, t), rules, margin).is_some())
+    })
+}
+
+/// All orders of `0..k`.
+fn permutations(k: usize) -> Vec<Vec<usize>> {
+    if k <= 1 {
+        return vec![(0..k).collect()];
+    }
+    let mut out = Vec::new();
+    for rest in permutations(k - 1) {
+        for i in 0..=rest.len() {
+            let mut p = rest.clone();
+            p.insert(i, k - 1);
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// A timed candidate: per FLS, the wait before each of its trajectory's fragments (ticks).
+struct Timed {
+    waits: Vec<Vec<usize>>,
+    window_ticks: usize,
+    length_ticks: usize,
+}
+
+/// One FLS's path as moves: its start, then each fragment's positions.
+struct Moves<'a> {
+    start: Point3<f64>,
+    moves: Vec<&'a [Point3<f64>]>,
+    lit: Vec<bool>,
+}
+
+impl<'a> Moves<'a> {
+    fn of(t: &'a Trajectory) -> Self {
+        Moves {
+            start: t.start_position,
+            moves: t.fragments.iter().map(|f| f.positions.as_slice()).collect(),
+            lit: t.fragments.iter().map(|f| f.state == SegmentState::Lit).collect(),
+        }
+    }
+
+    /// The timeline with `waits[m]` holds before move m: tick 0 the start, then one position per tick.
+    fn timeline(&self, waits: &[usize]) -> Vec<Point3<f64>> {
+        let mut out = vec![self.start];
+        for (m, mv) in self.moves.iter().enumerate() {
+            let here = out[out.len() - 1];
+            out.extend(std::iter::repeat_n(here, waits.get(m).copied().unwrap_or(0)));
+            out.extend_from_slice(mv);
+        }
+        out
+    }
+
+    /// First and last tick of a lit setpoint with these waits.
+    fn lit_span(&self, waits: &[usize]) -> Option<(usize, usize)> {
+        let mut t = 0;
+        let (mut first, mut last) = (None, None);
+        for (m, mv) in self.moves.iter().enumerate() {
+            t += waits[m];
+            if self.lit[m] && !mv.is_empty() {
+                first.get_or_insert(t + 1);
+                last = Some(t + mv.len());
+            }
+            t += mv.len();
+        }
+        Some((first?, last?))
+    }
+}
+
+/// The waits (ticks, a multiple of `step` each) before each of `d`'s moves that keep it clear of
+/// `placed`: move by move, the smallest wait whose move is clear; when the FLS cannot even hold
+/// where it is, the previous move waits longer instead. `None` when nothing fits within `limit`
+/// ticks of waiting.
+fn place(
+    d: &Moves,
+    placed: &[(Vec<Point3<f64>>, usize)],
+    step: usize,
+    limit: usize,
+    rules: &SeparationRules,
+    margin: f64,
+) -> Option<Vec<usize>> {
+    let n = d.moves.len();
+    let mut waits = vec![0usize; n];
+    let others: Vec<(&[Point3<f64>], usize)> = placed.iter().map(|(t, s)| (t.as_slice(), *s)).collect();
+    let far = placed.iter().map(|(t, s)| t.len() + s).max().unwrap_or(0);
+    let mut m = 0;
+    while m < n {
+        if waits.iter().sum::<usize>() > limit {
+            return None;
+        }
+        let tl = d.timeline(&waits[..=m]);
+        // Only up to the end of move m here; the last move also holds its end until all are done.
+        let upto = if m + 1 == n { far.max(tl.len()) } else { tl.len() };
+        let Some(t) = first_conflict(&tl, 0, &others, upto, rules, margin) else {
+            m += 1;
+            continue;
+        };
+        let move_start = tl.len() - d.moves[m].len();
+        if t >= move_start || m == 0 {
+            waits[m] += step;
+        } else {
+            // It cannot even hold where move m − 1 left it: that move waits longer instead.
+            waits[m] = 0;
+            m -= 1;
+            waits[m] += step;
+        }
+    }
+    Some(waits)
+}
+
+/// Times one assignment: for each order of the FLSs, each in turn takes the waits that keep it
+/// clear of those already placed ([`place`]); the order with the shortest illumination wins.
+fn time_assignment(trajs: &[Trajectory], opts: &FleetOptions, tau: f64) -> Option<Timed> {
+    let rules = SeparationRules::from(opts);
+    let moves: Vec<Moves> = trajs.iter().map(Moves::of).collect();
+    let step = ((opts.delay_step_s / tau).round() as usize).max(1);
+    let limit: usize = trajs.iter().map(|t| t.setpoint_count()).sum::<usize>() + 1;
+    let mut best: Option<Timed> = None;
+    for order in permutations(trajs.len()) {
+        let mut waits: Vec<Vec<usize>> = moves.iter().map(|m| vec![0; m.moves.len()]).collect();
+        let mut placed: Vec<(Vec<Point3<f64>>, usize)> = Vec::new();
+        let mut ok = true;
+        for &d in &order {
+            let Some(w) = place(&moves[d], &placed, step, limit, &rules, opts.margin_m) else {
+                ok = false;
+                break;
+            };
+            placed.push((moves[d].timeline(&w), 0));
+            waits[d] = w;
+        }
+        if !ok {
+            continue;
+        }
+        compact(&moves, &mut waits, step, &rules, opts.margin_m);
+        let spans: Vec<(usize, usize)> =
+            moves.iter().zip(&waits).map(|(m, w)| m.lit_span(w)).collect::<Option<_>>()?;
+        let first = spans.iter().map(|s| s.0).min().unwrap_or(0);
+        let last = spans.iter().map(|s| s.1).max().unwrap_or(0);
+        let length = moves.iter().zip(&waits).map(|(m, w)| m.timeline(w).len()).max().unwrap_or(0);
+        let timed = Timed { waits, window_ticks: last + 1 - first, length_ticks: length };
+        if best
+            .as_ref()
+            .is_none_or(|b| (timed.window_ticks, timed.length_ticks) < (b.window_ticks, b.length_ticks))
+        {
+            best = Some(timed);
+        }
+    }
+    best
+}
+
+/// Shortens the illumination window: the FLS that lights up first, unless it is also the one that
+/// lights last, waits longer at its spot before it starts (in `step`s) while that keeps it clear of
+/// every other FLS and does not make it the last; repeated until nothing moves.
+fn compact(moves: &[Moves], waits: &mut [Vec<usize>], step: usize, rules: &SeparationRules, margin: f64) {
+    for _ in 0..64 {
+        let spans: Vec<(usize, usize)> =
+            match moves.iter().zip(waits.iter()).map(|(m, w)| m.lit_span(w)).collect() {
+                Some(s) => s,
+                None => return,
+            };
+        let last = spans.iter().map(|s| s.1).max().unwrap_or(0);
+        let Some(d) = (0..moves.len()).min_by_key(|&i| spans[i].0) else { return };
+        if spans[d].1 + step > last || waits[d].is_empty() {
+            return;
+        }
+        let mut trial = waits[d].clone();
+        trial[0] += step;
+        let tl = moves[d].timeline(&trial);
+        let others: Vec<Vec<Point3<f64>>> =
+            (0..moves.len()).filter(|&j| j != d).map(|j| moves[j].timeline(&waits[j])).collect();
+        let refs: Vec<(&[Point3<f64>], usize)> = others.iter().map(|t| (t.as_slice(), 0)).collect();
+        let horizon = others.iter().map(Vec::len).max().unwrap_or(0).max(tl.len());
+        if first_conflict(&tl, 0, &refs, horizon, rules, margin).is_some() {
+            return;
+        }
+        waits[d] = trial;
+    }
+}
+
+/// `t` with `waits[m]` hold setpoints before fragment m (in a non-lit fragment: the previous one,
+/// or a DARK one of their own before a lit fragment that follows a lit one), padded at its end to
+/// `length` setpoints; velocities (and accelerations, when `t` has them) recomputed.
+fn with_waits(t: &Trajectory, waits: &[usize], length: usize) -> Trajectory {
+    let mut fragments: Vec<Fragment> = Vec::new();
+    let mut here = t.start_position;
+    for (m, f) in t.fragments.iter().enumerate() {
+        let w = waits.get(m).copied().unwrap_or(0);
+        let holds = vec![here; w];
+        if w > 0 {
+            if f.state != SegmentState::Lit {
+                let mut g = Fragment::new(f.state, holds, Vec::new());
+                g.positions.extend_from_slice(&f.positions);
+                fragments.push(g);
+                here = f.positions.last().copied().unwrap_or(here);
+                continue;
+            }
+            match fragments.last_mut() {
+                Some(prev) if prev.state != SegmentState::Lit => prev.positions.extend(holds),
+                _ => fragments.push(Fragment::new(SegmentState::Dark, holds, Vec::new())),
+            }
+        }
+        fragments.push(Fragment::new(f.state, f.positions.clone(), Vec::new()));
+        here = f.positions.last().copied().unwrap_or(here);
+    }
+    let have: usize = fragments.iter().map(|f| f.positions.len()).sum();
+    if let Some(last) = fragments.last_mut() {
+        last.positions.extend(std::iter::repeat_n(here, length.saturating_sub(have)));
+    }
+    let mut out = Trajectory { fragments, ..t.clone() };
+    fill_velocities(&mut out.fragments, t.tau_s());
+    if t.has_accelerations() {
+        out.derive_accelerations();
+    }
+    out
+}
+
+/// Shares `shape` among `opts.drones` FLSs (see the module docs). Each FLS's trajectory is planned
+/// with `settings` and `options` (the return stays straight: it ends at the FLS's spot).
+pub fn plan_fleet(
+    shape: &Shape,
+    settings: &PlannerSettings,
+    options: &PathOptions,
+    opts: &FleetOptions,
+) -> Result<FleetPlan, PlanError> {
+    settings.validate()?;
+    opts.validate()?;
+    let k = opts.drones;
+    let spots = spots(opts)?;
+    let sets = piece_sets(strokes_of(shape, settings), opts.max_pieces);
+    let most = sets.last().map_or(0, Vec::len);
+    if k > most {
+        return Err(fleet_err(
+            "--fls",
+            k,
+            format!("{} can be cut into at most {most} lit pieces here, fewer than {k} FLSs", shape.name),
+        ));
+    }
+    let path_options = PathOptions { smooth_return: false, ..*options };
+    let mut candidates = Vec::new();
+    let mut assignments = 0;
+    for (si, pieces) in sets.iter().enumerate().filter(|(_, s)| s.len() >= k) {
+        let lit: Vec<usize> = pieces
+            .iter()
+            .enumerate()
+            .map(|(i, p)| -> Result<usize, PlanError> {
+                let seg = Segment {
+                    state: SegmentState::Lit,
+                    control_points: p.points.clone(),
+                    stroke: Some(i),
+                    curve: Curve::through(&p.points, i)?,
+                };
+                Ok(segment_ticks(seg, settings, &path_options))
+            })
+            .collect::<Result<_, _>>()?;
+        let dark: Vec<Vec<usize>> = pieces
+            .iter()
+            .map(|a| {
+                pieces
+                    .iter()
+                    .map(|b| {
+                        if (b.start() - a.end()).norm() < SAME_POINT_M {
+                            0
+                        } else {
+                            segment_ticks(
+                                line(SegmentState::Dark, a.end(), b.start()),
+                                settings,
+                                &path_options,
+                            )
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        assignments += bound_assignments(si, pieces, k, &lit, &dark, &mut candidates);
+    }
+    // Best bound first; within a second of bound, fewer cuts first (each cut adds a stop and a
+    // start), so the timed candidates are not all fine cuts of the same few ideas.
+    let per_second = (1.0 / settings.tau_s()).round().max(1.0) as usize;
+    candidates
+        .sort_by_key(|c| (c.bound_ticks / per_second, c.set, c.bound_ticks, c.total_ticks, c.owner.clone()));
+    let tau = settings.tau_s();
+    let lower_bound_ticks = candidates.first().map_or(0, |c| c.bound_ticks);
+    let mut best: Option<(Timed, Vec<Trajectory>, &Candidate)> = None;
+    let mut timed = 0;
+    for cand in candidates.iter().take(opts.candidates) {
+        let pieces = &sets[cand.set];
+        let mut trajs = Vec::with_capacity(k);
+        for (d, spot) in spots.iter().enumerate() {
+            let mine: Vec<&Piece> =
+                pieces.iter().zip(&cand.owner).filter(|(_, o)| **o == d).map(|(p, _)| p).collect();
+            let path = drone_path(*spot, &mine)?;
+            trajs.push(
+                plan_path(&format!("{} FLS {}", shape.name, d + 1), path, 0.0, settings, &path_options)
+                    .trajectory,
+            );
+        }
+        timed += 1;
+        let Some(t) = time_assignment(&trajs, opts, tau) else { continue };
+        if best
+            .as_ref()
+            .is_none_or(|(b, _, _)| (t.window_ticks, t.length_ticks) < (b.window_ticks, b.length_ticks))
+        {
+            best = Some((t, trajs, cand));
+        }
+    }
+    let Some((t, trajs, cand)) = best else {
+        return Err(fleet_err(
+            "--min-separation",
+            opts.min_separation_m,
+            format!("no timing of the {} best splits keeps the FLSs this far apart and out of each other's downwash", timed),
+        ));
+    };
+    let drones: Vec<DronePlan> = trajs
+        .iter()
+        .enumerate()
+        .map(|(d, tr)| {
+            let mut trajectory = with_waits(tr, &t.waits[d], t.length_ticks - 1);
+            trajectory.meta.letter = Some(shape.name.clone());
+            DronePlan {
+                index: d + 1,
+                spot: spots[d],
+                pieces: cand.owner.iter().enumerate().filter(|(_, o)| **o == d).map(|(i, _)| i).collect(),
+                start_delay_s: t.waits[d].first().copied().unwrap_or(0) as f64 * tau,
+                wait_s: t.waits[d].iter().sum::<usize>() as f64 * tau,
+                trajectory,
+            }
+        })
+        .collect();
+    let all: Vec<Trajectory> = drones.iter().map(|d| d.trajectory.clone()).collect();
+    let closest = check_separation(&all, &SeparationRules::from(opts))?;
+    Ok(FleetPlan {
+        letter: shape.name.clone(),
+        pieces: sets[cand.set].clone(),
+        drones,
+        illumination_s: t.window_ticks as f64 * tau,
+        lower_bound_s: lower_bound_ticks as f64 * tau,
+        closest,
+        assignments,
+        timed,
+    })
+}
+
+/// Checks trajectories flown on one clock (tick i of each at i·τ; each holds its last setpoint
+/// after its end): every pair at least `min_separation_m` apart, and none inside the downwash
+/// cylinder below another. Returns the closest approach, or the first violation naming both FLSs
+/// (1-based), the time and the distance.
+pub fn check_separation(
+    trajectories: &[Trajectory],
+    rules: &SeparationRules,
+) -> Result<ClosestApproach, PlanError> {
+    let tls: Vec<Vec<Point3<f64>>> = trajectories.iter().map(timeline).collect();
+    let tau = trajectories.first().map_or(1.0, Trajectory::tau_s);
+    let horizon = tls.iter().map(Vec::len).max().unwrap_or(0);
+    let mut closest = ClosestApproach { distance_m: f64::INFINITY, t_s: 0.0, drones: (0, 0) };
+    for t in 0..horizon {
+        for i in 0..tls.len() {
+            for j in i + 1..tls.len() {
+                let (a, b) = (tls[i][t.min(tls[i].len() - 1)], tls[j][t.min(tls[j].len() - 1)]);
+                let d = (a - b).norm();
+                if d < closest.distance_m {
+                    closest = ClosestApproach { distance_m: d, t_s: t as f64 * tau, drones: (i + 1, j + 1) };
+                }
+                if let Some((distance_m, what)) = conflict(&a, &b, rules, 0.0) {
+                    let (below, above) = if a.z <= b.z { (i + 1, j + 1) } else { (j + 1, i + 1) };
+                    let (a, b) =
+                        if what.starts_with("in the downwash") { (below, above) } else { (i + 1, j + 1) };
+                    return Err(PlanError::Separation {
+                        a,
+                        b,
+                        t_s: t as f64 * tau,
+                        distance_m,
+                        what: what.into(),
+                    });
+                }
+            }
+        }
+    }
+    Ok(closest)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::letters;
+
+    fn plan(letter: char, k: usize) -> FleetPlan {
+        let shape = letters::builtin(letter).unwrap();
+        let opts = FleetOptions { drones: k, ..Default::default() };
+        plan_fleet(&shape, &PlannerSettings::default(), &PathOptions::default(), &opts).unwrap()
+    }
+
+    #[test]
+    fn every_piece_is_drawn_by_exactly_one_fls_and_the_plan_keeps_its_rules() {
+        for (letter, k) in [('E', 2), ('E', 3), ('N', 3), ('O', 2), ('S', 2), ('H', 4)] {
+            let p = plan(letter, k);
+            let mut owners = vec![0; p.pieces.len()];
+            for d in &p.drones {
+                for &i in &d.pieces {
+                    owners[i] += 1;
+                }
+            }
+            assert!(owners.iter().all(|&o| o == 1), "{letter} k={k}: {owners:?}");
+            let all: Vec<Trajectory> = p.drones.iter().map(|d| d.trajectory.clone()).collect();
+            let rules = SeparationRules::from(&FleetOptions::default());
+            let closest = check_separation(&all, &rules).unwrap();
+            assert!(closest.distance_m >= 0.25 + 0.05 - 1e-9, "{letter} k={k}: {closest:?}");
+            let n = all[0].setpoint_count();
+            assert!(all.iter().all(|t| t.setpoint_count() == n), "{letter}: one length for all");
+            assert!(
+                p.illumination_s >= p.lower_bound_s - 1e-9,
+                "{letter}: {} < {}",
+                p.illumination_s,
+                p.lower_bound_s
+            );
+            for d in &p.drones {
+                let t = &d.trajectory;
+                assert_eq!(t.start_position, d.spot);
+                assert_eq!(t.fragments.last().map(|f| f.state), Some(SegmentState::Return));
+                assert!((t.fragments.last().unwrap().positions.last().unwrap() - d.spot).norm() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn more_flss_illuminate_a_letter_faster() {
+        let single = plan_fleet(
+            &letters::builtin('E').unwrap(),
+            &PlannerSettings::default(),
+            &PathOptions::default(),
+            &FleetOptions { drones: 1, ..Default::default() },
+        )
+        .unwrap();
+        let three = plan('E', 3);
+        assert!(
+            three.illumination_s < 0.75 * single.illumination_s,
+            "{} vs {}",
+            three.illumination_s,
+            single.illumination_s
+        );
+    }
+
+    #[test]
+    fn impossible_requests_name_their_setting() {
+        let shape = letters::builtin('I').unwrap();
+        let s = PlannerSettings::default();
+        let err = |opts| plan_fleet(&shape, &s, &PathOptions::default(), &opts).unwrap_err().to_string();
+        assert!(err(FleetOptions { drones: 5, ..Default::default() }).contains("--fls = 5"));
+        let e = err(FleetOptions { drones: 4, min_separation_m: 1.4, ..Default::default() });
+        assert!(e.contains("--min-separation = 1.4"), "{e}");
+        let e = err(FleetOptions { drones: 2, downwash_depth_m: f64::NAN, ..Default::default() });
+        assert!(e.contains("--downwash-depth"), "{e}");
+    }
+
+    #[test]
+    fn a_violation_names_both_flss_the_time_and_the_distance() {
+        let p = plan('E', 2);
+        let mut a = p.drones[0].trajectory.clone();
+        let b = p.drones[1].trajectory.clone();
+        // Move FLS 1 onto FLS 2's spot from the 10th setpoint on.
+        let spot = p.drones[1].spot + Vector3::new(0.1, 0.0, 0.0);
+        let mut k = 0;
+        for f in &mut a.fragments {
+            for q in &mut f.positions {
+                k += 1;
+                if k >= 10 {
+                    *q = spot;
+                }
+            }
+        }
+        let e = check_separation(&[a, b], &SeparationRules::from(&FleetOptions::default()))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("FLS 1 and FLS 2") && e.contains("t = 0.33 s") && e.contains("0.100 m"), "{e}");
+    }
+
+    #[test]
+    fn cuts_keep_the_stroke() {
+        let line = Piece {
+            stroke: 0,
+            part: 0,
+            parts: 1,
+            points: vec![Point3::origin(), Point3::new(0.4, 0.0, 0.0)],
+        };
+        let (a, b) = cut(&line).unwrap();
+        assert_eq!(a.end(), b.start());
+        assert!((a.length_m() + b.length_m() - 0.4).abs() < 1e-12);
+        assert_eq!((a.parts, b.part), (2, 1));
+        let three = Piece { stroke: 0, part: 0, parts: 1, points: vec![Point3::origin(); 3] };
+        assert!(cut(&three).is_none());
+    }
+}

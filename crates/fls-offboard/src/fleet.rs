@@ -1,0 +1,83 @@
+//! Several FLSs flying one timed plan (issue 14): every vehicle runs the same mission on its own
+//! trajectory, all starting their first pass at the same vehicle time, and a failsafe of one lands
+//! all.
+//!
+//! [`fly_fleet`] is for vehicles that do not interact and replay exactly (the simulator: each FLS
+//! is its own deterministic physics on a clock that starts at 0, so running them one after another
+//! is the same as running them side by side). It flies each vehicle; if any ended in a failsafe, the
+//! others are flown again from a fresh vehicle, interrupted at the moment the first failsafe fired,
+//! which is what flying them together would have done (their flights are identical up to then).
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use fls_core::flight_log::{FlightRow, Phase};
+use fls_core::vehicle::Vehicle;
+use fls_core::Trajectory;
+
+use crate::mission::{Failsafe, MissionConfig, MissionReport, MissionRunner};
+use crate::OffboardError;
+
+/// What happened to a fleet.
+#[derive(Debug, Clone)]
+pub struct FleetReport {
+    /// One report per vehicle, in order.
+    pub reports: Vec<MissionReport>,
+    /// The vehicle (0-based) whose failsafe landed the fleet, with the time it fired (s) and why;
+    /// `None` when no failsafe fired.
+    pub first_failsafe: Option<(usize, f64, Failsafe)>,
+}
+
+/// When a report's failsafe fired: its first row after the trajectory began in which it lands or
+/// heads home early, else its last row.
+fn failsafe_time(report: &MissionReport) -> f64 {
+    report.rows.iter().find(|r| r.phase == Phase::Land).or(report.rows.last()).map_or(0.0, |r| r.t_s)
+}
+
+/// Flies `trajectories[i]` on `vehicle_for(i)` with `config` (give it `start_at_s` so all passes
+/// start together, and `last_pass_return`), lands every vehicle when one fails safe (see the module
+/// docs); `observer(i, row)` sees every row logged.
+///
+/// # Errors
+/// The mission's errors, or the factory's.
+pub fn fly_fleet<V: Vehicle, E: From<OffboardError>>(
+    trajectories: &[Trajectory],
+    config: &MissionConfig,
+    mut vehicle_for: impl FnMut(usize) -> Result<V, E>,
+    mut observer: impl FnMut(usize, &FlightRow),
+) -> Result<FleetReport, E> {
+    let mut reports = Vec::with_capacity(trajectories.len());
+    for (i, t) in trajectories.iter().enumerate() {
+        let mut vehicle = vehicle_for(i)?;
+        let report = MissionRunner::new(config.clone())
+            .with_observer(|row: &FlightRow| observer(i, row))
+            .fly(&mut vehicle, t)?;
+        reports.push(report);
+    }
+    let first_failsafe = reports
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| r.failsafe.map(|f| (i, failsafe_time(r), f)))
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    if let Some((culprit, at_s, _)) = first_failsafe {
+        for (i, t) in trajectories.iter().enumerate() {
+            let own = reports[i].failsafe.map(|_| failsafe_time(&reports[i]));
+            if i == culprit || own.is_some_and(|own| own <= at_s) {
+                continue;
+            }
+            let flag = Arc::new(AtomicBool::new(false));
+            let set = flag.clone();
+            let mut vehicle = vehicle_for(i)?;
+            let report = MissionRunner::new(config.clone())
+                .with_interrupt(flag)
+                .with_observer(|row: &FlightRow| {
+                    if row.t_s >= at_s {
+                        set.store(true, Ordering::Relaxed);
+                    }
+                })
+                .fly(&mut vehicle, t)?;
+            reports[i] = report;
+        }
+    }
+    Ok(FleetReport { reports, first_failsafe })
+}

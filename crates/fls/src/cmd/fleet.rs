@@ -1,0 +1,331 @@
+//! `fls illuminate --fls K` with K ≥ 2: each letter's lit strokes shared among K FLSs
+//! (`fls_mopl::fleet`), flown in the simulator on one clock (`fls_offboard::fleet`), logged per FLS
+//! and measured as one letter. This file is the glue: arguments, files, the letter's summary.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use fls_core::flight_log::{write_flight_csv, FlightRow};
+use fls_core::vehicle::LedCommand;
+use fls_core::Trajectory;
+use fls_mopl::fleet::{plan_fleet, FleetOptions, FleetPlan};
+use fls_mopl::{PathOptions, Plan};
+use fls_offboard::summary::{LegibilityScore, RunContext, RunSummary};
+use fls_offboard::{fly_fleet, summarize, MissionConfig};
+use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle};
+use serde::Serialize;
+
+use crate::cmd::plan::write_atomic;
+use crate::exit::bad_input;
+
+/// The multi-FLS options of `fls illuminate`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct FleetArgs {
+    /// FLSs per letter, 1–4. 1 flies each letter with one FLS (as without the flag); K ≥ 2 shares
+    /// each letter's lit strokes among K FLSs flown together on one clock, each logged in
+    /// `<letter>/fls-<i>/` (docs/notes/multi-fls.md).
+    #[arg(long = "fls", default_value_t = 1, value_name = "K")]
+    pub fls: usize,
+    /// With --fls K ≥ 2: closest two FLSs may come, centre to centre, m (the 153 g FLS: 0.25).
+    #[arg(long, default_value_t = 0.25, value_name = "M", allow_negative_numbers = true)]
+    pub min_separation: f64,
+    /// With --fls K ≥ 2: radius of the downwash cylinder below each FLS, m.
+    #[arg(long, default_value_t = 0.15, value_name = "M", allow_negative_numbers = true)]
+    pub downwash_radius: f64,
+    /// With --fls K ≥ 2: depth of the downwash cylinder below each FLS, m.
+    #[arg(long, default_value_t = 0.5, value_name = "M", allow_negative_numbers = true)]
+    pub downwash_depth: f64,
+    /// With --fls K ≥ 2: draw each FLS's light in its own colour in the long exposure.
+    #[arg(long)]
+    pub colour_per_fls: bool,
+}
+
+impl FleetArgs {
+    /// The planner's options for `k` FLSs.
+    pub fn options(&self) -> FleetOptions {
+        FleetOptions {
+            drones: self.fls,
+            min_separation_m: self.min_separation,
+            downwash_radius_m: self.downwash_radius,
+            downwash_depth_m: self.downwash_depth,
+            ..FleetOptions::default()
+        }
+    }
+}
+
+/// One FLS's figures in the letter's summary.
+#[derive(Serialize)]
+struct DroneJson<'a> {
+    fls: usize,
+    folder: String,
+    /// Its parking spot (letter frame, m): the hover point above its takeoff spot.
+    spot_m: [f64; 3],
+    /// The pieces it drew: `[stroke, part, parts]` each.
+    pieces: Vec<[usize; 3]>,
+    start_delay_s: f64,
+    wait_s: f64,
+    #[serde(flatten)]
+    summary: &'a RunSummary,
+}
+
+/// A letter flown by several FLSs: `<letter>/summary.json`.
+#[derive(Serialize)]
+struct FleetJson<'a> {
+    format: &'static str,
+    version: u32,
+    letter: &'a str,
+    fls: usize,
+    /// First LED on (any FLS) to last LED off (any FLS) in one pass, s (the timed plan).
+    illumination_s: f64,
+    /// The plan's lower bound on that, s (its optimality gap: docs/notes/multi-fls.md).
+    illumination_lower_bound_s: f64,
+    /// Δ_Traj of the union: every FLS's lit samples against the whole letter's lit setpoints, mm.
+    delta_traj_mm: Option<f64>,
+    /// The same (the union is measured in the lit form).
+    delta_traj_lit_mm: Option<f64>,
+    /// Closest two FLSs came (true positions, common clock), m.
+    min_separation_m: f64,
+    /// When and who.
+    min_separation_at_s: f64,
+    min_separation_fls: [usize; 2],
+    /// Closest in the planned setpoints, m.
+    planned_min_separation_m: f64,
+    /// Every FLS on the ground and disarmed at the end.
+    landed: bool,
+    /// `null`, or which FLS's failsafe landed them all and why (`fls-2: battery`).
+    failsafe: Option<String>,
+    flight_s: f64,
+    repeats: u32,
+    seed: u64,
+    localization: fls_offboard::summary::Localization,
+    pipeline: fls_offboard::summary::Pipeline,
+    levers: &'a [String],
+    min_separation_rule_m: f64,
+    downwash_radius_m: f64,
+    downwash_depth_m: f64,
+    planner: fls_mopl::PlannerSettings,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    legibility: Option<LegibilityScore>,
+    drones: Vec<DroneJson<'a>>,
+}
+
+/// What every fleet flight of a run shares.
+pub struct FleetFlight<'a> {
+    pub sim: &'a SimConfig,
+    pub camera: &'a CameraLoopConfig,
+    pub mission: &'a MissionConfig,
+    pub camera_loop: bool,
+    pub feed_forward: bool,
+    pub even_spacing: bool,
+    pub context: RunContext,
+    pub progress: &'a indicatif::ProgressBar,
+}
+
+/// The numbers the run's table needs.
+pub struct FleetRow {
+    pub illumination_s: f64,
+    pub delta_traj_mm: Option<f64>,
+    pub flight_s: f64,
+    pub landed: bool,
+    pub failsafe: Option<String>,
+    pub legibility: Option<(String, f64)>,
+    /// Simulated seconds flown (all FLSs).
+    pub simulated_s: f64,
+}
+
+/// Plans the fleet of `plan`'s letter (refusing impossible requests with exit 2).
+pub fn plan_letter(
+    shape: &fls_mopl::letters::Shape,
+    plan: &Plan,
+    args: &FleetArgs,
+    f: &FleetFlight,
+) -> Result<FleetPlan> {
+    let options = PathOptions { smooth_return: false, even_spacing: f.even_spacing };
+    let mut fleet =
+        plan_fleet(shape, &plan.settings, &options, &args.options()).map_err(|e| bad_input(e.to_string()))?;
+    for d in &mut fleet.drones {
+        if f.feed_forward {
+            d.trajectory.derive_accelerations();
+        } else {
+            for frag in &mut d.trajectory.fragments {
+                frag.accelerations = None;
+            }
+        }
+    }
+    Ok(fleet)
+}
+
+/// Flies one letter's fleet and writes its files; `plan` is the whole letter (one FLS).
+pub fn fly_letter(
+    dir: &Path,
+    plan: &Plan,
+    fleet: &FleetPlan,
+    args: &FleetArgs,
+    f: &FleetFlight,
+    recognizer: &fls_legibility::Recognizer,
+) -> Result<FleetRow> {
+    let k = fleet.drones.len();
+    let trajectories: Vec<Trajectory> = fleet.drones.iter().map(|d| d.trajectory.clone()).collect();
+    // Every FLS holds at its spot until the common start: late enough for the slowest takeoff.
+    let start_at_s = f.mission.ground_s + 8.0 + f.mission.approach_s + f.mission.hold_s;
+    let mission = MissionConfig { start_at_s: Some(start_at_s), last_pass_return: true, ..f.mission.clone() };
+    let progress = f.progress;
+    let report = fly_fleet(
+        &trajectories,
+        &mission,
+        |i| -> Result<SimVehicle> {
+            let spot = fleet.drones[i].spot;
+            let sim = SimConfig {
+                seed: f.sim.seed.wrapping_add(i as u64),
+                takeoff_spot_ne_m: [spot.y, spot.x],
+                ..f.sim.clone()
+            };
+            if f.camera_loop {
+                let camera = CameraLocalization::new(f.camera.clone(), sim.seed)
+                    .context("starting the camera loop")?;
+                SimVehicle::with_source(sim, Box::new(camera)).context("starting the simulator")
+            } else {
+                SimVehicle::new(sim).context("starting the simulator")
+            }
+        },
+        |_, row: &FlightRow| {
+            if ((row.t_s * 120.0).round() as u64).is_multiple_of(12 * k as u64) {
+                progress.inc(1);
+            }
+        },
+    )
+    .with_context(|| format!("flying {} with {k} FLSs", plan.name))?;
+
+    let mut summaries = Vec::with_capacity(k);
+    for (i, (d, r)) in fleet.drones.iter().zip(&report.reports).enumerate() {
+        let sub = dir.join(format!("fls-{}", i + 1));
+        std::fs::create_dir_all(&sub).with_context(|| format!("creating {}", sub.display()))?;
+        let mut buf = Vec::new();
+        d.trajectory.write_reference_json(&mut buf)?;
+        write_atomic(&sub.join("trajectory.json"), &buf)?;
+        let mut csv = Vec::new();
+        write_flight_csv(&r.rows, &mut csv)?;
+        write_atomic(&sub.join("flight.csv"), &csv)?;
+        let context = RunContext { letter: format!("{} fls-{}", plan.name, i + 1), ..f.context.clone() };
+        summaries.push(summarize(r, &d.trajectory, &context));
+    }
+    let union: Vec<FlightRow> = report.reports.iter().flat_map(|r| r.rows.iter().cloned()).collect();
+    let delta = fls_metric::delta_traj_lit_mm(&union, &plan.trajectory).ok();
+    let (min_sep, at_s, pair) =
+        min_separation(&report.reports.iter().map(|r| r.rows.as_slice()).collect::<Vec<_>>());
+    let failsafe = report.first_failsafe.map(|(i, _, why)| format!("fls-{}: {why}", i + 1));
+
+    // One long exposure of every FLS's light, in the LED plan's colours or one colour per FLS.
+    let mut light = Vec::new();
+    for (i, r) in report.reports.iter().enumerate() {
+        let mut leds = r.led_per_row();
+        if args.colour_per_fls {
+            let rgb = PALETTE[i % PALETTE.len()];
+            for l in &mut leds {
+                l.rgb = rgb;
+            }
+        }
+        light.extend(fls_render::exposure::flight_light_led(&r.rows, &leds, None)?);
+    }
+    let legibility = if light.iter().any(|(_, l): &(_, LedCommand)| l.on) {
+        let pixmap =
+            fls_render::exposure::long_exposure_led(&light, &fls_render::LongExposureOptions::default())?
+                .pixmap;
+        write_atomic(&dir.join("long_exposure.png"), &fls_render::raster::encode_png(&pixmap)?)?;
+        let reading = recognizer.read_gray(&fls_legibility::glyph::Gray::from_pixmap(&pixmap));
+        Some(super::legibility::score_of(&reading, &plan.name))
+    } else {
+        None
+    };
+    let mut buf = Vec::new();
+    plan.trajectory.write_reference_json(&mut buf)?;
+    write_atomic(&dir.join("trajectory.json"), &buf)?;
+
+    let flight_s = summaries.iter().map(|s| s.flight_s).fold(0.0, f64::max);
+    let landed = summaries.iter().all(|s| s.landed);
+    let opts = args.options();
+    let json = FleetJson {
+        format: "fls-illuminate-fleet",
+        version: 1,
+        letter: &plan.name,
+        fls: k,
+        illumination_s: fleet.illumination_s,
+        illumination_lower_bound_s: fleet.lower_bound_s,
+        delta_traj_mm: delta,
+        delta_traj_lit_mm: delta,
+        min_separation_m: min_sep,
+        min_separation_at_s: at_s,
+        min_separation_fls: [pair.0 + 1, pair.1 + 1],
+        planned_min_separation_m: fleet.closest.distance_m,
+        landed,
+        failsafe: failsafe.clone(),
+        flight_s,
+        repeats: f.mission.repeat,
+        seed: f.context.seed,
+        localization: f.context.localization,
+        pipeline: f.context.pipeline.unwrap_or(fls_offboard::summary::Pipeline::Fls),
+        levers: &f.context.levers,
+        min_separation_rule_m: opts.min_separation_m,
+        downwash_radius_m: opts.downwash_radius_m,
+        downwash_depth_m: opts.downwash_depth_m,
+        planner: plan.settings,
+        legibility: legibility.clone(),
+        drones: fleet
+            .drones
+            .iter()
+            .zip(&summaries)
+            .map(|(d, s)| DroneJson {
+                fls: d.index,
+                folder: format!("fls-{}", d.index),
+                spot_m: [d.spot.x, d.spot.y, d.spot.z],
+                pieces: d
+                    .pieces
+                    .iter()
+                    .map(|&p| {
+                        let q = &fleet.pieces[p];
+                        [q.stroke, q.part, q.parts]
+                    })
+                    .collect(),
+                start_delay_s: d.start_delay_s,
+                wait_s: d.wait_s,
+                summary: s,
+            })
+            .collect(),
+    };
+    write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    Ok(FleetRow {
+        illumination_s: fleet.illumination_s,
+        delta_traj_mm: delta,
+        flight_s,
+        landed,
+        failsafe,
+        legibility: legibility.map(|l| (l.read, l.intended_score)),
+        simulated_s: report.reports.iter().map(|r| r.rows.last().map_or(0.0, |x| x.t_s)).sum(),
+    })
+}
+
+/// A colour per FLS (`--colour-per-fls`): orange, cyan, magenta, lime.
+const PALETTE: [[u8; 3]; 4] =
+    [[0xFF, 0xA5, 0x00], [0x00, 0xD0, 0xFF], [0xFF, 0x40, 0xC0], [0x90, 0xFF, 0x30]];
+
+/// The closest two logs come at a common time (rows matched by their time to the millisecond):
+/// distance, time and the pair (0-based).
+fn min_separation(logs: &[&[FlightRow]]) -> (f64, f64, (usize, usize)) {
+    let mut best = (f64::INFINITY, 0.0, (0, 0));
+    let index: Vec<std::collections::HashMap<i64, &FlightRow>> =
+        logs.iter().map(|rows| rows.iter().map(|r| ((r.t_s * 1000.0).round() as i64, r)).collect()).collect();
+    for (i, log) in logs.iter().enumerate() {
+        for (j, other) in index.iter().enumerate().skip(i + 1) {
+            for r in log.iter() {
+                if let Some(s) = other.get(&((r.t_s * 1000.0).round() as i64)) {
+                    let d =
+                        ((r.x_m - s.x_m).powi(2) + (r.y_m - s.y_m).powi(2) + (r.z_m - s.z_m).powi(2)).sqrt();
+                    if d < best.0 {
+                        best = (d, r.t_s, (i, j));
+                    }
+                }
+            }
+        }
+    }
+    best
+}
