@@ -2,9 +2,9 @@
 //! among k FLSs, time them on one clock, and check their separation over the whole timed plan.
 //!
 //! **Pieces.** The letter's strokes, and — while there are fewer than [`FleetOptions::max_pieces`]
-//! — the longest splittable one cut in two (a line at its middle, a spline of ≥ 5 control points at
-//! the control point nearest its middle, each half keeping ≥ 3). Every piece set from "no cuts" to
-//! "max cuts" is searched.
+//! — the longest one cut in two at the middle of its length (a line at its midpoint, a curve into
+//! two halves sampled on the curve itself). Every piece set from "no cuts" to "max cuts" is
+//! searched.
 //!
 //! **Who draws what.** Each FLS has a parking spot in a lane [`FleetOptions::park_depth_m`] in front
 //! of the letter's plane (letter y < 0) at the letter's bottom height, spots
@@ -72,6 +72,10 @@ pub struct FleetOptions {
     pub delay_step_s: f64,
     /// Assignments timed in full (the best by lower bound). Default 40.
     pub candidates: usize,
+    /// Acceleration used when the letter's settings ask for constant speed (0), m/s²: an FLS's
+    /// pieces and moves start and stop, which a constant-speed profile would ask it to do
+    /// instantly. Default 0.1 (the paper's other letters).
+    pub ramp_accel_mps2: f64,
 }
 
 impl Default for FleetOptions {
@@ -89,6 +93,7 @@ impl Default for FleetOptions {
             volume_depth_m: 1.5,
             delay_step_s: 0.2,
             candidates: 40,
+            ramp_accel_mps2: 0.1,
         }
     }
 }
@@ -117,6 +122,7 @@ impl FleetOptions {
             ("volume_half_width_m", self.volume_half_width_m),
             ("volume_depth_m", self.volume_depth_m),
             ("delay_step_s", self.delay_step_s),
+            ("ramp_accel_mps2", self.ramp_accel_mps2),
         ] {
             if !positive(v) {
                 return Err(fleet_err(setting, v, "must be a positive number"));
@@ -251,25 +257,25 @@ fn strokes_of(shape: &Shape, settings: &PlannerSettings) -> Vec<Piece> {
         .collect()
 }
 
-/// Cuts `piece` in two, or `None` when it cannot be cut (a spline of 3 or 4 control points).
+/// Cuts `piece` in two at the middle of its length: a line at its midpoint; a curve (≥ 3 control
+/// points) into two halves of 7 points each taken on the curve the planner draws through it, so
+/// each half, interpolated again, follows the same curve (and can be cut again). `None` when the
+/// curve cannot be computed.
 fn cut(piece: &Piece) -> Option<(Piece, Piece)> {
     let pts = &piece.points;
     let (a, b) = if pts.len() == 2 {
         let mid = Point3::from((pts[0].coords + pts[1].coords) / 2.0);
         (vec![pts[0], mid], vec![mid, pts[1]])
-    } else if pts.len() >= 5 {
-        let total = piece.length_m();
-        let mut along = 0.0;
-        let mut best = (f64::INFINITY, 2);
-        for i in 1..pts.len() - 1 {
-            along += (pts[i] - pts[i - 1]).norm();
-            if i >= 2 && i + 2 < pts.len() && (along - total / 2.0).abs() < best.0 {
-                best = ((along - total / 2.0).abs(), i);
-            }
-        }
-        (pts[..=best.1].to_vec(), pts[best.1..].to_vec())
     } else {
-        return None;
+        let curve = Curve::through(pts, piece.stroke).ok()?;
+        let length = curve.length();
+        let at = |i: usize| curve.point_at_length(length * i as f64 / 12.0);
+        let mut a: Vec<Point3<f64>> = (0..=6).map(at).collect();
+        let mut b: Vec<Point3<f64>> = (6..=12).map(at).collect();
+        // The ends stay exactly where the stroke's are.
+        a[0] = pts[0];
+        b[6] = pts[pts.len() - 1];
+        (a, b)
     };
     let half = |points, part| Piece { stroke: piece.stroke, part, parts: piece.parts * 2, points };
     Some((half(a, piece.part * 2), half(b, piece.part * 2 + 1)))
@@ -664,6 +670,12 @@ pub fn plan_fleet(
 ) -> Result<FleetPlan, PlanError> {
     settings.validate()?;
     opts.validate()?;
+    let ramped = PlannerSettings {
+        accel_mps2: if settings.accel_mps2 > 0.0 { settings.accel_mps2 } else { opts.ramp_accel_mps2 },
+        ..*settings
+    };
+    ramped.validate()?;
+    let settings = &ramped;
     let k = opts.drones;
     let spots = spots(opts)?;
     let sets = piece_sets(strokes_of(shape, settings), opts.max_pieces);
@@ -925,7 +937,17 @@ mod tests {
         assert_eq!(a.end(), b.start());
         assert!((a.length_m() + b.length_m() - 0.4).abs() < 1e-12);
         assert_eq!((a.parts, b.part), (2, 1));
-        let three = Piece { stroke: 0, part: 0, parts: 1, points: vec![Point3::origin(); 3] };
-        assert!(cut(&three).is_none());
+        let arc: Vec<Point3<f64>> = (0..=4)
+            .map(|i| Point3::new((i as f64 * 0.4).cos() * 0.2, 0.0, (i as f64 * 0.4).sin() * 0.2))
+            .collect();
+        let curve = Piece { stroke: 0, part: 0, parts: 1, points: arc.clone() };
+        let (a, b) = cut(&curve).unwrap();
+        assert_eq!((a.start(), b.end()), (arc[0], arc[4]));
+        assert!((a.end() - b.start()).norm() < 1e-12);
+        // Both halves lie on the circle the control points are on (the spline follows it closely).
+        for p in a.points.iter().chain(&b.points) {
+            assert!(((p.x * p.x + p.z * p.z).sqrt() - 0.2).abs() < 2e-3, "{p:?}");
+        }
+        assert!(cut(&a).is_some(), "a half can be cut again");
     }
 }

@@ -302,7 +302,110 @@ pub fn stacked_bars_svg(rows: &[(String, Vec<(&str, f64)>)], title: &str) -> Res
     Ok(svg.finish())
 }
 
+/// Grouped bars: per row (a letter) one bar per series (e.g. 1–4 FLSs) side by side, a shared
+/// vertical axis labelled `unit`, and a legend of the series. A value that is not finite (a run
+/// that could not be made) leaves its bar out.
+pub fn grouped_bars_svg(
+    rows: &[(String, Vec<f64>)],
+    series: &[&str],
+    title: &str,
+    unit: &str,
+) -> Result<String, RenderError> {
+    if rows.is_empty() || series.is_empty() {
+        return Err(RenderError::empty("bars", "hold no row or no series to draw"));
+    }
+    if let Some((label, v)) = rows.iter().find(|(_, v)| v.len() != series.len()) {
+        return Err(RenderError::empty(
+            "bars",
+            &format!("{label}: {} values for {} series", v.len(), series.len()),
+        ));
+    }
+    let max = rows
+        .iter()
+        .flat_map(|(_, v)| v.iter().copied().filter(|x| x.is_finite()))
+        .fold(0.0, f64::max)
+        .max(1e-9);
+    let group_w = (series.len() as f64 * 7.0 + 8.0).max(24.0);
+    let width = 110.0 + rows.len() as f64 * group_w;
+    let height = 420.0;
+    let chart = Chart {
+        left: 70.0,
+        top: 80.0,
+        width: width - 100.0,
+        height: 280.0,
+        x_range: (0.0, rows.len() as f64),
+        y_range: (0.0, max * 1.1),
+    };
+    let mut svg = Svg::new(width, height, "#FFFFFF");
+    svg.text(width / 2.0, 30.0, 20.0, "#111111", Anchor::Middle, true, title);
+    for (i, name) in series.iter().enumerate() {
+        let x = 70.0 + i as f64 * 120.0;
+        svg.rect(x, 48.0, 14.0, 14.0, BAR_COLORS[i % BAR_COLORS.len()], None, "legend");
+        svg.text(x + 20.0, 60.0, 13.0, "#222222", Anchor::Start, false, name);
+    }
+    let bar_w = (chart.width / rows.len() as f64 - 6.0) / series.len() as f64;
+    for (r, (label, values)) in rows.iter().enumerate() {
+        let (gx, yb) = chart.px(r as f64, 0.0);
+        for (i, v) in values.iter().enumerate().filter(|(_, v)| v.is_finite()) {
+            let (_, yt) = chart.px(0.0, v.max(0.0));
+            svg.rect(
+                gx + 3.0 + i as f64 * bar_w,
+                yt,
+                bar_w,
+                yb - yt,
+                BAR_COLORS[i % BAR_COLORS.len()],
+                None,
+                "bar",
+            );
+        }
+        svg.text(
+            gx + chart.width / rows.len() as f64 / 2.0,
+            yb + 18.0,
+            13.0,
+            "#111111",
+            Anchor::Middle,
+            true,
+            label,
+        );
+    }
+    let (x0, yb) = chart.px(0.0, 0.0);
+    let (_, yt) = chart.px(0.0, chart.y_range.1);
+    svg.line(x0, yb, x0 + chart.width, yb, "#888888", 1.0, None);
+    svg.line(x0, yb, x0, yt, "#888888", 1.0, None);
+    for t in ticks(0.0, chart.y_range.1, 6) {
+        let (_, y) = chart.px(0.0, t);
+        svg.line(x0 - 4.0, y, x0, y, "#888888", 1.0, None);
+        svg.text(x0 - 8.0, y + 4.0, 12.0, "#333333", Anchor::End, false, &tick_label(t));
+    }
+    svg.text(x0, yt - 8.0, 13.0, "#222222", Anchor::Start, false, unit);
+    Ok(svg.finish())
+}
+
+/// [`grouped_bars_svg`] as PNG bytes.
+pub fn grouped_bars_png(
+    rows: &[(String, Vec<f64>)],
+    series: &[&str],
+    title: &str,
+    unit: &str,
+) -> Result<Vec<u8>, RenderError> {
+    crate::raster::svg_to_png(&grouped_bars_svg(rows, series, title, unit)?)
+}
+
 /// [`stacked_bars_svg`] as PNG bytes.
 pub fn stacked_bars_png(rows: &[(String, Vec<(&str, f64)>)], title: &str) -> Result<Vec<u8>, RenderError> {
     crate::raster::svg_to_png(&stacked_bars_svg(rows, title)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grouped_bars_draw_one_bar_per_finite_value_and_refuse_ragged_rows() {
+        let rows =
+            vec![("E".to_string(), vec![20.7, 11.0, f64::NAN]), ("N".to_string(), vec![14.9, 9.1, 10.9])];
+        let svg = grouped_bars_svg(&rows, &["1 FLS", "2 FLSs", "3 FLSs"], "t", "s").unwrap();
+        assert_eq!(svg.matches("class=\"bar\"").count(), 5, "{svg}");
+        assert!(grouped_bars_svg(&[("E".into(), vec![1.0])], &["a", "b"], "t", "s").is_err());
+    }
 }

@@ -48,5 +48,5 @@ pub mod svg;
 
 pub use error::RenderError;
 pub use exposure::{long_exposure_png, AnimationOptions, LongExposureOptions};
-pub use flight::{error_over_time_png, flight_over_plan_png, stacked_bars_png};
+pub use flight::{error_over_time_png, flight_over_plan_png, grouped_bars_png, stacked_bars_png};
 pub use plan::{plan_layout, plan_png, plan_svg, PlanFigure, PlanLayout};

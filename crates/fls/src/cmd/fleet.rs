@@ -79,10 +79,14 @@ struct FleetJson<'a> {
     illumination_s: f64,
     /// The plan's lower bound on that, s (its optimality gap: docs/notes/multi-fls.md).
     illumination_lower_bound_s: f64,
-    /// Δ_Traj of the union: every FLS's lit samples against the whole letter's lit setpoints, mm.
+    /// Δ_Traj of the union: every FLS's lit samples against the whole letter's lit setpoints, mm
+    /// (lit form, without centroid alignment: docs/notes/multi-fls.md).
     delta_traj_mm: Option<f64>,
     /// The same (the union is measured in the lit form).
     delta_traj_lit_mm: Option<f64>,
+    /// The same measure for the letter flown by one FLS is `delta_traj_lit_mm` of a `--fls 1` run
+    /// with centroids aligned; this field names the union's choice.
+    delta_traj_aligned: bool,
     /// Closest two FLSs came (true positions, common clock), m.
     min_separation_m: f64,
     /// When and who.
@@ -210,7 +214,13 @@ pub fn fly_letter(
         summaries.push(summarize(r, &d.trajectory, &context));
     }
     let union: Vec<FlightRow> = report.reports.iter().flat_map(|r| r.rows.iter().cloned()).collect();
-    let delta = fls_metric::delta_traj_lit_mm(&union, &plan.trajectory).ok();
+    // The union is measured without centroid alignment: the FLSs' lit samples are not spread over
+    // the letter like its setpoints (a slow piece gives more samples), so aligning the centroids
+    // would shift the letter; every FLS flies in the one letter frame already.
+    let unaligned = fls_metric::DeltaOptions { align_centroids: false, ..Default::default() };
+    let delta = fls_metric::log::lit_form(&union, &plan.trajectory, &unaligned, None)
+        .ok()
+        .map(|r| r.delta_traj_m * 1e3);
     let (min_sep, at_s, pair) =
         min_separation(&report.reports.iter().map(|r| r.rows.as_slice()).collect::<Vec<_>>());
     let failsafe = report.first_failsafe.map(|(i, _, why)| format!("fls-{}: {why}", i + 1));
@@ -253,6 +263,7 @@ pub fn fly_letter(
         illumination_lower_bound_s: fleet.lower_bound_s,
         delta_traj_mm: delta,
         delta_traj_lit_mm: delta,
+        delta_traj_aligned: false,
         min_separation_m: min_sep,
         min_separation_at_s: at_s,
         min_separation_fls: [pair.0 + 1, pair.1 + 1],
