@@ -91,6 +91,14 @@ fn three_flss_draw_e_on_one_clock_apart_and_completely() {
         })
         .count();
     assert!(covered as f64 >= 0.98 * targets.len() as f64, "{covered}/{} covered", targets.len());
+    // The letter folder reads as one picture of all three FLSs' light.
+    let res = fls().arg("legibility").arg("--flight").arg(&e).arg("--json").output().unwrap();
+    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    let res: serde_json::Value = serde_json::from_slice(&res.stdout).unwrap();
+    assert_eq!(res.as_array().unwrap().len(), 1, "{res}");
+    assert_eq!(res[0]["intended"], "E");
+    assert_eq!(res[0]["candidates"][0]["char"], "E", "{res}");
+    assert_eq!(s["legibility"]["read"], "E");
     // Faster than one FLS.
     let one = dir.path().join("k1");
     fls()

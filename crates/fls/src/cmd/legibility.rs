@@ -17,9 +17,9 @@ pub struct LegibilityArgs {
     /// Pictures to read: PNG or JPEG, any size, light on a dark background.
     #[arg(value_name = "IMAGE")]
     pub images: Vec<PathBuf>,
-    /// A letter folder of `fls illuminate` (with flight.csv and summary.json), or a run folder
-    /// holding such folders: its flown light is drawn as a long exposure and read; the intended
-    /// letter comes from summary.json. Repeatable.
+    /// A letter folder of `fls illuminate` (with flight.csv and summary.json; with --fls K, the
+    /// light of all its FLSs together), or a run folder holding such folders: its flown light is
+    /// drawn as a long exposure and read; the intended letter comes from summary.json. Repeatable.
     #[arg(long, value_name = "DIR")]
     pub flight: Vec<PathBuf>,
     /// The characters the IMAGE pictures are meant to show, one per picture in order (e.g.
@@ -105,15 +105,21 @@ pub fn score_of(reading: &Reading, letter: &str) -> fls_offboard::LegibilityScor
     }
 }
 
-/// The letter folders under `dir`: itself when it holds flight.csv, else its subfolders that do.
+/// Whether `dir` is a letter folder of `fls illuminate`: one FLS's `flight.csv`, or the
+/// `fls-<i>/flight.csv` of several.
+fn is_letter_folder(dir: &Path) -> bool {
+    dir.join("flight.csv").is_file() || dir.join("fls-1").join("flight.csv").is_file()
+}
+
+/// The letter folders under `dir`: itself when it is one, else its subfolders that are.
 fn letter_folders(dir: &Path) -> Result<Vec<PathBuf>> {
-    if dir.join("flight.csv").is_file() {
+    if is_letter_folder(dir) {
         return Ok(vec![dir.to_path_buf()]);
     }
     let entries =
         std::fs::read_dir(dir).map_err(|e| bad_input(format!("--flight {}: {e}", dir.display())))?;
     let mut out: Vec<PathBuf> =
-        entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.join("flight.csv").is_file()).collect();
+        entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| is_letter_folder(p)).collect();
     out.sort();
     if out.is_empty() {
         return Err(bad_input(format!(
@@ -122,6 +128,23 @@ fn letter_folders(dir: &Path) -> Result<Vec<PathBuf>> {
         )));
     }
     Ok(out)
+}
+
+/// A letter folder's flown rows: its `flight.csv`, or every FLS's `fls-<i>/flight.csv` together
+/// (their light is one picture).
+fn letter_rows(dir: &Path) -> Result<Vec<FlightRow>> {
+    if dir.join("flight.csv").is_file() {
+        return super::read_flight(&dir.join("flight.csv"));
+    }
+    let mut rows = Vec::new();
+    for i in 1.. {
+        let path = dir.join(format!("fls-{i}")).join("flight.csv");
+        if !path.is_file() {
+            break;
+        }
+        rows.extend(super::read_flight(&path)?);
+    }
+    Ok(rows)
 }
 
 fn intended_of_flight(dir: &Path) -> Option<String> {
@@ -169,7 +192,7 @@ pub fn run(args: LegibilityArgs) -> Result<()> {
     }
     for dir in &args.flight {
         for folder in letter_folders(dir)? {
-            let rows = super::read_flight(&folder.join("flight.csv"))?;
+            let rows = letter_rows(&folder)?;
             if !rows.iter().any(|r| r.led != 0) {
                 return Err(bad_input(format!(
                     "--flight {}: the LED was never on in flight.csv: no light to read",
