@@ -12,7 +12,8 @@
 //! - a trajectory is `{"version": 1, "points": [[t, [x, y, z], [control points…]], …],
 //!   "takeoffTime", "landingTime"}`: each point is a segment's *end* at time t (s after takeoff);
 //!   the first is the start and has no control points; we write straight segments (no control
-//!   points) between setpoints τ apart;
+//!   points) between setpoints τ apart, each time rounded to a whole millisecond (Skybrush's
+//!   upload encoder stores segment durations in whole milliseconds);
 //! - a light program is `{"version": 1, "data": BASE64}`, bytecode whose durations count frames
 //!   of 1/50 s: `4 r g b d` (set colour for d), `6 d` (black for d), `0` (end); numbers `d` are
 //!   unsigned LEB128 ("varuint").
@@ -22,7 +23,8 @@
 //! the trajectory (so a constant-speed letter does not ask for an instant jump to full speed),
 //! flies `repeat` passes with the LED on exactly in lit fragments (the last pass without its
 //! return, as the reference controller flies it, DESIGN §5), eases out to a stop, holds and lands.
-//! [`validate_show`] checks the speed, acceleration and altitude limits before anything is written.
+//! [`validate_show`] checks the speed, acceleration and altitude limits of every drone before
+//! anything is written. [`show_from_fleet`] builds one show of several FLSs flying one timed plan.
 
 use std::io::{Read, Seek, Write};
 
@@ -110,6 +112,9 @@ pub struct SkycOptions {
     pub sources: Vec<String>,
     /// The limits to validate against (also written as `settings.validation`).
     pub limits: ShowLimits,
+    /// Fly the last pass's return too (default false, as the reference; several FLSs fly it, so
+    /// every pass of every drone ends at its spot).
+    pub last_pass_return: bool,
 }
 
 impl Default for SkycOptions {
@@ -124,6 +129,7 @@ impl Default for SkycOptions {
             led_color: [255, 255, 255],
             sources: Vec::new(),
             limits: ShowLimits::default(),
+            last_pass_return: false,
         }
     }
 }
@@ -241,12 +247,87 @@ fn rest_to_rest(distance: f64, speed: f64, accel: f64, tau_s: f64) -> Vec<f64> {
         .collect()
 }
 
+/// Keyframe k's time, s: k·τ rounded to a whole millisecond. Skybrush's upload encoder stores
+/// each segment's duration in whole milliseconds (rounding down), so keyframes 1/30 s apart would
+/// each lose a third of a millisecond and the drone would run ahead of its light program (0.76 s
+/// over a show of E); on whole milliseconds nothing is lost and no time is more than 0.5 ms off.
+fn keyframe_s(k: usize, tau: f64) -> f64 {
+    (k as f64 * tau * 1000.0).round() / 1000.0
+}
+
 /// Builds the show of a trajectory (see the module docs for its phases) and validates it.
 pub fn show_from_trajectory(
     trajectory: &Trajectory,
     opts: &SkycOptions,
 ) -> Result<(Show, ShowStats), RenderError> {
     opts.check()?;
+    let (drone, cues, _) = build_drone(trajectory, opts, &opts.title, 0)?;
+    finish_show(vec![drone], cues, opts)
+}
+
+/// Builds one show of several FLSs flying one timed plan (`fls illuminate --fls K`'s
+/// `fls-<i>/trajectory.json`, each starting and ending at its own parking spot): each drone takes
+/// off below its spot, and the early ones hover longer so that every drone's first pass starts at
+/// the same time. Drones are named `<title> <i>`. The trajectories must share one fps.
+pub fn show_from_fleet(
+    trajectories: &[Trajectory],
+    opts: &SkycOptions,
+) -> Result<(Show, ShowStats), RenderError> {
+    opts.check()?;
+    let Some(first) = trajectories.first() else {
+        return Err(RenderError::empty("fleet", "has no trajectory"));
+    };
+    if let Some((i, t)) = trajectories.iter().enumerate().find(|(_, t)| (t.fps - first.fps).abs() > 1e-9) {
+        return Err(RenderError::invalid(
+            &format!("trajectories[{i}].fps"),
+            t.fps,
+            &format!("must equal the first trajectory's {} (one clock for the show)", first.fps),
+        ));
+    }
+    let name = |i: usize| format!("{} {}", opts.title, i + 1);
+    let lead_ins: Vec<usize> = trajectories
+        .iter()
+        .enumerate()
+        .map(|(i, t)| build_drone(t, opts, &name(i), 0).map(|(_, _, k)| k))
+        .collect::<Result<_, _>>()?;
+    let latest = lead_ins.iter().copied().max().unwrap_or(0);
+    let mut drones = Vec::with_capacity(trajectories.len());
+    let mut cues = Vec::new();
+    for (i, t) in trajectories.iter().enumerate() {
+        let (d, c, _) = build_drone(t, opts, &name(i), latest - lead_ins[i])?;
+        if i == 0 {
+            cues = c;
+        }
+        drones.push(d);
+    }
+    finish_show(drones, cues, opts)
+}
+
+fn finish_show(
+    drones: Vec<ShowDrone>,
+    cues: Vec<(f64, String)>,
+    opts: &SkycOptions,
+) -> Result<(Show, ShowStats), RenderError> {
+    let show = Show {
+        title: Some(opts.title.clone()),
+        environment: "indoor".into(),
+        cues,
+        validation: Some(opts.limits.clone()),
+        sources: opts.sources.clone(),
+        drones,
+    };
+    let stats = validate_show(&show, &opts.limits)?;
+    Ok((show, stats))
+}
+
+/// One drone of a show: its keyframes and light program, the show's cues, and the keyframe at
+/// which its first pass starts; `extra_hold` keyframes of hover are added before it eases in.
+fn build_drone(
+    trajectory: &Trajectory,
+    opts: &SkycOptions,
+    name: &str,
+    extra_hold: usize,
+) -> Result<(ShowDrone, Vec<(f64, String)>, usize), RenderError> {
     let tau = trajectory.tau_s();
     let lift = Vector3::new(0.0, 0.0, opts.takeoff_altitude_m);
     let points = trajectory.all_points();
@@ -280,43 +361,49 @@ pub fn show_from_trajectory(
     // Takeoff: straight up to the hover point.
     for d in rest_to_rest(hover.z, opts.climb_speed_mps, opts.ease_accel_mps2, tau) {
         k += 1;
-        t = k as f64 * tau;
+        t = keyframe_s(k, tau);
         pts.push((t, home + Vector3::new(0.0, 0.0, d)));
     }
     // Hold, then ease in.
     let hold_steps = (opts.hold_s / tau).round() as usize;
-    for _ in 0..hold_steps {
+    for _ in 0..hold_steps + extra_hold {
         k += 1;
-        t = k as f64 * tau;
+        t = keyframe_s(k, tau);
         pts.push((t, hover));
     }
     for p in ease_in.iter().skip(1) {
         k += 1;
-        t = k as f64 * tau;
+        t = keyframe_s(k, tau);
         pts.push((t, *p));
     }
     // The ease ends exactly at the start; without one (a trajectory starting at rest) fly there.
     let at_start = pts.last().is_some_and(|(_, p)| (p - p0).norm() <= 1e-12);
     if !at_start {
         k += 1;
-        t = k as f64 * tau;
+        t = keyframe_s(k, tau);
         pts.push((t, p0));
     }
     push_light(&mut lights, 0.0, t, black);
-    // The passes; the last one without its return fragment.
+    let lead_in = k;
+    // The passes; the last one without its return fragment (unless `last_pass_return`).
     for pass in 1..=opts.repeat {
         cues.push((t, format!("pass {pass}")));
         let last_pass = pass == opts.repeat;
         let fragments = trajectory.fragments.iter();
         let n_frag = trajectory.fragments.len();
         for (i, f) in fragments.enumerate() {
-            if last_pass && i + 1 == n_frag && f.state == fls_core::SegmentState::Return && n_frag > 1 {
+            if last_pass
+                && !opts.last_pass_return
+                && i + 1 == n_frag
+                && f.state == fls_core::SegmentState::Return
+                && n_frag > 1
+            {
                 break;
             }
             let start = t;
             for p in &f.positions {
                 k += 1;
-                t = k as f64 * tau;
+                t = keyframe_s(k, tau);
                 pts.push((t, p + lift));
             }
             push_light(&mut lights, start, t, if f.state.is_lit() { opts.led_color } else { black });
@@ -328,19 +415,19 @@ pub fn show_from_trajectory(
     let end = pts[n - 1].1;
     for p in ease(end, v_last, opts.ease_accel_mps2, tau, false).into_iter().skip(1) {
         k += 1;
-        t = k as f64 * tau;
+        t = keyframe_s(k, tau);
         pts.push((t, p));
     }
     let stop = pts[pts.len() - 1].1;
     cues.push((t, "landing".into()));
     for _ in 0..hold_steps {
         k += 1;
-        t = k as f64 * tau;
+        t = keyframe_s(k, tau);
         pts.push((t, stop));
     }
     for d in rest_to_rest(stop.z, opts.climb_speed_mps, opts.ease_accel_mps2, tau) {
         k += 1;
-        t = k as f64 * tau;
+        t = keyframe_s(k, tau);
         pts.push((t, stop - Vector3::new(0.0, 0.0, d)));
     }
     let lights_end = lights.last().map_or(0.0, |l| l.end_s);
@@ -350,22 +437,14 @@ pub fn show_from_trajectory(
     // validate is what is written and a written show reads back equal.
     let lights = quantize_lights(&lights);
 
-    let show = Show {
-        title: Some(opts.title.clone()),
-        environment: "indoor".into(),
-        cues,
-        validation: Some(opts.limits.clone()),
-        sources: opts.sources.clone(),
-        drones: vec![ShowDrone {
-            name: opts.title.clone(),
-            home: home.into(),
-            land_at: land_at.into(),
-            points: pts.into_iter().map(|(t, p)| (t, p.into())).collect(),
-            lights,
-        }],
+    let drone = ShowDrone {
+        name: name.into(),
+        home: home.into(),
+        land_at: land_at.into(),
+        points: pts.into_iter().map(|(t, p)| (t, p.into())).collect(),
+        lights,
     };
-    let stats = validate_show(&show, &opts.limits)?;
-    Ok((show, stats))
+    Ok((drone, cues, lead_in))
 }
 
 /// Samples a constant-acceleration ease between rest and velocity `v` at point `at`, every `tau`
@@ -399,7 +478,34 @@ fn ease(at: Point3<f64>, v: Vector3<f64>, accel: f64, tau: f64, into: bool) -> V
 /// the limit, the value reached, where and when.
 pub fn validate_show(show: &Show, limits: &ShowLimits) -> Result<ShowStats, RenderError> {
     limits.check()?;
-    let drone = show.drones.first().ok_or_else(|| RenderError::empty("show", "has no drone"))?;
+    if show.drones.is_empty() {
+        return Err(RenderError::empty("show", "has no drone"));
+    }
+    let mut all: Option<ShowStats> = None;
+    for drone in &show.drones {
+        let s = validate_drone(drone, limits).map_err(|e| match e {
+            RenderError::Validation(m) if show.drones.len() > 1 => {
+                RenderError::Validation(format!("drone {:?}: {m}", drone.name))
+            }
+            other => other,
+        })?;
+        all = Some(match all {
+            None => s,
+            Some(a) => ShowStats {
+                duration_s: a.duration_s.max(s.duration_s),
+                max_speed_xy_mps: a.max_speed_xy_mps.max(s.max_speed_xy_mps),
+                max_speed_z_mps: a.max_speed_z_mps.max(s.max_speed_z_mps),
+                max_accel_mps2: a.max_accel_mps2.max(s.max_accel_mps2),
+                max_altitude_m: a.max_altitude_m.max(s.max_altitude_m),
+                min_lit_altitude_m: a.min_lit_altitude_m.min(s.min_lit_altitude_m),
+            },
+        });
+    }
+    all.ok_or_else(|| RenderError::empty("show", "has no drone"))
+}
+
+/// [`validate_show`] for one drone.
+fn validate_drone(drone: &ShowDrone, limits: &ShowLimits) -> Result<ShowStats, RenderError> {
     let pts = &drone.points;
     if pts.len() < 2 {
         return Err(RenderError::empty("show trajectory", "needs at least two points"));

@@ -210,3 +210,34 @@ fn reader_follows_refs_and_names_what_is_malformed() {
     let bad_point = r#"{"version": 1, "swarm": {"drones": [{"settings": {"trajectory": {"version": 1, "points": [[0, [0, 0]]]}}}]}}"#;
     assert!(err(zip_of(&[("show.json", bad_point)])).contains("points[0][1]"));
 }
+
+#[test]
+fn every_drone_of_a_show_is_validated_and_named() {
+    use fls_render::skyc::{validate_show, Show, ShowDrone};
+    let drone = |name: &str, speed: f64| ShowDrone {
+        name: name.into(),
+        home: [0.0, 0.0, 0.0],
+        land_at: [0.0, 0.0, 0.0],
+        points: vec![
+            (0.0, [0.0, 0.0, 0.0]),
+            (1.0, [0.0, 0.0, 1.0]),
+            (2.0, [speed, 0.0, 1.0]),
+            (3.0, [speed, 0.0, 0.0]),
+        ],
+        lights: Vec::new(),
+    };
+    let show = Show {
+        title: None,
+        environment: "indoor".into(),
+        cues: Vec::new(),
+        validation: None,
+        sources: Vec::new(),
+        drones: vec![drone("E 1", 0.5), drone("E 2", 3.0)],
+    };
+    let limits = ShowLimits { max_accel_mps2: 100.0, ..ShowLimits::default() };
+    let err = validate_show(&show, &limits).unwrap_err().to_string();
+    assert!(err.contains("\"E 2\"") && err.contains("horizontal speed"), "{err}");
+    let ok = Show { drones: vec![drone("E 1", 0.5), drone("E 2", 0.9)], ..show };
+    let stats = validate_show(&ok, &limits).unwrap();
+    assert!((stats.max_speed_xy_mps - 0.9).abs() < 1e-9, "{stats:?}");
+}

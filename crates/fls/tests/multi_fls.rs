@@ -224,3 +224,55 @@ fn a_failsafe_of_one_fls_lands_them_all() {
     let land = other.rows.iter().find(|r| r.phase == fls_core::flight_log::Phase::Land).unwrap();
     assert!((land.t_s - at_s).abs() < 0.05, "FLS 1 lands at {} s, the failsafe fired at {at_s} s", land.t_s);
 }
+
+#[test]
+fn a_fleet_exports_as_one_skybrush_show_on_whole_milliseconds() {
+    let dir = tempfile::tempdir().unwrap();
+    fls()
+        .args([
+            "illuminate",
+            "E",
+            "--fls",
+            "3",
+            "--localization",
+            "truth",
+            "--repeat",
+            "1",
+            "--quiet",
+            "--out",
+        ])
+        .arg(dir.path())
+        .assert()
+        .success();
+    let e = dir.path().join("E");
+    let show_path = dir.path().join("e3.skyc");
+    let mut cmd = fls();
+    cmd.args(["export", "skyc", "-o"]).arg(&show_path).args(["--repeat", "1", "--title", "E"]);
+    for i in 1..=3 {
+        cmd.arg("--trajectory").arg(e.join(format!("fls-{i}/trajectory.json")));
+    }
+    cmd.assert().success();
+    let show = fls_render::skyc::read_skyc(std::fs::File::open(&show_path).unwrap(), "e3.skyc").unwrap();
+    assert_eq!(show.drones.len(), 3);
+    let pass1 = show.cues.iter().find(|(_, n)| n == "pass 1").unwrap().0;
+    for (i, d) in show.drones.iter().enumerate() {
+        // Every keyframe on a whole millisecond, so durations stored in whole milliseconds (as
+        // Skybrush's upload encoder stores them, rounding down) lose nothing.
+        let ms: Vec<i64> = d.points.iter().map(|(t, _)| (t * 1000.0).round() as i64).collect();
+        assert!(
+            d.points.iter().zip(&ms).all(|((t, _), m)| (t * 1000.0 - *m as f64).abs() < 1e-6),
+            "{}",
+            d.name
+        );
+        let floored: i64 =
+            d.points.windows(2).map(|w| ((w[1].0 - w[0].0) * 1000.0 + 1e-6).floor() as i64).sum();
+        assert_eq!(floored, ms[ms.len() - 1] - ms[0], "{}", d.name);
+        // Every drone's first pass starts together, from its own spot.
+        let t = Trajectory::read_file(&e.join(format!("fls-{}/trajectory.json", i + 1))).unwrap();
+        let at = d.points.iter().find(|(tt, _)| (tt - pass1).abs() < 1e-9).unwrap().1;
+        let want = [t.start_position.x, t.start_position.y, t.start_position.z + 1.0];
+        assert!(at.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-9), "{}: {at:?} vs {want:?}", d.name);
+    }
+    let homes: Vec<[f64; 3]> = show.drones.iter().map(|d| d.home).collect();
+    assert!(homes.windows(2).all(|w| (w[0][0] - w[1][0]).abs() > 0.25), "{homes:?}");
+}

@@ -20,7 +20,7 @@ use fls_core::Trajectory;
 use fls_render::blender::{blender_script, BlenderOptions, BlenderScene};
 use fls_render::exposure::{flight_light_timed, trajectory_light_timed, TimedLight};
 use fls_render::frames::BakedAnimation;
-use fls_render::skyc::{show_from_trajectory, write_skyc, ShowLimits, SkycOptions};
+use fls_render::skyc::{show_from_fleet, show_from_trajectory, write_skyc, ShowLimits, SkycOptions};
 use fls_render::{AnimationOptions, LongExposureOptions, RenderError};
 
 use crate::exit::bad_input;
@@ -180,9 +180,11 @@ pub struct GifArgs {
 /// Arguments of `fls export skyc`.
 #[derive(clap::Args, Debug)]
 pub struct SkycArgs {
-    /// The trajectory: reference JSON or trajectory CSV.
-    #[arg(long, value_name = "FILE")]
-    pub trajectory: PathBuf,
+    /// The trajectory: reference JSON or trajectory CSV. Repeat it for several FLSs flying one
+    /// timed plan (the `fls-<i>/trajectory.json` of `fls illuminate --fls K`): one drone each, all
+    /// passes starting together, every pass flying its return (each ends at its own spot).
+    #[arg(long, value_name = "FILE", required = true)]
+    pub trajectory: Vec<PathBuf>,
     /// The show file to write.
     #[arg(short, long, value_name = "SHOW.skyc")]
     pub output: PathBuf,
@@ -482,7 +484,8 @@ fn run_gif(a: GifArgs) -> Result<()> {
 
 fn run_skyc(a: SkycArgs) -> Result<()> {
     require_extension(&a.output, &["skyc"])?;
-    let trajectory = read_trajectory(&a.trajectory)?;
+    let trajectories: Vec<_> = a.trajectory.iter().map(|p| read_trajectory(p)).collect::<Result<_>>()?;
+    let first = &a.trajectory[0];
     let limits = ShowLimits {
         max_speed_xy_mps: a.max_speed_xy,
         max_speed_z_mps: a.max_speed_z,
@@ -491,24 +494,32 @@ fn run_skyc(a: SkycArgs) -> Result<()> {
         min_flight_altitude_m: a.min_altitude,
     };
     let opts = SkycOptions {
-        title: a.title.clone().unwrap_or_else(|| title_of(&a.trajectory)),
+        title: a.title.clone().unwrap_or_else(|| title_of(first)),
         repeat: a.repeat,
         takeoff_altitude_m: a.takeoff_altitude,
         led_color: a.color,
-        sources: vec![a
+        sources: a
             .trajectory
-            .file_name()
-            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())],
+            .iter()
+            .map(|t| t.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned()))
+            .collect(),
         limits: limits.clone(),
+        last_pass_return: trajectories.len() > 1,
         ..SkycOptions::default()
     };
-    let (show, _) = show_from_trajectory(&trajectory, &opts).map_err(|e| render_err(&a.trajectory, e))?;
+    let (show, _) = if trajectories.len() == 1 {
+        show_from_trajectory(&trajectories[0], &opts).map_err(|e| render_err(first, e))?
+    } else {
+        show_from_fleet(&trajectories, &opts).map_err(|e| render_err(first, e))?
+    };
     let mut buf = Cursor::new(Vec::new());
-    let stats = write_skyc(&show, &limits, &mut buf).map_err(|e| render_err(&a.trajectory, e))?;
+    let stats = write_skyc(&show, &limits, &mut buf).map_err(|e| render_err(first, e))?;
     write_file(&a.output, &buf.into_inner())?;
     println!(
-        "wrote {}: {:.1} s; max speed {:.2} m/s horizontal, {:.2} m/s vertical; max acceleration {:.2} m/s²; altitude ≤ {:.2} m, ≥ {:.2} m while lit",
+        "wrote {} ({} drone{}): {:.1} s; max speed {:.2} m/s horizontal, {:.2} m/s vertical; max acceleration {:.2} m/s²; altitude ≤ {:.2} m, ≥ {:.2} m while lit",
         a.output.display(),
+        show.drones.len(),
+        if show.drones.len() == 1 { "" } else { "s" },
         stats.duration_s,
         stats.max_speed_xy_mps,
         stats.max_speed_z_mps,
