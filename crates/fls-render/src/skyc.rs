@@ -320,6 +320,9 @@ fn finish_show(
     Ok((show, stats))
 }
 
+/// A show's cues: `(time_s, name)`.
+type Cues = Vec<(f64, String)>;
+
 /// One drone of a show: its keyframes and light program, the show's cues, and the keyframe at
 /// which its first pass starts; `extra_hold` keyframes of hover are added before it eases in.
 fn build_drone(
@@ -327,7 +330,7 @@ fn build_drone(
     opts: &SkycOptions,
     name: &str,
     extra_hold: usize,
-) -> Result<(ShowDrone, Vec<(f64, String)>, usize), RenderError> {
+) -> Result<(ShowDrone, Cues, usize), RenderError> {
     let tau = trajectory.tau_s();
     let lift = Vector3::new(0.0, 0.0, opts.takeoff_altitude_m);
     let points = trajectory.all_points();
