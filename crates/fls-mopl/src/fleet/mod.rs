@@ -42,6 +42,12 @@ use crate::plan::{fill_velocities, plan_path, PathOptions};
 use crate::{PlanError, PlannerSettings};
 use fls_core::{Fragment, SegmentState, Trajectory};
 
+mod separation;
+mod timing;
+
+pub use separation::{check_separation, SeparationRules};
+use timing::{time_assignment, Timed};
+
 /// Two points closer than this are the same (as the writing path's rule).
 const SAME_POINT_M: f64 = 1e-9;
 
@@ -144,27 +150,6 @@ impl FleetOptions {
     /// The separation planned for: the minimum plus the margin.
     fn planned_separation_m(&self) -> f64 {
         self.min_separation_m + self.margin_m
-    }
-}
-
-/// The rules [`check_separation`] checks.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SeparationRules {
-    /// Closest two FLSs may come, centre to centre, m.
-    pub min_separation_m: f64,
-    /// Radius of the downwash cylinder below each FLS, m (0: not checked).
-    pub downwash_radius_m: f64,
-    /// Its depth, m.
-    pub downwash_depth_m: f64,
-}
-
-impl From<&FleetOptions> for SeparationRules {
-    fn from(o: &FleetOptions) -> Self {
-        SeparationRules {
-            min_separation_m: o.min_separation_m,
-            downwash_radius_m: o.downwash_radius_m,
-            downwash_depth_m: o.downwash_depth_m,
-        }
     }
 }
 
@@ -402,227 +387,6 @@ fn bound_assignments(
     total
 }
 
-/// Positions of a trajectory on its clock: tick 0 the start, tick i ≥ 1 setpoint i.
-fn timeline(t: &Trajectory) -> Vec<Point3<f64>> {
-    std::iter::once(t.start_position)
-        .chain(t.fragments.iter().flat_map(|f| f.positions.iter().copied()))
-        .collect()
-}
-
-/// Whether `a` and `b` keep `rules` (with `margin` added), and if not, why.
-fn conflict(
-    a: &Point3<f64>,
-    b: &Point3<f64>,
-    rules: &SeparationRules,
-    margin: f64,
-) -> Option<(f64, &'static str)> {
-    let d = (a - b).norm();
-    if d < rules.min_separation_m + margin {
-        return Some((d, "closer than the minimum separation"));
-    }
-    if rules.downwash_radius_m > 0.0 {
-        let horizontal = ((a.x - b.x).powi(2) + (a.y - b.y).powi(2)).sqrt();
-        let dz = (a.z - b.z).abs();
-        if horizontal < rules.downwash_radius_m + margin && dz < rules.downwash_depth_m {
-            return Some((horizontal, "in the downwash of the one above"));
-        }
-    }
-    None
-}
-
-/// The first tick at which drone `a` (shifted by `shift_a` ticks, holding its start before and its
-/// end after) conflicts with any of `placed` (each with its shift), or `None`.
-fn first_conflict(
-    a: &[Point3<f64>],
-    shift_a: usize,
-    placed: &[(&[Point3<f64>], usize)],
-    horizon: usize,
-    rules: &SeparationRules,
-    margin: f64,
-) -> Option<usize> {
-    let at = |tl: &[Point3<f64>], shift: usize, t: usize| tl[t.saturating_sub(shift).min(tl.len() - 1)];
-    (0..horizon).find(|&t| {
-        let p = at(a, shift_a, t);
-        placed.iter().any(|(tl, s)| conflict(&p, &at(tl, *s, t), rules, margin).is_some())
-    })
-}
-
-/// All orders of `0..k`.
-fn permutations(k: usize) -> Vec<Vec<usize>> {
-    if k <= 1 {
-        return vec![(0..k).collect()];
-    }
-    let mut out = Vec::new();
-    for rest in permutations(k - 1) {
-        for i in 0..=rest.len() {
-            let mut p = rest.clone();
-            p.insert(i, k - 1);
-            out.push(p);
-        }
-    }
-    out
-}
-
-/// A timed candidate: per FLS, the wait before each of its trajectory's fragments (ticks).
-struct Timed {
-    waits: Vec<Vec<usize>>,
-    window_ticks: usize,
-    length_ticks: usize,
-}
-
-/// One FLS's path as moves: its start, then each fragment's positions.
-struct Moves<'a> {
-    start: Point3<f64>,
-    moves: Vec<&'a [Point3<f64>]>,
-    lit: Vec<bool>,
-}
-
-impl<'a> Moves<'a> {
-    fn of(t: &'a Trajectory) -> Self {
-        Moves {
-            start: t.start_position,
-            moves: t.fragments.iter().map(|f| f.positions.as_slice()).collect(),
-            lit: t.fragments.iter().map(|f| f.state == SegmentState::Lit).collect(),
-        }
-    }
-
-    /// The timeline with `waits[m]` holds before move m: tick 0 the start, then one position per tick.
-    fn timeline(&self, waits: &[usize]) -> Vec<Point3<f64>> {
-        let mut out = vec![self.start];
-        for (m, mv) in self.moves.iter().enumerate() {
-            let here = out[out.len() - 1];
-            out.extend(std::iter::repeat_n(here, waits.get(m).copied().unwrap_or(0)));
-            out.extend_from_slice(mv);
-        }
-        out
-    }
-
-    /// First and last tick of a lit setpoint with these waits.
-    fn lit_span(&self, waits: &[usize]) -> Option<(usize, usize)> {
-        let mut t = 0;
-        let (mut first, mut last) = (None, None);
-        for (m, mv) in self.moves.iter().enumerate() {
-            t += waits[m];
-            if self.lit[m] && !mv.is_empty() {
-                first.get_or_insert(t + 1);
-                last = Some(t + mv.len());
-            }
-            t += mv.len();
-        }
-        Some((first?, last?))
-    }
-}
-
-/// The waits (ticks, a multiple of `step` each) before each of `d`'s moves that keep it clear of
-/// `placed`: move by move, the smallest wait whose move is clear; when the FLS cannot even hold
-/// where it is, the previous move waits longer instead. `None` when nothing fits within `limit`
-/// ticks of waiting.
-fn place(
-    d: &Moves,
-    placed: &[(Vec<Point3<f64>>, usize)],
-    step: usize,
-    limit: usize,
-    rules: &SeparationRules,
-    margin: f64,
-) -> Option<Vec<usize>> {
-    let n = d.moves.len();
-    let mut waits = vec![0usize; n];
-    let others: Vec<(&[Point3<f64>], usize)> = placed.iter().map(|(t, s)| (t.as_slice(), *s)).collect();
-    let far = placed.iter().map(|(t, s)| t.len() + s).max().unwrap_or(0);
-    let mut m = 0;
-    while m < n {
-        if waits.iter().sum::<usize>() > limit {
-            return None;
-        }
-        let tl = d.timeline(&waits[..=m]);
-        // Only up to the end of move m here; the last move also holds its end until all are done.
-        let upto = if m + 1 == n { far.max(tl.len()) } else { tl.len() };
-        let Some(t) = first_conflict(&tl, 0, &others, upto, rules, margin) else {
-            m += 1;
-            continue;
-        };
-        let move_start = tl.len() - d.moves[m].len();
-        if t >= move_start || m == 0 {
-            waits[m] += step;
-        } else {
-            // It cannot even hold where move m − 1 left it: that move waits longer instead.
-            waits[m] = 0;
-            m -= 1;
-            waits[m] += step;
-        }
-    }
-    Some(waits)
-}
-
-/// Times one assignment: for each order of the FLSs, each in turn takes the waits that keep it
-/// clear of those already placed ([`place`]); the order with the shortest illumination wins.
-fn time_assignment(trajs: &[Trajectory], opts: &FleetOptions, tau: f64) -> Option<Timed> {
-    let rules = SeparationRules::from(opts);
-    let moves: Vec<Moves> = trajs.iter().map(Moves::of).collect();
-    let step = ((opts.delay_step_s / tau).round() as usize).max(1);
-    let limit: usize = trajs.iter().map(|t| t.setpoint_count()).sum::<usize>() + 1;
-    let mut best: Option<Timed> = None;
-    for order in permutations(trajs.len()) {
-        let mut waits: Vec<Vec<usize>> = moves.iter().map(|m| vec![0; m.moves.len()]).collect();
-        let mut placed: Vec<(Vec<Point3<f64>>, usize)> = Vec::new();
-        let mut ok = true;
-        for &d in &order {
-            let Some(w) = place(&moves[d], &placed, step, limit, &rules, opts.margin_m) else {
-                ok = false;
-                break;
-            };
-            placed.push((moves[d].timeline(&w), 0));
-            waits[d] = w;
-        }
-        if !ok {
-            continue;
-        }
-        compact(&moves, &mut waits, step, &rules, opts.margin_m);
-        let spans: Vec<(usize, usize)> =
-            moves.iter().zip(&waits).map(|(m, w)| m.lit_span(w)).collect::<Option<_>>()?;
-        let first = spans.iter().map(|s| s.0).min().unwrap_or(0);
-        let last = spans.iter().map(|s| s.1).max().unwrap_or(0);
-        let length = moves.iter().zip(&waits).map(|(m, w)| m.timeline(w).len()).max().unwrap_or(0);
-        let timed = Timed { waits, window_ticks: last + 1 - first, length_ticks: length };
-        if best
-            .as_ref()
-            .is_none_or(|b| (timed.window_ticks, timed.length_ticks) < (b.window_ticks, b.length_ticks))
-        {
-            best = Some(timed);
-        }
-    }
-    best
-}
-
-/// Shortens the illumination window: the FLS that lights up first, unless it is also the one that
-/// lights last, waits longer at its spot before it starts (in `step`s) while that keeps it clear of
-/// every other FLS and does not make it the last; repeated until nothing moves.
-fn compact(moves: &[Moves], waits: &mut [Vec<usize>], step: usize, rules: &SeparationRules, margin: f64) {
-    for _ in 0..64 {
-        let spans: Vec<(usize, usize)> =
-            match moves.iter().zip(waits.iter()).map(|(m, w)| m.lit_span(w)).collect() {
-                Some(s) => s,
-                None => return,
-            };
-        let last = spans.iter().map(|s| s.1).max().unwrap_or(0);
-        let Some(d) = (0..moves.len()).min_by_key(|&i| spans[i].0) else { return };
-        if spans[d].1 + step > last || waits[d].is_empty() {
-            return;
-        }
-        let mut trial = waits[d].clone();
-        trial[0] += step;
-        let tl = moves[d].timeline(&trial);
-        let others: Vec<Vec<Point3<f64>>> =
-            (0..moves.len()).filter(|&j| j != d).map(|j| moves[j].timeline(&waits[j])).collect();
-        let refs: Vec<(&[Point3<f64>], usize)> = others.iter().map(|t| (t.as_slice(), 0)).collect();
-        let horizon = others.iter().map(Vec::len).max().unwrap_or(0).max(tl.len());
-        if first_conflict(&tl, 0, &refs, horizon, rules, margin).is_some() {
-            return;
-        }
-        waits[d] = trial;
-    }
-}
-
 /// `t` with `waits[m]` hold setpoints before fragment m (in a non-lit fragment: the previous one,
 /// or a DARK one of their own before a lit fragment that follows a lit one), padded at its end to
 /// `length` setpoints; velocities (and accelerations, when `t` has them) recomputed.
@@ -790,44 +554,6 @@ pub fn plan_fleet(
         assignments,
         timed,
     })
-}
-
-/// Checks trajectories flown on one clock (tick i of each at i·τ; each holds its last setpoint
-/// after its end): every pair at least `min_separation_m` apart, and none inside the downwash
-/// cylinder below another. Returns the closest approach, or the first violation naming both FLSs
-/// (1-based), the time and the distance.
-pub fn check_separation(
-    trajectories: &[Trajectory],
-    rules: &SeparationRules,
-) -> Result<ClosestApproach, PlanError> {
-    let tls: Vec<Vec<Point3<f64>>> = trajectories.iter().map(timeline).collect();
-    let tau = trajectories.first().map_or(1.0, Trajectory::tau_s);
-    let horizon = tls.iter().map(Vec::len).max().unwrap_or(0);
-    let mut closest = ClosestApproach { distance_m: f64::INFINITY, t_s: 0.0, drones: (0, 0) };
-    for t in 0..horizon {
-        for i in 0..tls.len() {
-            for j in i + 1..tls.len() {
-                let (a, b) = (tls[i][t.min(tls[i].len() - 1)], tls[j][t.min(tls[j].len() - 1)]);
-                let d = (a - b).norm();
-                if d < closest.distance_m {
-                    closest = ClosestApproach { distance_m: d, t_s: t as f64 * tau, drones: (i + 1, j + 1) };
-                }
-                if let Some((distance_m, what)) = conflict(&a, &b, rules, 0.0) {
-                    let (below, above) = if a.z <= b.z { (i + 1, j + 1) } else { (j + 1, i + 1) };
-                    let (a, b) =
-                        if what.starts_with("in the downwash") { (below, above) } else { (i + 1, j + 1) };
-                    return Err(PlanError::Separation {
-                        a,
-                        b,
-                        t_s: t as f64 * tau,
-                        distance_m,
-                        what: what.into(),
-                    });
-                }
-            }
-        }
-    }
-    Ok(closest)
 }
 
 #[cfg(test)]
