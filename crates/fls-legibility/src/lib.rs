@@ -71,10 +71,21 @@ impl Reading {
         Some(1 + self.probabilities.iter().filter(|(k, q)| *q > p || (*q == p && *k < c)).count())
     }
 
+    /// The intended character's rank and score as printed (the score floored to 4 decimals, like
+    /// the candidates'); `None` when `c` is not a class.
+    pub fn intended(&self, c: &str) -> Option<(usize, f64)> {
+        Some((self.rank_of(c)?, floor_score(self.score_of(c))))
+    }
+
     /// The top candidate's character.
     pub fn top(&self) -> &str {
         self.candidates.first().map_or(NONE, |c| c.char.as_str())
     }
+}
+
+/// A score as printed: floored to 4 decimals, so printed scores never sum to more than 1.
+fn floor_score(p: f64) -> f64 {
+    (p * 1e4).floor() / 1e4
 }
 
 fn normalise(c: &str) -> String {
@@ -94,9 +105,20 @@ pub struct Recognizer {
 }
 
 impl Recognizer {
-    /// The network shipped with this crate.
+    /// The network shipped with this crate (parsed and checked once per process).
     pub fn builtin() -> Result<Recognizer, LegibilityError> {
-        Ok(Recognizer::new(Model::from_json(BUILTIN_MODEL, "fls-legibility/model/legibility.json")?))
+        static MODEL: std::sync::OnceLock<Result<Model, String>> = std::sync::OnceLock::new();
+        let parsed = MODEL.get_or_init(|| {
+            Model::from_json(BUILTIN_MODEL, "fls-legibility/model/legibility.json").map_err(|e| e.to_string())
+        });
+        match parsed {
+            Ok(m) => Ok(Recognizer::new(m.clone())),
+            Err(problem) => Err(LegibilityError::Model {
+                what: "fls-legibility/model/legibility.json".into(),
+                field: "(file)".into(),
+                problem: problem.clone(),
+            }),
+        }
     }
 
     /// A recogniser with the given model.
@@ -156,7 +178,7 @@ impl Recognizer {
             .into_iter()
             .take(self.top.max(1))
             .filter(|(_, p)| *p > 0.0)
-            .map(|(char, score)| Candidate { char, score: (score * 1e4).floor() / 1e4 })
+            .map(|(char, score)| Candidate { char, score: floor_score(score) })
             .collect();
         Reading { candidates, probabilities }
     }

@@ -28,6 +28,33 @@ pub struct FleetReport {
     pub first_failsafe: Option<(usize, f64, Failsafe)>,
 }
 
+impl FleetReport {
+    /// The closest two vehicles came (true positions, rows matched by their time to the
+    /// millisecond): distance (m), time (s) and the pair (0-based); infinite for fewer than two.
+    pub fn closest_approach(&self) -> (f64, f64, (usize, usize)) {
+        let logs: Vec<&[FlightRow]> = self.reports.iter().map(|r| r.rows.as_slice()).collect();
+        let mut best = (f64::INFINITY, 0.0, (0, 0));
+        let index: Vec<std::collections::HashMap<i64, &FlightRow>> = logs
+            .iter()
+            .map(|rows| rows.iter().map(|r| ((r.t_s * 1000.0).round() as i64, r)).collect())
+            .collect();
+        for (i, log) in logs.iter().enumerate() {
+            for (j, other) in index.iter().enumerate().skip(i + 1) {
+                for r in log.iter() {
+                    if let Some(s) = other.get(&((r.t_s * 1000.0).round() as i64)) {
+                        let d = ((r.x_m - s.x_m).powi(2) + (r.y_m - s.y_m).powi(2) + (r.z_m - s.z_m).powi(2))
+                            .sqrt();
+                        if d < best.0 {
+                            best = (d, r.t_s, (i, j));
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
 /// When a report's failsafe fired: its first row after the trajectory began in which it lands or
 /// heads home early, else its last row.
 fn failsafe_time(report: &MissionReport) -> f64 {

@@ -43,11 +43,8 @@ fn read_letter(config: &StudyConfig, letter: &str, recognizer: &Recognizer) -> O
     let exposure =
         fls_render::exposure::long_exposure(&light, &fls_render::LongExposureOptions::default()).ok()?;
     let reading = recognizer.read_gray(&Gray::from_pixmap(&exposure.pixmap));
-    Some(MachineReading {
-        read: reading.top().to_string(),
-        score: (reading.score_of(letter) * 1e4).floor() / 1e4,
-        rank: reading.rank_of(letter)?,
-    })
+    let (rank, score) = reading.intended(letter)?;
+    Some(MachineReading { read: reading.top().to_string(), score, rank })
 }
 
 #[cfg(test)]

@@ -175,6 +175,16 @@ impl Piece {
         self.points[self.points.len() - 1]
     }
 
+    /// Its LIT segment, numbered `stroke` in the path it belongs to.
+    fn segment(&self, stroke: usize) -> Result<Segment, PlanError> {
+        Ok(Segment {
+            state: SegmentState::Lit,
+            control_points: self.points.clone(),
+            stroke: Some(stroke),
+            curve: Curve::through(&self.points, stroke)?,
+        })
+    }
+
     fn length_m(&self) -> f64 {
         self.points.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
     }
@@ -300,12 +310,7 @@ fn drone_path(spot: Point3<f64>, pieces: &[&Piece]) -> Result<WritingPath, PlanE
         if (p.start() - at).norm() >= SAME_POINT_M {
             segments.push(line(SegmentState::Dark, at, p.start()));
         }
-        segments.push(Segment {
-            state: SegmentState::Lit,
-            control_points: p.points.clone(),
-            stroke: Some(k),
-            curve: Curve::through(&p.points, k)?,
-        });
+        segments.push(p.segment(k)?);
         at = p.end();
     }
     segments.push(line(SegmentState::Return, at, spot));
@@ -459,13 +464,7 @@ pub fn plan_fleet(
             .iter()
             .enumerate()
             .map(|(i, p)| -> Result<usize, PlanError> {
-                let seg = Segment {
-                    state: SegmentState::Lit,
-                    control_points: p.points.clone(),
-                    stroke: Some(i),
-                    curve: Curve::through(&p.points, i)?,
-                };
-                Ok(segment_ticks(seg, settings, &path_options))
+                Ok(segment_ticks(p.segment(i)?, settings, &path_options))
             })
             .collect::<Result<_, _>>()?;
         let dark: Vec<Vec<usize>> = pieces

@@ -6,7 +6,6 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use fls_core::flight_log::{write_flight_csv, FlightRow};
-use fls_core::vehicle::LedCommand;
 use fls_core::Trajectory;
 use fls_mopl::fleet::{plan_fleet, FleetOptions, FleetPlan};
 use fls_mopl::{PathOptions, Plan};
@@ -135,6 +134,8 @@ pub struct FleetRow {
     pub legibility: Option<(String, f64)>,
     /// Simulated seconds flown (all FLSs).
     pub simulated_s: f64,
+    /// The letter's `summary.json`, as written.
+    pub summary: serde_json::Value,
 }
 
 /// Plans the fleet of `plan`'s letter (refusing impossible requests with exit 2).
@@ -148,13 +149,7 @@ pub fn plan_letter(
     let mut fleet =
         plan_fleet(shape, &plan.settings, &options, &args.options()).map_err(|e| bad_input(e.to_string()))?;
     for d in &mut fleet.drones {
-        if f.feed_forward {
-            d.trajectory.derive_accelerations();
-        } else {
-            for frag in &mut d.trajectory.fragments {
-                frag.accelerations = None;
-            }
-        }
+        super::illuminate::set_feed_forward(&mut d.trajectory, f.feed_forward);
     }
     Ok(fleet)
 }
@@ -221,8 +216,7 @@ pub fn fly_letter(
     let delta = fls_metric::log::lit_form(&union, &plan.trajectory, &unaligned, None)
         .ok()
         .map(|r| r.delta_traj_m * 1e3);
-    let (min_sep, at_s, pair) =
-        min_separation(&report.reports.iter().map(|r| r.rows.as_slice()).collect::<Vec<_>>());
+    let (min_sep, at_s, pair) = report.closest_approach();
     let failsafe = report.first_failsafe.map(|(i, _, why)| format!("fls-{}: {why}", i + 1));
 
     // One long exposure of every FLS's light, in the LED plan's colours or one colour per FLS.
@@ -237,15 +231,12 @@ pub fn fly_letter(
         }
         light.extend(fls_render::exposure::flight_light_led(&r.rows, &leds, None)?);
     }
-    let legibility = if light.iter().any(|(_, l): &(_, LedCommand)| l.on) {
-        let pixmap =
-            fls_render::exposure::long_exposure_led(&light, &fls_render::LongExposureOptions::default())?
-                .pixmap;
-        write_atomic(&dir.join("long_exposure.png"), &fls_render::raster::encode_png(&pixmap)?)?;
-        let reading = recognizer.read_gray(&fls_legibility::glyph::Gray::from_pixmap(&pixmap));
-        Some(super::legibility::score_of(&reading, &plan.name))
-    } else {
-        None
+    let legibility = match super::legibility::expose_and_read(recognizer, &light)? {
+        Some((pixmap, reading)) => {
+            write_atomic(&dir.join("long_exposure.png"), &fls_render::raster::encode_png(&pixmap)?)?;
+            Some(super::legibility::score_of(&reading, &plan.name))
+        }
+        None => None,
     };
     let mut buf = Vec::new();
     plan.trajectory.write_reference_json(&mut buf)?;
@@ -304,6 +295,7 @@ pub fn fly_letter(
             .collect(),
     };
     write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    let summary = serde_json::to_value(&json)?;
     Ok(FleetRow {
         illumination_s: fleet.illumination_s,
         delta_traj_mm: delta,
@@ -312,31 +304,10 @@ pub fn fly_letter(
         failsafe,
         legibility: legibility.map(|l| (l.read, l.intended_score)),
         simulated_s: report.reports.iter().map(|r| r.rows.last().map_or(0.0, |x| x.t_s)).sum(),
+        summary,
     })
 }
 
 /// A colour per FLS (`--colour-per-fls`): orange, cyan, magenta, lime.
 const PALETTE: [[u8; 3]; 4] =
     [[0xFF, 0xA5, 0x00], [0x00, 0xD0, 0xFF], [0xFF, 0x40, 0xC0], [0x90, 0xFF, 0x30]];
-
-/// The closest two logs come at a common time (rows matched by their time to the millisecond):
-/// distance, time and the pair (0-based).
-fn min_separation(logs: &[&[FlightRow]]) -> (f64, f64, (usize, usize)) {
-    let mut best = (f64::INFINITY, 0.0, (0, 0));
-    let index: Vec<std::collections::HashMap<i64, &FlightRow>> =
-        logs.iter().map(|rows| rows.iter().map(|r| ((r.t_s * 1000.0).round() as i64, r)).collect()).collect();
-    for (i, log) in logs.iter().enumerate() {
-        for (j, other) in index.iter().enumerate().skip(i + 1) {
-            for r in log.iter() {
-                if let Some(s) = other.get(&((r.t_s * 1000.0).round() as i64)) {
-                    let d =
-                        ((r.x_m - s.x_m).powi(2) + (r.y_m - s.y_m).powi(2) + (r.z_m - s.z_m).powi(2)).sqrt();
-                    if d < best.0 {
-                        best = (d, r.t_s, (i, j));
-                    }
-                }
-            }
-        }
-    }
-    best
-}

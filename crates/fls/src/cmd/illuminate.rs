@@ -257,13 +257,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     let shapes = planner.shapes(&args.letters)?;
     let mut plans = planner.plan_all(&args.letters, paper_defaults)?;
     for plan in &mut plans {
-        if levers.feed_forward {
-            plan.trajectory.derive_accelerations();
-        } else {
-            for f in &mut plan.trajectory.fragments {
-                f.accelerations = None;
-            }
-        }
+        set_feed_forward(&mut plan.trajectory, levers.feed_forward);
     }
     let volume = FlightVolume {
         takeoff_altitude_m: args.takeoff_altitude,
@@ -333,8 +327,6 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         if let Some(fleet) = fleets.get(n) {
             let row = super::fleet::fly_letter(&dir, plan, fleet, &args.fleet, &fleet_flight, &recognizer)?;
             simulated_s += row.simulated_s;
-            let text = std::fs::read_to_string(dir.join("summary.json"))?;
-            fleet_summaries.push(serde_json::from_str::<serde_json::Value>(&text)?);
             table.push(RunRow {
                 letter: plan.name.clone(),
                 illumination_s: row.illumination_s,
@@ -346,6 +338,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
                 legibility: row.legibility,
                 folder: dir.display().to_string(),
             });
+            fleet_summaries.push(row.summary);
             continue;
         }
         let flight =
@@ -601,18 +594,10 @@ fn write_letter(
     // The long exposure: each step in the colour and brightness the LED showed (the plan's style
     // of its fragment). Read for legibility here; written with the other pictures.
     let light = fls_render::exposure::flight_light_led(rows, leds, None)?;
-    let exposure = if light.iter().any(|(_, led)| led.on) {
-        Some(
-            fls_render::exposure::long_exposure_led(&light, &fls_render::LongExposureOptions::default())?
-                .pixmap,
-        )
-    } else {
-        None
-    };
-    summary.legibility = exposure.as_ref().map(|pixmap| {
-        let reading = recognizer.read_gray(&fls_legibility::glyph::Gray::from_pixmap(pixmap));
-        super::legibility::score_of(&reading, &plan.name)
-    });
+    let exposure = super::legibility::expose_and_read(recognizer, &light)?;
+    summary.legibility =
+        exposure.as_ref().map(|(_, reading)| super::legibility::score_of(reading, &plan.name));
+    let exposure = exposure.map(|(pixmap, _)| pixmap);
     let mut buf = Vec::new();
     t.write_reference_json(&mut buf)?;
     write_atomic(&dir.join("trajectory.json"), &buf)?;
@@ -645,6 +630,17 @@ fn write_letter(
             Ok(())
         }
         other => other,
+    }
+}
+
+/// Gives `t` its acceleration feed-forward (from its positions) or removes it.
+pub(super) fn set_feed_forward(t: &mut Trajectory, on: bool) {
+    if on {
+        t.derive_accelerations();
+    } else {
+        for f in &mut t.fragments {
+            f.accelerations = None;
+        }
     }
 }
 

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use fls_core::flight_log::FlightRow;
+use fls_core::vehicle::LedCommand;
 use fls_legibility::{Candidate, Reading, Recognizer};
 use serde::Serialize;
 
@@ -57,8 +58,8 @@ pub struct ReadingJson {
 impl ReadingJson {
     /// The printed form of `reading` of `image`, with the intended character's figures when known.
     pub fn new(image: String, source: &'static str, reading: Reading, intended: Option<String>) -> Self {
-        let intended_rank = intended.as_deref().and_then(|c| reading.rank_of(c));
-        let intended_score = intended.as_deref().map(|c| (reading.score_of(c) * 1e4).floor() / 1e4);
+        let known = intended.as_deref().and_then(|c| reading.intended(c));
+        let (intended_rank, intended_score) = (known.map(|k| k.0), known.map(|k| k.1));
         ReadingJson { image, source, candidates: reading.candidates, intended, intended_rank, intended_score }
     }
 }
@@ -70,33 +71,37 @@ pub fn recognizer(top: usize) -> Result<Recognizer> {
     Ok(r)
 }
 
-/// Reads the long exposure of a flight's light (`leds`: the LED command per row, or `None` for the
-/// log's on/off column in the LED's default colour) drawn as `fls illuminate` draws it.
-pub fn read_flight_light(
+/// The long exposure of `light` (samples with the LED command in effect) as `fls illuminate` draws
+/// it, and what the recogniser reads in it; `None` when the LED was never on.
+pub fn expose_and_read(
     recognizer: &Recognizer,
-    rows: &[FlightRow],
-    leds: Option<&[fls_core::vehicle::LedCommand]>,
-) -> Result<Reading> {
-    let opts = fls_render::LongExposureOptions::default();
-    let pixmap = match leds {
-        Some(leds) => fls_render::exposure::long_exposure_led(
-            &fls_render::exposure::flight_light_led(rows, leds, None)?,
-            &opts,
-        )?,
-        None => fls_render::exposure::long_exposure(&fls_render::exposure::flight_light(rows, None), &opts)?,
+    light: &[(nalgebra::Point3<f64>, LedCommand)],
+) -> Result<Option<(tiny_skia::Pixmap, Reading)>> {
+    if !light.iter().any(|(_, led)| led.on) {
+        return Ok(None);
     }
-    .pixmap;
-    Ok(recognizer.read_gray(&fls_legibility::glyph::Gray::from_pixmap(&pixmap)))
+    let pixmap =
+        fls_render::exposure::long_exposure_led(light, &fls_render::LongExposureOptions::default())?.pixmap;
+    let reading = recognizer.read_gray(&fls_legibility::glyph::Gray::from_pixmap(&pixmap));
+    Ok(Some((pixmap, reading)))
+}
+
+/// Reads the long exposure of a flight log's light (its `led` column, in the LED's default colour).
+fn read_flight_light(recognizer: &Recognizer, rows: &[FlightRow]) -> Result<Option<Reading>> {
+    let on = LedCommand { on: true, rgb: fls_render::LongExposureOptions::default().color, brightness: 1.0 };
+    let light = fls_render::exposure::flight_light_led(rows, &vec![on; rows.len()], None)?;
+    Ok(expose_and_read(recognizer, &light)?.map(|(_, reading)| reading))
 }
 
 /// The summary form of a reading of `letter`'s long exposure.
 pub fn score_of(reading: &Reading, letter: &str) -> fls_offboard::LegibilityScore {
-    let floor4 = |v: f64| (v * 1e4).floor() / 1e4;
+    let (intended_rank, intended_score) =
+        reading.intended(letter).unwrap_or((reading.probabilities.len() + 1, 0.0));
     fls_offboard::LegibilityScore {
         read: reading.top().to_string(),
         score: reading.candidates.first().map_or(0.0, |c| c.score),
-        intended_score: floor4(reading.score_of(letter)),
-        intended_rank: reading.rank_of(letter).unwrap_or(reading.probabilities.len() + 1),
+        intended_score,
+        intended_rank,
         candidates: reading
             .candidates
             .iter()
@@ -193,13 +198,12 @@ pub fn run(args: LegibilityArgs) -> Result<()> {
     for dir in &args.flight {
         for folder in letter_folders(dir)? {
             let rows = letter_rows(&folder)?;
-            if !rows.iter().any(|r| r.led != 0) {
+            let Some(reading) = read_flight_light(&recognizer, &rows)? else {
                 return Err(bad_input(format!(
                     "--flight {}: the LED was never on in flight.csv: no light to read",
                     folder.display()
                 )));
-            }
-            let reading = read_flight_light(&recognizer, &rows, None)?;
+            };
             out.push(ReadingJson::new(
                 folder.display().to_string(),
                 "flight",
