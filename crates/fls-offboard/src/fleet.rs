@@ -7,9 +7,13 @@
 //! is the same as running them side by side). It flies each vehicle; if any ended in a failsafe, the
 //! others are flown again from a fresh vehicle, interrupted at the moment the first failsafe fired,
 //! which is what flying them together would have done (their flights are identical up to then).
+//!
+//! [`fly_together`] is for vehicles in real time (`fls fly` with several `--connect`): one thread a
+//! vehicle, all clocks on one zero, a start gate where every vehicle holds at its start until the
+//! last one is there, and one alarm that lands all when any fails safe.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use fls_core::flight_log::{FlightRow, Phase};
 use fls_core::vehicle::Vehicle;
@@ -106,5 +110,145 @@ pub fn fly_fleet<V: Vehicle, E: From<OffboardError>>(
             reports[i] = report;
         }
     }
+    Ok(FleetReport { reports, first_failsafe })
+}
+
+/// How often a vehicle holding at its start looks at the start gate, s.
+pub(crate) const GATE_POLL_S: f64 = 0.25;
+
+/// Where vehicles flown together meet before their first pass: each records the (shared) vehicle
+/// time at which it reached its start; once all have, the fleet's first pass starts `lead_s` after
+/// the last arrival, so every vehicle can finish the hold it is streaming and still hold `hold_s`.
+#[derive(Debug)]
+pub(crate) struct StartGate {
+    arrivals: Mutex<Vec<Option<f64>>>,
+    lead_s: f64,
+    timeout_s: f64,
+}
+
+impl StartGate {
+    fn new(members: usize, lead_s: f64, timeout_s: f64) -> Self {
+        Self { arrivals: Mutex::new(vec![None; members]), lead_s, timeout_s }
+    }
+
+    /// Member `index` is at its start at vehicle time `t_s`.
+    pub(crate) fn arrive(&self, index: usize, t_s: f64) {
+        let mut arrivals = self.arrivals.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(slot) = arrivals.get_mut(index) {
+            *slot = Some(t_s);
+        }
+    }
+
+    /// The fleet's start (vehicle time, s) once every member has arrived.
+    pub(crate) fn start_time(&self) -> Option<f64> {
+        let arrivals = self.arrivals.lock().unwrap_or_else(PoisonError::into_inner);
+        let last = arrivals.iter().try_fold(f64::NEG_INFINITY, |m, a| a.map(|a| m.max(a)))?;
+        Some(last + self.lead_s)
+    }
+
+    /// How long a member waits at the gate before giving up (`late_start`), s.
+    pub(crate) fn timeout_s(&self) -> f64 {
+        self.timeout_s
+    }
+}
+
+/// What a mission needs to fly as one of a fleet flown together.
+#[derive(Debug, Clone)]
+pub(crate) struct FleetMember {
+    pub(crate) gate: Arc<StartGate>,
+    pub(crate) index: usize,
+    alarm: Arc<AtomicBool>,
+    /// The vehicle time that is the log's `t_s = 0` for every member.
+    pub(crate) log_zero_s: Option<f64>,
+}
+
+impl FleetMember {
+    /// This member failed safe: the others land.
+    pub(crate) fn raise_alarm(&self) {
+        self.alarm.store(true, Ordering::SeqCst);
+    }
+}
+
+/// Flies `trajectories[i]` on `vehicles[i]` side by side in real time, one thread a vehicle, with
+/// `config` (its `start_at_s` is not used: the start gate times the first pass). The vehicles'
+/// clocks must share one zero (`LinkConfig::epoch`); every log starts at `log_zero_s` on it, so all
+/// rows share one clock. Each vehicle takes off and flies to its start on its own, then holds until
+/// the last one is there; their first passes start together, and the passes keep in step (give
+/// `config.last_pass_return`, so every pass takes the same time). A failsafe of any vehicle
+/// interrupts the others, which land; so does `abort` (the operator's interrupt, shared).
+/// `observer(i, row)` sees every row logged, from the vehicle's thread.
+///
+/// # Errors
+/// A vehicle count that differs from the trajectories', a bad config or trajectory (checked for
+/// all before any vehicle moves).
+pub fn fly_together<V: Vehicle + Send>(
+    vehicles: &mut [V],
+    trajectories: &[Trajectory],
+    config: &MissionConfig,
+    log_zero_s: f64,
+    abort: &Arc<AtomicBool>,
+    observer: &(dyn Fn(usize, &FlightRow) + Sync),
+) -> Result<FleetReport, OffboardError> {
+    if vehicles.len() != trajectories.len() || vehicles.is_empty() {
+        return Err(OffboardError::InvalidConfig {
+            field: "vehicles",
+            value: vehicles.len().to_string(),
+            bound: format!("must be one per trajectory ({}), at least one", trajectories.len()),
+        });
+    }
+    config.validate()?;
+    let mut max_tau = 0.0f64;
+    for (i, t) in trajectories.iter().enumerate() {
+        t.validate(&format!("trajectory {}", i + 1))
+            .map_err(|e| OffboardError::InvalidTrajectory { message: e.to_string() })?;
+        config.led.resolve(t)?;
+        max_tau = max_tau.max(t.tau_s());
+    }
+    let lead_s = config.hold_s + GATE_POLL_S + max_tau;
+    let timeout_s = f64::from(config.arm_attempts) * config.arm_retry_interval_s
+        + config.takeoff_timeout_s
+        + config.approach_s
+        + config.preflight_timeout_s
+        + lead_s;
+    let gate = Arc::new(StartGate::new(vehicles.len(), lead_s, timeout_s));
+    let config = MissionConfig { start_at_s: None, ..config.clone() };
+    let results: Vec<Result<MissionReport, OffboardError>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = vehicles
+            .iter_mut()
+            .zip(trajectories)
+            .enumerate()
+            .map(|(index, (vehicle, trajectory))| {
+                let member = FleetMember {
+                    gate: gate.clone(),
+                    index,
+                    alarm: abort.clone(),
+                    log_zero_s: Some(log_zero_s),
+                };
+                let config = config.clone();
+                let abort = abort.clone();
+                scope.spawn(move || {
+                    MissionRunner::new(config)
+                        .with_interrupt(abort)
+                        .with_observer(|row: &FlightRow| observer(index, row))
+                        .in_fleet(member)
+                        .fly(vehicle, trajectory)
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+            .collect()
+    });
+    let reports = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    // The vehicle that landed the fleet: the first failsafe that was not the fleet's interrupt
+    // (or, when the operator interrupted, the first interrupt).
+    let failsafes =
+        || reports.iter().enumerate().filter_map(|(i, r)| r.failsafe.map(|f| (i, failsafe_time(r), f)));
+    let earliest = |a: &(usize, f64, Failsafe), b: &(usize, f64, Failsafe)| a.1.total_cmp(&b.1);
+    let first_failsafe = failsafes()
+        .filter(|(_, _, f)| *f != Failsafe::Interrupt)
+        .min_by(earliest)
+        .or_else(|| failsafes().min_by(earliest));
     Ok(FleetReport { reports, first_failsafe })
 }

@@ -157,6 +157,10 @@ pub struct LinkConfig {
     /// EKF origin sent with SET_GPS_GLOBAL_ORIGIN: latitude, longitude (degrees), altitude (m).
     /// Default [`fls_core::vehicle::DEFAULT_EKF_ORIGIN`].
     pub origin: (f64, f64, f64),
+    /// The instant the vehicle clock ([`VehicleState::time_s`]) reads 0. Default `None`: when the
+    /// link opens. Several vehicles flown together (`crate::fleet::fly_together`) share one, so a
+    /// time means the same moment on all of them.
+    pub epoch: Option<Instant>,
 }
 
 impl Default for LinkConfig {
@@ -172,6 +176,7 @@ impl Default for LinkConfig {
             ekf_timeout_s: 30.0,
             telemetry_rate_hz: 50.0,
             origin: fls_core::vehicle::DEFAULT_EKF_ORIGIN,
+            epoch: None,
         }
     }
 }
@@ -301,7 +306,7 @@ impl MavlinkVehicle {
         tlog: Option<Tlog>,
         stop: Arc<AtomicBool>,
     ) -> Self {
-        let start = Instant::now();
+        let start = config.epoch.unwrap_or_else(Instant::now);
         let tlog = tlog.map(Arc::new);
         let telemetry = Arc::new(Mutex::new(Telemetry::default()));
         let outbox = Arc::new(Outbox {

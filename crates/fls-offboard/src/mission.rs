@@ -26,6 +26,7 @@ use fls_core::{SegmentState, Trajectory};
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::fleet::FleetMember;
 use crate::led::{LedPlan, LitFragmentStyle, ResolvedLedPlan};
 use crate::tracking::{identify_lead, AxisLead, Lead, Learning, OuterState, Timeline, TrackingConfig};
 use crate::OffboardError;
@@ -366,6 +367,7 @@ pub struct MissionRunner<'o> {
     config: MissionConfig,
     interrupt: Option<Arc<AtomicBool>>,
     observer: Option<Observer<'o>>,
+    fleet: Option<FleetMember>,
 }
 
 /// A callback that sees every logged row.
@@ -384,7 +386,7 @@ impl std::fmt::Debug for MissionRunner<'_> {
 impl<'o> MissionRunner<'o> {
     /// A runner with these settings.
     pub fn new(config: MissionConfig) -> Self {
-        Self { config, interrupt: None, observer: None }
+        Self { config, interrupt: None, observer: None, fleet: None }
     }
 
     /// The operator-interrupt flag: when it reads true on any tick, the vehicle lands
@@ -397,6 +399,14 @@ impl<'o> MissionRunner<'o> {
     /// A callback that sees every logged row as it is logged (e.g. for a progress bar).
     pub fn with_observer(mut self, observer: impl FnMut(&FlightRow) + 'o) -> Self {
         self.observer = Some(Box::new(observer));
+        self
+    }
+
+    /// Flies as one of several vehicles started together in real time (`crate::fleet`): the log
+    /// clock starts at the fleet's zero, the first pass waits at the fleet's start gate, and a
+    /// failsafe raises the fleet's alarm so the others land.
+    pub(crate) fn in_fleet(mut self, member: FleetMember) -> Self {
+        self.fleet = Some(member);
         self
     }
 
@@ -422,6 +432,7 @@ impl<'o> MissionRunner<'o> {
             cfg: &self.config,
             interrupt: self.interrupt.as_deref(),
             observer: self.observer.as_deref_mut(),
+            fleet: self.fleet.as_ref(),
             t0_s: 0.0,
             n_log: 0,
             rows: Vec::new(),
@@ -454,6 +465,11 @@ impl<'o> MissionRunner<'o> {
             Err(Stop::Link(message)) => {
                 failsafe = Some(Failsafe::Link);
                 error = Some(message);
+            }
+        }
+        if failsafe.is_some() {
+            if let Some(member) = &self.fleet {
+                member.raise_alarm();
             }
         }
         // Land whatever happened, unless we never left the ground.
@@ -586,6 +602,7 @@ struct Flight<'a, 'o, V: Vehicle> {
     cfg: &'a MissionConfig,
     interrupt: Option<&'a AtomicBool>,
     observer: Option<&'a mut (dyn FnMut(&FlightRow) + 'o)>,
+    fleet: Option<&'a FleetMember>,
     /// The vehicle time of log tick 0, s.
     t0_s: f64,
     /// Ticks logged so far.
@@ -779,6 +796,34 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             .collect()
     }
 
+    /// Streams the hold at the start in whole setpoint periods until the fleet's start gate opens
+    /// (every vehicle at its start, `crate::fleet`). Returns where the streamed hold ends and the
+    /// fleet's start (vehicle clock); `late_start` when the gate stays shut for its timeout.
+    fn wait_at_gate(
+        &mut self,
+        member: &FleetMember,
+        start_s: f64,
+        hold: &StreamPoint,
+        tau_s: f64,
+    ) -> Result<(f64, f64), Stop> {
+        member.gate.arrive(member.index, start_s);
+        let n = (crate::fleet::GATE_POLL_S / tau_s).ceil().max(1.0) as usize;
+        let chunk: Vec<StreamPoint> =
+            (1..=n).map(|k| StreamPoint { due_s: k as f64 * tau_s, ..*hold }).collect();
+        let chunk_s = n as f64 * tau_s;
+        let mut until = start_s;
+        loop {
+            if let Some(at) = member.gate.start_time() {
+                return Ok((until, at));
+            }
+            if until - start_s > member.gate.timeout_s() {
+                return Err(Stop::Failsafe(Failsafe::LateStart));
+            }
+            self.stream(until, &chunk, chunk_s)?;
+            until += chunk_s;
+        }
+    }
+
     /// Streams `points` (due times after `start_s`) while logging ticks, until `start_s + duration_s`.
     /// A setpoint due at the same time as a tick is sent first, so the row shows it.
     fn stream(&mut self, start_s: f64, points: &[StreamPoint], duration_s: f64) -> Result<(), Stop> {
@@ -823,7 +868,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
     fn run(&mut self, trajectory: &Trajectory, passes_completed: &mut u32) -> Result<(), Stop> {
         let cfg = self.cfg;
         let first = self.vehicle.state().map_err(link("read state"))?;
-        self.t0_s = first.time_s;
+        self.t0_s = self.fleet.and_then(|m| m.log_zero_s).unwrap_or(first.time_s);
         self.sp_letter = letter_from_ned(&first.position_ned_m, self.alt());
         self.last_state = Some(first);
 
@@ -899,8 +944,17 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             logged: trajectory.start_position,
             fragment: None,
         };
+        // In a fleet flown together, hold until every vehicle is at its start; they all start at
+        // the gate's time.
+        let (start, start_at) = match self.fleet {
+            Some(member) => {
+                let (holding_until, at) = self.wait_at_gate(member, start, &hold, tau)?;
+                (holding_until, Some(at))
+            }
+            None => (start, cfg.start_at_s.map(|at| self.t0_s + at)),
+        };
         // Whole setpoint periods only, so no hold setpoint falls after the hold ends.
-        let hold_s = match cfg.start_at_s.map(|at| self.t0_s + at) {
+        let hold_s = match start_at {
             Some(at) if at + 1e-9 < start + cfg.hold_s => return Err(Stop::Failsafe(Failsafe::LateStart)),
             Some(at) => at - start,
             None => cfg.hold_s,

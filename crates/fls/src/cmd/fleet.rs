@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use fls_core::flight_log::{write_flight_csv, FlightRow};
 use fls_core::Trajectory;
-use fls_mopl::fleet::{plan_fleet, FleetOptions, FleetPlan};
+use fls_mopl::fleet::{plan_fleet, FleetOptions, FleetPlan, SeparationRules};
 use fls_mopl::{PathOptions, Plan};
 use fls_offboard::summary::{LegibilityScore, RunContext, RunSummary};
 use fls_offboard::{fly_fleet, summarize, MissionConfig};
@@ -17,6 +17,32 @@ use serde::Serialize;
 use crate::cmd::plan::write_atomic;
 use crate::exit::bad_input;
 
+/// The separation rules of several FLSs (`fls illuminate --fls K`, `fls fly` with several
+/// vehicles), checked over the whole timed plan before anything flies.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SeparationArgs {
+    /// Several FLSs: closest two may come, centre to centre, m (the 153 g FLS: 0.25).
+    #[arg(long, default_value_t = 0.25, value_name = "M", allow_negative_numbers = true)]
+    pub min_separation: f64,
+    /// Several FLSs: radius of the downwash cylinder below each FLS, m (docs/notes/multi-fls.md).
+    #[arg(long, default_value_t = 0.15, value_name = "M", allow_negative_numbers = true)]
+    pub downwash_radius: f64,
+    /// Several FLSs: depth of the downwash cylinder below each FLS, m.
+    #[arg(long, default_value_t = 0.5, value_name = "M", allow_negative_numbers = true)]
+    pub downwash_depth: f64,
+}
+
+impl SeparationArgs {
+    /// The rules as the planner checks them.
+    pub fn rules(&self) -> SeparationRules {
+        SeparationRules {
+            min_separation_m: self.min_separation,
+            downwash_radius_m: self.downwash_radius,
+            downwash_depth_m: self.downwash_depth,
+        }
+    }
+}
+
 /// The multi-FLS options of `fls illuminate`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct FleetArgs {
@@ -25,15 +51,8 @@ pub struct FleetArgs {
     /// `<letter>/fls-<i>/` (docs/notes/multi-fls.md).
     #[arg(long = "fls", default_value_t = 1, value_name = "K")]
     pub fls: usize,
-    /// With --fls K ≥ 2: closest two FLSs may come, centre to centre, m (the 153 g FLS: 0.25).
-    #[arg(long, default_value_t = 0.25, value_name = "M", allow_negative_numbers = true)]
-    pub min_separation: f64,
-    /// With --fls K ≥ 2: radius of the downwash cylinder below each FLS, m.
-    #[arg(long, default_value_t = 0.15, value_name = "M", allow_negative_numbers = true)]
-    pub downwash_radius: f64,
-    /// With --fls K ≥ 2: depth of the downwash cylinder below each FLS, m.
-    #[arg(long, default_value_t = 0.5, value_name = "M", allow_negative_numbers = true)]
-    pub downwash_depth: f64,
+    #[command(flatten)]
+    pub separation: SeparationArgs,
     /// With --fls K ≥ 2: draw each FLS's light in its own colour in the long exposure.
     #[arg(long)]
     pub colour_per_fls: bool,
@@ -44,9 +63,9 @@ impl FleetArgs {
     pub fn options(&self) -> FleetOptions {
         FleetOptions {
             drones: self.fls,
-            min_separation_m: self.min_separation,
-            downwash_radius_m: self.downwash_radius,
-            downwash_depth_m: self.downwash_depth,
+            min_separation_m: self.separation.min_separation,
+            downwash_radius_m: self.separation.downwash_radius,
+            downwash_depth_m: self.separation.downwash_depth,
             ..FleetOptions::default()
         }
     }

@@ -21,18 +21,23 @@ use crate::cmd::plan::write_atomic;
 use crate::cmd::sim_options::{check_feasible, FlightVolume, LedOptions};
 use crate::exit::bad_input;
 
+mod fleet;
+
 /// Arming attempts (1 s apart) against a real flight controller.
 const REAL_FC_ARM_ATTEMPTS: u32 = 20;
 
 /// Arguments of `fls fly`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json         # the FLS\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --log runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json --position-source camera --camera-config CAM.json   # our localizer on the drone's camera (--features v4l2)"
+    after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json         # the FLS\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory E/fls-1/trajectory.json --position-source shm:/dev/shm/fls1 \\\n          --connect tcp:127.0.0.1:5770 --trajectory E/fls-2/trajectory.json --position-source shm:/dev/shm/fls2 --log runs/E2   # two FLSs, one letter\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --log runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json --position-source camera --camera-config CAM.json   # our localizer on the drone's camera (--features v4l2)"
 )]
 pub struct FlyArgs {
     /// The flight controller: serial:DEVICE:BAUD, udpin:HOST:PORT, udpout:HOST:PORT or tcp:HOST:PORT.
-    #[arg(long, value_name = "ADDRESS")]
-    connect: String,
+    /// Repeat it (with one --trajectory each, in the same order) to fly several FLSs together: the
+    /// `fls-<i>/trajectory.json` files of `fls illuminate --fls K`, each vehicle standing below its
+    /// trajectory's start (--dry-run prints where); they start their first pass together.
+    #[arg(long, value_name = "ADDRESS", required = true)]
+    connect: Vec<String>,
     /// Tracking levers of the fls pipeline (docs/notes/accuracy.md), comma-separated from
     /// `fullpass` (the last pass flies its return too), `rehearsal` (one dark pass first), `lead`
     /// (per-axis lead identified on the rehearsal), `learn` (learning across passes) and `outer`
@@ -43,8 +48,8 @@ pub struct FlyArgs {
     levers: String,
     /// The trajectory: reference JSON (DESIGN §3), or the trajectory CSV (`.csv`, `fls plan --format
     /// csv`).
-    #[arg(long, value_name = "FILE")]
-    trajectory: PathBuf,
+    #[arg(long, value_name = "FILE", required = true)]
+    trajectory: Vec<PathBuf>,
     /// Passes over the trajectory; the last skips its return segment.
     #[arg(long, default_value_t = 3, value_name = "N")]
     repeat: u32,
@@ -55,9 +60,10 @@ pub struct FlyArgs {
     /// shared-memory record (shm, at /dev/shm/pos_shared_mem, or shm:PATH), the camera (our
     /// localizer on live frames, with the flight controller's attitude as its prior; needs
     /// --camera-config and a build with `--features v4l2`), or none (the flight controller has its
-    /// own source).
+    /// own source). With several vehicles: one per --connect (shm:PATH each, or none), or `none`
+    /// once for all.
     #[arg(long, default_value = "shm", value_name = "shm[:PATH]|camera|none")]
-    position_source: String,
+    position_source: Vec<String>,
     /// Camera config for --position-source camera (camera_matrix, dist_coeffs, marker_points;
     /// DESIGN §3), calibrated at --camera-width × --camera-height.
     #[arg(long, value_name = "CAM.json")]
@@ -92,6 +98,8 @@ pub struct FlyArgs {
     led: String,
     #[command(flatten)]
     led_style: LedOptions,
+    #[command(flatten)]
+    separation: crate::cmd::fleet::SeparationArgs,
 }
 
 fn led_backend(text: &str) -> Result<Box<dyn fls_offboard::led::Led>> {
@@ -140,8 +148,8 @@ fn no_camera_support() -> anyhow::Error {
     )
 }
 
-fn position_source(args: &FlyArgs) -> Result<SourceSpec> {
-    let spec = match args.position_source.as_str() {
+fn position_source(args: &FlyArgs, text: &str) -> Result<SourceSpec> {
+    let spec = match text {
         "none" => SourceSpec::None,
         "shm" => SourceSpec::Shm(fls_core::shm::DEFAULT_SHM_PATH.into()),
         "camera" => {
@@ -175,8 +183,7 @@ fn position_source(args: &FlyArgs) -> Result<SourceSpec> {
     };
     if args.camera_config.is_some() && !matches!(spec, SourceSpec::Camera(_)) {
         return Err(bad_input(format!(
-            "--camera-config is only used with --position-source camera (got {})",
-            args.position_source
+            "--camera-config is only used with --position-source camera (got {text})"
         )));
     }
     Ok(spec)
@@ -216,6 +223,7 @@ fn open_camera_source(_config: &CameraConfig, _args: &FlyArgs) -> Result<CameraS
 }
 
 fn print_plan(t: &Trajectory, args: &FlyArgs, mission: &MissionConfig) {
+    let (connect, trajectory) = (&args.connect[0], &args.trajectory[0]);
     let pts = t.all_points();
     let (mut lo, mut hi) = (pts[0], pts[0]);
     for p in &pts {
@@ -228,8 +236,8 @@ fn print_plan(t: &Trajectory, args: &FlyArgs, mission: &MissionConfig) {
         + pass_s * f64::from(mission.repeat)
         + mission.return_s
         + mission.hover_s;
-    println!("plan for {} (not connecting: --dry-run)", args.trajectory.display());
-    println!("  connect            {}", args.connect);
+    println!("plan for {} (not connecting: --dry-run)", trajectory.display());
+    println!("  connect            {connect}");
     println!(
         "  setpoints          {} at {} Hz ({:.1} s per pass, lit {:.1} s)",
         t.setpoint_count(),
@@ -252,41 +260,32 @@ fn print_plan(t: &Trajectory, args: &FlyArgs, mission: &MissionConfig) {
         mission.takeoff_altitude_m + hi.z
     );
     println!("  time in the air    ≈ {total:.0} s plus takeoff and landing");
-    println!("  position source    {}", args.position_source);
+    println!("  position source    {}", args.position_source[0]);
     println!("  checks             speed, acceleration and flight volume: ok");
 }
 
 /// Runs `fls fly`.
 pub fn run(args: FlyArgs) -> Result<()> {
-    let address = Address::parse(&args.connect).map_err(|e| bad_input(format!("--connect: {e}")))?;
     if args.repeat == 0 {
         return Err(bad_input("--repeat 0: fly the trajectory at least once"));
     }
-    let trajectory = crate::cmd::read_trajectory(&args.trajectory)?;
-    trajectory
-        .validate(&args.trajectory.display().to_string())
-        .with_context(|| format!("--trajectory {}", args.trajectory.display()))?;
-    let mission = MissionConfig {
-        repeat: args.repeat,
-        takeoff_altitude_m: args.takeoff_altitude,
-        led: args.led_style.plan()?,
-        // Real ArduCopter refuses to arm for some seconds after its EKF is ready ("Arm: Accels
-        // inconsistent" on SITL until its IMUs have agreed for a while): keep asking for 20 s
-        // instead of the reference's 5.
-        arm_attempts: REAL_FC_ARM_ATTEMPTS,
-        tracking: tracking_levers(&args.levers)?,
-        ..MissionConfig::default()
-    };
-    mission.validate().map_err(|e| bad_input(e.to_string()))?;
-    args.led_style.resolve(&mission.led, &args.trajectory.display().to_string(), &trajectory)?;
-    let limits = VehicleLimits::from_config(&SimConfig::default()).context("the FLS's vehicle limits")?;
-    let volume = FlightVolume {
-        takeoff_altitude_m: args.takeoff_altitude,
-        max_altitude_m: args.max_altitude,
-        max_lateral_m: args.max_lateral,
-    };
-    check_feasible(&args.trajectory.display().to_string(), &trajectory, &limits, &volume)?;
-    let source = position_source(&args)?;
+    if args.connect.len() > 1 || args.trajectory.len() > 1 {
+        return fleet::run(&args);
+    }
+    if args.position_source.len() > 1 {
+        return Err(bad_input(format!(
+            "--position-source given {} times for one vehicle: give it once",
+            args.position_source.len()
+        )));
+    }
+    let address = Address::parse(&args.connect[0]).map_err(|e| bad_input(format!("--connect: {e}")))?;
+    let trajectory_path = &args.trajectory[0];
+    let trajectory = read_checked_trajectory(trajectory_path)?;
+    let mission = mission_config(&args)?;
+    let what = trajectory_path.display().to_string();
+    args.led_style.resolve(&mission.led, &what, &trajectory)?;
+    check_feasible(&what, &trajectory, &fls_limits()?, &flight_volume(&args))?;
+    let source = position_source(&args, &args.position_source[0])?;
     let led = led_backend(&args.led)?;
     if args.dry_run {
         print_plan(&trajectory, &args, &mission);
@@ -300,19 +299,15 @@ pub fn run(args: FlyArgs) -> Result<()> {
         }
         None => None,
     };
-    let interrupt = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, interrupt.clone()).context("installing the signal handler")?;
-    }
+    let interrupt = interrupt_on_signals()?;
     let mut vehicle = MavlinkVehicle::connect(&address, LinkConfig::default(), source, led, tlog)
         .with_context(|| format!("connecting to {address}"))?;
     eprintln!("fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)");
     vehicle.prepare_interruptible(&interrupt).context("preparing the flight controller")?;
-    eprintln!("fls fly: EKF healthy; flying {} pass(es) of {}", args.repeat, args.trajectory.display());
+    eprintln!("fls fly: EKF healthy; flying {} pass(es) of {}", args.repeat, trajectory_path.display());
     // The Unix time of the log's t = 0 (the runner starts its clock at its first state read, now),
     // so the log can be matched with a motion-capture log such as `fls sim serve --out`'s vicon.json.
-    let start_unix_s =
-        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64());
+    let start_unix_s = unix_now_s();
     let mut last_phase = None;
     let report = MissionRunner::new(mission.clone())
         .with_interrupt(interrupt.clone())
@@ -345,6 +340,63 @@ pub fn run(args: FlyArgs) -> Result<()> {
         write_log(dir, &report, &trajectory, &statustexts, start_unix_s)?;
     }
     closed.context("closing the link")?;
+    outcome(&report, &mission)
+}
+
+/// A trajectory file, read and checked.
+fn read_checked_trajectory(path: &Path) -> Result<Trajectory> {
+    let trajectory = crate::cmd::read_trajectory(path)?;
+    trajectory
+        .validate(&path.display().to_string())
+        .with_context(|| format!("--trajectory {}", path.display()))?;
+    Ok(trajectory)
+}
+
+/// The FLS's limits for the pre-flight check.
+fn fls_limits() -> Result<VehicleLimits> {
+    VehicleLimits::from_config(&SimConfig::default()).context("the FLS's vehicle limits")
+}
+
+fn flight_volume(args: &FlyArgs) -> FlightVolume {
+    FlightVolume {
+        takeoff_altitude_m: args.takeoff_altitude,
+        max_altitude_m: args.max_altitude,
+        max_lateral_m: args.max_lateral,
+    }
+}
+
+/// An interrupt flag raised by SIGINT and SIGTERM.
+fn interrupt_on_signals() -> Result<Arc<AtomicBool>> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, interrupt.clone()).context("installing the signal handler")?;
+    }
+    Ok(interrupt)
+}
+
+fn unix_now_s() -> f64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// The mission `fls fly` flies.
+fn mission_config(args: &FlyArgs) -> Result<MissionConfig> {
+    let mission = MissionConfig {
+        repeat: args.repeat,
+        takeoff_altitude_m: args.takeoff_altitude,
+        led: args.led_style.plan()?,
+        // Real ArduCopter refuses to arm for some seconds after its EKF is ready ("Arm: Accels
+        // inconsistent" on SITL until its IMUs have agreed for a while): keep asking for 20 s
+        // instead of the reference's 5.
+        arm_attempts: REAL_FC_ARM_ATTEMPTS,
+        tracking: tracking_levers(&args.levers)?,
+        ..MissionConfig::default()
+    };
+    mission.validate().map_err(|e| bad_input(e.to_string()))?;
+    Ok(mission)
+}
+
+/// How a flight ended, as the exit status: 0 flown and landed, 3 a failsafe landed it, else 1.
+fn outcome(report: &fls_offboard::MissionReport, mission: &MissionConfig) -> Result<()> {
     let last_v = report.rows.iter().rev().find(|r| r.battery_v.is_finite()).map(|r| r.battery_v);
     // A lost flight controller outranks whatever the runner noticed first (a silent autopilot also
     // stops the localizer's record in the simulator): say so first.

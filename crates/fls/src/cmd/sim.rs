@@ -54,6 +54,11 @@ struct ServeArgs {
     /// Turn off gusts and turbulence.
     #[arg(long)]
     no_disturbances: bool,
+    /// Where the simulated FLS stands at the start: NORTH,EAST in m from the origin (several
+    /// servers for several FLSs on one floor, each on the spot its trajectory starts above; `fls
+    /// fly --dry-run` prints them), e.g. 0.6,-0.45.
+    #[arg(long, value_name = "NORTH,EAST", allow_hyphen_values = true)]
+    takeoff_spot: Option<String>,
     /// Seconds from start until the simulated EKF exists and takes an origin; it initialises 0.5 s
     /// and aligns 1.0 s later. ArduCopter SITL's EKF starts 3.4 s after boot (`--ekf-start-s 3.4`
     /// gives its timing); the default lets a ground station that connects at once arm within 2 s.
@@ -65,6 +70,15 @@ struct ServeArgs {
     /// warnings of what would fault real ArduCopter).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+}
+
+/// `NORTH,EAST` in metres.
+fn parse_spot(text: &str) -> Result<[f64; 2]> {
+    let bad = || bad_input(format!("--takeoff-spot {text:?}: expected NORTH,EAST in metres, e.g. 0.6,-0.45"));
+    let (n, e) = text.split_once(',').ok_or_else(bad)?;
+    let n: f64 = n.trim().parse().map_err(|_| bad())?;
+    let e: f64 = e.trim().parse().map_err(|_| bad())?;
+    Ok([n, e])
 }
 
 /// Runs `fls sim`.
@@ -93,6 +107,9 @@ fn serve(args: ServeArgs) -> Result<()> {
         SimConfig { seed: args.seed, params, disturbances: !args.no_disturbances, ..SimConfig::default() };
     if let Some(v) = args.initial_battery_v {
         sim.initial_battery_v = v;
+    }
+    if let Some(text) = &args.takeoff_spot {
+        sim.takeoff_spot_ne_m = parse_spot(text)?;
     }
     sim.validate().map_err(|e| bad_input(format!("simulator settings: {e}")))?;
     let blackout = args.localization_blackout.as_deref().map(parse_blackout).transpose()?;

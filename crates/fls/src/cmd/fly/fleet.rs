@@ -1,0 +1,371 @@
+//! `fls fly` with several vehicles (repeat `--connect` and `--trajectory`): the FLSs of one timed
+//! plan (`fls illuminate --fls K`'s `fls-<i>/trajectory.json`) flown together over MAVLink by
+//! `fls_offboard::fly_together`, logged per FLS in `<log>/fls-<i>/` with a fleet summary beside.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use fls_core::flight_log::{FlightRow, Phase};
+use fls_core::Trajectory;
+use fls_mopl::fleet::check_separation;
+use fls_offboard::link::{Address, Tlog};
+use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
+use fls_offboard::{fly_together, Failsafe, FleetReport};
+use serde::Serialize;
+
+use super::{
+    check_feasible, flight_volume, fls_limits, interrupt_on_signals, led_backend, mission_config,
+    read_checked_trajectory, unix_now_s, write_log, FlyArgs,
+};
+use crate::cmd::plan::write_atomic;
+use crate::exit::bad_input;
+
+/// Most vehicles one `fls fly` drives.
+const MAX_VEHICLES: usize = 8;
+
+/// One vehicle of the fleet: where it is, what it flies, where its positions come from.
+struct Member {
+    address: Address,
+    connect: String,
+    path: PathBuf,
+    trajectory: Trajectory,
+    shm: Option<PathBuf>,
+}
+
+/// The position source of each vehicle: one `--position-source` per `--connect`, or `none` once.
+fn sources(args: &FlyArgs, k: usize) -> Result<Vec<Option<PathBuf>>> {
+    let texts: Vec<&str> = match args.position_source.as_slice() {
+        [one] if one == "none" => vec!["none"; k],
+        list if list.len() == k => list.iter().map(String::as_str).collect(),
+        list => {
+            return Err(bad_input(format!(
+                "--position-source given {} time(s) for {k} vehicles: give one per --connect (shm:PATH \
+                 each, the localizer record of that FLS), or `none` once for all (the default, shm, \
+                 names one record)",
+                list.len()
+            )))
+        }
+    };
+    let mut out = Vec::with_capacity(k);
+    for (i, text) in texts.iter().enumerate() {
+        let spec = match *text {
+            "none" => None,
+            "camera" => {
+                return Err(bad_input(
+                    "--position-source camera flies one vehicle (one camera); with several give shm:PATH or none",
+                ))
+            }
+            "shm" => {
+                return Err(bad_input(format!(
+                    "--position-source shm for vehicle {}: with several vehicles name each one's record, shm:PATH",
+                    i + 1
+                )))
+            }
+            other => match other.strip_prefix("shm:") {
+                Some(path) if !path.is_empty() => Some(PathBuf::from(path)),
+                _ => return Err(bad_input(format!("--position-source {other:?}: expected shm:PATH or none"))),
+            },
+        };
+        if let Some(p) = &spec {
+            if out.iter().any(|o: &Option<PathBuf>| o.as_ref() == Some(p)) {
+                return Err(bad_input(format!(
+                    "--position-source shm:{} is given for two vehicles: each FLS has its own record",
+                    p.display()
+                )));
+            }
+        }
+        out.push(spec);
+    }
+    if args.camera_config.is_some() {
+        return Err(bad_input("--camera-config is only used with --position-source camera (one vehicle)"));
+    }
+    Ok(out)
+}
+
+/// Reads and checks every vehicle's trajectory, and the separation of the timed plan.
+fn members(args: &FlyArgs) -> Result<Vec<Member>> {
+    let k = args.connect.len();
+    if args.trajectory.len() != k {
+        return Err(bad_input(format!(
+            "--connect given {k} times but --trajectory {} times: one trajectory per vehicle, in the same order",
+            args.trajectory.len()
+        )));
+    }
+    if k > MAX_VEHICLES {
+        return Err(bad_input(format!("--connect given {k} times: at most {MAX_VEHICLES} vehicles")));
+    }
+    let shms = sources(args, k)?;
+    let mission = mission_config(args)?;
+    let (limits, volume) = (fls_limits()?, flight_volume(args));
+    let mut out = Vec::with_capacity(k);
+    for ((connect, path), shm) in args.connect.iter().zip(&args.trajectory).zip(shms) {
+        let address = Address::parse(connect).map_err(|e| bad_input(format!("--connect {connect}: {e}")))?;
+        if out.iter().any(|m: &Member| &m.connect == connect) {
+            return Err(bad_input(format!("--connect {connect} is given twice: one address per vehicle")));
+        }
+        let trajectory = read_checked_trajectory(path)?;
+        let what = path.display().to_string();
+        args.led_style.resolve(&mission.led, &what, &trajectory)?;
+        check_feasible(&what, &trajectory, &limits, &volume)?;
+        if let Some(first) = out.first() {
+            let first: &Member = first;
+            if (trajectory.fps - first.trajectory.fps).abs() > 1e-9 {
+                return Err(bad_input(format!(
+                    "--trajectory {what}: {} Hz, but {} is {} Hz: the FLSs of one plan share one clock",
+                    trajectory.fps,
+                    first.path.display(),
+                    first.trajectory.fps
+                )));
+            }
+        }
+        out.push(Member { address, connect: connect.clone(), path: path.clone(), trajectory, shm });
+    }
+    let trajectories: Vec<Trajectory> = out.iter().map(|m| m.trajectory.clone()).collect();
+    check_separation(&trajectories, &args.separation.rules())
+        .map_err(|e| bad_input(format!("the trajectories flown together: {e}")))?;
+    Ok(out)
+}
+
+fn print_plan(members: &[Member], args: &FlyArgs) {
+    let trajectories: Vec<Trajectory> = members.iter().map(|m| m.trajectory.clone()).collect();
+    println!("plan for {} FLSs flown together (not connecting: --dry-run)", members.len());
+    for (i, m) in members.iter().enumerate() {
+        let s = m.trajectory.start_position;
+        println!(
+            "  FLS {}  {}  {}  {:.1} s a pass, lit {:.1} s; stands at north {:.2}, east {:.2} m (below its start); positions {}",
+            i + 1,
+            m.connect,
+            m.path.display(),
+            m.trajectory.duration_s(),
+            m.trajectory.lit_duration_s(),
+            s.y,
+            s.x,
+            m.shm.as_ref().map_or("none".to_string(), |p| format!("shm:{}", p.display()))
+        );
+    }
+    if let Ok(c) = check_separation(&trajectories, &args.separation.rules()) {
+        println!(
+            "  separation         closest {:.3} m (FLS {} and {} at {:.2} s of a pass); rules: {} m, downwash {} × {} m",
+            c.distance_m,
+            c.drones.0,
+            c.drones.1,
+            c.t_s,
+            args.separation.min_separation,
+            args.separation.downwash_radius,
+            args.separation.downwash_depth
+        );
+    }
+    println!("  passes             {}, each flying its return (they stay in step)", args.repeat);
+    println!("  checks             speed, acceleration, flight volume and separation: ok");
+}
+
+/// A vehicle of the fleet in the fleet summary.
+#[derive(Serialize)]
+struct DroneJson {
+    fls: usize,
+    connect: String,
+    trajectory: String,
+    landed: bool,
+    failsafe: Option<Failsafe>,
+    passes_completed: u32,
+    /// The log time its first measured pass started, s (the same for all when in step).
+    first_pass_t_s: Option<f64>,
+}
+
+/// `<log>/summary.json` of a fleet flight.
+#[derive(Serialize)]
+struct FleetFlightJson {
+    format: &'static str,
+    version: u32,
+    fls: usize,
+    /// Every vehicle on the ground and disarmed at the end.
+    landed: bool,
+    /// The vehicle whose failsafe landed the fleet (1-based), when, and why.
+    first_failsafe: Option<FirstFailsafe>,
+    /// The closest two vehicles came by their position estimates, m, when (log time, s), which.
+    min_separation_m: f64,
+    min_separation_t_s: f64,
+    min_separation_fls: [usize; 2],
+    /// The Unix time of every log's t = 0.
+    start_unix_s: f64,
+    /// Each vehicle's log is in `fls-<i>/` (flight.csv, summary.json, mavlink.tlog).
+    drones: Vec<DroneJson>,
+}
+
+#[derive(Serialize)]
+struct FirstFailsafe {
+    fls: usize,
+    t_s: f64,
+    reason: Failsafe,
+}
+
+/// The first row of each pass-1 trajectory phase.
+fn first_pass_t(rows: &[FlightRow]) -> Option<f64> {
+    rows.iter().find(|r| r.phase == Phase::Trajectory).map(|r| r.t_s)
+}
+
+/// Runs `fls fly` with several vehicles.
+pub(super) fn run(args: &FlyArgs) -> Result<()> {
+    let members = members(args)?;
+    let k = members.len();
+    let mission = fls_offboard::MissionConfig { last_pass_return: true, ..mission_config(args)? };
+    if args.dry_run {
+        print_plan(&members, args);
+        return Ok(());
+    }
+    let interrupt = interrupt_on_signals()?;
+    let epoch = Instant::now();
+    let mut vehicles = Vec::with_capacity(k);
+    for (i, m) in members.iter().enumerate() {
+        let tlog = match &args.log {
+            Some(dir) => {
+                let dir = dir.join(format!("fls-{}", i + 1));
+                std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+                Some(Tlog::create(&dir.join("mavlink.tlog"))?)
+            }
+            None => None,
+        };
+        let source = m.shm.clone().map(|p| Box::new(ShmSource::new(p)) as Box<dyn PositionSource>);
+        let config = LinkConfig { epoch: Some(epoch), ..LinkConfig::default() };
+        let vehicle = MavlinkVehicle::connect(&m.address, config, source, led_backend(&args.led)?, tlog)
+            .with_context(|| format!("FLS {}: connecting to {}", i + 1, m.address))?;
+        vehicles.push(vehicle);
+    }
+    for (i, v) in vehicles.iter_mut().enumerate() {
+        eprintln!(
+            "fls fly: FLS {}: connected to {}; waiting for heartbeat, origin, EKF",
+            i + 1,
+            members[i].address
+        );
+        v.prepare_interruptible(&interrupt)
+            .with_context(|| format!("FLS {}: preparing the flight controller", i + 1))?;
+    }
+    eprintln!("fls fly: {k} flight controllers ready; flying {} pass(es) together", args.repeat);
+    let log_zero_s = epoch.elapsed().as_secs_f64();
+    let start_unix_s = unix_now_s();
+    let phases = Mutex::new(vec![None; k]);
+    let observer = |i: usize, row: &FlightRow| {
+        let mut phases = phases.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if phases[i] != Some(row.phase) {
+            phases[i] = Some(row.phase);
+            eprintln!(
+                "fls fly: FLS {} {:7.2} s  {:<10} {}  {:.2} V",
+                i + 1,
+                row.t_s,
+                row.phase.as_str(),
+                row.mode,
+                row.battery_v
+            );
+        }
+    };
+    let trajectories: Vec<Trajectory> = members.iter().map(|m| m.trajectory.clone()).collect();
+    let report = fly_together(&mut vehicles, &trajectories, &mission, log_zero_s, &interrupt, &observer)
+        .context("flying")?;
+    let mut closing = Vec::with_capacity(k);
+    for (i, v) in vehicles.into_iter().enumerate() {
+        let texts = v.statustexts();
+        closing.push((texts, v.close().with_context(|| format!("FLS {}: closing the link", i + 1))));
+    }
+    if let Some(dir) = &args.log {
+        for (i, (r, m)) in report.reports.iter().zip(&members).enumerate() {
+            write_log(&dir.join(format!("fls-{}", i + 1)), r, &m.trajectory, &closing[i].0, start_unix_s)?;
+        }
+        write_fleet_summary(dir, &report, &members, start_unix_s)?;
+    }
+    for (_, closed) in closing {
+        closed?;
+    }
+    fleet_outcome(&report)
+}
+
+fn write_fleet_summary(
+    dir: &Path,
+    report: &FleetReport,
+    members: &[Member],
+    start_unix_s: f64,
+) -> Result<()> {
+    let (d, t, (a, b)) = report.closest_approach();
+    let summary = FleetFlightJson {
+        format: "fls-fly-fleet",
+        version: 1,
+        fls: members.len(),
+        landed: report.reports.iter().all(|r| r.landed),
+        first_failsafe: report.first_failsafe.map(|(i, t_s, reason)| FirstFailsafe {
+            fls: i + 1,
+            t_s,
+            reason,
+        }),
+        min_separation_m: d,
+        min_separation_t_s: t,
+        min_separation_fls: [a + 1, b + 1],
+        start_unix_s,
+        drones: report
+            .reports
+            .iter()
+            .zip(members)
+            .enumerate()
+            .map(|(i, (r, m))| DroneJson {
+                fls: i + 1,
+                connect: m.connect.clone(),
+                trajectory: m.path.display().to_string(),
+                landed: r.landed,
+                failsafe: r.failsafe,
+                passes_completed: r.passes_completed,
+                first_pass_t_s: first_pass_t(&r.rows),
+            })
+            .collect(),
+    };
+    write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+    Ok(())
+}
+
+/// 0 when every vehicle flew every pass and landed; 3 when a failsafe landed them all; else 1.
+fn fleet_outcome(report: &FleetReport) -> Result<()> {
+    let all_landed = report.reports.iter().all(|r| r.landed);
+    let not_landed: Vec<String> = report
+        .reports
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| !r.landed)
+        .map(|(i, _)| (i + 1).to_string())
+        .collect();
+    match report.first_failsafe {
+        None if all_landed => {
+            let passes: Vec<String> = report.reports.iter().map(|r| r.passes_completed.to_string()).collect();
+            println!(
+                "fls fly: {} FLSs flew {} pass(es) together and landed",
+                report.reports.len(),
+                passes.join("/")
+            );
+            Ok(())
+        }
+        Some((_, _, Failsafe::Interrupt)) => anyhow::bail!(
+            "interrupted by the operator (SIGINT/SIGTERM); every FLS was told to land; {}",
+            if all_landed {
+                "all landed and disarmed".to_string()
+            } else {
+                format!("FLS {} NOT confirmed landed", not_landed.join(", "))
+            }
+        ),
+        Some((i, t, reason)) => {
+            let what = report.reports[i].error.as_deref().map(|e| format!(": {e}")).unwrap_or_default();
+            let message = format!(
+                "FLS {}'s {reason} failsafe at {t:.2} s{what}; every FLS was told to land; {}",
+                i + 1,
+                if all_landed {
+                    "all landed and disarmed".to_string()
+                } else {
+                    format!("FLS {} NOT confirmed landed", not_landed.join(", "))
+                }
+            );
+            if all_landed && reason != Failsafe::Link {
+                Err(crate::exit::failsafe_abort(message))
+            } else {
+                Err(anyhow::anyhow!(message))
+            }
+        }
+        None => anyhow::bail!("FLS {} did not end landed and disarmed", not_landed.join(", ")),
+    }
+}
