@@ -4,18 +4,13 @@
 
 use fls_render::exposure::long_exposure;
 use fls_render::frames::BakedAnimation;
-use fls_render::skyc::{base64_decode, base64_encode, decode_light_program, encode_light_program, LightSpan};
+use fls_render::skyc::{decode_light_program, encode_light_program, LightSpan};
 use fls_render::LongExposureOptions;
 use nalgebra::Point3;
 use proptest::prelude::*;
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
-
-    #[test]
-    fn base64_round_trips(bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
-        prop_assert_eq!(base64_decode(&base64_encode(&bytes), "p").unwrap(), bytes);
-    }
 
     #[test]
     fn light_programs_decode_to_what_was_encoded_on_the_20_ms_clock(

@@ -233,6 +233,7 @@ fn every_drone_of_a_show_is_validated_and_named() {
         validation: None,
         sources: Vec::new(),
         drones: vec![drone("E 1", 0.5), drone("E 2", 3.0)],
+        cameras: Vec::new(),
     };
     let limits = ShowLimits { max_accel_mps2: 100.0, ..ShowLimits::default() };
     let err = validate_show(&show, &limits).unwrap_err().to_string();
@@ -240,4 +241,103 @@ fn every_drone_of_a_show_is_validated_and_named() {
     let ok = Show { drones: vec![drone("E 1", 0.5), drone("E 2", 0.9)], ..show };
     let stats = validate_show(&ok, &limits).unwrap();
     assert!((stats.max_speed_xy_mps - 0.9).abs() < 1e-9, "{stats:?}");
+}
+
+#[test]
+fn sizes_match_what_skybrush_servers_encoder_made_of_our_show() {
+    // `fls export skyc` of `fls plan E` (defaults), whose .skyb skybrush-server's own encoder
+    // built: 12,559 bytes of trajectory, 58 of lights, 12,633 in all (fixtures/README.md).
+    let file = std::fs::File::open(common::fixtures().join("E_skybrush_sizes.skyc")).unwrap();
+    let show = read_skyc(file, "E_skybrush_sizes.skyc").unwrap();
+    let sizes = fls_render::skyc::encoded_sizes(&show.drones[0]);
+    assert_eq!(
+        (sizes.scale, sizes.trajectory_block_bytes, sizes.light_block_bytes, sizes.skyb_bytes),
+        (1, 12_559, 58, 12_633),
+        "{sizes:?}"
+    );
+    assert_eq!(sizes.crazyflie_trajectory_bytes, 12_565);
+}
+
+#[test]
+fn a_show_faces_the_letter_and_records_studios_validation_keys() {
+    let t = common::trajectory("E_0.4x0.6m_fps30_speed0.75_accel0.1");
+    let opts = SkycOptions::default();
+    let (show, _) = show_from_trajectory(&t, &opts).unwrap();
+    let bytes = write(&show, &opts.limits);
+    let mut zip = zip::ZipArchive::new(Cursor::new(bytes.clone())).unwrap();
+    let mut text = String::new();
+    zip.by_name("show.json").unwrap().read_to_string(&mut text).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let v = &json["settings"]["validation"];
+    assert_eq!(v["maxAccelerationXY"], 5.66);
+    assert_eq!(v["maxAccelerationZ"], 5.66);
+    assert_eq!(v["minNavAltitude"], 0.3);
+    let cam = &json["environment"]["cameras"][0];
+    assert_eq!(cam["type"], "perspective");
+    assert_eq!(cam["default"], true);
+    // In front of the letter (−y), level with its middle, looking along +y: the quaternion turns
+    // the −z view axis to +y and keeps +x to the right.
+    let p: Vec<f64> = cam["position"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!(p[1] <= -2.0 && (p[2] - 1.3).abs() < 0.05 && p[0].abs() < 0.05, "{p:?}");
+    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        cam["orientation"][0].as_f64().unwrap(),
+        cam["orientation"][1].as_f64().unwrap(),
+        cam["orientation"][2].as_f64().unwrap(),
+        cam["orientation"][3].as_f64().unwrap(),
+    ));
+    let view = q * nalgebra::Vector3::new(0.0, 0.0, -1.0);
+    let up = q * nalgebra::Vector3::new(0.0, 1.0, 0.0);
+    let right = q * nalgebra::Vector3::new(1.0, 0.0, 0.0);
+    assert!((view - nalgebra::Vector3::y()).norm() < 1e-9, "looks along {view}");
+    assert!((up - nalgebra::Vector3::z()).norm() < 1e-9 && (right - nalgebra::Vector3::x()).norm() < 1e-9);
+    let back = read_skyc(Cursor::new(bytes), "E").unwrap();
+    assert_eq!(back.cameras, show.cameras);
+    assert_eq!(back.validation, show.validation);
+}
+
+/// Where a piecewise-linear keyframe path puts the drone at time `t`.
+fn at(points: &[(f64, [f64; 3])], t: f64) -> [f64; 3] {
+    let k = points.partition_point(|(u, _)| *u < t).clamp(1, points.len() - 1);
+    let ((t0, a), (t1, b)) = (points[k - 1], points[k]);
+    let s = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+    [0, 1, 2].map(|i| a[i] + (b[i] - a[i]) * s)
+}
+
+#[test]
+fn a_crazyflie_show_must_fit_4_kib_and_simplifying_fits_it_within_the_tolerance() {
+    let t = common::trajectory("E_0.4x0.6m_fps30_speed0.75_accel0.1");
+    let limits = ShowLimits { crazyflie: true, ..ShowLimits::default() };
+    let full = SkycOptions { limits: limits.clone(), ..SkycOptions::default() };
+    let err = show_from_trajectory(&t, &full).unwrap_err().to_string();
+    assert!(
+        err.contains("Crazyflie's trajectory memory") && err.contains("4096") && err.contains("--simplify"),
+        "{err}"
+    );
+    let every = show_from_trajectory(&t, &SkycOptions::default()).unwrap().0;
+    let small = SkycOptions { simplify_tolerance_m: 0.002, ..full };
+    let (show, stats) = show_from_trajectory(&t, &small).unwrap();
+    assert!(stats.max_crazyflie_trajectory_bytes <= 4096, "{stats:?}");
+    let (kept, all) = (&show.drones[0].points, &every.drones[0].points);
+    assert!(kept.len() * 4 < all.len(), "{} of {} keyframes kept", kept.len(), all.len());
+    // Every keyframe of the full show is within 2 mm of the simplified path at its time, and the
+    // kept ones are the full show's own (same whole-millisecond times).
+    let worst = all
+        .iter()
+        .map(|(t, p)| {
+            let q = at(kept, *t);
+            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+        })
+        .fold(0.0f64, f64::max);
+    assert!(worst <= 0.002 + 1e-12, "worst {worst} m");
+    assert!(kept.iter().all(|k| all.contains(k)));
+    assert_eq!(show.drones[0].lights, every.drones[0].lights, "the light program does not change");
+}
+
+#[test]
+fn a_show_too_big_for_one_block_is_refused() {
+    let t = common::trajectory("E_0.4x0.6m_fps30_speed0.75_accel0.1");
+    let err = show_from_trajectory(&t, &SkycOptions { repeat: 20, ..SkycOptions::default() })
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("binary show format") && err.contains("65535"), "{err}");
 }

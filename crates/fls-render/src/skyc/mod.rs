@@ -26,7 +26,9 @@
 //! [`validate_show`] checks the speed, acceleration and altitude limits of every drone before
 //! anything is written. [`show_from_fleet`] builds one show of several FLSs flying one timed plan.
 
-use std::io::{Read, Seek, Write};
+use std::io::{Seek, Write};
+
+use base64::Engine as _;
 
 use fls_core::Trajectory;
 use nalgebra::{Point3, Vector3};
@@ -34,6 +36,23 @@ use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
 use crate::RenderError;
+
+mod binary;
+mod lights;
+mod read;
+
+pub use binary::{encoded_sizes, EncodedSizes, CRAZYFLIE_TRAJECTORY_MEMORY_BYTES, MAX_BLOCK_BYTES};
+use lights::quantize_lights;
+pub use lights::{decode_light_program, encode_light_program, LIGHT_TICKS_PER_S};
+pub use read::read_skyc;
+
+/// Base64 as the light program's `data` is stored (RFC 4648 standard alphabet; padding written,
+/// optional when read).
+pub(crate) const BASE64: base64::engine::GeneralPurpose = base64::engine::GeneralPurpose::new(
+    &base64::alphabet::STANDARD,
+    base64::engine::GeneralPurposeConfig::new()
+        .with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent),
+);
 
 /// The limits a show must keep; [`validate_show`] checks them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -50,8 +69,14 @@ pub struct ShowLimits {
     /// Maximum altitude above the ground, m (default 2.5: an indoor flight volume; Skybrush's
     /// `maxAltitude`).
     pub max_altitude_m: f64,
-    /// Lowest altitude while the letter is flown, m (default 0.3, clear of the ground effect).
+    /// Lowest altitude while the letter is flown, m (default 0.3, clear of the ground effect;
+    /// Skybrush's `minNavAltitude`).
     pub min_flight_altitude_m: f64,
+    /// Also fit a Crazyflie: every drone's trajectory within its 4 KiB trajectory memory, and
+    /// within ±32.767 m (default false: ArduPilot's show firmware, whose limit is Skybrush's 65,535
+    /// bytes per block). Not stored in the show.
+    #[serde(default)]
+    pub crazyflie: bool,
 }
 
 impl Default for ShowLimits {
@@ -62,6 +87,7 @@ impl Default for ShowLimits {
             max_accel_mps2: 5.66,
             max_altitude_m: 2.5,
             min_flight_altitude_m: 0.3,
+            crazyflie: false,
         }
     }
 }
@@ -115,6 +141,10 @@ pub struct SkycOptions {
     /// Fly the last pass's return too (default false, as the reference; several FLSs fly it, so
     /// every pass of every drone ends at its spot).
     pub last_pass_return: bool,
+    /// Drop keyframes that stay within this distance of the segment over them at their time, m
+    /// (default 0: every setpoint a keyframe). Fewer, longer segments make a small show: a
+    /// Crazyflie needs one (`ShowLimits::crazyflie`).
+    pub simplify_tolerance_m: f64,
 }
 
 impl Default for SkycOptions {
@@ -130,6 +160,7 @@ impl Default for SkycOptions {
             sources: Vec::new(),
             limits: ShowLimits::default(),
             last_pass_return: false,
+            simplify_tolerance_m: 0.0,
         }
     }
 }
@@ -147,6 +178,13 @@ impl SkycOptions {
             if !(v.is_finite() && v > 0.0) {
                 return Err(RenderError::invalid(field, v, "must be a positive number"));
             }
+        }
+        if !(self.simplify_tolerance_m.is_finite() && (0.0..=0.05).contains(&self.simplify_tolerance_m)) {
+            return Err(RenderError::invalid(
+                "simplify_tolerance_m",
+                self.simplify_tolerance_m,
+                "must be in [0, 0.05] m",
+            ));
         }
         if !(self.hold_s.is_finite() && (0.0..=600.0).contains(&self.hold_s)) {
             return Err(RenderError::invalid("hold_s", self.hold_s, "must be in [0, 600] s"));
@@ -196,6 +234,37 @@ pub struct Show {
     pub sources: Vec<String>,
     /// The drones (one for a letter).
     pub drones: Vec<ShowDrone>,
+    /// `environment.cameras`: the views a player offers (ours: one facing the letter).
+    pub cameras: Vec<ShowCamera>,
+}
+
+/// A camera of `environment.cameras` (Skybrush's convention, that of Blender: the identity
+/// orientation looks down −z with +y up in the picture).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShowCamera {
+    /// Its name.
+    pub name: String,
+    /// Position, show coordinates (m, z up).
+    pub position: [f64; 3],
+    /// Orientation, a unit quaternion `[w, x, y, z]`.
+    pub orientation: [f64; 4],
+    /// The view a player starts from.
+    pub default: bool,
+}
+
+impl ShowCamera {
+    /// A camera `distance_m` in front of (−y of) the point `at`, looking along +y at a letter
+    /// drawn in the x–z plane, z up in the picture and +x to the right: the identity's −z view
+    /// turned to +y by +90° about x.
+    pub fn facing_letter(at: [f64; 3], distance_m: f64) -> Self {
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        ShowCamera {
+            name: "Facing the letter".into(),
+            position: [at[0], at[1] - distance_m, at[2]],
+            orientation: [h, h, 0.0, 0.0],
+            default: true,
+        }
+    }
 }
 
 /// What a validated show reaches: worst values over the whole show.
@@ -213,6 +282,12 @@ pub struct ShowStats {
     pub max_altitude_m: f64,
     /// Lowest altitude while lit (the letter), m.
     pub min_lit_altitude_m: f64,
+    /// Keyframes of the largest drone's trajectory.
+    pub max_keyframes: usize,
+    /// The largest drone's trajectory in Skybrush's binary show format, bytes (≤ 65,535).
+    pub max_trajectory_block_bytes: usize,
+    /// The largest drone's trajectory in a Crazyflie's memory, bytes (≤ 4,096 to fly there).
+    pub max_crazyflie_trajectory_bytes: usize,
 }
 
 /// A trapezoid (or triangle) move over `distance` m from rest to rest, sampled every `tau_s`:
@@ -308,6 +383,7 @@ fn finish_show(
     cues: Vec<(f64, String)>,
     opts: &SkycOptions,
 ) -> Result<(Show, ShowStats), RenderError> {
+    let cameras = vec![letter_camera(&drones)];
     let show = Show {
         title: Some(opts.title.clone()),
         environment: "indoor".into(),
@@ -315,9 +391,32 @@ fn finish_show(
         validation: Some(opts.limits.clone()),
         sources: opts.sources.clone(),
         drones,
+        cameras,
     };
     let stats = validate_show(&show, &opts.limits)?;
     Ok((show, stats))
+}
+
+/// A camera facing the drones' lit keyframes from twice their extent away (at least 2 m): a
+/// player's default indoor view looks along +x, which shows a letter in the x–z plane edge-on.
+fn letter_camera(drones: &[ShowDrone]) -> ShowCamera {
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for d in drones {
+        for (t, p) in &d.points {
+            if d.lights.iter().any(|l| l.color != [0, 0, 0] && *t > l.start_s && *t <= l.end_s) {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(p[k]);
+                    hi[k] = hi[k].max(p[k]);
+                }
+            }
+        }
+    }
+    if !lo[0].is_finite() {
+        (lo, hi) = ([0.0, 0.0, 1.0], [0.0, 0.0, 1.0]);
+    }
+    let extent = (hi[0] - lo[0]).max(hi[2] - lo[2]);
+    let centre = [(lo[0] + hi[0]) / 2.0, lo[1], (lo[2] + hi[2]) / 2.0];
+    ShowCamera::facing_letter(centre, (2.0 * extent).max(2.0))
 }
 
 /// A show's cues: `(time_s, name)`.
@@ -440,11 +539,12 @@ fn build_drone(
     // validate is what is written and a written show reads back equal.
     let lights = quantize_lights(&lights);
 
+    let points: Vec<(f64, [f64; 3])> = pts.into_iter().map(|(t, p)| (t, p.into())).collect();
     let drone = ShowDrone {
         name: name.into(),
         home: home.into(),
         land_at: land_at.into(),
-        points: pts.into_iter().map(|(t, p)| (t, p.into())).collect(),
+        points: binary::simplify_keyframes(&points, opts.simplify_tolerance_m),
         lights,
     };
     Ok((drone, cues, lead_in))
@@ -501,10 +601,50 @@ pub fn validate_show(show: &Show, limits: &ShowLimits) -> Result<ShowStats, Rend
                 max_accel_mps2: a.max_accel_mps2.max(s.max_accel_mps2),
                 max_altitude_m: a.max_altitude_m.max(s.max_altitude_m),
                 min_lit_altitude_m: a.min_lit_altitude_m.min(s.min_lit_altitude_m),
+                max_keyframes: a.max_keyframes.max(s.max_keyframes),
+                max_trajectory_block_bytes: a.max_trajectory_block_bytes.max(s.max_trajectory_block_bytes),
+                max_crazyflie_trajectory_bytes: a
+                    .max_crazyflie_trajectory_bytes
+                    .max(s.max_crazyflie_trajectory_bytes),
             },
         });
     }
     all.ok_or_else(|| RenderError::empty("show", "has no drone"))
+}
+
+/// The drone's show fits one block of the binary show format (and, for a Crazyflie, its memory).
+fn check_sizes(drone: &ShowDrone, limits: &ShowLimits, stats: &mut ShowStats) -> Result<(), RenderError> {
+    let sizes = encoded_sizes(drone);
+    stats.max_trajectory_block_bytes = sizes.trajectory_block_bytes;
+    stats.max_crazyflie_trajectory_bytes = sizes.crazyflie_trajectory_bytes;
+    let fewer = "fewer keyframes (fls export skyc --simplify MM) or fewer passes";
+    if sizes.trajectory_block_bytes > MAX_BLOCK_BYTES {
+        return Err(RenderError::Validation(format!(
+            "the trajectory takes {} bytes in Skybrush's binary show format ({} keyframes); one block holds at most {MAX_BLOCK_BYTES}, so the upload would fail: use {fewer}",
+            sizes.trajectory_block_bytes,
+            drone.points.len()
+        )));
+    }
+    if sizes.light_block_bytes > MAX_BLOCK_BYTES {
+        return Err(RenderError::Validation(format!(
+            "the light program takes {} bytes; one block of Skybrush's binary show format holds at most {MAX_BLOCK_BYTES}",
+            sizes.light_block_bytes
+        )));
+    }
+    if limits.crazyflie && sizes.crazyflie_trajectory_bytes > CRAZYFLIE_TRAJECTORY_MEMORY_BYTES {
+        return Err(RenderError::Validation(format!(
+            "the trajectory needs {} bytes of a Crazyflie's trajectory memory ({} segments); it holds {CRAZYFLIE_TRAJECTORY_MEMORY_BYTES}: use {fewer}",
+            sizes.crazyflie_trajectory_bytes,
+            sizes.segments
+        )));
+    }
+    if limits.crazyflie && sizes.scale != 1 {
+        return Err(RenderError::Validation(format!(
+            "the show reaches beyond ±32.767 m of its origin (scale {}); a Crazyflie takes scale 1 only",
+            sizes.scale
+        )));
+    }
+    Ok(())
 }
 
 /// [`validate_show`] for one drone.
@@ -526,7 +666,11 @@ fn validate_drone(drone: &ShowDrone, limits: &ShowLimits) -> Result<ShowStats, R
         max_accel_mps2: 0.0,
         max_altitude_m: f64::NEG_INFINITY,
         min_lit_altitude_m: f64::INFINITY,
+        max_keyframes: pts.len(),
+        max_trajectory_block_bytes: 0,
+        max_crazyflie_trajectory_bytes: 0,
     };
+    check_sizes(drone, limits, &mut stats)?;
     let mut velocities: Vec<(f64, Vector3<f64>)> = Vec::with_capacity(pts.len() - 1);
     for w in pts.windows(2) {
         let dt = w[1].0 - w[0].0;
@@ -602,162 +746,6 @@ fn validate_drone(drone: &ShowDrone, limits: &ShowLimits) -> Result<ShowStats, R
     Ok(stats)
 }
 
-/// Rounds span boundaries to the light clock, drops empty spans and merges equal neighbours.
-fn quantize_lights(spans: &[LightSpan]) -> Vec<LightSpan> {
-    decode_light_program(&encode_light_program(spans), "light program").unwrap_or_default()
-}
-
-/// Frames of the light program's clock per second (ledctrl durations count 1/50 s).
-pub const LIGHT_TICKS_PER_S: f64 = 50.0;
-
-fn push_varuint(out: &mut Vec<u8>, mut v: u64) {
-    loop {
-        let byte = (v & 0x7f) as u8;
-        v >>= 7;
-        if v == 0 {
-            out.push(byte);
-            return;
-        }
-        out.push(byte | 0x80);
-    }
-}
-
-/// Encodes light spans as ledctrl bytecode. Span boundaries are rounded to the light clock
-/// (20 ms) independently, so rounding never accumulates along the show.
-pub fn encode_light_program(spans: &[LightSpan]) -> Vec<u8> {
-    let mut out = Vec::new();
-    let mut tick = 0u64;
-    for span in spans {
-        let end = (span.end_s * LIGHT_TICKS_PER_S).round().max(0.0) as u64;
-        if end <= tick {
-            continue;
-        }
-        let duration = end - tick;
-        // A long span is split so each duration stays a modest varuint.
-        let [r, g, b] = span.color;
-        if span.color == [0, 0, 0] {
-            out.push(6);
-        } else {
-            out.extend_from_slice(&[4, r, g, b]);
-        }
-        push_varuint(&mut out, duration);
-        tick = end;
-    }
-    out.push(0);
-    out
-}
-
-/// Decodes ledctrl bytecode into constant-colour spans (commands: end, nop, sleep, set colour,
-/// set grey, set black, set white); other commands (fades, loops, pyro) are refused by name.
-pub fn decode_light_program(bytes: &[u8], what: &str) -> Result<Vec<LightSpan>, RenderError> {
-    let err = |problem: String| RenderError::Format { what: what.into(), problem };
-    let mut i = 0usize;
-    let mut t = 0u64;
-    let mut spans: Vec<LightSpan> = Vec::new();
-    let mut current = [0u8, 0, 0];
-    let read_byte = |i: &mut usize| -> Result<u8, RenderError> {
-        let b = *bytes
-            .get(*i)
-            .ok_or_else(|| err(format!("light program ends inside a command at byte {}", *i)))?;
-        *i += 1;
-        Ok(b)
-    };
-    let read_varuint = |i: &mut usize| -> Result<u64, RenderError> {
-        let mut value = 0u64;
-        let mut shift = 0u32;
-        loop {
-            let b = *bytes
-                .get(*i)
-                .ok_or_else(|| err(format!("light program ends inside a number at byte {}", *i)))?;
-            *i += 1;
-            if shift > 56 {
-                return Err(err(format!("number too long at byte {}", *i)));
-            }
-            value |= ((b & 0x7f) as u64) << shift;
-            shift += 7;
-            if b < 0x80 {
-                return Ok(value);
-            }
-        }
-    };
-    let push = |spans: &mut Vec<LightSpan>, start: u64, end: u64, color: [u8; 3]| {
-        if end > start {
-            let (s, e) = (start as f64 / LIGHT_TICKS_PER_S, end as f64 / LIGHT_TICKS_PER_S);
-            match spans.last_mut() {
-                Some(last) if last.color == color && last.end_s == s => last.end_s = e,
-                _ => spans.push(LightSpan { start_s: s, end_s: e, color }),
-            }
-        }
-    };
-    while i < bytes.len() {
-        let at = i;
-        let command = read_byte(&mut i)?;
-        let (color, duration) = match command {
-            0 => break,
-            1 => continue,
-            2 => (current, read_varuint(&mut i)?),
-            4 => {
-                let c = [read_byte(&mut i)?, read_byte(&mut i)?, read_byte(&mut i)?];
-                (c, read_varuint(&mut i)?)
-            }
-            5 => {
-                let g = read_byte(&mut i)?;
-                ([g, g, g], read_varuint(&mut i)?)
-            }
-            6 => ([0, 0, 0], read_varuint(&mut i)?),
-            7 => ([255, 255, 255], read_varuint(&mut i)?),
-            other => return Err(err(format!("unsupported light command {other} at byte {at}"))),
-        };
-        current = color;
-        push(&mut spans, t, t + duration, color);
-        t += duration;
-    }
-    Ok(spans)
-}
-
-const B64: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
-/// Standard base64 with padding (RFC 4648 §4), as the light program's `data` is stored.
-pub fn base64_encode(bytes: &[u8]) -> String {
-    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
-        let n = ((b[0] as u32) << 16) | ((b[1] as u32) << 8) | b[2] as u32;
-        for k in 0..4 {
-            if k <= chunk.len() {
-                out.push(B64[((n >> (18 - 6 * k)) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
-
-/// Decodes standard base64 (padding optional, whitespace ignored).
-pub fn base64_decode(text: &str, what: &str) -> Result<Vec<u8>, RenderError> {
-    let mut out = Vec::with_capacity(text.len() * 3 / 4);
-    let mut acc = 0u32;
-    let mut bits = 0u32;
-    for (i, c) in text.bytes().enumerate() {
-        if c == b'=' || c.is_ascii_whitespace() {
-            continue;
-        }
-        let v = B64.iter().position(|&x| x == c).ok_or_else(|| RenderError::Format {
-            what: what.into(),
-            problem: format!("invalid base64 character {:?} at {i}", c as char),
-        })? as u32;
-        acc = (acc << 6) | v;
-        bits += 6;
-        if bits >= 8 {
-            bits -= 8;
-            out.push((acc >> bits) as u8);
-            acc &= (1 << bits) - 1;
-        }
-    }
-    Ok(out)
-}
-
 fn show_json(show: &Show) -> Value {
     let drones: Vec<Value> = show
         .drones
@@ -773,7 +761,7 @@ fn show_json(show: &Show) -> Value {
                     "home": d.home,
                     "landAt": d.land_at,
                     "trajectory": {"version": 1, "points": points, "takeoffTime": t_first, "landingTime": t_last},
-                    "lights": {"version": 1, "data": base64_encode(&encode_light_program(&d.lights))},
+                    "lights": {"version": 1, "data": BASE64.encode(encode_light_program(&d.lights))},
                 }
             })
         })
@@ -782,11 +770,27 @@ fn show_json(show: &Show) -> Value {
         "cues": {"version": 1, "items": show.cues.iter().map(|(t, n)| json!({"time": t, "name": n})).collect::<Vec<_>>()},
     });
     if let Some(v) = &show.validation {
+        // Skybrush Studio's keys; ours has one acceleration limit for every direction.
         settings["validation"] = json!({
             "maxAltitude": v.max_altitude_m,
             "maxVelocityXY": v.max_speed_xy_mps,
             "maxVelocityZ": v.max_speed_z_mps,
+            "maxAccelerationXY": v.max_accel_mps2,
+            "maxAccelerationZ": v.max_accel_mps2,
+            "minNavAltitude": v.min_flight_altitude_m,
         });
+    }
+    let mut environment = json!({"type": show.environment});
+    if !show.cameras.is_empty() {
+        let cameras: Vec<Value> = show
+            .cameras
+            .iter()
+            .map(|c| {
+                json!({"name": c.name, "type": "perspective", "position": c.position,
+                       "orientation": c.orientation, "default": c.default})
+            })
+            .collect();
+        environment["cameras"] = json!(cameras);
     }
     let mut meta = json!({"sources": show.sources});
     if let Some(title) = &show.title {
@@ -794,7 +798,7 @@ fn show_json(show: &Show) -> Value {
     }
     json!({
         "version": 1,
-        "environment": {"type": show.environment},
+        "environment": environment,
         "settings": settings,
         "swarm": {"drones": drones},
         "meta": meta,
@@ -820,197 +824,19 @@ pub fn write_skyc<W: Write + Seek>(
     Ok(stats)
 }
 
-/// Reads a `.skyc` show: `show.json` with `$ref`s to other members resolved, checked against the
-/// structure of the specification (version 1, at least one drone, each with a version-1
-/// trajectory whose points are `[t, [x, y, z], [...]]`, an optional version-1 light program).
-pub fn read_skyc<R: Read + Seek>(reader: R, what: &str) -> Result<Show, RenderError> {
-    let ferr = |problem: String| RenderError::Format { what: what.into(), problem };
-    let mut zip = zip::ZipArchive::new(reader).map_err(|e| ferr(format!("not a ZIP archive: {e}")))?;
-    let mut member = |name: &str| -> Result<Value, RenderError> {
-        let name = name.trim_start_matches("./");
-        let mut file = zip.by_name(name).map_err(|_| ferr(format!("has no member {name:?}")))?;
-        let mut text = String::new();
-        file.read_to_string(&mut text).map_err(|e| ferr(format!("{name}: {e}")))?;
-        serde_json::from_str(&text).map_err(|e| ferr(format!("{name}: {e}")))
-    };
-    let mut root = member("show.json")?;
-    resolve_refs(&mut root, &mut member, 0)?;
-    let field = |path: &str| ferr(format!("show.json: {path}"));
-    if root.get("version").and_then(Value::as_u64) != Some(1) {
-        return Err(field(&format!(
-            "version must be 1, got {}",
-            root.get("version").unwrap_or(&Value::Null)
-        )));
-    }
-    let drones_json = root
-        .pointer("/swarm/drones")
-        .and_then(Value::as_array)
-        .ok_or_else(|| field("swarm.drones is missing"))?;
-    if drones_json.is_empty() {
-        return Err(field("swarm.drones is empty: a show needs a drone"));
-    }
-    let num3 = |v: &Value, path: &str| -> Result<[f64; 3], RenderError> {
-        let a = v
-            .as_array()
-            .filter(|a| a.len() == 3)
-            .ok_or_else(|| field(&format!("{path} must be [x, y, z]")))?;
-        let mut out = [0.0; 3];
-        for (k, x) in a.iter().enumerate() {
-            out[k] = x
-                .as_f64()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| field(&format!("{path}[{k}] must be a finite number")))?;
-        }
-        Ok(out)
-    };
-    let mut drones = Vec::new();
-    for (i, d) in drones_json.iter().enumerate() {
-        let s = d.get("settings").ok_or_else(|| field(&format!("swarm.drones[{i}].settings is missing")))?;
-        let tr = s
-            .get("trajectory")
-            .ok_or_else(|| field(&format!("swarm.drones[{i}].settings.trajectory is missing")))?;
-        let tpath = format!("swarm.drones[{i}].settings.trajectory");
-        if tr.get("version").and_then(Value::as_u64) != Some(1) {
-            return Err(field(&format!("{tpath}.version must be 1")));
-        }
-        let pts = tr
-            .get("points")
-            .and_then(Value::as_array)
-            .filter(|p| !p.is_empty())
-            .ok_or_else(|| field(&format!("{tpath}.points must be a non-empty list")))?;
-        let mut points = Vec::with_capacity(pts.len());
-        for (k, p) in pts.iter().enumerate() {
-            let a = p
-                .as_array()
-                .filter(|a| a.len() >= 2)
-                .ok_or_else(|| field(&format!("{tpath}.points[{k}] must be [t, [x, y, z], [...]]")))?;
-            let t = a[0]
-                .as_f64()
-                .filter(|t| t.is_finite())
-                .ok_or_else(|| field(&format!("{tpath}.points[{k}][0] must be a time")))?;
-            let pos = num3(&a[1], &format!("{tpath}.points[{k}][1]"))?;
-            if let Some(controls) = a.get(2) {
-                let c = controls
-                    .as_array()
-                    .ok_or_else(|| field(&format!("{tpath}.points[{k}][2] must be a list")))?;
-                if k == 0 && !c.is_empty() {
-                    return Err(field(&format!("{tpath}.points[0] (the start) must have no control points")));
-                }
-                if !c.is_empty() {
-                    return Err(field(&format!("{tpath}.points[{k}] has Bézier control points; this reader takes straight segments only")));
-                }
-            }
-            points.push((t, pos));
-        }
-        let lights = match s.get("lights") {
-            None => Vec::new(),
-            Some(l) => {
-                let lpath = format!("swarm.drones[{i}].settings.lights");
-                if l.get("version").and_then(Value::as_u64) != Some(1) {
-                    return Err(field(&format!("{lpath}.version must be 1")));
-                }
-                let data = l
-                    .get("data")
-                    .and_then(Value::as_str)
-                    .ok_or_else(|| field(&format!("{lpath}.data must be a base64 string")))?;
-                decode_light_program(&base64_decode(data, what)?, what)?
-            }
-        };
-        let home = match s.get("home") {
-            Some(h) => num3(h, &format!("swarm.drones[{i}].settings.home"))?,
-            None => points[0].1,
-        };
-        let land_at = match s.get("landAt") {
-            Some(h) => num3(h, &format!("swarm.drones[{i}].settings.landAt"))?,
-            None => points[points.len() - 1].1,
-        };
-        let name = s.get("name").and_then(Value::as_str).unwrap_or("").to_string();
-        drones.push(ShowDrone { name, home, land_at, points, lights });
-    }
-    let environment =
-        root.pointer("/environment/type").and_then(Value::as_str).unwrap_or("outdoor").to_string();
-    if environment != "indoor" && environment != "outdoor" {
-        return Err(field(&format!("environment.type must be indoor or outdoor, got {environment:?}")));
-    }
-    let cues = root
-        .pointer("/settings/cues/items")
-        .and_then(Value::as_array)
-        .map(|items| {
-            items
-                .iter()
-                .filter_map(|c| Some((c.get("time")?.as_f64()?, c.get("name")?.as_str()?.to_string())))
-                .collect()
-        })
-        .unwrap_or_default();
-    let validation = root.pointer("/settings/validation").map(|v| {
-        let d = ShowLimits::default();
-        let get = |k: &str, default: f64| v.get(k).and_then(Value::as_f64).unwrap_or(default);
-        ShowLimits {
-            max_altitude_m: get("maxAltitude", d.max_altitude_m),
-            max_speed_xy_mps: get("maxVelocityXY", d.max_speed_xy_mps),
-            max_speed_z_mps: get("maxVelocityZ", d.max_speed_z_mps),
-            ..d
-        }
-    });
-    let sources = root
-        .pointer("/meta/sources")
-        .and_then(Value::as_array)
-        .map(|a| a.iter().filter_map(|s| s.as_str().map(String::from)).collect())
-        .unwrap_or_default();
-    let title = root.pointer("/meta/title").and_then(Value::as_str).map(String::from);
-    Ok(Show { title, environment, cues, validation, sources, drones })
-}
-
-/// Replaces `{"$ref": "./member.json#"}` objects by the member's JSON (as Skybrush's loader does
-/// inside the archive), up to a small depth.
-fn resolve_refs(
-    value: &mut Value,
-    member: &mut dyn FnMut(&str) -> Result<Value, RenderError>,
-    depth: usize,
-) -> Result<(), RenderError> {
-    if depth > 8 {
-        return Ok(());
-    }
-    if let Some(target) = value.get("$ref").and_then(Value::as_str).map(String::from) {
-        let name = target.split('#').next().unwrap_or("").to_string();
-        let mut resolved = member(&name)?;
-        resolve_refs(&mut resolved, member, depth + 1)?;
-        *value = resolved;
-        return Ok(());
-    }
-    match value {
-        Value::Object(map) => {
-            for v in map.values_mut() {
-                resolve_refs(v, member, depth)?;
-            }
-        }
-        Value::Array(items) => {
-            for v in items {
-                resolve_refs(v, member, depth)?;
-            }
-        }
-        _ => {}
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
 
     #[test]
-    fn base64_round_trips_and_matches_rfc4648() {
-        assert_eq!(base64_encode(b"foobar"), "Zm9vYmFy");
-        assert_eq!(base64_encode(b"fo"), "Zm8=");
-        assert_eq!(base64_encode(b"f"), "Zg==");
-        for n in 0..40u8 {
-            let bytes: Vec<u8> = (0..n).map(|i| i.wrapping_mul(37).wrapping_add(200)).collect();
-            assert_eq!(base64_decode(&base64_encode(&bytes), "t").unwrap(), bytes);
-        }
+    fn skybrush_light_data_decodes() {
+        use base64::Engine as _;
         // The light program of Skybrush's own test show (skybrush.js show-format fixtures):
         // "B6MQAA==" is 7 (set white), 0xA3 0x10 (varuint 2083 frames of 20 ms), 0 (end).
-        assert_eq!(base64_decode("B6MQAA==", "t").unwrap(), vec![7, 0xA3, 0x10, 0]);
+        assert_eq!(BASE64.decode("B6MQAA==").unwrap(), vec![7, 0xA3, 0x10, 0]);
+        assert_eq!(BASE64.decode("B6MQAA").unwrap(), vec![7, 0xA3, 0x10, 0], "padding is optional");
+        assert_eq!(BASE64.encode([7u8, 0xA3, 0x10, 0]), "B6MQAA==");
         let spans = decode_light_program(&[7, 0xA3, 0x10, 0], "t").unwrap();
         assert_eq!(spans, vec![LightSpan { start_s: 0.0, end_s: 2083.0 / 50.0, color: [255, 255, 255] }]);
     }

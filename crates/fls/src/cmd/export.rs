@@ -212,9 +212,19 @@ pub struct SkycArgs {
     /// Maximum altitude, m.
     #[arg(long, default_value_t = ShowLimits::default().max_altitude_m, value_name = "M")]
     pub max_altitude: f64,
-    /// Lowest altitude while the letter is lit, m.
+    /// Lowest altitude while the letter is lit, m (Skybrush's minNavAltitude).
     #[arg(long, default_value_t = ShowLimits::default().min_flight_altitude_m, value_name = "M")]
     pub min_altitude: f64,
+    /// Fewer, longer segments: drop every keyframe that stays within MM millimetres of the straight
+    /// segment over it at its time [default: 0, every setpoint a keyframe; 2 with --crazyflie].
+    /// Skybrush stores positions to the millimetre, so the drone flies within MM + 1 mm of the plan.
+    #[arg(long, value_name = "MM")]
+    pub simplify: Option<f64>,
+    /// The show is for Crazyflies: every drone's trajectory must fit the Crazyflie's 4 KiB
+    /// trajectory memory (refused otherwise, with the size). Without it the limit is Skybrush's
+    /// 65,535 bytes per block (ArduPilot's show firmware).
+    #[arg(long)]
+    pub crazyflie: bool,
 }
 
 /// Arguments of `fls export frames`.
@@ -288,7 +298,7 @@ fn require_extension(path: &Path, allowed: &[&str]) -> Result<()> {
 /// the file it concerns.
 fn render_err(what: &Path, err: RenderError) -> anyhow::Error {
     // The library names its option fields; say which flag sets each.
-    const FLAGS: [(&str, &str); 12] = [
+    const FLAGS: [(&str, &str); 13] = [
         ("width_px", "--width"),
         ("height_px", "--height"),
         ("core_width_px", "--core-width"),
@@ -301,6 +311,7 @@ fn render_err(what: &Path, err: RenderError) -> anyhow::Error {
         ("max_altitude_m", "--max-altitude"),
         ("min_flight_altitude_m", "--min-altitude"),
         ("takeoff_altitude_m", "--takeoff-altitude"),
+        ("simplify_tolerance_m", "--simplify (in m)"),
     ];
     let mut message = err.to_string();
     for (field, flag) in FLAGS {
@@ -492,8 +503,11 @@ fn run_skyc(a: SkycArgs) -> Result<()> {
         max_accel_mps2: a.max_accel,
         max_altitude_m: a.max_altitude,
         min_flight_altitude_m: a.min_altitude,
+        crazyflie: a.crazyflie,
     };
+    let simplify_mm = a.simplify.unwrap_or(if a.crazyflie { 2.0 } else { 0.0 });
     let opts = SkycOptions {
+        simplify_tolerance_m: simplify_mm / 1000.0,
         title: a.title.clone().unwrap_or_else(|| title_of(first)),
         repeat: a.repeat,
         takeoff_altitude_m: a.takeoff_altitude,
@@ -526,6 +540,15 @@ fn run_skyc(a: SkycArgs) -> Result<()> {
         stats.max_accel_mps2,
         stats.max_altitude_m,
         stats.min_lit_altitude_m,
+    );
+    println!(
+        "  on the drone: up to {} keyframes, {} bytes of trajectory in Skybrush's binary format (≤ {}), {} in a Crazyflie's memory (≤ {}{})",
+        stats.max_keyframes,
+        stats.max_trajectory_block_bytes,
+        fls_render::skyc::MAX_BLOCK_BYTES,
+        stats.max_crazyflie_trajectory_bytes,
+        fls_render::skyc::CRAZYFLIE_TRAJECTORY_MEMORY_BYTES,
+        if a.crazyflie { "" } else { "; --crazyflie checks it" }
     );
     Ok(())
 }
