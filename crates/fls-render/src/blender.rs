@@ -1,7 +1,8 @@
 //! Blender export (issue 7 item 1): a self-contained Python script that builds the scene in Blender
 //! 3.4 or later — an emissive sphere named `FLS` keyframed at every sample (frame k + 1 = sample
 //! k), its light on exactly during lit samples, a faint trail of the lit path, an orthographic
-//! camera framing the letter and a black world — ready to render with Eevee or Workbench.
+//! camera framing the letter and a black world — ready to render with Eevee or Workbench. Several
+//! FLSs drawing one letter (issue 14) are one sphere each, `FLS 1` … `FLS K`, on one clock.
 //!
 //! Blender's axes are the letter frame (x right, y depth, z up), in metres. The data is embedded in
 //! the script as JSON, so the script is the only file to carry around.
@@ -13,19 +14,42 @@ use serde::{Deserialize, Serialize};
 
 use crate::RenderError;
 
-/// What the Blender scene animates: one position and LED state per frame.
+/// One FLS of a Blender scene: one position and LED state per frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct BlenderScene {
-    /// Shown in the script's header comment and as the scene's name.
-    pub title: String,
-    /// Frames per second (the trajectory's fps, or the rate a flight was resampled at).
-    pub fps: f64,
+pub struct BlenderDrone {
+    /// The object's name (`FLS`, or `FLS 1` … `FLS K` for several).
+    pub name: String,
     /// Position at frame k + 1 (letter frame, m).
     pub positions: Vec<[f64; 3]>,
     /// LED on at frame k + 1.
     pub led: Vec<bool>,
     /// The lit path as polylines (for the trail and to frame the camera), letter frame, m.
     pub lit_paths: Vec<Vec<[f64; 3]>>,
+    /// Its light's colour, RGB; `None` takes [`BlenderOptions::led_color`].
+    pub color: Option<[u8; 3]>,
+}
+
+impl BlenderDrone {
+    fn from_light(name: &str, light: &[(Point3<f64>, bool)]) -> Self {
+        BlenderDrone {
+            name: name.into(),
+            positions: light.iter().map(|(p, _)| (*p).into()).collect(),
+            led: light.iter().map(|(_, on)| *on).collect(),
+            lit_paths: lit_paths(light),
+            color: None,
+        }
+    }
+}
+
+/// What the Blender scene animates: its FLSs, all on one frame clock.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BlenderScene {
+    /// Shown in the script's header comment and as the scene's name.
+    pub title: String,
+    /// Frames per second (the trajectory's fps, or the rate a flight was resampled at).
+    pub fps: f64,
+    /// The FLSs (one for a letter drawn by one).
+    pub drones: Vec<BlenderDrone>,
 }
 
 impl BlenderScene {
@@ -36,91 +60,178 @@ impl BlenderScene {
         BlenderScene {
             title: title.into(),
             fps: trajectory.fps,
-            positions: light.iter().map(|(p, _)| (*p).into()).collect(),
-            led: light.iter().map(|(_, on)| *on).collect(),
-            lit_paths: lit_paths(&light),
+            drones: vec![BlenderDrone::from_light("FLS", &light)],
         }
+    }
+
+    /// Several FLSs flying one timed plan (`fls illuminate --fls K`'s `fls-<i>/trajectory.json`,
+    /// which share one clock and start together): one drone `FLS <i>` each; one that ends early
+    /// holds its last position, dark. The trajectories must share one fps.
+    pub fn from_fleet(trajectories: &[Trajectory], title: &str) -> Result<Self, RenderError> {
+        let Some(first) = trajectories.first() else {
+            return Err(RenderError::empty("fleet", "has no trajectory"));
+        };
+        if let Some((i, t)) = trajectories.iter().enumerate().find(|(_, t)| (t.fps - first.fps).abs() > 1e-9)
+        {
+            return Err(RenderError::invalid(
+                &format!("trajectories[{i}].fps"),
+                t.fps,
+                &format!("must equal the first trajectory's {} (one clock for the scene)", first.fps),
+            ));
+        }
+        let drones = trajectories
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                BlenderDrone::from_light(&format!("FLS {}", i + 1), &crate::exposure::trajectory_light(t))
+            })
+            .collect();
+        Ok(pad_to_one_length(BlenderScene { title: title.into(), fps: first.fps, drones }))
+    }
+
+    /// Several FLSs' flight logs (`fls-<i>/flight.csv`, one clock `t_s`) resampled on one grid
+    /// at `fps` from the earliest row to the latest: one drone `FLS <i>` each.
+    pub fn from_fleet_flights(logs: &[Vec<FlightRow>], fps: f64, title: &str) -> Result<Self, RenderError> {
+        let (Some(t0), Some(t1)) = (
+            logs.iter().filter_map(|r| r.first()).map(|r| r.t_s).reduce(f64::min),
+            logs.iter().filter_map(|r| r.last()).map(|r| r.t_s).reduce(f64::max),
+        ) else {
+            return Err(RenderError::empty("fleet", "has no flight log"));
+        };
+        let drones = logs
+            .iter()
+            .enumerate()
+            .map(|(i, rows)| {
+                resample(rows, fps, Some((t0, t1)))
+                    .map(|light| BlenderDrone::from_light(&format!("FLS {}", i + 1), &light))
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(BlenderScene { title: title.into(), fps, drones })
+    }
+
+    /// Frames in the scene (the longest drone's).
+    pub fn frames(&self) -> usize {
+        self.drones.iter().map(|d| d.positions.len()).max().unwrap_or(0)
     }
 
     /// A flight log resampled at `fps`: frame k + 1 shows the true position at t₀ + k / fps
     /// (linear between rows) and the LED of the latest row at or before then.
     pub fn from_flight(rows: &[FlightRow], fps: f64, title: &str) -> Result<Self, RenderError> {
-        if !(fps.is_finite() && (1.0..=1000.0).contains(&fps)) {
-            return Err(RenderError::invalid("fps", fps, "must be between 1 and 1000 frames per second"));
-        }
-        if rows.len() < 2 {
-            return Err(RenderError::empty("flight log", "needs at least two rows to animate"));
-        }
-        for (i, w) in rows.windows(2).enumerate() {
-            if w[1].t_s < w[0].t_s || !w[1].t_s.is_finite() {
-                return Err(RenderError::invalid(
-                    &format!("rows[{}].t_s", i + 1),
-                    w[1].t_s,
-                    &format!("times must be finite and not decrease (previous {})", w[0].t_s),
-                ));
-            }
-        }
-        let (t0, t1) = (rows[0].t_s, rows[rows.len() - 1].t_s);
-        if !t0.is_finite() {
-            return Err(RenderError::invalid("rows[0].t_s", t0, "must be finite"));
-        }
-        if t1 <= t0 {
-            return Err(RenderError::empty("flight log", "spans no time"));
-        }
-        let n = ((t1 - t0) * fps).floor() as usize + 1;
-        if n > 1_000_000 {
-            return Err(RenderError::invalid("fps", fps, &format!("gives {n} frames (more than 1000000)")));
-        }
-        let mut positions = Vec::with_capacity(n);
-        let mut led = Vec::with_capacity(n);
-        let mut j = 0usize;
-        for k in 0..n {
-            let t = t0 + k as f64 / fps;
-            while j + 1 < rows.len() && rows[j + 1].t_s <= t {
-                j += 1;
-            }
-            let a = &rows[j];
-            let p = match rows.get(j + 1) {
-                Some(b) if b.t_s > a.t_s => {
-                    let f = (t - a.t_s) / (b.t_s - a.t_s);
-                    a.position() + (b.position() - a.position()) * f
-                }
-                _ => a.position(),
-            };
-            positions.push(p);
-            led.push(a.led != 0);
-        }
-        let light: Vec<(Point3<f64>, bool)> = positions.iter().copied().zip(led.iter().copied()).collect();
-        Ok(BlenderScene {
-            title: title.into(),
-            fps,
-            positions: positions.into_iter().map(Into::into).collect(),
-            led,
-            lit_paths: lit_paths(&light),
-        })
+        let light = resample(rows, fps, None)?;
+        Ok(BlenderScene { title: title.into(), fps, drones: vec![BlenderDrone::from_light("FLS", &light)] })
     }
 
-    /// Checks the scene: frames present, as many LED flags as positions, everything finite.
+    /// Checks the scene: frames present, as many LED flags as positions, everything finite, and
+    /// one name per drone.
     pub fn validate(&self) -> Result<(), RenderError> {
         if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0) {
             return Err(RenderError::invalid("fps", self.fps, "must be in (0, 1000]"));
         }
-        if self.positions.is_empty() {
-            return Err(RenderError::empty("scene", "has no frames"));
+        if self.drones.is_empty() {
+            return Err(RenderError::empty("scene", "has no FLS"));
         }
-        if self.positions.len() != self.led.len() {
-            return Err(RenderError::invalid(
-                "led",
-                self.led.len(),
-                &format!("must have one flag per frame ({})", self.positions.len()),
-            ));
-        }
-        let all = self.positions.iter().chain(self.lit_paths.iter().flatten());
-        if let Some(p) = all.into_iter().find(|p| p.iter().any(|v| !v.is_finite())) {
-            return Err(RenderError::invalid("positions", format!("{p:?}"), "must be finite"));
+        for (i, d) in self.drones.iter().enumerate() {
+            let field =
+                |f: &str| if self.drones.len() == 1 { f.to_string() } else { format!("drones[{i}].{f}") };
+            if d.positions.is_empty() {
+                return Err(RenderError::empty("scene", "has no frames"));
+            }
+            if d.positions.len() != d.led.len() {
+                return Err(RenderError::invalid(
+                    &field("led"),
+                    d.led.len(),
+                    &format!("must have one flag per frame ({})", d.positions.len()),
+                ));
+            }
+            let all = d.positions.iter().chain(d.lit_paths.iter().flatten());
+            if let Some(p) = all.into_iter().find(|p| p.iter().any(|v| !v.is_finite())) {
+                return Err(RenderError::invalid(&field("positions"), format!("{p:?}"), "must be finite"));
+            }
+            if self.drones[..i].iter().any(|o| o.name == d.name) {
+                return Err(RenderError::invalid(
+                    &field("name"),
+                    &d.name,
+                    "must differ from every other FLS's",
+                ));
+            }
         }
         Ok(())
     }
+}
+
+/// Every drone as long as the longest: one that ends early holds its last position, dark.
+fn pad_to_one_length(mut scene: BlenderScene) -> BlenderScene {
+    let n = scene.frames();
+    for d in &mut scene.drones {
+        if let Some(&last) = d.positions.last() {
+            d.positions.resize(n, last);
+            d.led.resize(n, false);
+        }
+    }
+    scene
+}
+
+/// A flight log resampled every 1 / `fps` s over its own time span, or over `span` (earlier and
+/// later than the log: its first or last position, dark): the true position (linear between rows)
+/// and the LED of the latest row at or before then.
+fn resample(
+    rows: &[FlightRow],
+    fps: f64,
+    span: Option<(f64, f64)>,
+) -> Result<Vec<(Point3<f64>, bool)>, RenderError> {
+    if !(fps.is_finite() && (1.0..=1000.0).contains(&fps)) {
+        return Err(RenderError::invalid("fps", fps, "must be between 1 and 1000 frames per second"));
+    }
+    if rows.len() < 2 {
+        return Err(RenderError::empty("flight log", "needs at least two rows to animate"));
+    }
+    for (i, w) in rows.windows(2).enumerate() {
+        if w[1].t_s < w[0].t_s || !w[1].t_s.is_finite() {
+            return Err(RenderError::invalid(
+                &format!("rows[{}].t_s", i + 1),
+                w[1].t_s,
+                &format!("times must be finite and not decrease (previous {})", w[0].t_s),
+            ));
+        }
+    }
+    let (t0, t1) = span.unwrap_or((rows[0].t_s, rows[rows.len() - 1].t_s));
+    if !t0.is_finite() {
+        return Err(RenderError::invalid("rows[0].t_s", t0, "must be finite"));
+    }
+    if t1 <= t0 {
+        return Err(RenderError::empty("flight log", "spans no time"));
+    }
+    let n = ((t1 - t0) * fps).floor() as usize + 1;
+    if n > 1_000_000 {
+        return Err(RenderError::invalid("fps", fps, &format!("gives {n} frames (more than 1000000)")));
+    }
+    let mut light = Vec::with_capacity(n);
+    let mut j = 0usize;
+    let last = &rows[rows.len() - 1];
+    for k in 0..n {
+        let t = t0 + k as f64 / fps;
+        if t < rows[0].t_s {
+            light.push((rows[0].position(), false));
+            continue;
+        }
+        if t > last.t_s {
+            light.push((last.position(), false));
+            continue;
+        }
+        while j + 1 < rows.len() && rows[j + 1].t_s <= t {
+            j += 1;
+        }
+        let a = &rows[j];
+        let p = match rows.get(j + 1) {
+            Some(b) if b.t_s > a.t_s => {
+                let f = (t - a.t_s) / (b.t_s - a.t_s);
+                a.position() + (b.position() - a.position()) * f
+            }
+            _ => a.position(),
+        };
+        light.push((p, a.led != 0));
+    }
+    Ok(light)
 }
 
 /// The lit runs of light samples as polylines (each from the sample before its first lit one).
@@ -223,7 +334,7 @@ struct ScriptData<'a> {
 pub fn blender_script(scene: &BlenderScene, opts: &BlenderOptions) -> Result<String, RenderError> {
     scene.validate()?;
     opts.validate()?;
-    let data = ScriptData { format: BLENDER_DATA_FORMAT, version: 1, scene, options: opts };
+    let data = ScriptData { format: BLENDER_DATA_FORMAT, version: 2, scene, options: opts };
     let json = serde_json::to_string(&data)
         .map_err(|e| RenderError::Format { what: "scene".into(), problem: e.to_string() })?;
     // A JSON string literal is also a valid Python string literal (same escapes), so the data goes
@@ -243,8 +354,9 @@ const SCRIPT_TEMPLATE: &str = r####"# Blender scene of an FLS illumination: @TIT
 #   blender --python THIS.py                                    # open it in the UI
 #
 # Works with Blender 3.4 and later. Axes: Blender's x, y, z = the letter frame (x right, y depth,
-# z up), metres. Frame k + 1 shows sample k; the object "FLS" carries the light: its material's
-# Emission strength is > 0 exactly while the LED is on (constant interpolation), else 0.
+# z up), metres. Frame k + 1 shows sample k; the object "FLS" (several FLSs: "FLS 1" ... "FLS K")
+# carries the light: its material's Emission strength is > 0 exactly while the LED is on (constant
+# interpolation), else 0.
 import json
 import math
 import sys
@@ -253,12 +365,10 @@ import bmesh
 import bpy
 
 DATA = json.loads(@DATA@)
-assert DATA["format"] == "fls-blender-scene" and DATA["version"] == 1, "unknown data format"
+assert DATA["format"] == "fls-blender-scene" and DATA["version"] == 2, "unknown data format"
 OPT = DATA["options"]
-POS = DATA["positions"]
-LED = DATA["led"]
-N = len(POS)
-RGB = tuple(c / 255.0 for c in OPT["led_color"])
+DRONES = DATA["drones"]
+N = max(len(d["positions"]) for d in DRONES)
 
 
 def clear_scene():
@@ -316,6 +426,58 @@ def emission_material(name, rgb, strength):
     return mat
 
 
+def add_drone(scene, drone):
+    """One FLS: a small sphere with its own emissive material, keyed at every frame, and a faint
+    trail along its lit path."""
+    name = drone["name"]
+    rgb = tuple(c / 255.0 for c in (drone["color"] or OPT["led_color"]))
+    mesh = bpy.data.meshes.new(name)
+    bm = bmesh.new()
+    bmesh.ops.create_uvsphere(bm, u_segments=24, v_segments=12, radius=OPT["sphere_radius_m"])
+    bm.to_mesh(mesh)
+    bm.free()
+    obj = bpy.data.objects.new(name, mesh)
+    scene.collection.objects.link(obj)
+    mat = emission_material(name + "_LED", rgb, OPT["emission_strength"])
+    obj.data.materials.append(mat)
+    obj.active_material = mat
+
+    # Location: a key at every frame, linear in between.
+    pos = drone["positions"]
+    frames = list(range(1, len(pos) + 1))
+    action = new_action(obj, name + "_path")
+    for i in range(3):
+        keyframes(action, "location", i, frames, [p[i] for p in pos], "LINEAR")
+
+    # The LED: emission strength (Eevee/Cycles) and the viewport colour (Workbench), constant keys.
+    on = OPT["emission_strength"]
+    keys = changes(drone["led"])
+    led_action = new_action(mat.node_tree, name + "_led")
+    keyframes(led_action, 'nodes["Emission"].inputs[1].default_value', 0,
+              [k for k, _ in keys], [on if v else 0.0 for _, v in keys], "CONSTANT")
+    dim = (0.12, 0.12, 0.12)
+    colour_action = new_action(mat, name + "_led_colour")
+    for i in range(3):
+        keyframes(colour_action, "diffuse_color", i, [k for k, _ in keys],
+                  [rgb[i] if v else dim[i] for _, v in keys], "CONSTANT")
+
+    if OPT["trail"] and drone["lit_paths"]:
+        curve = bpy.data.curves.new(name + "_trail", "CURVE")
+        curve.dimensions = "3D"
+        curve.bevel_depth = max(OPT["sphere_radius_m"] * 0.3, 0.002)
+        for path in drone["lit_paths"]:
+            spline = curve.splines.new("POLY")
+            spline.points.add(len(path) - 1)
+            co = []
+            for p in path:
+                co.extend((p[0], p[1], p[2], 1.0))
+            spline.points.foreach_set("co", co)
+        trail = bpy.data.objects.new(name + "_trail", curve)
+        scene.collection.objects.link(trail)
+        faint = tuple(0.55 * c for c in rgb)
+        trail.data.materials.append(emission_material(name + "_trail", faint, OPT["trail_strength"]))
+
+
 def build():
     clear_scene()
     scene = bpy.context.scene
@@ -327,52 +489,8 @@ def build():
     scene.frame_end = N
     scene.frame_current = 1
 
-    # The light: a small sphere with its own emissive material.
-    mesh = bpy.data.meshes.new("FLS")
-    bm = bmesh.new()
-    bmesh.ops.create_uvsphere(bm, u_segments=24, v_segments=12, radius=OPT["sphere_radius_m"])
-    bm.to_mesh(mesh)
-    bm.free()
-    obj = bpy.data.objects.new("FLS", mesh)
-    scene.collection.objects.link(obj)
-    mat = emission_material("FLS_LED", RGB, OPT["emission_strength"])
-    obj.data.materials.append(mat)
-    obj.active_material = mat
-
-    # Location: a key at every frame, linear in between.
-    frames = list(range(1, N + 1))
-    action = new_action(obj, "FLS_path")
-    for i in range(3):
-        keyframes(action, "location", i, frames, [p[i] for p in POS], "LINEAR")
-
-    # The LED: emission strength (Eevee/Cycles) and the viewport colour (Workbench), constant keys.
-    on = OPT["emission_strength"]
-    keys = changes(LED)
-    led_action = new_action(mat.node_tree, "FLS_led")
-    keyframes(led_action, 'nodes["Emission"].inputs[1].default_value', 0,
-              [k for k, _ in keys], [on if v else 0.0 for _, v in keys], "CONSTANT")
-    dim = (0.12, 0.12, 0.12)
-    colour_action = new_action(mat, "FLS_led_colour")
-    for i in range(3):
-        keyframes(colour_action, "diffuse_color", i, [k for k, _ in keys],
-                  [RGB[i] if v else dim[i] for _, v in keys], "CONSTANT")
-
-    # A faint trail along the lit path.
-    if OPT["trail"] and DATA["lit_paths"]:
-        curve = bpy.data.curves.new("FLS_trail", "CURVE")
-        curve.dimensions = "3D"
-        curve.bevel_depth = max(OPT["sphere_radius_m"] * 0.3, 0.002)
-        for path in DATA["lit_paths"]:
-            spline = curve.splines.new("POLY")
-            spline.points.add(len(path) - 1)
-            co = []
-            for p in path:
-                co.extend((p[0], p[1], p[2], 1.0))
-            spline.points.foreach_set("co", co)
-        trail = bpy.data.objects.new("FLS_trail", curve)
-        scene.collection.objects.link(trail)
-        faint = tuple(0.55 * c for c in RGB)
-        trail.data.materials.append(emission_material("FLS_trail", faint, OPT["trail_strength"]))
+    for drone in DRONES:
+        add_drone(scene, drone)
 
     # A black world.
     world = bpy.data.worlds.new("FLS_world")
@@ -411,7 +529,7 @@ def build():
 
 
 def letter_box():
-    pts = [p for path in DATA["lit_paths"] for p in path] or POS
+    pts = [p for d in DRONES for path in d["lit_paths"] for p in path] or [p for d in DRONES for p in d["positions"]]
     xs = [p[0] for p in pts]
     ys = [p[1] for p in pts]
     zs = [p[2] for p in pts]
@@ -460,14 +578,16 @@ main()
 mod tests {
     use super::*;
 
+    fn drone(name: &str, positions: Vec<[f64; 3]>, led: Vec<bool>) -> BlenderDrone {
+        BlenderDrone { name: name.into(), positions, led, lit_paths: Vec::new(), color: None }
+    }
+
     #[test]
     fn script_embeds_the_data_as_a_python_string() {
         let scene = BlenderScene {
             title: "quote \" backslash \\ newline \n".into(),
             fps: 10.0,
-            positions: vec![[0.0, 0.0, 0.0], [0.1, 0.0, 0.2]],
-            led: vec![false, true],
-            lit_paths: vec![vec![[0.0, 0.0, 0.0], [0.1, 0.0, 0.2]]],
+            drones: vec![drone("FLS", vec![[0.0, 0.0, 0.0], [0.1, 0.0, 0.2]], vec![false, true])],
         };
         let script = blender_script(&scene, &BlenderOptions::default()).unwrap();
         let line = script.lines().find(|l| l.starts_with("DATA = json.loads(")).unwrap();
@@ -475,18 +595,28 @@ mod tests {
         let json: String = serde_json::from_str(literal).unwrap();
         let value: serde_json::Value = serde_json::from_str(&json).unwrap();
         assert_eq!(value["format"], BLENDER_DATA_FORMAT);
-        assert_eq!(value["led"], serde_json::json!([false, true]));
+        assert_eq!(value["drones"][0]["led"], serde_json::json!([false, true]));
         assert!(!script.lines().next().unwrap().contains('\n'));
     }
 
     #[test]
     fn bad_scenes_and_options_are_named() {
-        let scene =
-            BlenderScene { title: "x".into(), fps: 30.0, positions: vec![], led: vec![], lit_paths: vec![] };
+        let scene = BlenderScene { title: "x".into(), fps: 30.0, drones: vec![drone("FLS", vec![], vec![])] };
         assert!(matches!(blender_script(&scene, &BlenderOptions::default()), Err(RenderError::Empty { .. })));
-        let scene = BlenderScene { positions: vec![[0.0; 3]], led: vec![], ..scene };
+        let scene = BlenderScene { drones: vec![drone("FLS", vec![[0.0; 3]], vec![])], ..scene };
         assert!(blender_script(&scene, &BlenderOptions::default()).unwrap_err().to_string().contains("led"));
-        let scene = BlenderScene { led: vec![true], ..scene };
+        let two = BlenderScene {
+            drones: vec![
+                drone("FLS 1", vec![[0.0; 3]], vec![true]),
+                drone("FLS 1", vec![[0.0; 3]], vec![true]),
+            ],
+            ..scene.clone()
+        };
+        assert!(blender_script(&two, &BlenderOptions::default())
+            .unwrap_err()
+            .to_string()
+            .contains("drones[1].name"));
+        let scene = BlenderScene { drones: vec![drone("FLS", vec![[0.0; 3]], vec![true])], ..scene };
         let bad = BlenderOptions { sphere_radius_m: -1.0, ..BlenderOptions::default() };
         assert!(blender_script(&scene, &bad).unwrap_err().to_string().contains("sphere_radius_m"));
     }
@@ -503,9 +633,16 @@ mod tests {
         };
         let rows = vec![row(0.0, 0.0, 0), row(1.0, 1.0, 1), row(2.0, 1.0, 0)];
         let scene = BlenderScene::from_flight(&rows, 2.0, "f").unwrap();
-        assert_eq!(scene.positions.len(), 5);
-        assert!((scene.positions[1][0] - 0.5).abs() < 1e-12);
-        assert_eq!(scene.led, vec![false, false, true, true, false]);
+        let d = &scene.drones[0];
+        assert_eq!(d.positions.len(), 5);
+        assert!((d.positions[1][0] - 0.5).abs() < 1e-12);
+        assert_eq!(d.led, vec![false, false, true, true, false]);
+        // Two logs on one clock, the second starting later: one grid, dark before its first row.
+        let later = vec![row(1.0, 2.0, 1), row(2.0, 2.0, 1)];
+        let fleet = BlenderScene::from_fleet_flights(&[rows.clone(), later], 2.0, "f").unwrap();
+        assert_eq!(fleet.drones[1].positions.len(), 5);
+        assert_eq!(fleet.drones[1].led, vec![false, false, true, true, true]);
+        assert_eq!((fleet.drones[0].name.as_str(), fleet.drones[1].name.as_str()), ("FLS 1", "FLS 2"));
         let back = vec![row(1.0, 0.0, 0), row(0.5, 0.0, 0)];
         assert!(BlenderScene::from_flight(&back, 2.0, "f").unwrap_err().to_string().contains("rows[1].t_s"));
     }

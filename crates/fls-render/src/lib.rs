@@ -50,3 +50,9 @@ pub use error::RenderError;
 pub use exposure::{long_exposure_png, AnimationOptions, LongExposureOptions};
 pub use flight::{error_over_time_png, flight_over_plan_png, grouped_bars_png, stacked_bars_png};
 pub use plan::{plan_layout, plan_png, plan_svg, PlanFigure, PlanLayout};
+
+/// A light colour per FLS when several draw one letter and each should be told apart (`fls
+/// illuminate --colour-per-fls`, `fls export blender --colour-per-fls`): orange (the paper's
+/// LED colour), cyan, magenta, lime; repeated beyond four.
+pub const FLS_PALETTE: [[u8; 3]; 4] =
+    [[0xFF, 0xA5, 0x00], [0x00, 0xD0, 0xFF], [0xFF, 0x40, 0xC0], [0x90, 0xFF, 0x30]];

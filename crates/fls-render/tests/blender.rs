@@ -1,6 +1,6 @@
 //! The Blender export in real Blender (Debian's `blender`, 3.4): the script builds the scene, the
-//! object `FLS` sits at every sample at its frame and is lit exactly at the lit samples, and a
-//! rendered frame shows light only where the letter is. Needs `blender` on PATH: the test fails
+//! object `FLS` (several FLSs: `FLS 1` … `FLS K`) sits at every sample at its frame and is lit
+//! exactly at the lit samples, and a rendered frame shows light only where the letter is. Needs `blender` on PATH: the test fails
 //! (never skips) without it — `apt-get install -y blender`; `scripts/test` installs it.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -25,11 +25,11 @@ struct CheckResult {
     frames_checked: usize,
     worst_position_error_m: f64,
     wrong_light_count: usize,
-    wrong_light_frames: Vec<usize>,
+    wrong_light_frames: Vec<(String, usize)>,
     fps: f64,
     frame_end: usize,
     lit_paths_px: Vec<Vec<[f64; 2]>>,
-    sphere_px: [f64; 2],
+    spheres_px: Vec<[f64; 2]>,
 }
 
 /// Distance from a pixel to the nearest projected lit polyline.
@@ -52,10 +52,7 @@ fn run_in_blender(scene: &BlenderScene, render_frame: usize, dir: &Path) -> (Che
     let script = dir.join("scene.py");
     std::fs::write(&script, blender_script(scene, &BlenderOptions::default()).unwrap()).unwrap();
     let expected = dir.join("expected.json");
-    let json = serde_json::json!({
-        "positions": scene.positions, "led": scene.led, "fps": scene.fps,
-        "lit_paths": scene.lit_paths, "render_frame": render_frame,
-    });
+    let json = serde_json::json!({"drones": scene.drones, "fps": scene.fps, "render_frame": render_frame});
     std::fs::write(&expected, json.to_string()).unwrap();
     let png = dir.join("frame.png");
     let result = dir.join("result.json");
@@ -90,7 +87,7 @@ fn check_render(result: &CheckResult, pixmap: &tiny_skia::Pixmap, what: &str) {
             if p.red().max(p.green()).max(p.blue()) > 40 {
                 lit += 1;
                 let (fx, fy) = (x as f64 + 0.5, y as f64 + 0.5);
-                let near_sphere = (fx - result.sphere_px[0]).hypot(fy - result.sphere_px[1]) < 8.0;
+                let near_sphere = result.spheres_px.iter().any(|s| (fx - s[0]).hypot(fy - s[1]) < 8.0);
                 if near_sphere || distance_to_paths(fx, fy, &result.lit_paths_px) < 3.0 {
                     on_letter += 1;
                 }
@@ -122,12 +119,12 @@ fn check_render(result: &CheckResult, pixmap: &tiny_skia::Pixmap, what: &str) {
 fn trajectory_scene_in_blender_keys_every_setpoint_and_light() {
     let t = common::trajectory("E_0.4x0.6m_fps30_speed0.75_accel0.1");
     let scene = BlenderScene::from_trajectory(&t, "E");
-    assert_eq!(scene.positions.len(), t.setpoint_count() + 1);
+    assert_eq!(scene.frames(), t.setpoint_count() + 1);
     let dir = tempfile::tempdir().unwrap();
-    let (result, pixmap) = run_in_blender(&scene, scene.positions.len() / 3, dir.path());
+    let (result, pixmap) = run_in_blender(&scene, scene.frames() / 3, dir.path());
     assert!(result.errors.is_empty(), "{:?}", result.errors);
-    assert_eq!(result.frames_checked, scene.positions.len());
-    assert_eq!(result.frame_end, scene.positions.len());
+    assert_eq!(result.frames_checked, scene.frames());
+    assert_eq!(result.frame_end, scene.frames());
     assert!((result.fps - 30.0).abs() < 1e-9, "scene fps {}", result.fps);
     assert!(result.worst_position_error_m < 1e-5, "position off by {} m", result.worst_position_error_m);
     assert_eq!(result.wrong_light_count, 0, "light wrong at frames {:?}", result.wrong_light_frames);
@@ -140,7 +137,7 @@ fn flight_scene_in_blender_follows_the_log() {
     let rows = common::synthetic_flight(&t, 1, 0.004);
     let scene = BlenderScene::from_flight(&rows, 25.0, "N flight").unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let (result, pixmap) = run_in_blender(&scene, scene.positions.len() * 2 / 3, dir.path());
+    let (result, pixmap) = run_in_blender(&scene, scene.frames() * 2 / 3, dir.path());
     assert!(result.errors.is_empty(), "{:?}", result.errors);
     assert!((result.fps - 25.0).abs() < 1e-9);
     assert!(result.worst_position_error_m < 1e-5, "position off by {} m", result.worst_position_error_m);
@@ -154,9 +151,35 @@ fn non_integer_fps_is_kept_exactly() {
     let t = common::trajectory("N_0.4x0.6m_fps30_speed0.25");
     let mut scene = BlenderScene::from_trajectory(&t, "N");
     scene.fps = 29.97;
-    scene.positions.truncate(40);
-    scene.led.truncate(40);
+    scene.drones[0].positions.truncate(40);
+    scene.drones[0].led.truncate(40);
     let dir = tempfile::tempdir().unwrap();
     let (result, _) = run_in_blender(&scene, 20, dir.path());
     assert!((result.fps - 29.97).abs() < 1e-6, "scene fps {}", result.fps);
+}
+
+#[test]
+fn several_fls_are_one_light_each_on_one_clock() {
+    // Two letters side by side as two FLSs of one scene (a fleet's trajectories share one clock):
+    // E, and N half a metre to the right, N ending earlier and holding there, dark.
+    let e = common::trajectory("E_0.4x0.6m_fps30_speed0.75_accel0.1");
+    let mut n = common::trajectory("N_0.4x0.6m_fps30_speed0.75_accel0.1");
+    n.start_position.x += 0.5;
+    for f in &mut n.fragments {
+        for p in &mut f.positions {
+            p.x += 0.5;
+        }
+    }
+    let scene = BlenderScene::from_fleet(&[e.clone(), n.clone()], "E and N").unwrap();
+    assert_eq!(scene.drones.len(), 2);
+    let frames = (e.setpoint_count() + 1).max(n.setpoint_count() + 1);
+    assert!(scene.drones.iter().all(|d| d.positions.len() == frames && d.led.len() == frames));
+    let dir = tempfile::tempdir().unwrap();
+    let (result, pixmap) = run_in_blender(&scene, frames / 2, dir.path());
+    assert!(result.errors.is_empty(), "{:?}", result.errors);
+    assert_eq!(result.frame_end, frames);
+    assert!(result.worst_position_error_m < 1e-5, "position off by {} m", result.worst_position_error_m);
+    assert_eq!(result.wrong_light_count, 0, "light wrong at {:?}", result.wrong_light_frames);
+    assert_eq!(result.spheres_px.len(), 2);
+    check_render(&result, &pixmap, "E and N as two FLSs");
 }

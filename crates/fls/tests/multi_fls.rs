@@ -275,4 +275,41 @@ fn a_fleet_exports_as_one_skybrush_show_on_whole_milliseconds() {
     }
     let homes: Vec<[f64; 3]> = show.drones.iter().map(|d| d.home).collect();
     assert!(homes.windows(2).all(|w| (w[0][0] - w[1][0]).abs() > 0.25), "{homes:?}");
+    // For Crazyflies: fewer keyframes, each drone within its 4 KiB.
+    let cf_path = dir.path().join("e3cf.skyc");
+    let mut cmd = fls();
+    cmd.args(["export", "skyc", "--crazyflie", "--repeat", "1", "-o"]).arg(&cf_path);
+    for i in 1..=3 {
+        cmd.arg("--trajectory").arg(e.join(format!("fls-{i}/trajectory.json")));
+    }
+    let out = cmd.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let cf = fls_render::skyc::read_skyc(std::fs::File::open(&cf_path).unwrap(), "e3cf.skyc").unwrap();
+    for d in &cf.drones {
+        let bytes = fls_render::skyc::encoded_sizes(d).crazyflie_trajectory_bytes;
+        assert!(bytes <= fls_render::skyc::CRAZYFLIE_TRAJECTORY_MEMORY_BYTES, "{}: {bytes} bytes", d.name);
+    }
+
+    // The same plan as a Blender scene: one light per FLS, one clock, a colour each.
+    let script = dir.path().join("e3.py");
+    let mut cmd = fls();
+    cmd.args(["export", "blender", "--colour-per-fls", "-o"]).arg(&script);
+    for i in 1..=3 {
+        cmd.arg("--trajectory").arg(e.join(format!("fls-{i}/trajectory.json")));
+    }
+    let out = cmd.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("3 FLSs"));
+    let text = std::fs::read_to_string(&script).unwrap();
+    let line = text.lines().find(|l| l.starts_with("DATA = json.loads(")).unwrap();
+    let literal = line.trim_start_matches("DATA = json.loads(").trim_end_matches(')');
+    let data: serde_json::Value =
+        serde_json::from_str(&serde_json::from_str::<String>(literal).unwrap()).unwrap();
+    let drones = data["drones"].as_array().unwrap();
+    let names: Vec<&str> = drones.iter().map(|d| d["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["FLS 1", "FLS 2", "FLS 3"]);
+    let frames: Vec<usize> = drones.iter().map(|d| d["positions"].as_array().unwrap().len()).collect();
+    assert!(frames.windows(2).all(|w| w[0] == w[1]), "{frames:?}");
+    let colours: std::collections::HashSet<String> = drones.iter().map(|d| d["color"].to_string()).collect();
+    assert_eq!(colours.len(), 3);
 }

@@ -70,8 +70,18 @@ pub struct SourceArgs {
 /// Arguments of `fls export blender`.
 #[derive(clap::Args, Debug)]
 pub struct BlenderArgs {
-    #[command(flatten)]
-    pub source: SourceArgs,
+    /// A trajectory: reference JSON (as `fls plan` writes) or the trajectory CSV (`.csv`). Repeat
+    /// it for several FLSs of one timed plan (`fls illuminate --fls K`'s `fls-<i>/trajectory.json`):
+    /// one light each, `FLS 1` … `FLS K`, on one clock.
+    #[arg(long, value_name = "FILE", conflicts_with = "flight")]
+    pub trajectory: Vec<PathBuf>,
+    /// A flight log (`flight.csv` of `fls illuminate` or a real flight). Repeat it for several FLSs
+    /// of one letter (`<letter>/fls-<i>/flight.csv`, one clock `t_s`).
+    #[arg(long, value_name = "FILE")]
+    pub flight: Vec<PathBuf>,
+    /// Several FLSs: each in its own colour (orange, cyan, magenta, lime) instead of --color.
+    #[arg(long)]
+    pub colour_per_fls: bool,
     /// The script to write.
     #[arg(short, long, value_name = "SCRIPT.py")]
     pub output: PathBuf,
@@ -360,18 +370,35 @@ fn timed_light(source: &SourceArgs, pass: u32) -> Result<(TimedLight, PathBuf)> 
 
 fn run_blender(a: BlenderArgs) -> Result<()> {
     require_extension(&a.output, &["py"])?;
-    let (scene, from) = match (&a.source.trajectory, &a.source.flight) {
-        (Some(path), _) => {
+    let (mut scene, from) = match (a.trajectory.as_slice(), a.flight.as_slice()) {
+        ([path], []) => {
             (BlenderScene::from_trajectory(&read_trajectory(path)?, &title_of(path)), path.clone())
         }
-        (None, Some(path)) => {
+        ([], [path]) => {
             let rows = super::read_flight(path)?;
             let scene =
                 BlenderScene::from_flight(&rows, a.fps, &title_of(path)).map_err(|e| render_err(path, e))?;
             (scene, path.clone())
         }
-        (None, None) => return Err(bad_input("give --trajectory FILE or --flight FILE")),
+        ([], []) => return Err(bad_input("give --trajectory FILE or --flight FILE")),
+        (paths, []) => {
+            let trajectories: Vec<_> = paths.iter().map(|p| read_trajectory(p)).collect::<Result<_>>()?;
+            let scene = BlenderScene::from_fleet(&trajectories, &title_of(&paths[0]))
+                .map_err(|e| render_err(&paths[0], e))?;
+            (scene, paths[0].clone())
+        }
+        (_, paths) => {
+            let logs: Vec<_> = paths.iter().map(|p| super::read_flight(p)).collect::<Result<_>>()?;
+            let scene = BlenderScene::from_fleet_flights(&logs, a.fps, &title_of(&paths[0]))
+                .map_err(|e| render_err(&paths[0], e))?;
+            (scene, paths[0].clone())
+        }
     };
+    if a.colour_per_fls {
+        for (i, d) in scene.drones.iter_mut().enumerate() {
+            d.color = Some(fls_render::FLS_PALETTE[i % fls_render::FLS_PALETTE.len()]);
+        }
+    }
     let opts = BlenderOptions {
         led_color: a.color,
         emission_strength: a.strength,
@@ -380,7 +407,8 @@ fn run_blender(a: BlenderArgs) -> Result<()> {
     };
     let script = blender_script(&scene, &opts).map_err(|e| render_err(&from, e))?;
     write_file(&a.output, script.as_bytes())?;
-    println!("wrote {} ({} frames at {} fps)", a.output.display(), scene.positions.len(), scene.fps);
+    let fls = if scene.drones.len() == 1 { String::new() } else { format!(", {} FLSs", scene.drones.len()) };
+    println!("wrote {} ({} frames at {} fps{fls})", a.output.display(), scene.frames(), scene.fps);
     Ok(())
 }
 

@@ -243,7 +243,7 @@ pub fn fly_letter(
     for (i, r) in report.reports.iter().enumerate() {
         let mut leds = r.led_per_row();
         if args.colour_per_fls {
-            let rgb = PALETTE[i % PALETTE.len()];
+            let rgb = fls_render::FLS_PALETTE[i % fls_render::FLS_PALETTE.len()];
             for l in &mut leds {
                 l.rgb = rgb;
             }
@@ -326,7 +326,3 @@ pub fn fly_letter(
         summary,
     })
 }
-
-/// A colour per FLS (`--colour-per-fls`): orange, cyan, magenta, lime.
-const PALETTE: [[u8; 3]; 4] =
-    [[0xFF, 0xA5, 0x00], [0x00, 0xD0, 0xFF], [0xFF, 0x40, 0xC0], [0x90, 0xFF, 0x30]];
