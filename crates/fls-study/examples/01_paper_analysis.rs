@@ -23,6 +23,7 @@ fn rows(subjects: usize) -> Vec<ResponseRow> {
                 answer: "?".into(),
                 confidence: 3,
                 duration_ms: 40_000 + (i as i64 * 7919 + pos as i64 * 104_729) % 90_000,
+                condition: String::new(),
             });
         }
     }

@@ -36,6 +36,10 @@ pub struct ResponseRow {
     pub confidence: u8,
     /// Time from the start of the animation to the Next click, ms.
     pub duration_ms: i64,
+    /// The condition the letter was shown in (a study with conditions, e.g. `2 FLSs`); empty
+    /// otherwise. An optional last CSV column, `condition`.
+    #[serde(default)]
+    pub condition: String,
 }
 
 /// Reads response rows from CSV with the [`CSV_HEADER`] columns (extra columns are ignored).
@@ -62,14 +66,30 @@ pub fn read_csv(reader: impl Read, what: &str) -> Result<Vec<ResponseRow>, Study
     Ok(rows)
 }
 
-/// Writes response rows as CSV with the [`CSV_HEADER`] columns.
+/// Writes response rows as CSV with the [`CSV_HEADER`] columns, and `condition` last when any row
+/// has one.
 pub fn write_csv(rows: &[ResponseRow], writer: impl std::io::Write) -> Result<(), csv::Error> {
     let mut w = csv::Writer::from_writer(writer);
-    if rows.is_empty() {
-        w.write_record(CSV_HEADER.split(','))?;
+    let with_condition = rows.iter().any(|r| !r.condition.is_empty());
+    let mut header: Vec<&str> = CSV_HEADER.split(',').collect();
+    if with_condition {
+        header.push("condition");
     }
+    w.write_record(&header)?;
     for r in rows {
-        w.serialize(r)?;
+        let mut record = vec![
+            r.participant_id.clone(),
+            r.sequence.clone(),
+            r.position.to_string(),
+            r.letter.clone(),
+            r.answer.clone(),
+            r.confidence.to_string(),
+            r.duration_ms.to_string(),
+        ];
+        if with_condition {
+            record.push(r.condition.clone());
+        }
+        w.write_record(&record)?;
     }
     w.flush()?;
     Ok(())
@@ -254,6 +274,22 @@ pub struct Report {
     pub anova: AnovaReport,
     /// Tukey's HSD on the same groups.
     pub tukey: Vec<TukeyReport>,
+    /// A study with conditions (e.g. how many FLSs drew the letter): Table 2's figures per
+    /// condition, per letter in each condition, and the chi-square test of condition × detected.
+    /// Absent without conditions.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub conditions: Option<ConditionReport>,
+}
+
+/// The condition factor of a study (see [`Report::conditions`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConditionReport {
+    /// Condition → its answers' figures over all letters.
+    pub by_condition: BTreeMap<String, LetterStats>,
+    /// Letter → condition → figures.
+    pub by_letter: BTreeMap<String, BTreeMap<String, LetterStats>>,
+    /// Condition × detected over all answers.
+    pub chi_square: ChiSquareReport,
 }
 
 fn mean_opt(xs: &[f64]) -> Option<f64> {
@@ -278,6 +314,62 @@ pub fn correct_durations_by_sequence(rows: &[ResponseRow], acc: &Acceptance) -> 
     groups
 }
 
+/// Table 2's figures of the answers `idx` (and their detected/missed counts for a test).
+fn letter_stats(rows: &[ResponseRow], correct: &[bool], idx: &[usize]) -> (LetterStats, Vec<f64>) {
+    let ok: Vec<usize> = idx.iter().copied().filter(|&i| correct[i]).collect();
+    let conf: Vec<f64> = ok.iter().map(|&i| f64::from(rows[i].confidence)).collect();
+    let dur_ok: Vec<f64> = ok.iter().map(|&i| rows[i].duration_ms as f64 / 1000.0).collect();
+    let dur_all: Vec<f64> = idx.iter().map(|&i| rows[i].duration_ms as f64 / 1000.0).collect();
+    let stats = LetterStats {
+        n: idx.len(),
+        detected: ok.len(),
+        detected_pct: pct(ok.len(), idx.len()),
+        mean_confidence_correct: mean_opt(&conf),
+        mean_duration_s: mean_opt(&dur_ok),
+        mean_duration_all_s: mean_opt(&dur_all),
+    };
+    (stats, vec![ok.len() as f64, (idx.len() - ok.len()) as f64])
+}
+
+/// The condition factor's figures, when any answer has a condition.
+fn condition_report(rows: &[ResponseRow], correct: &[bool]) -> Option<ConditionReport> {
+    let names: BTreeSet<&str> = rows.iter().map(|r| r.condition.as_str()).filter(|c| !c.is_empty()).collect();
+    if names.is_empty() {
+        return None;
+    }
+    let mut by_condition = BTreeMap::new();
+    let mut table = Vec::new();
+    for c in &names {
+        let idx: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].condition == *c).collect();
+        let (stats, counts) = letter_stats(rows, correct, &idx);
+        table.push(counts);
+        by_condition.insert((*c).to_string(), stats);
+    }
+    let mut by_letter: BTreeMap<String, BTreeMap<String, LetterStats>> = BTreeMap::new();
+    let letters: BTreeSet<&str> = rows.iter().map(|r| r.letter.as_str()).collect();
+    for l in letters {
+        for c in &names {
+            let idx: Vec<usize> =
+                (0..rows.len()).filter(|&i| rows[i].letter == l && rows[i].condition == *c).collect();
+            if !idx.is_empty() {
+                by_letter
+                    .entry(l.to_string())
+                    .or_default()
+                    .insert((*c).to_string(), letter_stats(rows, correct, &idx).0);
+            }
+        }
+    }
+    let chi = stats::chi_square_independence(&table, false);
+    let n = rows.iter().filter(|r| !r.condition.is_empty()).count();
+    let chi_square = ChiSquareReport {
+        statistic: chi.map(|c| c.statistic),
+        dof: names.len().saturating_sub(1),
+        n,
+        p: chi.map(|c| c.p),
+    };
+    Some(ConditionReport { by_condition, by_letter, chi_square })
+}
+
 /// Builds the report for `rows` under the acceptance rules `acc`.
 pub fn analyze(rows: &[ResponseRow], acc: &Acceptance) -> Report {
     let correct: Vec<bool> = rows.iter().map(|r| acc.is_correct(&r.letter, &r.answer)).collect();
@@ -287,22 +379,9 @@ pub fn analyze(rows: &[ResponseRow], acc: &Acceptance) -> Report {
     let mut table = Vec::new();
     for l in &letter_names {
         let idx: Vec<usize> = (0..rows.len()).filter(|&i| &rows[i].letter == l).collect();
-        let ok: Vec<usize> = idx.iter().copied().filter(|&i| correct[i]).collect();
-        let conf: Vec<f64> = ok.iter().map(|&i| f64::from(rows[i].confidence)).collect();
-        let dur_ok: Vec<f64> = ok.iter().map(|&i| rows[i].duration_ms as f64 / 1000.0).collect();
-        let dur_all: Vec<f64> = idx.iter().map(|&i| rows[i].duration_ms as f64 / 1000.0).collect();
-        table.push(vec![ok.len() as f64, (idx.len() - ok.len()) as f64]);
-        letters.insert(
-            l.clone(),
-            LetterStats {
-                n: idx.len(),
-                detected: ok.len(),
-                detected_pct: pct(ok.len(), idx.len()),
-                mean_confidence_correct: mean_opt(&conf),
-                mean_duration_s: mean_opt(&dur_ok),
-                mean_duration_all_s: mean_opt(&dur_all),
-            },
-        );
+        let (stats, counts) = letter_stats(rows, &correct, &idx);
+        table.push(counts);
+        letters.insert(l.clone(), stats);
     }
 
     let mut sequences = BTreeMap::new();
@@ -394,6 +473,7 @@ pub fn analyze(rows: &[ResponseRow], acc: &Acceptance) -> Report {
         pairwise,
         anova,
         tukey,
+        conditions: condition_report(rows, &correct),
     }
 }
 
@@ -533,6 +613,7 @@ mod tests {
                     answer: "?".into(),
                     confidence: 3,
                     duration_ms: 60_000 + 1000 * i as i64,
+                    condition: String::new(),
                 });
             }
         }
@@ -576,6 +657,19 @@ mod tests {
         write_csv(&rows, &mut buf).unwrap();
         assert!(String::from_utf8_lossy(&buf).starts_with(CSV_HEADER));
         assert_eq!(read_csv(buf.as_slice(), "test").unwrap(), rows);
+        // With conditions: a last `condition` column, read back; the paper's rows have none.
+        let mut with: Vec<ResponseRow> = rows.clone();
+        for (i, r) in with.iter_mut().enumerate() {
+            r.condition = format!("{} FLSs", 1 + i % 2);
+        }
+        let mut buf = Vec::new();
+        write_csv(&with, &mut buf).unwrap();
+        assert!(String::from_utf8_lossy(&buf).starts_with(&format!("{CSV_HEADER},condition\n")));
+        assert_eq!(read_csv(buf.as_slice(), "test").unwrap(), with);
+        let report = analyze(&with, &Acceptance::default());
+        let c = report.conditions.unwrap();
+        assert_eq!(c.by_condition["1 FLSs"].n + c.by_condition["2 FLSs"].n, rows.len());
+        assert!(analyze(&rows, &Acceptance::default()).conditions.is_none());
     }
 
     #[test]

@@ -55,7 +55,22 @@ pub enum Stimulus {
         /// The asset id returned by the upload.
         asset_id: i64,
     },
+    /// Several FLSs drawing one letter on one clock (`fls illuminate --fls K`'s
+    /// `fls-<i>/trajectory.json`): one light each, animated together.
+    Fleet {
+        /// Each FLS's trajectory JSON text.
+        trajectories: Vec<String>,
+    },
+    /// Several FLSs' flight logs on one clock (`<letter>/fls-<i>/flight.csv`): the true positions
+    /// of each while its `phase` is `trajectory`, all from the earliest such row.
+    FleetFlightLogs {
+        /// Each FLS's CSV text.
+        csvs: Vec<String>,
+    },
 }
+
+/// The most conditions a study may have.
+pub const MAX_CONDITIONS: usize = 8;
 
 /// The configuration of one study. Every field has a default (the paper's study).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -77,6 +92,17 @@ pub struct StudyConfig {
     pub acceptance: Acceptance,
     /// Letter → what is shown. Letters without an entry use the built-in trajectory when there is one.
     pub stimuli: BTreeMap<String, Stimulus>,
+    /// A second factor besides the letter, e.g. how many FLSs draw it (`1 FLS` … `4 FLSs`): its
+    /// levels' names. Empty (the default) for none, as in the paper. With conditions, each
+    /// participant still sees each letter once, in the condition the design gives it
+    /// ([`crate::design::condition_index`]: the conditions rotate over the letters, so every letter is
+    /// shown in every condition equally often), and every letter needs a stimulus in every
+    /// condition in `condition_stimuli`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub conditions: Vec<String>,
+    /// Letter → condition → what is shown (with `conditions` only).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub condition_stimuli: BTreeMap<String, BTreeMap<String, Stimulus>>,
     /// How long the light's trail persists on screen, s; `None` keeps the whole pass (long exposure).
     pub trail_s: Option<f64>,
     /// The longest plausible duration of one answer, ms (default 3 h); longer ones are refused.
@@ -101,6 +127,8 @@ impl StudyConfig {
             assignment: Assignment::RoundRobin,
             acceptance: Acceptance::default(),
             stimuli: BTreeMap::new(),
+            conditions: Vec::new(),
+            condition_stimuli: BTreeMap::new(),
             trail_s: Some(1.0),
             max_duration_ms: 3 * 3600 * 1000,
         }
@@ -140,8 +168,10 @@ impl StudyConfig {
             crate::stimulus::compile(stim)
                 .map_err(|m| StudyError::InvalidConfig { message: format!("stimuli.{letter}: {m}") })?;
         }
+        self.validate_conditions()?;
         for l in &self.letters {
-            if !self.stimuli.contains_key(l) && builtin_trajectory(l).is_none() {
+            if self.conditions.is_empty() && !self.stimuli.contains_key(l) && builtin_trajectory(l).is_none()
+            {
                 return bad(format!("stimuli: no stimulus for letter {l:?} and no built-in one"));
             }
         }
@@ -159,12 +189,73 @@ impl StudyConfig {
         Ok(())
     }
 
-    /// The stimulus for `letter`: the configured one, else the built-in trajectory.
-    pub fn stimulus_for(&self, letter: &str) -> Option<Stimulus> {
+    fn validate_conditions(&self) -> Result<(), StudyError> {
+        let bad = |m: String| Err(StudyError::InvalidConfig { message: m });
+        if self.conditions.len() > MAX_CONDITIONS {
+            return bad(format!("conditions: {} given, at most {MAX_CONDITIONS}", self.conditions.len()));
+        }
+        for (i, c) in self.conditions.iter().enumerate() {
+            if c.trim().is_empty() || c.chars().count() > 40 {
+                return bad(format!("conditions: {c:?} must be a name of 1 to 40 characters"));
+            }
+            if self.conditions[..i].contains(c) {
+                return bad(format!("conditions: {c:?} appears twice"));
+            }
+        }
+        if self.conditions.is_empty() && !self.condition_stimuli.is_empty() {
+            return bad("condition_stimuli: given without conditions".into());
+        }
+        for (letter, by_condition) in &self.condition_stimuli {
+            if !self.letters.contains(letter) {
+                return bad(format!("condition_stimuli: {letter:?} is not one of the letters"));
+            }
+            for (c, stim) in by_condition {
+                if !self.conditions.contains(c) {
+                    return bad(format!("condition_stimuli.{letter}: {c:?} is not one of the conditions"));
+                }
+                crate::stimulus::compile(stim).map_err(|m| StudyError::InvalidConfig {
+                    message: format!("condition_stimuli.{letter}.{c}: {m}"),
+                })?;
+            }
+        }
+        for l in self.letters.iter().filter(|_| !self.conditions.is_empty()) {
+            for c in &self.conditions {
+                if self.condition_stimuli.get(l).and_then(|m| m.get(c)).is_none() {
+                    return bad(format!(
+                        "condition_stimuli: no stimulus for letter {l:?} in condition {c:?}"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The stimulus for `letter` (in `condition`, for a study with conditions): the configured
+    /// one, else the built-in trajectory.
+    pub fn stimulus_for(&self, letter: &str, condition: Option<&str>) -> Option<Stimulus> {
+        if let Some(c) = condition {
+            return self.condition_stimuli.get(letter).and_then(|m| m.get(c)).cloned();
+        }
         self.stimuli
             .get(letter)
             .cloned()
             .or_else(|| builtin_trajectory(letter).map(|j| Stimulus::Trajectory { json: j.to_string() }))
+    }
+
+    /// The condition of each position of `sequence` for the participant who arrived `arrival`-th
+    /// (0-based); empty for a study without conditions.
+    pub fn conditions_of(&self, sequence: &str, arrival: u64) -> Vec<String> {
+        if self.conditions.is_empty() {
+            return Vec::new();
+        }
+        sequence
+            .chars()
+            .map(|c| {
+                let letter = self.letters.iter().position(|l| l.starts_with(c)).unwrap_or(0);
+                let k = design::condition_index(arrival, self.sequences.len(), self.conditions.len(), letter);
+                self.conditions[k].clone()
+            })
+            .collect()
     }
 }
 

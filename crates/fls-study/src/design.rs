@@ -74,6 +74,22 @@ pub fn williams_design(letters: &[char]) -> Result<Vec<String>, StudyError> {
     Ok(rows)
 }
 
+/// The condition (an index into the study's conditions) in which the participant who arrived
+/// `arrival`-th (0-based) sees the letter at `letter_index` of the study's letters, for a study of
+/// `sequences` sequences and `conditions` conditions: `(round + letter_index) mod conditions`, where
+/// `round = ⌊arrival / sequences⌋ mod conditions`. The conditions rotate over the letters one step
+/// per round of the sequences, so after `sequences × conditions` participants every sequence has
+/// met every rotation once and every letter has been shown in every condition equally often (a
+/// Latin square of letter × condition, crossed with the sequence design); with as many conditions
+/// as letters, every participant sees every condition exactly once.
+pub fn condition_index(arrival: u64, sequences: usize, conditions: usize, letter_index: usize) -> usize {
+    if conditions == 0 {
+        return 0;
+    }
+    let round = (arrival / sequences.max(1) as u64) % conditions as u64;
+    (round as usize + letter_index) % conditions
+}
+
 // `%` rather than `is_multiple_of`: the workspace's rust-version (1.80) predates it.
 #[allow(clippy::manual_is_multiple_of)]
 /// True when every row is a permutation of the same letters and every letter appears equally often
@@ -170,6 +186,32 @@ impl Assignment {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn conditions_rotate_so_every_letter_meets_every_condition_equally_often() {
+        // NOSE's four sequences × four conditions (1–4 FLSs): 16 participants.
+        let (letters, sequences, conditions) = (4usize, 4usize, 4usize);
+        let mut count = vec![vec![0usize; conditions]; letters];
+        for arrival in 0..(sequences * conditions) as u64 {
+            let seen: Vec<usize> =
+                (0..letters).map(|l| condition_index(arrival, sequences, conditions, l)).collect();
+            let mut sorted = seen.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, vec![0, 1, 2, 3], "participant {arrival} sees every condition once");
+            for (l, c) in seen.into_iter().enumerate() {
+                count[l][c] += 1;
+            }
+        }
+        assert!(count.iter().flatten().all(|&n| n == sequences), "{count:?}");
+        // Two conditions over four letters: each participant sees each twice, still balanced.
+        let mut count = vec![vec![0usize; 2]; 4];
+        for arrival in 0..8u64 {
+            for (l, row) in count.iter_mut().enumerate() {
+                row[condition_index(arrival, 4, 2, l)] += 1;
+            }
+        }
+        assert!(count.iter().flatten().all(|&n| n == 4), "{count:?}");
+    }
 
     #[test]
     fn cyclic_square_of_nose_is_the_papers() {

@@ -22,24 +22,54 @@ pub struct MachineReading {
     pub rank: usize,
 }
 
-/// The reading of each of the study's letters; `None` for a letter whose stimulus is a video (no
-/// light path to draw) or shows no light.
+/// The reading of each of the study's letters (with conditions: of each letter in each condition,
+/// keyed `LETTER (CONDITION)`); `None` for a stimulus that is a video (no light path to draw) or
+/// shows no light.
 pub fn read_stimuli(
     config: &StudyConfig,
     recognizer: &Recognizer,
 ) -> BTreeMap<String, Option<MachineReading>> {
-    config.letters.iter().map(|l| (l.clone(), read_letter(config, l, recognizer))).collect()
+    if config.conditions.is_empty() {
+        return config
+            .letters
+            .iter()
+            .map(|l| (l.clone(), read_letter(config, l, None, recognizer)))
+            .collect();
+    }
+    let mut out = BTreeMap::new();
+    for l in &config.letters {
+        for c in &config.conditions {
+            out.insert(format!("{l} ({c})"), read_letter(config, l, Some(c), recognizer));
+        }
+    }
+    out
 }
 
-fn read_letter(config: &StudyConfig, letter: &str, recognizer: &Recognizer) -> Option<MachineReading> {
-    let PageStimulus::Path(path) = compile(&config.stimulus_for(letter)?).ok()? else { return None };
-    let light: Vec<(Point3<f64>, bool)> = path
-        .x_m
-        .iter()
-        .zip(&path.z_m)
-        .zip(&path.lit)
-        .map(|((&x, &z), &lit)| (Point3::new(x, 0.0, z), lit))
-        .collect();
+fn read_letter(
+    config: &StudyConfig,
+    letter: &str,
+    condition: Option<&str>,
+    recognizer: &Recognizer,
+) -> Option<MachineReading> {
+    let paths = match compile(&config.stimulus_for(letter, condition)?).ok()? {
+        PageStimulus::Path(path) => vec![path],
+        PageStimulus::Paths { paths } => paths,
+        PageStimulus::Video { .. } => return None,
+    };
+    // Every FLS's light in one picture, each run its own polyline (no stroke between two FLSs).
+    let mut light: Vec<(Point3<f64>, bool)> = Vec::new();
+    for path in &paths {
+        if let Some((&x, &z)) = path.x_m.first().zip(path.z_m.first()) {
+            light.push((Point3::new(x, 0.0, z), false));
+        }
+        light.extend(
+            path.x_m
+                .iter()
+                .zip(&path.z_m)
+                .zip(&path.lit)
+                .map(|((&x, &z), &lit)| (Point3::new(x, 0.0, z), lit)),
+        );
+    }
     let exposure =
         fls_render::exposure::long_exposure(&light, &fls_render::LongExposureOptions::default()).ok()?;
     let reading = recognizer.read_gray(&Gray::from_pixmap(&exposure.pixmap));

@@ -15,7 +15,7 @@
 //! use fls_study::analysis::{analyze, Acceptance, ResponseRow};
 //! let row = |p: &str, pos: u32, l: &str, a: &str| ResponseRow {
 //!     participant_id: p.into(), sequence: "NO".into(), position: pos, letter: l.into(),
-//!     answer: a.into(), confidence: 4, duration_ms: 30_000,
+//!     answer: a.into(), confidence: 4, duration_ms: 30_000, condition: String::new(),
 //! };
 //! let rows = vec![row("a", 0, "N", "n"), row("a", 1, "O", "circle")];
 //! let report = analyze(&rows, &Acceptance::default());

@@ -75,7 +75,11 @@ pub fn render(
             num(s.mean_duration_all_s, 2)
         );
     }
-    h += "</tbody></table></section><section><h2>Per sequence (Table 3)</h2><table><thead><tr><th>Sequence</th>\
+    h += "</tbody></table></section>";
+    if let Some(c) = &rep.conditions {
+        conditions_section(&mut h, c, machine);
+    }
+    h += "<section><h2>Per sequence (Table 3)</h2><table><thead><tr><th>Sequence</th>\
           <th>Subjects</th><th>% detected</th><th>Mean duration, correct (s)</th><th>Mean duration, all (s)</th>\
           </tr></thead><tbody>";
     for (q, s) in &rep.sequences {
@@ -145,4 +149,58 @@ pub fn render(
     );
     h += "</section></main></body></html>";
     h
+}
+
+/// The condition factor: per condition, per letter × condition (with the machine's reading of each
+/// stimulus), and the test of condition × detected.
+fn conditions_section(
+    h: &mut String,
+    c: &analysis::ConditionReport,
+    machine: &BTreeMap<String, Option<MachineReading>>,
+) {
+    *h += "<section><h2>Per condition</h2><table><thead><tr><th>Condition</th><th>Answers</th><th>Detected</th>\
+           <th>% detected</th><th>Mean confidence (correct)</th><th>Mean duration, correct (s)</th></tr></thead><tbody>";
+    for (name, s) in &c.by_condition {
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.0}%</td><td>{}</td><td>{}</td></tr>",
+            html_escape(name),
+            s.n,
+            s.detected,
+            s.detected_pct,
+            num(s.mean_confidence_correct, 2),
+            num(s.mean_duration_s, 2)
+        );
+    }
+    *h += "</tbody></table><table><thead><tr><th>Letter</th>";
+    for name in c.by_condition.keys() {
+        let _ = write!(h, "<th>{}</th>", html_escape(name));
+    }
+    *h += "</tr></thead><tbody>";
+    for (letter, cells) in &c.by_letter {
+        let _ = write!(h, "<tr><td>{}</td>", html_escape(letter));
+        for name in c.by_condition.keys() {
+            let shown = cells
+                .get(name)
+                .map_or_else(|| "–".to_string(), |s| format!("{:.0}% of {}", s.detected_pct, s.n));
+            let reading = machine
+                .get(&format!("{letter} ({name})"))
+                .and_then(Option::as_ref)
+                .map_or_else(String::new, |m| {
+                    format!(" <span class=\"machine\">· {} ({:.2})</span>", html_escape(&m.read), m.score)
+                });
+            let _ = write!(h, "<td>{shown}{reading}</td>");
+        }
+        *h += "</tr>";
+    }
+    let t = &c.chi_square;
+    let _ = write!(
+        h,
+        "</tbody></table><p>Condition × detected, chi-square test of independence: χ²({}, N = {}) = {}, p = {}. \
+         Cells: % detected of the answers (the machine's reading of the stimulus and its score).</p></section>",
+        t.dof,
+        t.n,
+        num(t.statistic, 3),
+        p_cell(t.p)
+    );
 }

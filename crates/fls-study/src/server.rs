@@ -52,14 +52,15 @@ const ADMIN_COOKIE: &str = "fls_admin";
 /// The largest request body accepted (video uploads go up to this), bytes.
 const MAX_BODY_BYTES: usize = 256 * 1024 * 1024;
 
-/// (study, letter) → what the page is sent for that letter.
-type PageCache = HashMap<(i64, String), Arc<serde_json::Value>>;
+/// (study, letter, condition) → what the page is sent for that letter.
+type PageCache = HashMap<(i64, String, Option<String>), Arc<serde_json::Value>>;
 
 #[derive(Clone)]
 struct AppState {
     store: Arc<Mutex<Store>>,
     admin_token: Arc<str>,
-    /// (study, letter) → what the page is sent; studies never change, so this is compiled once.
+    /// (study, letter, condition) → what the page is sent; studies never change, so this is
+    /// compiled once.
     pages: Arc<Mutex<PageCache>>,
 }
 
@@ -242,14 +243,15 @@ async fn present(
 ) -> ApiResult<Json<serde_json::Value>> {
     let b: PresentBody = parse_json(&body)?;
     let (p, letter) = with_store(&st, move |s| s.record_presentation(&id, b.position)).await??;
-    let key = (p.study_id, letter.clone());
+    let condition = p.condition_at(p.position).map(String::from);
+    let key = (p.study_id, letter.clone(), condition.clone());
     let cached = st.pages.lock().ok().and_then(|m| m.get(&key).cloned());
     let page = match cached {
         Some(page) => page,
         None => {
             let study_id = p.study_id;
             let config = with_store(&st, move |s| s.study_shared(study_id)).await?;
-            let stim = config.stimulus_for(&letter).ok_or_else(|| {
+            let stim = config.stimulus_for(&letter, condition.as_deref()).ok_or_else(|| {
                 ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("no stimulus for letter {letter}"))
             })?;
             let compiled =

@@ -3,6 +3,7 @@
 //! A trajectory or a flight log becomes a [`LightPath`]: the light's positions in the letter's
 //! vertical plane (x right, z up, metres) at their true times, and whether the light is on. The page
 //! draws them on a dark canvas in real time and loops, so the animation lasts as long as the flight.
+//! Several FLSs drawing one letter become several paths on one clock.
 
 use serde::Serialize;
 
@@ -29,6 +30,12 @@ pub struct LightPath {
 pub enum PageStimulus {
     /// Animate this path on a canvas.
     Path(LightPath),
+    /// Animate these paths together, one light each (several FLSs on one clock); one loop lasts as
+    /// long as the longest.
+    Paths {
+        /// One per FLS.
+        paths: Vec<LightPath>,
+    },
     /// Loop the video at this URL.
     Video {
         /// Where the page fetches it.
@@ -42,62 +49,113 @@ const MAX_SAMPLES: usize = 200_000;
 /// Builds the page's form of `stim`; the error says what is wrong with it.
 pub fn compile(stim: &Stimulus) -> Result<PageStimulus, String> {
     match stim {
-        Stimulus::Trajectory { json } => {
-            let traj = fls_core::Trajectory::read_reference_json(json.as_bytes(), "trajectory")
-                .map_err(|e| e.to_string())?;
-            let mut path =
-                LightPath { t_s: vec![0.0], x_m: vec![], z_m: vec![], lit: vec![], duration_s: 0.0 };
-            path.x_m.push(traj.start_position.x);
-            path.z_m.push(traj.start_position.z);
-            let mut first_lit = true;
-            for sp in traj.setpoints() {
-                if first_lit {
-                    // The light is on from t = 0 when the first fragment is lit.
-                    path.lit.push(sp.state.is_lit());
-                    first_lit = false;
-                }
-                path.t_s.push(sp.t_s);
-                path.x_m.push(sp.position.x);
-                path.z_m.push(sp.position.z);
-                path.lit.push(sp.state.is_lit());
-            }
-            if path.t_s.len() < 2 {
-                return Err("the trajectory has no setpoints".into());
-            }
-            path.duration_s = traj.duration_s();
-            Ok(PageStimulus::Path(path))
-        }
+        Stimulus::Trajectory { json } => trajectory_path(json).map(PageStimulus::Path),
         Stimulus::FlightLog { csv } => {
-            let rows = fls_core::flight_log::read_flight_csv(csv.as_bytes(), "flight log")
-                .map_err(|e| e.to_string())?;
-            let flown: Vec<_> = rows.iter().filter(|r| r.phase.as_str() == "trajectory").collect();
-            let (Some(first), Some(last)) = (flown.first(), flown.last()) else {
-                return Err("the flight log has no rows with phase \"trajectory\"".into());
-            };
-            let t0 = first.t_s;
-            let mut path =
-                LightPath { t_s: vec![], x_m: vec![], z_m: vec![], lit: vec![], duration_s: last.t_s - t0 };
-            // Keep at most one sample per 1/120 s: more is invisible on a 60 Hz screen.
-            let mut next_t = f64::NEG_INFINITY;
-            for r in &flown {
-                if r.t_s - t0 >= next_t {
-                    path.t_s.push(r.t_s - t0);
-                    path.x_m.push(r.x_m);
-                    path.z_m.push(r.z_m);
-                    path.lit.push(r.led == 1);
-                    next_t = r.t_s - t0 + 1.0 / 120.0;
-                }
-            }
-            if path.t_s.len() > MAX_SAMPLES {
-                return Err(format!("the flight log is too long ({} samples)", path.t_s.len()));
-            }
-            if path.duration_s.is_nan() || path.duration_s <= 0.0 {
-                return Err("the flight log's trajectory phase has no duration".into());
-            }
-            Ok(PageStimulus::Path(path))
+            let rows = read_rows(csv)?;
+            let (t0, t1) =
+                trajectory_span(&rows).ok_or("the flight log has no rows with phase \"trajectory\"")?;
+            flight_path(&rows, t0, t1).map(PageStimulus::Path)
         }
         Stimulus::Video { asset_id } => Ok(PageStimulus::Video { url: format!("/api/assets/{asset_id}") }),
+        Stimulus::Fleet { trajectories } => {
+            if trajectories.is_empty() {
+                return Err("a fleet needs at least one trajectory".into());
+            }
+            let paths = trajectories
+                .iter()
+                .enumerate()
+                .map(|(i, j)| trajectory_path(j).map_err(|e| format!("FLS {}: {e}", i + 1)))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(PageStimulus::Paths { paths })
+        }
+        Stimulus::FleetFlightLogs { csvs } => {
+            if csvs.is_empty() {
+                return Err("a fleet needs at least one flight log".into());
+            }
+            let logs = csvs
+                .iter()
+                .enumerate()
+                .map(|(i, c)| read_rows(c).map_err(|e| format!("FLS {}: {e}", i + 1)))
+                .collect::<Result<Vec<_>, _>>()?;
+            let spans: Vec<(f64, f64)> = logs.iter().filter_map(|r| trajectory_span(r)).collect();
+            let (Some(t0), Some(t1)) =
+                (spans.iter().map(|s| s.0).reduce(f64::min), spans.iter().map(|s| s.1).reduce(f64::max))
+            else {
+                return Err("no flight log has rows with phase \"trajectory\"".into());
+            };
+            let paths = logs
+                .iter()
+                .enumerate()
+                .map(|(i, rows)| flight_path(rows, t0, t1).map_err(|e| format!("FLS {}: {e}", i + 1)))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(PageStimulus::Paths { paths })
+        }
     }
+}
+
+/// A trajectory's setpoints at their times, from its start.
+fn trajectory_path(json: &str) -> Result<LightPath, String> {
+    let traj = fls_core::Trajectory::read_reference_json(json.as_bytes(), "trajectory")
+        .map_err(|e| e.to_string())?;
+    let mut path = LightPath { t_s: vec![0.0], x_m: vec![], z_m: vec![], lit: vec![], duration_s: 0.0 };
+    path.x_m.push(traj.start_position.x);
+    path.z_m.push(traj.start_position.z);
+    let mut first_lit = true;
+    for sp in traj.setpoints() {
+        if first_lit {
+            // The light is on from t = 0 when the first fragment is lit.
+            path.lit.push(sp.state.is_lit());
+            first_lit = false;
+        }
+        path.t_s.push(sp.t_s);
+        path.x_m.push(sp.position.x);
+        path.z_m.push(sp.position.z);
+        path.lit.push(sp.state.is_lit());
+    }
+    if path.t_s.len() < 2 {
+        return Err("the trajectory has no setpoints".into());
+    }
+    path.duration_s = traj.duration_s();
+    Ok(path)
+}
+
+fn read_rows(csv: &str) -> Result<Vec<fls_core::flight_log::FlightRow>, String> {
+    fls_core::flight_log::read_flight_csv(csv.as_bytes(), "flight log").map_err(|e| e.to_string())
+}
+
+/// The first and last time of the rows whose phase is `trajectory`.
+fn trajectory_span(rows: &[fls_core::flight_log::FlightRow]) -> Option<(f64, f64)> {
+    let mut flown = rows.iter().filter(|r| r.phase.as_str() == "trajectory");
+    let first = flown.next()?;
+    Some((first.t_s, flown.next_back().unwrap_or(first).t_s))
+}
+
+/// The true positions while the phase is `trajectory`, times from `t0`, one loop lasting until
+/// `t1`.
+fn flight_path(rows: &[fls_core::flight_log::FlightRow], t0: f64, t1: f64) -> Result<LightPath, String> {
+    let flown: Vec<_> = rows.iter().filter(|r| r.phase.as_str() == "trajectory").collect();
+    if flown.is_empty() {
+        return Err("the flight log has no rows with phase \"trajectory\"".into());
+    }
+    let mut path = LightPath { t_s: vec![], x_m: vec![], z_m: vec![], lit: vec![], duration_s: t1 - t0 };
+    // Keep at most one sample per 1/120 s: more is invisible on a 60 Hz screen.
+    let mut next_t = f64::NEG_INFINITY;
+    for r in &flown {
+        if r.t_s - t0 >= next_t {
+            path.t_s.push(r.t_s - t0);
+            path.x_m.push(r.x_m);
+            path.z_m.push(r.z_m);
+            path.lit.push(r.led == 1);
+            next_t = r.t_s - t0 + 1.0 / 120.0;
+        }
+    }
+    if path.t_s.len() > MAX_SAMPLES {
+        return Err(format!("the flight log is too long ({} samples)", path.t_s.len()));
+    }
+    if path.duration_s.is_nan() || path.duration_s <= 0.0 {
+        return Err("the flight log's trajectory phase has no duration".into());
+    }
+    Ok(path)
 }
 
 #[cfg(test)]

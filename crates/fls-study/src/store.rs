@@ -20,7 +20,7 @@ use crate::config::{StudyConfig, MAX_ANSWER_CHARS};
 use crate::StudyError;
 
 /// The schema version this code writes (kept in `PRAGMA user_version`).
-pub const SCHEMA_VERSION: i64 = 1;
+pub const SCHEMA_VERSION: i64 = 2;
 
 const SCHEMA: &str = "
 CREATE TABLE IF NOT EXISTS studies (
@@ -35,6 +35,7 @@ CREATE TABLE IF NOT EXISTS participants (
     sequence    TEXT NOT NULL,
     assignment  TEXT NOT NULL,
     created_ms  INTEGER NOT NULL,
+    conditions  TEXT NOT NULL DEFAULT '',
     UNIQUE (study_id, arrival)
 );
 CREATE TABLE IF NOT EXISTS presentations (
@@ -77,6 +78,29 @@ pub struct ParticipantState {
     /// The study they belong to.
     #[serde(skip)]
     pub study_id: i64,
+    /// The condition of each position of their sequence (empty for a study without conditions).
+    #[serde(skip)]
+    pub conditions: Vec<String>,
+}
+
+impl ParticipantState {
+    /// The condition of the letter at `position`, for a study with conditions.
+    pub fn condition_at(&self, position: usize) -> Option<&str> {
+        self.conditions.get(position).map(String::as_str)
+    }
+}
+
+/// The `participants.conditions` column: a JSON list of condition names, '' for none.
+fn conditions_column(conditions: &[String]) -> String {
+    if conditions.is_empty() {
+        String::new()
+    } else {
+        serde_json::to_string(conditions).unwrap_or_default()
+    }
+}
+
+fn parse_conditions(text: &str) -> Vec<String> {
+    serde_json::from_str(text).unwrap_or_default()
 }
 
 /// A participant as recorded, for the admin export.
@@ -208,6 +232,15 @@ impl Store {
             });
         }
         c.execute_batch(SCHEMA).map_err(|e| self.err(e))?;
+        // Version 1 databases: participants without their conditions (studies without conditions).
+        let has_conditions: bool = c
+            .prepare("SELECT 1 FROM pragma_table_info('participants') WHERE name = 'conditions'")
+            .and_then(|mut st| st.exists([]))
+            .map_err(|e| self.err(e))?;
+        if !has_conditions {
+            c.execute_batch("ALTER TABLE participants ADD COLUMN conditions TEXT NOT NULL DEFAULT ''")
+                .map_err(|e| self.err(e))?;
+        }
         c.execute_batch(&format!("PRAGMA user_version = {SCHEMA_VERSION}")).map_err(|e| self.err(e))?;
         let studies: i64 =
             c.query_row("SELECT COUNT(*) FROM studies", [], |r| r.get(0)).map_err(|e| self.err(e))?;
@@ -250,6 +283,31 @@ impl Store {
         }
         if !next.name.ends_with("(flown)") {
             next.name = format!("{} (flown)", next.name);
+        }
+        self.create_study(&next).map(Some)
+    }
+
+    /// Makes the current study show each letter in these conditions (name → letter → what is
+    /// shown, e.g. from `fls illuminate --fls K` runs): creates a new study that differs only in its
+    /// conditions, unless the current one already has them. Returns the new study's id, if any.
+    pub fn adopt_conditions(
+        &mut self,
+        conditions: &[(String, std::collections::BTreeMap<String, crate::config::Stimulus>)],
+    ) -> Result<Option<i64>, StudyError> {
+        let (_, current) = self.current_study()?;
+        let mut next = current.clone();
+        next.conditions = conditions.iter().map(|(name, _)| name.clone()).collect();
+        next.condition_stimuli.clear();
+        for (name, stimuli) in conditions {
+            for (letter, stim) in stimuli {
+                next.condition_stimuli.entry(letter.clone()).or_default().insert(name.clone(), stim.clone());
+            }
+        }
+        if next == current {
+            return Ok(None);
+        }
+        if !next.name.ends_with("(conditions)") {
+            next.name = format!("{} (conditions)", next.name);
         }
         self.create_study(&next).map(Some)
     }
@@ -340,14 +398,23 @@ impl Store {
             message: format!("study {study_id} has no sequence {idx}"),
         })?;
         let id = format!("{:032x}", rand::random::<u128>());
+        let conditions = config.conditions_of(&sequence, k);
         tx.execute(
-            "INSERT INTO participants (id, study_id, arrival, sequence, assignment, created_ms) \
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
-            params![id, study_id, arrival, sequence, config.assignment.describe(k, m), now_ms()],
+            "INSERT INTO participants (id, study_id, arrival, sequence, assignment, created_ms, conditions) \
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+            params![
+                id,
+                study_id,
+                arrival,
+                sequence,
+                config.assignment.describe(k, m),
+                now_ms(),
+                conditions_column(&conditions)
+            ],
         )
         .map_err(|e| Self::db_err(&path, e))?;
         tx.commit().map_err(|e| Self::db_err(&path, e))?;
-        Ok(ParticipantState { id, sequence, position: 0, done: false, study_id })
+        Ok(ParticipantState { id, sequence, position: 0, done: false, study_id, conditions })
     }
 
     /// The participant `id`, or `None` when unknown.
@@ -356,19 +423,28 @@ impl Store {
     }
 
     fn participant_in(conn: &Connection, id: &str) -> Result<Option<ParticipantState>, rusqlite::Error> {
-        let row: Option<(String, i64)> = conn
-            .query_row("SELECT sequence, study_id FROM participants WHERE id = ?1", params![id], |r| {
-                Ok((r.get(0)?, r.get(1)?))
-            })
+        let row: Option<(String, i64, String)> = conn
+            .query_row(
+                "SELECT sequence, study_id, conditions FROM participants WHERE id = ?1",
+                params![id],
+                |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)),
+            )
             .optional()?;
-        let Some((sequence, study_id)) = row else { return Ok(None) };
+        let Some((sequence, study_id, conditions)) = row else { return Ok(None) };
         let answered: i64 =
             conn.query_row("SELECT COUNT(*) FROM responses WHERE participant_id = ?1", params![id], |r| {
                 r.get(0)
             })?;
         let position = usize::try_from(answered).unwrap_or(0);
         let done = position >= sequence.chars().count();
-        Ok(Some(ParticipantState { id: id.to_string(), sequence, position, done, study_id }))
+        Ok(Some(ParticipantState {
+            id: id.to_string(),
+            sequence,
+            position,
+            done,
+            study_id,
+            conditions: parse_conditions(&conditions),
+        }))
     }
 
     /// Records that the letter at `position` is being shown to participant `id` (the first time
@@ -497,21 +573,25 @@ impl Store {
         let mut st = self
             .conn
             .prepare(
-                "SELECT r.participant_id, p.sequence, r.position, r.letter, r.answer, r.confidence, r.duration_ms \
+                "SELECT r.participant_id, p.sequence, r.position, r.letter, r.answer, r.confidence, r.duration_ms, \
+                 p.conditions \
                  FROM responses r JOIN participants p ON p.id = r.participant_id \
                  WHERE ?1 IS NULL OR p.study_id = ?1 ORDER BY p.study_id, p.arrival, r.position",
             )
             .map_err(|e| self.err(e))?;
         let rows = st
             .query_map(params![study_id], |r| {
+                let position: u32 = r.get(2)?;
+                let conditions = parse_conditions(&r.get::<_, String>(7)?);
                 Ok(ResponseRow {
                     participant_id: r.get(0)?,
                     sequence: r.get(1)?,
-                    position: r.get(2)?,
+                    position,
                     letter: r.get(3)?,
                     answer: r.get(4)?,
                     confidence: r.get(5)?,
                     duration_ms: r.get(6)?,
+                    condition: conditions.get(position as usize).cloned().unwrap_or_default(),
                 })
             })
             .map_err(|e| self.err(e))?
@@ -648,6 +728,33 @@ mod tests {
     }
 
     #[test]
+    fn a_version_1_database_gains_the_conditions_column_and_keeps_its_answers() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v1.db");
+        {
+            // The schema as version 1 wrote it: participants without `conditions`.
+            let c = Connection::open(&path).unwrap();
+            c.execute_batch(&SCHEMA.replace("    conditions  TEXT NOT NULL DEFAULT '',\n", "")).unwrap();
+            c.execute_batch("PRAGMA user_version = 1").unwrap();
+            c.execute(
+                "INSERT INTO studies (created_ms, config) VALUES (0, ?1)",
+                params![serde_json::to_string(&StudyConfig::paper()).unwrap()],
+            )
+            .unwrap();
+            c.execute("INSERT INTO participants (id, study_id, arrival, sequence, assignment, created_ms) VALUES ('p', 1, 0, 'NOSE', 'rr', 0)", []).unwrap();
+            c.execute("INSERT INTO responses (participant_id, position, letter, answer, confidence, duration_ms, created_ms) VALUES ('p', 0, 'N', 'n', 3, 100, 0)", []).unwrap();
+        }
+        let mut s = Store::open(&path).unwrap();
+        let rows = s.responses(None).unwrap();
+        assert_eq!(rows.len(), 1);
+        assert_eq!(rows[0].condition, "");
+        let p = s.participant("p").unwrap().unwrap();
+        assert!(p.conditions.is_empty());
+        let next = s.create_participant().unwrap();
+        assert_eq!(next.sequence, "OSEN");
+    }
+
+    #[test]
     fn reopened_store_keeps_everything() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.db");
@@ -689,8 +796,8 @@ mod tests {
         assert_eq!(s.adopt_flight_logs(&logs).unwrap(), Some(2));
         assert_eq!(s.adopt_flight_logs(&logs).unwrap(), None);
         let (_, c) = s.current_study().unwrap();
-        assert!(matches!(c.stimulus_for("N"), Some(crate::config::Stimulus::FlightLog { .. })));
-        assert!(matches!(c.stimulus_for("O"), Some(crate::config::Stimulus::Trajectory { .. })));
+        assert!(matches!(c.stimulus_for("N", None), Some(crate::config::Stimulus::FlightLog { .. })));
+        assert!(matches!(c.stimulus_for("O", None), Some(crate::config::Stimulus::Trajectory { .. })));
     }
 
     #[test]

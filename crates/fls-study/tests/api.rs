@@ -317,3 +317,79 @@ fn admin_creates_a_williams_study_with_a_video_and_the_analysis_follows() {
     let e: Value = r.json().unwrap();
     assert!(e["error"].as_str().unwrap().contains("sequences"), "{e}");
 }
+
+#[test]
+fn a_study_with_conditions_shows_each_letter_in_each_condition_equally_often() {
+    // The letter drawn by one FLS or by two (issue 14): two conditions over N, O, S, E.
+    let dir = tempfile::tempdir().unwrap();
+    let base = start_server(&dir.path().join("s.db"));
+    let mut condition_stimuli = serde_json::Map::new();
+    for (letter, json) in fls_study::config::PAPER_TRAJECTORIES {
+        condition_stimuli.insert(
+            letter.into(),
+            json!({
+                "1 FLS": {"kind": "trajectory", "json": json},
+                "2 FLSs": {"kind": "fleet", "trajectories": [json, json]},
+            }),
+        );
+    }
+    let body = json!({
+        "name": "NOSE by 1 or 2 FLSs", "letters": ["N", "O", "S", "E"], "design": "cyclic",
+        "conditions": ["1 FLS", "2 FLSs"], "condition_stimuli": condition_stimuli,
+    });
+    let r = client().post(format!("{base}/api/admin/studies")).bearer_auth(TOKEN).json(&body).send().unwrap();
+    assert_eq!(r.status().as_u16(), 201, "{}", r.text().unwrap());
+    // A letter missing in one condition is refused, naming both.
+    let mut partial = body.clone();
+    partial["condition_stimuli"]["E"].as_object_mut().unwrap().remove("2 FLSs");
+    let r =
+        client().post(format!("{base}/api/admin/studies")).bearer_auth(TOKEN).json(&partial).send().unwrap();
+    assert_eq!(r.status().as_u16(), 422);
+    let why: Value = r.json().unwrap();
+    let why = why["error"].as_str().unwrap();
+    assert!(why.contains("letter \"E\"") && why.contains("condition \"2 FLSs\""), "{why}");
+
+    // Eight participants (four sequences × two rotations), each answering every letter.
+    let mut shown: std::collections::BTreeMap<(char, &str), usize> = Default::default();
+    for _ in 0..8 {
+        let (_, p) = post(&base, "/api/participants", json!({}));
+        let id = p["id"].as_str().unwrap().to_string();
+        let seq: Vec<char> = p["sequence"].as_str().unwrap().chars().collect();
+        let mut kinds = Vec::new();
+        for (pos, &l) in seq.iter().enumerate() {
+            let (s, st) =
+                post(&base, &format!("/api/participants/{id}/presentations"), json!({"position": pos}));
+            assert_eq!(s, 200);
+            let kind = st["stimulus"]["kind"].as_str().unwrap().to_string();
+            let condition = if kind == "paths" {
+                assert_eq!(st["stimulus"]["paths"].as_array().unwrap().len(), 2);
+                "2 FLSs"
+            } else {
+                assert_eq!(kind, "path");
+                "1 FLS"
+            };
+            *shown.entry((l, condition)).or_default() += 1;
+            kinds.push(condition);
+            let (s, _) = post(&base, &format!("/api/participants/{id}/responses"), answer(l, pos));
+            assert_eq!(s, 201);
+        }
+        assert_eq!(kinds.iter().filter(|k| **k == "1 FLS").count(), 2, "{kinds:?}: each condition twice");
+    }
+    assert_eq!(shown.len(), 8);
+    assert!(shown.values().all(|&n| n == 4), "{shown:?}");
+    // The export names each answer's condition, and the analysis has the factor.
+    let text = csv(&base);
+    assert!(text.lines().next().unwrap().ends_with(",condition"), "{text}");
+    assert_eq!(text.lines().filter(|l| l.ends_with(",2 FLSs")).count(), 16);
+    let r = client().get(format!("{base}/api/admin/analysis.json")).bearer_auth(TOKEN).send().unwrap();
+    let rep: Value = r.json().unwrap();
+    let c = &rep["conditions"];
+    assert_eq!(c["by_condition"]["1 FLS"]["n"], 16, "{c}");
+    assert_eq!(c["by_condition"]["2 FLSs"]["detected"], 16, "{c}");
+    assert_eq!(c["by_letter"]["O"]["2 FLSs"]["n"], 4, "{c}");
+    assert_eq!(c["chi_square"]["dof"], 1);
+    assert_eq!(rep["legibility"]["N (2 FLSs)"]["read"], "N", "{}", rep["legibility"]);
+    let page =
+        client().get(format!("{base}/admin/analysis")).bearer_auth(TOKEN).send().unwrap().text().unwrap();
+    assert!(page.contains("Per condition") && page.contains("Condition × detected"), "{page:.300}");
+}

@@ -327,3 +327,85 @@ async fn admin_pages_refuse_the_browser_without_the_token() {
     }
     c.close().await.unwrap();
 }
+
+/// Bright pixels on the canvas's left and right halves.
+async fn bright_halves(c: &Client) -> (u64, u64) {
+    let v = c
+        .execute(
+            "const c = document.getElementById('canvas'); const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; \
+             let l = 0, r = 0; for (let i = 0; i < d.length; i += 4) if (d[i] > 128 && d[i+1] > 128) { if ((i / 4) % c.width < c.width / 2) l++; else r++; } return [l, r];",
+            vec![],
+        )
+        .await
+        .unwrap();
+    let a = v.as_array().unwrap();
+    (a[0].as_u64().unwrap_or(0), a[1].as_u64().unwrap_or(0))
+}
+
+/// A trajectory JSON moved `dx` metres to the right.
+fn shifted(json: &str, dx: f64) -> String {
+    let mut t: Value = serde_json::from_str(json).unwrap();
+    let shift = |p: &mut Value| p[0] = json!(p[0].as_f64().unwrap() + dx);
+    shift(&mut t["start_position"]);
+    for seg in t["segments"].as_array_mut().unwrap() {
+        for p in seg["position"].as_array_mut().unwrap() {
+            shift(p);
+        }
+    }
+    t.to_string()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn several_flss_are_drawn_together_in_chromium() {
+    // A study whose every letter is drawn by two FLSs a metre apart (issue 14's conditions): the
+    // page draws both lights on one clock, one in each half of the canvas.
+    let dir = tempfile::tempdir().unwrap();
+    let base = start_server(&dir.path().join("study.db"));
+    let mut condition_stimuli = serde_json::Map::new();
+    for (letter, json) in fls_study::config::PAPER_TRAJECTORIES {
+        condition_stimuli.insert(
+            letter.into(),
+            json!({"2 FLSs": {"kind": "fleet", "trajectories": [json, shifted(json, 1.0)]}}),
+        );
+    }
+    let body = json!({"name": "two FLSs", "letters": ["N", "O", "S", "E"], "design": "cyclic",
+                      "conditions": ["2 FLSs"], "condition_stimuli": condition_stimuli});
+    let admin = base.clone();
+    let status = tokio::task::spawn_blocking(move || {
+        let r = common::client()
+            .post(format!("{admin}/api/admin/studies"))
+            .bearer_auth(TOKEN)
+            .json(&body)
+            .send()
+            .unwrap();
+        r.status().as_u16()
+    })
+    .await
+    .unwrap();
+    assert_eq!(status, 201);
+    let (_driver, port) = start_chromedriver();
+    let c = browser(port, &dir.path().join("profile")).await;
+    c.goto(&format!("{base}/")).await.unwrap();
+    wait_visible(&c, "consent").await;
+    c.find(Locator::Id("consent-check")).await.unwrap().click().await.unwrap();
+    c.find(Locator::Id("start")).await.unwrap().click().await.unwrap();
+    for i in 0..4 {
+        wait_visible(&c, "trial").await;
+        let t0 = Instant::now();
+        while item_text(&c).await != format!("Item {} of 4", i + 1) {
+            assert!(t0.elapsed() < Duration::from_secs(20), "item {i} never came");
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        tokio::time::sleep(Duration::from_millis(900)).await;
+        let (left, right) = bright_halves(&c).await;
+        assert!(
+            left > 10 && right > 10,
+            "item {i}: bright pixels left {left}, right {right}: both FLSs drawn?"
+        );
+        c.find(Locator::Id("answer")).await.unwrap().send_keys("x").await.unwrap();
+        c.find(Locator::Css("input[name=confidence][value='3']")).await.unwrap().click().await.unwrap();
+        c.find(Locator::Id("next")).await.unwrap().click().await.unwrap();
+    }
+    wait_visible(&c, "thanks").await;
+    c.close().await.unwrap();
+}

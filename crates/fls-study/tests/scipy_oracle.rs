@@ -59,6 +59,7 @@ fn generate(seed: u64, n: usize, seqs: &[&str]) -> Vec<ResponseRow> {
                 answer,
                 confidence: rng.gen_range(1..=5),
                 duration_ms: d as i64,
+                condition: String::new(),
             });
         }
     }

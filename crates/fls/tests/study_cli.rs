@@ -148,3 +148,71 @@ fn analyze_reads_the_study_database() {
     let out = fls().args(["study", "analyze", "--study", "9", "--db"]).arg(&db).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn serve_shows_the_letters_drawn_by_one_and_by_two_flss_as_conditions() {
+    let dir = tempfile::tempdir().unwrap();
+    for k in [1, 2] {
+        let out = fls()
+            .args(["illuminate", "NOSE", "--fls", &k.to_string(), "--localization", "truth", "--repeat", "1"])
+            .args(["--quiet", "--out"])
+            .arg(dir.path().join(format!("k{k}")))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let db = dir.path().join("study.db");
+    let spec = |name: &str, k: usize| format!("{name}={}", dir.path().join(format!("k{k}")).display());
+    // Bad specs are refused before serving.
+    let out =
+        fls().args(["study", "serve", "--db"]).arg(&db).args(["--condition", "nodir"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("expected NAME=DIR"));
+    let out = fls()
+        .args(["study", "serve", "--db"])
+        .arg(&db)
+        .args(["--condition", "x=/nonexistent"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("fls-1/flight.csv"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The good ones make a study with the factor; the server starts (stopped once it listens).
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("fls"))
+        .args(["study", "serve", "--listen", "127.0.0.1:0", "--admin-token", "t", "--db"])
+        .arg(&db)
+        .args(["--condition", &spec("1 FLS", 1), "--condition", &spec("2 FLSs", 2)])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut seen = String::new();
+    let t0 = std::time::Instant::now();
+    while !seen.contains("serving http://") {
+        let mut line = String::new();
+        if std::io::BufRead::read_line(&mut stderr, &mut line).unwrap() == 0 {
+            break;
+        }
+        seen += &line;
+        assert!(t0.elapsed() < std::time::Duration::from_secs(60), "{seen}");
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(seen.contains("shown in conditions \"1 FLS\", \"2 FLSs\""), "{seen}");
+    let mut store = fls_study::Store::open(&db).unwrap();
+    let (_, config) = store.current_study().unwrap();
+    assert_eq!(config.conditions, ["1 FLS", "2 FLSs"]);
+    for l in ["N", "O", "S", "E"] {
+        let by = &config.condition_stimuli[l];
+        assert!(matches!(by["1 FLS"], fls_study::config::Stimulus::FlightLog { .. }), "{l}");
+        match &by["2 FLSs"] {
+            fls_study::config::Stimulus::FleetFlightLogs { csvs } => assert_eq!(csvs.len(), 2, "{l}"),
+            other => panic!("{l}: {other:?}"),
+        }
+    }
+    let p = store.create_participant().unwrap();
+    assert_eq!(p.conditions, ["1 FLS", "2 FLSs", "1 FLS", "2 FLSs"]);
+}

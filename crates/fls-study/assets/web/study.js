@@ -71,40 +71,40 @@
       return () => { video.pause(); video.removeAttribute("src"); video.load(); };
     }
     video.hidden = true; canvas.hidden = false;
-    return animatePath(canvas, stim, trailS);
+    return animatePaths(canvas, stim.kind === "paths" ? stim.paths : [stim], trailS);
   }
 
-  // Draws the light's path in real time on a dark canvas: samples at their true times, a fading
-  // trail of `trailS` seconds (the whole pass when null), looping every `duration_s`.
-  function animatePath(canvas, p, trailS) {
+  // Draws the lights' paths in real time on a dark canvas (one path per FLS, all on one clock):
+  // samples at their true times, a fading trail of `trailS` seconds (the whole pass when null),
+  // looping every `duration_s` of the longest.
+  function animatePaths(canvas, paths, trailS) {
     const ctx = canvas.getContext("2d");
     const dpr = window.devicePixelRatio || 1;
     const rect = canvas.getBoundingClientRect();
     canvas.width = Math.max(1, Math.round(rect.width * dpr));
     canvas.height = Math.max(1, Math.round(rect.height * dpr));
-    let minX = Infinity, maxX = -Infinity, minZ = Infinity, maxZ = -Infinity;
-    for (let i = 0; i < p.t_s.length; i++) {
-      minX = Math.min(minX, p.x_m[i]); maxX = Math.max(maxX, p.x_m[i]);
-      minZ = Math.min(minZ, p.z_m[i]); maxZ = Math.max(maxZ, p.z_m[i]);
+    let minX = Infinity, maxX = -Infinity, minZ = Infinity, maxZ = -Infinity, duration = 0;
+    for (const p of paths) {
+      for (let i = 0; i < p.t_s.length; i++) {
+        minX = Math.min(minX, p.x_m[i]); maxX = Math.max(maxX, p.x_m[i]);
+        minZ = Math.min(minZ, p.z_m[i]); maxZ = Math.max(maxZ, p.z_m[i]);
+      }
+      duration = Math.max(duration, p.duration_s);
     }
     const w = canvas.width, h = canvas.height, margin = 0.14;
     const scale = Math.min(w * (1 - 2 * margin) / Math.max(maxX - minX, 1e-6), h * (1 - 2 * margin) / Math.max(maxZ - minZ, 1e-6));
     const cx = w / 2 - scale * (minX + maxX) / 2, cz = h / 2 + scale * (minZ + maxZ) / 2;
-    const X = (i) => cx + scale * p.x_m[i], Y = (i) => cz - scale * p.z_m[i];
     const lineW = Math.max(2, 4 * dpr);
     let raf = 0, t0 = null;
-    function indexAt(t) {           // last sample with t_s <= t
+    function indexAt(p, t) {        // last sample with t_s <= t
       let lo = 0, hi = p.t_s.length - 1;
       while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (p.t_s[mid] <= t) lo = mid; else hi = mid - 1; }
       return lo;
     }
-    function frame(now) {
-      if (t0 === null) { t0 = now; markStart(); }
-      const t = ((now - t0) / 1000) % p.duration_s;
-      const k = indexAt(t);
-      ctx.fillStyle = "#05070a"; ctx.fillRect(0, 0, w, h);
-      ctx.lineCap = "round"; ctx.lineJoin = "round"; ctx.lineWidth = lineW;
-      const from = trailS == null ? 0 : indexAt(Math.max(0, t - trailS));
+    function drawPath(p, t) {
+      const X = (i) => cx + scale * p.x_m[i], Y = (i) => cz - scale * p.z_m[i];
+      const k = indexAt(p, t);
+      const from = trailS == null ? 0 : indexAt(p, Math.max(0, t - trailS));
       ctx.shadowColor = "rgba(255, 236, 200, 0.9)"; ctx.shadowBlur = 10 * dpr;
       for (let i = Math.max(from, 1); i <= k; i++) {
         if (!p.lit[i] || !p.lit[i - 1]) continue;
@@ -113,11 +113,19 @@
         ctx.strokeStyle = `rgba(255, 244, 220, ${a.toFixed(3)})`;
         ctx.beginPath(); ctx.moveTo(X(i - 1), Y(i - 1)); ctx.lineTo(X(i), Y(i)); ctx.stroke();
       }
-      if (p.lit[k]) {
+      // A light that has ended its path is dark until the loop starts again.
+      if (p.lit[k] && t <= p.duration_s) {
         ctx.shadowBlur = 24 * dpr; ctx.fillStyle = "#fffaf0";
         ctx.beginPath(); ctx.arc(X(k), Y(k), lineW * 1.4, 0, 2 * Math.PI); ctx.fill();
       }
       ctx.shadowBlur = 0;
+    }
+    function frame(now) {
+      if (t0 === null) { t0 = now; markStart(); }
+      const t = ((now - t0) / 1000) % duration;
+      ctx.fillStyle = "#05070a"; ctx.fillRect(0, 0, w, h);
+      ctx.lineCap = "round"; ctx.lineJoin = "round"; ctx.lineWidth = lineW;
+      for (const p of paths) drawPath(p, t);
       raf = requestAnimationFrame(frame);
     }
     raf = requestAnimationFrame(frame);

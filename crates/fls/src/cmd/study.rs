@@ -2,11 +2,12 @@
 
 use std::io::Write;
 use std::net::SocketAddr;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use fls_study::analysis::{self, Acceptance, Report};
+use fls_study::config::Stimulus;
 use fls_study::{Store, StudyError};
 
 use crate::exit::bad_input;
@@ -45,8 +46,16 @@ struct ServeArgs {
     admin_token: Option<String>,
     /// Animate the letters from these flights: DIR/<LETTER>/flight.csv (the layout of
     /// `fls illuminate --out DIR`). Creates a new study with those stimuli when they are new.
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", conflicts_with = "condition")]
     flights: Option<PathBuf>,
+    /// Show each letter in conditions, e.g. drawn by 1, 2, 3 or 4 FLSs: NAME=DIR for each (repeat
+    /// it), DIR a run folder of `fls illuminate` (DIR/<LETTER>/flight.csv, or with --fls K
+    /// DIR/<LETTER>/fls-<i>/flight.csv). Every participant still sees each letter once; the
+    /// conditions rotate over the letters so each letter is shown in each condition equally often.
+    /// Creates a new study with those conditions when they are new, e.g.
+    /// --condition "1 FLS=runs/k1" --condition "2 FLSs=runs/k2".
+    #[arg(long, value_name = "NAME=DIR")]
+    condition: Vec<String>,
 }
 
 #[derive(Args)]
@@ -142,6 +151,9 @@ fn serve(a: ServeArgs) -> Result<()> {
             None => eprintln!("the current study already shows these flight logs"),
         }
     }
+    if !a.condition.is_empty() {
+        adopt_conditions(&a.db, &a.condition)?;
+    }
     let db = a.db.clone();
     fls_study::server::serve(&a.db, listen, &token, |addr| {
         eprintln!(
@@ -151,6 +163,58 @@ fn serve(a: ServeArgs) -> Result<()> {
     })
     .map_err(lift)
     .with_context(|| format!("serving the study from {}", a.db.display()))
+}
+
+/// What a letter's folder of an `fls illuminate` run shows: its flight log, or its FLSs' logs.
+fn letter_stimulus(dir: &Path) -> Result<Option<Stimulus>> {
+    let read = |p: &Path| std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()));
+    let single = dir.join("flight.csv");
+    if single.is_file() {
+        return Ok(Some(Stimulus::FlightLog { csv: read(&single)? }));
+    }
+    let mut csvs = Vec::new();
+    for i in 1.. {
+        let p = dir.join(format!("fls-{i}")).join("flight.csv");
+        if !p.is_file() {
+            break;
+        }
+        csvs.push(read(&p)?);
+    }
+    Ok((!csvs.is_empty()).then_some(Stimulus::FleetFlightLogs { csvs }))
+}
+
+fn adopt_conditions(db: &Path, specs: &[String]) -> Result<()> {
+    let mut store = Store::open(db).map_err(lift)?;
+    let (_, config) = store.current_study().map_err(lift)?;
+    let mut conditions = Vec::new();
+    for spec in specs {
+        let (name, dir) = spec
+            .split_once('=')
+            .filter(|(n, d)| !n.trim().is_empty() && !d.is_empty())
+            .ok_or_else(|| bad_input(format!("--condition {spec:?}: expected NAME=DIR")))?;
+        let dir = Path::new(dir);
+        let mut stimuli = std::collections::BTreeMap::new();
+        for l in &config.letters {
+            let stim = letter_stimulus(&dir.join(l))?.ok_or_else(|| {
+                bad_input(format!(
+                    "--condition {spec:?}: no {0}/{l}/flight.csv or {0}/{l}/fls-1/flight.csv (every letter of the study, {1}, needs one)",
+                    dir.display(),
+                    config.letters.concat()
+                ))
+            })?;
+            stimuli.insert(l.clone(), stim);
+        }
+        conditions.push((name.trim().to_string(), stimuli));
+    }
+    match store.adopt_conditions(&conditions).map_err(lift)? {
+        Some(id) => eprintln!(
+            "study {id}: letters {} shown in conditions {}",
+            config.letters.concat(),
+            conditions.iter().map(|(n, _)| format!("{n:?}")).collect::<Vec<_>>().join(", ")
+        ),
+        None => eprintln!("the current study already has these conditions"),
+    }
+    Ok(())
 }
 
 fn analyze(a: AnalyzeArgs) -> Result<()> {
@@ -275,6 +339,28 @@ fn print_tables(out: &mut impl Write, r: &Report) -> Result<()> {
     )?;
     for t in &r.tukey {
         writeln!(out, "  Tukey HSD {} vs {}: diff = {:.2} s, p = {:.4}", t.a, t.b, t.mean_diff_s, t.p)?;
+    }
+    if let Some(c) = &r.conditions {
+        writeln!(out, "\ncondition             answers  detected  %detected  mean confidence (correct)")?;
+        for (name, s) in &c.by_condition {
+            writeln!(
+                out,
+                "{name:<20}  {:>7}  {:>8}  {:>8.1}%  {:>25}",
+                s.n,
+                s.detected,
+                s.detected_pct,
+                opt(s.mean_confidence_correct, 2)
+            )?;
+        }
+        let t = &c.chi_square;
+        writeln!(
+            out,
+            "chi-square (condition x detected): X2({}, N={}) = {}, p = {}",
+            t.dof,
+            t.n,
+            opt(t.statistic, 4),
+            opt(t.p, 4)
+        )?;
     }
     Ok(())
 }
