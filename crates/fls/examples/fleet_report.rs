@@ -1,6 +1,6 @@
 //! The multi-FLS report (issue 14): for each letter and K = 1…4 FLSs, illumination, Δ_Traj, the
-//! closest approach and the legibility score, from four `fls illuminate --fls K` runs. Prints a
-//! Markdown table and writes two grouped-bar pictures.
+//! closest approach, the legibility score and how many FLSs drew, from four `fls illuminate --fls K`
+//! runs. Prints a Markdown table and writes two grouped-bar pictures.
 //!
 //! ```text
 //! for k in 1 2 3 4; do fls illuminate ABCDEFGHIJKLMNOPQRSTUVWXYZ --fls $k --localization truth --out runs/fleet$k; done
@@ -25,7 +25,7 @@ fn main() {
     let mut delta = Vec::new();
     let mut head = String::from("| letter |");
     for s in &series {
-        head += &format!(" {s}: illumination (s) / Δ_Traj lit (mm) / closest (m) / legibility |");
+        head += &format!(" {s}: illumination (s) / Δ_Traj lit (mm) / closest (m) / legibility / drawing |");
     }
     println!("{head}\n|---|{}", "---|".repeat(series.len()));
     for &l in &letters {
@@ -41,7 +41,9 @@ fn main() {
                     let leg = s["legibility"]["intended_score"]
                         .as_f64()
                         .map_or("–".to_string(), |v| format!("{v:.2}"));
-                    row += &format!(" {il:.1} / {d:.1} / {closest} / {leg} |");
+                    // FLSs that drew (the others stayed parked: fewer were faster).
+                    let drawing = s["drawing"].as_u64().unwrap_or(1);
+                    row += &format!(" {il:.1} / {d:.1} / {closest} / {leg} / {drawing} |");
                     i_row.push(il);
                     d_row.push(d);
                 }

@@ -317,6 +317,22 @@ fn drone_path(spot: Point3<f64>, pieces: &[&Piece]) -> Result<WritingPath, PlanE
     Ok(WritingPath { segments })
 }
 
+/// The trajectory of an FLS that draws nothing: one RETURN setpoint at its spot — it stays there,
+/// dark, and the plan pads it to the others' length — timed and planned like `template`.
+fn parked(template: &Trajectory, spot: Point3<f64>) -> Trajectory {
+    let mut t = Trajectory {
+        start_position: spot,
+        fragments: vec![Fragment::new(SegmentState::Return, vec![spot], Vec::new())],
+        ..template.clone()
+    };
+    let tau = t.tau_s();
+    fill_velocities(&mut t.fragments, tau);
+    if template.has_accelerations() {
+        t.derive_accelerations();
+    }
+    t
+}
+
 /// Setpoints of one segment planned alone (the first sample dropped, as in a trajectory).
 fn segment_ticks(segment: Segment, settings: &PlannerSettings, options: &PathOptions) -> usize {
     let plan = plan_path("piece", WritingPath { segments: vec![segment] }, 0.0, settings, options);
@@ -352,7 +368,9 @@ struct Candidate {
     total_ticks: usize,
 }
 
-/// Every assignment of `n` pieces to `k` FLSs in which each FLS gets one, with its bound.
+/// Every assignment of `n` pieces to `k` FLSs, with its bound. An FLS may get none: it stays
+/// parked (dark, at its spot) when fewer FLSs draw the letter faster, e.g. a third FLS that could
+/// only wait for the other two; the planner then answers "how many" by leaving it out.
 fn bound_assignments(
     set: usize,
     pieces: &[Piece],
@@ -378,9 +396,6 @@ fn bound_assignments(
             }
             span[d] += lit[p];
             last[d] = Some(p);
-        }
-        if last.iter().any(Option::is_none) {
-            continue;
         }
         out.push(Candidate {
             set,
@@ -459,7 +474,7 @@ pub fn plan_fleet(
     let path_options = PathOptions { smooth_return: false, ..*options };
     let mut candidates = Vec::new();
     let mut assignments = 0;
-    for (si, pieces) in sets.iter().enumerate().filter(|(_, s)| s.len() >= k) {
+    for (si, pieces) in sets.iter().enumerate() {
         let lit: Vec<usize> = pieces
             .iter()
             .enumerate()
@@ -497,18 +512,39 @@ pub fn plan_fleet(
     let lower_bound_ticks = candidates.first().map_or(0, |c| c.bound_ticks);
     let mut best: Option<(Timed, Vec<Trajectory>, &Candidate)> = None;
     let mut timed = 0;
-    for cand in candidates.iter().take(opts.candidates) {
+    // The best by bound of each number of FLSs that draw: a bound cannot see the waits that make a
+    // third FLS slow, so the best two-FLS splits are timed too, not crowded out by three-FLS ones.
+    let active = |c: &Candidate| {
+        let mut owners = c.owner.clone();
+        owners.sort_unstable();
+        owners.dedup();
+        owners.len()
+    };
+    let to_time: Vec<&Candidate> = (1..=k)
+        .flat_map(|a| candidates.iter().filter(move |c| active(c) == a).take(opts.candidates))
+        .collect();
+    for cand in to_time {
         let pieces = &sets[cand.set];
-        let mut trajs = Vec::with_capacity(k);
+        let mut trajs: Vec<Option<Trajectory>> = Vec::with_capacity(k);
         for (d, spot) in spots.iter().enumerate() {
             let mine: Vec<&Piece> =
                 pieces.iter().zip(&cand.owner).filter(|(_, o)| **o == d).map(|(p, _)| p).collect();
+            if mine.is_empty() {
+                trajs.push(None);
+                continue;
+            }
             let path = drone_path(*spot, &mine)?;
-            trajs.push(
+            trajs.push(Some(
                 plan_path(&format!("{} FLS {}", shape.name, d + 1), path, 0.0, settings, &path_options)
                     .trajectory,
-            );
+            ));
         }
+        let Some(template) = trajs.iter().flatten().next().cloned() else { continue };
+        let trajs: Vec<Trajectory> = trajs
+            .into_iter()
+            .zip(&spots)
+            .map(|(t, spot)| t.unwrap_or_else(|| parked(&template, *spot)))
+            .collect();
         timed += 1;
         let Some(t) = time_assignment(&trajs, opts, tau) else { continue };
         if best
@@ -591,6 +627,11 @@ mod tests {
             );
             for d in &p.drones {
                 let t = &d.trajectory;
+                assert_eq!(
+                    d.pieces.is_empty(),
+                    !t.fragments.iter().any(|f| f.state.is_lit()),
+                    "{letter} k={k}"
+                );
                 assert_eq!(t.start_position, d.spot);
                 assert_eq!(t.fragments.last().map(|f| f.state), Some(SegmentState::Return));
                 assert!((t.fragments.last().unwrap().positions.last().unwrap() - d.spot).norm() < 1e-12);
@@ -614,6 +655,20 @@ mod tests {
             three.illumination_s,
             single.illumination_s
         );
+    }
+
+    #[test]
+    fn a_third_fls_that_could_only_wait_stays_parked() {
+        // E with three FLSs: two draw, one stays at its spot, and the letter takes no longer than
+        // with two (the bound cannot see the waits a third would need, so fewer are timed too).
+        let (two, three) = (plan('E', 2), plan('E', 3));
+        assert!(
+            three.illumination_s <= two.illumination_s + 1e-9,
+            "{} vs {}",
+            three.illumination_s,
+            two.illumination_s
+        );
+        assert_eq!(three.drones.iter().filter(|d| d.pieces.is_empty()).count(), 1);
     }
 
     #[test]

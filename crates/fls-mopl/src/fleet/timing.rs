@@ -155,8 +155,12 @@ pub(super) fn time_assignment(trajs: &[Trajectory], opts: &FleetOptions, tau: f6
             continue;
         }
         compact(&moves, &mut waits, step, &rules, opts.margin_m);
+        // A parked FLS (no lit move) does not count in the illumination.
         let spans: Vec<(usize, usize)> =
-            moves.iter().zip(&waits).map(|(m, w)| m.lit_span(w)).collect::<Option<_>>()?;
+            moves.iter().zip(&waits).filter_map(|(m, w)| m.lit_span(w)).collect();
+        if spans.is_empty() {
+            return None;
+        }
         let first = spans.iter().map(|s| s.0).min().unwrap_or(0);
         let last = spans.iter().map(|s| s.1).max().unwrap_or(0);
         let length = moves.iter().zip(&waits).map(|(m, w)| m.timeline(w).len()).max().unwrap_or(0);
@@ -176,14 +180,15 @@ pub(super) fn time_assignment(trajs: &[Trajectory], opts: &FleetOptions, tau: f6
 /// every other FLS and does not make it the last; repeated until nothing moves.
 fn compact(moves: &[Moves], waits: &mut [Vec<usize>], step: usize, rules: &SeparationRules, margin: f64) {
     for _ in 0..64 {
-        let spans: Vec<(usize, usize)> =
-            match moves.iter().zip(waits.iter()).map(|(m, w)| m.lit_span(w)).collect() {
-                Some(s) => s,
-                None => return,
-            };
-        let last = spans.iter().map(|s| s.1).max().unwrap_or(0);
-        let Some(d) = (0..moves.len()).min_by_key(|&i| spans[i].0) else { return };
-        if spans[d].1 + step > last || waits[d].is_empty() {
+        let spans: Vec<Option<(usize, usize)>> =
+            moves.iter().zip(waits.iter()).map(|(m, w)| m.lit_span(w)).collect();
+        let last = spans.iter().flatten().map(|s| s.1).max().unwrap_or(0);
+        let Some((d, span)) =
+            spans.iter().enumerate().filter_map(|(i, s)| s.map(|s| (i, s))).min_by_key(|(_, s)| s.0)
+        else {
+            return;
+        };
+        if span.1 + step > last || waits[d].is_empty() {
             return;
         }
         let mut trial = waits[d].clone();

@@ -80,6 +80,8 @@ struct DroneJson<'a> {
     spot_m: [f64; 3],
     /// The pieces it drew: `[stroke, part, parts]` each.
     pieces: Vec<[usize; 3]>,
+    /// It drew nothing: fewer FLSs drew the letter faster, and it stayed at its spot, dark.
+    parked: bool,
     start_delay_s: f64,
     wait_s: f64,
     #[serde(flatten)]
@@ -93,6 +95,8 @@ struct FleetJson<'a> {
     version: u32,
     letter: &'a str,
     fls: usize,
+    /// How many of the `fls` FLSs drew (the others stayed parked: fewer were faster).
+    drawing: usize,
     /// First LED on (any FLS) to last LED off (any FLS) in one pass, s (the timed plan).
     illumination_s: f64,
     /// The plan's lower bound on that, s (its optimality gap: docs/notes/multi-fls.md).
@@ -269,6 +273,7 @@ pub fn fly_letter(
         version: 1,
         letter: &plan.name,
         fls: k,
+        drawing: fleet.drones.iter().filter(|d| !d.pieces.is_empty()).count(),
         illumination_s: fleet.illumination_s,
         illumination_lower_bound_s: fleet.lower_bound_s,
         delta_traj_mm: delta,
@@ -307,6 +312,7 @@ pub fn fly_letter(
                         [q.stroke, q.part, q.parts]
                     })
                     .collect(),
+                parked: d.pieces.is_empty(),
                 start_delay_s: d.start_delay_s,
                 wait_s: d.wait_s,
                 summary: s,
