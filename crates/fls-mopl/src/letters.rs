@@ -194,6 +194,28 @@ pub fn parse_strokes(text: &str, name: &str, what: &str) -> Result<Shape, PlanEr
     Ok(shape)
 }
 
+/// A warning when a shape would be drawn as a flat line because its height axis never changes
+/// while its depth axis does — the mark of a shape written with the other axis up (design frame: y
+/// up, z depth; metres: z up, y depth). `None` when the shape has height.
+pub fn flatness_warning(shape: &Shape) -> Option<String> {
+    let (up, depth, up_name, depth_name, frame) = match shape.frame {
+        StrokeFrame::Design => (1, 2, "y", "z", "design frame (x right, y up, z depth)"),
+        StrokeFrame::Metres => (2, 1, "z", "y", "metres frame (x right, y depth, z up)"),
+    };
+    let span = |axis: usize| {
+        let vals = shape.strokes.iter().flatten().map(|p| p[axis]);
+        let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        hi - lo
+    };
+    (span(up) < 1e-9 && span(depth) > 1e-9).then(|| {
+        format!(
+            "{}: every control point has the same {up_name} but {depth_name} varies; in the {frame} {up_name} is up, \
+             so the shape is drawn as a flat line — swap {up_name} and {depth_name} if {depth_name} was meant to be up",
+            shape.name
+        )
+    })
+}
+
 /// Checks that a shape can be planned: at least one stroke, each with ≥ 2 finite control points,
 /// no two consecutive ones coincident.
 pub fn validate_strokes(strokes: &[Vec<Point3<f64>>], what: &str) -> Result<(), PlanError> {
@@ -239,6 +261,21 @@ fn kind(v: &serde_json::Value) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_shape_written_with_the_other_axis_up_is_flagged() {
+        let flat = parse_strokes(r#"{"strokes": [[[0, 0, 0], [0.8, 0, 2]]]}"#, "Z", "t").unwrap();
+        let w = flatness_warning(&flat).unwrap();
+        assert!(w.contains("same y") && w.contains("flat line"), "{w}");
+        let metres =
+            parse_strokes(r#"{"strokes": [[[0, 0, 0], [0.4, 0.3, 0]]], "frame": "metres"}"#, "Z", "t")
+                .unwrap();
+        assert!(flatness_warning(&metres).unwrap().contains("same z"));
+        // A horizontal bar alone is flat on purpose: no depth, no warning; real letters have height.
+        let bar = parse_strokes(r#"[[[0, 1, 0], [0.8, 1, 0]]]"#, "-", "t").unwrap();
+        assert_eq!(flatness_warning(&bar), None);
+        assert_eq!(flatness_warning(&builtin('E').unwrap()), None);
+    }
 
     #[test]
     fn builtin_table_has_26_letters() {

@@ -80,6 +80,20 @@ fn stop_quietly_on_broken_pipe() {
     }));
 }
 
+/// The error and its causes, each once: a cause whose text the message already holds (an error
+/// that prints its source, and also reports it as its source) is not repeated.
+fn error_text(err: &anyhow::Error) -> String {
+    let mut text = err.to_string();
+    for cause in err.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
+}
+
 fn main() {
     stop_quietly_on_broken_pipe();
     let cli = match Cli::try_parse() {
@@ -135,7 +149,7 @@ fn main() {
         if broken_pipe {
             std::process::exit(EXIT_BROKEN_PIPE);
         }
-        eprintln!("error: {err:#}");
+        eprintln!("error: {}", error_text(&err));
         std::process::exit(exit::code_for(&err));
     }
 }

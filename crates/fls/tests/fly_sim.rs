@@ -49,6 +49,8 @@ fn fly(dir: &Path, port: u16, traj: &Path, extra: &[&str]) -> Child {
         .arg("--position-source")
         .arg(format!("shm:{}", dir.join("shm").display()))
         .args(extra)
+        // Without --log, fly writes a new runs/fly-<timestamp>: keep it in the test's folder.
+        .current_dir(dir)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -77,6 +79,7 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
         Duration::from_secs(90),
     );
     assert!(out.status.success(), "{}", text(&out));
+    assert!(text(&out).contains("Δ_Traj of the flight controller's position estimate"), "{}", text(&out));
     let rows = std::fs::read_to_string(log.join("flight.csv")).unwrap();
     assert!(rows.lines().count() > 100 * 20, "at least 100 rows per second");
     for phase in ["takeoff", "approach", "hold", "trajectory", "return", "land"] {

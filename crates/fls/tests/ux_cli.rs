@@ -157,3 +157,39 @@ fn an_output_name_the_export_does_not_write_is_refused() {
         .assert()
         .success();
 }
+
+#[test]
+fn a_shape_written_with_z_up_plans_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let strokes = dir.path().join("z_up.json");
+    std::fs::write(&strokes, r#"{"strokes": [[[0, 0, 0], [0.4, 0, 1], [0.8, 0, 2]]]}"#).unwrap();
+    let o = fls()
+        .args(["plan", "Z", "--strokes"])
+        .arg(&strokes)
+        .arg("-o")
+        .arg(dir.path().join("z.json"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("warning") && err.contains("same y") && err.contains("flat line"), "{err}");
+}
+
+#[test]
+fn fly_to_a_closed_port_says_why_once_and_leaves_no_log_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = dir.path().join("n.json");
+    fls().args(["plan", "N", "-o"]).arg(&traj).assert().success();
+    let o = fls()
+        .current_dir(dir.path())
+        .args(["fly", "--connect", "tcp:127.0.0.1:9", "--position-source", "none", "--trajectory"])
+        .arg(&traj)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.matches("Connection refused").count(), 1, "{err}");
+    let left: Vec<_> =
+        std::fs::read_dir(dir.path().join("runs")).map(|d| d.flatten().collect()).unwrap_or_default();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

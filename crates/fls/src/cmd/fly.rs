@@ -12,7 +12,7 @@ use fls_offboard::camera_source::{CameraPipeline, CameraSource, CameraSourceConf
 use fls_offboard::led::LogLed;
 use fls_offboard::link::{Address, Tlog};
 use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
-use fls_offboard::summary::{Localization, RunContext};
+use fls_offboard::summary::{Localization, RunContext, RunSummary};
 use fls_offboard::{summarize, Failsafe, MissionConfig, MissionRunner};
 use fls_sim::{SimConfig, VehicleLimits};
 use fls_vision::CameraConfig;
@@ -80,7 +80,8 @@ pub struct FlyArgs {
     /// Frame rate requested from the camera, Hz.
     #[arg(long, default_value_t = 120.0, value_name = "HZ")]
     camera_fps: f64,
-    /// Folder for flight.csv, summary.json and mavlink.tlog (every frame sent and received).
+    /// Folder for flight.csv, summary.json and mavlink.tlog (every frame sent and received)
+    /// [default: a new runs/fly-<UTC timestamp>; nothing is left there when the connection fails].
     #[arg(long, value_name = "DIR")]
     log: Option<PathBuf>,
     /// Check the trajectory and print the plan; do not connect.
@@ -292,16 +293,16 @@ pub fn run(args: FlyArgs) -> Result<()> {
         return Ok(());
     }
     let (source, camera_stats) = open_position_source(source, &args)?;
-    let tlog = match &args.log {
-        Some(dir) => {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating --log {}", dir.display()))?;
-            Some(Tlog::create(&dir.join("mavlink.tlog"))?)
-        }
-        None => None,
-    };
+    let log = LogFolder::open(args.log.as_deref())?;
+    let tlog = Some(Tlog::create(&log.dir.join("mavlink.tlog"))?);
     let interrupt = interrupt_on_signals()?;
-    let mut vehicle = MavlinkVehicle::connect(&address, LinkConfig::default(), source, led, tlog)
-        .with_context(|| format!("connecting to {address}"))?;
+    let mut vehicle = match MavlinkVehicle::connect(&address, LinkConfig::default(), source, led, tlog) {
+        Ok(v) => v,
+        Err(e) => {
+            log.discard();
+            return Err(e).with_context(|| format!("connecting to {address}"));
+        }
+    };
     eprintln!("fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)");
     vehicle.prepare_interruptible(&interrupt).context("preparing the flight controller")?;
     eprintln!("fls fly: EKF healthy; flying {} pass(es) of {}", args.repeat, trajectory_path.display());
@@ -336,11 +337,72 @@ pub fn run(args: FlyArgs) -> Result<()> {
             stats.error.map(|e| format!("; stopped: {e}")).unwrap_or_default()
         );
     }
-    if let Some(dir) = &args.log {
-        write_log(dir, &report, &trajectory, &statustexts, start_unix_s)?;
-    }
+    let summary = write_log(&log.dir, &report, &trajectory, &statustexts, start_unix_s)?;
+    print_delta("fls fly", &summary, &log.dir);
     closed.context("closing the link")?;
     outcome(&report, &mission)
+}
+
+/// Where `fls fly` writes its log: `--log DIR`, or a new `runs/fly-<timestamp>` folder.
+struct LogFolder {
+    dir: PathBuf,
+    /// Made for this run (not given): removed again when the flight never started.
+    made: bool,
+}
+
+impl LogFolder {
+    fn open(given: Option<&Path>) -> Result<Self> {
+        match given {
+            Some(dir) => {
+                std::fs::create_dir_all(dir).with_context(|| format!("creating --log {}", dir.display()))?;
+                Ok(Self { dir: dir.to_path_buf(), made: false })
+            }
+            None => Ok(Self { dir: crate::cmd::new_run_folder(Path::new("runs"), "fly-")?, made: true }),
+        }
+    }
+
+    /// The connection failed before anything flew: remove the (empty) MAVLink logs, and the folder
+    /// when this run made it.
+    fn discard(&self) {
+        for tlog in walk_tlogs(&self.dir) {
+            if std::fs::metadata(&tlog).is_ok_and(|m| m.len() == 0) {
+                let _ = std::fs::remove_file(&tlog);
+            }
+        }
+        if self.made {
+            let _ = remove_empty_dirs(&self.dir);
+        }
+    }
+}
+
+/// The `mavlink.tlog` files in `dir` and its `fls-<i>` folders.
+fn walk_tlogs(dir: &Path) -> Vec<PathBuf> {
+    let mut out = vec![dir.join("mavlink.tlog")];
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        out.extend(entries.flatten().map(|e| e.path().join("mavlink.tlog")));
+    }
+    out.into_iter().filter(|p| p.is_file()).collect()
+}
+
+fn remove_empty_dirs(dir: &Path) -> std::io::Result<()> {
+    for entry in std::fs::read_dir(dir)?.flatten() {
+        if entry.path().is_dir() {
+            let _ = std::fs::remove_dir(entry.path());
+        }
+    }
+    std::fs::remove_dir(dir)
+}
+
+/// Prints the flight's Δ_Traj (of what the rows hold: the flight controller's estimate over
+/// MAVLink) and where the log is.
+fn print_delta(who: &str, summary: &RunSummary, dir: &Path) {
+    let mm = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1} mm"));
+    eprintln!(
+        "{who}: Δ_Traj of the flight controller's position estimate {} (lit: {}); log in {}",
+        mm(summary.delta_traj_mm),
+        mm(summary.delta_traj_lit_mm),
+        dir.display()
+    );
 }
 
 /// A trajectory file, read and checked.
@@ -471,7 +533,7 @@ fn write_log(
     trajectory: &Trajectory,
     statustexts: &[String],
     start_unix_s: f64,
-) -> Result<()> {
+) -> Result<RunSummary> {
     let rows = &report.rows;
     let mut csv = Vec::new();
     write_flight_csv(rows, &mut csv)?;
@@ -499,7 +561,7 @@ fn write_log(
         }
     }
     write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
-    Ok(())
+    Ok(summary)
 }
 
 /// The mission side of `--levers`; the planner-side ones belong to `fls plan`.

@@ -156,23 +156,6 @@ struct RunFile<'a> {
     wall_s: f64,
 }
 
-/// A new folder `runs/<UTC timestamp>`, or `…-2`, `…-3`, … when that exists: each run gets its own
-/// folder, even two started in the same second (the folder is created here, atomically, so two
-/// processes never both take one name).
-fn new_run_folder(root: &Path) -> Result<PathBuf> {
-    std::fs::create_dir_all(root).with_context(|| format!("creating {}", root.display()))?;
-    let stamp = chrono::Utc::now().format("%Y%m%dT%H%M%SZ").to_string();
-    for n in 1..10_000 {
-        let dir = if n == 1 { root.join(&stamp) } else { root.join(format!("{stamp}-{n}")) };
-        match std::fs::create_dir(&dir) {
-            Ok(()) => return Ok(dir),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-            Err(e) => return Err(e).with_context(|| format!("creating the output folder {}", dir.display())),
-        }
-    }
-    anyhow::bail!("{}: 10 000 runs in one second; give --out", root.display())
-}
-
 /// Runs `fls illuminate`.
 pub fn run(args: IlluminateArgs) -> Result<()> {
     if args.repeat == 0 {
@@ -311,7 +294,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
                 .with_context(|| format!("creating the output folder {}", out.display()))?;
             out.clone()
         }
-        None => new_run_folder(Path::new("runs"))?,
+        None => crate::cmd::new_run_folder(Path::new("runs"), "")?,
     };
     let started = std::time::Instant::now();
     let mut summaries = Vec::new();
@@ -723,7 +706,8 @@ mod tests {
     #[test]
     fn run_folders_never_collide() {
         let root = tempfile::tempdir().unwrap();
-        let dirs: Vec<PathBuf> = (0..3).map(|_| new_run_folder(root.path()).unwrap()).collect();
+        let dirs: Vec<PathBuf> =
+            (0..3).map(|_| crate::cmd::new_run_folder(root.path(), "").unwrap()).collect();
         assert!(dirs.iter().all(|d| d.is_dir()));
         assert_ne!(dirs[0], dirs[1]);
         assert_ne!(dirs[1], dirs[2]);

@@ -42,3 +42,21 @@ pub fn read_flight(path: &std::path::Path) -> anyhow::Result<Vec<fls_core::fligh
     }
     Ok(rows)
 }
+
+/// A new folder `<root>/<prefix><UTC timestamp>`, or `…-2`, `…-3`, … when that exists: each run
+/// gets its own folder, even two started in the same second (the folder is created here,
+/// atomically, so two processes never both take one name).
+pub fn new_run_folder(root: &std::path::Path, prefix: &str) -> anyhow::Result<std::path::PathBuf> {
+    use anyhow::Context;
+    std::fs::create_dir_all(root).with_context(|| format!("creating {}", root.display()))?;
+    let stamp = format!("{prefix}{}", chrono::Utc::now().format("%Y%m%dT%H%M%SZ"));
+    for n in 1..10_000 {
+        let dir = if n == 1 { root.join(&stamp) } else { root.join(format!("{stamp}-{n}")) };
+        match std::fs::create_dir(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e).with_context(|| format!("creating the output folder {}", dir.display())),
+        }
+    }
+    anyhow::bail!("{}: 10 000 runs in one second; name the output folder", root.display())
+}

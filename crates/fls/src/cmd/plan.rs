@@ -110,8 +110,12 @@ impl PlannerOptions {
                 let body = std::fs::read_to_string(path).map_err(|e| {
                     bad_input(format!("--strokes {}: cannot read the file: {e}", path.display()))
                 })?;
-                Ok(vec![letters::parse_strokes(&body, text, &format!("--strokes {}", path.display()))
-                    .map_err(|e| bad_input(e.to_string()))?])
+                let shape = letters::parse_strokes(&body, text, &format!("--strokes {}", path.display()))
+                    .map_err(|e| bad_input(e.to_string()))?;
+                if let Some(w) = letters::flatness_warning(&shape) {
+                    eprintln!("warning: --strokes {}: {w}", path.display());
+                }
+                Ok(vec![shape])
             }
             None => letters::shapes_for_text(text).map_err(|e| bad_input(e.to_string())),
         }

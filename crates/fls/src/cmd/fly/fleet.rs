@@ -17,7 +17,7 @@ use serde::Serialize;
 
 use super::{
     check_feasible, flight_volume, fls_limits, interrupt_on_signals, led_backend, mission_config,
-    read_checked_trajectory, unix_now_s, write_log, FlyArgs,
+    print_delta, read_checked_trajectory, unix_now_s, write_log, FlyArgs, LogFolder,
 };
 use crate::cmd::plan::write_atomic;
 use crate::exit::bad_input;
@@ -216,22 +216,23 @@ pub(super) fn run(args: &FlyArgs) -> Result<()> {
         return Ok(());
     }
     let interrupt = interrupt_on_signals()?;
+    let log = LogFolder::open(args.log.as_deref())?;
     let epoch = Instant::now();
     let mut vehicles = Vec::with_capacity(k);
     for (i, m) in members.iter().enumerate() {
-        let tlog = match &args.log {
-            Some(dir) => {
-                let dir = dir.join(format!("fls-{}", i + 1));
-                std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-                Some(Tlog::create(&dir.join("mavlink.tlog"))?)
-            }
-            None => None,
-        };
+        let dir = log.dir.join(format!("fls-{}", i + 1));
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let tlog = Some(Tlog::create(&dir.join("mavlink.tlog"))?);
         let source = m.shm.clone().map(|p| Box::new(ShmSource::new(p)) as Box<dyn PositionSource>);
         let config = LinkConfig { epoch: Some(epoch), ..LinkConfig::default() };
-        let vehicle = MavlinkVehicle::connect(&m.address, config, source, led_backend(&args.led)?, tlog)
-            .with_context(|| format!("FLS {}: connecting to {}", i + 1, m.address))?;
-        vehicles.push(vehicle);
+        match MavlinkVehicle::connect(&m.address, config, source, led_backend(&args.led)?, tlog) {
+            Ok(v) => vehicles.push(v),
+            Err(e) => {
+                drop(vehicles);
+                log.discard();
+                return Err(e).with_context(|| format!("FLS {}: connecting to {}", i + 1, m.address));
+            }
+        }
     }
     for (i, v) in vehicles.iter_mut().enumerate() {
         eprintln!(
@@ -268,12 +269,12 @@ pub(super) fn run(args: &FlyArgs) -> Result<()> {
         let texts = v.statustexts();
         closing.push((texts, v.close().with_context(|| format!("FLS {}: closing the link", i + 1))));
     }
-    if let Some(dir) = &args.log {
-        for (i, (r, m)) in report.reports.iter().zip(&members).enumerate() {
-            write_log(&dir.join(format!("fls-{}", i + 1)), r, &m.trajectory, &closing[i].0, start_unix_s)?;
-        }
-        write_fleet_summary(dir, &report, &members, start_unix_s)?;
+    for (i, (r, m)) in report.reports.iter().zip(&members).enumerate() {
+        let dir = log.dir.join(format!("fls-{}", i + 1));
+        let summary = write_log(&dir, r, &m.trajectory, &closing[i].0, start_unix_s)?;
+        print_delta(&format!("fls fly: FLS {}", i + 1), &summary, &dir);
     }
+    write_fleet_summary(&log.dir, &report, &members, start_unix_s)?;
     for (_, closed) in closing {
         closed?;
     }
