@@ -187,6 +187,18 @@ impl Trajectory {
         self.fragments.iter().all(|f| f.accelerations.is_some())
     }
 
+    /// Gives the trajectory its acceleration feed-forward ([`Trajectory::derive_accelerations`])
+    /// when `on`, or removes it.
+    pub fn set_feed_forward(&mut self, on: bool) {
+        if on {
+            self.derive_accelerations();
+        } else {
+            for f in &mut self.fragments {
+                f.accelerations = None;
+            }
+        }
+    }
+
     /// Fills every fragment's accelerations with the second central difference of the positions,
     /// a_k = (p_{k+1} − 2·p_k + p_{k−1}) / τ², over `start_position` followed by every setpoint; past
     /// the last setpoint the path continues with its velocity. This is the path's acceleration at

@@ -13,12 +13,13 @@
 //! last one is there, and one alarm that lands all when any fails safe.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::Arc;
 
 use fls_core::flight_log::{FlightRow, Phase};
 use fls_core::vehicle::Vehicle;
 use fls_core::Trajectory;
 
+use crate::gate::{FleetMember, StartGate, GATE_POLL_S};
 use crate::mission::{Failsafe, MissionConfig, MissionReport, MissionRunner};
 use crate::OffboardError;
 
@@ -113,62 +114,6 @@ pub fn fly_fleet<V: Vehicle, E: From<OffboardError>>(
     Ok(FleetReport { reports, first_failsafe })
 }
 
-/// How often a vehicle holding at its start looks at the start gate, s.
-pub(crate) const GATE_POLL_S: f64 = 0.25;
-
-/// Where vehicles flown together meet before their first pass: each records the (shared) vehicle
-/// time at which it reached its start; once all have, the fleet's first pass starts `lead_s` after
-/// the last arrival, so every vehicle can finish the hold it is streaming and still hold `hold_s`.
-#[derive(Debug)]
-pub(crate) struct StartGate {
-    arrivals: Mutex<Vec<Option<f64>>>,
-    lead_s: f64,
-    timeout_s: f64,
-}
-
-impl StartGate {
-    fn new(members: usize, lead_s: f64, timeout_s: f64) -> Self {
-        Self { arrivals: Mutex::new(vec![None; members]), lead_s, timeout_s }
-    }
-
-    /// Member `index` is at its start at vehicle time `t_s`.
-    pub(crate) fn arrive(&self, index: usize, t_s: f64) {
-        let mut arrivals = self.arrivals.lock().unwrap_or_else(PoisonError::into_inner);
-        if let Some(slot) = arrivals.get_mut(index) {
-            *slot = Some(t_s);
-        }
-    }
-
-    /// The fleet's start (vehicle time, s) once every member has arrived.
-    pub(crate) fn start_time(&self) -> Option<f64> {
-        let arrivals = self.arrivals.lock().unwrap_or_else(PoisonError::into_inner);
-        let last = arrivals.iter().try_fold(f64::NEG_INFINITY, |m, a| a.map(|a| m.max(a)))?;
-        Some(last + self.lead_s)
-    }
-
-    /// How long a member waits at the gate before giving up (`late_start`), s.
-    pub(crate) fn timeout_s(&self) -> f64 {
-        self.timeout_s
-    }
-}
-
-/// What a mission needs to fly as one of a fleet flown together.
-#[derive(Debug, Clone)]
-pub(crate) struct FleetMember {
-    pub(crate) gate: Arc<StartGate>,
-    pub(crate) index: usize,
-    alarm: Arc<AtomicBool>,
-    /// The vehicle time that is the log's `t_s = 0` for every member.
-    pub(crate) log_zero_s: Option<f64>,
-}
-
-impl FleetMember {
-    /// This member failed safe: the others land.
-    pub(crate) fn raise_alarm(&self) {
-        self.alarm.store(true, Ordering::SeqCst);
-    }
-}
-
 /// Flies `trajectories[i]` on `vehicles[i]` side by side in real time, one thread a vehicle, with
 /// `config` (its `start_at_s` is not used: the start gate times the first pass). The vehicles'
 /// clocks must share one zero (`LinkConfig::epoch`); every log starts at `log_zero_s` on it, so all
@@ -218,12 +163,7 @@ pub fn fly_together<V: Vehicle + Send>(
             .zip(trajectories)
             .enumerate()
             .map(|(index, (vehicle, trajectory))| {
-                let member = FleetMember {
-                    gate: gate.clone(),
-                    index,
-                    alarm: abort.clone(),
-                    log_zero_s: Some(log_zero_s),
-                };
+                let member = FleetMember::new(gate.clone(), index, abort.clone(), log_zero_s);
                 let config = config.clone();
                 let abort = abort.clone();
                 scope.spawn(move || {

@@ -32,6 +32,7 @@
 pub mod camera_source;
 pub mod error;
 pub mod fleet;
+mod gate;
 pub mod led;
 pub mod link;
 pub mod mavlink_vehicle;

@@ -26,7 +26,7 @@ use fls_core::{SegmentState, Trajectory};
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::fleet::FleetMember;
+use crate::gate::FleetMember;
 use crate::led::{LedPlan, LitFragmentStyle, ResolvedLedPlan};
 use crate::tracking::{identify_lead, AxisLead, Lead, Learning, OuterState, Timeline, TrackingConfig};
 use crate::OffboardError;
@@ -807,7 +807,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         tau_s: f64,
     ) -> Result<(f64, f64), Stop> {
         member.gate.arrive(member.index, start_s);
-        let n = (crate::fleet::GATE_POLL_S / tau_s).ceil().max(1.0) as usize;
+        let n = (crate::gate::GATE_POLL_S / tau_s).ceil().max(1.0) as usize;
         let chunk: Vec<StreamPoint> =
             (1..=n).map(|k| StreamPoint { due_s: k as f64 * tau_s, ..*hold }).collect();
         let chunk_s = n as f64 * tau_s;

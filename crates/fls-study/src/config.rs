@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::Acceptance;
 use crate::design::{self, Assignment};
+pub use crate::stimulus::Stimulus;
 use crate::StudyError;
 
 /// The four golden trajectories of the paper's letters (see `assets/README.md` for provenance).
@@ -34,40 +35,6 @@ pub const PAPER_QUESTION: &str = "What did you see? If unsure, provide your best
 
 /// The longest answer accepted, in characters.
 pub const MAX_ANSWER_CHARS: usize = 200;
-
-/// What a participant is shown for one letter.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Stimulus {
-    /// A trajectory in the reference JSON format (DESIGN §3), animated at its own fps.
-    Trajectory {
-        /// The trajectory file's JSON text.
-        json: String,
-    },
-    /// A flight log (`flight.csv`, DESIGN §3): the true positions while `phase` is `trajectory`,
-    /// lit where `led` is 1, animated at the log's own timing.
-    FlightLog {
-        /// The CSV text.
-        csv: String,
-    },
-    /// An uploaded video file, looped.
-    Video {
-        /// The asset id returned by the upload.
-        asset_id: i64,
-    },
-    /// Several FLSs drawing one letter on one clock (`fls illuminate --fls K`'s
-    /// `fls-<i>/trajectory.json`): one light each, animated together.
-    Fleet {
-        /// Each FLS's trajectory JSON text.
-        trajectories: Vec<String>,
-    },
-    /// Several FLSs' flight logs on one clock (`<letter>/fls-<i>/flight.csv`): the true positions
-    /// of each while its `phase` is `trajectory`, all from the earliest such row.
-    FleetFlightLogs {
-        /// Each FLS's CSV text.
-        csvs: Vec<String>,
-    },
-}
 
 /// The most conditions a study may have.
 pub const MAX_CONDITIONS: usize = 8;

@@ -5,7 +5,6 @@ use std::fmt::Write;
 
 use crate::analysis::{self, Acceptance, Report, ResponseRow};
 use crate::legibility::MachineReading;
-use crate::server::html_escape;
 
 fn num(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "–".to_string(), |x| format!("{x:.digits$}"))
@@ -203,4 +202,13 @@ fn conditions_section(
         num(t.statistic, 3),
         p_cell(t.p)
     );
+}
+
+/// Escapes text for HTML.
+pub(crate) fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&#39;")
 }

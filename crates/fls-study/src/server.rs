@@ -35,6 +35,7 @@ use serde_json::json;
 use crate::analysis::{self, Acceptance};
 use crate::config::StudyConfig;
 use crate::design;
+use crate::report_html::html_escape;
 use crate::stimulus;
 use crate::store::{NewResponse, Refusal, Store};
 use crate::StudyError;
@@ -591,13 +592,4 @@ async fn admin_upload_asset(
 /// A fresh random admin token (128 bits from the thread's OS-seeded generator, hex).
 pub fn random_token() -> String {
     format!("{:032x}", rand::random::<u128>())
-}
-
-/// Escapes text for HTML.
-pub(crate) fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-        .replace('\'', "&#39;")
 }

@@ -5,9 +5,41 @@
 //! draws them on a dark canvas in real time and loops, so the animation lasts as long as the flight.
 //! Several FLSs drawing one letter become several paths on one clock.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::config::Stimulus;
+/// What a participant is shown for one letter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Stimulus {
+    /// A trajectory in the reference JSON format (DESIGN §3), animated at its own fps.
+    Trajectory {
+        /// The trajectory file's JSON text.
+        json: String,
+    },
+    /// A flight log (`flight.csv`, DESIGN §3): the true positions while `phase` is `trajectory`,
+    /// lit where `led` is 1, animated at the log's own timing.
+    FlightLog {
+        /// The CSV text.
+        csv: String,
+    },
+    /// An uploaded video file, looped.
+    Video {
+        /// The asset id returned by the upload.
+        asset_id: i64,
+    },
+    /// Several FLSs drawing one letter on one clock (`fls illuminate --fls K`'s
+    /// `fls-<i>/trajectory.json`): one light each, animated together.
+    Fleet {
+        /// Each FLS's trajectory JSON text.
+        trajectories: Vec<String>,
+    },
+    /// Several FLSs' flight logs on one clock (`<letter>/fls-<i>/flight.csv`): the true positions
+    /// of each while its `phase` is `trajectory`, all from the earliest such row.
+    FleetFlightLogs {
+        /// Each FLS's CSV text.
+        csvs: Vec<String>,
+    },
+}
 
 /// The light's path as the page draws it.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -555,12 +555,4 @@ fn closest_turn(pose: &Pose, yaw_ref: f64) -> Pose {
     best.1
 }
 
-/// `a − b` wrapped to (−π, π].
-pub fn angle_diff(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(std::f64::consts::TAU);
-    if d > std::f64::consts::PI {
-        d - std::f64::consts::TAU
-    } else {
-        d
-    }
-}
+pub use crate::pose::angle_diff;

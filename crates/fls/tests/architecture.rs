@@ -126,3 +126,112 @@ fn crates_depend_only_as_architecture_md_allows() {
     }
     assert_eq!(seen, allowed.len(), "ARCHITECTURE.md lists crates the workspace does not have");
 }
+
+/// A crate's modules (path from the crate root, `[]` for `lib.rs`/`main.rs`) and the modules each
+/// one's non-test code names (`crate::…` and `super::…` paths, outside comments).
+fn module_references(src: &Path) -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
+    let mut files = Vec::new();
+    sources(src, &mut files);
+    let module_of = |f: &Path| -> Vec<String> {
+        let rel = f.strip_prefix(src).unwrap().with_extension("");
+        let mut parts: Vec<String> = rel.iter().map(|p| p.to_string_lossy().to_string()).collect();
+        if matches!(parts.last().map(String::as_str), Some("mod" | "lib" | "main")) {
+            parts.pop();
+        }
+        parts
+    };
+    let modules: BTreeSet<Vec<String>> =
+        files.iter().filter(|f| f.extension().is_some_and(|e| e == "rs")).map(|f| module_of(f)).collect();
+    let mut out = BTreeMap::new();
+    for f in files.iter().filter(|f| f.extension().is_some_and(|e| e == "rs")) {
+        let me = module_of(f);
+        let text = std::fs::read_to_string(f).unwrap();
+        let code = text.split("#[cfg(test)]").next().unwrap_or("");
+        let mut refs = BTreeSet::new();
+        for line in code.lines() {
+            let line = line.split("//").next().unwrap_or("");
+            for (prefix, base) in
+                [("crate::", Vec::new()), ("super::", me[..me.len().saturating_sub(1)].to_vec())]
+            {
+                for (i, _) in line.match_indices(prefix) {
+                    if i > 0 && line[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_') {
+                        continue;
+                    }
+                    let path: Vec<String> = line[i + prefix.len()..]
+                        .split("::")
+                        .map(|seg| {
+                            seg.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect::<String>()
+                        })
+                        .take_while(|seg| !seg.is_empty())
+                        .collect();
+                    // The longest prefix that is a module of this crate.
+                    let mut target = base.clone();
+                    for seg in path {
+                        let mut next = target.clone();
+                        next.push(seg);
+                        if modules.contains(&next) {
+                            target = next;
+                        } else {
+                            break;
+                        }
+                    }
+                    refs.insert(target);
+                }
+            }
+        }
+        out.insert(me, refs);
+    }
+    out
+}
+
+#[test]
+fn no_module_imports_a_module_that_imports_it_back() {
+    let mut circles = Vec::new();
+    for entry in std::fs::read_dir(root().join("crates")).unwrap().flatten() {
+        let src = entry.path().join("src");
+        if !src.is_dir() {
+            continue;
+        }
+        let refs = module_references(&src);
+        // Sibling graphs: for two modules that neither contains the other, an edge between the
+        // children of their deepest common ancestor (a module and its own submodules are one unit).
+        let mut edges: BTreeSet<(Vec<String>, Vec<String>)> = BTreeSet::new();
+        for (from, tos) in &refs {
+            for to in tos {
+                let common = from.iter().zip(to).take_while(|(a, b)| a == b).count();
+                if common == from.len() || common == to.len() {
+                    continue;
+                }
+                edges.insert((from[..=common].to_vec(), to[..=common].to_vec()));
+            }
+        }
+        // Any circle, of any length: a module reached again from itself.
+        let next = |m: &Vec<String>| -> Vec<Vec<String>> {
+            edges.iter().filter(|(a, _)| a == m).map(|(_, b)| b.clone()).collect()
+        };
+        for (start, _) in &edges {
+            let mut stack: Vec<(Vec<String>, Vec<Vec<String>>)> = vec![(start.clone(), vec![start.clone()])];
+            let mut seen = BTreeSet::new();
+            while let Some((m, path)) = stack.pop() {
+                for n in next(&m) {
+                    if &n == start {
+                        let names: Vec<String> = path.iter().map(|p| p.join("::")).collect();
+                        circles.push(format!(
+                            "{}: {} -> {}",
+                            entry.file_name().to_string_lossy(),
+                            names.join(" -> "),
+                            start.join("::")
+                        ));
+                    } else if seen.insert(n.clone()) {
+                        let mut p = path.clone();
+                        p.push(n.clone());
+                        stack.push((n, p));
+                    }
+                }
+            }
+        }
+    }
+    circles.sort();
+    circles.dedup();
+    assert!(circles.is_empty(), "modules that import each other: {circles:?}");
+}

@@ -277,8 +277,8 @@ pub fn refine_pose_with_tilt_prior(
         let cx = (1.0 - r3.x * r3.x).max(1e-12).sqrt();
         let (roll, pitch) = (r3.y.atan2(r3.z), -r3.x.clamp(-1.0, 1.0).asin());
         let r0 = Vector2::new(
-            w * crate::localizer::angle_diff(roll, prior_rp_rad.0),
-            w * crate::localizer::angle_diff(pitch, prior_rp_rad.1),
+            w * super::angle_diff(roll, prior_rp_rad.0),
+            w * super::angle_diff(pitch, prior_rp_rad.1),
         );
         let d_roll = Vector3::new(0.0, r3.z, -r3.y) / yz2;
         let d_pitch = Vector3::new(-1.0 / cx, 0.0, 0.0);

@@ -14,6 +14,16 @@ pub mod lm;
 
 use nalgebra::{Point3, Rotation3, Vector2, Vector3};
 
+/// `a − b` wrapped to (−π, π].
+pub fn angle_diff(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    if d > std::f64::consts::PI {
+        d - std::f64::consts::TAU
+    } else {
+        d
+    }
+}
+
 /// A marker pose in the camera frame (solvePnP's `R`, `tvec`), from which the camera's pose in the
 /// marker frame follows.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -14,7 +14,7 @@ use fls_offboard::{fly_fleet, summarize, MissionConfig};
 use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle};
 use serde::Serialize;
 
-use crate::cmd::plan::write_atomic;
+use crate::cmd::write_atomic;
 use crate::exit::bad_input;
 
 /// The separation rules of several FLSs (`fls illuminate --fls K`, `fls fly` with several
@@ -172,7 +172,7 @@ pub fn plan_letter(
     let mut fleet =
         plan_fleet(shape, &plan.settings, &options, &args.options()).map_err(|e| bad_input(e.to_string()))?;
     for d in &mut fleet.drones {
-        super::illuminate::set_feed_forward(&mut d.trajectory, f.feed_forward);
+        d.trajectory.set_feed_forward(f.feed_forward);
     }
     Ok(fleet)
 }

@@ -17,8 +17,8 @@ use fls_offboard::{summarize, Failsafe, MissionConfig, MissionRunner};
 use fls_sim::{SimConfig, VehicleLimits};
 use fls_vision::CameraConfig;
 
-use crate::cmd::plan::write_atomic;
 use crate::cmd::sim_options::{check_feasible, FlightVolume, LedOptions};
+use crate::cmd::write_atomic;
 use crate::exit::bad_input;
 
 mod fleet;

@@ -16,8 +16,9 @@ use fls_offboard::{summarize, MissionConfig, MissionRunner};
 use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle, VehicleLimits};
 use serde::Serialize;
 
-use crate::cmd::plan::{write_atomic, PlannerOptions, ProfileArg};
+use crate::cmd::plan::{PlannerOptions, ProfileArg};
 use crate::cmd::sim_options::{check_feasible, load_params, parse_blackout, FlightVolume, LedOptions};
+use crate::cmd::write_atomic;
 use crate::exit::{bad_input, failsafe_abort};
 
 /// Where the FLS's position estimates come from.
@@ -240,7 +241,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     let shapes = planner.shapes(&args.letters)?;
     let mut plans = planner.plan_all(&args.letters, paper_defaults)?;
     for plan in &mut plans {
-        set_feed_forward(&mut plan.trajectory, levers.feed_forward);
+        plan.trajectory.set_feed_forward(levers.feed_forward);
     }
     let volume = FlightVolume {
         takeoff_altitude_m: args.takeoff_altitude,
@@ -613,17 +614,6 @@ fn write_letter(
             Ok(())
         }
         other => other,
-    }
-}
-
-/// Gives `t` its acceleration feed-forward (from its positions) or removes it.
-pub(super) fn set_feed_forward(t: &mut Trajectory, on: bool) {
-    if on {
-        t.derive_accelerations();
-    } else {
-        for f in &mut t.fragments {
-            f.accelerations = None;
-        }
     }
 }
 

@@ -60,3 +60,13 @@ pub fn new_run_folder(root: &std::path::Path, prefix: &str) -> anyhow::Result<st
     }
     anyhow::bail!("{}: 10 000 runs in one second; name the output folder", root.display())
 }
+
+/// Writes `bytes` to `path` through a temporary file in the same folder, so a reader never sees a
+/// half-written file.
+pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let tmp =
+        path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("out")));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+}

@@ -233,14 +233,5 @@ pub fn write_plan(plan: &Plan, format: FormatArg, path: &Path) -> Result<()> {
         FormatArg::Animation => plan.animation().write_json(&mut buf)?,
         FormatArg::Csv => plan.trajectory.write_csv(&mut buf)?,
     }
-    write_atomic(path, &buf)
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder, so a reader never sees a
-/// half-written file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp =
-        path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("out")));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+    crate::cmd::write_atomic(path, &buf)
 }

@@ -19,7 +19,7 @@ use super::{
     check_feasible, flight_volume, fls_limits, interrupt_on_signals, led_backend, mission_config,
     print_delta, read_checked_trajectory, unix_now_s, write_log, FlyArgs, LogFolder,
 };
-use crate::cmd::plan::write_atomic;
+use crate::cmd::write_atomic;
 use crate::exit::bad_input;
 
 /// Most vehicles one `fls fly` drives.

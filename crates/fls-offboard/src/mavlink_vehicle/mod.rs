@@ -32,10 +32,12 @@ use nalgebra::{Point3, Vector3};
 
 use crate::led::{Led, LedError};
 use crate::link::{self, Address, FrameReader, LinkError, Tlog};
-use crate::odometry::odometry_loop;
+mod forwarder;
+
 pub use crate::odometry::{
     FcAttitude, PositionSample, PositionSource, ShmSource, ODOMETRY_QUALITY_VALID, ODOMETRY_RESET_GAP_S,
 };
+use forwarder::odometry_loop;
 
 /// ArduCopter's GUIDED custom mode.
 pub const COPTER_MODE_GUIDED: u32 = 4;
