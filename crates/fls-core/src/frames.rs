@@ -7,7 +7,7 @@
 //! Each conversion is exactly one function here, tested below; nothing else in fls converts frames
 //! by hand.
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
 /// The takeoff altitude of the reference controller, which is also the letter's bottom (DESIGN §5).
 pub const DEFAULT_TAKEOFF_ALTITUDE_M: f64 = 1.0;
@@ -44,9 +44,58 @@ pub fn localizer_record_from_ned(p_ned: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(-p_ned.y, p_ned.x, -p_ned.z)
 }
 
+/// Rotation marker → NED: the floor marker is laid with its x east, y south and z down (into the
+/// floor), which makes a level camera above it see the marker frame's axes as its own (DESIGN §2).
+fn ned_from_marker_rotation() -> Rotation3<f64> {
+    Rotation3::from_matrix_unchecked(Matrix3::new(
+        0.0, -1.0, 0.0, //
+        1.0, 0.0, 0.0, //
+        0.0, 0.0, 1.0,
+    ))
+}
+
+/// A marker-frame point (origin at the marker's centre, z into the floor) in the vehicle's NED
+/// frame, given where the marker's centre is in NED.
+pub fn ned_from_marker(p_marker: &Point3<f64>, marker_origin_ned_m: &Point3<f64>) -> Point3<f64> {
+    marker_origin_ned_m + ned_from_marker_rotation() * p_marker.coords
+}
+
+/// The inverse of [`ned_from_marker`].
+pub fn marker_from_ned(p_ned: &Point3<f64>, marker_origin_ned_m: &Point3<f64>) -> Point3<f64> {
+    Point3::from(ned_from_marker_rotation().inverse() * (p_ned - marker_origin_ned_m))
+}
+
+/// A marker-frame direction in NED (the rotation of [`ned_from_marker`]).
+pub fn ned_from_marker_direction() -> Rotation3<f64> {
+    ned_from_marker_rotation()
+}
+
+/// Rotation camera → body (FRD) of the FLS's downward camera: image x is the body's right, image y
+/// its tail, the optical axis down — a turn of +90° about z.
+pub fn body_from_camera() -> Rotation3<f64> {
+    Rotation3::from_matrix_unchecked(Matrix3::new(
+        0.0, -1.0, 0.0, //
+        1.0, 0.0, 0.0, //
+        0.0, 0.0, 1.0,
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_marker_lies_east_south_down_and_the_camera_turned_90_degrees() {
+        let origin = Point3::new(0.5, -0.25, 0.0);
+        let east = ned_from_marker(&Point3::new(1.0, 0.0, 0.0), &origin) - origin;
+        let south = ned_from_marker(&Point3::new(0.0, 1.0, 0.0), &origin) - origin;
+        assert!((east - Vector3::new(0.0, 1.0, 0.0)).norm() < 1e-12);
+        assert!((south - Vector3::new(-1.0, 0.0, 0.0)).norm() < 1e-12);
+        let p = Point3::new(0.3, -0.7, 1.1);
+        assert!((marker_from_ned(&ned_from_marker(&p, &origin), &origin) - p).norm() < 1e-12);
+        let rz90 = Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+        assert!((body_from_camera().matrix() - rz90.matrix()).norm() < 1e-12);
+    }
 
     #[test]
     fn letter_to_ned_and_back() {

@@ -23,6 +23,7 @@
 //! formats through `std::io` readers and writers.
 #![deny(missing_docs)]
 
+pub mod ardupilot;
 pub mod error;
 pub mod flight_log;
 pub mod frames;

@@ -60,9 +60,65 @@ pub fn decode_record(bytes: &[u8]) -> Option<LocalizerRecord> {
     })
 }
 
+/// Writes records in place at the start of a file (created when missing), keeping the file open
+/// between records, so a reader that has it mapped sees each update: the one writer of the record,
+/// for the localizer (`fls localize --shm`) and the simulator's virtual localizer alike.
+#[derive(Debug)]
+pub struct RecordWriter {
+    path: std::path::PathBuf,
+    file: Option<std::fs::File>,
+}
+
+impl RecordWriter {
+    /// A writer of the record at `path` (opened at the first write).
+    pub fn new(path: impl Into<std::path::PathBuf>) -> Self {
+        Self { path: path.into(), file: None }
+    }
+
+    /// Where the record is.
+    pub fn path(&self) -> &std::path::Path {
+        &self.path
+    }
+
+    /// Writes `rec` (all 40 bytes) over the previous record.
+    ///
+    /// # Errors
+    /// Opening or writing the file.
+    pub fn write(&mut self, rec: &LocalizerRecord) -> std::io::Result<()> {
+        use std::io::{Seek, SeekFrom, Write};
+        let file = match &mut self.file {
+            Some(f) => f,
+            None => self.file.insert(
+                std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(&self.path)?,
+            ),
+        };
+        file.seek(SeekFrom::Start(0))?;
+        file.write_all(&encode_record(rec))
+    }
+}
+
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_writer_overwrites_the_record_in_place() {
+        let dir = std::env::temp_dir().join(format!("fls-core-shm-{}", std::process::id()));
+        let mut w = RecordWriter::new(&dir);
+        let rec = |x: f32| LocalizerRecord {
+            valid: true,
+            xyz_m: [x, 0.0, 0.0],
+            rpy_rad: [0.0; 3],
+            timestamp_s: Some(1.0),
+        };
+        w.write(&rec(1.0)).unwrap();
+        w.write(&rec(2.0)).unwrap();
+        let bytes = std::fs::read(w.path()).unwrap();
+        assert_eq!(bytes.len(), RECORD_LEN);
+        assert_eq!(decode_record(&bytes).unwrap(), rec(2.0));
+        let _ = std::fs::remove_file(&dir);
+    }
 
     #[test]
     fn round_trip_and_layout() {

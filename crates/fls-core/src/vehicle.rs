@@ -11,28 +11,7 @@ use nalgebra::{Point3, Vector3};
 /// indoors; the reference lab's coordinates are not known, so a point in Los Angeles.
 pub const DEFAULT_EKF_ORIGIN: (f64, f64, f64) = (34.0205, -118.2856, 70.0);
 
-/// The name of an ArduCopter custom mode (<https://ardupilot.org/copter/docs/parameters.html#fltmode1>).
-pub fn copter_mode_name(custom_mode: u32) -> &'static str {
-    match custom_mode {
-        0 => "STABILIZE",
-        1 => "ACRO",
-        2 => "ALT_HOLD",
-        3 => "AUTO",
-        4 => "GUIDED",
-        5 => "LOITER",
-        6 => "RTL",
-        7 => "CIRCLE",
-        9 => "LAND",
-        11 => "DRIFT",
-        13 => "SPORT",
-        16 => "POSHOLD",
-        17 => "BRAKE",
-        18 => "THROW",
-        20 => "GUIDED_NOGPS",
-        21 => "SMART_RTL",
-        _ => "UNKNOWN",
-    }
-}
+pub use crate::ardupilot::copter_mode_name;
 
 /// The flight controller's mode, as far as the mission cares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

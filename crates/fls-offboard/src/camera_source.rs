@@ -102,8 +102,8 @@ pub fn ned_from_camera_in_marker(camera_in_marker_m: &Point3<f64>, camera_yaw_ra
 /// `marker_from_camera = Rz Ry Rx`) for the body's roll and pitch, with the camera looking down,
 /// image top to the nose, image x to the right wing (module docs).
 pub fn camera_prior_from_fc_attitude(roll_rad: f64, pitch_rad: f64) -> AttitudePrior {
-    // body_from_camera: camera x = body y (right), camera y = −body x (tail), z = z: Rz(+90°).
-    let body_from_camera = Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+    // Camera x = body y (right), camera y = −body x (tail), z = z: Rz(+90°), fls-core's mounting.
+    let body_from_camera = fls_core::frames::body_from_camera();
     // At heading 0 take the marker frame along the camera's axes (x right wing, y tail, z down);
     // any other heading or marker placement only adds a turn about z, i.e. changes the yaw.
     let level_from_body = Rotation3::from_euler_angles(roll_rad, pitch_rad, 0.0);

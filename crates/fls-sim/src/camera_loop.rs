@@ -50,7 +50,7 @@
 //! view, and the last centimetres of the landing, are dead-reckoned.
 use std::sync::{Arc, Mutex};
 
-use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Point2, Point3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -255,35 +255,12 @@ impl CameraLoopConfig {
     }
 }
 
-/// Rotation marker → NED: marker x is east, y south, z down (into the floor). Module docs say why.
-fn ned_from_marker_rotation() -> Rotation3<f64> {
-    Rotation3::from_matrix_unchecked(Matrix3::new(
-        0.0, -1.0, 0.0, //
-        1.0, 0.0, 0.0, //
-        0.0, 0.0, 1.0,
-    ))
-}
-
-/// Rotation camera → body (FRD): image x = body right, image y = body backward, optical axis = down.
-fn body_from_camera_rotation() -> Rotation3<f64> {
-    Rotation3::from_matrix_unchecked(Matrix3::new(
-        0.0, -1.0, 0.0, //
-        1.0, 0.0, 0.0, //
-        0.0, 0.0, 1.0,
-    ))
-}
-
-/// A point in the marker frame (DESIGN §2: origin at the marker's centre, z into the floor; laid
-/// x east, y south) expressed in the vehicle's NED frame, given where the marker's centre is in NED.
-/// The one conversion between the two frames; [`marker_from_ned`] is its inverse.
-pub fn ned_from_marker(p_marker: &Point3<f64>, marker_origin_ned_m: &Point3<f64>) -> Point3<f64> {
-    marker_origin_ned_m + ned_from_marker_rotation() * p_marker.coords
-}
-
-/// The inverse of [`ned_from_marker`].
-pub fn marker_from_ned(p_ned: &Point3<f64>, marker_origin_ned_m: &Point3<f64>) -> Point3<f64> {
-    Point3::from(ned_from_marker_rotation().inverse() * (p_ned - marker_origin_ned_m))
-}
+// The marker frame's conversions and the camera's mounting are fls-core's (one home for every
+// frame): the simulated drone's camera is the real one's.
+use fls_core::frames::{
+    body_from_camera as body_from_camera_rotation, ned_from_marker_direction as ned_from_marker_rotation,
+};
+pub use fls_core::frames::{marker_from_ned, ned_from_marker};
 
 /// The camera's pose (marker in camera, solvePnP convention) for a body pose in NED.
 fn camera_pose(

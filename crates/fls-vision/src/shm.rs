@@ -18,7 +18,6 @@ use crate::localizer::{AttitudePrior, LocalizerOutput};
 use crate::pose::attitude::tilt_rotation;
 use crate::pose::Pose;
 use nalgebra::Vector3;
-use std::io::{Seek, SeekFrom, Write};
 use std::path::Path;
 
 // The byte layout itself is fls-core's (the simulator writes it and the offboard controller reads
@@ -47,12 +46,17 @@ impl ShmRecord {
 
     /// The 40-byte encoding (a missing timestamp is written as 0).
     pub fn encode(&self) -> [u8; RECORD_LEN] {
-        fls_core::shm::encode_record(&LocalizerRecord {
+        fls_core::shm::encode_record(&self.to_core())
+    }
+
+    /// As fls-core's record (its one encoding and writer).
+    pub fn to_core(&self) -> LocalizerRecord {
+        LocalizerRecord {
             valid: self.valid,
             xyz_m: self.xyz_m,
             rpy_rad: self.rpy_rad,
             timestamp_s: self.timestamp_s,
-        })
+        }
     }
 
     /// Decodes the first 28 bytes, and the timestamp when 40 are given.
@@ -97,12 +101,9 @@ pub fn record_xyz_from_pose(pose: &Pose, attitude: Option<AttitudePrior>) -> Vec
 /// Writes the record at the start of the file at `path` (created if missing), in place, so a
 /// reader that has the file mapped sees the update.
 pub fn write_record(path: &Path, rec: &ShmRecord) -> Result<()> {
-    let io = |source| VisionError::Io { path: path.to_path_buf(), source };
-    let mut f =
-        std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(path).map_err(io)?;
-    f.seek(SeekFrom::Start(0)).map_err(io)?;
-    f.write_all(&rec.encode()).map_err(io)?;
-    Ok(())
+    fls_core::shm::RecordWriter::new(path)
+        .write(&rec.to_core())
+        .map_err(|source| VisionError::Io { path: path.to_path_buf(), source })
 }
 
 /// Reads the record at `path` (28 or more bytes).

@@ -88,20 +88,28 @@ proptest! {
         let truth = Pose::from_camera(c, roll, pitch, yaw);
         let Some(obs) = observe(&cam, &m, &truth) else { return Ok(()) };
         let f = (cam.fx, cam.fy);
+        // PnP's conditioning worsens with (distance / marker size)²: a 4 cm marker seen from 2.3 m
+        // (a case proptest found) loses about 3000× the rounding of a marker seen from its own
+        // size away, so the closed forms get 1e-12·(d/s)² where that exceeds their tolerance.
+        let size = (m[0] - m[2]).norm().max((m[1] - m[3]).norm());
+        let conditioning = (c.coords.norm() / size).powi(2);
+        let tol = TOL.max(1e-12 * conditioning);
 
         // AP3P: one of the roots of the first three points is the truth; the fourth picks it.
         let roots = ap3p::solve3(&[m[0], m[1], m[2]], &[obs[0], obs[1], obs[2]]);
         let best = roots.iter().map(|p| pose_err(p, &truth)).fold(f64::INFINITY, f64::min);
-        prop_assert!(best < TOL, "AP3P roots miss the truth by {best:e}");
+        prop_assert!(best < tol, "AP3P roots miss the truth by {best:e}");
         let p4 = ap3p::solve4(&m, &obs, f).expect("AP3P with 4 points");
-        prop_assert!(pose_err(&p4, &truth) < TOL, "AP3P+4th {:e}", pose_err(&p4, &truth));
+        prop_assert!(pose_err(&p4, &truth) < tol, "AP3P+4th {:e}", pose_err(&p4, &truth));
 
         // IPPE: exact in exact arithmetic, but completing the rotation takes a square root of
-        // 1 − |q|², which near a fronto-parallel view turns rounding (1e-16) into ~1e-8; so the
-        // closed form is checked to 1e-6 and IPPE + LM (how the localizer uses it) to 1e-9.
+        // 1 − |q|², which near a fronto-parallel view turns rounding (1e-16) into ~1e-8 (1.4e-6 in
+        // that far case); so the closed form is checked to 1e-6 (or 1e-9·(d/s)²) and IPPE + LM (how
+        // the localizer uses it) to 1e-9.
         let ip = ippe::solve(&m, &obs);
         prop_assert!(!ip.is_empty());
-        prop_assert!(pose_err(&ip[0], &truth) < 1e-6, "IPPE {:e}", pose_err(&ip[0], &truth));
+        let ippe_tol = 1e-6f64.max(1e-9 * conditioning);
+        prop_assert!(pose_err(&ip[0], &truth) < ippe_tol, "IPPE {:e}", pose_err(&ip[0], &truth));
         let (ip_lm, _) = refine_pose(&ip[0], &m, &obs, f, &LmParams::default());
         prop_assert!(pose_err(&ip_lm, &truth) < TOL, "IPPE+LM {:e}", pose_err(&ip_lm, &truth));
 

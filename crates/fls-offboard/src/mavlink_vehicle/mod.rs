@@ -24,7 +24,7 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-pub use fls_core::vehicle::copter_mode_name;
+pub use fls_core::ardupilot::copter_mode_name;
 use fls_core::vehicle::{FlightMode, LedCommand, NedSetpoint, Vehicle, VehicleState};
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
@@ -39,24 +39,15 @@ pub use crate::odometry::{
 };
 use forwarder::odometry_loop;
 
-/// ArduCopter's GUIDED custom mode.
-pub const COPTER_MODE_GUIDED: u32 = 4;
-/// ArduCopter's LAND custom mode.
-pub const COPTER_MODE_LAND: u32 = 9;
-/// The reference controller's type mask 0b100111000000 = 2496: position and velocity used,
-/// acceleration and yaw rate ignored, yaw commanded (DESIGN §5; ArduPilot's
-/// `POSITION_TARGET_TYPEMASK` bits).
-pub const TYPE_MASK_POS_VEL_YAW: u16 = 0b1001_1100_0000;
-/// Position, velocity and acceleration used, yaw rate ignored, yaw commanded: 0b100000000000 = 2048.
-/// NOTES.md lists 3072 for position + velocity + acceleration with yaw *ignored*; we keep yaw
-/// commanded (0, as the original controller does), because with yaw ignored ArduCopter falls back to
-/// `WP_YAW_BEHAVIOR`, which is 2 (face the direction of travel) in the FLS's parameter file, and the
-/// FLS would turn towards every stroke.
-pub const TYPE_MASK_POS_VEL_ACCEL_YAW: u16 = 0b1000_0000_0000;
-/// EKF_STATUS_REPORT flags of a healthy ExternalNav EKF: attitude, horizontal and vertical velocity,
-/// relative and absolute horizontal position, absolute vertical position (0x3f; ArduPilot SITL
-/// reports 0x033f, the extra bits being the predicted-position ones; NOTES.md).
-pub const EKF_HEALTHY_FLAGS: u16 = 0x003f;
+// ArduPilot's vocabulary (modes, EKF flags, type masks) is fls-core's, shared with `fls sim
+// serve`. With acceleration we keep yaw commanded (0, as the original controller does): NOTES.md
+// lists 3072 for position + velocity + acceleration with yaw *ignored*, but then ArduCopter falls
+// back to `WP_YAW_BEHAVIOR`, which is 2 (face the direction of travel) in the FLS's parameter file,
+// and the FLS would turn towards every stroke.
+pub use fls_core::ardupilot::{
+    COPTER_MODE_GUIDED, COPTER_MODE_LAND, EKF_FLAGS_REQUIRED as EKF_HEALTHY_FLAGS,
+    TYPE_MASK_POS_VEL_ACCEL_YAW, TYPE_MASK_POS_VEL_YAW,
+};
 
 /// What can go wrong on the link.
 #[derive(Debug, thiserror::Error)]
@@ -176,7 +167,7 @@ impl Default for LinkConfig {
             ack_timeout_s: 1.5,
             command_attempts: 3,
             ekf_timeout_s: 30.0,
-            telemetry_rate_hz: 50.0,
+            telemetry_rate_hz: fls_core::ardupilot::TELEMETRY_RATE_HZ,
             origin: fls_core::vehicle::DEFAULT_EKF_ORIGIN,
             epoch: None,
         }

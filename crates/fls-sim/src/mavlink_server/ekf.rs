@@ -12,33 +12,20 @@
 //!   location is accepted, and is what made SITL panic in `Copter::read_inertia`: we accept it too,
 //!   with a warning.
 
-use mavlink::dialects::ardupilotmega::{EkfStatusFlags as F, MavResult, MavSeverity};
+use mavlink::dialects::ardupilotmega::{MavResult, MavSeverity};
 
 /// A location: latitude and longitude in 1e-7 degrees, altitude in mm.
 pub type Location = (i32, i32, i32);
 
 /// EKF_STATUS_REPORT flags (ArduPilot's `NavEKF3_core::send_status_report`,
 /// libraries/AP_NavEKF3/AP_NavEKF3_Outputs.cpp, from `updateFilterStatus` in
-/// AP_NavEKF3_Control.cpp) while fusing a position source (AID_ABSOLUTE: attitude, velocities,
-/// relative and absolute horizontal position, vertical position, the two predicted-position bits:
-/// 0x033f, as SITL reports).
-pub const EKF_FLAGS_HEALTHY: u16 = F::EKF_ATTITUDE.bits()
-    | F::EKF_VELOCITY_HORIZ.bits()
-    | F::EKF_VELOCITY_VERT.bits()
-    | F::EKF_POS_HORIZ_REL.bits()
-    | F::EKF_POS_HORIZ_ABS.bits()
-    | F::EKF_POS_VERT_ABS.bits()
-    | F::EKF_PRED_POS_HORIZ_REL.bits()
-    | F::EKF_PRED_POS_HORIZ_ABS.bits();
-/// Aligned without a position source: attitude, velocities and vertical position, in
-/// constant-position mode (what SITL reported: 0x00a7).
-pub const EKF_FLAGS_CONST_POS: u16 = F::EKF_ATTITUDE.bits()
-    | F::EKF_VELOCITY_HORIZ.bits()
-    | F::EKF_VELOCITY_VERT.bits()
-    | F::EKF_POS_VERT_ABS.bits()
-    | F::EKF_CONST_POS_MODE.bits();
-/// EKF_UNINITIALIZED.
-pub const EKF_FLAGS_UNINITIALIZED: u16 = F::EKF_UNINITIALIZED.bits();
+/// AP_NavEKF3_Control.cpp), fls-core's vocabulary shared with `fls fly`: while fusing a position
+/// source (AID_ABSOLUTE), 0x033f as SITL reports; aligned without one, in constant-position mode,
+/// 0x00a7; not initialised, 0x0400.
+pub use fls_core::ardupilot::{
+    EKF_FLAGS_CONST_POS, EKF_FLAGS_EXTERNAL_NAV as EKF_FLAGS_HEALTHY,
+    EKF_UNINITIALIZED as EKF_FLAGS_UNINITIALIZED,
+};
 
 /// Seconds from boot until the EKF's cores exist (its first EKF_STATUS_REPORT; an origin sent
 /// earlier is dropped). ArduCopter SITL took 3.4 s (docs/notes/sitl.md); here every step takes a
@@ -246,6 +233,27 @@ impl EkfModel {
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+    use mavlink::dialects::ardupilotmega::EkfStatusFlags as F;
+
+    #[test]
+    fn fls_cores_ekf_flags_are_the_dialects() {
+        let healthy = F::EKF_ATTITUDE.bits()
+            | F::EKF_VELOCITY_HORIZ.bits()
+            | F::EKF_VELOCITY_VERT.bits()
+            | F::EKF_POS_HORIZ_REL.bits()
+            | F::EKF_POS_HORIZ_ABS.bits()
+            | F::EKF_POS_VERT_ABS.bits()
+            | F::EKF_PRED_POS_HORIZ_REL.bits()
+            | F::EKF_PRED_POS_HORIZ_ABS.bits();
+        assert_eq!(EKF_FLAGS_HEALTHY, healthy);
+        let const_pos = F::EKF_ATTITUDE.bits()
+            | F::EKF_VELOCITY_HORIZ.bits()
+            | F::EKF_VELOCITY_VERT.bits()
+            | F::EKF_POS_VERT_ABS.bits()
+            | F::EKF_CONST_POS_MODE.bits();
+        assert_eq!(EKF_FLAGS_CONST_POS, const_pos);
+        assert_eq!(EKF_FLAGS_UNINITIALIZED, F::EKF_UNINITIALIZED.bits());
+    }
 
     const ORIGIN: Location = (340_205_000, -1_182_856_000, 70_000);
     const START: f64 = 0.5;

@@ -64,10 +64,10 @@ use serve::Serve;
 /// Our system and component id (an autopilot: MAV_COMP_ID_AUTOPILOT1).
 const SYSTEM_ID: u8 = 1;
 const COMPONENT_ID: u8 = 1;
-/// ArduCopter custom modes (<https://ardupilot.org/copter/docs/parameters.html#fltmode1>).
-const MODE_STABILIZE: u32 = 0;
-const MODE_GUIDED: u32 = 4;
-const MODE_LAND: u32 = 9;
+/// ArduCopter custom modes, fls-core's (shared with `fls fly`).
+use fls_core::ardupilot::{
+    COPTER_MODE_GUIDED as MODE_GUIDED, COPTER_MODE_LAND as MODE_LAND, COPTER_MODE_STABILIZE as MODE_STABILIZE,
+};
 /// Where the GPS stand-in says the vehicle is (1e-7 degrees, mm): `fls fly`'s default origin,
 /// [`fls_core::vehicle::DEFAULT_EKF_ORIGIN`].
 fn gps_stand_in_location() -> Location {

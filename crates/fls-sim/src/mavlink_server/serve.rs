@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use fls_core::flight_log::{ViconFrame, ViconLog};
 use fls_core::frames::{letter_from_ned, localizer_record_from_ned, DEFAULT_TAKEOFF_ALTITUDE_M};
-use fls_core::shm::{encode_record, LocalizerRecord};
+use fls_core::shm::LocalizerRecord;
 use fls_core::vehicle::{copter_mode_name, FlightMode, NedSetpoint, Vehicle};
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
@@ -40,7 +40,7 @@ pub(super) struct Serve {
     next_heartbeat_s: f64,
     last_custom_mode: u32,
     ekf: EkfModel,
-    shm: Option<std::fs::File>,
+    shm: Option<fls_core::shm::RecordWriter>,
     next_blackout_write_s: f64,
     vicon: Vec<ViconFrame>,
     next_vicon_s: f64,
@@ -260,23 +260,9 @@ impl Serve {
     }
 
     fn write_record(&mut self, rec: &LocalizerRecord) -> Result<(), ServerError> {
-        use std::io::{Seek, SeekFrom};
-        let Some(path) = self.config.shm_path.clone() else { return Ok(()) };
-        let io = |source| ServerError::Io { path: path.clone(), source };
-        if self.shm.is_none() {
-            let f = std::fs::OpenOptions::new()
-                .create(true)
-                .truncate(false)
-                .write(true)
-                .open(&path)
-                .map_err(io)?;
-            self.shm = Some(f);
-        }
-        if let Some(f) = self.shm.as_mut() {
-            f.seek(SeekFrom::Start(0)).map_err(io)?;
-            f.write_all(&encode_record(rec)).map_err(io)?;
-        }
-        Ok(())
+        let Some(path) = &self.config.shm_path else { return Ok(()) };
+        let writer = self.shm.get_or_insert_with(|| fls_core::shm::RecordWriter::new(path));
+        writer.write(rec).map_err(|source| ServerError::Io { path: path.clone(), source })
     }
 
     /// Writes the virtual localizer's newest output as the shared-memory record.
@@ -529,17 +515,20 @@ impl Serve {
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(t)
                 if t.coordinate_frame == MavFrame::MAV_FRAME_LOCAL_NED =>
             {
+                use fls_core::ardupilot::{
+                    TYPE_MASK_IGNORE_ACCELERATION, TYPE_MASK_IGNORE_POSITION, TYPE_MASK_IGNORE_VELOCITY,
+                };
                 let mask = t.type_mask.bits();
-                let pos_ok = mask & 0b111 == 0;
-                let vel = if mask & 0b111000 == 0 {
+                let pos_ok = mask & TYPE_MASK_IGNORE_POSITION == 0;
+                let vel = if mask & TYPE_MASK_IGNORE_VELOCITY == 0 {
                     Vector3::new(t.vx, t.vy, t.vz).cast::<f64>()
                 } else {
                     Vector3::zeros()
                 };
                 // Bits 6–8 clear: the acceleration is a feed-forward (bit 9, "force", is not
                 // supported by ArduCopter either and is ignored).
-                let accel =
-                    (mask & 0b1_1100_0000 == 0).then(|| Vector3::new(t.afx, t.afy, t.afz).cast::<f64>());
+                let accel = (mask & TYPE_MASK_IGNORE_ACCELERATION == 0)
+                    .then(|| Vector3::new(t.afx, t.afy, t.afz).cast::<f64>());
                 if pos_ok {
                     let sp = NedSetpoint {
                         position_m: Point3::new(t.x, t.y, t.z).cast::<f64>(),
