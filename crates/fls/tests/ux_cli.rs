@@ -193,3 +193,66 @@ fn fly_to_a_closed_port_says_why_once_and_leaves_no_log_behind() {
         std::fs::read_dir(dir.path().join("runs")).map(|d| d.flatten().collect()).unwrap_or_default();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+#[test]
+fn one_spelling_per_concept_and_the_old_ones_still_work() {
+    let dir = tempfile::tempdir().unwrap();
+    // -o/--output for every output, files and folders; --out stays an alias.
+    let run = |args: &[&str], out: &std::path::Path| {
+        fls()
+            .args(["illuminate", "N", "--localization", "truth", "--repeat", "1", "--quiet"])
+            .args(args)
+            .arg(out)
+            .assert()
+            .success();
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("N/summary.json")).unwrap()).unwrap();
+        s
+    };
+    // A colour is #RRGGBB or R,G,B wherever one is taken.
+    let s = run(&["--led-color", "#FF0000", "-o"], &dir.path().join("a"));
+    assert_eq!(s["led_fragments"][0]["rgb"], serde_json::json!([255, 0, 0]), "{s}");
+    let s = run(&["--led-color", "0,255,0", "--out"], &dir.path().join("b"));
+    assert_eq!(s["led_fragments"][0]["rgb"], serde_json::json!([0, 255, 0]));
+    let traj = dir.path().join("a/N/trajectory.json");
+    for flag in ["--led-color", "--color"] {
+        fls()
+            .args(["export", "long-exposure", "--trajectory"])
+            .arg(&traj)
+            .args([flag, "255,165,0", "--output"])
+            .arg(dir.path().join(format!("x{flag}.png")))
+            .assert()
+            .success();
+    }
+    fls()
+        .args(["export", "long-exposure", "--trajectory"])
+        .arg(&traj)
+        .args(["--led-color", "300,0,0", "-o"])
+        .arg(dir.path().join("bad.png"))
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("#RRGGBB or R,G,B"));
+    // --listen takes HOST:PORT with or without tcp: for both servers.
+    let port = common::free_port();
+    let mut sim = std::process::Command::new(assert_cmd::cargo::cargo_bin("fls"))
+        .args(["sim", "serve", "--shm", "none", "--listen", &format!("127.0.0.1:{port}")])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t0.elapsed() < std::time::Duration::from_secs(10),
+            "sim serve did not listen on 127.0.0.1:{port}"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let _ = sim.kill();
+    let _ = sim.wait();
+    fls()
+        .args(["study", "serve", "--listen", "tcp:not-an-address", "--db"])
+        .arg(dir.path().join("s.db"))
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("or tcp:HOST:PORT"));
+}

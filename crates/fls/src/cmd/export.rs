@@ -90,7 +90,7 @@ pub struct BlenderArgs {
     #[arg(long, default_value_t = 30.0, value_name = "FPS")]
     pub fps: f64,
     /// The LED's colour, #RRGGBB. Default #FFA500.
-    #[arg(long, default_value = "#FFA500", value_parser = parse_color, value_name = "#RRGGBB")]
+    #[arg(long = "led-color", alias = "color", default_value = "#FFA500", value_parser = super::parse_colour, value_name = "#RRGGBB|R,G,B")]
     pub color: [u8; 3],
     /// Emission strength while lit (Blender units). Default 20.
     #[arg(long, default_value_t = 20.0)]
@@ -110,10 +110,10 @@ pub struct PictureArgs {
     #[arg(long, default_value_t = 640)]
     pub height: u32,
     /// The LED's colour, #RRGGBB.
-    #[arg(long, default_value = "#FFA500", value_parser = parse_color, value_name = "#RRGGBB")]
+    #[arg(long = "led-color", alias = "color", default_value = "#FFA500", value_parser = super::parse_colour, value_name = "#RRGGBB|R,G,B")]
     pub color: [u8; 3],
     /// Background colour, #RRGGBB.
-    #[arg(long, default_value = "#000000", value_parser = parse_color, value_name = "#RRGGBB")]
+    #[arg(long, default_value = "#000000", value_parser = super::parse_colour, value_name = "#RRGGBB|R,G,B")]
     pub background: [u8; 3],
     /// Width of the trail's bright core, pixels.
     #[arg(long, default_value_t = 4.0)]
@@ -205,7 +205,7 @@ pub struct SkycArgs {
     #[arg(long, default_value_t = 1.0, value_name = "M")]
     pub takeoff_altitude: f64,
     /// The LED's colour in lit fragments, #RRGGBB.
-    #[arg(long, default_value = "#FFFFFF", value_parser = parse_color, value_name = "#RRGGBB")]
+    #[arg(long = "led-color", alias = "color", default_value = "#FFFFFF", value_parser = super::parse_colour, value_name = "#RRGGBB|R,G,B")]
     pub color: [u8; 3],
     /// The show's title (default: the trajectory file's name).
     #[arg(long)]
@@ -247,7 +247,7 @@ pub struct FramesArgs {
     #[arg(short, long, value_name = "FRAMES.json")]
     pub output: PathBuf,
     /// The LED's colour in lit frames, #RRGGBB (written as r, g, b intensities 0..1).
-    #[arg(long, default_value = "#FFFFFF", value_parser = parse_color, value_name = "#RRGGBB")]
+    #[arg(long = "led-color", alias = "color", default_value = "#FFFFFF", value_parser = super::parse_colour, value_name = "#RRGGBB|R,G,B")]
     pub color: [u8; 3],
 }
 
@@ -263,13 +263,6 @@ pub struct FromFramesArgs {
     /// The trajectory file to write (reference JSON; `.csv` writes the trajectory CSV).
     #[arg(short, long, value_name = "OUT.json")]
     pub output: PathBuf,
-}
-
-/// Parses `#RRGGBB` (the `#` optional).
-fn parse_color(text: &str) -> std::result::Result<[u8; 3], String> {
-    let hex = format!("#{}", text.trim_start_matches('#'));
-    fls_render::raster::parse_hex_color(&hex)
-        .ok_or_else(|| format!("{text:?} is not a colour: use #RRGGBB, e.g. #FFA500"))
 }
 
 /// Runs `fls export`.

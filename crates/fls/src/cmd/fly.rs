@@ -29,7 +29,7 @@ const REAL_FC_ARM_ATTEMPTS: u32 = 20;
 /// Arguments of `fls fly`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json         # the FLS\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory E/fls-1/trajectory.json --position-source shm:/dev/shm/fls1 \\\n          --connect tcp:127.0.0.1:5770 --trajectory E/fls-2/trajectory.json --position-source shm:/dev/shm/fls2 --log runs/E2   # two FLSs, one letter\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --log runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json --position-source camera --camera-config CAM.json   # our localizer on the drone's camera (--features v4l2)"
+    after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json         # the FLS\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory E/fls-1/trajectory.json --position-source shm:/dev/shm/fls1 \\\n          --connect tcp:127.0.0.1:5770 --trajectory E/fls-2/trajectory.json --position-source shm:/dev/shm/fls2 -o runs/E2   # two FLSs, one letter\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json -o runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json --position-source camera --camera-config CAM.json   # our localizer on the drone's camera (--features v4l2)"
 )]
 pub struct FlyArgs {
     /// The flight controller: serial:DEVICE:BAUD, udpin:HOST:PORT, udpout:HOST:PORT or tcp:HOST:PORT.
@@ -82,7 +82,8 @@ pub struct FlyArgs {
     camera_fps: f64,
     /// Folder for flight.csv, summary.json and mavlink.tlog (every frame sent and received)
     /// [default: a new runs/fly-<UTC timestamp>; nothing is left there when the connection fails].
-    #[arg(long, value_name = "DIR")]
+    /// (`--log` is an old spelling of it.)
+    #[arg(short = 'o', long = "output", alias = "log", value_name = "DIR")]
     log: Option<PathBuf>,
     /// Check the trajectory and print the plan; do not connect.
     #[arg(long)]
@@ -343,7 +344,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
     outcome(&report, &mission)
 }
 
-/// Where `fls fly` writes its log: `--log DIR`, or a new `runs/fly-<timestamp>` folder.
+/// Where `fls fly` writes its log: `--output DIR`, or a new `runs/fly-<timestamp>` folder.
 struct LogFolder {
     dir: PathBuf,
     /// Made for this run (not given): removed again when the flight never started.
@@ -354,7 +355,8 @@ impl LogFolder {
     fn open(given: Option<&Path>) -> Result<Self> {
         match given {
             Some(dir) => {
-                std::fs::create_dir_all(dir).with_context(|| format!("creating --log {}", dir.display()))?;
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("creating --output {}", dir.display()))?;
                 Ok(Self { dir: dir.to_path_buf(), made: false })
             }
             None => Ok(Self { dir: crate::cmd::new_run_folder(Path::new("runs"), "fly-")?, made: true }),

@@ -46,7 +46,7 @@ pub enum PipelineArg {
 /// Arguments of `fls illuminate`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  fls illuminate                  # NOSE with the paper's settings per letter\n  fls illuminate N --seed 7 --out runs/n7\n  fls illuminate N --initial-battery-v 7.55      # battery failsafe\n  fls illuminate N --localization-blackout 25:2  # localization failsafe\n  fls illuminate N --led-plan colours.json       # a colour and brightness per stroke"
+    after_help = "Examples:\n  fls illuminate                  # NOSE with the paper's settings per letter\n  fls illuminate N --seed 7 -o runs/n7\n  fls illuminate N --initial-battery-v 7.55      # battery failsafe\n  fls illuminate N --localization-blackout 25:2  # localization failsafe\n  fls illuminate N --led-plan colours.json       # a colour and brightness per stroke"
 )]
 pub struct IlluminateArgs {
     /// Letters to illuminate (A–Z), one flight each; with --strokes, the shape's name.
@@ -67,8 +67,9 @@ pub struct IlluminateArgs {
     /// reference marker].
     #[arg(long, default_value_t = 0.04, value_name = "M")]
     marker_side: f64,
-    /// Output folder [default: a new runs/<UTC timestamp> (…-2, -3 when that exists)].
-    #[arg(long, value_name = "DIR")]
+    /// Output folder [default: a new runs/<UTC timestamp> (…-2, -3 when that exists)]. (`--out`
+    /// is an old spelling of it.)
+    #[arg(short = 'o', long = "output", alias = "out", value_name = "DIR")]
     out: Option<PathBuf>,
     /// Print the run's summary as JSON on stdout instead of the table.
     #[arg(long)]

@@ -19,7 +19,7 @@ use std::time::Instant;
 
 /// Localize the camera from frames of the 4-LED floor marker.
 ///
-/// Prints one JSON line per frame (or writes them to --json-out): file, valid, position_m (camera
+/// Prints one JSON line per frame (or writes them to --output): file, valid, position_m (camera
 /// in the marker frame, metres), rotation_rpy_rad (camera roll, pitch, yaw), reprojection_px,
 /// tvec_m (marker in the camera frame), status, blobs, yaw_ambiguous.
 #[derive(clap::Args, Debug)]
@@ -56,8 +56,8 @@ pub struct LocalizeArgs {
     #[arg(long, value_name = "FILE", conflicts_with = "device")]
     pub attitude_prior: Option<PathBuf>,
     /// Write the per-frame JSON lines to this file instead of standard output (a summary line
-    /// goes to standard output).
-    #[arg(long, value_name = "FILE")]
+    /// goes to standard output). (`--json-out` is an old spelling of it.)
+    #[arg(short = 'o', long = "output", alias = "json-out", value_name = "FILE")]
     pub json_out: Option<PathBuf>,
     /// After processing, time the per-frame pipeline with all frames preloaded (decode excluded)
     /// and print `median_us=… p99_us=… frames=…`. With --device: each frame's pipeline as it
@@ -288,7 +288,7 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
     }
     let mut sink: Box<dyn Write> = match &args.json_out {
         Some(p) => Box::new(BufWriter::new(
-            std::fs::File::create(p).with_context(|| format!("--json-out {}", p.display()))?,
+            std::fs::File::create(p).with_context(|| format!("--output {}", p.display()))?,
         )),
         None => Box::new(BufWriter::new(std::io::stdout().lock())),
     };

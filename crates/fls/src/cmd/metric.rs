@@ -103,7 +103,7 @@ struct MetricJson {
 }
 
 /// The run summary (`summary.json`) in the log's folder, when there is one (`fls illuminate` and
-/// `fls fly --log` write it beside `flight.csv` and `vicon.json`).
+/// `fls fly --output` write it beside `flight.csv` and `vicon.json`).
 fn summary_beside(log: &Path) -> Option<serde_json::Value> {
     let path = log.parent().unwrap_or(Path::new(".")).join("summary.json");
     let value: serde_json::Value = serde_json::from_slice(&std::fs::read(path).ok()?).ok()?;

@@ -70,3 +70,14 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> 
     std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
+
+/// Parses a colour as every command takes it: `#RRGGBB` (the `#` optional) or `R,G,B` (0–255 each).
+pub fn parse_colour(text: &str) -> Result<[u8; 3], String> {
+    let bad = || format!("{text:?} is not a colour: use #RRGGBB or R,G,B, e.g. #FFA500 or 255,165,0");
+    if text.contains(',') {
+        let v: Vec<u8> =
+            text.split(',').map(|p| p.trim().parse::<u8>()).collect::<Result<_, _>>().map_err(|_| bad())?;
+        return <[u8; 3]>::try_from(v).map_err(|_| bad());
+    }
+    fls_render::raster::parse_hex_color(&format!("#{}", text.trim_start_matches('#'))).ok_or_else(bad)
+}

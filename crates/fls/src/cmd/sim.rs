@@ -31,7 +31,7 @@ enum SimCommand {
     after_help = "Examples:\n  fls sim serve                                   # tcp:127.0.0.1:5760, like ArduPilot SITL\n  fls sim serve --initial-battery-v 7.55          # battery failsafe\n  fls sim serve --shm none                        # the autopilot's own position source"
 )]
 struct ServeArgs {
-    /// Where to listen: tcp:127.0.0.1:PORT (loopback only).
+    /// Where to listen: tcp:127.0.0.1:PORT or 127.0.0.1:PORT (loopback only).
     #[arg(long, default_value = "tcp:127.0.0.1:5760", value_name = "ADDRESS")]
     listen: String,
     /// Seed of every random process.
@@ -68,7 +68,7 @@ struct ServeArgs {
     /// second) and events.jsonl (one JSON object a line: client connections, commands with their
     /// results, mode changes, arming, origin and home, failsafes, every STATUSTEXT sent, and
     /// warnings of what would fault real ArduCopter).
-    #[arg(long, value_name = "DIR")]
+    #[arg(short = 'o', long = "output", alias = "out", value_name = "DIR")]
     out: Option<PathBuf>,
 }
 
@@ -89,13 +89,11 @@ pub fn run(args: SimArgs) -> Result<()> {
 }
 
 fn serve(args: ServeArgs) -> Result<()> {
-    let addr_text = args
-        .listen
-        .strip_prefix("tcp:")
-        .ok_or_else(|| bad_input(format!("--listen {:?}: expected tcp:127.0.0.1:PORT", args.listen)))?;
-    let addr: std::net::SocketAddr = addr_text
-        .parse()
-        .map_err(|_| bad_input(format!("--listen {:?}: expected tcp:127.0.0.1:PORT", args.listen)))?;
+    // tcp:HOST:PORT, as `fls fly --connect` writes it, or HOST:PORT, as `fls study serve` does.
+    let addr_text = args.listen.strip_prefix("tcp:").unwrap_or(&args.listen);
+    let addr: std::net::SocketAddr = addr_text.parse().map_err(|_| {
+        bad_input(format!("--listen {:?}: expected tcp:127.0.0.1:PORT (or 127.0.0.1:PORT)", args.listen))
+    })?;
     if !addr.ip().is_loopback() {
         return Err(bad_input(format!(
             "--listen {:?}: the simulator serves loopback addresses only (127.0.0.1)",
@@ -119,7 +117,7 @@ fn serve(args: ServeArgs) -> Result<()> {
     let shm_path = (args.shm != "none").then(|| PathBuf::from(&args.shm));
     let (vicon_path, events_path) = match &args.out {
         Some(dir) => {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating --out {}", dir.display()))?;
+            std::fs::create_dir_all(dir).with_context(|| format!("creating --output {}", dir.display()))?;
             (Some(dir.join("vicon.json")), Some(dir.join("events.jsonl")))
         }
         None => (None, None),

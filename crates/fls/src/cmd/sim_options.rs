@@ -114,9 +114,9 @@ pub fn check_feasible(
 /// default style of every lit fragment, `--led-plan FILE` a default and per-fragment overrides.
 #[derive(clap::Args, Debug, Clone)]
 pub struct LedOptions {
-    /// LED colour during lit fragments, R,G,B (0–255 each): the default style of every lit fragment
-    /// [default: 255,255,255, white as in the paper].
-    #[arg(long, value_name = "R,G,B")]
+    /// LED colour during lit fragments, R,G,B (0–255 each) or #RRGGBB: the default style of every
+    /// lit fragment [default: 255,255,255, white as in the paper].
+    #[arg(long, alias = "color", value_name = "R,G,B|#RRGGBB")]
     led_color: Option<String>,
     /// LED brightness during lit fragments, 0–1 (the strip shows the colour scaled by it)
     /// [default: 1].
@@ -189,10 +189,7 @@ impl LedOptions {
 
 /// Parses `--led-color R,G,B`.
 fn parse_rgb(text: &str) -> Result<[u8; 3]> {
-    let bad = || bad_input(format!("--led-color {text:?}: expected R,G,B with each 0–255, e.g. 255,160,40"));
-    let v: Vec<u8> =
-        text.split(',').map(|p| p.trim().parse::<u8>()).collect::<Result<_, _>>().map_err(|_| bad())?;
-    <[u8; 3]>::try_from(v).map_err(|_| bad())
+    crate::cmd::parse_colour(text).map_err(|e| bad_input(format!("--led-color: {e}")))
 }
 
 /// Which fields of the plan's `default` the file gave.

@@ -37,7 +37,7 @@ struct ServeArgs {
     /// The SQLite database (created when missing).
     #[arg(long, value_name = "FILE")]
     db: PathBuf,
-    /// Address to listen on.
+    /// Address to listen on, HOST:PORT (or tcp:HOST:PORT, as `fls sim serve` writes it).
     #[arg(long, default_value = "127.0.0.1:8080", value_name = "HOST:PORT")]
     listen: String,
     /// Token for the admin pages and API (`Authorization: Bearer TOKEN`). When omitted, a random
@@ -45,7 +45,7 @@ struct ServeArgs {
     #[arg(long, value_name = "TOKEN")]
     admin_token: Option<String>,
     /// Animate the letters from these flights: DIR/<LETTER>/flight.csv (the layout of
-    /// `fls illuminate --out DIR`). Creates a new study with those stimuli when they are new.
+    /// `fls illuminate -o DIR`). Creates a new study with those stimuli when they are new.
     #[arg(long, value_name = "DIR", conflicts_with = "condition")]
     flights: Option<PathBuf>,
     /// Show each letter in conditions, e.g. drawn by 1, 2, 3 or 4 FLSs: NAME=DIR for each (repeat
@@ -114,7 +114,9 @@ fn lift(e: StudyError) -> anyhow::Error {
 
 fn serve(a: ServeArgs) -> Result<()> {
     let listen: SocketAddr =
-        a.listen.parse().map_err(|_| bad_input(format!("--listen: {:?} is not HOST:PORT", a.listen)))?;
+        a.listen.strip_prefix("tcp:").unwrap_or(&a.listen).parse().map_err(|_| {
+            bad_input(format!("--listen: {:?} is not HOST:PORT (or tcp:HOST:PORT)", a.listen))
+        })?;
     let token = match a.admin_token {
         Some(t) if t.trim().is_empty() => return Err(bad_input("--admin-token: empty")),
         Some(t) => t,
