@@ -1,0 +1,181 @@
+//! The settings of a mission ([`MissionConfig`]) and their checks.
+
+use serde::{Deserialize, Serialize};
+
+use crate::led::LedPlan;
+use crate::tracking::TrackingConfig;
+use crate::OffboardError;
+
+/// The settings of a mission. All times in seconds on the vehicle's clock, distances in metres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MissionConfig {
+    /// Takeoff altitude above the takeoff spot, m; also the letter's bottom (DESIGN §2, §5).
+    /// Default 1.0.
+    pub takeoff_altitude_m: f64,
+    /// How many times the trajectory is flown; the last pass skips its RETURN fragments (DESIGN §5).
+    /// Default 3.
+    pub repeat: u32,
+    /// Log (and failsafe check) rate, Hz; at least 100 (DESIGN §3). Default 120, the localizer's rate.
+    pub log_rate_hz: f64,
+    /// Time to fly from the takeoff hover point to the trajectory's start, s (DESIGN §5). Default 3.
+    pub approach_s: f64,
+    /// Hold at the start before the first pass, s (DESIGN §5). Default 1.
+    pub hold_s: f64,
+    /// Time to fly from the trajectory's end back to the hover point, s. Default 3 (as the approach).
+    pub return_s: f64,
+    /// Hover at the hover point before landing, s. Default 1.
+    pub hover_s: f64,
+    /// Time logged on the ground before arming and after the disarm, s. Default 0.5.
+    pub ground_s: f64,
+    /// The LED's colour and brightness in each LIT fragment (DARK and RETURN are always dark): a
+    /// default style and per-fragment overrides. Default white at full brightness everywhere, the
+    /// paper's light.
+    pub led: LedPlan,
+    /// Arming attempts before giving up (the reference retries). Default 5.
+    pub arm_attempts: u32,
+    /// Wait between arming attempts, s. Default 1.
+    pub arm_retry_interval_s: f64,
+    /// Takeoff counts as reached at this fraction of `takeoff_altitude_m` (estimated altitude).
+    /// Default 0.95, as ArduPilot's own takeoff examples.
+    pub takeoff_reached_fraction: f64,
+    /// Longest wait for the takeoff altitude, s; then land, failsafe `takeoff_timeout`. Default 15.
+    pub takeoff_timeout_s: f64,
+    /// Longest wait for touchdown and disarm after LAND, s; then report `landed: false`. Default 30
+    /// (from 1.6 m at ArduCopter's `LAND_SPEED` 0.5 m/s takes about 4 s).
+    pub land_timeout_s: f64,
+    /// Longest wait before arming for a valid position estimate (the reference waits for a healthy
+    /// EKF), s; then give up without arming, failsafe `localization`. Default 10.
+    pub preflight_timeout_s: f64,
+    /// Battery failsafe threshold per cell, V (DESIGN §5: 3.7 V). Default 3.7.
+    pub min_cell_voltage_v: f64,
+    /// The battery must stay below the threshold this long before the failsafe fires, s, so a single
+    /// sample of load sag does not land the vehicle. Default 0.5. 0 fires on the first low sample.
+    pub battery_low_for_s: f64,
+    /// Position-estimate age that triggers the localization failsafe, s (DESIGN §5: 1 s). Default 1.
+    pub localization_timeout_s: f64,
+    /// The tracking levers: a dark rehearsal pass and a per-axis lead (crate::tracking). Default
+    /// none (the paper's mission).
+    pub tracking: TrackingConfig,
+    /// Start the first pass exactly at this time of the mission's log clock (`t_s`: 0 at the
+    /// mission's first vehicle state), s; the hold lasts until then, at least `hold_s`. Several
+    /// FLSs flying one timed plan start together. Default `None` (after
+    /// `hold_s`); a vehicle not ready in time ends with the failsafe `late_start`.
+    pub start_at_s: Option<f64>,
+    /// Fly the last pass's RETURN too (every pass ends back at the start). Default false (the
+    /// paper: the last pass skips its return). Several FLSs keep it, so that their passes stay in
+    /// step and each ends at its own parking spot.
+    pub last_pass_return: bool,
+}
+
+impl Default for MissionConfig {
+    fn default() -> Self {
+        Self {
+            takeoff_altitude_m: fls_core::frames::DEFAULT_TAKEOFF_ALTITUDE_M,
+            repeat: 3,
+            log_rate_hz: 120.0,
+            approach_s: 3.0,
+            hold_s: 1.0,
+            return_s: 3.0,
+            hover_s: 1.0,
+            ground_s: 0.5,
+            led: LedPlan::default(),
+            arm_attempts: 5,
+            arm_retry_interval_s: 1.0,
+            takeoff_reached_fraction: 0.95,
+            takeoff_timeout_s: 15.0,
+            land_timeout_s: 30.0,
+            preflight_timeout_s: 10.0,
+            min_cell_voltage_v: 3.7,
+            battery_low_for_s: 0.5,
+            localization_timeout_s: 1.0,
+            tracking: TrackingConfig::default(),
+            start_at_s: None,
+            last_pass_return: false,
+        }
+    }
+}
+
+impl MissionConfig {
+    /// Checks every field; the error names the field, its value and the bound.
+    pub fn validate(&self) -> Result<(), OffboardError> {
+        fn check(
+            ok: bool,
+            field: &'static str,
+            value: impl ToString,
+            bound: &str,
+        ) -> Result<(), OffboardError> {
+            if ok {
+                Ok(())
+            } else {
+                Err(OffboardError::InvalidConfig { field, value: value.to_string(), bound: bound.into() })
+            }
+        }
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        let non_neg = |v: f64| v.is_finite() && v >= 0.0;
+        check(
+            self.takeoff_altitude_m.is_finite() && (0.2..=10.0).contains(&self.takeoff_altitude_m),
+            "takeoff_altitude_m",
+            self.takeoff_altitude_m,
+            "must be between 0.2 and 10 m",
+        )?;
+        check((1..=1000).contains(&self.repeat), "repeat", self.repeat, "must be between 1 and 1000")?;
+        check(
+            self.log_rate_hz.is_finite() && (100.0..=2000.0).contains(&self.log_rate_hz),
+            "log_rate_hz",
+            self.log_rate_hz,
+            "must be between 100 and 2000 Hz (DESIGN §3 asks for at least 100 rows per second)",
+        )?;
+        check(pos(self.approach_s), "approach_s", self.approach_s, "must be a positive number of seconds")?;
+        check(non_neg(self.hold_s), "hold_s", self.hold_s, "must be a non-negative number of seconds")?;
+        if let Some(at) = self.start_at_s {
+            check(non_neg(at), "start_at_s", at, "must be a non-negative number of seconds")?;
+        }
+        check(pos(self.return_s), "return_s", self.return_s, "must be a positive number of seconds")?;
+        check(non_neg(self.hover_s), "hover_s", self.hover_s, "must be a non-negative number of seconds")?;
+        check(non_neg(self.ground_s), "ground_s", self.ground_s, "must be a non-negative number of seconds")?;
+        self.led.validate()?;
+        check(self.arm_attempts >= 1, "arm_attempts", self.arm_attempts, "must be at least 1")?;
+        check(
+            non_neg(self.arm_retry_interval_s),
+            "arm_retry_interval_s",
+            self.arm_retry_interval_s,
+            "must be a non-negative number of seconds",
+        )?;
+        check(
+            self.takeoff_reached_fraction.is_finite()
+                && self.takeoff_reached_fraction > 0.0
+                && self.takeoff_reached_fraction <= 1.0,
+            "takeoff_reached_fraction",
+            self.takeoff_reached_fraction,
+            "must be in (0, 1]",
+        )?;
+        check(pos(self.takeoff_timeout_s), "takeoff_timeout_s", self.takeoff_timeout_s, "must be positive")?;
+        check(pos(self.land_timeout_s), "land_timeout_s", self.land_timeout_s, "must be positive")?;
+        check(
+            pos(self.preflight_timeout_s),
+            "preflight_timeout_s",
+            self.preflight_timeout_s,
+            "must be positive",
+        )?;
+        check(
+            self.min_cell_voltage_v.is_finite() && (0.0..=5.0).contains(&self.min_cell_voltage_v),
+            "min_cell_voltage_v",
+            self.min_cell_voltage_v,
+            "must be between 0 and 5 V",
+        )?;
+        check(
+            non_neg(self.battery_low_for_s),
+            "battery_low_for_s",
+            self.battery_low_for_s,
+            "must be non-negative",
+        )?;
+        check(
+            pos(self.localization_timeout_s),
+            "localization_timeout_s",
+            self.localization_timeout_s,
+            "must be a positive number of seconds",
+        )?;
+        Ok(())
+    }
+}
