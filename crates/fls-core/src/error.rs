@@ -32,6 +32,32 @@ pub enum CoreError {
         /// What is wrong with it, including the value.
         problem: String,
     },
+    /// A line of a parameter file could not be read.
+    #[error("parameter file line {line}: {problem}")]
+    ParamSyntax {
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong, quoting the text.
+        problem: String,
+    },
+    /// A needed parameter is missing from the parameter set (under every name it has had).
+    #[error("parameter {name} is missing (also looked for {aliases:?})")]
+    ParamMissing {
+        /// The parameter's name in ArduCopter 4.5.
+        name: String,
+        /// The other names it is known by.
+        aliases: Vec<String>,
+    },
+    /// A parameter's value is outside what can be used.
+    #[error("{name} = {value} is out of range: {bound}")]
+    ParamRange {
+        /// The parameter.
+        name: String,
+        /// Its value.
+        value: f64,
+        /// The bound it violates, in words.
+        bound: String,
+    },
     /// The file declares a format or version this build does not know.
     #[error("{what}: unsupported {key} {value:?} (this build reads {supported})")]
     Unsupported {
@@ -61,7 +87,12 @@ impl CoreError {
                     | std::io::ErrorKind::InvalidData
                     | std::io::ErrorKind::UnexpectedEof
             ),
-            Self::Parse { .. } | Self::Invalid { .. } | Self::Unsupported { .. } => true,
+            Self::Parse { .. }
+            | Self::Invalid { .. }
+            | Self::Unsupported { .. }
+            | Self::ParamSyntax { .. }
+            | Self::ParamMissing { .. }
+            | Self::ParamRange { .. } => true,
         }
     }
 }

@@ -27,6 +27,7 @@ pub mod ardupilot;
 pub mod error;
 pub mod flight_log;
 pub mod frames;
+pub mod params;
 pub mod shm;
 pub mod trajectory;
 pub mod vehicle;

@@ -4,22 +4,9 @@
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
-    /// A line of a parameter file could not be read.
-    #[error("parameter file line {line}: {problem}")]
-    ParamSyntax {
-        /// 1-based line number.
-        line: usize,
-        /// What is wrong, quoting the text.
-        problem: String,
-    },
-    /// A parameter the simulator needs is missing from the parameter set (under every name it has had).
-    #[error("parameter {name} is missing (also looked for {aliases:?})")]
-    ParamMissing {
-        /// The parameter's name in ArduCopter 4.5.
-        name: String,
-        /// The other names it is known by.
-        aliases: Vec<String>,
-    },
+    /// A parameter file could not be read, or a parameter is missing or out of range.
+    #[error(transparent)]
+    Params(#[from] fls_core::CoreError),
     /// A parameter or configuration field has a value outside what the simulator accepts.
     #[error("{field} = {value} is out of range: {bound}")]
     OutOfRange {

@@ -3,7 +3,7 @@
 //! `fls_core::vehicle::Vehicle` so the mission runner flies the simulator exactly as it flies the
 //! drone.
 //!
-//! - [`params`]: QGroundControl parameter files ([`Params`]); the FLS v5.3 file is embedded.
+//! - [`params`]: QGroundControl parameter files ([`Params`], fls-core's); the FLS v5.3 file is embedded.
 //! - [`physics`]: 6-DoF rigid body, motors with lag and the thrust curve, drag, ground contact.
 //! - [`battery`]: 2S LiPo with sag under load and drain.
 //! - [`disturbance`]: seeded gusts, turbulence and IMU noise.
@@ -53,7 +53,7 @@ pub mod estimator;
 pub mod flight_controller;
 pub mod localization;
 pub mod mavlink_server;
-pub mod params;
+pub use fls_core::params;
 pub mod physics;
 pub mod vehicle;
 
@@ -61,4 +61,4 @@ pub use camera_loop::{CameraLocalization, CameraLoopConfig, CameraLoopStats};
 pub use error::SimError;
 pub use localization::{LocalizationNoise, LocalizationSource, PositionFix, TruthSample, TruthWithNoise};
 pub use params::Params;
-pub use vehicle::{SimConfig, SimVehicle, VehicleLimits};
+pub use vehicle::{vehicle_limits, SimConfig, SimVehicle, VehicleLimits};

@@ -131,54 +131,30 @@ impl SimConfig {
     }
 }
 
-/// What the vehicle can fly: the limits a planner check needs before a flight.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct VehicleLimits {
-    /// Largest horizontal speed, m/s: `WPNAV_SPEED`, or less when drag at `ANGLE_MAX` limits it.
-    pub max_horizontal_speed_mps: f64,
-    /// Largest climb rate, m/s (`WPNAV_SPEED_UP`).
-    pub max_climb_mps: f64,
-    /// Largest descent rate, m/s (`WPNAV_SPEED_DN`).
-    pub max_descent_mps: f64,
-    /// Largest horizontal acceleration of the shaped target, m/s² (`WPNAV_ACCEL`, at most
-    /// g·tan(`ANGLE_MAX`)).
-    pub max_horizontal_accel_mps2: f64,
-    /// Largest vertical acceleration of the shaped target, m/s² (`WPNAV_ACCEL_Z`).
-    pub max_vertical_accel_mps2: f64,
-    /// Lean-angle limit, rad (`ANGLE_MAX`).
-    pub max_lean_rad: f64,
-    /// GUIDED velocity timeout, s (`GUID_TIMEOUT`): setpoints must come faster than this.
-    pub guided_timeout_s: f64,
-}
+/// The simulated FLS's limits: the motion limits of its parameters (fls-core's), with the
+/// horizontal speed lowered to what drag allows at the lean limit.
+pub type VehicleLimits = fls_core::params::MotionLimits;
 
-impl VehicleLimits {
-    /// The limits of a configuration (no vehicle needed).
-    ///
-    /// # Errors
-    /// A parameter error of the flight controller.
-    pub fn from_config(config: &SimConfig) -> Result<Self, SimError> {
-        let fc = FcParams::from_params(&config.params)?;
-        let a = &config.airframe;
-        // Terminal speed in level flight at the lean limit: c_l·v + c_q·v² = m·g·tan(θ).
-        let f = a.mass_kg * GRAVITY_MPS2 * fc.angle_max_rad.tan();
-        let v_drag = if a.drag_quadratic_nspm2 > 0.0 {
-            let (cq, cl) = (a.drag_quadratic_nspm2, a.drag_linear_nspm);
-            (-cl + (cl * cl + 4.0 * cq * f).sqrt()) / (2.0 * cq)
-        } else if a.drag_linear_nspm > 0.0 {
-            f / a.drag_linear_nspm
-        } else {
-            f64::INFINITY
-        };
-        Ok(Self {
-            max_horizontal_speed_mps: fc.speed_xy_mps.min(v_drag),
-            max_climb_mps: fc.speed_up_mps,
-            max_descent_mps: fc.speed_down_mps,
-            max_horizontal_accel_mps2: fc.accel_xy_mps2.min(GRAVITY_MPS2 * fc.angle_max_rad.tan()),
-            max_vertical_accel_mps2: fc.accel_z_mps2,
-            max_lean_rad: fc.angle_max_rad,
-            guided_timeout_s: fc.guid_timeout_s,
-        })
-    }
+/// The limits of a configuration (no vehicle needed): [`fls_core::params::MotionLimits`] of its
+/// parameters, the horizontal speed at most the terminal speed at `ANGLE_MAX` for its airframe.
+///
+/// # Errors
+/// A parameter error of the flight controller (every gain it needs is checked).
+pub fn vehicle_limits(config: &SimConfig) -> Result<VehicleLimits, SimError> {
+    FcParams::from_params(&config.params)?;
+    let m = fls_core::params::MotionLimits::from_params(&config.params)?;
+    let a = &config.airframe;
+    // Terminal speed in level flight at the lean limit: c_l·v + c_q·v² = m·g·tan(θ).
+    let f = a.mass_kg * GRAVITY_MPS2 * m.max_lean_rad.tan();
+    let v_drag = if a.drag_quadratic_nspm2 > 0.0 {
+        let (cq, cl) = (a.drag_quadratic_nspm2, a.drag_linear_nspm);
+        (-cl + (cl * cl + 4.0 * cq * f).sqrt()) / (2.0 * cq)
+    } else if a.drag_linear_nspm > 0.0 {
+        f / a.drag_linear_nspm
+    } else {
+        f64::INFINITY
+    };
+    Ok(VehicleLimits { max_horizontal_speed_mps: m.max_horizontal_speed_mps.min(v_drag), ..m })
 }
 
 /// The simulated FLS: it starts disarmed, resting on the floor at the NED origin, nose north.
@@ -233,7 +209,7 @@ impl SimVehicle {
         let frame = ResolvedAirframe::new(&config.airframe, &config.params)?;
         let fc = FlightController::new(&config.params)?;
         let substeps = (config.physics_rate_hz * fc.dt_s()).round() as u32;
-        let limits = VehicleLimits::from_config(&config)?;
+        let limits = vehicle_limits(&config)?;
         let mut quad = Quadrotor::new(frame, config.initial_battery_v);
         let [north, east] = config.takeoff_spot_ne_m;
         quad.state_mut().position_ned_m = nalgebra::Point3::new(north, east, 0.0);
@@ -505,7 +481,7 @@ mod tests {
 
     #[test]
     fn limits_of_the_fls() {
-        let l = VehicleLimits::from_config(&SimConfig::default()).unwrap();
+        let l = vehicle_limits(&SimConfig::default()).unwrap();
         assert!(l.max_horizontal_speed_mps > 5.0 && l.max_horizontal_speed_mps <= 10.0);
         assert_eq!(l.max_climb_mps, 2.5);
         assert_eq!(l.max_descent_mps, 1.5);

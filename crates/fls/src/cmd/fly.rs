@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use fls_core::flight_log::{write_flight_csv, FlightRow, Phase};
+use fls_core::params::MotionLimits;
 use fls_core::Trajectory;
 use fls_offboard::camera_source::{CameraPipeline, CameraSource, CameraSourceConfig, CameraStatsHandle};
 use fls_offboard::led::LogLed;
@@ -14,7 +15,6 @@ use fls_offboard::link::{Address, Tlog};
 use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
 use fls_offboard::summary::{Localization, RunContext, RunSummary};
 use fls_offboard::{summarize, Failsafe, MissionConfig, MissionRunner};
-use fls_sim::{SimConfig, VehicleLimits};
 use fls_vision::CameraConfig;
 
 use crate::cmd::sim_options::{check_feasible, FlightVolume, LedOptions};
@@ -102,6 +102,10 @@ pub struct FlyArgs {
     led_style: LedOptions,
     #[command(flatten)]
     separation: crate::cmd::fleet::SeparationArgs,
+    /// The flight controller's ArduPilot parameter file (QGroundControl format), for the pre-flight
+    /// check of speeds, accelerations and the setpoint rate [default: the FLS v5.3 file, built in].
+    #[arg(long, value_name = "FILE")]
+    params: Option<PathBuf>,
 }
 
 fn led_backend(text: &str) -> Result<Box<dyn fls_offboard::led::Led>> {
@@ -286,7 +290,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let mission = mission_config(&args)?;
     let what = trajectory_path.display().to_string();
     args.led_style.resolve(&mission.led, &what, &trajectory)?;
-    check_feasible(&what, &trajectory, &fls_limits()?, &flight_volume(&args))?;
+    check_feasible(&what, &trajectory, &fls_limits(&args)?, &flight_volume(&args))?;
     let source = position_source(&args, &args.position_source[0])?;
     let led = led_backend(&args.led)?;
     if args.dry_run {
@@ -416,9 +420,11 @@ fn read_checked_trajectory(path: &Path) -> Result<Trajectory> {
     Ok(trajectory)
 }
 
-/// The FLS's limits for the pre-flight check.
-fn fls_limits() -> Result<VehicleLimits> {
-    VehicleLimits::from_config(&SimConfig::default()).context("the FLS's vehicle limits")
+/// The vehicle's limits for the pre-flight check, from its parameters (`--params`, or the FLS's own
+/// file): what its position controller lets a trajectory ask of it.
+fn fls_limits(args: &FlyArgs) -> Result<MotionLimits> {
+    let params = crate::cmd::sim_options::load_params(args.params.as_deref())?;
+    MotionLimits::from_params(&params).map_err(|e| bad_input(format!("--params: {e}")))
 }
 
 fn flight_volume(args: &FlyArgs) -> FlightVolume {

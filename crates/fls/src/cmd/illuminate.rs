@@ -13,7 +13,7 @@ use fls_mopl::Plan;
 use fls_offboard::summary::{Localization, Pipeline, RunContext, RunSummary};
 use fls_offboard::tracking::Levers;
 use fls_offboard::{summarize, MissionConfig, MissionRunner};
-use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle, VehicleLimits};
+use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle};
 use serde::Serialize;
 
 use crate::cmd::plan::{PlannerOptions, ProfileArg};
@@ -197,8 +197,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     if localization_arg == LocalizationArg::Camera {
         camera_config.validate().map_err(|e| bad_input(format!("--marker-side: {e}")))?;
     }
-    let limits =
-        VehicleLimits::from_config(&sim_config).map_err(|e| bad_input(format!("parameters: {e}")))?;
+    let limits = fls_sim::vehicle_limits(&sim_config).map_err(|e| bad_input(format!("parameters: {e}")))?;
     let mission_base = MissionConfig {
         repeat: args.repeat,
         takeoff_altitude_m: args.takeoff_altitude,

@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
+use fls_core::params::{MotionLimits, Params};
 use fls_core::Trajectory;
 use fls_offboard::led::{FragmentStyle, LedPlan, ResolvedLedPlan};
-use fls_sim::{Params, VehicleLimits};
 use serde_json::Value;
 
 use crate::exit::bad_input;
@@ -62,7 +62,7 @@ const ACCEL_WINDOW_S: f64 = 0.5;
 pub fn check_feasible(
     name: &str,
     t: &Trajectory,
-    limits: &VehicleLimits,
+    limits: &MotionLimits,
     volume: &FlightVolume,
 ) -> Result<()> {
     let tau = t.tau_s();

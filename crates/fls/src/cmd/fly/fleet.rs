@@ -98,7 +98,7 @@ fn members(args: &FlyArgs) -> Result<Vec<Member>> {
     }
     let shms = sources(args, k)?;
     let mission = mission_config(args)?;
-    let (limits, volume) = (fls_limits()?, flight_volume(args));
+    let (limits, volume) = (fls_limits(args)?, flight_volume(args));
     let mut out = Vec::with_capacity(k);
     for ((connect, path), shm) in args.connect.iter().zip(&args.trajectory).zip(shms) {
         let address = Address::parse(connect).map_err(|e| bad_input(format!("--connect {connect}: {e}")))?;

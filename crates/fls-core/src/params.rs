@@ -1,4 +1,5 @@
-//! ArduPilot parameter files (QGroundControl format) and the parameters the simulator reads.
+//! ArduPilot parameter files (QGroundControl format): the simulator's flight controller reads its
+//! gains from them, and `fls fly` its motion limits ([`MotionLimits`]).
 //!
 //! A file has one parameter per line, `vehicle component NAME value type`, separated by tabs or
 //! spaces; lines starting with `#` and blank lines are ignored (DESIGN §3). The drone's own file
@@ -12,7 +13,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::SimError;
+use crate::CoreError;
 
 /// The FLS v5.3 parameter file (ArduCopter 4.5.7), embedded (see `data/README.md`).
 pub const FLS_V5_3_PARAMS: &str = include_str!("../data/fls_v5.3.params");
@@ -58,9 +59,9 @@ impl Params {
     /// Parses a QGroundControl parameter file.
     ///
     /// # Errors
-    /// [`SimError::ParamSyntax`] naming the line when a line has fewer than four fields or a value
+    /// [`CoreError::ParamSyntax`] naming the line when a line has fewer than four fields or a value
     /// that is not a number.
-    pub fn parse(text: &str) -> Result<Self, SimError> {
+    pub fn parse(text: &str) -> Result<Self, CoreError> {
         let mut values = BTreeMap::new();
         let mut types = BTreeMap::new();
         for (index, raw) in text.lines().enumerate() {
@@ -70,18 +71,18 @@ impl Params {
             }
             let fields: Vec<&str> = line.split_whitespace().collect();
             if fields.len() < 4 {
-                return Err(SimError::ParamSyntax {
+                return Err(CoreError::ParamSyntax {
                     line: index + 1,
                     problem: format!("expected `vehicle component NAME value type`, got {line:?}"),
                 });
             }
             let name = fields[2];
-            let value: f64 = fields[3].parse().map_err(|_| SimError::ParamSyntax {
+            let value: f64 = fields[3].parse().map_err(|_| CoreError::ParamSyntax {
                 line: index + 1,
                 problem: format!("value {:?} of {name} is not a number", fields[3]),
             })?;
             if !value.is_finite() {
-                return Err(SimError::ParamSyntax {
+                return Err(CoreError::ParamSyntax {
                     line: index + 1,
                     problem: format!("value {:?} of {name} is not finite", fields[3]),
                 });
@@ -136,9 +137,9 @@ impl Params {
     /// Like [`Params::get`], but a missing parameter is an error naming it and its aliases.
     ///
     /// # Errors
-    /// [`SimError::ParamMissing`].
-    pub fn require(&self, name: &str) -> Result<f64, SimError> {
-        self.get(name).ok_or_else(|| SimError::ParamMissing {
+    /// [`CoreError::ParamMissing`].
+    pub fn require(&self, name: &str) -> Result<f64, CoreError> {
+        self.get(name).ok_or_else(|| CoreError::ParamMissing {
             name: name.to_string(),
             aliases: RENAMES
                 .iter()
@@ -167,7 +168,73 @@ impl Params {
     }
 }
 
+/// What a vehicle's parameters let a trajectory ask of it (ArduCopter's GUIDED position
+/// controller): the numbers `fls fly` checks a trajectory against before flying, and the
+/// simulator's flight controller flies with.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MotionLimits {
+    /// Largest horizontal speed, m/s (`WPNAV_SPEED`; the simulator also lowers it to the drag
+    /// limit at `ANGLE_MAX`).
+    pub max_horizontal_speed_mps: f64,
+    /// Largest climb rate, m/s (`WPNAV_SPEED_UP`).
+    pub max_climb_mps: f64,
+    /// Largest descent rate, m/s (`WPNAV_SPEED_DN`).
+    pub max_descent_mps: f64,
+    /// Largest horizontal acceleration of the shaped target, m/s² (`WPNAV_ACCEL`, at most
+    /// g·tan(`ANGLE_MAX`)).
+    pub max_horizontal_accel_mps2: f64,
+    /// Largest vertical acceleration of the shaped target, m/s² (`WPNAV_ACCEL_Z`).
+    pub max_vertical_accel_mps2: f64,
+    /// Lean-angle limit, rad (`PSC_ANGLE_MAX` in degrees when set, else `ANGLE_MAX` in
+    /// centidegrees).
+    pub max_lean_rad: f64,
+    /// GUIDED velocity timeout, s (`GUID_TIMEOUT`): setpoints must come faster than this.
+    pub guided_timeout_s: f64,
+}
+
+impl MotionLimits {
+    /// The limits in `p` (ArduCopter's defaults for parameters the file does not have).
+    ///
+    /// # Errors
+    /// [`CoreError::ParamRange`] for a non-positive speed, acceleration or timeout, or a lean limit
+    /// outside 10–80°.
+    pub fn from_params(p: &Params) -> Result<Self, CoreError> {
+        let opt = |n: &str, d: f64| p.get(n).unwrap_or(d);
+        let positive = |name: &str, v: f64| -> Result<f64, CoreError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(CoreError::ParamRange { name: name.into(), value: v, bound: "must be > 0".into() })
+            }
+        };
+        let angle_cd = match p.get("PSC_ANGLE_MAX") {
+            Some(deg) if deg > 0.0 => deg * 100.0,
+            _ => opt("ANGLE_MAX", 3000.0),
+        };
+        if !(1000.0..=8000.0).contains(&angle_cd) {
+            return Err(CoreError::ParamRange {
+                name: "ANGLE_MAX".into(),
+                value: angle_cd,
+                bound: "must be in [1000, 8000] centidegrees".into(),
+            });
+        }
+        let lean = (angle_cd / 100.0).to_radians();
+        const GRAVITY_MPS2: f64 = 9.80665;
+        Ok(Self {
+            max_horizontal_speed_mps: positive("WPNAV_SPEED", opt("WPNAV_SPEED", 1000.0) / 100.0)?,
+            max_climb_mps: positive("WPNAV_SPEED_UP", opt("WPNAV_SPEED_UP", 250.0) / 100.0)?,
+            max_descent_mps: positive("WPNAV_SPEED_DN", opt("WPNAV_SPEED_DN", 150.0) / 100.0)?,
+            max_horizontal_accel_mps2: positive("WPNAV_ACCEL", opt("WPNAV_ACCEL", 250.0) / 100.0)?
+                .min(GRAVITY_MPS2 * lean.tan()),
+            max_vertical_accel_mps2: positive("WPNAV_ACCEL_Z", opt("WPNAV_ACCEL_Z", 100.0) / 100.0)?,
+            max_lean_rad: lean,
+            guided_timeout_s: positive("GUID_TIMEOUT", opt("GUID_TIMEOUT", 3.0))?,
+        })
+    }
+}
+
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -179,6 +246,17 @@ mod tests {
         assert_eq!(p.get("ANGLE_MAX"), Some(3000.0));
         assert_eq!(p.get("VISO_DELAY_MS"), Some(10.0));
         assert!((p.get("MOT_THST_HOVER").unwrap() - 0.1996).abs() < 1e-4);
+    }
+
+    #[test]
+    fn the_flss_motion_limits_come_from_its_parameters() {
+        let m = MotionLimits::from_params(&Params::fls_default()).unwrap();
+        assert!((m.max_lean_rad - 30f64.to_radians()).abs() < 1e-12, "{m:?}");
+        assert!(m.max_horizontal_accel_mps2 <= 9.80665 * m.max_lean_rad.tan() + 1e-12);
+        assert!(m.guided_timeout_s > 0.0 && m.max_climb_mps > 0.0);
+        let mut bad = Params::fls_default();
+        bad.set("WPNAV_SPEED", 0.0);
+        assert!(MotionLimits::from_params(&bad).unwrap_err().to_string().contains("WPNAV_SPEED"));
     }
 
     #[test]
@@ -195,7 +273,7 @@ mod tests {
         let p = Params::parse("# header\n\n  # indented comment\n1 1 A 1 2\n").unwrap();
         assert_eq!(p.len(), 1);
         let e = Params::parse("1 1 A\n").unwrap_err();
-        assert!(matches!(e, SimError::ParamSyntax { line: 1, .. }), "{e}");
+        assert!(matches!(e, CoreError::ParamSyntax { line: 1, .. }), "{e}");
         let e = Params::parse("# x\n1 1 A abc 9\n").unwrap_err();
         assert!(e.to_string().contains("line 2") && e.to_string().contains("abc"), "{e}");
         let e = Params::default().require("PSC_POSXY_P").unwrap_err();
