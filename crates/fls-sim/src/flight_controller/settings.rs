@@ -110,17 +110,9 @@ impl FcParams {
                 Err(SimError::OutOfRange { field: field.into(), value: v, bound: "must be > 0".into() })
             }
         };
-        let angle_cd = match p.get("PSC_ANGLE_MAX") {
-            Some(deg) if deg > 0.0 => deg * 100.0,
-            _ => opt("ANGLE_MAX", 3000.0),
-        };
-        if !(1000.0..=8000.0).contains(&angle_cd) {
-            return Err(SimError::OutOfRange {
-                field: "ANGLE_MAX".into(),
-                value: angle_cd,
-                bound: "must be in [1000, 8000] centidegrees".into(),
-            });
-        }
+        // The motion envelope (lean limit, WPNAV speeds, GUID_TIMEOUT) is read once, by fls-core,
+        // for the simulator and `fls fly` alike.
+        let motion = fls_core::params::MotionLimits::from_params(p)?;
         let cells = match p.get("OSD_CELL_COUNT") {
             Some(c) if c >= 1.0 => c.round() as u32,
             _ => 2,
@@ -158,7 +150,7 @@ impl FcParams {
             vel_xy,
             vel_z,
             accel_z,
-            angle_max_rad: (angle_cd / 100.0).to_radians(),
+            angle_max_rad: motion.max_lean_rad,
             ang_p: Vector3::new(
                 positive("ATC_ANG_RLL_P", req("ATC_ANG_RLL_P")?)?,
                 positive("ATC_ANG_PIT_P", req("ATC_ANG_PIT_P")?)?,
@@ -178,15 +170,16 @@ impl FcParams {
             batt_volt_max_v: volt_max,
             batt_volt_min_v: volt_min,
             yaw_headroom: opt("MOT_YAW_HEADROOM", 200.0) / 1000.0,
-            speed_xy_mps: positive("WPNAV_SPEED", opt("WPNAV_SPEED", 1000.0) / 100.0)?,
-            speed_up_mps: positive("WPNAV_SPEED_UP", opt("WPNAV_SPEED_UP", 250.0) / 100.0)?,
-            speed_down_mps: positive("WPNAV_SPEED_DN", opt("WPNAV_SPEED_DN", 150.0) / 100.0)?,
+            speed_xy_mps: motion.max_horizontal_speed_mps,
+            speed_up_mps: motion.max_climb_mps,
+            speed_down_mps: motion.max_descent_mps,
+            // The shaper takes WPNAV_ACCEL as set (the motion limit is also capped by the lean).
             accel_xy_mps2: positive("WPNAV_ACCEL", opt("WPNAV_ACCEL", 250.0) / 100.0)?,
-            accel_z_mps2: positive("WPNAV_ACCEL_Z", opt("WPNAV_ACCEL_Z", 100.0) / 100.0)?,
+            accel_z_mps2: motion.max_vertical_accel_mps2,
             jerk_xy_mps3: positive("PSC_JERK_XY", opt("PSC_JERK_XY", 5.0))?,
             jerk_z_mps3: positive("PSC_JERK_Z", opt("PSC_JERK_Z", 5.0))?,
             land_speed_mps: positive("LAND_SPEED", opt("LAND_SPEED", 50.0) / 100.0)?,
-            guid_timeout_s: positive("GUID_TIMEOUT", opt("GUID_TIMEOUT", 3.0))?,
+            guid_timeout_s: motion.guided_timeout_s,
             takeoff_slew_s: opt("TKOFF_SLEW_TIME", 2.0).max(0.0),
             takeoff_thr_max: opt("TKOFF_THR_MAX", 0.9).clamp(0.1, 1.0),
             battery_cells: cells,
