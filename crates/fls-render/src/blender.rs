@@ -68,17 +68,7 @@ impl BlenderScene {
     /// which share one clock and start together): one drone `FLS <i>` each; one that ends early
     /// holds its last position, dark. The trajectories must share one fps.
     pub fn from_fleet(trajectories: &[Trajectory], title: &str) -> Result<Self, RenderError> {
-        let Some(first) = trajectories.first() else {
-            return Err(RenderError::empty("fleet", "has no trajectory"));
-        };
-        if let Some((i, t)) = trajectories.iter().enumerate().find(|(_, t)| (t.fps - first.fps).abs() > 1e-9)
-        {
-            return Err(RenderError::invalid(
-                &format!("trajectories[{i}].fps"),
-                t.fps,
-                &format!("must equal the first trajectory's {} (one clock for the scene)", first.fps),
-            ));
-        }
+        let fps = crate::fleet_fps(trajectories, "scene")?;
         let drones = trajectories
             .iter()
             .enumerate()
@@ -86,7 +76,7 @@ impl BlenderScene {
                 BlenderDrone::from_light(&format!("FLS {}", i + 1), &crate::exposure::trajectory_light(t))
             })
             .collect();
-        Ok(pad_to_one_length(BlenderScene { title: title.into(), fps: first.fps, drones }))
+        Ok(pad_to_one_length(BlenderScene { title: title.into(), fps, drones }))
     }
 
     /// Several FLSs' flight logs (`fls-<i>/flight.csv`, one clock `t_s`) resampled on one grid

@@ -51,6 +51,22 @@ pub use exposure::{long_exposure_png, AnimationOptions, LongExposureOptions};
 pub use flight::{error_over_time_png, flight_over_plan_png, grouped_bars_png, stacked_bars_png};
 pub use plan::{plan_layout, plan_png, plan_svg, PlanFigure, PlanLayout};
 
+/// The one fps of several FLSs' trajectories flown on one clock (`what`: the scene, the show); an
+/// error names the first trajectory that differs.
+pub(crate) fn fleet_fps(trajectories: &[fls_core::Trajectory], what: &str) -> Result<f64, RenderError> {
+    let Some(first) = trajectories.first() else {
+        return Err(RenderError::empty("fleet", "has no trajectory"));
+    };
+    if let Some((i, t)) = trajectories.iter().enumerate().find(|(_, t)| (t.fps - first.fps).abs() > 1e-9) {
+        return Err(RenderError::invalid(
+            &format!("trajectories[{i}].fps"),
+            t.fps,
+            &format!("must equal the first trajectory's {} (one clock for the {what})", first.fps),
+        ));
+    }
+    Ok(first.fps)
+}
+
 /// A light colour per FLS when several draw one letter and each should be told apart (`fls
 /// illuminate --colour-per-fls`, `fls export blender --colour-per-fls`): orange (the paper's
 /// LED colour), cyan, magenta, lime; repeated beyond four.

@@ -8,7 +8,7 @@ use common::{fls, free_port, text, Kill};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// `fls illuminate V --fls 2` (in-process simulator, fast) for its two timed trajectories.
 fn plan_two(dir: &Path) -> [PathBuf; 2] {
@@ -45,11 +45,7 @@ fn serve(dir: &Path, i: usize, trajectory: &Path, extra: &[&str]) -> (Kill, u16)
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(Instant::now() < deadline, "sim serve did not listen");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    common::wait_listening(port, "sim serve");
     (Kill(child), port)
 }
 

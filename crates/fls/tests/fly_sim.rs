@@ -33,11 +33,7 @@ fn serve(dir: &Path, extra: &[&str]) -> (Kill, u16) {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(Instant::now() < deadline, "sim serve did not listen");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    common::wait_listening(port, "sim serve");
     // That probe connection was a client; the server drops it when the next one connects.
     (Kill(child), port)
 }

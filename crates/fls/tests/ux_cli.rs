@@ -239,14 +239,7 @@ fn one_spelling_per_concept_and_the_old_ones_still_work() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let t0 = std::time::Instant::now();
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            t0.elapsed() < std::time::Duration::from_secs(10),
-            "sim serve did not listen on 127.0.0.1:{port}"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
+    common::wait_listening(port, "sim serve");
     let _ = sim.kill();
     let _ = sim.wait();
     fls()

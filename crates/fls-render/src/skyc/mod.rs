@@ -349,16 +349,7 @@ pub fn show_from_fleet(
     opts: &SkycOptions,
 ) -> Result<(Show, ShowStats), RenderError> {
     opts.check()?;
-    let Some(first) = trajectories.first() else {
-        return Err(RenderError::empty("fleet", "has no trajectory"));
-    };
-    if let Some((i, t)) = trajectories.iter().enumerate().find(|(_, t)| (t.fps - first.fps).abs() > 1e-9) {
-        return Err(RenderError::invalid(
-            &format!("trajectories[{i}].fps"),
-            t.fps,
-            &format!("must equal the first trajectory's {} (one clock for the show)", first.fps),
-        ));
-    }
+    crate::fleet_fps(trajectories, "show")?;
     let name = |i: usize| format!("{} {}", opts.title, i + 1);
     let lead_ins: Vec<usize> = trajectories
         .iter()

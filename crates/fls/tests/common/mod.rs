@@ -25,6 +25,16 @@ pub fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
 
+/// Waits (up to 10 s) until something listens on 127.0.0.1:`port` — a server just started.
+/// The probe connection is a client of its own; `fls sim serve` drops it when the next one comes.
+pub fn wait_listening(port: u16, what: &str) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(std::time::Instant::now() < deadline, "{what} did not listen on 127.0.0.1:{port}");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+}
+
 /// A process's stdout and stderr, for failure messages.
 pub fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))

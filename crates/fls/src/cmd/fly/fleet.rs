@@ -9,7 +9,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use fls_core::flight_log::{FlightRow, Phase};
 use fls_core::Trajectory;
-use fls_mopl::fleet::check_separation;
+use fls_mopl::fleet::{check_separation, ClosestApproach};
 use fls_offboard::link::{Address, Tlog};
 use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
 use fls_offboard::{fly_together, Failsafe, FleetReport};
@@ -30,8 +30,14 @@ struct Member {
     address: Address,
     connect: String,
     path: PathBuf,
-    trajectory: Trajectory,
     shm: Option<PathBuf>,
+}
+
+/// The vehicles, their trajectories (in the same order) and the timed plan's closest approach.
+struct Fleet {
+    members: Vec<Member>,
+    trajectories: Vec<Trajectory>,
+    closest: ClosestApproach,
 }
 
 /// The position source of each vehicle: one `--position-source` per `--connect`, or `none` once.
@@ -85,7 +91,7 @@ fn sources(args: &FlyArgs, k: usize) -> Result<Vec<Option<PathBuf>>> {
 }
 
 /// Reads and checks every vehicle's trajectory, and the separation of the timed plan.
-fn members(args: &FlyArgs) -> Result<Vec<Member>> {
+fn members(args: &FlyArgs) -> Result<Fleet> {
     let k = args.connect.len();
     if args.trajectory.len() != k {
         return Err(bad_input(format!(
@@ -100,6 +106,7 @@ fn members(args: &FlyArgs) -> Result<Vec<Member>> {
     let mission = mission_config(args)?;
     let (limits, volume) = (fls_limits(args)?, flight_volume(args));
     let mut out = Vec::with_capacity(k);
+    let mut trajectories: Vec<Trajectory> = Vec::with_capacity(k);
     for ((connect, path), shm) in args.connect.iter().zip(&args.trajectory).zip(shms) {
         let address = Address::parse(connect).map_err(|e| bad_input(format!("--connect {connect}: {e}")))?;
         if out.iter().any(|m: &Member| &m.connect == connect) {
@@ -109,54 +116,52 @@ fn members(args: &FlyArgs) -> Result<Vec<Member>> {
         let what = path.display().to_string();
         args.led_style.resolve(&mission.led, &what, &trajectory)?;
         check_feasible(&what, &trajectory, &limits, &volume)?;
-        if let Some(first) = out.first() {
-            let first: &Member = first;
-            if (trajectory.fps - first.trajectory.fps).abs() > 1e-9 {
+        if let (Some(first), Some(first_t)) = (out.first(), trajectories.first()) {
+            let (first, first_t): (&Member, &Trajectory) = (first, first_t);
+            if (trajectory.fps - first_t.fps).abs() > 1e-9 {
                 return Err(bad_input(format!(
                     "--trajectory {what}: {} Hz, but {} is {} Hz: the FLSs of one plan share one clock",
                     trajectory.fps,
                     first.path.display(),
-                    first.trajectory.fps
+                    first_t.fps
                 )));
             }
         }
-        out.push(Member { address, connect: connect.clone(), path: path.clone(), trajectory, shm });
+        out.push(Member { address, connect: connect.clone(), path: path.clone(), shm });
+        trajectories.push(trajectory);
     }
-    let trajectories: Vec<Trajectory> = out.iter().map(|m| m.trajectory.clone()).collect();
-    check_separation(&trajectories, &args.separation.rules())
+    let closest = check_separation(&trajectories, &args.separation.rules())
         .map_err(|e| bad_input(format!("the trajectories flown together: {e}")))?;
-    Ok(out)
+    Ok(Fleet { members: out, trajectories, closest })
 }
 
-fn print_plan(members: &[Member], args: &FlyArgs) {
-    let trajectories: Vec<Trajectory> = members.iter().map(|m| m.trajectory.clone()).collect();
-    println!("plan for {} FLSs flown together (not connecting: --dry-run)", members.len());
-    for (i, m) in members.iter().enumerate() {
-        let s = m.trajectory.start_position;
+fn print_plan(fleet: &Fleet, args: &FlyArgs) {
+    println!("plan for {} FLSs flown together (not connecting: --dry-run)", fleet.members.len());
+    for (i, (m, t)) in fleet.members.iter().zip(&fleet.trajectories).enumerate() {
+        let s = t.start_position;
         println!(
             "  FLS {}  {}  {}  {:.1} s a pass, lit {:.1} s; stands at north {:.2}, east {:.2} m (below its start); positions {}",
             i + 1,
             m.connect,
             m.path.display(),
-            m.trajectory.duration_s(),
-            m.trajectory.lit_duration_s(),
+            t.duration_s(),
+            t.lit_duration_s(),
             s.y,
             s.x,
             m.shm.as_ref().map_or("none".to_string(), |p| format!("shm:{}", p.display()))
         );
     }
-    if let Ok(c) = check_separation(&trajectories, &args.separation.rules()) {
-        println!(
-            "  separation         closest {:.3} m (FLS {} and {} at {:.2} s of a pass); rules: {} m, downwash {} × {} m",
-            c.distance_m,
-            c.drones.0,
-            c.drones.1,
-            c.t_s,
-            args.separation.min_separation,
-            args.separation.downwash_radius,
-            args.separation.downwash_depth
-        );
-    }
+    let c = &fleet.closest;
+    println!(
+        "  separation         closest {:.3} m (FLS {} and {} at {:.2} s of a pass); rules: {} m, downwash {} × {} m",
+        c.distance_m,
+        c.drones.0,
+        c.drones.1,
+        c.t_s,
+        args.separation.min_separation,
+        args.separation.downwash_radius,
+        args.separation.downwash_depth
+    );
     println!("  passes             {}, each flying its return (they stay in step)", args.repeat);
     println!("  checks             speed, acceleration, flight volume and separation: ok");
 }
@@ -208,11 +213,12 @@ fn first_pass_t(rows: &[FlightRow]) -> Option<f64> {
 
 /// Runs `fls fly` with several vehicles.
 pub(super) fn run(args: &FlyArgs) -> Result<()> {
-    let members = members(args)?;
+    let fleet = members(args)?;
+    let members = &fleet.members;
     let k = members.len();
     let mission = fls_offboard::MissionConfig { last_pass_return: true, ..mission_config(args)? };
     if args.dry_run {
-        print_plan(&members, args);
+        print_plan(&fleet, args);
         return Ok(());
     }
     let interrupt = interrupt_on_signals()?;
@@ -261,20 +267,20 @@ pub(super) fn run(args: &FlyArgs) -> Result<()> {
             );
         }
     };
-    let trajectories: Vec<Trajectory> = members.iter().map(|m| m.trajectory.clone()).collect();
-    let report = fly_together(&mut vehicles, &trajectories, &mission, log_zero_s, &interrupt, &observer)
-        .context("flying")?;
+    let report =
+        fly_together(&mut vehicles, &fleet.trajectories, &mission, log_zero_s, &interrupt, &observer)
+            .context("flying")?;
     let mut closing = Vec::with_capacity(k);
     for (i, v) in vehicles.into_iter().enumerate() {
         let texts = v.statustexts();
         closing.push((texts, v.close().with_context(|| format!("FLS {}: closing the link", i + 1))));
     }
-    for (i, (r, m)) in report.reports.iter().zip(&members).enumerate() {
+    for (i, (r, t)) in report.reports.iter().zip(&fleet.trajectories).enumerate() {
         let dir = log.dir.join(format!("fls-{}", i + 1));
-        let summary = write_log(&dir, r, &m.trajectory, &closing[i].0, start_unix_s)?;
+        let summary = write_log(&dir, r, t, &closing[i].0, start_unix_s)?;
         print_delta(&format!("fls fly: FLS {}", i + 1), &summary, &dir);
     }
-    write_fleet_summary(&log.dir, &report, &members, start_unix_s)?;
+    write_fleet_summary(&log.dir, &report, members, start_unix_s)?;
     for (_, closed) in closing {
         closed?;
     }
