@@ -13,7 +13,9 @@
 //! `ω = (q² / (r²·T))^¼` is that of the Kalman filter for a double integrator with acceleration
 //! noise `q = EK3_ACC_P_NSE`, measurement noise `r` (`VISO_POS_M_NSE` horizontally; vertically
 //! `EK3_RNG_M_NSE` when `EK3_SRC1_POSZ` is 2, the FLS's rangefinder height) and fusion interval `T`
-//! (EKF3 fuses external navigation at most every 50 ms). A fix is compared with the estimate
+//! (EKF3 takes an external-navigation sample only when it is at least 20 ms after the last one it
+//! took, `extNavIntervalMin_ms` in `AP_NavEKF3.h`; from the FLS's 120 Hz camera that is every third
+//! frame, 25 ms apart). A fix is compared with the estimate
 //! `VISO_DELAY_MS` ago (a ring buffer of past estimates), and the correction is applied to the
 //! present estimate and to the buffer, so one error is never corrected twice. Full EKF3 behaviour
 //! (covariance growth, innovation gates, bias states) is not modelled.
@@ -22,6 +24,14 @@ use nalgebra::{Point3, Vector3};
 
 use crate::params::Params;
 use crate::SimError;
+
+/// EKF3's shortest interval between the external-navigation samples it takes, s
+/// (`extNavIntervalMin_ms` = 20 in `AP_NavEKF3.h`; samples arriving sooner are dropped).
+pub const EXTNAV_MIN_INTERVAL_S: f64 = 0.020;
+
+/// The interval at which the FLS's 120 Hz fixes are fused under [`EXTNAV_MIN_INTERVAL_S`]: every
+/// third frame, s. The filter's bandwidth is computed for it.
+pub const EXTNAV_FUSION_INTERVAL_S: f64 = 3.0 / 120.0;
 
 /// Settings of the estimator, resolved from the parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,11 +76,11 @@ impl EstimatorConfig {
                 });
             }
         }
-        let t = 0.05;
+        let t = EXTNAV_FUSION_INTERVAL_S;
         let bw = |r: f64| (q * q / (r * r * t)).powf(0.25);
         Ok(Self {
             delay_s: delay_ms / 1000.0,
-            min_fusion_interval_s: t,
+            min_fusion_interval_s: EXTNAV_MIN_INTERVAL_S,
             bandwidth_xy_radps: bw(r_xy),
             bandwidth_z_radps: bw(r_z),
         })
@@ -197,9 +207,19 @@ mod tests {
     fn bandwidths_from_the_fls_parameters() {
         let c = EstimatorConfig::from_params(&Params::fls_default()).unwrap();
         assert!((c.delay_s - 0.010).abs() < 1e-12);
-        // q = 0.35, r = 0.2 → ω = (0.1225 / (0.04 · 0.05))^¼ ≈ 2.80 rad/s.
-        assert!((c.bandwidth_xy_radps - 2.797).abs() < 0.01, "{}", c.bandwidth_xy_radps);
+        // q = 0.35, r = 0.2, T = 25 ms → ω = (0.1225 / (0.04 · 0.025))^¼ ≈ 3.33 rad/s.
+        assert!((c.bandwidth_xy_radps - 3.327).abs() < 0.01, "{}", c.bandwidth_xy_radps);
+        assert!((c.min_fusion_interval_s - 0.020).abs() < 1e-12);
         assert!(c.bandwidth_z_radps < c.bandwidth_xy_radps);
+    }
+
+    #[test]
+    fn fuses_every_third_frame_of_a_120_hz_camera() {
+        let c = EstimatorConfig::from_params(&Params::fls_default()).unwrap();
+        let mut e = Estimator::new(c, 0.0025);
+        let fused: Vec<usize> = (0..120).filter(|&k| e.fuse(&Point3::origin(), k as f64 / 120.0)).collect();
+        assert_eq!(fused.len(), 40);
+        assert!(fused.iter().enumerate().all(|(i, &k)| k == 3 * i), "{fused:?}");
     }
 
     #[test]
