@@ -1,6 +1,7 @@
 //! The tracking levers of the fls pipeline (docs/notes/accuracy.md): a dark rehearsal pass before
-//! the measured passes, a per-axis lead identified on it, the full last pass, learning across passes
-//! and an offboard outer position loop, and the lever names of `--levers` ([`Levers`]).
+//! the measured passes, a per-axis lead identified on it, the full last pass, learning across passes,
+//! an offboard outer position loop, the FLS's tuning of the flight controller's position controller
+//! ([`FLS_POSITION_TUNING`]), and the lever names of `--levers` ([`Levers`]).
 //!
 //! With position + velocity + acceleration setpoints ArduCopter's cascade follows a smooth path
 //! closely but late, and not equally late on every axis: the horizontal loops act through the lean
@@ -65,10 +66,24 @@ pub struct TrackingConfig {
     pub learn: bool,
 }
 
+/// The FLS's tuning of ArduCopter's horizontal position controller (lever `gains`). What is left of
+/// the error once the feed-forward and the lead have removed the controller's lag is the indoor air
+/// currents' push and the localizer's noise (docs/notes/accuracy.md, attribution); the position and
+/// velocity loops reject the push in proportion to their gains. The drone's file flies
+/// `PSC_POSXY_P 1.5`, `PSC_VELXY_P 2`, `PSC_VELXY_D 0.5`; these stay inside ArduCopter's documented
+/// ranges (0.5–2, 0.1–6, 0–1) and about halve the air currents' share, in the simulator, with the
+/// camera loop and on ArduCopter SITL (measured in the notes). They are ArduCopter parameters the
+/// flight controller applies at once: `fls fly` sets them with PARAM_SET before arming and puts the
+/// old values back after landing. On a new airframe check them with a step response first
+/// (docs/simulator.md).
+pub const FLS_POSITION_TUNING: [(&str, f64); 3] =
+    [("PSC_POSXY_P", 2.0), ("PSC_VELXY_P", 6.0), ("PSC_VELXY_D", 1.0)];
+
 /// The fls pipeline's levers by name (`--levers`): planner-side `ff` (acceleration feed-forward),
 /// `smooth` (a tangent return for constant-speed letters) and `even` (constant-speed strokes
-/// sampled evenly along their length), and the tracking levers `fullpass`, `rehearsal`, `lead`,
-/// `learn` and `outer` (docs/notes/accuracy.md).
+/// sampled evenly along their length), the tracking levers `fullpass`, `rehearsal`, `lead`,
+/// `learn` and `outer`, and `gains`, the flight controller's position tuning
+/// ([`FLS_POSITION_TUNING`]) (docs/notes/accuracy.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Levers {
     /// Acceleration feed-forward in the setpoints.
@@ -87,17 +102,19 @@ pub struct Levers {
     pub outer: bool,
     /// Learning across passes (needs `rehearsal`).
     pub learn: bool,
+    /// The FLS's position-controller tuning on the flight controller.
+    pub gains: bool,
 }
 
 impl Levers {
     /// The fls pipeline's default: every lever but `outer` (which feeds the camera's noise and
     /// latency back and makes camera-loop flights worse, docs/notes/accuracy.md).
-    pub const DEFAULT: &'static str = "ff,smooth,even,fullpass,rehearsal,lead";
+    pub const DEFAULT: &'static str = "ff,smooth,even,fullpass,rehearsal,lead,gains";
 
-    const NAMES: [&'static str; 8] =
-        ["ff", "smooth", "even", "fullpass", "rehearsal", "lead", "learn", "outer"];
+    const NAMES: [&'static str; 9] =
+        ["ff", "smooth", "even", "fullpass", "rehearsal", "lead", "learn", "outer", "gains"];
 
-    fn flags(&mut self) -> [&mut bool; 8] {
+    fn flags(&mut self) -> [&mut bool; 9] {
         [
             &mut self.feed_forward,
             &mut self.smooth_return,
@@ -107,6 +124,7 @@ impl Levers {
             &mut self.lead,
             &mut self.learn,
             &mut self.outer,
+            &mut self.gains,
         ]
     }
 
@@ -142,8 +160,19 @@ impl Levers {
             self.lead,
             self.learn,
             self.outer,
+            self.gains,
         ];
         Self::NAMES.iter().zip(on).filter(|(_, on)| *on).map(|(n, _)| n.to_string()).collect()
+    }
+
+    /// The flight-controller parameters the levers set: [`FLS_POSITION_TUNING`] with `gains`,
+    /// none without.
+    pub fn fc_params(&self) -> &'static [(&'static str, f64)] {
+        if self.gains {
+            &FLS_POSITION_TUNING
+        } else {
+            &[]
+        }
     }
 
     /// The mission side of the levers.
@@ -429,7 +458,9 @@ mod tests {
     #[test]
     fn levers_parse_print_and_refuse() {
         let l = Levers::parse(Levers::DEFAULT).unwrap();
-        assert_eq!(l.names(), ["ff", "smooth", "even", "fullpass", "rehearsal", "lead"]);
+        assert_eq!(l.names(), ["ff", "smooth", "even", "fullpass", "rehearsal", "lead", "gains"]);
+        assert_eq!(l.fc_params(), FLS_POSITION_TUNING);
+        assert!(Levers::parse("ff").unwrap().fc_params().is_empty());
         assert!(!l.outer && l.tracking().rehearsal && l.tracking().lead == Lead::Identify);
         assert_eq!(Levers::parse("none").unwrap(), Levers::default());
         assert!(Levers::parse("ff,warp").unwrap_err().contains("warp"));

@@ -232,6 +232,15 @@ impl SimVehicle {
         })
     }
 
+    /// Gives the flight controller changed parameters ([`FlightController::retune`]): what
+    /// `fls sim serve` does with a PARAM_SET.
+    ///
+    /// # Errors
+    /// As [`FlightController::retune`].
+    pub fn retune(&mut self, params: &crate::params::Params) -> Result<(), SimError> {
+        self.fc.retune(params)
+    }
+
     /// The vehicle clock, s.
     pub fn time_s(&self) -> f64 {
         self.substep_count as f64 * self.physics_dt_s

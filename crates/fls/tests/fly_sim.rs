@@ -165,6 +165,48 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
     assert!(texts.contains("origin already set"), "the FC kept its origin: {texts}");
 }
 
+#[test]
+fn the_gains_lever_sets_the_flight_controller_for_the_flight_and_puts_it_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = plan_n(dir.path());
+    let (_sim, port) = serve(dir.path(), &["--seed", "1", "--out", dir.path().join("sim").to_str().unwrap()]);
+    let log = dir.path().join("fly");
+    let out = wait(
+        fly(dir.path(), port, &traj, &["--repeat", "1", "--levers", "gains", "-o", log.to_str().unwrap()]),
+        Duration::from_secs(90),
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(text(&out).contains("set for this flight: PSC_POSXY_P 1.5 → 2"), "{}", text(&out));
+    assert!(text(&out).contains("parameters put back"), "{}", text(&out));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(log.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["levers"], serde_json::json!(["gains"]));
+    let set = summary["fc_params_set"].as_array().unwrap();
+    let names: Vec<&str> = set.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["PSC_POSXY_P", "PSC_VELXY_P", "PSC_VELXY_D"]);
+    assert_eq!((set[1]["old"].as_f64(), set[1]["new"].as_f64()), (Some(2.0), Some(6.0)));
+    // The simulated ArduCopter took each new value before the flight and the old ones after it.
+    let events: Vec<serde_json::Value> = std::fs::read_to_string(dir.path().join("sim/events.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .filter(|e: &serde_json::Value| e["event"] == "param_set")
+        .collect();
+    let seen: Vec<(String, f64, String)> = events
+        .iter()
+        .map(|e| {
+            (e["name"].as_str().unwrap().to_string(), e["value"].as_f64().unwrap(), e["result"].to_string())
+        })
+        .collect();
+    let accepted =
+        |name: &str, v: f64| seen.iter().position(|(n, x, r)| n == name && *x == v && r.contains("accepted"));
+    for (name, old, new) in [("PSC_POSXY_P", 1.5, 2.0), ("PSC_VELXY_P", 2.0, 6.0), ("PSC_VELXY_D", 0.5, 1.0)]
+    {
+        let (set_at, back_at) = (accepted(name, new), accepted(name, old));
+        assert!(set_at.is_some() && back_at.is_some() && set_at < back_at, "{name}: {seen:?}");
+    }
+}
+
 fn assert_start_up_as_ardupilot_needs(events: &Path, fly_summary: &serde_json::Value) {
     let ev: Vec<serde_json::Value> =
         std::fs::read_to_string(events).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();

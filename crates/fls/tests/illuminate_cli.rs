@@ -132,6 +132,26 @@ fn a_reader_that_goes_away_stops_fls_quietly() {
 }
 
 #[test]
+fn the_gains_lever_stiffens_the_flight_controller_against_the_air_currents() {
+    // N stops at every corner, so what is left with the feed-forward is the air currents' push,
+    // which the stiffer position and velocity loops reject (docs/notes/accuracy.md: 10.2 → 5.8 mm).
+    let dir = tempfile::tempdir().unwrap();
+    let mut mm = Vec::new();
+    for levers in ["ff", "ff,gains"] {
+        let out = dir.path().join(levers);
+        fls()
+            .args(["illuminate", "N", "--localization", "truth", "--quiet", "--levers", levers, "--out"])
+            .arg(&out)
+            .assert()
+            .success();
+        let s = summary(&out, "N");
+        assert_eq!(s["levers"].as_array().unwrap().last().unwrap(), levers.rsplit(',').next().unwrap());
+        mm.push(s["delta_traj_mm"].as_f64().unwrap());
+    }
+    assert!(mm[1] < 0.75 * mm[0], "ff {:.1} mm, ff,gains {:.1} mm", mm[0], mm[1]);
+}
+
+#[test]
 fn pipelines_are_one_flag_apart_and_recorded() {
     let dir = tempfile::tempdir().unwrap();
     for p in ["paper", "fls"] {
@@ -159,7 +179,7 @@ fn pipelines_are_one_flag_apart_and_recorded() {
     assert_eq!(paper["illumination_s"], ours["illumination_s"]);
     assert!(paper.get("levers").is_none());
     let levers: Vec<&str> = ours["levers"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
-    assert_eq!(levers, ["ff", "smooth", "even", "fullpass", "rehearsal", "lead"]);
+    assert_eq!(levers, ["ff", "smooth", "even", "fullpass", "rehearsal", "lead", "gains"]);
     // O's horizontal loop lags (measured 0.19 s), its vertical one hardly (−0.005 s).
     let lead = ours["lead_s"]["horizontal_s"].as_f64().unwrap();
     assert!(lead > 0.05 && lead < 0.6, "{lead}");

@@ -349,7 +349,7 @@ fn sitl_flies_letters_and_lands() {
             let dir = tempfile::tempdir().unwrap();
             let traj = plan(dir.path(), letter);
             let levers: &[&str] = match std::env::var("FLS_SITL_PIPELINE").as_deref() {
-                Ok("fls") => &["--levers", "fullpass,rehearsal,lead"],
+                Ok("fls") => &["--levers", "fullpass,rehearsal,lead,gains"],
                 _ => &[],
             };
             let f = fly_on_sitl(dir.path(), &traj, levers, |_, _| {});
@@ -361,6 +361,10 @@ fn sitl_flies_letters_and_lands() {
                 f.sitl_log
             );
             assert_landed_without_panic(&f);
+            if !levers.is_empty() {
+                // `gains`: ArduCopter confirmed each PARAM_SET and took the old values back.
+                assert!(text(&f.out).contains("parameters put back"), "{}", text(&f.out));
+            }
             let truth_mm = f.truth_mm.expect("a true path in the trajectory window");
             println!(
                 "SITL {letter} run {run}: Δ_Traj true path {truth_mm:.1} mm, FC estimate {:.1} mm, top {:.3} m, {:.0} s",

@@ -33,11 +33,13 @@ use nalgebra::{Point3, Vector3};
 use crate::led::{Led, LedError};
 use crate::link::{self, Address, FrameReader, LinkError, Tlog};
 mod forwarder;
+mod params;
 
 pub use crate::odometry::{
     FcAttitude, PositionSample, PositionSource, ShmSource, ODOMETRY_QUALITY_VALID, ODOMETRY_RESET_GAP_S,
 };
 use forwarder::odometry_loop;
+pub use params::AppliedTuning;
 
 // ArduPilot's vocabulary (modes, EKF flags, type masks) is fls-core's, shared with `fls sim
 // serve`. With acceleration we keep yaw commanded (0, as the original controller does): NOTES.md
@@ -117,6 +119,26 @@ pub enum MavlinkError {
     /// A setpoint had a non-finite value.
     #[error("setpoint with a non-finite value")]
     NonFinite,
+    /// A PARAM_SET was not confirmed by a PARAM_VALUE with the new value.
+    #[error("setting {name} to {value}: the flight controller did not confirm it within {seconds:.0} s{}", got.map(|g| format!(" (it reports {g})")).unwrap_or_default())]
+    ParamNotSet {
+        /// The parameter.
+        name: String,
+        /// The value asked for.
+        value: f64,
+        /// The value the flight controller last reported, if any.
+        got: Option<f32>,
+        /// How long we tried, s.
+        seconds: f64,
+    },
+    /// The flight controller does not answer for a parameter (unknown name, or no reply).
+    #[error(
+        "the flight controller does not report the parameter {name} (not a parameter of this firmware?)"
+    )]
+    ParamUnknown {
+        /// The parameter.
+        name: String,
+    },
     /// The operator interrupted the preparation (before anything was armed).
     #[error("interrupted by the operator before arming")]
     Interrupted,
@@ -265,7 +287,7 @@ fn text_of(bytes: &[u8]) -> String {
     String::from_utf8_lossy(&bytes[..end]).into_owned()
 }
 
-fn param_id(name: &str) -> [u8; 16] {
+pub(crate) fn param_id(name: &str) -> [u8; 16] {
     let mut id = [0u8; 16];
     for (d, s) in id.iter_mut().zip(name.bytes()) {
         *d = s;
@@ -408,30 +430,6 @@ impl MavlinkVehicle {
             }
         }
         Err(MavlinkError::NoAck { command: name, attempts: self.config.command_attempts })
-    }
-
-    /// Reads one parameter (PARAM_REQUEST_READ → PARAM_VALUE), `None` when the FC does not answer.
-    pub fn read_param(&self, name: &str, timeout_s: f64) -> Option<f32> {
-        let (sys, comp) = self.fc();
-        let msg = MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
-            param_index: -1,
-            target_system: sys,
-            target_component: comp,
-            param_id: param_id(name).into(),
-        });
-        let deadline = Instant::now() + Duration::from_secs_f64(timeout_s);
-        let mut next_send = Instant::now();
-        while Instant::now() < deadline {
-            if Instant::now() >= next_send {
-                self.outbox.send("PARAM_REQUEST_READ", &msg).ok()?;
-                next_send = Instant::now() + Duration::from_millis(500);
-            }
-            if let Some(v) = lock(&self.telemetry).params.get(name) {
-                return Some(*v);
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        None
     }
 
     /// The reference procedure before arming (DESIGN §5): wait for a heartbeat, request the

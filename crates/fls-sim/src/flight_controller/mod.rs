@@ -33,7 +33,7 @@ use nalgebra::{Point3, UnitQuaternion, Vector2, Vector3};
 
 use crate::control::{
     limit_length, lowpass_alpha, shape_pos_vel_accel, shape_pos_vel_accel_2d, shape_vel_accel,
-    sqrt_controller, sqrt_controller_2d, Pid, Pid2, ShaperLimits,
+    sqrt_controller, sqrt_controller_2d, Pid, Pid2, PidGains, ShaperLimits,
 };
 use crate::estimator::{Estimator, EstimatorConfig};
 use crate::params::Params;
@@ -198,6 +198,27 @@ impl FlightController {
     /// The parameters in use.
     pub fn params(&self) -> &FcParams {
         &self.p
+    }
+
+    /// Takes changed parameters at once, as ArduCopter takes a PARAM_SET of its controller
+    /// gains: the position, velocity, acceleration and rate PIDs, the shaping and the limits. The
+    /// loop rate, the estimator's settings and the learned hover throttle keep their start-up
+    /// values (ArduCopter reads the first two at boot). The PIDs keep their integrators.
+    ///
+    /// # Errors
+    /// As [`FcParams::from_params`]; nothing changes then.
+    pub fn retune(&mut self, params: &Params) -> Result<(), SimError> {
+        let mut p = FcParams::from_params(params)?;
+        p.loop_rate_hz = self.p.loop_rate_hz;
+        self.vel_pid_ne.gains = p.vel_xy;
+        self.vel_pid_up.gains = p.vel_z;
+        let imax = p.accel_z.imax.max(p.thst_hover);
+        self.accel_pid_up.gains = PidGains { imax, ..p.accel_z };
+        for (pid, gains) in self.rate_pid.iter_mut().zip(p.rate) {
+            pid.gains = gains;
+        }
+        self.p = p;
+        Ok(())
     }
 
     /// Loop period, s.
@@ -782,6 +803,23 @@ mod tests {
         assert!((p.angle_max_rad - 30f64.to_radians()).abs() < 1e-12);
         assert_eq!(p.battery_cells, 2);
         assert!((p.land_speed_mps - 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_retune_takes_the_gains_at_once_and_a_bad_value_changes_nothing() {
+        let mut params = Params::fls_default();
+        let mut fc = FlightController::new(&params).unwrap();
+        params.set("PSC_POSXY_P", 2.0);
+        params.set("PSC_VELXY_P", 6.0);
+        params.set("SCHED_LOOP_RATE", 50.0);
+        fc.retune(&params).unwrap();
+        assert_eq!(fc.p.pos_xy_p, 2.0);
+        assert_eq!(fc.vel_pid_ne.gains.kp, 6.0);
+        assert_eq!(fc.p.loop_rate_hz, 400.0, "the loop rate is a boot-time parameter");
+        assert_eq!(fc.dt_s(), 1.0 / 400.0);
+        params.set("PSC_POSXY_P", -1.0);
+        assert!(fc.retune(&params).unwrap_err().to_string().contains("PSC_POSXY_P"));
+        assert_eq!(fc.p.pos_xy_p, 2.0);
     }
 
     #[test]

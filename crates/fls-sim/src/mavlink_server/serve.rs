@@ -48,7 +48,7 @@ pub(super) struct Serve {
     battery_warned: bool,
     pub(super) event_error: Option<ServerError>,
     statustext_id: u16,
-    /// The parameters in the order PARAM_VALUE indexes them (fixed: nothing sets them).
+    /// The parameters in the order PARAM_VALUE indexes them (PARAM_SET changes their values).
     params: Vec<(String, f64)>,
     param_queue: VecDeque<usize>,
     next_param_s: f64,
@@ -548,10 +548,7 @@ impl Serve {
                 self.external_fix(Point3::new(v.x, v.y, v.z).cast::<f64>())
             }
             MavMessage::PARAM_REQUEST_READ(p) => {
-                let name = {
-                    let end = p.param_id.iter().position(|&b| b == 0).unwrap_or(16);
-                    String::from_utf8_lossy(&p.param_id[..end]).into_owned()
-                };
+                let name = param_name(&p.param_id[..]);
                 self.event("param_request_read", serde_json::json!({ "name": name, "index": p.param_index }));
                 let found = if p.param_index >= 0 {
                     usize::try_from(p.param_index).ok().filter(|&i| i < self.params.len())
@@ -561,6 +558,9 @@ impl Serve {
                 if let Some(i) = found {
                     self.param_value(i);
                 }
+            }
+            MavMessage::PARAM_SET(p) => {
+                self.param_set(&param_name(&p.param_id[..]), f64::from(p.param_value))
             }
             MavMessage::PARAM_REQUEST_LIST(_) => {
                 // Queued and paced (see PARAM_LIST_RATE_HZ); a second request restarts the list.
@@ -578,6 +578,40 @@ impl Serve {
             }
             _ => {}
         }
+    }
+
+    /// PARAM_SET, as ArduCopter answers it (`GCS_Param.cpp`): an unknown name or a non-finite
+    /// value is ignored; otherwise the value (rounded for an integer parameter) is taken at once by
+    /// the flight controller and echoed as PARAM_VALUE. A value the controller cannot fly with is
+    /// refused: the old value is echoed, with a STATUSTEXT saying why.
+    fn param_set(&mut self, name: &str, value: f64) {
+        let Some(i) = self.params.iter().position(|(n, _)| n == name).filter(|_| value.is_finite()) else {
+            self.event("param_set", serde_json::json!({ "name": name, "value": value, "result": "ignored" }));
+            return;
+        };
+        let value = match self.config.sim.params.mavlink_type(name) {
+            Some(1..=8) => value.round(),
+            _ => f64::from(value as f32),
+        };
+        let old = self.params[i].1;
+        let mut params = self.config.sim.params.clone();
+        params.set(name, value);
+        let result = match self.vehicle.retune(&params) {
+            Ok(()) => {
+                self.params[i].1 = value;
+                self.config.sim.params = params;
+                "accepted".to_string()
+            }
+            Err(e) => {
+                self.statustext(MavSeverity::MAV_SEVERITY_WARNING, &format!("{name} {value} refused: {e}"));
+                format!("refused: {e}")
+            }
+        };
+        self.event(
+            "param_set",
+            serde_json::json!({ "name": name, "value": value, "old": old, "result": result }),
+        );
+        self.param_value(i);
     }
 
     /// PARAM_VALUE of parameter `index` (of [`Serve::params`]).
@@ -785,4 +819,10 @@ fn reason(e: &SimError) -> String {
         SimError::CommandRejected { reason, .. } => reason.clone(),
         other => other.to_string(),
     }
+}
+
+/// A MAVLink parameter id: up to 16 bytes, NUL-terminated when shorter.
+fn param_name(id: &[u8]) -> String {
+    let end = id.iter().position(|&b| b == 0).unwrap_or(id.len());
+    String::from_utf8_lossy(&id[..end]).into_owned()
 }

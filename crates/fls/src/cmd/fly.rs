@@ -12,8 +12,9 @@ use fls_core::Trajectory;
 use fls_offboard::camera_source::{CameraPipeline, CameraSource, CameraSourceConfig, CameraStatsHandle};
 use fls_offboard::led::LogLed;
 use fls_offboard::link::{Address, Tlog};
-use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
+use fls_offboard::mavlink_vehicle::{AppliedTuning, LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
 use fls_offboard::summary::{Localization, RunContext, RunSummary};
+use fls_offboard::tracking::Levers;
 use fls_offboard::{summarize, Failsafe, MissionConfig, MissionRunner};
 use fls_vision::CameraConfig;
 
@@ -40,9 +41,10 @@ pub struct FlyArgs {
     connect: Vec<String>,
     /// Tracking levers of the fls pipeline (docs/notes/accuracy.md), comma-separated from
     /// `fullpass` (the last pass flies its return too), `rehearsal` (one dark pass first), `lead`
-    /// (per-axis lead identified on the rehearsal), `learn` (learning across passes) and `outer`
-    /// (offboard outer position loop), or
-    /// `none` (the paper's mission). The acceleration feed-forward comes with the trajectory file
+    /// (per-axis lead identified on the rehearsal), `learn` (learning across passes), `outer`
+    /// (offboard outer position loop) and `gains` (the FLS's position-controller gains, PSC_POSXY_P
+    /// 2, PSC_VELXY_P 6, PSC_VELXY_D 1, set with PARAM_SET before arming and put back after
+    /// landing), or `none` (the paper's mission). The acceleration feed-forward comes with the trajectory file
     /// (`fls plan` writes it for the exact profile).
     #[arg(long, value_name = "LIST", default_value = "none")]
     levers: String,
@@ -310,6 +312,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
     };
     eprintln!("fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)");
     vehicle.prepare_interruptible(&interrupt).context("preparing the flight controller")?;
+    let tuning = apply_fc_tuning(&vehicle, &args.levers, "fls fly")?;
     eprintln!("fls fly: EKF healthy; flying {} pass(es) of {}", args.repeat, trajectory_path.display());
     // The Unix time of the log's t = 0 (the runner starts its clock at its first state read, now),
     // so the log can be matched with a motion-capture log such as `fls sim serve --out`'s vicon.json.
@@ -329,8 +332,9 @@ pub fn run(args: FlyArgs) -> Result<()> {
                 );
             }
         })
-        .fly(&mut vehicle, &trajectory)
-        .context("flying")?;
+        .fly(&mut vehicle, &trajectory);
+    restore_fc_tuning(&vehicle, &tuning, "fls fly");
+    let report = report.context("flying")?;
     let statustexts = vehicle.statustexts();
     let closed = vehicle.close();
     if let Some(stats) = camera_stats.map(|h| h.stats()) {
@@ -342,7 +346,8 @@ pub fn run(args: FlyArgs) -> Result<()> {
             stats.error.map(|e| format!("; stopped: {e}")).unwrap_or_default()
         );
     }
-    let summary = write_log(&log.dir, &report, &trajectory, &statustexts, start_unix_s)?;
+    let record = FlyRecord { levers: lever_names(&args.levers)?, tuning, start_unix_s };
+    let summary = write_log(&log.dir, &report, &trajectory, &statustexts, &record)?;
     print_delta("fls fly", &summary, &log.dir);
     closed.context("closing the link")?;
     outcome(&report, &mission)
@@ -535,12 +540,20 @@ fn landed_text(landed: bool) -> &'static str {
     }
 }
 
+/// What a flight's summary records besides the report: the levers flown, the flight-controller
+/// parameters they set for it, and the Unix time of the log's t = 0.
+struct FlyRecord {
+    levers: Vec<String>,
+    tuning: AppliedTuning,
+    start_unix_s: f64,
+}
+
 fn write_log(
     dir: &Path,
     report: &fls_offboard::MissionReport,
     trajectory: &Trajectory,
     statustexts: &[String],
-    start_unix_s: f64,
+    record: &FlyRecord,
 ) -> Result<RunSummary> {
     let rows = &report.rows;
     let mut csv = Vec::new();
@@ -551,7 +564,7 @@ fn write_log(
         seed: 0,
         localization: Localization::Truth,
         pipeline: None,
-        levers: Vec::new(),
+        levers: record.levers.clone(),
     };
     let summary = summarize(report, trajectory, &context);
     let mut value = serde_json::to_value(&summary)?;
@@ -562,7 +575,11 @@ fn write_log(
         );
         obj.insert("error".into(), serde_json::json!(report.error));
         obj.insert("statustext".into(), serde_json::json!(statustexts));
-        obj.insert("start_unix_s".into(), serde_json::json!(start_unix_s));
+        obj.insert("start_unix_s".into(), serde_json::json!(record.start_unix_s));
+        let params: Vec<_> = (record.tuning.changes.iter())
+            .map(|(name, old, new)| serde_json::json!({ "name": name, "old": old, "new": new }))
+            .collect();
+        obj.insert("fc_params_set".into(), serde_json::json!(params));
         let mut window = rows.iter().filter(|r| r.phase == Phase::Trajectory).map(|r| r.t_s);
         if let Some(a) = window.next() {
             obj.insert("trajectory_window_s".into(), serde_json::json!([a, window.next_back().unwrap_or(a)]));
@@ -572,14 +589,53 @@ fn write_log(
     Ok(summary)
 }
 
-/// The mission side of `--levers`; the planner-side ones belong to `fls plan`.
-fn tracking_levers(list: &str) -> Result<fls_offboard::tracking::TrackingConfig> {
-    let levers =
-        fls_offboard::tracking::Levers::parse(list).map_err(|e| bad_input(format!("--levers: {e}")))?;
+/// `--levers`, checked: the planner-side ones belong to `fls plan`.
+fn fly_levers(list: &str) -> Result<Levers> {
+    let levers = Levers::parse(list).map_err(|e| bad_input(format!("--levers: {e}")))?;
     if levers.feed_forward || levers.smooth_return || levers.even_spacing {
         return Err(bad_input(format!(
             "--levers {list}: `ff`, `smooth` and `even` are planner levers; they come with the trajectory file (fls plan)"
         )));
     }
-    Ok(levers.tracking())
+    Ok(levers)
+}
+
+/// The mission side of `--levers`.
+fn tracking_levers(list: &str) -> Result<fls_offboard::tracking::TrackingConfig> {
+    Ok(fly_levers(list)?.tracking())
+}
+
+fn lever_names(list: &str) -> Result<Vec<String>> {
+    Ok(fly_levers(list)?.names())
+}
+
+/// Sets the flight-controller parameters of the levers (`gains`) before arming, and says so.
+fn apply_fc_tuning(vehicle: &MavlinkVehicle, levers: &str, who: &str) -> Result<AppliedTuning> {
+    let tuning = fly_levers(levers)?.fc_params();
+    if tuning.is_empty() {
+        return Ok(AppliedTuning::default());
+    }
+    let applied = AppliedTuning::apply(vehicle, tuning)
+        .with_context(|| format!("setting the flight controller's parameters of `--levers {levers}`"))?;
+    eprintln!("{who}: set for this flight: {}", applied.describe());
+    Ok(applied)
+}
+
+/// Puts the parameters of [`apply_fc_tuning`] back (ArduPilot keeps a PARAM_SET across reboots);
+/// when that fails, tells the operator which values to set by hand.
+fn restore_fc_tuning(vehicle: &MavlinkVehicle, tuning: &AppliedTuning, who: &str) {
+    if tuning.changes.is_empty() {
+        return;
+    }
+    match tuning.restore(vehicle) {
+        Ok(()) => eprintln!("{who}: flight-controller parameters put back"),
+        Err(e) => {
+            let by_hand: Vec<String> =
+                tuning.changes.iter().map(|(n, old, _)| format!("{n} {old}")).collect();
+            eprintln!(
+                "{who}: warning: could not put the parameters back ({e}); set them by hand: {}",
+                by_hand.join(", ")
+            );
+        }
+    }
 }

@@ -83,7 +83,9 @@ pub struct IlluminateArgs {
     /// length, same number of setpoints), `fullpass` (the last pass flies its return too),
     /// `rehearsal` (one dark pass first), `lead` (per-axis lead identified on the rehearsal; needs
     /// `rehearsal`), `learn` (learning across passes; needs `rehearsal`), `outer` (an offboard
-    /// outer position loop, kp 1), or `none`.
+    /// outer position loop, kp 1), `gains` (the FLS's stiffer horizontal position-controller
+    /// gains on the flight controller: PSC_POSXY_P 2, PSC_VELXY_P 6, PSC_VELXY_D 1, over --params),
+    /// or `none`.
     #[arg(long, value_name = "LIST", default_value = Levers::DEFAULT)]
     levers: String,
     #[command(flatten)]
@@ -232,6 +234,9 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
     };
     planner.smooth_return |= levers.smooth_return;
     planner.even_spacing |= levers.even_spacing;
+    for (name, value) in levers.fc_params() {
+        sim_config.params.set(name, *value);
+    }
     if pipeline == Pipeline::Paper && args.levers != Levers::DEFAULT {
         return Err(bad_input(format!(
             "--levers {}: the paper's pipeline has none; use --pipeline fls",

@@ -16,8 +16,9 @@ use fls_offboard::{fly_together, Failsafe, FleetReport};
 use serde::Serialize;
 
 use super::{
-    check_feasible, flight_volume, fls_limits, interrupt_on_signals, led_backend, mission_config,
-    print_delta, read_checked_trajectory, unix_now_s, write_log, FlyArgs, LogFolder,
+    apply_fc_tuning, check_feasible, flight_volume, fls_limits, interrupt_on_signals, led_backend,
+    lever_names, mission_config, print_delta, read_checked_trajectory, restore_fc_tuning, unix_now_s,
+    write_log, FlyArgs, FlyRecord, LogFolder,
 };
 use crate::cmd::write_atomic;
 use crate::exit::bad_input;
@@ -249,6 +250,18 @@ pub(super) fn run(args: &FlyArgs) -> Result<()> {
         v.prepare_interruptible(&interrupt)
             .with_context(|| format!("FLS {}: preparing the flight controller", i + 1))?;
     }
+    let mut tunings = Vec::with_capacity(k);
+    for (i, v) in vehicles.iter().enumerate() {
+        match apply_fc_tuning(v, &args.levers, &format!("fls fly: FLS {}", i + 1)) {
+            Ok(t) => tunings.push(t),
+            Err(e) => {
+                for (j, t) in tunings.iter().enumerate() {
+                    restore_fc_tuning(&vehicles[j], t, &format!("fls fly: FLS {}", j + 1));
+                }
+                return Err(e.context(format!("FLS {}", i + 1)));
+            }
+        }
+    }
     eprintln!("fls fly: {k} flight controllers ready; flying {} pass(es) together", args.repeat);
     let log_zero_s = epoch.elapsed().as_secs_f64();
     let start_unix_s = unix_now_s();
@@ -268,16 +281,21 @@ pub(super) fn run(args: &FlyArgs) -> Result<()> {
         }
     };
     let report =
-        fly_together(&mut vehicles, &fleet.trajectories, &mission, log_zero_s, &interrupt, &observer)
-            .context("flying")?;
+        fly_together(&mut vehicles, &fleet.trajectories, &mission, log_zero_s, &interrupt, &observer);
+    for (i, (v, t)) in vehicles.iter().zip(&tunings).enumerate() {
+        restore_fc_tuning(v, t, &format!("fls fly: FLS {}", i + 1));
+    }
+    let report = report.context("flying")?;
     let mut closing = Vec::with_capacity(k);
     for (i, v) in vehicles.into_iter().enumerate() {
         let texts = v.statustexts();
         closing.push((texts, v.close().with_context(|| format!("FLS {}: closing the link", i + 1))));
     }
-    for (i, (r, t)) in report.reports.iter().zip(&fleet.trajectories).enumerate() {
+    let levers = lever_names(&args.levers)?;
+    for (i, ((r, t), tuning)) in report.reports.iter().zip(&fleet.trajectories).zip(tunings).enumerate() {
         let dir = log.dir.join(format!("fls-{}", i + 1));
-        let summary = write_log(&dir, r, t, &closing[i].0, start_unix_s)?;
+        let record = FlyRecord { levers: levers.clone(), tuning, start_unix_s };
+        let summary = write_log(&dir, r, t, &closing[i].0, &record)?;
         print_delta(&format!("fls fly: FLS {}", i + 1), &summary, &dir);
     }
     write_fleet_summary(&log.dir, &report, members, start_unix_s)?;
