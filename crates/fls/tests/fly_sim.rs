@@ -260,12 +260,14 @@ fn localization_blackout_lands() {
     let (_sim, port) = serve(dir.path(), &["--localization-blackout", "12:5"]);
     let log = dir.path().join("fly");
     let out = wait(
-        fly(dir.path(), port, &traj, &["--repeat", "1", "--log", log.to_str().unwrap()]),
+        fly(dir.path(), port, &traj, &["--repeat", "1", "--levers", "gains", "--log", log.to_str().unwrap()]),
         Duration::from_secs(90),
     );
     let t = text(&out);
     assert_eq!(out.status.code(), Some(3), "a failsafe that landed exits 3: {t}");
     assert!(t.contains("localization failsafe") && t.contains("landed and disarmed"), "{t}");
+    // A flight cut short by a failsafe still puts the flight controller's parameters back.
+    assert!(t.contains("parameters put back"), "{t}");
     assert!(std::fs::read_to_string(log.join("summary.json"))
         .unwrap()
         .contains("\"failsafe\": \"localization\""));
