@@ -34,10 +34,12 @@ pub mod error;
 pub mod fleet;
 mod gate;
 pub mod led;
+pub mod led_plan_file;
 pub mod link;
 pub mod mavlink_vehicle;
 pub mod mission;
 pub mod odometry;
+pub mod preflight;
 pub mod summary;
 pub mod tracking;
 

@@ -1,0 +1,139 @@
+//! The pre-flight check of the offboard computer: before any connection or flight, a trajectory
+//! the vehicle cannot follow (setpoints too far apart for `GUID_TIMEOUT`, faster or harder than the
+//! vehicle's [`MotionLimits`]) or that leaves the lab's flight volume is refused. `fls fly` runs it
+//! against the flight controller's parameters, `fls illuminate` against the simulated vehicle's.
+
+use fls_core::params::MotionLimits;
+use fls_core::Trajectory;
+
+/// A trajectory the vehicle cannot fly, or that leaves the flight volume.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{name}: {reason}")]
+pub struct Infeasible {
+    /// The trajectory (a letter or a file).
+    pub name: String,
+    /// What is wrong, with the figure and the limit.
+    pub reason: String,
+}
+
+/// Where a trajectory may fly: the letter's bottom at the takeoff altitude, and the lab's limits.
+#[derive(Debug, Clone, Copy)]
+pub struct FlightVolume {
+    /// Takeoff altitude, m; also the letter's bottom.
+    pub takeoff_altitude_m: f64,
+    /// Highest allowed altitude of any setpoint, m.
+    pub max_altitude_m: f64,
+    /// Largest allowed sideways distance of any setpoint from the takeoff point, m.
+    pub max_lateral_m: f64,
+}
+
+/// The window over which the acceleration a trajectory asks for is judged, s. ArduCopter's
+/// position controller shapes each target with its jerk and acceleration limits, so a corner of a
+/// constant-speed letter (a velocity step between two setpoints) is flown as a short curve; what it
+/// cannot follow is a velocity change larger than its acceleration limit allows over a few tenths of
+/// a second.
+const ACCEL_WINDOW_S: f64 = 0.5;
+
+/// Refuses, before any flight or connection, a trajectory the vehicle cannot fly or that leaves the volume.
+///
+/// # Errors
+/// [`Infeasible`], naming the trajectory (`name`), the setpoint's speed, acceleration or place and
+/// the limit (with the parameter or flag it comes from).
+pub fn check_feasible(
+    name: &str,
+    t: &Trajectory,
+    limits: &MotionLimits,
+    volume: &FlightVolume,
+) -> Result<(), Infeasible> {
+    let bad = |reason: String| Infeasible { name: name.to_string(), reason };
+    let tau = t.tau_s();
+    if tau >= limits.guided_timeout_s {
+        return Err(bad(format!(
+            "fps {} puts setpoints {tau:.2} s apart, beyond GUID_TIMEOUT {} s",
+            t.fps, limits.guided_timeout_s
+        )));
+    }
+    let pts = t.all_points();
+    for p in &pts {
+        let alt = volume.takeoff_altitude_m + p.z;
+        if alt > volume.max_altitude_m {
+            return Err(bad(format!(
+                "a setpoint reaches {alt:.2} m altitude, above the flight volume's --max-altitude {} m",
+                volume.max_altitude_m
+            )));
+        }
+        if alt < 0.3 {
+            return Err(bad(format!(
+                "a setpoint comes within {alt:.2} m of the floor (at least 0.3 m); raise --takeoff-altitude"
+            )));
+        }
+        let lateral = p.x.abs().max(p.y.abs());
+        if lateral > volume.max_lateral_m {
+            return Err(bad(format!(
+                "a setpoint is {lateral:.2} m sideways, beyond the flight volume's --max-lateral {} m",
+                volume.max_lateral_m
+            )));
+        }
+    }
+    for w in pts.windows(2) {
+        let d = w[1] - w[0];
+        let horizontal = (d.x * d.x + d.y * d.y).sqrt() / tau;
+        let vertical = d.z / tau;
+        if horizontal > limits.max_horizontal_speed_mps {
+            return Err(bad(format!("a setpoint moves sideways at {horizontal:.2} m/s, faster than the vehicle flies ({:.2} m/s, WPNAV_SPEED and drag at ANGLE_MAX); lower --speed", limits.max_horizontal_speed_mps)));
+        }
+        if vertical > limits.max_climb_mps || -vertical > limits.max_descent_mps {
+            return Err(bad(format!("a setpoint moves vertically at {:.2} m/s, beyond climb {:.2} / descent {:.2} m/s (WPNAV_SPEED_UP/DN); lower --speed", vertical.abs(), limits.max_climb_mps, limits.max_descent_mps)));
+        }
+    }
+    let n = ((ACCEL_WINDOW_S / tau).round() as usize).max(1);
+    let max_accel = limits.max_horizontal_accel_mps2.max(limits.max_vertical_accel_mps2);
+    for (i, w) in pts.windows(n + 2).enumerate() {
+        let v0 = (w[1] - w[0]) / tau;
+        let v1 = (w[n + 1] - w[n]) / tau;
+        let a = (v1 - v0).norm() / (n as f64 * tau);
+        if a > max_accel {
+            return Err(bad(format!("around setpoint {i} the velocity changes at {a:.2} m/s² over {ACCEL_WINDOW_S} s, beyond the vehicle's {max_accel:.2} m/s² (WPNAV_ACCEL, ANGLE_MAX)")));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fls_core::params::Params;
+    use fls_core::{Fragment, SegmentState};
+    use nalgebra::{Point3, Vector3};
+
+    /// A straight lit line along letter x at `speed` m/s, 30 setpoints a second, from the origin.
+    fn line(speed: f64, length_m: f64, z_m: f64) -> Trajectory {
+        let fps = 30.0;
+        let n = (length_m / speed * fps).round() as usize;
+        let positions = (1..=n).map(|i| Point3::new(i as f64 * speed / fps, 0.0, z_m)).collect();
+        let velocities = vec![Vector3::new(speed, 0.0, 0.0); n];
+        Trajectory {
+            fps,
+            reference_duration_s: length_m / speed,
+            start_position: Point3::new(0.0, 0.0, z_m),
+            fragments: vec![Fragment::new(SegmentState::Lit, positions, velocities)],
+            meta: Default::default(),
+        }
+    }
+
+    #[test]
+    fn refusals_name_the_trajectory_the_figure_and_the_limit() {
+        let limits = MotionLimits::from_params(&Params::fls_default()).unwrap();
+        let volume = FlightVolume { takeoff_altitude_m: 1.0, max_altitude_m: 2.5, max_lateral_m: 1.0 };
+        assert_eq!(check_feasible("N", &line(0.25, 0.4, 0.2), &limits, &volume), Ok(()));
+        let e = check_feasible("fast", &line(50.0, 20.0, 0.2), &limits, &volume).unwrap_err();
+        assert_eq!(e.name, "fast");
+        assert!(e.to_string().starts_with("fast: a setpoint") && e.reason.contains("--max-lateral"), "{e}");
+        let e = check_feasible("fast", &line(30.0, 0.9, 0.2), &limits, &volume).unwrap_err();
+        assert!(e.reason.contains("sideways at 30.00 m/s") && e.reason.contains("WPNAV_SPEED"), "{e}");
+        let e = check_feasible("low", &line(0.25, 0.4, -0.8), &limits, &volume).unwrap_err();
+        assert!(e.reason.contains("of the floor"), "{e}");
+        let e = check_feasible("high", &line(0.25, 0.4, 1.7), &limits, &volume).unwrap_err();
+        assert!(e.reason.contains("--max-altitude 2.5"), "{e}");
+    }
+}
