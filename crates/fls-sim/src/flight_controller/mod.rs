@@ -145,6 +145,9 @@ pub struct FlightController {
     time_s: f64,
 }
 
+/// The heading the FLS holds, rad: north (the original controller commands yaw 0).
+const YAW_TARGET_RAD: f64 = 0.0;
+
 impl FlightController {
     /// A disarmed controller at the NED origin.
     ///
@@ -450,21 +453,7 @@ impl FlightController {
         let dt = self.dt_s;
         self.time_s += dt;
         let p = self.p.clone();
-
-        // Sensors: gyro filter (INS_GYRO_FILTER, 1st order here), earth-frame acceleration.
-        self.gyro_filt += (sensors.gyro_body_radps - self.gyro_filt) * lowpass_alpha(dt, 100.0);
-        let accel_ned = sensors.attitude * sensors.accel_body_mps2 + Vector3::new(0.0, 0.0, GRAVITY_MPS2);
-        self.accel_up_filt += (-accel_ned.z - self.accel_up_filt) * lowpass_alpha(dt, 10.0);
-        self.accel_ned_land_filt += (accel_ned - self.accel_ned_land_filt) * lowpass_alpha(dt, 1.0);
-        self.estimator.predict(&accel_ned, self.land_complete);
-
-        // Battery voltage for the compensation: a resting-voltage estimate (ArduPilot's
-        // `voltage_resting_estimate`, V + I·R with its learned R), normalised and filtered.
-        if p.batt_volt_max_v > 0.0 {
-            let rest = sensors.battery_v + sensors.battery_a * sensors.battery_resistance_ohm;
-            let v = rest.clamp(p.batt_volt_min_v, p.batt_volt_max_v) / p.batt_volt_max_v;
-            self.batt_volt_filt += (v - self.batt_volt_filt) * lowpass_alpha(dt, BATT_VOLT_FILT_HZ);
-        }
+        self.read_sensors(sensors, &p);
 
         if !self.armed {
             self.throttle_in = 0.0;
@@ -494,33 +483,80 @@ impl FlightController {
             self.euler_target.z = yaw_now;
             return Some([p.spin_arm; 4]);
         }
-
-        // Take-off throttle ramp while still on the ground.
-        if let GuidedSub::Takeoff { alt_up_m, throttle } = self.guided {
-            if self.land_complete {
-                let ramp = if p.takeoff_slew_s > 0.0 { p.takeoff_thr_max / p.takeoff_slew_s } else { 1e9 };
-                let thr = (throttle + ramp * dt).min(p.takeoff_thr_max);
-                self.guided = GuidedSub::Takeoff { alt_up_m, throttle: thr };
-                let climbing = -est_v.z > 0.1;
-                if thr >= 0.9 * self.thst_hover || climbing {
-                    // Lift-off: hand over to the position controller, continuous in throttle.
-                    self.land_complete = false;
-                    self.throttle_in = thr;
-                    self.init_position_controller();
-                    self.cmd_pos_ned = Point3::new(est_p.x, est_p.y, -alt_up_m);
-                    self.cmd_vel_ned = Vector3::zeros();
-                    self.cmd_accel_ned = Vector3::zeros();
-                } else {
-                    self.throttle_in = thr;
-                    self.throttle_filt = thr;
-                    self.relax_attitude();
-                    self.euler_target.z = yaw_now;
-                    return Some(self.mix(thr, Vector3::zeros()));
-                }
-            }
+        if let Some(out) = self.takeoff_ramp(&p, &est_p, &est_v, yaw_now) {
+            return Some(out);
         }
 
-        // --- Position controller inputs.
+        let vertical_velocity_only = self.position_inputs(&p);
+        self.shape_targets(&p, vertical_velocity_only);
+        let (roll_des, pitch_des) = self.horizontal_lean(&p, &est_p, &est_v);
+        let (alt, climb) = self.vertical_throttle(&p, &est_p, &est_v, vertical_velocity_only, sensors);
+        let rpy = self.attitude_rates(&p, roll_des, pitch_des, sensors);
+        let out = self.mix(self.throttle_filt, rpy);
+        if self.land_detected(alt, climb) && self.mode == FlightMode::Land {
+            self.disarm();
+            return None;
+        }
+        Some(out)
+    }
+
+    /// Sensors: gyro filter (INS_GYRO_FILTER, 1st order here), earth-frame acceleration into the
+    /// estimator, and the battery voltage for the thrust compensation.
+    fn read_sensors(&mut self, sensors: &SensorInput, p: &FcParams) {
+        let dt = self.dt_s;
+        self.gyro_filt += (sensors.gyro_body_radps - self.gyro_filt) * lowpass_alpha(dt, 100.0);
+        let accel_ned = sensors.attitude * sensors.accel_body_mps2 + Vector3::new(0.0, 0.0, GRAVITY_MPS2);
+        self.accel_up_filt += (-accel_ned.z - self.accel_up_filt) * lowpass_alpha(dt, 10.0);
+        self.accel_ned_land_filt += (accel_ned - self.accel_ned_land_filt) * lowpass_alpha(dt, 1.0);
+        self.estimator.predict(&accel_ned, self.land_complete);
+
+        // Battery voltage for the compensation: a resting-voltage estimate (ArduPilot's
+        // `voltage_resting_estimate`, V + I·R with its learned R), normalised and filtered.
+        if p.batt_volt_max_v > 0.0 {
+            let rest = sensors.battery_v + sensors.battery_a * sensors.battery_resistance_ohm;
+            let v = rest.clamp(p.batt_volt_min_v, p.batt_volt_max_v) / p.batt_volt_max_v;
+            self.batt_volt_filt += (v - self.batt_volt_filt) * lowpass_alpha(dt, BATT_VOLT_FILT_HZ);
+        }
+    }
+
+    /// The take-off throttle ramp while still on the ground: the motors' outputs while it ramps,
+    /// `None` once it lifted off (or when not taking off) and the position controller flies.
+    fn takeoff_ramp(
+        &mut self,
+        p: &FcParams,
+        est_p: &Point3<f64>,
+        est_v: &Vector3<f64>,
+        yaw_now: f64,
+    ) -> Option<[f64; 4]> {
+        let GuidedSub::Takeoff { alt_up_m, throttle } = self.guided else { return None };
+        if !self.land_complete {
+            return None;
+        }
+        let ramp = if p.takeoff_slew_s > 0.0 { p.takeoff_thr_max / p.takeoff_slew_s } else { 1e9 };
+        let thr = (throttle + ramp * self.dt_s).min(p.takeoff_thr_max);
+        self.guided = GuidedSub::Takeoff { alt_up_m, throttle: thr };
+        let climbing = -est_v.z > 0.1;
+        if thr >= 0.9 * self.thst_hover || climbing {
+            // Lift-off: hand over to the position controller, continuous in throttle.
+            self.land_complete = false;
+            self.throttle_in = thr;
+            self.init_position_controller();
+            self.cmd_pos_ned = Point3::new(est_p.x, est_p.y, -alt_up_m);
+            self.cmd_vel_ned = Vector3::zeros();
+            self.cmd_accel_ned = Vector3::zeros();
+            None
+        } else {
+            self.throttle_in = thr;
+            self.throttle_filt = thr;
+            self.relax_attitude();
+            self.euler_target.z = yaw_now;
+            Some(self.mix(thr, Vector3::zeros()))
+        }
+    }
+
+    /// The position controller's inputs this loop: LAND's descent rate (the returned climb rate,
+    /// vertical velocity only), GUIDED's timeout, the end of the take-off climb.
+    fn position_inputs(&mut self, p: &FcParams) -> Option<f64> {
         let mut vertical_velocity_only: Option<f64> = None;
         match (self.mode, self.guided) {
             (FlightMode::Land, _) => {
@@ -541,8 +577,13 @@ impl FlightController {
             }
             _ => {}
         }
+        vertical_velocity_only
+    }
 
-        // Advance the shaped targets by their own kinematics, then shape towards the command.
+    /// Advances the shaped targets by their own kinematics, shapes them towards the command
+    /// (`AC_PosControl::input_pos_vel_accel_*`), then extrapolates the command.
+    fn shape_targets(&mut self, p: &FcParams, vertical_velocity_only: Option<f64>) {
+        let dt = self.dt_s;
         self.pos_target_ne += self.vel_desired_ne * dt + self.accel_desired_ne * (0.5 * dt * dt);
         self.vel_desired_ne += self.accel_desired_ne * dt;
         self.pos_target_up += self.vel_desired_up * dt + self.accel_desired_up * (0.5 * dt * dt);
@@ -595,8 +636,11 @@ impl FlightController {
             self.cmd_pos_ned += self.cmd_vel_ned * dt + self.cmd_accel_ned * (0.5 * dt * dt);
             self.cmd_vel_ned += self.cmd_accel_ned * dt;
         }
+    }
 
-        // --- Horizontal: position P → velocity PID → acceleration → lean angles.
+    /// Horizontal: position P → velocity PID → acceleration → the desired roll and pitch.
+    fn horizontal_lean(&mut self, p: &FcParams, est_p: &Point3<f64>, est_v: &Vector3<f64>) -> (f64, f64) {
+        let dt = self.dt_s;
         let pos_ne = Vector2::new(est_p.x, est_p.y);
         let vel_ne = Vector2::new(est_v.x, est_v.y);
         let mut vel_target = sqrt_controller_2d(self.pos_target_ne - pos_ne, p.pos_xy_p, p.accel_xy_mps2, dt);
@@ -610,14 +654,25 @@ impl FlightController {
         } else {
             self.accel_limit_ne = Vector2::zeros();
         }
-        let yaw_target = 0.0_f64;
-        let (sy, cy) = yaw_target.sin_cos();
+        let (sy, cy) = YAW_TARGET_RAD.sin_cos();
         let accel_fwd = accel_ne.x * cy + accel_ne.y * sy;
         let accel_right = -accel_ne.x * sy + accel_ne.y * cy;
         let pitch_des = (-accel_fwd / GRAVITY_MPS2).atan();
         let roll_des = (accel_right * pitch_des.cos() / GRAVITY_MPS2).atan();
+        (roll_des, pitch_des)
+    }
 
-        // --- Vertical: position P → velocity P → acceleration PID → throttle.
+    /// Vertical: position P → velocity P → acceleration PID → throttle (with the angle boost and
+    /// the hover-throttle learning). Returns the estimated altitude and climb rate.
+    fn vertical_throttle(
+        &mut self,
+        p: &FcParams,
+        est_p: &Point3<f64>,
+        est_v: &Vector3<f64>,
+        vertical_velocity_only: Option<f64>,
+        sensors: &SensorInput,
+    ) -> (f64, f64) {
+        let dt = self.dt_s;
         let alt = -est_p.z;
         let climb = -est_v.z;
         let vel_up_target = match vertical_velocity_only {
@@ -663,12 +718,22 @@ impl FlightController {
             self.thst_hover += dt / (dt + HOVER_LEARN_TC_S) * (self.throttle_filt - self.thst_hover);
             self.thst_hover = self.thst_hover.clamp(0.125, 0.6875);
         }
+        (alt, climb)
+    }
 
-        // --- Attitude: input shaping, angle P + feed-forward → rate PID.
+    /// Attitude: input shaping, angle P + feed-forward → rate PID; the roll, pitch, yaw outputs.
+    fn attitude_rates(
+        &mut self,
+        p: &FcParams,
+        roll_des: f64,
+        pitch_des: f64,
+        sensors: &SensorInput,
+    ) -> Vector3<f64> {
+        let dt = self.dt_s;
         let desired = Vector3::new(
             roll_des.clamp(-p.angle_max_rad, p.angle_max_rad),
             pitch_des.clamp(-p.angle_max_rad, p.angle_max_rad),
-            yaw_target,
+            YAW_TARGET_RAD,
         );
         let mut euler_rate = Vector3::zeros();
         for axis in 0..3 {
@@ -701,30 +766,32 @@ impl FlightController {
             rpy[axis] = self.rate_pid[axis].update(rate_target[axis], self.gyro_filt[axis], dt, false, false);
             rpy[axis] = rpy[axis].clamp(-1.0, 1.0);
         }
+        rpy
+    }
 
-        let out = self.mix(self.throttle_filt, rpy);
-
-        // --- Land detector (ArduCopter land_detector.cpp, simplified).
-        if !self.land_complete {
-            let accel_stationary = self.accel_ned_land_filt.norm() <= LAND_DETECTOR_ACCEL_MAX_MPS2;
-            let descent_low = climb.abs() < LAND_DETECTOR_VEL_Z_MAX_MPS;
-            let low = alt < 2.0;
-            if self.limit_throttle_lower && accel_stationary && descent_low && low && !self.taking_off() {
-                self.land_counter_s += dt;
-            } else {
-                self.land_counter_s = 0.0;
-            }
-            if self.land_counter_s >= LAND_DETECTOR_TRIGGER_S {
-                self.land_complete = true;
-                self.land_counter_s = 0.0;
-                if self.mode == FlightMode::Land {
-                    self.disarm();
-                    return None;
-                }
-                self.guided = GuidedSub::Idle;
-            }
+    /// The land detector (ArduCopter `land_detector.cpp`, simplified): true on the loop it
+    /// declares the vehicle landed (the caller disarms in LAND; in GUIDED the vehicle idles).
+    fn land_detected(&mut self, alt: f64, climb: f64) -> bool {
+        if self.land_complete {
+            return false;
         }
-        Some(out)
+        let accel_stationary = self.accel_ned_land_filt.norm() <= LAND_DETECTOR_ACCEL_MAX_MPS2;
+        let descent_low = climb.abs() < LAND_DETECTOR_VEL_Z_MAX_MPS;
+        let low = alt < 2.0;
+        if self.limit_throttle_lower && accel_stationary && descent_low && low && !self.taking_off() {
+            self.land_counter_s += self.dt_s;
+        } else {
+            self.land_counter_s = 0.0;
+        }
+        if self.land_counter_s < LAND_DETECTOR_TRIGGER_S {
+            return false;
+        }
+        self.land_complete = true;
+        self.land_counter_s = 0.0;
+        if self.mode != FlightMode::Land {
+            self.guided = GuidedSub::Idle;
+        }
+        true
     }
 
     /// QUAD X mixer with voltage compensation and the thrust curve (`AP_MotorsMatrix`).
