@@ -576,14 +576,23 @@ impl<V: Vehicle> Flight<'_, '_, V> {
     }
 
     fn run(&mut self, trajectory: &Trajectory, passes_completed: &mut u32) -> Result<(), Stop> {
+        let hover_letter = self.preflight()?;
+        self.arm()?;
+        let state = self.take_off(hover_letter)?;
+        let pass_start = self.approach_and_hold(trajectory, &state)?;
+        let pass_start = self.fly_passes(trajectory, pass_start, passes_completed)?;
+        self.return_to(trajectory, hover_letter, pass_start)
+    }
+
+    /// On the ground: a valid position estimate (the reference waits for a healthy EKF) and a
+    /// battery above the threshold. Returns the hover point above the takeoff spot, letter frame,
+    /// where the mission starts and ends.
+    fn preflight(&mut self) -> Result<Point3<f64>, Stop> {
         let cfg = self.cfg;
         let first = self.vehicle.state().map_err(link("read state"))?;
         self.t0_s = self.fleet.and_then(|m| m.log_zero_s).unwrap_or(first.time_s);
         self.sp_letter = letter_from_ned(&first.position_ned_m, self.alt());
         self.last_state = Some(first);
-
-        // Preflight: on the ground, a valid position estimate (the reference waits for a healthy
-        // EKF) and a battery above the threshold.
         self.phase = Phase::Ground;
         self.ground_for(cfg.ground_s)?;
         let loc_ok =
@@ -594,21 +603,21 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         if self.battery_low(&state) {
             return Err(Stop::Failsafe(Failsafe::Battery));
         }
-        // The takeoff spot, and above it the hover point where the mission starts and ends.
         let home_ned = state.position_ned_m;
-        let hover_letter = letter_from_ned(&Point3::new(home_ned.x, home_ned.y, -self.alt()), self.alt());
+        Ok(letter_from_ned(&Point3::new(home_ned.x, home_ned.y, -self.alt()), self.alt()))
+    }
 
-        // GUIDED, then arm with retries.
+    /// GUIDED, then arm with retries.
+    fn arm(&mut self) -> Result<(), Stop> {
+        let cfg = self.cfg;
         self.vehicle.set_mode(FlightMode::Guided).map_err(link("set GUIDED"))?;
-        let mut armed = false;
         while self.arm_attempts < cfg.arm_attempts {
             self.arm_attempts += 1;
             self.armed_at_s.get_or_insert(self.next_log_time());
             // A real link acknowledges the command before the heartbeat says "armed": give the
             // state up to one retry interval (at least one tick) to agree.
             if self.vehicle.arm().is_ok() && self.wait_for(cfg.arm_retry_interval_s, |s| s.armed)?.is_some() {
-                armed = true;
-                break;
+                return Ok(());
             }
             if self.arm_attempts < cfg.arm_attempts {
                 let until = self.next_log_time() + cfg.arm_retry_interval_s;
@@ -617,25 +626,30 @@ impl<V: Vehicle> Flight<'_, '_, V> {
                 }
             }
         }
-        if !armed {
-            self.armed_at_s = None;
-            return Err(Stop::Failsafe(Failsafe::ArmFailed));
-        }
+        self.armed_at_s = None;
+        Err(Stop::Failsafe(Failsafe::ArmFailed))
+    }
 
-        // Take off and wait until the altitude is reached.
+    /// Takes off to the hover point and waits until the altitude is reached.
+    fn take_off(&mut self, hover_letter: Point3<f64>) -> Result<VehicleState, Stop> {
+        let cfg = self.cfg;
         self.checks = Checks::Air;
         self.phase = Phase::Takeoff;
         self.sp_letter = hover_letter;
         self.vehicle.takeoff(self.alt()).map_err(link("take off"))?;
         let reached = self.alt() * cfg.takeoff_reached_fraction;
-        let Some(state) = self.wait_for(cfg.takeoff_timeout_s, |s| -s.position_ned_m.z >= reached)? else {
-            return Err(Stop::Failsafe(Failsafe::TakeoffTimeout));
-        };
+        match self.wait_for(cfg.takeoff_timeout_s, |s| -s.position_ned_m.z >= reached)? {
+            Some(state) => Ok(state),
+            None => Err(Stop::Failsafe(Failsafe::TakeoffTimeout)),
+        }
+    }
 
-        // Approach the start over `approach_s`, from where the vehicle is, then hold.
+    /// Approaches the trajectory's start over `approach_s` from where the vehicle is, then holds
+    /// there (in a fleet, until every vehicle is at its start). Returns when the first pass starts.
+    fn approach_and_hold(&mut self, trajectory: &Trajectory, state: &VehicleState) -> Result<f64, Stop> {
+        let cfg = self.cfg;
         let tau = trajectory.tau_s();
         let feed_forward = trajectory.has_accelerations();
-        let rest = feed_forward.then(Vector3::zeros);
         let here = letter_from_ned(&state.position_ned_m, self.alt());
         self.phase = Phase::Approach;
         let start = self.next_log_time();
@@ -650,7 +664,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             due_s: 0.0,
             position: trajectory.start_position,
             velocity: Vector3::zeros(),
-            acceleration: rest,
+            acceleration: feed_forward.then(Vector3::zeros),
             logged: trajectory.start_position,
             fragment: None,
         };
@@ -673,14 +687,16 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         let holds: Vec<StreamPoint> =
             (1..=n_hold).map(|k| StreamPoint { due_s: k as f64 * tau, ..hold }).collect();
         self.stream(start, &holds, hold_s)?;
+        Ok(start + hold_s)
+    }
 
-        // The passes: pass p starts where pass p − 1 ended, so setpoint k of every pass is due k·τ
-        // after its pass starts and the stream keeps its rhythm across passes. With a rehearsal, it
-        // is the first of them (LED off, not measured).
-        let mut pass_start = start + hold_s;
+    /// The passes to fly, in order: the rehearsal(s) (LED off, not measured) when the levers ask
+    /// for them, then the measured passes (the last without its return unless `full_last_pass`).
+    fn pass_plan(&self, trajectory: &Trajectory) -> Vec<(Phase, u32, Vec<StreamPoint>)> {
+        let cfg = self.cfg;
+        let tracking = cfg.tracking;
         let full = pass_stream(trajectory, false);
         let last_pass = pass_stream(trajectory, !cfg.last_pass_return);
-        let tracking = cfg.tracking;
         let mut passes: Vec<(Phase, u32, Vec<StreamPoint>)> = Vec::new();
         if tracking.rehearsal {
             let dark: Vec<StreamPoint> = full.iter().map(|p| StreamPoint { fragment: None, ..*p }).collect();
@@ -691,7 +707,6 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             }
             passes.push((Phase::Rehearsal, 0, dark));
         }
-        let mut learning = Learning::new(full.len());
         for pass in 1..=cfg.repeat {
             let skip_return = pass == cfg.repeat && !tracking.full_last_pass;
             passes.push((
@@ -700,6 +715,23 @@ impl<V: Vehicle> Flight<'_, '_, V> {
                 if skip_return { last_pass.clone() } else { full.clone() },
             ));
         }
+        passes
+    }
+
+    /// Flies the passes from `pass_start`: pass p starts where pass p − 1 ended, so setpoint k of
+    /// every pass is due k·τ after its pass starts and the stream keeps its rhythm across passes.
+    /// Returns when the last pass ended.
+    fn fly_passes(
+        &mut self,
+        trajectory: &Trajectory,
+        mut pass_start: f64,
+        passes_completed: &mut u32,
+    ) -> Result<f64, Stop> {
+        let tau = trajectory.tau_s();
+        let tracking = self.cfg.tracking;
+        let passes = self.pass_plan(trajectory);
+        let full_len = pass_stream(trajectory, false).len();
+        let mut learning = Learning::new(full_len);
         // All of them as one timeline, so a lead reaches across pass boundaries.
         let all: Vec<_> = passes
             .iter()
@@ -711,7 +743,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             Lead::None | Lead::Identify => AxisLead::ZERO,
         };
         // With a rehearsal the lead comes in over its last quarter (learned on the first three).
-        let rehearsal_len = if tracking.rehearsal { full.len() } else { 0 };
+        let rehearsal_len = if tracking.rehearsal { full_len } else { 0 };
         let ramp_from = rehearsal_len * 3 / 4;
         let ramp = |k: usize| {
             if k >= rehearsal_len {
@@ -772,8 +804,19 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         }
         self.lead = lead;
         self.set_led(None, pass_start)?;
+        Ok(pass_start)
+    }
 
-        // Back to the hover point above the takeoff spot, hover, then land (in `fly`).
+    /// Back to the hover point above the takeoff spot and hover (landing is `fly`'s).
+    fn return_to(
+        &mut self,
+        trajectory: &Trajectory,
+        hover_letter: Point3<f64>,
+        start: f64,
+    ) -> Result<(), Stop> {
+        let cfg = self.cfg;
+        let tau = trajectory.tau_s();
+        let feed_forward = trajectory.has_accelerations();
         self.phase = Phase::Return;
         self.pass = 0;
         let mut back = move_stream(self.sp_letter, hover_letter, cfg.return_s, tau, feed_forward);
@@ -782,11 +825,11 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             due_s: cfg.return_s + k as f64 * tau,
             position: hover_letter,
             velocity: Vector3::zeros(),
-            acceleration: rest,
+            acceleration: feed_forward.then(Vector3::zeros),
             logged: hover_letter,
             fragment: None,
         }));
-        self.stream(pass_start, &back, cfg.return_s + cfg.hover_s)?;
+        self.stream(start, &back, cfg.return_s + cfg.hover_s)?;
         Ok(())
     }
 
