@@ -1,6 +1,9 @@
 //! The run summary (`summary.json` per letter, DESIGN §3), built from a mission report and the
 //! trajectory it flew. Pure: no files, no clock.
 
+use std::path::Path;
+
+use fls_core::flight_log::{FlightRow, Phase};
 use fls_core::Trajectory;
 use fls_metric::{delta_traj_lit_mm, delta_traj_mm, TargetShape};
 use serde::{Deserialize, Serialize};
@@ -138,6 +141,58 @@ pub struct RunSummary {
     /// LED was never on or the caller did not score it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legibility: Option<LegibilityScore>,
+    /// The first and last log time of phase `trajectory`, s: the window of the paper form, which
+    /// `fls metric` takes to measure a `vicon.json` beside the log ([`trajectory_window_s`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectory_window_s: Option<[f64; 2]>,
+    /// A real flight's record (`fls fly`); absent for simulated runs.
+    #[serde(default, flatten, skip_serializing_if = "Option::is_none")]
+    pub flown: Option<FlownRecord>,
+}
+
+/// What `fls fly` adds to a flight's summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FlownRecord {
+    /// Where the logged positions come from (the flight controller's estimate, not the truth).
+    pub positions: String,
+    /// The flight controller's STATUSTEXT messages, in order.
+    pub statustext: Vec<String>,
+    /// The Unix time of the log's t = 0, s (to match a motion-capture log).
+    pub start_unix_s: f64,
+    /// Each flight-controller parameter a lever set for the flight and put back after it.
+    pub fc_params_set: Vec<ParamChange>,
+}
+
+/// A flight-controller parameter set for one flight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamChange {
+    /// The parameter.
+    pub name: String,
+    /// Its value before the flight (put back after it).
+    pub old: f64,
+    /// Its value during the flight.
+    pub new: f64,
+}
+
+/// The first and last log time of phase `trajectory` in `rows`, s.
+pub fn trajectory_window_s(rows: &[FlightRow]) -> Option<[f64; 2]> {
+    let mut it = rows.iter().filter(|r| r.phase == Phase::Trajectory).map(|r| r.t_s);
+    let first = it.next()?;
+    Some([first, it.next_back().unwrap_or(first)])
+}
+
+/// Writes `summary` to `path` (pretty JSON, keys in alphabetical order), atomically: a reader
+/// never sees half a file, and a failed write leaves the old one.
+///
+/// # Errors
+/// The I/O error of writing or renaming.
+pub fn write_summary(path: &Path, summary: &RunSummary) -> std::io::Result<()> {
+    // Through a `Value`, whose map keeps its keys sorted, so every summary has one key order.
+    let value = serde_json::to_value(summary).map_err(std::io::Error::other)?;
+    let text = serde_json::to_string_pretty(&value).map_err(std::io::Error::other)?;
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text.as_bytes())?;
+    std::fs::rename(&tmp, path)
 }
 
 /// The legibility recogniser's reading of a letter's long exposure.
@@ -200,5 +255,7 @@ pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunC
         log_rows: report.rows.len(),
         led_fragments: report.led_fragments.clone(),
         legibility: None,
+        trajectory_window_s: None,
+        flown: None,
     }
 }

@@ -357,6 +357,39 @@ fn golden_n_summary_has_small_delta_traj() {
     assert!(s.flight_s > 3.0 * 18.0, "{}", s.flight_s);
     let span = r.rows.last().unwrap().t_s - r.rows[0].t_s;
     assert!(r.rows.len() as f64 >= 100.0 * span);
+
+    // One writer for every summary: the trajectory window and a real flight's record are typed
+    // fields, written at the top level with the keys sorted, and read back as they were.
+    let mut s = s;
+    let window = fls_offboard::summary::trajectory_window_s(&r.rows).unwrap();
+    let in_window: Vec<f64> =
+        r.rows.iter().filter(|row| row.phase == Phase::Trajectory).map(|row| row.t_s).collect();
+    assert_eq!(window, [in_window[0], *in_window.last().unwrap()]);
+    s.trajectory_window_s = Some(window);
+    s.flown = Some(fls_offboard::summary::FlownRecord {
+        positions: "as the flight controller reports them".into(),
+        statustext: vec!["EKF3 IMU0 origin set".into()],
+        start_unix_s: 1.7e9,
+        fc_params_set: vec![fls_offboard::summary::ParamChange {
+            name: "PSC_POSXY_P".into(),
+            old: 1.5,
+            new: 2.0,
+        }],
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("summary.json");
+    fls_offboard::summary::write_summary(&path, &s).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(value["fc_params_set"][0]["new"], 2.0);
+    assert_eq!(value["trajectory_window_s"][1], window[1]);
+    let keys: Vec<&String> = value.as_object().unwrap().keys().collect();
+    let mut sorted = keys.clone();
+    sorted.sort();
+    assert_eq!(keys, sorted);
+    let back: fls_offboard::summary::RunSummary = serde_json::from_str(&text).unwrap();
+    assert_eq!(back, s);
+    assert!(!dir.path().join("summary.json.tmp").exists());
 }
 
 #[test]

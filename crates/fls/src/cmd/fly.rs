@@ -6,14 +6,16 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use fls_core::flight_log::{write_flight_csv, FlightRow, Phase};
+use fls_core::flight_log::{write_flight_csv, FlightRow};
 use fls_core::params::MotionLimits;
 use fls_core::Trajectory;
 use fls_offboard::camera_source::{CameraPipeline, CameraSource, CameraSourceConfig, CameraStatsHandle};
 use fls_offboard::led::LogLed;
 use fls_offboard::link::{Address, Tlog};
 use fls_offboard::mavlink_vehicle::{AppliedTuning, LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
-use fls_offboard::summary::{Localization, RunContext, RunSummary};
+use fls_offboard::summary::{
+    trajectory_window_s, write_summary, FlownRecord, Localization, ParamChange, RunContext, RunSummary,
+};
 use fls_offboard::tracking::Levers;
 use fls_offboard::{summarize, Failsafe, MissionConfig, MissionRunner};
 use fls_vision::CameraConfig;
@@ -566,26 +568,18 @@ fn write_log(
         pipeline: None,
         levers: record.levers.clone(),
     };
-    let summary = summarize(report, trajectory, &context);
-    let mut value = serde_json::to_value(&summary)?;
-    if let Some(obj) = value.as_object_mut() {
-        obj.insert(
-            "positions".into(),
-            serde_json::json!("as the flight controller reports them (LOCAL_POSITION_NED)"),
-        );
-        obj.insert("error".into(), serde_json::json!(report.error));
-        obj.insert("statustext".into(), serde_json::json!(statustexts));
-        obj.insert("start_unix_s".into(), serde_json::json!(record.start_unix_s));
-        let params: Vec<_> = (record.tuning.changes.iter())
-            .map(|(name, old, new)| serde_json::json!({ "name": name, "old": old, "new": new }))
-            .collect();
-        obj.insert("fc_params_set".into(), serde_json::json!(params));
-        let mut window = rows.iter().filter(|r| r.phase == Phase::Trajectory).map(|r| r.t_s);
-        if let Some(a) = window.next() {
-            obj.insert("trajectory_window_s".into(), serde_json::json!([a, window.next_back().unwrap_or(a)]));
-        }
-    }
-    write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
+    let mut summary = summarize(report, trajectory, &context);
+    summary.trajectory_window_s = trajectory_window_s(rows);
+    summary.flown = Some(FlownRecord {
+        positions: "as the flight controller reports them (LOCAL_POSITION_NED)".into(),
+        statustext: statustexts.to_vec(),
+        start_unix_s: record.start_unix_s,
+        fc_params_set: (record.tuning.changes.iter())
+            .map(|(name, old, new)| ParamChange { name: name.clone(), old: *old, new: *new })
+            .collect(),
+    });
+    let path = dir.join("summary.json");
+    write_summary(&path, &summary).with_context(|| format!("writing {}", path.display()))?;
     Ok(summary)
 }
 

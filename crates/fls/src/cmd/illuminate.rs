@@ -10,7 +10,9 @@ use fls_core::vehicle::LedCommand;
 use fls_core::Trajectory;
 use fls_metric::{flown_positions, DeltaOptions, Samples, TrajectoryTarget};
 use fls_mopl::Plan;
-use fls_offboard::summary::{Localization, Pipeline, RunContext, RunSummary};
+use fls_offboard::summary::{
+    trajectory_window_s, write_summary, Localization, Pipeline, RunContext, RunSummary,
+};
 use fls_offboard::tracking::Levers;
 use fls_offboard::{summarize, MissionConfig, MissionRunner};
 use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle};
@@ -601,12 +603,9 @@ fn write_letter(
     let mut vbuf = Vec::new();
     vicon.write_json(&mut vbuf)?;
     write_atomic(&dir.join("vicon.json"), &vbuf)?;
-    let window = trajectory_window(rows);
-    let mut value = serde_json::to_value(&*summary)?;
-    if let (Some(obj), Some((a, b))) = (value.as_object_mut(), window) {
-        obj.insert("trajectory_window_s".into(), serde_json::json!([a, b]));
-    }
-    write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
+    summary.trajectory_window_s = trajectory_window_s(rows);
+    let path = dir.join("summary.json");
+    write_summary(&path, summary).with_context(|| format!("writing {}", path.display()))?;
     match write_pictures(dir, plan.name.as_str(), t, rows, exposure.as_ref(), summary) {
         // The data files are complete; a machine without fonts only loses the figures with text.
         Err(e)
@@ -620,12 +619,6 @@ fn write_letter(
         }
         other => other,
     }
-}
-
-fn trajectory_window(rows: &[FlightRow]) -> Option<(f64, f64)> {
-    let mut it = rows.iter().filter(|r| r.phase == Phase::Trajectory).map(|r| r.t_s);
-    let first = it.next()?;
-    Some((first, it.next_back().unwrap_or(first)))
 }
 
 fn write_pictures(
