@@ -263,20 +263,29 @@ impl Store {
 
     /// Makes the current study show these flight logs (letter → `flight.csv` text, e.g. from
     /// `fls illuminate --out DIR`) instead of its other stimuli: creates a new study that differs only
-    /// in those stimuli, unless the current one already has them. Returns the new study's id, if any.
+    /// in those stimuli, unless the current one already has them. When a log is of a letter the
+    /// current study does not show, the new study shows exactly the flown letters instead, in a
+    /// Williams design over them (each letter equally often in each position and after each other),
+    /// with the current study's texts and settings. Returns the new study's id, if any.
     pub fn adopt_flight_logs(
         &mut self,
         logs: &std::collections::BTreeMap<String, String>,
     ) -> Result<Option<i64>, StudyError> {
         let (_, current) = self.current_study()?;
         let mut next = current.clone();
-        for (letter, csv) in logs {
-            if !next.letters.contains(letter) {
-                return Err(StudyError::InvalidConfig {
-                    message: format!("flight log for {letter:?}, which is not a letter of the current study"),
-                });
-            }
-            next.stimuli.insert(letter.clone(), crate::config::Stimulus::FlightLog { csv: csv.clone() });
+        let flown = |letter: &String, csv: &String| {
+            (letter.clone(), crate::config::Stimulus::FlightLog { csv: csv.clone() })
+        };
+        if logs.keys().all(|l| current.letters.contains(l)) {
+            next.stimuli.extend(logs.iter().map(|(l, c)| flown(l, c)));
+        } else {
+            let chars: Vec<char> = logs.keys().filter_map(|l| l.chars().next()).collect();
+            next.letters = logs.keys().cloned().collect();
+            next.sequences = crate::design::williams_design(&chars)?;
+            next.stimuli = logs.iter().map(|(l, c)| flown(l, c)).collect();
+            next.conditions.clear();
+            next.condition_stimuli.clear();
+            next.name = format!("Letters {} (flown)", next.letters.concat());
         }
         if next == current {
             return Ok(None);
@@ -798,6 +807,19 @@ mod tests {
         let (_, c) = s.current_study().unwrap();
         assert!(matches!(c.stimulus_for("N", None), Some(crate::config::Stimulus::FlightLog { .. })));
         assert!(matches!(c.stimulus_for("O", None), Some(crate::config::Stimulus::Trajectory { .. })));
+        // Letters the study does not show: a new study of exactly the flown letters.
+        let other: std::collections::BTreeMap<String, String> =
+            ["A", "B", "N"].iter().map(|l| (l.to_string(), logs["N"].clone())).collect();
+        assert_eq!(s.adopt_flight_logs(&other).unwrap(), Some(3));
+        let (_, c) = s.current_study().unwrap();
+        assert_eq!(c.letters, ["A", "B", "N"]);
+        assert_eq!(c.name, "Letters ABN (flown)");
+        assert!(crate::design::is_carryover_balanced(&c.sequences), "{:?}", c.sequences);
+        assert!(["A", "B", "N"]
+            .iter()
+            .all(|l| matches!(c.stimulus_for(l, None), Some(crate::config::Stimulus::FlightLog { .. }))));
+        c.validate().unwrap();
+        assert_eq!(s.adopt_flight_logs(&other).unwrap(), None);
     }
 
     #[test]

@@ -216,3 +216,47 @@ fn serve_shows_the_letters_drawn_by_one_and_by_two_flss_as_conditions() {
     let p = store.create_participant().unwrap();
     assert_eq!(p.conditions, ["1 FLS", "2 FLSs", "1 FLS", "2 FLSs"]);
 }
+
+#[test]
+fn serve_takes_flights_of_letters_the_study_does_not_show() {
+    // The default study shows N, O, S, E; these flights are of A and B.
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let out = fls()
+        .args(["illuminate", "AB", "--localization", "truth", "--repeat", "1", "--quiet", "--out"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let db = dir.path().join("study.db");
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("fls"))
+        .args(["study", "serve", "--listen", "127.0.0.1:0", "--admin-token", "t", "--db"])
+        .arg(&db)
+        .arg("--flights")
+        .arg(&run)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut seen = String::new();
+    let t0 = std::time::Instant::now();
+    while !seen.contains("serving http://") {
+        let mut line = String::new();
+        if std::io::BufRead::read_line(&mut stderr, &mut line).unwrap() == 0 {
+            break;
+        }
+        seen += &line;
+        assert!(t0.elapsed() < std::time::Duration::from_secs(60), "{seen}");
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(seen.contains("the flown letters AB (the study showed NOSE)"), "{seen}");
+    let mut store = fls_study::Store::open(&db).unwrap();
+    let (_, config) = store.current_study().unwrap();
+    assert_eq!(config.letters, ["A", "B"]);
+    for l in ["A", "B"] {
+        assert!(matches!(config.stimuli[l], fls_study::config::Stimulus::FlightLog { .. }), "{l}");
+    }
+    let p = store.create_participant().unwrap();
+    assert_eq!(p.sequence.len(), 2);
+}

@@ -45,7 +45,9 @@ struct ServeArgs {
     #[arg(long, value_name = "TOKEN")]
     admin_token: Option<String>,
     /// Animate the letters from these flights: DIR/<LETTER>/flight.csv (the layout of
-    /// `fls illuminate -o DIR`). Creates a new study with those stimuli when they are new.
+    /// `fls illuminate -o DIR`). Creates a new study with those stimuli when they are new; when DIR
+    /// holds letters the current study does not show, the new study shows the flown letters (a
+    /// Williams design over them).
     #[arg(long, value_name = "DIR", conflicts_with = "condition")]
     flights: Option<PathBuf>,
     /// Show each letter in conditions, e.g. drawn by 1, 2, 3 or 4 FLSs: NAME=DIR for each (repeat
@@ -127,31 +129,7 @@ fn serve(a: ServeArgs) -> Result<()> {
         }
     };
     if let Some(dir) = &a.flights {
-        let mut store = Store::open(&a.db).map_err(lift)?;
-        let (_, config) = store.current_study().map_err(lift)?;
-        let mut logs = std::collections::BTreeMap::new();
-        for l in &config.letters {
-            let path = dir.join(l).join("flight.csv");
-            if path.is_file() {
-                let text =
-                    std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-                logs.insert(l.clone(), text);
-            }
-        }
-        if logs.is_empty() {
-            return Err(bad_input(format!(
-                "--flights: no {}/<LETTER>/flight.csv for any of the letters {}",
-                dir.display(),
-                config.letters.concat()
-            )));
-        }
-        match store.adopt_flight_logs(&logs).map_err(lift)? {
-            Some(id) => eprintln!(
-                "study {id}: letters {} now animated from their flight logs",
-                logs.keys().cloned().collect::<String>()
-            ),
-            None => eprintln!("the current study already shows these flight logs"),
-        }
+        adopt_flights(&a.db, dir)?;
     }
     if !a.condition.is_empty() {
         adopt_conditions(&a.db, &a.condition)?;
@@ -165,6 +143,45 @@ fn serve(a: ServeArgs) -> Result<()> {
     })
     .map_err(lift)
     .with_context(|| format!("serving the study from {}", a.db.display()))
+}
+
+/// `--flights DIR`: every DIR/<LETTER>/flight.csv becomes its letter's stimulus; letters the
+/// current study does not show make a new study of the flown letters.
+fn adopt_flights(db: &Path, dir: &Path) -> Result<()> {
+    let mut store = Store::open(db).map_err(lift)?;
+    let mut logs = std::collections::BTreeMap::new();
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| bad_input(format!("--flights {}: {e}", dir.display())))?;
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let path = entry.path().join("flight.csv");
+        let one_letter = name.chars().count() == 1 && name.chars().all(|c| c.is_ascii_uppercase());
+        if one_letter && path.is_file() {
+            let text =
+                std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+            logs.insert(name, text);
+        }
+    }
+    if logs.is_empty() {
+        return Err(bad_input(format!(
+            "--flights: no {}/<LETTER>/flight.csv (the layout of `fls illuminate -o DIR`)",
+            dir.display()
+        )));
+    }
+    let (_, before) = store.current_study().map_err(lift)?;
+    match store.adopt_flight_logs(&logs).map_err(lift)? {
+        Some(id) if logs.keys().all(|l| before.letters.contains(l)) => eprintln!(
+            "study {id}: letters {} now animated from their flight logs",
+            logs.keys().cloned().collect::<String>()
+        ),
+        Some(id) => eprintln!(
+            "study {id}: the flown letters {} (the study showed {}), each animated from its flight log",
+            logs.keys().cloned().collect::<String>(),
+            before.letters.concat()
+        ),
+        None => eprintln!("the current study already shows these flight logs"),
+    }
+    Ok(())
 }
 
 /// What a letter's folder of an `fls illuminate` run shows: its flight log, or its FLSs' logs.
