@@ -84,6 +84,19 @@ pub struct FleetOptions {
     pub ramp_accel_mps2: f64,
 }
 
+impl FleetOptions {
+    /// The defaults for `drones` FLSs under these separation rules.
+    pub fn with_rules(drones: usize, rules: &SeparationRules) -> Self {
+        FleetOptions {
+            drones,
+            min_separation_m: rules.min_separation_m,
+            downwash_radius_m: rules.downwash_radius_m,
+            downwash_depth_m: rules.downwash_depth_m,
+            ..FleetOptions::default()
+        }
+    }
+}
+
 impl Default for FleetOptions {
     fn default() -> Self {
         FleetOptions {
@@ -594,6 +607,14 @@ pub fn plan_fleet(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn options_carry_the_separation_rules_both_ways() {
+        let rules = SeparationRules { min_separation_m: 0.4, downwash_radius_m: 0.2, downwash_depth_m: 0.7 };
+        let o = FleetOptions::with_rules(3, &rules);
+        assert_eq!((o.drones, o.margin_m), (3, FleetOptions::default().margin_m));
+        assert_eq!(SeparationRules::from(&o), rules);
+    }
     use crate::letters;
 
     fn plan(letter: char, k: usize) -> FleetPlan {

@@ -61,13 +61,7 @@ pub struct FleetArgs {
 impl FleetArgs {
     /// The planner's options for `k` FLSs.
     pub fn options(&self) -> FleetOptions {
-        FleetOptions {
-            drones: self.fls,
-            min_separation_m: self.separation.min_separation,
-            downwash_radius_m: self.separation.downwash_radius,
-            downwash_depth_m: self.separation.downwash_depth,
-            ..FleetOptions::default()
-        }
+        FleetOptions::with_rules(self.fls, &self.separation.rules())
     }
 }
 
