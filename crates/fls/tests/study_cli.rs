@@ -181,26 +181,8 @@ fn serve_shows_the_letters_drawn_by_one_and_by_two_flss_as_conditions() {
         String::from_utf8_lossy(&out.stderr)
     );
     // The good ones make a study with the factor; the server starts (stopped once it listens).
-    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("fls"))
-        .args(["study", "serve", "--listen", "127.0.0.1:0", "--admin-token", "t", "--db"])
-        .arg(&db)
-        .args(["--condition", &spec("1 FLS", 1), "--condition", &spec("2 FLSs", 2)])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
-    let mut seen = String::new();
-    let t0 = std::time::Instant::now();
-    while !seen.contains("serving http://") {
-        let mut line = String::new();
-        if std::io::BufRead::read_line(&mut stderr, &mut line).unwrap() == 0 {
-            break;
-        }
-        seen += &line;
-        assert!(t0.elapsed() < std::time::Duration::from_secs(60), "{seen}");
-    }
-    let _ = child.kill();
-    let _ = child.wait();
+    let seen =
+        serve_until_listening(&db, &["--condition", &spec("1 FLS", 1), "--condition", &spec("2 FLSs", 2)]);
     assert!(seen.contains("shown in conditions \"1 FLS\", \"2 FLSs\""), "{seen}");
     let mut store = fls_study::Store::open(&db).unwrap();
     let (_, config) = store.current_study().unwrap();
@@ -229,11 +211,25 @@ fn serve_takes_flights_of_letters_the_study_does_not_show() {
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let db = dir.path().join("study.db");
+    let seen = serve_until_listening(&db, &["--flights", run.to_str().unwrap()]);
+    assert!(seen.contains("the flown letters AB (the study showed NOSE)"), "{seen}");
+    let mut store = fls_study::Store::open(&db).unwrap();
+    let (_, config) = store.current_study().unwrap();
+    assert_eq!(config.letters, ["A", "B"]);
+    for l in ["A", "B"] {
+        assert!(matches!(config.stimuli[l], fls_study::config::Stimulus::FlightLog { .. }), "{l}");
+    }
+    let p = store.create_participant().unwrap();
+    assert_eq!(p.sequence.len(), 2);
+}
+
+/// Starts `fls study serve` on a free port with `extra`, reads its stderr until it listens, stops
+/// it and returns what it said.
+fn serve_until_listening(db: &std::path::Path, extra: &[&str]) -> String {
     let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("fls"))
         .args(["study", "serve", "--listen", "127.0.0.1:0", "--admin-token", "t", "--db"])
-        .arg(&db)
-        .arg("--flights")
-        .arg(&run)
+        .arg(db)
+        .args(extra)
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
@@ -250,13 +246,5 @@ fn serve_takes_flights_of_letters_the_study_does_not_show() {
     }
     let _ = child.kill();
     let _ = child.wait();
-    assert!(seen.contains("the flown letters AB (the study showed NOSE)"), "{seen}");
-    let mut store = fls_study::Store::open(&db).unwrap();
-    let (_, config) = store.current_study().unwrap();
-    assert_eq!(config.letters, ["A", "B"]);
-    for l in ["A", "B"] {
-        assert!(matches!(config.stimuli[l], fls_study::config::Stimulus::FlightLog { .. }), "{l}");
-    }
-    let p = store.create_participant().unwrap();
-    assert_eq!(p.sequence.len(), 2);
+    seen
 }
