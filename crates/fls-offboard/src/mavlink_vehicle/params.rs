@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use mavlink::dialects::ardupilotmega::*;
 
 use super::{lock, param_id, MavlinkError, MavlinkVehicle};
+use crate::summary::ParamChange;
 
 /// How long a PARAM_SET or a PARAM_REQUEST_READ waits for its PARAM_VALUE, s.
 pub const PARAM_TIMEOUT_S: f64 = 3.0;
@@ -88,8 +89,9 @@ impl MavlinkVehicle {
 /// Parameters set for one flight, with the values they had before ([`AppliedTuning::apply`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct AppliedTuning {
-    /// (name, old value, new value), in the order they were set.
-    pub changes: Vec<(String, f64, f64)>,
+    /// Each parameter with its old and new value, in the order they were set (what the flight's
+    /// summary records as `fc_params_set`).
+    pub changes: Vec<ParamChange>,
 }
 
 impl AppliedTuning {
@@ -107,7 +109,7 @@ impl AppliedTuning {
                 Some(old) => vehicle.set_param(name, value, PARAM_TIMEOUT_S).map(|()| f64::from(old)),
             };
             match step {
-                Ok(old) => applied.changes.push((name.to_string(), old, value)),
+                Ok(old) => applied.changes.push(ParamChange { name: name.to_string(), old, new: value }),
                 Err(e) => {
                     // Best effort: the error that stopped us is the one to report.
                     let _ = applied.restore(vehicle);
@@ -124,8 +126,8 @@ impl AppliedTuning {
     /// The first [`MavlinkError`] of a parameter that could not be put back.
     pub fn restore(&self, vehicle: &MavlinkVehicle) -> Result<(), MavlinkError> {
         let mut first = None;
-        for (name, old, _) in self.changes.iter().rev() {
-            if let Err(e) = vehicle.set_param(name, *old, PARAM_TIMEOUT_S) {
+        for c in self.changes.iter().rev() {
+            if let Err(e) = vehicle.set_param(&c.name, c.old, PARAM_TIMEOUT_S) {
                 first.get_or_insert(e);
             }
         }
@@ -135,7 +137,7 @@ impl AppliedTuning {
     /// "NAME old → new, …" for the operator.
     pub fn describe(&self) -> String {
         let items: Vec<String> =
-            self.changes.iter().map(|(n, old, new)| format!("{n} {old} → {new}")).collect();
+            self.changes.iter().map(|c| format!("{} {} → {}", c.name, c.old, c.new)).collect();
         items.join(", ")
     }
 }

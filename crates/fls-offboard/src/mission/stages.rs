@@ -123,8 +123,9 @@ impl<V: Vehicle> Flight<'_, '_, V> {
     }
 
     /// The passes to fly, in order: the rehearsal(s) (LED off, not measured) when the levers ask
-    /// for them, then the measured passes (the last without its return unless `full_last_pass`).
-    pub(super) fn pass_plan(&self, trajectory: &Trajectory) -> Vec<(Phase, u32, Vec<StreamPoint>)> {
+    /// for them, then the measured passes (the last without its return unless `full_last_pass`);
+    /// and the number of setpoints of a full pass.
+    pub(super) fn pass_plan(&self, trajectory: &Trajectory) -> (Vec<(Phase, u32, Vec<StreamPoint>)>, usize) {
         let cfg = self.cfg;
         let tracking = cfg.tracking;
         let full = pass_stream(trajectory, false);
@@ -147,7 +148,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
                 if skip_return { last_pass.clone() } else { full.clone() },
             ));
         }
-        passes
+        (passes, full.len())
     }
 
     /// Flies the passes from `pass_start`: pass p starts where pass p − 1 ended, so setpoint k of
@@ -161,8 +162,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
     ) -> Result<f64, Stop> {
         let tau = trajectory.tau_s();
         let tracking = self.cfg.tracking;
-        let passes = self.pass_plan(trajectory);
-        let full_len = pass_stream(trajectory, false).len();
+        let (passes, full_len) = self.pass_plan(trajectory);
         let mut learning = Learning::new(full_len);
         // All of them as one timeline, so a lead reaches across pass boundaries.
         let all: Vec<_> = passes

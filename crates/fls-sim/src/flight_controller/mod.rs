@@ -146,6 +146,12 @@ pub struct FlightController {
     time_s: f64,
 }
 
+/// The vertical acceleration PID's gains: `PSC_ACCZ_*`, with IMAX large enough to overpower the
+/// hover throttle (as ArduPilot keeps it).
+fn accel_z_gains(p: &FcParams) -> PidGains {
+    PidGains { imax: p.accel_z.imax.max(p.thst_hover), ..p.accel_z }
+}
+
 /// The heading the FLS holds, rad: north (the original controller commands yaw 0).
 const YAW_TARGET_RAD: f64 = 0.0;
 
@@ -158,9 +164,7 @@ impl FlightController {
         let p = FcParams::from_params(params)?;
         let dt_s = 1.0 / p.loop_rate_hz;
         let estimator = Estimator::new(EstimatorConfig::from_params(params)?, dt_s);
-        let mut accel_pid_up = Pid::new(p.accel_z);
-        // ArduPilot keeps IMAX large enough to overpower the hover throttle.
-        accel_pid_up.gains.imax = accel_pid_up.gains.imax.max(p.thst_hover);
+        let accel_pid_up = Pid::new(accel_z_gains(&p));
         Ok(Self {
             vel_pid_ne: Pid2::new(p.vel_xy),
             vel_pid_up: Pid::new(p.vel_z),
@@ -216,8 +220,7 @@ impl FlightController {
         p.loop_rate_hz = self.p.loop_rate_hz;
         self.vel_pid_ne.gains = p.vel_xy;
         self.vel_pid_up.gains = p.vel_z;
-        let imax = p.accel_z.imax.max(p.thst_hover);
-        self.accel_pid_up.gains = PidGains { imax, ..p.accel_z };
+        self.accel_pid_up.gains = accel_z_gains(&p);
         for (pid, gains) in self.rate_pid.iter_mut().zip(p.rate) {
             pid.gains = gains;
         }

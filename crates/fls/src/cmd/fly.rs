@@ -14,7 +14,7 @@ use fls_offboard::led::LogLed;
 use fls_offboard::link::{Address, Tlog};
 use fls_offboard::mavlink_vehicle::{AppliedTuning, LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
 use fls_offboard::summary::{
-    trajectory_window_s, write_summary, FlownRecord, Localization, ParamChange, RunContext, RunSummary,
+    trajectory_window_s, write_summary, FlownRecord, Localization, RunContext, RunSummary,
 };
 use fls_offboard::tracking::Levers;
 use fls_offboard::{summarize, Failsafe, MissionConfig, MissionRunner};
@@ -314,7 +314,8 @@ pub fn run(args: FlyArgs) -> Result<()> {
     };
     eprintln!("fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)");
     vehicle.prepare_interruptible(&interrupt).context("preparing the flight controller")?;
-    let tuning = apply_fc_tuning(&vehicle, &args.levers, "fls fly")?;
+    let levers = fly_levers(&args.levers)?;
+    let tuning = apply_fc_tuning(&vehicle, &levers, "fls fly")?;
     eprintln!("fls fly: EKF healthy; flying {} pass(es) of {}", args.repeat, trajectory_path.display());
     // The Unix time of the log's t = 0 (the runner starts its clock at its first state read, now),
     // so the log can be matched with a motion-capture log such as `fls sim serve --out`'s vicon.json.
@@ -348,7 +349,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
             stats.error.map(|e| format!("; stopped: {e}")).unwrap_or_default()
         );
     }
-    let record = FlyRecord { levers: lever_names(&args.levers)?, tuning, start_unix_s };
+    let record = FlyRecord { levers: levers.names(), tuning, start_unix_s };
     let summary = write_log(&log.dir, &report, &trajectory, &statustexts, &record)?;
     print_delta("fls fly", &summary, &log.dir);
     closed.context("closing the link")?;
@@ -574,9 +575,7 @@ fn write_log(
         positions: "as the flight controller reports them (LOCAL_POSITION_NED)".into(),
         statustext: statustexts.to_vec(),
         start_unix_s: record.start_unix_s,
-        fc_params_set: (record.tuning.changes.iter())
-            .map(|(name, old, new)| ParamChange { name: name.clone(), old: *old, new: *new })
-            .collect(),
+        fc_params_set: record.tuning.changes.clone(),
     });
     let path = dir.join("summary.json");
     write_summary(&path, &summary).with_context(|| format!("writing {}", path.display()))?;
@@ -584,7 +583,7 @@ fn write_log(
 }
 
 /// `--levers`, checked: the planner-side ones belong to `fls plan`.
-fn fly_levers(list: &str) -> Result<Levers> {
+pub(crate) fn fly_levers(list: &str) -> Result<Levers> {
     let levers = Levers::parse(list).map_err(|e| bad_input(format!("--levers: {e}")))?;
     if levers.feed_forward || levers.smooth_return || levers.even_spacing {
         return Err(bad_input(format!(
@@ -599,18 +598,15 @@ fn tracking_levers(list: &str) -> Result<fls_offboard::tracking::TrackingConfig>
     Ok(fly_levers(list)?.tracking())
 }
 
-fn lever_names(list: &str) -> Result<Vec<String>> {
-    Ok(fly_levers(list)?.names())
-}
-
 /// Sets the flight-controller parameters of the levers (`gains`) before arming, and says so.
-fn apply_fc_tuning(vehicle: &MavlinkVehicle, levers: &str, who: &str) -> Result<AppliedTuning> {
-    let tuning = fly_levers(levers)?.fc_params();
+fn apply_fc_tuning(vehicle: &MavlinkVehicle, levers: &Levers, who: &str) -> Result<AppliedTuning> {
+    let tuning = levers.fc_params();
     if tuning.is_empty() {
         return Ok(AppliedTuning::default());
     }
-    let applied = AppliedTuning::apply(vehicle, tuning)
-        .with_context(|| format!("setting the flight controller's parameters of `--levers {levers}`"))?;
+    let applied = AppliedTuning::apply(vehicle, tuning).with_context(|| {
+        format!("setting the flight controller's parameters of `--levers {}`", levers.names().join(","))
+    })?;
     eprintln!("{who}: set for this flight: {}", applied.describe());
     Ok(applied)
 }
@@ -625,7 +621,7 @@ fn restore_fc_tuning(vehicle: &MavlinkVehicle, tuning: &AppliedTuning, who: &str
         Ok(()) => eprintln!("{who}: flight-controller parameters put back"),
         Err(e) => {
             let by_hand: Vec<String> =
-                tuning.changes.iter().map(|(n, old, _)| format!("{n} {old}")).collect();
+                tuning.changes.iter().map(|c| format!("{} {}", c.name, c.old)).collect();
             eprintln!(
                 "{who}: warning: could not put the parameters back ({e}); set them by hand: {}",
                 by_hand.join(", ")

@@ -16,8 +16,8 @@ use fls_offboard::{fly_together, Failsafe, FleetReport};
 use serde::Serialize;
 
 use super::{
-    apply_fc_tuning, check_feasible, flight_volume, fls_limits, interrupt_on_signals, led_backend,
-    lever_names, mission_config, print_delta, read_checked_trajectory, restore_fc_tuning, unix_now_s,
+    apply_fc_tuning, check_feasible, flight_volume, fls_limits, fly_levers, interrupt_on_signals,
+    led_backend, mission_config, print_delta, read_checked_trajectory, restore_fc_tuning, unix_now_s,
     write_log, FlyArgs, FlyRecord, LogFolder,
 };
 use crate::cmd::write_atomic;
@@ -250,9 +250,10 @@ pub(super) fn run(args: &FlyArgs) -> Result<()> {
         v.prepare_interruptible(&interrupt)
             .with_context(|| format!("FLS {}: preparing the flight controller", i + 1))?;
     }
+    let levers = fly_levers(&args.levers)?;
     let mut tunings = Vec::with_capacity(k);
     for (i, v) in vehicles.iter().enumerate() {
-        match apply_fc_tuning(v, &args.levers, &format!("fls fly: FLS {}", i + 1)) {
+        match apply_fc_tuning(v, &levers, &format!("fls fly: FLS {}", i + 1)) {
             Ok(t) => tunings.push(t),
             Err(e) => {
                 for (j, t) in tunings.iter().enumerate() {
@@ -291,10 +292,10 @@ pub(super) fn run(args: &FlyArgs) -> Result<()> {
         let texts = v.statustexts();
         closing.push((texts, v.close().with_context(|| format!("FLS {}: closing the link", i + 1))));
     }
-    let levers = lever_names(&args.levers)?;
+    let names = levers.names();
     for (i, ((r, t), tuning)) in report.reports.iter().zip(&fleet.trajectories).zip(tunings).enumerate() {
         let dir = log.dir.join(format!("fls-{}", i + 1));
-        let record = FlyRecord { levers: levers.clone(), tuning, start_unix_s };
+        let record = FlyRecord { levers: names.clone(), tuning, start_unix_s };
         let summary = write_log(&dir, r, t, &closing[i].0, &record)?;
         print_delta(&format!("fls fly: FLS {}", i + 1), &summary, &dir);
     }
