@@ -57,6 +57,16 @@ pub enum VisionError {
         /// What went wrong, in words (with the formats or sizes the device offers when that helps).
         reason: String,
     },
+    /// A line of an attitude-prior file is not `{"file", "roll_rad", "pitch_rad"}`.
+    #[error("{} line {line}: {reason}", path.display())]
+    PriorFile {
+        /// The file.
+        path: PathBuf,
+        /// The line, from 1.
+        line: usize,
+        /// What is wrong with it, with the field and the value.
+        reason: String,
+    },
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
@@ -78,6 +88,7 @@ impl VisionError {
                 | VisionError::InvalidSetting { .. }
                 | VisionError::FrameSize { .. }
                 | VisionError::Image { .. }
+                | VisionError::PriorFile { .. }
         )
     }
 }

@@ -53,6 +53,7 @@ pub mod frame;
 pub mod identify;
 pub mod kalman;
 pub mod localizer;
+pub mod output;
 pub mod pose;
 pub mod render;
 pub mod shm;

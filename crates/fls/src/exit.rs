@@ -38,6 +38,11 @@ pub fn code_for(err: &anyhow::Error) -> i32 {
         if let Some(coded) = cause.downcast_ref::<Coded>() {
             return coded.code;
         }
+        if let Some(lab) = cause.downcast_ref::<fls_lab::LabError>() {
+            if lab.is_bad_input() {
+                return 2;
+            }
+        }
         if let Some(core) = cause.downcast_ref::<fls_core::CoreError>() {
             if core.is_bad_input() {
                 return 2;

@@ -32,11 +32,11 @@ fn with_figure<T>(plan: &Plan, f: impl FnOnce(&PlanFigure) -> T) -> T {
 /// Writes the plan figure as SVG.
 pub fn write_plan_svg(plan: &Plan, path: &Path) -> Result<()> {
     let svg = with_figure(plan, plan_svg);
-    crate::cmd::write_atomic(path, svg.as_bytes())
+    Ok(crate::cmd::write_atomic(path, svg.as_bytes())?)
 }
 
 /// Writes the plan figure as PNG.
 pub fn write_plan_png(plan: &Plan, path: &Path) -> Result<()> {
     let png = with_figure(plan, plan_png)?;
-    crate::cmd::write_atomic(path, &png)
+    Ok(crate::cmd::write_atomic(path, &png)?)
 }

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use fls_core::flight_log::FlightRow;
 use fls_core::vehicle::LedCommand;
+use fls_lab::reading::{expose_and_read, recognizer};
 use fls_legibility::{Candidate, Reading, Recognizer};
 use serde::Serialize;
 
@@ -64,50 +65,11 @@ impl ReadingJson {
     }
 }
 
-/// The recogniser shipped with fls, listing `top` candidates.
-pub fn recognizer(top: usize) -> Result<Recognizer> {
-    let mut r = Recognizer::builtin()?;
-    r.top = top;
-    Ok(r)
-}
-
-/// The long exposure of `light` (samples with the LED command in effect) as `fls illuminate` draws
-/// it, and what the recogniser reads in it; `None` when the LED was never on.
-pub fn expose_and_read(
-    recognizer: &Recognizer,
-    light: &[(nalgebra::Point3<f64>, LedCommand)],
-) -> Result<Option<(tiny_skia::Pixmap, Reading)>> {
-    if !light.iter().any(|(_, led)| led.on) {
-        return Ok(None);
-    }
-    let pixmap =
-        fls_render::exposure::long_exposure_led(light, &fls_render::LongExposureOptions::default())?.pixmap;
-    let reading = recognizer.read_gray(&fls_legibility::glyph::Gray::from_pixmap(&pixmap));
-    Ok(Some((pixmap, reading)))
-}
-
 /// Reads the long exposure of a flight log's light (its `led` column, in the LED's default colour).
 fn read_flight_light(recognizer: &Recognizer, rows: &[FlightRow]) -> Result<Option<Reading>> {
     let on = LedCommand { on: true, rgb: fls_render::LongExposureOptions::default().color, brightness: 1.0 };
     let light = fls_render::exposure::flight_light_led(rows, &vec![on; rows.len()], None)?;
     Ok(expose_and_read(recognizer, &light)?.map(|(_, reading)| reading))
-}
-
-/// The summary form of a reading of `letter`'s long exposure.
-pub fn score_of(reading: &Reading, letter: &str) -> fls_offboard::LegibilityScore {
-    let (intended_rank, intended_score) =
-        reading.intended(letter).unwrap_or((reading.probabilities.len() + 1, 0.0));
-    fls_offboard::LegibilityScore {
-        read: reading.top().to_string(),
-        score: reading.candidates.first().map_or(0.0, |c| c.score),
-        intended_score,
-        intended_rank,
-        candidates: reading
-            .candidates
-            .iter()
-            .map(|c| fls_offboard::ScoredChar { char: c.char.clone(), score: c.score })
-            .collect(),
-    }
 }
 
 /// Whether `dir` is a letter folder of `fls illuminate`: one FLS's `flight.csv`, or the

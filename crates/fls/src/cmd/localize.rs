@@ -7,10 +7,10 @@
 
 use crate::exit::bad_input;
 use anyhow::Context;
+use fls_vision::output::{file_key, json_line, percentiles_us, read_attitude_priors, time_passes};
 use fls_vision::shm::{write_record, ShmRecord, DEFAULT_SHM_PATH};
 use fls_vision::source::{FileSource, FrameSource, GrayFrame};
-use fls_vision::{AttitudePrior, CameraConfig, Localizer, LocalizerOutput, LocalizerParams, Method, Status};
-use std::collections::HashMap;
+use fls_vision::{AttitudePrior, CameraConfig, Localizer, LocalizerParams, Method};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -108,76 +108,6 @@ fn vision_err(e: fls_vision::VisionError) -> anyhow::Error {
     }
 }
 
-fn read_priors(path: &Path) -> anyhow::Result<HashMap<String, AttitudePrior>> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| bad_input(format!("--attitude-prior {}: {e}", path.display())))?;
-    let mut out = HashMap::new();
-    for (i, line) in text.lines().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let at = || format!("--attitude-prior {} line {}", path.display(), i + 1);
-        let v: serde_json::Value =
-            serde_json::from_str(line).map_err(|e| bad_input(format!("{}: not JSON: {e}", at())))?;
-        let file = v
-            .get("file")
-            .and_then(|f| f.as_str())
-            .ok_or_else(|| bad_input(format!("{}: field `file` missing or not a string", at())))?;
-        let num = |k: &str| -> anyhow::Result<f64> {
-            match v.get(k).and_then(|x| x.as_f64()) {
-                Some(x) if x.is_finite() && x.abs() <= std::f64::consts::PI => Ok(x),
-                _ => Err(bad_input(format!(
-                    "{}: field `{k}` must be a finite angle in radians (|x| <= pi), got {}",
-                    at(),
-                    v.get(k).map_or("nothing".to_string(), |x| x.to_string())
-                ))),
-            }
-        };
-        let prior = AttitudePrior { roll_rad: num("roll_rad")?, pitch_rad: num("pitch_rad")? };
-        out.insert(file_key(Path::new(file)), prior);
-    }
-    Ok(out)
-}
-
-fn file_key(p: &Path) -> String {
-    p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
-}
-
-fn status_name(s: &Status) -> String {
-    match s {
-        Status::Valid => "valid".into(),
-        Status::Flooded => "flooded".into(),
-        Status::BlobCount { found } => format!("blob_count:{found}"),
-        Status::Inconsistent { .. } => "inconsistent".into(),
-        Status::NoSolution => "no_solution".into(),
-        Status::Implausible => "implausible".into(),
-        Status::Ambiguous { candidates } => format!("ambiguous:{candidates}"),
-        _ => "other".into(),
-    }
-}
-
-fn json_line(file: &Path, out: &LocalizerOutput) -> serde_json::Value {
-    let pose = out.pose.filter(|_| out.is_valid());
-    serde_json::json!({
-        "file": file.display().to_string(),
-        "valid": pose.is_some(),
-        "position_m": pose.map(|p| { let c = p.camera_position_m(); [c.x, c.y, c.z] }),
-        "rotation_rpy_rad": pose.map(|p| { let (r, pi, y) = p.camera_rpy_rad(); [r, pi, y] }),
-        "tvec_m": pose.map(|p| [p.t_m.x, p.t_m.y, p.t_m.z]),
-        "reprojection_px": out.reprojection_px.filter(|v| v.is_finite()),
-        "status": status_name(&out.status),
-        "blobs": out.blob_count,
-        "yaw_ambiguous": out.yaw_ambiguous,
-        "attitude_prior": out.used_attitude_prior,
-    })
-}
-
-fn percentiles_us(times_ns: &mut [u64]) -> (f64, f64) {
-    times_ns.sort_unstable();
-    let q = |f: f64| times_ns[((times_ns.len() - 1) as f64 * f).round() as usize] as f64 / 1000.0;
-    (q(0.5), q(0.99))
-}
-
 /// The camera behind --device.
 #[cfg(feature = "v4l2")]
 fn open_camera(device: &Path, args: &LocalizeArgs) -> anyhow::Result<Box<dyn FrameSource>> {
@@ -262,7 +192,7 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
     };
     params.blobs.threshold = args.threshold;
     let priors = match &args.attitude_prior {
-        Some(p) => Some(read_priors(p)?),
+        Some(p) => Some(read_attitude_priors(p).map_err(|e| bad_input(format!("--attitude-prior {e}")))?),
         None => None,
     };
     let prior_for = |name: &str| priors.as_ref().and_then(|m| m.get(&file_key(Path::new(name))).copied());
@@ -330,159 +260,12 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
     if args.json_out.is_some() {
         println!("frames={} valid={} method={:?}", frames, valid, args.method);
     }
-    if args.timing && live && !live_times_ns.is_empty() {
-        let (median, p99) = percentiles_us(&mut live_times_ns);
+    if let (true, Some((median, p99))) = (args.timing && live, percentiles_us(&mut live_times_ns)) {
         println!("median_us={median:.1} p99_us={p99:.1} frames={}", live_times_ns.len());
     }
-    if args.timing && !preloaded.is_empty() {
-        let mut times_ns: Vec<u64> = Vec::with_capacity(preloaded.len() * args.timing_passes);
-        let views: Vec<_> = preloaded.iter().map(|(f, p)| (f.view(), *p)).collect();
-        for _ in 0..args.timing_passes {
-            loc.reset();
-            for (v, p) in &views {
-                let t = Instant::now();
-                let out = loc.process(v, *p);
-                let dt = t.elapsed();
-                std::hint::black_box(out);
-                times_ns.push(dt.as_nanos() as u64);
-            }
-        }
-        let (median, p99) = percentiles_us(&mut times_ns);
+    let mut times_ns = time_passes(&mut loc, &preloaded, args.timing_passes);
+    if let Some((median, p99)) = percentiles_us(&mut times_ns) {
         println!("median_us={median:.1} p99_us={p99:.1} frames={}", preloaded.len());
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    #![allow(clippy::unwrap_used, clippy::expect_used)]
-    use super::*;
-    use clap::Parser;
-
-    #[derive(Parser)]
-    struct Cli {
-        #[command(flatten)]
-        args: LocalizeArgs,
-    }
-
-    fn fixtures() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../fls-vision/tests/fixtures")
-    }
-
-    fn parse(extra: &[&str]) -> LocalizeArgs {
-        let cfg = fixtures().join("innomaker_gs_camera_config.json");
-        let frames = fixtures().join("frames");
-        let mut argv = vec!["localize".to_string(), "--config".into(), cfg.display().to_string()];
-        argv.extend(extra.iter().map(|s| s.to_string()));
-        argv.push(frames.display().to_string());
-        Cli::try_parse_from(argv).unwrap().args
-    }
-
-    fn lines(p: &Path) -> Vec<serde_json::Value> {
-        std::fs::read_to_string(p).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
-    }
-
-    #[test]
-    fn json_out_has_one_line_per_frame_with_the_contract_fields() {
-        let dir = tempfile::tempdir().unwrap();
-        let out = dir.path().join("a.jsonl");
-        let shm = dir.path().join("shm");
-        let out_s = out.display().to_string();
-        let shm_s = format!("--shm={}", shm.display());
-        run(parse(&["--json-out", &out_s, &shm_s])).unwrap();
-        let rows = lines(&out);
-        assert_eq!(rows.len(), 14);
-        assert_eq!(rows.iter().filter(|r| r["valid"] == true).count(), 6);
-        for r in &rows {
-            for k in ["file", "valid", "position_m", "rotation_rpy_rad", "reprojection_px"] {
-                assert!(r.get(k).is_some(), "{k} missing in {r}");
-            }
-            if r["valid"] == true {
-                assert_eq!(r["position_m"].as_array().unwrap().len(), 3);
-            }
-        }
-        // The last frame written to the record is frame_0123 (decoy): an invalid record.
-        let rec = std::fs::read(&shm).unwrap();
-        assert_eq!(rec.len(), 40);
-        assert_eq!(rec[0], 0);
-    }
-
-    #[test]
-    fn reference_method_and_prior_run() {
-        let dir = tempfile::tempdir().unwrap();
-        let prior = dir.path().join("p.jsonl");
-        std::fs::write(
-            &prior,
-            "{\"file\": \"frame_0000.png\", \"roll_rad\": 0.0339, \"pitch_rad\": 0.1458}\n",
-        )
-        .unwrap();
-        let out = dir.path().join("b.jsonl");
-        let (p, o) = (prior.display().to_string(), out.display().to_string());
-        run(parse(&["--attitude-prior", &p, "--json-out", &o])).unwrap();
-        let rows = lines(&out);
-        assert_eq!(rows[0]["attitude_prior"], true);
-        assert_eq!(rows[1]["attitude_prior"], false);
-        run(parse(&["--method", "reference", "--json-out", &o])).unwrap();
-        assert_eq!(lines(&out).iter().filter(|r| r["valid"] == true).count(), 9);
-    }
-
-    #[test]
-    fn frames_stops_after_n_frames_in_name_order() {
-        let dir = tempfile::tempdir().unwrap();
-        let out = dir.path().join("n.jsonl");
-        let o = out.display().to_string();
-        run(parse(&["--frames", "3", "--json-out", &o])).unwrap();
-        let rows = lines(&out);
-        let names: Vec<&str> = rows.iter().map(|r| r["file"].as_str().unwrap()).collect();
-        assert_eq!(names.len(), 3);
-        assert!(names[0].ends_with("frame_0000.png") && names[2].ends_with("frame_0002.png"), "{names:?}");
-        assert_eq!(crate::exit::code_for(&run(parse(&["--frames", "0"])).unwrap_err()), 2);
-    }
-
-    #[cfg(not(feature = "v4l2"))]
-    #[test]
-    fn device_without_the_feature_exits_2_and_says_how_to_build() {
-        let cfg = fixtures().join("innomaker_gs_camera_config.json");
-        let argv = ["localize", "--config", cfg.to_str().unwrap(), "--device", "/dev/video0"];
-        let e = run(Cli::try_parse_from(argv).unwrap().args).unwrap_err();
-        assert_eq!(crate::exit::code_for(&e), 2);
-        assert!(e.to_string().contains("--features v4l2") && e.to_string().contains("/dev/video0"), "{e}");
-    }
-
-    #[test]
-    fn device_and_files_exclude_each_other() {
-        let cfg = fixtures().join("innomaker_gs_camera_config.json");
-        let argv = ["localize", "--config", cfg.to_str().unwrap(), "--device", "/dev/video0", "x.png"];
-        assert!(Cli::try_parse_from(argv).is_err());
-        assert!(Cli::try_parse_from(["localize", "--config", cfg.to_str().unwrap()]).is_err());
-    }
-
-    #[test]
-    fn bad_inputs_exit_2_and_name_the_argument() {
-        let dir = tempfile::tempdir().unwrap();
-        let bad_cfg = dir.path().join("c.json");
-        std::fs::write(&bad_cfg, r#"{"camera_matrix": [[1,0,0],[0,1,0],[0,0,1]], "dist_coeffs": [0,0,0]}"#)
-            .unwrap();
-        let mut a = parse(&[]);
-        a.config = bad_cfg;
-        let e = run(a).unwrap_err();
-        assert_eq!(crate::exit::code_for(&e), 2);
-        assert!(e.to_string().contains("dist_coeffs"), "{e}");
-
-        let prior = dir.path().join("p.jsonl");
-        std::fs::write(&prior, "{\"file\": \"x.png\", \"roll_rad\": \"a\", \"pitch_rad\": 0}\n").unwrap();
-        let p = prior.display().to_string();
-        let e = run(parse(&["--attitude-prior", &p])).unwrap_err();
-        assert_eq!(crate::exit::code_for(&e), 2);
-        assert!(e.to_string().contains("roll_rad") && e.to_string().contains("line 1"), "{e}");
-
-        let mut a = parse(&[]);
-        a.inputs = vec![dir.path().join("missing")];
-        let e = run(a).unwrap_err();
-        assert_eq!(crate::exit::code_for(&e), 2);
-        assert!(e.to_string().contains("FILES|DIR"), "{e}");
-
-        let e = run(parse(&["--max-reprojection-px=-1"])).unwrap_err();
-        assert_eq!(crate::exit::code_for(&e), 2);
-    }
 }

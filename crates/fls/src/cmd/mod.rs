@@ -43,33 +43,7 @@ pub fn read_flight(path: &std::path::Path) -> anyhow::Result<Vec<fls_core::fligh
     Ok(rows)
 }
 
-/// A new folder `<root>/<prefix><UTC timestamp>`, or `…-2`, `…-3`, … when that exists: each run
-/// gets its own folder, even two started in the same second (the folder is created here,
-/// atomically, so two processes never both take one name).
-pub fn new_run_folder(root: &std::path::Path, prefix: &str) -> anyhow::Result<std::path::PathBuf> {
-    use anyhow::Context;
-    std::fs::create_dir_all(root).with_context(|| format!("creating {}", root.display()))?;
-    let stamp = format!("{prefix}{}", chrono::Utc::now().format("%Y%m%dT%H%M%SZ"));
-    for n in 1..10_000 {
-        let dir = if n == 1 { root.join(&stamp) } else { root.join(format!("{stamp}-{n}")) };
-        match std::fs::create_dir(&dir) {
-            Ok(()) => return Ok(dir),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-            Err(e) => return Err(e).with_context(|| format!("creating the output folder {}", dir.display())),
-        }
-    }
-    anyhow::bail!("{}: 10 000 runs in one second; name the output folder", root.display())
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder, so a reader never sees a
-/// half-written file.
-pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
-    use anyhow::Context;
-    let tmp =
-        path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("out")));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
-}
+pub use fls_lab::files::{new_run_folder, write_atomic};
 
 /// Parses a colour as every command takes it: `#RRGGBB` (the `#` optional) or `R,G,B` (0–255 each).
 pub fn parse_colour(text: &str) -> Result<[u8; 3], String> {

@@ -3,10 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use fls_mopl::letters::{self, Shape};
-use fls_mopl::{plan_shape_with, PathOptions, Plan, PlannerSettings, Profile};
-
-use crate::exit::bad_input;
+use fls_lab::PlanRequest;
+use fls_mopl::{Plan, Profile};
 
 /// Sampling profile (see `--profile`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -81,64 +79,23 @@ pub struct PlannerOptions {
 }
 
 impl PlannerOptions {
-    /// The settings for one letter: --speed/--accel when given, else the defaults (0.75 m/s,
-    /// 0.1 m/s²), or with `paper_defaults` the paper's per-letter choice (S and O: 0.25 m/s at
-    /// constant speed; every other letter 0.75 m/s and 0.1 m/s²).
-    pub fn settings_for(&self, name: &str, paper_defaults: bool) -> PlannerSettings {
-        let constant = paper_defaults && matches!(name, "S" | "O");
-        let (speed, accel) = if constant { (0.25, 0.0) } else { (0.75, 0.1) };
-        PlannerSettings {
+    /// The request these flags make (fls-lab plans it).
+    pub fn request(&self) -> PlanRequest {
+        PlanRequest {
             fps: self.fps,
-            speed_mps: self.speed.unwrap_or(speed),
-            accel_mps2: self.accel.unwrap_or(accel),
+            speed_mps: self.speed,
+            accel_mps2: self.accel,
             width_m: self.width,
             height_m: self.height,
-            profile: match self.profile.unwrap_or(ProfileArg::Exact) {
+            profile: self.profile.map(|p| match p {
                 ProfileArg::Exact => Profile::Exact,
                 ProfileArg::Reference => Profile::Reference,
-            },
+            }),
+            strokes: self.strokes.clone(),
+            smooth_return: self.smooth_return,
+            feed_forward: self.feed_forward,
+            even_spacing: self.even_spacing,
         }
-    }
-
-    /// The shapes named by `text` (built-in letters, or the strokes file's shape).
-    pub fn shapes(&self, text: &str) -> Result<Vec<Shape>> {
-        match &self.strokes {
-            Some(path) => {
-                if text.is_empty() {
-                    return Err(bad_input("TEXT is empty: name the shape of the strokes file (e.g. `fls plan LOGO --strokes logo.json`)"));
-                }
-                let body = std::fs::read_to_string(path).map_err(|e| {
-                    bad_input(format!("--strokes {}: cannot read the file: {e}", path.display()))
-                })?;
-                let shape = letters::parse_strokes(&body, text, &format!("--strokes {}", path.display()))
-                    .map_err(|e| bad_input(e.to_string()))?;
-                if let Some(w) = letters::flatness_warning(&shape) {
-                    eprintln!("warning: --strokes {}: {w}", path.display());
-                }
-                Ok(vec![shape])
-            }
-            None => letters::shapes_for_text(text).map_err(|e| bad_input(e.to_string())),
-        }
-    }
-
-    /// Plans every shape of `text`, failing before anything is written if any input is bad.
-    pub fn plan_all(&self, text: &str, paper_defaults: bool) -> Result<Vec<Plan>> {
-        self.shapes(text)?
-            .iter()
-            .map(|shape| {
-                let settings = self.settings_for(&shape.name, paper_defaults);
-                let options = PathOptions {
-                    smooth_return: self.smooth_return && settings.accel_mps2 == 0.0,
-                    even_spacing: self.even_spacing,
-                };
-                let mut plan =
-                    plan_shape_with(shape, &settings, &options).map_err(|e| bad_input(e.to_string()))?;
-                if self.feed_forward {
-                    plan.trajectory.derive_accelerations();
-                }
-                Ok(plan)
-            })
-            .collect()
     }
 }
 
@@ -170,7 +127,12 @@ pub struct PlanArgs {
 
 /// Runs `fls plan`.
 pub fn run(args: PlanArgs) -> Result<()> {
-    let plans = args.planner.plan_all(&args.text, false)?;
+    let request = args.planner.request();
+    let shapes = request.shapes(&args.text)?;
+    for w in request.warnings(&shapes) {
+        eprintln!("warning: {w}");
+    }
+    let plans = request.plan(&shapes, false)?;
     let many = plans.len() > 1;
     let ext = match args.format {
         FormatArg::Reference | FormatArg::Animation => "json",
@@ -233,5 +195,5 @@ pub fn write_plan(plan: &Plan, format: FormatArg, path: &Path) -> Result<()> {
         FormatArg::Animation => plan.animation().write_json(&mut buf)?,
         FormatArg::Csv => plan.trajectory.write_csv(&mut buf)?,
     }
-    crate::cmd::write_atomic(path, &buf)
+    Ok(crate::cmd::write_atomic(path, &buf)?)
 }

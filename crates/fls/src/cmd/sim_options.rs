@@ -121,7 +121,8 @@ impl LedOptions {
         plan.resolve(trajectory).map_err(|e| bad_input(format!("{}: {name}: {e}", self.plan_name())))
     }
 
-    fn plan_name(&self) -> String {
+    /// How the plan was given, for messages: `--led-plan FILE` or `--led-color/--led-brightness`.
+    pub fn plan_name(&self) -> String {
         match &self.led_plan {
             Some(path) => format!("--led-plan {}", path.display()),
             None => "--led-color/--led-brightness".to_string(),

@@ -1,0 +1,522 @@
+//! `fls illuminate` as a library: an [`Experiment`] (what to fly, how) is checked and planned as a
+//! whole by [`Experiment::prepare`] before anything flies or is written; the [`Prepared`] run then
+//! flies every letter in a fresh simulator, writes its folder and the run's summary and table.
+
+use std::path::{Path, PathBuf};
+
+use fls_core::flight_log::FlightRow;
+use fls_core::params::Params;
+use fls_mopl::fleet::{FleetPlan, SeparationRules};
+use fls_mopl::{Plan, Profile};
+use fls_offboard::led::LedPlan;
+use fls_offboard::preflight::{check_feasible, FlightVolume};
+use fls_offboard::summary::{Localization, Pipeline, RunContext};
+use fls_offboard::tracking::Levers;
+use fls_offboard::{summarize, MissionConfig, MissionReport, MissionRunner};
+use fls_sim::{CameraLocalization, CameraLoopConfig, CameraLoopStats, SimConfig, SimVehicle};
+
+use crate::error::{LabError, Result, StepContext};
+use crate::files::{create_dir, write_atomic};
+use crate::fleet::{self, FleetFlight};
+use crate::planning::PlanRequest;
+use crate::report::{self, RunFile, RunRow};
+
+/// How many FLSs draw each letter and the rules that keep them apart.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FleetRequest {
+    /// FLSs per letter, 1–4 (1: one FLS, as without a fleet).
+    pub fls: usize,
+    /// Separation and downwash rules, checked over the whole timed plan.
+    pub rules: SeparationRules,
+    /// Each FLS's light in its own colour in the long exposure.
+    pub colour_per_fls: bool,
+}
+
+impl Default for FleetRequest {
+    fn default() -> Self {
+        FleetRequest {
+            fls: 1,
+            rules: SeparationRules { min_separation_m: 0.25, downwash_radius_m: 0.15, downwash_depth_m: 0.5 },
+            colour_per_fls: false,
+        }
+    }
+}
+
+/// One `fls illuminate` run: what to fly and how (its flags, parsed; the defaults are the CLI's).
+#[derive(Clone, Debug)]
+pub struct Experiment {
+    /// Letters (A–Z), one flight each; with a strokes file, the shape's name.
+    pub letters: String,
+    /// Passes over each trajectory.
+    pub repeat: u32,
+    /// Seed of every random process.
+    pub seed: u64,
+    /// Position source [default: the camera loop with one FLS, truth with several].
+    pub localization: Option<Localization>,
+    /// Side of the floor marker the camera loop sees, m.
+    pub marker_side_m: f64,
+    /// Which pipeline plans and flies.
+    pub pipeline: Pipeline,
+    /// The fls pipeline's levers as a list (`Levers::parse`).
+    pub levers: String,
+    /// The planner's settings.
+    pub planner: PlanRequest,
+    /// Open-circuit battery voltage at the start, V [default: the simulator's].
+    pub initial_battery_v: Option<f64>,
+    /// No position estimates reach the FC from `.0` s for `.1` s (simulation time).
+    pub localization_blackout: Option<(f64, f64)>,
+    /// Gusts and turbulence on.
+    pub disturbances: bool,
+    /// The autopilot's parameters.
+    pub params: Params,
+    /// Takeoff altitude (the letter's bottom) and the flight volume every setpoint must keep.
+    pub volume: FlightVolume,
+    /// Also fly each letter under the attribution's ablations.
+    pub attribute: bool,
+    /// The LED's colour and brightness per fragment.
+    pub led: LedPlan,
+    /// How the LED plan was given, for messages (e.g. `--led-plan colours.json`).
+    pub led_source: String,
+    /// Several FLSs per letter.
+    pub fleet: FleetRequest,
+}
+
+/// A checked and planned experiment, ready to fly.
+pub struct Prepared {
+    seed: u64,
+    repeat: u32,
+    attribute: bool,
+    colour_per_fls: bool,
+    rules: SeparationRules,
+    localization: Localization,
+    pipeline: Pipeline,
+    levers: Levers,
+    sim: SimConfig,
+    camera: CameraLoopConfig,
+    mission: MissionConfig,
+    plans: Vec<Plan>,
+    fleets: Vec<FleetPlan>,
+    warnings: Vec<String>,
+}
+
+/// What a run wrote and how it ended.
+pub struct RunOutcome {
+    /// The run's `summary.json`, as written.
+    pub json: String,
+    /// The run's `table.md`, as written.
+    pub markdown: String,
+    /// One row per letter.
+    pub table: Vec<RunRow>,
+    /// What went wrong without spoiling the data (e.g. figures without fonts).
+    pub warnings: Vec<String>,
+}
+
+/// How a run ended.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// Every letter flown and landed without a failsafe.
+    Landed,
+    /// A letter did not end landed and disarmed.
+    NotLanded(String),
+    /// A failsafe ended one or more flights (they landed; the files are written).
+    Failsafe(String),
+}
+
+impl RunOutcome {
+    /// How the run ended: the first letter that did not land, else every failsafe.
+    pub fn ending(&self) -> Ending {
+        if let Some(row) = self.table.iter().find(|r| !r.landed) {
+            return Ending::NotLanded(format!(
+                "{} did not end landed and disarmed (failsafe: {:?}); see {}",
+                row.letter, row.failsafe, row.folder
+            ));
+        }
+        let aborted: Vec<String> = self
+            .table
+            .iter()
+            .filter_map(|r| {
+                r.failsafe.as_ref().map(|f| format!("{} ({f} failsafe, landed; {})", r.letter, r.folder))
+            })
+            .collect();
+        if aborted.is_empty() {
+            Ending::Landed
+        } else {
+            Ending::Failsafe(format!("a failsafe ended the flight of {}", aborted.join(", ")))
+        }
+    }
+}
+
+impl Experiment {
+    /// Checks the whole request and plans every letter, before anything flies or is written.
+    pub fn prepare(&self) -> Result<Prepared> {
+        let bad = |m: String| LabError::BadInput(m);
+        if self.repeat == 0 {
+            return Err(bad("--repeat 0: fly the trajectory at least once".into()));
+        }
+        let k = self.fleet.fls;
+        let localization = match (self.localization, k) {
+            (Some(Localization::Camera), k) if k > 1 => {
+                return Err(bad(format!(
+                    "--localization camera with --fls {k}: the camera loop sees one 4-LED floor marker under the \
+                     letter, and several FLSs fly up to a metre from it, out of its view; use --localization truth"
+                )))
+            }
+            (Some(l), _) => l,
+            (None, 1) => Localization::Camera,
+            (None, _) => Localization::Truth,
+        };
+        let mut sim = SimConfig {
+            seed: self.seed,
+            params: self.params.clone(),
+            disturbances: self.disturbances,
+            blackout: self.localization_blackout,
+            ..SimConfig::default()
+        };
+        if let Some(v) = self.initial_battery_v {
+            sim.initial_battery_v = v;
+        }
+        sim.validate().map_err(|e| bad(format!("simulator settings: {e}")))?;
+        let mut camera =
+            CameraLoopConfig::from_params(&sim.params).step(|| "the camera loop's settings".into())?;
+        camera.marker_side_m = self.marker_side_m;
+        if localization == Localization::Camera {
+            camera.validate().map_err(|e| bad(format!("--marker-side: {e}")))?;
+        }
+        let limits = fls_sim::vehicle_limits(&sim).map_err(|e| bad(format!("parameters: {e}")))?;
+        let mission = MissionConfig {
+            repeat: self.repeat,
+            takeoff_altitude_m: self.volume.takeoff_altitude_m,
+            led: self.led.clone(),
+            ..MissionConfig::default()
+        };
+        mission.validate().map_err(|e| bad(e.to_string()))?;
+
+        // The fls pipeline keeps the paper's timing (the same sampling, so the same illumination
+        // duration); its levers act on the setpoints' content and on the tracking.
+        let mut planner = self.planner.clone();
+        match self.pipeline {
+            Pipeline::Fls => {
+                planner.profile.get_or_insert(Profile::Reference);
+            }
+            Pipeline::Paper => {
+                if planner.profile == Some(Profile::Exact) {
+                    return Err(bad(
+                        "--pipeline paper --profile exact: the paper's pipeline flies the reference profile; drop --profile"
+                            .into(),
+                    ));
+                }
+                planner.profile = Some(Profile::Reference);
+            }
+        }
+        let levers = match self.pipeline {
+            Pipeline::Fls => Levers::parse(&self.levers).map_err(|e| bad(format!("--levers: {e}")))?,
+            Pipeline::Paper => Levers::default(),
+        };
+        planner.smooth_return |= levers.smooth_return;
+        planner.even_spacing |= levers.even_spacing;
+        for (name, value) in levers.fc_params() {
+            sim.params.set(name, *value);
+        }
+        if self.pipeline == Pipeline::Paper && self.levers != Levers::DEFAULT {
+            return Err(bad(format!(
+                "--levers {}: the paper's pipeline has none; use --pipeline fls",
+                self.levers
+            )));
+        }
+        let shapes = planner.shapes(&self.letters)?;
+        let warnings = planner.warnings(&shapes);
+        let mut plans = planner.plan(&shapes, self.planner.paper_defaults())?;
+        for plan in &mut plans {
+            plan.trajectory.set_feed_forward(levers.feed_forward);
+        }
+        let mission = MissionConfig { tracking: levers.tracking(), ..mission };
+        let feasible = |name: &str, t: &fls_core::Trajectory| -> Result<()> {
+            check_feasible(name, t, &limits, &self.volume).map_err(|e| bad(e.to_string()))?;
+            mission.led.resolve(t).map_err(|e| bad(format!("{}: {}: {e}", self.led_source, name)))?;
+            Ok(())
+        };
+        for plan in &plans {
+            feasible(&plan.name, &plan.trajectory)?;
+        }
+        if k != 1 && self.attribute {
+            return Err(bad(format!("--attribute with --fls {k}: the attribution flies one FLS per letter")));
+        }
+        let mut fleets = Vec::new();
+        if k != 1 {
+            for (plan, shape) in plans.iter().zip(&shapes) {
+                let fleet =
+                    fleet::plan_letter(shape, plan, k, &self.fleet.rules, &levers, planner.even_spacing)?;
+                for d in &fleet.drones {
+                    check_feasible(
+                        &format!("{} FLS {}", plan.name, d.index),
+                        &d.trajectory,
+                        &limits,
+                        &self.volume,
+                    )
+                    .map_err(|e| bad(e.to_string()))?;
+                    mission
+                        .led
+                        .resolve(&d.trajectory)
+                        .map_err(|e| bad(format!("{}: {}: {e}", self.led_source, plan.name)))?;
+                }
+                fleets.push(fleet);
+            }
+        }
+        Ok(Prepared {
+            seed: self.seed,
+            repeat: self.repeat,
+            attribute: self.attribute,
+            colour_per_fls: self.fleet.colour_per_fls,
+            rules: self.fleet.rules,
+            localization,
+            pipeline: self.pipeline,
+            levers,
+            sim,
+            camera,
+            mission,
+            plans,
+            fleets,
+            warnings,
+        })
+    }
+}
+
+impl Prepared {
+    /// The planned letters.
+    pub fn plans(&self) -> &[Plan] {
+        &self.plans
+    }
+
+    /// Warnings found while planning (to show before flying).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// How many progress ticks the run gives: one per 0.1 s of simulated flight, estimated as the
+    /// passes plus takeoff, approach and landing (20 s), three flights per letter when attributing.
+    pub fn progress_ticks(&self) -> u64 {
+        let flights = if self.attribute { 3.0 } else { 1.0 };
+        let estimate_s: f64 = self
+            .plans
+            .iter()
+            .map(|p| (p.trajectory.duration_s() * f64::from(self.mission.repeat) + 20.0) * flights)
+            .sum();
+        (estimate_s * 10.0) as u64
+    }
+
+    /// Flies every letter into `out` (an existing folder), ticking `progress`.
+    pub fn run(&self, out: &Path, progress: &indicatif::ProgressBar) -> Result<RunOutcome> {
+        let context = RunContext {
+            letter: String::new(),
+            seed: self.seed,
+            localization: self.localization,
+            pipeline: Some(self.pipeline),
+            levers: self.levers.names(),
+        };
+        let fleet_flight = FleetFlight {
+            sim: &self.sim,
+            camera: &self.camera,
+            mission: &self.mission,
+            camera_loop: self.localization == Localization::Camera,
+            colour_per_fls: self.colour_per_fls,
+            rules: self.rules,
+            context: context.clone(),
+            progress,
+        };
+        let started = std::time::Instant::now();
+        let mut summaries = Vec::new();
+        let mut table = Vec::new();
+        let recognizer = crate::reading::recognizer(5)?;
+        let mut simulated_s = 0.0;
+        let mut attributions = Vec::new();
+        let mut fleet_summaries = Vec::new();
+        let mut warnings = Vec::new();
+        for (n, plan) in self.plans.iter().enumerate() {
+            let dir = out.join(&plan.name);
+            create_dir(&dir)?;
+            progress.set_message(format!("flying {}", plan.name));
+            let folder = dir.display().to_string();
+            if let Some(fleet) = self.fleets.get(n) {
+                let row = fleet::fly_letter(&dir, plan, fleet, &fleet_flight, &recognizer)?;
+                simulated_s += row.simulated_s;
+                table.push(RunRow {
+                    letter: plan.name.clone(),
+                    illumination_s: row.illumination_s,
+                    delta_traj_mm: row.delta_traj_mm,
+                    delta_traj_lit_mm: row.delta_traj_mm,
+                    flight_s: row.flight_s,
+                    landed: row.landed,
+                    failsafe: row.failsafe,
+                    legibility: row.legibility,
+                    folder,
+                });
+                fleet_summaries.push(row.summary);
+                continue;
+            }
+            let flight = Flight { sim: &self.sim, camera: &self.camera, mission: &self.mission, progress };
+            let source = match self.localization {
+                Localization::Truth => Source::Truth,
+                Localization::Camera => Source::Camera,
+            };
+            let (report, camera_stats) = flight.fly(plan, source, true)?;
+            simulated_s += report.rows.last().map_or(0.0, |r| r.t_s);
+            let context = RunContext { letter: plan.name.clone(), ..context.clone() };
+            let mut summary = summarize(&report, &plan.trajectory, &context);
+            let letter = report::LetterFlight { plan, rows: &report.rows, leds: &report.led_per_row() };
+            if let Some(w) = report::write_letter(&dir, &letter, &mut summary, &recognizer)? {
+                warnings.push(w);
+            }
+            if let Some(stats) = camera_stats {
+                // Frames rendered and localized (every 120 Hz frame is rendered and localized).
+                let stats =
+                    *stats.lock().map_err(|_| LabError::Failed("camera-loop counters poisoned".into()))?;
+                let value = serde_json::json!({
+                    "format": "fls-camera-loop", "version": 1, "rate_hz": self.camera.rate_hz,
+                    "marker_side_m": self.camera.marker_side_m, "counters": stats,
+                });
+                write_atomic(
+                    &dir.join("camera_loop.json"),
+                    serde_json::to_string_pretty(&value)?.as_bytes(),
+                )?;
+            }
+            if self.attribute {
+                progress.set_message(format!("ablating {}", plan.name));
+                let a = attribute(&flight, plan, summary.delta_traj_mm)?;
+                write_atomic(&dir.join("attribution.json"), serde_json::to_string_pretty(&a)?.as_bytes())?;
+                attributions.push(a);
+            }
+            table.push(RunRow::of_summary(&summary, folder));
+            summaries.push(summary);
+        }
+        progress.finish_and_clear();
+        let wall_s = started.elapsed().as_secs_f64();
+        let run = RunFile {
+            format: "fls-illuminate-run",
+            version: 1,
+            seed: self.seed,
+            localization: self.localization,
+            pipeline: self.pipeline,
+            repeats: self.repeat,
+            letters: &summaries,
+            fleets: fleet_summaries,
+            table: &table,
+            paper_table_1: crate::planning::PAPER_TABLE_1,
+            simulated_s,
+            wall_s,
+        };
+        let json = serde_json::to_string_pretty(&run)?;
+        write_atomic(&out.join("summary.json"), json.as_bytes())?;
+        let mut markdown = report::table_markdown(&table, simulated_s, wall_s);
+        if !attributions.is_empty() {
+            markdown.push_str(&report::attribution_markdown(&attributions));
+            let bars: Vec<(String, Vec<(&str, f64)>)> =
+                attributions.iter().map(|a| (a.letter.clone(), a.components_mm.named().to_vec())).collect();
+            match fls_render::stacked_bars_png(&bars, "Where Δ_Traj comes from (mm each source adds)") {
+                Ok(png) => write_atomic(&out.join("attribution.png"), &png)?,
+                Err(e) => warnings.push(format!("attribution.png skipped ({e})")),
+            }
+        }
+        write_atomic(&out.join("table.md"), markdown.as_bytes())?;
+        Ok(RunOutcome { json, markdown, table, warnings })
+    }
+}
+
+/// The output folder of a run: `given` (created when missing), or a new `runs/<UTC timestamp>`.
+pub fn output_folder(given: Option<&Path>) -> Result<PathBuf> {
+    match given {
+        Some(out) => {
+            std::fs::create_dir_all(out).step(|| format!("creating the output folder {}", out.display()))?;
+            Ok(out.to_path_buf())
+        }
+        None => crate::files::new_run_folder(Path::new("runs"), ""),
+    }
+}
+
+/// Which position source a flight uses.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Source {
+    /// Truth plus the modelled localizer error.
+    Truth,
+    /// The camera loop.
+    Camera,
+    /// The true position with no error and no latency (attribution).
+    Perfect,
+}
+
+/// What every flight of a run shares.
+struct Flight<'a> {
+    sim: &'a SimConfig,
+    camera: &'a CameraLoopConfig,
+    mission: &'a MissionConfig,
+    progress: &'a indicatif::ProgressBar,
+}
+
+type CameraStats = std::sync::Arc<std::sync::Mutex<CameraLoopStats>>;
+
+impl Flight<'_> {
+    /// Flies `plan` in a fresh simulator from `source`; `disturbances` false turns them off.
+    fn fly(
+        &self,
+        plan: &Plan,
+        source: Source,
+        disturbances: bool,
+    ) -> Result<(MissionReport, Option<CameraStats>)> {
+        let mut sim = self.sim.clone();
+        sim.disturbances = sim.disturbances && disturbances;
+        let starting = || "starting the simulator".to_string();
+        let (mut vehicle, stats) = match source {
+            Source::Truth => (SimVehicle::new(sim).step(starting)?, None),
+            Source::Perfect => {
+                sim.localization = sim.localization.exact();
+                (SimVehicle::new(sim).step(starting)?, None)
+            }
+            Source::Camera => {
+                let mut camera = CameraLocalization::new(self.camera.clone(), sim.seed)
+                    .step(|| "starting the camera loop".into())?;
+                let stats = camera.stats_handle();
+                (SimVehicle::with_source(sim, Box::new(camera)).step(starting)?, Some(stats))
+            }
+        };
+        let progress = self.progress;
+        let report = MissionRunner::new(self.mission.clone())
+            .with_observer(|row: &FlightRow| {
+                if ((row.t_s * 120.0).round() as u64).is_multiple_of(12) {
+                    progress.inc(1);
+                }
+            })
+            .fly(&mut vehicle, &plan.trajectory)
+            .step(|| format!("flying {}", plan.name))?;
+        Ok((report, stats))
+    }
+}
+
+/// The attribution chain of one letter (fls-metric `attribution`): the full run's Δ_Traj, then
+/// perfect localization, then also no disturbances, then an ideal tracker on that last run's
+/// setpoint stream.
+fn attribute(flight: &Flight, plan: &Plan, full_mm: Option<f64>) -> Result<fls_metric::Attribution> {
+    let name = &plan.name;
+    let measure = |rows: &[FlightRow], what: &str| {
+        fls_metric::delta_traj_mm(rows, &plan.trajectory)
+            .step(|| format!("{name}: attribution, {what}: no trajectory-phase rows to measure"))
+    };
+    let full = full_mm
+        .ok_or_else(|| LabError::Failed(format!("{name}: attribution: the full run logged no trajectory")))?;
+    let (perfect, _) = flight.fly(plan, Source::Perfect, true)?;
+    let (calm, _) = flight.fly(plan, Source::Perfect, false)?;
+    for (report, what) in [(&perfect, "perfect localization"), (&calm, "no disturbances")] {
+        if !report.landed || report.failsafe.is_some() {
+            return Err(LabError::Failed(format!(
+                "{name}: attribution flight with {what} did not land ({:?})",
+                report.failsafe
+            )));
+        }
+    }
+    let ideal = fls_metric::ideal_tracker_rows(&calm.rows);
+    let chain = [
+        full,
+        measure(&perfect.rows, "perfect localization")?,
+        measure(&calm.rows, "no disturbances")?,
+        measure(&ideal, "ideal tracker")?,
+    ];
+    Ok(fls_metric::Attribution::from_chain(name, chain))
+}

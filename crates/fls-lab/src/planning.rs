@@ -1,0 +1,170 @@
+//! What to plan and with which settings: the letters or a strokes file's shape, the planner's
+//! settings, and the paper's per-letter choice of speed and acceleration (its Table 1).
+
+use std::path::PathBuf;
+
+use fls_mopl::letters::{self, Shape};
+use fls_mopl::{plan_shape_with, PathOptions, Plan, PlannerSettings, Profile};
+
+use crate::error::{LabError, Result};
+
+/// The paper's Table 1 (§5): per letter, the illumination duration (s) and Δ_Traj (mm) it measured.
+pub const PAPER_TABLE_1: [(&str, f64, f64); 4] =
+    [("S", 7.0, 51.0), ("E", 25.0, 42.0), ("O", 8.0, 56.0), ("N", 18.0, 46.0)];
+
+/// The paper's per-letter speed and acceleration: S and O at 0.25 m/s and constant speed, every
+/// other letter 0.75 m/s with 0.1 m/s² (its §5; the speeds we use without `--speed`/`--accel`).
+pub fn paper_speed_accel(name: &str) -> (f64, f64) {
+    if matches!(name, "S" | "O") {
+        (0.25, 0.0)
+    } else {
+        DEFAULT_SPEED_ACCEL
+    }
+}
+
+/// Speed (m/s) and acceleration (m/s²) when nothing else is asked: the planner's defaults.
+pub const DEFAULT_SPEED_ACCEL: (f64, f64) = (0.75, 0.1);
+
+/// A planning request: the settings of `fls plan` and `fls illuminate` (their flags, without the
+/// command line).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanRequest {
+    /// Setpoints per second (τ = 1/fps), Hz.
+    pub fps: f64,
+    /// Maximum speed along the path, m/s [default: see `speed_for`].
+    pub speed_mps: Option<f64>,
+    /// Acceleration and deceleration, m/s², 0 = constant speed [default: see `speed_for`].
+    pub accel_mps2: Option<f64>,
+    /// Letter width, m.
+    pub width_m: f64,
+    /// Letter height, m.
+    pub height_m: f64,
+    /// Sampling profile [default: exact].
+    pub profile: Option<Profile>,
+    /// A strokes file to plan instead of the built-in letters (its shape is named by the text).
+    pub strokes: Option<PathBuf>,
+    /// For constant-speed letters: a return tangent to the strokes.
+    pub smooth_return: bool,
+    /// Write each setpoint's acceleration for the reference profile too.
+    pub feed_forward: bool,
+    /// Constant-speed strokes of the reference profile sampled evenly along their length.
+    pub even_spacing: bool,
+}
+
+impl Default for PlanRequest {
+    fn default() -> Self {
+        PlanRequest {
+            fps: 30.0,
+            speed_mps: None,
+            accel_mps2: None,
+            width_m: 0.4,
+            height_m: 0.6,
+            profile: None,
+            strokes: None,
+            smooth_return: false,
+            feed_forward: false,
+            even_spacing: false,
+        }
+    }
+}
+
+impl PlanRequest {
+    /// The settings for one letter: the request's speed and acceleration when given, else the
+    /// defaults (0.75 m/s, 0.1 m/s²), or with `paper_defaults` the paper's per-letter choice
+    /// ([`paper_speed_accel`]).
+    pub fn settings_for(&self, name: &str, paper_defaults: bool) -> PlannerSettings {
+        let (speed, accel) = if paper_defaults { paper_speed_accel(name) } else { DEFAULT_SPEED_ACCEL };
+        PlannerSettings {
+            fps: self.fps,
+            speed_mps: self.speed_mps.unwrap_or(speed),
+            accel_mps2: self.accel_mps2.unwrap_or(accel),
+            width_m: self.width_m,
+            height_m: self.height_m,
+            profile: self.profile.unwrap_or(Profile::Exact),
+        }
+    }
+
+    /// Whether neither speed nor acceleration is given (so `fls illuminate` uses the paper's).
+    pub fn paper_defaults(&self) -> bool {
+        self.speed_mps.is_none() && self.accel_mps2.is_none()
+    }
+
+    /// The shapes named by `text`: built-in letters, or the strokes file's shape called `text`.
+    pub fn shapes(&self, text: &str) -> Result<Vec<Shape>> {
+        match &self.strokes {
+            Some(path) => {
+                if text.is_empty() {
+                    return Err(LabError::bad_input("TEXT is empty: name the shape of the strokes file (e.g. `fls plan LOGO --strokes logo.json`)"));
+                }
+                let body = std::fs::read_to_string(path).map_err(|e| {
+                    LabError::bad_input(format!("--strokes {}: cannot read the file: {e}", path.display()))
+                })?;
+                let shape = letters::parse_strokes(&body, text, &format!("--strokes {}", path.display()))
+                    .map_err(|e| LabError::bad_input(e.to_string()))?;
+                Ok(vec![shape])
+            }
+            None => letters::shapes_for_text(text).map_err(|e| LabError::bad_input(e.to_string())),
+        }
+    }
+
+    /// Warnings about the shapes as given (a strokes file whose shape is flat in the design frame).
+    pub fn warnings(&self, shapes: &[Shape]) -> Vec<String> {
+        let Some(path) = &self.strokes else { return Vec::new() };
+        shapes
+            .iter()
+            .filter_map(letters::flatness_warning)
+            .map(|w| format!("--strokes {}: {w}", path.display()))
+            .collect()
+    }
+
+    /// Plans every shape, failing before anything is written if any input is bad.
+    pub fn plan(&self, shapes: &[Shape], paper_defaults: bool) -> Result<Vec<Plan>> {
+        shapes
+            .iter()
+            .map(|shape| {
+                let settings = self.settings_for(&shape.name, paper_defaults);
+                let options = PathOptions {
+                    smooth_return: self.smooth_return && settings.accel_mps2 == 0.0,
+                    even_spacing: self.even_spacing,
+                };
+                let mut plan = plan_shape_with(shape, &settings, &options)
+                    .map_err(|e| LabError::bad_input(e.to_string()))?;
+                if self.feed_forward {
+                    plan.trajectory.derive_accelerations();
+                }
+                Ok(plan)
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_settings_are_slow_and_constant_for_s_and_o_only() {
+        let request = PlanRequest::default();
+        for (name, speed, accel) in [("S", 0.25, 0.0), ("O", 0.25, 0.0), ("N", 0.75, 0.1), ("E", 0.75, 0.1)] {
+            let s = request.settings_for(name, true);
+            assert_eq!((s.speed_mps, s.accel_mps2), (speed, accel), "{name}");
+        }
+        // Without the paper's choice every letter gets the defaults; a given speed wins over both.
+        assert_eq!(request.settings_for("S", false).speed_mps, 0.75);
+        let fast = PlanRequest { speed_mps: Some(0.5), ..PlanRequest::default() };
+        assert_eq!(fast.settings_for("S", true).speed_mps, 0.5);
+        assert_eq!(fast.settings_for("S", true).accel_mps2, 0.0);
+        assert!(!fast.paper_defaults());
+    }
+
+    #[test]
+    fn unknown_letters_and_empty_names_are_bad_input() {
+        let request = PlanRequest::default();
+        assert!(request.shapes("N?").unwrap_err().is_bad_input());
+        let strokes =
+            PlanRequest { strokes: Some("/nonexistent/strokes.json".into()), ..PlanRequest::default() };
+        let err = strokes.shapes("LOGO").unwrap_err();
+        assert!(err.is_bad_input() && err.to_string().contains("/nonexistent/strokes.json"), "{err}");
+        assert!(strokes.shapes("").unwrap_err().to_string().contains("TEXT is empty"));
+    }
+}

@@ -1,0 +1,99 @@
+//! An experiment through the library: refused requests never fly or write, and a short run writes
+//! every file with the settings it flew.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use fls_lab::{Ending, Experiment, FleetRequest, PlanRequest};
+use fls_offboard::preflight::FlightVolume;
+use fls_offboard::tracking::Levers;
+use fls_offboard::{Localization, Pipeline};
+
+fn experiment(letters: &str) -> Experiment {
+    Experiment {
+        letters: letters.into(),
+        repeat: 1,
+        seed: 1,
+        localization: Some(Localization::Truth),
+        marker_side_m: 0.04,
+        pipeline: Pipeline::Fls,
+        levers: Levers::DEFAULT.into(),
+        planner: PlanRequest::default(),
+        initial_battery_v: None,
+        localization_blackout: None,
+        disturbances: true,
+        params: fls_core::params::Params::fls_default(),
+        volume: FlightVolume { takeoff_altitude_m: 1.0, max_altitude_m: 2.5, max_lateral_m: 1.5 },
+        attribute: false,
+        led: Default::default(),
+        led_source: "--led-color/--led-brightness".into(),
+        fleet: FleetRequest::default(),
+    }
+}
+
+#[test]
+fn impossible_requests_are_refused_as_bad_input_naming_the_setting() {
+    let cases: Vec<(Experiment, &str)> = vec![
+        (Experiment { repeat: 0, ..experiment("N") }, "--repeat 0"),
+        (
+            Experiment {
+                localization: Some(Localization::Camera),
+                fleet: FleetRequest { fls: 2, ..FleetRequest::default() },
+                ..experiment("N")
+            },
+            "--localization camera with --fls 2",
+        ),
+        (
+            Experiment {
+                attribute: true,
+                fleet: FleetRequest { fls: 2, ..FleetRequest::default() },
+                ..experiment("N")
+            },
+            "--attribute with --fls 2",
+        ),
+        (Experiment { pipeline: Pipeline::Paper, levers: "ff".into(), ..experiment("N") }, "--levers ff"),
+        (Experiment { levers: "warp".into(), ..experiment("N") }, "--levers"),
+        (Experiment { letters: "N#".into(), ..experiment("N") }, "#"),
+        (
+            Experiment {
+                volume: FlightVolume { takeoff_altitude_m: 1.0, max_altitude_m: 1.2, max_lateral_m: 1.5 },
+                ..experiment("N")
+            },
+            "N",
+        ),
+    ];
+    for (e, needle) in cases {
+        let err = e.prepare().err().unwrap_or_else(|| panic!("{needle}: accepted"));
+        assert!(err.is_bad_input(), "{needle}: {err}");
+        assert!(err.to_string().contains(needle), "{needle}: {err}");
+    }
+}
+
+#[test]
+fn the_fls_pipeline_keeps_the_papers_timing_and_per_letter_speeds() {
+    let prepared = experiment("NO").prepare().unwrap();
+    let [n, o] = prepared.plans() else { panic!("two plans") };
+    assert_eq!((n.settings.speed_mps, n.settings.accel_mps2), (0.75, 0.1));
+    assert_eq!((o.settings.speed_mps, o.settings.accel_mps2), (0.25, 0.0));
+    assert_eq!(n.settings.profile, fls_mopl::Profile::Reference);
+    assert!(prepared.progress_ticks() > 10 * 20);
+}
+
+#[test]
+fn a_run_writes_each_letters_files_and_the_runs_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let prepared = experiment("L").prepare().unwrap();
+    let outcome = prepared.run(dir.path(), &indicatif::ProgressBar::hidden()).unwrap();
+    assert_eq!(outcome.ending(), Ending::Landed);
+    for f in ["trajectory.json", "flight.csv", "vicon.json", "summary.json"] {
+        assert!(dir.path().join("L").join(f).is_file(), "{f}");
+    }
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+    assert_eq!(run["format"], "fls-illuminate-run");
+    assert_eq!(run["pipeline"], "fls");
+    assert_eq!(run["letters"][0]["letter"], "L");
+    let delta = run["letters"][0]["delta_traj_mm"].as_f64().unwrap();
+    assert!(delta > 0.0 && delta < 50.0, "Δ_Traj {delta} mm");
+    assert_eq!(outcome.table.len(), 1);
+    assert!(outcome.markdown.contains("| L |"), "{}", outcome.markdown);
+    assert_eq!(std::fs::read_to_string(dir.path().join("table.md")).unwrap(), outcome.markdown);
+}
