@@ -14,6 +14,15 @@ pub enum CoreError {
         /// What the operating system said.
         source: std::io::Error,
     },
+    /// A file or folder could not be created or written where the caller asked (not the input's
+    /// fault: a full disk, a read-only folder).
+    #[error("{what}: {source}")]
+    Write {
+        /// What was being done, e.g. `writing runs/x/summary.json.tmp`.
+        what: String,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
     /// The text is not valid JSON, or not of the expected shape (serde's message names line and column).
     #[error("{what}: {message}")]
     Parse {
@@ -87,6 +96,7 @@ impl CoreError {
                     | std::io::ErrorKind::InvalidData
                     | std::io::ErrorKind::UnexpectedEof
             ),
+            Self::Write { .. } => false,
             Self::Parse { .. }
             | Self::Invalid { .. }
             | Self::Unsupported { .. }

@@ -25,6 +25,7 @@
 
 pub mod ardupilot;
 pub mod error;
+pub mod files;
 pub mod flight_log;
 pub mod frames;
 pub mod params;

@@ -24,4 +24,15 @@ pub enum OffboardError {
         /// What is wrong with it.
         message: String,
     },
+    /// A log or summary could not be written.
+    #[error("{what}: {source}")]
+    Write {
+        /// What was being written.
+        what: String,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+    /// A file format of fls-core (encoding the flight log, creating a run folder).
+    #[error(transparent)]
+    Core(#[from] fls_core::CoreError),
 }

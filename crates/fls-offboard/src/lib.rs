@@ -32,6 +32,7 @@
 pub mod camera_source;
 pub mod error;
 pub mod fleet;
+pub mod flight_record;
 mod gate;
 pub mod led;
 pub mod led_plan_file;

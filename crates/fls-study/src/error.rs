@@ -12,6 +12,12 @@ pub enum StudyError {
         /// What is wrong, naming the line and column.
         message: String,
     },
+    /// An input file or folder (a run folder of flights) cannot be read.
+    #[error("{message}")]
+    Input {
+        /// What could not be read and why.
+        message: String,
+    },
     /// A study design (letters, sequences, assignment) is not usable.
     #[error("invalid design: {message}")]
     InvalidDesign {
@@ -56,6 +62,9 @@ impl StudyError {
     /// True when the error is about the caller's input (a bad file, option or configuration), so the
     /// CLI exits with code 2 (DESIGN §4).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, Self::Csv { .. } | Self::InvalidDesign { .. } | Self::InvalidConfig { .. })
+        matches!(
+            self,
+            Self::Csv { .. } | Self::Input { .. } | Self::InvalidDesign { .. } | Self::InvalidConfig { .. }
+        )
     }
 }

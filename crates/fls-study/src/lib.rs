@@ -35,6 +35,8 @@ pub mod design;
 pub mod error;
 pub mod legibility;
 mod report_html;
+pub mod report_text;
+pub mod runs;
 pub mod server;
 pub mod stats;
 pub mod stimulus;

@@ -6,22 +6,20 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use fls_core::flight_log::{write_flight_csv, FlightRow};
+use fls_core::flight_log::FlightRow;
 use fls_core::params::MotionLimits;
 use fls_core::Trajectory;
 use fls_offboard::camera_source::{CameraPipeline, CameraSource, CameraSourceConfig, CameraStatsHandle};
+use fls_offboard::flight_record::{write_flight_log, Ending, FlyRecord, LogFolder};
 use fls_offboard::led::LogLed;
 use fls_offboard::link::{Address, Tlog};
 use fls_offboard::mavlink_vehicle::{AppliedTuning, LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
-use fls_offboard::summary::{
-    trajectory_window_s, write_summary, FlownRecord, Localization, RunContext, RunSummary,
-};
+use fls_offboard::summary::RunSummary;
 use fls_offboard::tracking::Levers;
-use fls_offboard::{summarize, Failsafe, MissionConfig, MissionRunner};
+use fls_offboard::{MissionConfig, MissionRunner};
 use fls_vision::CameraConfig;
 
 use crate::cmd::sim_options::{check_feasible, FlightVolume, LedOptions};
-use crate::cmd::write_atomic;
 use crate::exit::bad_input;
 
 mod fleet;
@@ -350,61 +348,23 @@ pub fn run(args: FlyArgs) -> Result<()> {
         );
     }
     let record = FlyRecord { levers: levers.names(), tuning, start_unix_s };
-    let summary = write_log(&log.dir, &report, &trajectory, &statustexts, &record)?;
+    let summary = write_flight_log(&log.dir, &report, &trajectory, &statustexts, &record)?;
     print_delta("fls fly", &summary, &log.dir);
     closed.context("closing the link")?;
-    outcome(&report, &mission)
+    exit_with(Ending::of_mission(&report, &mission))
 }
 
-/// Where `fls fly` writes its log: `--output DIR`, or a new `runs/fly-<timestamp>` folder.
-struct LogFolder {
-    dir: PathBuf,
-    /// Made for this run (not given): removed again when the flight never started.
-    made: bool,
-}
-
-impl LogFolder {
-    fn open(given: Option<&Path>) -> Result<Self> {
-        match given {
-            Some(dir) => {
-                std::fs::create_dir_all(dir)
-                    .with_context(|| format!("creating --output {}", dir.display()))?;
-                Ok(Self { dir: dir.to_path_buf(), made: false })
-            }
-            None => Ok(Self { dir: crate::cmd::new_run_folder(Path::new("runs"), "fly-")?, made: true }),
+/// A flight's ending as the exit status: 0 flown and landed (said on stdout), 3 a failsafe landed
+/// it, else 1.
+fn exit_with(ending: Ending) -> Result<()> {
+    match ending {
+        Ending::Flown(message) => {
+            println!("fls fly: {message}");
+            Ok(())
         }
+        Ending::Failsafe(message) => Err(crate::exit::failsafe_abort(message)),
+        Ending::Failed(message) => Err(anyhow::anyhow!(message)),
     }
-
-    /// The connection failed before anything flew: remove the (empty) MAVLink logs, and the folder
-    /// when this run made it.
-    fn discard(&self) {
-        for tlog in walk_tlogs(&self.dir) {
-            if std::fs::metadata(&tlog).is_ok_and(|m| m.len() == 0) {
-                let _ = std::fs::remove_file(&tlog);
-            }
-        }
-        if self.made {
-            let _ = remove_empty_dirs(&self.dir);
-        }
-    }
-}
-
-/// The `mavlink.tlog` files in `dir` and its `fls-<i>` folders.
-fn walk_tlogs(dir: &Path) -> Vec<PathBuf> {
-    let mut out = vec![dir.join("mavlink.tlog")];
-    if let Ok(entries) = std::fs::read_dir(dir) {
-        out.extend(entries.flatten().map(|e| e.path().join("mavlink.tlog")));
-    }
-    out.into_iter().filter(|p| p.is_file()).collect()
-}
-
-fn remove_empty_dirs(dir: &Path) -> std::io::Result<()> {
-    for entry in std::fs::read_dir(dir)?.flatten() {
-        if entry.path().is_dir() {
-            let _ = std::fs::remove_dir(entry.path());
-        }
-    }
-    std::fs::remove_dir(dir)
 }
 
 /// Prints the flight's Δ_Traj (of what the rows hold: the flight controller's estimate over
@@ -471,115 +431,6 @@ fn mission_config(args: &FlyArgs) -> Result<MissionConfig> {
     };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
     Ok(mission)
-}
-
-/// How a flight ended, as the exit status: 0 flown and landed, 3 a failsafe landed it, else 1.
-fn outcome(report: &fls_offboard::MissionReport, mission: &MissionConfig) -> Result<()> {
-    let last_v = report.rows.iter().rev().find(|r| r.battery_v.is_finite()).map(|r| r.battery_v);
-    // A lost flight controller outranks whatever the runner noticed first (a silent autopilot also
-    // stops the localizer's record in the simulator): say so first.
-    if let Some(e) = report.error.as_deref().filter(|e| e.contains("HEARTBEAT")) {
-        let why = report.failsafe.map_or(String::new(), |f| format!(" (mission failsafe: {f})"));
-        anyhow::bail!(
-            "link failure: {e}{why}; stopped streaming, the flight controller's own failsafe takes over"
-        );
-    }
-    match report.failsafe {
-        None if report.landed => {
-            println!(
-                "fls fly: flew {} pass(es) and landed; {} setpoints sent",
-                report.passes_completed, report.setpoints_sent
-            );
-            Ok(())
-        }
-        Some(Failsafe::Battery) => Err(ended_by_failsafe(
-            format!(
-                "battery failsafe: battery below {} V per cell ({:.2} V); {}",
-                mission.min_cell_voltage_v,
-                last_v.unwrap_or(f64::NAN),
-                landed_text(report.landed)
-            ),
-            report.landed,
-        )),
-        Some(Failsafe::Localization) => Err(ended_by_failsafe(
-            format!(
-                "localization failsafe: no valid position estimate for {} s; {}",
-                mission.localization_timeout_s,
-                landed_text(report.landed)
-            ),
-            report.landed,
-        )),
-        Some(Failsafe::Interrupt) => {
-            anyhow::bail!("interrupted by the operator (SIGINT/SIGTERM); {}", landed_text(report.landed))
-        }
-        Some(Failsafe::Link) => anyhow::bail!(
-            "link failure: {}; stopped streaming, the flight controller's own failsafe takes over",
-            report.error.as_deref().unwrap_or("unknown")
-        ),
-        Some(other) => anyhow::bail!(
-            "mission ended early ({other}){}; {}",
-            report.error.as_deref().map(|e| format!(": {e}")).unwrap_or_default(),
-            landed_text(report.landed)
-        ),
-        None => anyhow::bail!("the vehicle did not end landed and disarmed"),
-    }
-}
-
-/// A failsafe that landed the vehicle exits 3 (the log is complete, the flight is not a result);
-/// one that did not land it is a failure (1).
-fn ended_by_failsafe(message: String, landed: bool) -> anyhow::Error {
-    if landed {
-        crate::exit::failsafe_abort(message)
-    } else {
-        anyhow::anyhow!(message)
-    }
-}
-
-fn landed_text(landed: bool) -> &'static str {
-    if landed {
-        "landed and disarmed"
-    } else {
-        "NOT confirmed landed"
-    }
-}
-
-/// What a flight's summary records besides the report: the levers flown, the flight-controller
-/// parameters they set for it, and the Unix time of the log's t = 0.
-struct FlyRecord {
-    levers: Vec<String>,
-    tuning: AppliedTuning,
-    start_unix_s: f64,
-}
-
-fn write_log(
-    dir: &Path,
-    report: &fls_offboard::MissionReport,
-    trajectory: &Trajectory,
-    statustexts: &[String],
-    record: &FlyRecord,
-) -> Result<RunSummary> {
-    let rows = &report.rows;
-    let mut csv = Vec::new();
-    write_flight_csv(rows, &mut csv)?;
-    write_atomic(&dir.join("flight.csv"), &csv)?;
-    let context = RunContext {
-        letter: trajectory.meta.letter.clone().unwrap_or_default(),
-        seed: 0,
-        localization: Localization::Truth,
-        pipeline: None,
-        levers: record.levers.clone(),
-    };
-    let mut summary = summarize(report, trajectory, &context);
-    summary.trajectory_window_s = trajectory_window_s(rows);
-    summary.flown = Some(FlownRecord {
-        positions: "as the flight controller reports them (LOCAL_POSITION_NED)".into(),
-        statustext: statustexts.to_vec(),
-        start_unix_s: record.start_unix_s,
-        fc_params_set: record.tuning.changes.clone(),
-    });
-    let path = dir.join("summary.json");
-    write_summary(&path, &summary).with_context(|| format!("writing {}", path.display()))?;
-    Ok(summary)
 }
 
 /// `--levers`, checked: the planner-side ones belong to `fls plan`.

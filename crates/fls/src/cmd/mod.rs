@@ -43,7 +43,7 @@ pub fn read_flight(path: &std::path::Path) -> anyhow::Result<Vec<fls_core::fligh
     Ok(rows)
 }
 
-pub use fls_lab::files::{new_run_folder, write_atomic};
+pub use fls_core::files::write_atomic;
 
 /// Parses a colour as every command takes it: `#RRGGBB` (the `#` optional) or `R,G,B` (0–255 each).
 pub fn parse_colour(text: &str) -> Result<[u8; 3], String> {

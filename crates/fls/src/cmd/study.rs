@@ -6,8 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
-use fls_study::analysis::{self, Acceptance, Report};
-use fls_study::config::Stimulus;
+use fls_study::analysis::{self, Acceptance};
 use fls_study::{Store, StudyError};
 
 use crate::exit::bad_input;
@@ -149,19 +148,7 @@ fn serve(a: ServeArgs) -> Result<()> {
 /// current study does not show make a new study of the flown letters.
 fn adopt_flights(db: &Path, dir: &Path) -> Result<()> {
     let mut store = Store::open(db).map_err(lift)?;
-    let mut logs = std::collections::BTreeMap::new();
-    let entries =
-        std::fs::read_dir(dir).map_err(|e| bad_input(format!("--flights {}: {e}", dir.display())))?;
-    for entry in entries.flatten() {
-        let name = entry.file_name().to_string_lossy().into_owned();
-        let path = entry.path().join("flight.csv");
-        let one_letter = name.chars().count() == 1 && name.chars().all(|c| c.is_ascii_uppercase());
-        if one_letter && path.is_file() {
-            let text =
-                std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-            logs.insert(name, text);
-        }
-    }
+    let logs = fls_study::runs::flight_logs(dir).map_err(lift)?;
     if logs.is_empty() {
         return Err(bad_input(format!(
             "--flights: no {}/<LETTER>/flight.csv (the layout of `fls illuminate -o DIR`)",
@@ -184,24 +171,6 @@ fn adopt_flights(db: &Path, dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// What a letter's folder of an `fls illuminate` run shows: its flight log, or its FLSs' logs.
-fn letter_stimulus(dir: &Path) -> Result<Option<Stimulus>> {
-    let read = |p: &Path| std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()));
-    let single = dir.join("flight.csv");
-    if single.is_file() {
-        return Ok(Some(Stimulus::FlightLog { csv: read(&single)? }));
-    }
-    let mut csvs = Vec::new();
-    for i in 1.. {
-        let p = dir.join(format!("fls-{i}")).join("flight.csv");
-        if !p.is_file() {
-            break;
-        }
-        csvs.push(read(&p)?);
-    }
-    Ok((!csvs.is_empty()).then_some(Stimulus::FleetFlightLogs { csvs }))
-}
-
 fn adopt_conditions(db: &Path, specs: &[String]) -> Result<()> {
     let mut store = Store::open(db).map_err(lift)?;
     let (_, config) = store.current_study().map_err(lift)?;
@@ -214,7 +183,7 @@ fn adopt_conditions(db: &Path, specs: &[String]) -> Result<()> {
         let dir = Path::new(dir);
         let mut stimuli = std::collections::BTreeMap::new();
         for l in &config.letters {
-            let stim = letter_stimulus(&dir.join(l))?.ok_or_else(|| {
+            let stim = fls_study::runs::letter_stimulus(&dir.join(l)).map_err(lift)?.ok_or_else(|| {
                 bad_input(format!(
                     "--condition {spec:?}: no {0}/{l}/flight.csv or {0}/{l}/fls-1/flight.csv (every letter of the study, {1}, needs one)",
                     dir.display(),
@@ -295,91 +264,7 @@ fn analyze(a: AnalyzeArgs) -> Result<()> {
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;
     } else {
-        print_tables(&mut out, &report)?;
-    }
-    Ok(())
-}
-
-fn opt(v: Option<f64>, digits: usize) -> String {
-    v.map_or_else(|| "-".to_string(), |x| format!("{x:.digits$}"))
-}
-
-fn print_tables(out: &mut impl Write, r: &Report) -> Result<()> {
-    writeln!(out, "{} responses from {} subjects\n", r.responses, r.subjects)?;
-    writeln!(
-        out,
-        "letter  answers  detected  %detected  mean confidence (correct)  mean duration correct (s)"
-    )?;
-    for (l, s) in &r.letters {
-        writeln!(
-            out,
-            "{l:<6}  {:>7}  {:>8}  {:>8.1}%  {:>25}  {:>25}",
-            s.n,
-            s.detected,
-            s.detected_pct,
-            opt(s.mean_confidence_correct, 2),
-            opt(s.mean_duration_s, 2)
-        )?;
-    }
-    writeln!(out, "\nsequence  subjects  %detected  mean duration correct (s)")?;
-    for (q, s) in &r.sequences {
-        writeln!(
-            out,
-            "{q:<8}  {:>8}  {:>8.1}%  {:>25}",
-            s.subjects,
-            s.detected_pct,
-            opt(s.mean_duration_s, 2)
-        )?;
-    }
-    writeln!(out, "\ncorrect letters  subjects")?;
-    for (k, n) in &r.subjects_by_correct {
-        writeln!(out, "{k:>15}  {n:>8}")?;
-    }
-    let c = &r.chi_square;
-    writeln!(
-        out,
-        "\nchi-square (letter x detected): X2({}, N={}) = {}, p = {}",
-        c.dof,
-        c.n,
-        opt(c.statistic, 4),
-        opt(c.p, 4)
-    )?;
-    for p in &r.pairwise {
-        writeln!(out, "  {} vs {} (Yates): X2 = {}, p = {}", p.a, p.b, opt(p.statistic, 4), opt(p.p, 4))?;
-    }
-    let an = &r.anova;
-    writeln!(
-        out,
-        "one-way ANOVA, correct durations by sequence: F({}, {}) = {}, p = {}",
-        an.df_between,
-        an.df_within,
-        opt(an.f, 4),
-        opt(an.p, 4)
-    )?;
-    for t in &r.tukey {
-        writeln!(out, "  Tukey HSD {} vs {}: diff = {:.2} s, p = {:.4}", t.a, t.b, t.mean_diff_s, t.p)?;
-    }
-    if let Some(c) = &r.conditions {
-        writeln!(out, "\ncondition             answers  detected  %detected  mean confidence (correct)")?;
-        for (name, s) in &c.by_condition {
-            writeln!(
-                out,
-                "{name:<20}  {:>7}  {:>8}  {:>8.1}%  {:>25}",
-                s.n,
-                s.detected,
-                s.detected_pct,
-                opt(s.mean_confidence_correct, 2)
-            )?;
-        }
-        let t = &c.chi_square;
-        writeln!(
-            out,
-            "chi-square (condition x detected): X2({}, N={}) = {}, p = {}",
-            t.dof,
-            t.n,
-            opt(t.statistic, 4),
-            opt(t.p, 4)
-        )?;
+        write!(out, "{}", fls_study::report_text::tables(&report))?;
     }
     Ok(())
 }

@@ -2,25 +2,26 @@
 //! plan (`fls illuminate --fls K`'s `fls-<i>/trajectory.json`) flown together over MAVLink by
 //! `fls_offboard::fly_together`, logged per FLS in `<log>/fls-<i>/` with a fleet summary beside.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use fls_core::flight_log::{FlightRow, Phase};
+use fls_core::flight_log::FlightRow;
 use fls_core::Trajectory;
 use fls_mopl::fleet::{check_separation, ClosestApproach};
+use fls_offboard::flight_record::{
+    write_fleet_summary, write_flight_log, Ending, FleetMember, FlyRecord, LogFolder,
+};
+use fls_offboard::fly_together;
 use fls_offboard::link::{Address, Tlog};
 use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
-use fls_offboard::{fly_together, Failsafe, FleetReport};
-use serde::Serialize;
 
 use super::{
-    apply_fc_tuning, check_feasible, flight_volume, fls_limits, fly_levers, interrupt_on_signals,
+    apply_fc_tuning, check_feasible, exit_with, flight_volume, fls_limits, fly_levers, interrupt_on_signals,
     led_backend, mission_config, print_delta, read_checked_trajectory, restore_fc_tuning, unix_now_s,
-    write_log, FlyArgs, FlyRecord, LogFolder,
+    FlyArgs,
 };
-use crate::cmd::write_atomic;
 use crate::exit::bad_input;
 
 /// Most vehicles one `fls fly` drives.
@@ -167,51 +168,6 @@ fn print_plan(fleet: &Fleet, args: &FlyArgs) {
     println!("  checks             speed, acceleration, flight volume and separation: ok");
 }
 
-/// A vehicle of the fleet in the fleet summary.
-#[derive(Serialize)]
-struct DroneJson {
-    fls: usize,
-    connect: String,
-    trajectory: String,
-    landed: bool,
-    failsafe: Option<Failsafe>,
-    passes_completed: u32,
-    /// The log time its first measured pass started, s (the same for all when in step).
-    first_pass_t_s: Option<f64>,
-}
-
-/// `<log>/summary.json` of a fleet flight.
-#[derive(Serialize)]
-struct FleetFlightJson {
-    format: &'static str,
-    version: u32,
-    fls: usize,
-    /// Every vehicle on the ground and disarmed at the end.
-    landed: bool,
-    /// The vehicle whose failsafe landed the fleet (1-based), when, and why.
-    first_failsafe: Option<FirstFailsafe>,
-    /// The closest two vehicles came by their position estimates, m, when (log time, s), which.
-    min_separation_m: f64,
-    min_separation_t_s: f64,
-    min_separation_fls: [usize; 2],
-    /// The Unix time of every log's t = 0.
-    start_unix_s: f64,
-    /// Each vehicle's log is in `fls-<i>/` (flight.csv, summary.json, mavlink.tlog).
-    drones: Vec<DroneJson>,
-}
-
-#[derive(Serialize)]
-struct FirstFailsafe {
-    fls: usize,
-    t_s: f64,
-    reason: Failsafe,
-}
-
-/// The first row of each pass-1 trajectory phase.
-fn first_pass_t(rows: &[FlightRow]) -> Option<f64> {
-    rows.iter().find(|r| r.phase == Phase::Trajectory).map(|r| r.t_s)
-}
-
 /// Runs `fls fly` with several vehicles.
 pub(super) fn run(args: &FlyArgs) -> Result<()> {
     let fleet = members(args)?;
@@ -296,102 +252,16 @@ pub(super) fn run(args: &FlyArgs) -> Result<()> {
     for (i, ((r, t), tuning)) in report.reports.iter().zip(&fleet.trajectories).zip(tunings).enumerate() {
         let dir = log.dir.join(format!("fls-{}", i + 1));
         let record = FlyRecord { levers: names.clone(), tuning, start_unix_s };
-        let summary = write_log(&dir, r, t, &closing[i].0, &record)?;
+        let summary = write_flight_log(&dir, r, t, &closing[i].0, &record)?;
         print_delta(&format!("fls fly: FLS {}", i + 1), &summary, &dir);
     }
-    write_fleet_summary(&log.dir, &report, members, start_unix_s)?;
+    let named: Vec<FleetMember> = members
+        .iter()
+        .map(|m| FleetMember { connect: m.connect.clone(), trajectory: m.path.display().to_string() })
+        .collect();
+    write_fleet_summary(&log.dir, &report, &named, start_unix_s)?;
     for (_, closed) in closing {
         closed?;
     }
-    fleet_outcome(&report)
-}
-
-fn write_fleet_summary(
-    dir: &Path,
-    report: &FleetReport,
-    members: &[Member],
-    start_unix_s: f64,
-) -> Result<()> {
-    let (d, t, (a, b)) = report.closest_approach();
-    let summary = FleetFlightJson {
-        format: "fls-fly-fleet",
-        version: 1,
-        fls: members.len(),
-        landed: report.reports.iter().all(|r| r.landed),
-        first_failsafe: report.first_failsafe.map(|(i, t_s, reason)| FirstFailsafe {
-            fls: i + 1,
-            t_s,
-            reason,
-        }),
-        min_separation_m: d,
-        min_separation_t_s: t,
-        min_separation_fls: [a + 1, b + 1],
-        start_unix_s,
-        drones: report
-            .reports
-            .iter()
-            .zip(members)
-            .enumerate()
-            .map(|(i, (r, m))| DroneJson {
-                fls: i + 1,
-                connect: m.connect.clone(),
-                trajectory: m.path.display().to_string(),
-                landed: r.landed,
-                failsafe: r.failsafe,
-                passes_completed: r.passes_completed,
-                first_pass_t_s: first_pass_t(&r.rows),
-            })
-            .collect(),
-    };
-    write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
-    Ok(())
-}
-
-/// 0 when every vehicle flew every pass and landed; 3 when a failsafe landed them all; else 1.
-fn fleet_outcome(report: &FleetReport) -> Result<()> {
-    let all_landed = report.reports.iter().all(|r| r.landed);
-    let not_landed: Vec<String> = report
-        .reports
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| !r.landed)
-        .map(|(i, _)| (i + 1).to_string())
-        .collect();
-    match report.first_failsafe {
-        None if all_landed => {
-            let passes: Vec<String> = report.reports.iter().map(|r| r.passes_completed.to_string()).collect();
-            println!(
-                "fls fly: {} FLSs flew {} pass(es) together and landed",
-                report.reports.len(),
-                passes.join("/")
-            );
-            Ok(())
-        }
-        Some((_, _, Failsafe::Interrupt)) => anyhow::bail!(
-            "interrupted by the operator (SIGINT/SIGTERM); every FLS was told to land; {}",
-            if all_landed {
-                "all landed and disarmed".to_string()
-            } else {
-                format!("FLS {} NOT confirmed landed", not_landed.join(", "))
-            }
-        ),
-        Some((i, t, reason)) => {
-            let what = report.reports[i].error.as_deref().map(|e| format!(": {e}")).unwrap_or_default();
-            let message = format!(
-                "FLS {}'s {reason} failsafe at {t:.2} s{what}; every FLS was told to land; {}",
-                i + 1,
-                if all_landed {
-                    "all landed and disarmed".to_string()
-                } else {
-                    format!("FLS {} NOT confirmed landed", not_landed.join(", "))
-                }
-            );
-            if all_landed && reason != Failsafe::Link {
-                Err(crate::exit::failsafe_abort(message))
-            } else {
-                Err(anyhow::anyhow!(message))
-            }
-        }
-        None => anyhow::bail!("FLS {} did not end landed and disarmed", not_landed.join(", ")),
-    }
+    exit_with(Ending::of_fleet(&report))
 }

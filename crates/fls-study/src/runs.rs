@@ -1,0 +1,75 @@
+//! Stimuli from the run folders of `fls illuminate`: each letter's `DIR/<LETTER>/flight.csv`, or
+//! with several FLSs its `DIR/<LETTER>/fls-<i>/flight.csv`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::error::StudyError;
+use crate::stimulus::Stimulus;
+
+fn read(path: &Path) -> Result<String, StudyError> {
+    std::fs::read_to_string(path)
+        .map_err(|e| StudyError::Input { message: format!("reading {}: {e}", path.display()) })
+}
+
+/// The flight logs of a run folder, by letter: every `DIR/<LETTER>/flight.csv` whose folder is one
+/// upper-case letter. An unreadable `dir` is [`StudyError::Input`]; no such log gives an empty map.
+pub fn flight_logs(dir: &Path) -> Result<BTreeMap<String, String>, StudyError> {
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| StudyError::Input { message: format!("--flights {}: {e}", dir.display()) })?;
+    let mut logs = BTreeMap::new();
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let path = entry.path().join("flight.csv");
+        let one_letter = name.chars().count() == 1 && name.chars().all(|c| c.is_ascii_uppercase());
+        if one_letter && path.is_file() {
+            logs.insert(name, read(&path)?);
+        }
+    }
+    Ok(logs)
+}
+
+/// What a letter's folder of an `fls illuminate` run shows: its flight log, or its FLSs' logs
+/// (`fls-1/`, `fls-2/`, … until one is missing); `None` when it has neither.
+pub fn letter_stimulus(dir: &Path) -> Result<Option<Stimulus>, StudyError> {
+    let single = dir.join("flight.csv");
+    if single.is_file() {
+        return Ok(Some(Stimulus::FlightLog { csv: read(&single)? }));
+    }
+    let mut csvs = Vec::new();
+    for i in 1.. {
+        let p = dir.join(format!("fls-{i}")).join("flight.csv");
+        if !p.is_file() {
+            break;
+        }
+        csvs.push(read(&p)?);
+    }
+    Ok((!csvs.is_empty()).then_some(Stimulus::FleetFlightLogs { csvs }))
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn letters_are_found_by_their_one_letter_folders_and_fleets_by_their_fls_folders() {
+        let root = tempfile::tempdir().unwrap();
+        for (dir, text) in [("N", "n"), ("O/fls-1", "o1"), ("O/fls-2", "o2"), ("notes", "x")] {
+            std::fs::create_dir_all(root.path().join(dir)).unwrap();
+            std::fs::write(root.path().join(dir).join("flight.csv"), text).unwrap();
+        }
+        let logs = flight_logs(root.path()).unwrap();
+        assert_eq!(logs.keys().cloned().collect::<String>(), "N");
+        assert_eq!(
+            letter_stimulus(&root.path().join("N")).unwrap(),
+            Some(Stimulus::FlightLog { csv: "n".into() })
+        );
+        assert_eq!(
+            letter_stimulus(&root.path().join("O")).unwrap(),
+            Some(Stimulus::FleetFlightLogs { csvs: vec!["o1".into(), "o2".into()] })
+        );
+        assert_eq!(letter_stimulus(&root.path().join("S")).unwrap(), None);
+        assert!(flight_logs(&root.path().join("none")).unwrap_err().is_bad_input());
+    }
+}
