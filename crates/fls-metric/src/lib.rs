@@ -33,6 +33,7 @@ pub mod delta;
 pub mod error;
 pub mod log;
 pub mod nearest;
+pub mod report;
 
 pub use attribution::{ideal_tracker_rows, Attribution, Components};
 pub use delta::{

@@ -219,6 +219,29 @@ pub struct ScoredChar {
     pub score: f64,
 }
 
+/// The run summary in a log's folder (`summary.json` beside `flight.csv` or `vicon.json`, as
+/// `fls illuminate` and `fls fly` write it), when there is one of this format.
+pub fn summary_beside(log: &Path) -> Option<serde_json::Value> {
+    let path = log.parent().unwrap_or(Path::new(".")).join("summary.json");
+    let value: serde_json::Value = serde_json::from_slice(&std::fs::read(path).ok()?).ok()?;
+    (value.get("format").and_then(|f| f.as_str()) == Some(SUMMARY_FORMAT)).then_some(value)
+}
+
+/// The row count a summary states for its `flight.csv` (`log_rows`), when it states one.
+pub fn stated_log_rows(summary: &serde_json::Value) -> Option<u64> {
+    summary.get("log_rows").and_then(|n| n.as_u64())
+}
+
+/// For a motion-capture log: the trajectory window a summary gives (`trajectory_window_s`, on
+/// the flight log's clock), shifted by `start_unix_s` when the frames are stamped in Unix time
+/// (`unix_stamped`, as `fls sim serve` stamps them).
+pub fn summary_window_s(summary: &serde_json::Value, unix_stamped: bool) -> Option<[f64; 2]> {
+    let w = summary.get("trajectory_window_s")?.as_array()?;
+    let (a, b) = (w.first()?.as_f64()?, w.get(1)?.as_f64()?);
+    let offset = if unix_stamped { summary.get("start_unix_s")?.as_f64()? } else { 0.0 };
+    Some([a + offset, b + offset])
+}
+
 /// Builds the summary of one flown letter. Δ_Traj is computed from the report's rows (true
 /// positions) exactly as `fls metric` computes it; a form with no samples is `None`.
 pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunContext) -> RunSummary {
@@ -257,5 +280,28 @@ pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunC
         legibility: None,
         trajectory_window_s: None,
         flown: None,
+    }
+}
+
+#[cfg(test)]
+mod beside_tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn a_summary_beside_a_log_gives_its_row_count_and_window_and_others_are_ignored() {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("vicon.json");
+        assert!(summary_beside(&log).is_none());
+        std::fs::write(dir.path().join("summary.json"), r#"{"format": "other"}"#).unwrap();
+        assert!(summary_beside(&log).is_none());
+        let text = format!(
+            r#"{{"format": "{SUMMARY_FORMAT}", "log_rows": 3031, "trajectory_window_s": [10.0, 25.0], "start_unix_s": 1.7e9}}"#
+        );
+        std::fs::write(dir.path().join("summary.json"), text).unwrap();
+        let s = summary_beside(&log).unwrap();
+        assert_eq!(stated_log_rows(&s), Some(3031));
+        assert_eq!(summary_window_s(&s, false), Some([10.0, 25.0]));
+        assert_eq!(summary_window_s(&s, true), Some([1.7e9 + 10.0, 1.7e9 + 25.0]));
     }
 }
