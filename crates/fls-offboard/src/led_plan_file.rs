@@ -36,6 +36,51 @@ pub fn parse_led_plan(text: &str) -> Result<(LedPlan, DefaultGiven), LedPlanFile
     parse(text).map_err(LedPlanFileError)
 }
 
+/// The LED plan a flight flies: the plan file's text (when one is given) and the default style's
+/// flags (`--led-color`, `--led-brightness`) together. `source` names where the plan came from in
+/// messages (`--led-plan FILE`, or `--led-color/--led-brightness`). A default given in both places
+/// is refused (say it once), as is a brightness outside 0–1 and anything [`LedPlan::validate`]
+/// refuses.
+///
+/// # Errors
+/// [`LedPlanFileError`], naming the file or flag, the field and the value.
+pub fn combine(
+    file: Option<&str>,
+    source: &str,
+    rgb: Option<[u8; 3]>,
+    brightness: Option<f32>,
+) -> Result<LedPlan, LedPlanFileError> {
+    let fail = |m: String| LedPlanFileError(m);
+    let mut plan = match file {
+        Some(text) => {
+            let (plan, given) = parse_led_plan(text).map_err(|e| fail(format!("{source}: {e}")))?;
+            if given.rgb && rgb.is_some() {
+                return Err(fail(format!(
+                    "{source}: default.rgb and --led-color both set the default colour; give it in one place"
+                )));
+            }
+            if given.brightness && brightness.is_some() {
+                return Err(fail(format!(
+                    "{source}: default.brightness and --led-brightness both set the default brightness; give it in one place"
+                )));
+            }
+            plan
+        }
+        None => LedPlan::default(),
+    };
+    if let Some(rgb) = rgb {
+        plan.default.rgb = rgb;
+    }
+    if let Some(b) = brightness {
+        if !(b.is_finite() && (0.0..=1.0).contains(&b)) {
+            return Err(fail(format!("--led-brightness {b}: must be between 0 and 1")));
+        }
+        plan.default.brightness = b;
+    }
+    plan.validate().map_err(|e| fail(format!("{source}: {e}")))?;
+    Ok(plan)
+}
+
 fn parse(text: &str) -> Result<(LedPlan, DefaultGiven), String> {
     let root: Value = serde_json::from_str(text).map_err(|e| format!("not valid JSON: {e}"))?; // serde_json's message ends "at line L column C"
     let bad = |path: &str, v: &Value, what: &str| format!("{path} = {}: {what}", short(v));
@@ -171,5 +216,37 @@ mod tests {
             let e = parse_led_plan(text).unwrap_err().to_string();
             assert!(e.starts_with(want), "{text}: {e}");
         }
+    }
+
+    #[test]
+    fn flags_and_a_file_combine_and_a_default_given_twice_or_out_of_range_is_refused() {
+        use crate::led::LedStyle;
+        let flags = "--led-color/--led-brightness";
+        assert_eq!(combine(None, flags, None, None).unwrap(), LedPlan::default());
+        let p = combine(None, flags, Some([255, 160, 40]), Some(0.5)).unwrap();
+        assert_eq!(p.default, LedStyle { rgb: [255, 160, 40], brightness: 0.5 });
+        let file = r#"{"default": {"brightness": 0.3}, "fragments": [{"lit": 1, "rgb": [255, 0, 0]}]}"#;
+        let p = combine(Some(file), "--led-plan p.json", Some([0, 0, 255]), None).unwrap();
+        assert_eq!(p.default, LedStyle { rgb: [0, 0, 255], brightness: 0.3 });
+        let e =
+            combine(Some(r#"{"default": {"rgb": [1, 2, 3]}}"#), "--led-plan p.json", Some([0, 0, 255]), None)
+                .unwrap_err()
+                .0;
+        assert!(e.contains("--led-color") && e.contains("default.rgb"), "{e}");
+        let e = combine(Some(r#"{"default": {"brightness": 1}}"#), "--led-plan p.json", None, Some(0.5))
+            .unwrap_err()
+            .0;
+        assert!(e.contains("--led-brightness") && e.contains("default.brightness"), "{e}");
+        let e = combine(
+            Some(r#"{"fragments": [{"lit": 0, "brightness": 1.5}]}"#),
+            "--led-plan p.json",
+            None,
+            None,
+        )
+        .unwrap_err()
+        .0;
+        assert!(e.contains("fragments[0].brightness = 1.5") && e.starts_with("--led-plan p.json"), "{e}");
+        let e = combine(None, flags, None, Some(-0.5)).unwrap_err().0;
+        assert!(e.contains("--led-brightness -0.5"), "{e}");
     }
 }

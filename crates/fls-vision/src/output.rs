@@ -1,14 +1,17 @@
 //! What `fls localize` reads and writes around the localizer (DESIGN §4): the attitude-prior file
-//! (JSON lines `{"file", "roll_rad", "pitch_rad"}`), one JSON line per frame, and the timing of
-//! the per-frame pipeline.
+//! (JSON lines `{"file", "roll_rad", "pitch_rad"}`), the loop over a frame source that writes one
+//! JSON line (and the shared-memory record) per frame, and the timing of the per-frame pipeline.
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use crate::error::{Result, VisionError};
 use crate::localizer::{AttitudePrior, Localizer, LocalizerOutput, Status};
-use crate::source::GrayFrame;
+use crate::shm::{write_record, ShmRecord};
+use crate::source::{FrameSource, GrayFrame};
 
 /// The key a frame is matched to its prior by: its file name without the folder.
 pub fn file_key(p: &Path) -> String {
@@ -110,6 +113,78 @@ pub fn time_passes(
         }
     }
     times_ns
+}
+
+/// How [`localize_frames`] runs.
+#[derive(Debug, Clone, Default)]
+pub struct FrameLoop {
+    /// Stop after this many frames.
+    pub limit: Option<u64>,
+    /// Also write the shared-memory record after every frame (Unix time stamps).
+    pub shm: Option<PathBuf>,
+    /// Keep timings: a live source's per-frame pipeline times, or a finite source's frames for
+    /// [`time_passes`].
+    pub timing: bool,
+    /// A live source (a camera): output is flushed after every frame, times are taken as it runs.
+    pub live: bool,
+}
+
+/// What [`localize_frames`] did.
+#[derive(Default)]
+pub struct FrameLoopResult {
+    /// Frames processed.
+    pub frames: u64,
+    /// Frames with a valid pose.
+    pub valid: usize,
+    /// With `timing` on a finite source: the frames and their priors, for [`time_passes`].
+    pub preloaded: Vec<(GrayFrame, Option<AttitudePrior>)>,
+    /// With `timing` on a live source: each frame's pipeline time, ns (capture excluded).
+    pub live_times_ns: Vec<u64>,
+}
+
+/// Localizes every frame of `source` (until its end, `limit`, or `stop` is raised between frames),
+/// writing one [`json_line`] per frame to `sink` and the shared-memory record when asked.
+/// `prior_for` gives each frame's attitude prior by its name.
+pub fn localize_frames(
+    source: &mut dyn FrameSource,
+    loc: &mut Localizer,
+    prior_for: &dyn Fn(&str) -> Option<AttitudePrior>,
+    options: &FrameLoop,
+    sink: &mut dyn Write,
+    stop: &AtomicBool,
+) -> Result<FrameLoopResult> {
+    let sink_error = |source| VisionError::Io { path: PathBuf::from("<output>"), source };
+    let mut result = FrameLoopResult::default();
+    let limit = options.limit.unwrap_or(u64::MAX);
+    while result.frames < limit && !stop.load(Ordering::SeqCst) {
+        let Some(frame) = source.next_frame()? else { break };
+        result.frames += 1;
+        let prior = prior_for(frame.name);
+        let t = Instant::now();
+        let out = loc.process(&frame.view, prior);
+        let dt = t.elapsed();
+        result.valid += usize::from(out.is_valid());
+        writeln!(sink, "{}", json_line(Path::new(frame.name), &out)).map_err(sink_error)?;
+        if let Some(shm) = &options.shm {
+            let ts = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0.0, |d| d.as_secs_f64());
+            write_record(shm, &ShmRecord::from_output(&out, prior, ts))?;
+        }
+        if options.timing {
+            if options.live {
+                result.live_times_ns.push(dt.as_nanos() as u64);
+            } else {
+                result.preloaded.push((GrayFrame::from_view(&frame.view), prior));
+            }
+        }
+        if options.live {
+            // Live output is read as it comes (a pipe, a log being tailed).
+            sink.flush().map_err(sink_error)?;
+        }
+    }
+    sink.flush().map_err(sink_error)?;
+    Ok(result)
 }
 
 #[cfg(test)]

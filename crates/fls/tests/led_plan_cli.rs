@@ -72,7 +72,21 @@ fn illuminate_refuses_a_bad_led_plan_before_any_flight_naming_the_field() {
         .assert()
         .code(2);
     assert!(String::from_utf8_lossy(&a.get_output().stderr).contains("--led-color"));
-    fls().args(["illuminate", "N", "--led-plan"]).arg(dir.path().join("absent.json")).assert().code(2);
+    let a =
+        fls().args(["illuminate", "N", "--led-plan"]).arg(dir.path().join("absent.json")).assert().code(2);
+    assert!(String::from_utf8_lossy(&a.get_output().stderr).contains("cannot read the file"));
+    // The default style's flags alone: a colour that is not one, a brightness out of range.
+    for (flag, value, want) in
+        [("--led-color", "255,0", "--led-color"), ("--led-brightness", "1.5", "--led-brightness 1.5")]
+    {
+        let a = fls()
+            .args(["illuminate", "N", flag, value, "--out"])
+            .arg(dir.path().join("never"))
+            .assert()
+            .code(2);
+        let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
+        assert!(err.contains(want), "{flag} {value}: {err}");
+    }
     assert!(!dir.path().join("never").exists());
 }
 

@@ -7,15 +7,16 @@
 
 use crate::exit::bad_input;
 use anyhow::Context;
-use fls_vision::output::{file_key, json_line, percentiles_us, read_attitude_priors, time_passes};
-use fls_vision::shm::{write_record, ShmRecord, DEFAULT_SHM_PATH};
-use fls_vision::source::{FileSource, FrameSource, GrayFrame};
-use fls_vision::{AttitudePrior, CameraConfig, Localizer, LocalizerParams, Method};
+use fls_vision::output::{
+    file_key, localize_frames, percentiles_us, read_attitude_priors, time_passes, FrameLoop,
+};
+use fls_vision::shm::DEFAULT_SHM_PATH;
+use fls_vision::source::{FileSource, FrameSource};
+use fls_vision::{CameraConfig, Localizer, LocalizerParams, Method};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use std::time::Instant;
 
 /// Localize the camera from frames of the 4-LED floor marker.
 ///
@@ -222,41 +223,18 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
         )),
         None => Box::new(BufWriter::new(std::io::stdout().lock())),
     };
-    let (mut frames, mut valid) = (0u64, 0usize);
-    // --timing: files keep their frames for the timed passes; a camera times as it goes.
-    let mut preloaded: Vec<(GrayFrame, Option<AttitudePrior>)> = Vec::new();
-    let mut live_times_ns: Vec<u64> = Vec::new();
-    let limit = args.frames.unwrap_or(u64::MAX);
-    while frames < limit && !stop.load(Ordering::SeqCst) {
-        let Some(frame) = source.next_frame().map_err(vision_err)? else { break };
-        frames += 1;
-        let prior = prior_for(frame.name);
-        let t = Instant::now();
-        let out = loc.process(&frame.view, prior);
-        let dt = t.elapsed();
-        valid += usize::from(out.is_valid());
-        writeln!(sink, "{}", json_line(Path::new(frame.name), &out))?;
-        if let Some(shm) = &args.shm {
-            let ts = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0.0, |d| d.as_secs_f64());
-            write_record(shm, &ShmRecord::from_output(&out, prior, ts))
-                .with_context(|| format!("--shm {}", shm.display()))?;
-        }
-        if args.timing {
-            if live {
-                live_times_ns.push(dt.as_nanos() as u64);
-            } else {
-                preloaded.push((GrayFrame::from_view(&frame.view), prior));
+    let options = FrameLoop { limit: args.frames, shm: args.shm.clone(), timing: args.timing, live };
+    let run = localize_frames(source.as_mut(), &mut loc, &prior_for, &options, &mut sink, &stop).map_err(
+        |e| match (&e, &args.shm) {
+            (fls_vision::VisionError::Io { path, .. }, Some(shm)) if path == shm => {
+                anyhow::Error::new(e).context(format!("--shm {}", shm.display()))
             }
-        }
-        if live {
-            // Live output is read as it comes (a pipe, a log being tailed).
-            sink.flush()?;
-        }
-    }
-    sink.flush()?;
+            _ => vision_err(e),
+        },
+    )?;
     drop(sink);
+    let (frames, valid, preloaded, mut live_times_ns) =
+        (run.frames, run.valid, run.preloaded, run.live_times_ns);
     if args.json_out.is_some() {
         println!("frames={} valid={} method={:?}", frames, valid, args.method);
     }

@@ -9,7 +9,7 @@ use anyhow::Result;
 use fls_core::params::{MotionLimits, Params};
 use fls_core::Trajectory;
 use fls_offboard::led::{LedPlan, ResolvedLedPlan};
-use fls_offboard::led_plan_file::parse_led_plan;
+use fls_offboard::led_plan_file::combine;
 pub use fls_offboard::preflight::FlightVolume;
 
 use crate::exit::bad_input;
@@ -82,37 +82,17 @@ impl LedOptions {
         LedOptions { led_color: None, led_brightness: None, led_plan: Some(path) }
     }
 
-    /// The plan these options describe, checked as far as it can be without a trajectory.
+    /// The plan these options describe, checked as far as it can be without a trajectory
+    /// (`fls_offboard::led_plan_file::combine`).
     pub fn plan(&self) -> Result<LedPlan> {
-        let mut plan = match &self.led_plan {
-            Some(path) => {
-                let name = format!("--led-plan {}", path.display());
-                let text = std::fs::read_to_string(path)
-                    .map_err(|e| bad_input(format!("{name}: cannot read the file: {e}")))?;
-                let (plan, given) = parse_led_plan(&text).map_err(|e| bad_input(format!("{name}: {e}")))?;
-                if given.rgb && self.led_color.is_some() {
-                    return Err(bad_input(format!(
-                        "{name}: default.rgb and --led-color both set the default colour; give it in one place"
-                    )));
-                }
-                if given.brightness && self.led_brightness.is_some() {
-                    return Err(bad_input(format!("{name}: default.brightness and --led-brightness both set the default brightness; give it in one place")));
-                }
-                plan
-            }
-            None => LedPlan::default(),
+        let text = match &self.led_plan {
+            Some(path) => Some(std::fs::read_to_string(path).map_err(|e| {
+                bad_input(format!("--led-plan {}: cannot read the file: {e}", path.display()))
+            })?),
+            None => None,
         };
-        if let Some(text) = &self.led_color {
-            plan.default.rgb = parse_rgb(text)?;
-        }
-        if let Some(b) = self.led_brightness {
-            if !(b.is_finite() && (0.0..=1.0).contains(&b)) {
-                return Err(bad_input(format!("--led-brightness {b}: must be between 0 and 1")));
-            }
-            plan.default.brightness = b;
-        }
-        plan.validate().map_err(|e| bad_input(format!("{}: {e}", self.plan_name())))?;
-        Ok(plan)
+        let rgb = self.led_color.as_deref().map(parse_rgb).transpose()?;
+        combine(text.as_deref(), &self.plan_name(), rgb, self.led_brightness).map_err(|e| bad_input(e.0))
     }
 
     /// `plan` applied to the trajectory called `name` (a letter or a file), before any flight: an
@@ -138,7 +118,6 @@ fn parse_rgb(text: &str) -> Result<[u8; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fls_offboard::led::LedStyle;
 
     #[test]
     fn blackout_forms() {
@@ -146,54 +125,5 @@ mod tests {
         for bad in ["25", "a:2", "-1:2", "3:0", "3:inf"] {
             assert_eq!(crate::exit::code_for(&parse_blackout(bad).unwrap_err()), 2, "{bad}");
         }
-    }
-
-    #[test]
-    fn led_options_combine_flags_and_file_and_refuse_ranges() {
-        let tmp = tempfile::tempdir().unwrap();
-        let dir = tmp.path();
-        let file = dir.join("plan.json");
-        let opts = |color: Option<&str>, b: Option<f32>, plan: Option<&str>| {
-            if let Some(text) = plan {
-                std::fs::write(&file, text).unwrap();
-            }
-            LedOptions {
-                led_color: color.map(String::from),
-                led_brightness: b,
-                led_plan: plan.map(|_| file.clone()),
-            }
-        };
-        let p = opts(None, None, None).plan().unwrap();
-        assert_eq!(p, LedPlan::default());
-        let p = opts(Some("255,160,40"), Some(0.5), None).plan().unwrap();
-        assert_eq!(p.default, LedStyle { rgb: [255, 160, 40], brightness: 0.5 });
-        let p = opts(
-            Some("0,0,255"),
-            None,
-            Some(r#"{"default": {"brightness": 0.3}, "fragments": [{"lit": 1, "rgb": [255, 0, 0]}]}"#),
-        )
-        .plan()
-        .unwrap();
-        assert_eq!(p.default, LedStyle { rgb: [0, 0, 255], brightness: 0.3 });
-        let code = |o: LedOptions| {
-            let e = o.plan().unwrap_err();
-            (crate::exit::code_for(&e), format!("{e:#}"))
-        };
-        let (c, e) = code(opts(Some("0,0,255"), None, Some(r#"{"default": {"rgb": [1, 2, 3]}}"#)));
-        assert!(c == 2 && e.contains("--led-color") && e.contains("default.rgb"), "{e}");
-        let (c, e) = code(opts(None, Some(0.5), Some(r#"{"default": {"brightness": 1}}"#)));
-        assert!(c == 2 && e.contains("--led-brightness") && e.contains("default.brightness"), "{e}");
-        let (c, e) = code(opts(None, None, Some(r#"{"fragments": [{"lit": 0, "brightness": 1.5}]}"#)));
-        assert!(c == 2 && e.contains("fragments[0].brightness = 1.5") && e.contains("--led-plan"), "{e}");
-        let (c, e) = code(opts(None, Some(-0.5), None));
-        assert!(c == 2 && e.contains("--led-brightness -0.5"), "{e}");
-        let (c, e) = code(opts(Some("255,0"), None, None));
-        assert!(c == 2 && e.contains("--led-color"), "{e}");
-        let (c, e) = code(LedOptions {
-            led_color: None,
-            led_brightness: None,
-            led_plan: Some(dir.join("missing.json")),
-        });
-        assert!(c == 2 && e.contains("cannot read"), "{e}");
     }
 }
