@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{Result, StepContext};
+use crate::error::{LabError, Result, StepContext};
 
 /// A new run folder `<root>/<prefix><UTC timestamp>` (`-2`, `-3` … when taken):
 /// [`fls_core::files::new_run_folder`].
@@ -13,6 +13,25 @@ pub fn new_run_folder(root: &Path, prefix: &str) -> Result<PathBuf> {
 /// Writes through a temporary file: [`fls_core::files::write_atomic`].
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(fls_core::files::write_atomic(path, bytes)?)
+}
+
+/// Reads a flight log given as `--flight` (our `flight.csv`); a missing, unreadable or empty log
+/// is bad input naming the flag and the file.
+pub fn read_flight(path: &Path) -> Result<Vec<fls_core::flight_log::FlightRow>> {
+    if !path.is_file() {
+        return Err(LabError::BadInput(format!("--flight {}: no such file", path.display())));
+    }
+    let file = std::fs::File::open(path)
+        .map_err(|e| LabError::BadInput(format!("--flight {}: {e}", path.display())))?;
+    let rows =
+        fls_core::flight_log::read_flight_csv(std::io::BufReader::new(file), &path.display().to_string())?;
+    if rows.is_empty() {
+        return Err(LabError::BadInput(format!(
+            "--flight {}: the log has no rows (expected flight.csv with a header t_s,x_m,y_m,z_m,...)",
+            path.display()
+        )));
+    }
+    Ok(rows)
 }
 
 /// Creates `dir` and its parents.

@@ -1,11 +1,16 @@
 //! Reading a flight's light as a viewer would: its long exposure drawn and given to
-//! fls-legibility's recogniser, and the reading in the form a run summary records.
+//! fls-legibility's recogniser, and the reading in the form a run summary records; finding the
+//! letter folders of a run and their flown rows.
 
+use std::path::{Path, PathBuf};
+
+use fls_core::flight_log::FlightRow;
 use fls_core::vehicle::LedCommand;
 use fls_legibility::{Reading, Recognizer};
 use fls_offboard::{LegibilityScore, ScoredChar};
 
-use crate::error::Result;
+use crate::error::{LabError, Result};
+use crate::files::read_flight;
 
 /// The recogniser shipped with fls, listing `top` candidates.
 pub fn recognizer(top: usize) -> Result<Recognizer> {
@@ -44,6 +49,63 @@ pub fn score_of(reading: &Reading, letter: &str) -> LegibilityScore {
             .map(|c| ScoredChar { char: c.char.clone(), score: c.score })
             .collect(),
     }
+}
+
+/// Reads the long exposure of a flight log's light (its `led` column, in the LED's default colour).
+pub fn read_flight_light(recognizer: &Recognizer, rows: &[FlightRow]) -> Result<Option<Reading>> {
+    let on = LedCommand { on: true, rgb: fls_render::LongExposureOptions::default().color, brightness: 1.0 };
+    let light = fls_render::exposure::flight_light_led(rows, &vec![on; rows.len()], None)?;
+    Ok(expose_and_read(recognizer, &light)?.map(|(_, reading)| reading))
+}
+
+/// Whether `dir` is a letter folder of `fls illuminate`: one FLS's `flight.csv`, or the
+/// `fls-<i>/flight.csv` of several.
+fn is_letter_folder(dir: &Path) -> bool {
+    dir.join("flight.csv").is_file() || dir.join("fls-1").join("flight.csv").is_file()
+}
+
+/// The letter folders under `dir` (given as `--flight`): itself when it is one, else its
+/// subfolders that are, sorted; none is bad input.
+pub fn letter_folders(dir: &Path) -> Result<Vec<PathBuf>> {
+    if is_letter_folder(dir) {
+        return Ok(vec![dir.to_path_buf()]);
+    }
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| LabError::BadInput(format!("--flight {}: {e}", dir.display())))?;
+    let mut out: Vec<PathBuf> =
+        entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| is_letter_folder(p)).collect();
+    out.sort();
+    if out.is_empty() {
+        return Err(LabError::BadInput(format!(
+            "--flight {}: neither it nor a folder in it holds flight.csv (give a letter folder of `fls illuminate`)",
+            dir.display()
+        )));
+    }
+    Ok(out)
+}
+
+/// A letter folder's flown rows: its `flight.csv`, or every FLS's `fls-<i>/flight.csv` together
+/// (their light is one picture).
+pub fn letter_rows(dir: &Path) -> Result<Vec<FlightRow>> {
+    if dir.join("flight.csv").is_file() {
+        return read_flight(&dir.join("flight.csv"));
+    }
+    let mut rows = Vec::new();
+    for i in 1.. {
+        let path = dir.join(format!("fls-{i}")).join("flight.csv");
+        if !path.is_file() {
+            break;
+        }
+        rows.extend(read_flight(&path)?);
+    }
+    Ok(rows)
+}
+
+/// The letter a letter folder's `summary.json` says was meant, when it says.
+pub fn intended_of_flight(dir: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v.get("letter")?.as_str().map(str::to_string)
 }
 
 #[cfg(test)]

@@ -2,13 +2,11 @@
 //! the light of `fls illuminate` flights. The reading comes from `fls-legibility`; this file finds
 //! the pictures, renders flights' long exposures and prints.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Result;
-use fls_core::flight_log::FlightRow;
-use fls_core::vehicle::LedCommand;
-use fls_lab::reading::{expose_and_read, recognizer};
-use fls_legibility::{Candidate, Reading, Recognizer};
+use fls_lab::reading::{intended_of_flight, letter_folders, letter_rows, read_flight_light, recognizer};
+use fls_legibility::{Candidate, Reading};
 use serde::Serialize;
 
 use crate::exit::bad_input;
@@ -63,61 +61,6 @@ impl ReadingJson {
         let (intended_rank, intended_score) = (known.map(|k| k.0), known.map(|k| k.1));
         ReadingJson { image, source, candidates: reading.candidates, intended, intended_rank, intended_score }
     }
-}
-
-/// Reads the long exposure of a flight log's light (its `led` column, in the LED's default colour).
-fn read_flight_light(recognizer: &Recognizer, rows: &[FlightRow]) -> Result<Option<Reading>> {
-    let on = LedCommand { on: true, rgb: fls_render::LongExposureOptions::default().color, brightness: 1.0 };
-    let light = fls_render::exposure::flight_light_led(rows, &vec![on; rows.len()], None)?;
-    Ok(expose_and_read(recognizer, &light)?.map(|(_, reading)| reading))
-}
-
-/// Whether `dir` is a letter folder of `fls illuminate`: one FLS's `flight.csv`, or the
-/// `fls-<i>/flight.csv` of several.
-fn is_letter_folder(dir: &Path) -> bool {
-    dir.join("flight.csv").is_file() || dir.join("fls-1").join("flight.csv").is_file()
-}
-
-/// The letter folders under `dir`: itself when it is one, else its subfolders that are.
-fn letter_folders(dir: &Path) -> Result<Vec<PathBuf>> {
-    if is_letter_folder(dir) {
-        return Ok(vec![dir.to_path_buf()]);
-    }
-    let entries =
-        std::fs::read_dir(dir).map_err(|e| bad_input(format!("--flight {}: {e}", dir.display())))?;
-    let mut out: Vec<PathBuf> =
-        entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| is_letter_folder(p)).collect();
-    out.sort();
-    if out.is_empty() {
-        return Err(bad_input(format!(
-            "--flight {}: neither it nor a folder in it holds flight.csv (give a letter folder of `fls illuminate`)",
-            dir.display()
-        )));
-    }
-    Ok(out)
-}
-
-/// A letter folder's flown rows: its `flight.csv`, or every FLS's `fls-<i>/flight.csv` together
-/// (their light is one picture).
-fn letter_rows(dir: &Path) -> Result<Vec<FlightRow>> {
-    if dir.join("flight.csv").is_file() {
-        return super::read_flight(&dir.join("flight.csv"));
-    }
-    let mut rows = Vec::new();
-    for i in 1.. {
-        let path = dir.join(format!("fls-{i}")).join("flight.csv");
-        if !path.is_file() {
-            break;
-        }
-        rows.extend(super::read_flight(&path)?);
-    }
-    Ok(rows)
-}
-
-fn intended_of_flight(dir: &Path) -> Option<String> {
-    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    v.get("letter")?.as_str().map(str::to_string)
 }
 
 /// Runs `fls legibility`.

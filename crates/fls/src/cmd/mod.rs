@@ -24,23 +24,9 @@ pub fn read_trajectory(path: &std::path::Path) -> anyhow::Result<fls_core::Traje
     fls_core::Trajectory::read_file(path).with_context(|| format!("reading --trajectory {}", path.display()))
 }
 
-/// Reads a flight log given as `--flight` (our `flight.csv`); an empty log is bad input.
+/// Reads a flight log given as `--flight` (`fls_lab::files::read_flight`).
 pub fn read_flight(path: &std::path::Path) -> anyhow::Result<Vec<fls_core::flight_log::FlightRow>> {
-    use crate::exit::bad_input;
-    if !path.is_file() {
-        return Err(bad_input(format!("--flight {}: no such file", path.display())));
-    }
-    let file =
-        std::fs::File::open(path).map_err(|e| bad_input(format!("--flight {}: {e}", path.display())))?;
-    let rows =
-        fls_core::flight_log::read_flight_csv(std::io::BufReader::new(file), &path.display().to_string())?;
-    if rows.is_empty() {
-        return Err(bad_input(format!(
-            "--flight {}: the log has no rows (expected flight.csv with a header t_s,x_m,y_m,z_m,...)",
-            path.display()
-        )));
-    }
-    Ok(rows)
+    Ok(fls_lab::files::read_flight(path)?)
 }
 
 pub use fls_core::files::write_atomic;
