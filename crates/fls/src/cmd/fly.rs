@@ -9,11 +9,11 @@ use anyhow::{Context, Result};
 use fls_core::flight_log::FlightRow;
 use fls_core::params::MotionLimits;
 use fls_core::Trajectory;
-use fls_offboard::camera_source::{CameraPipeline, CameraSource, CameraSourceConfig, CameraStatsHandle};
+use fls_offboard::camera_source::{CameraSource, CameraStatsHandle};
 use fls_offboard::flight_record::{write_flight_log, Ending, FlyRecord, LogFolder};
-use fls_offboard::led::LogLed;
 use fls_offboard::link::{Address, Tlog};
 use fls_offboard::mavlink_vehicle::{AppliedTuning, LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
+use fls_offboard::sources::{LedOpenError, LedSpec, PositionSpec};
 use fls_offboard::summary::RunSummary;
 use fls_offboard::tracking::Levers;
 use fls_offboard::{MissionConfig, MissionRunner};
@@ -110,102 +110,32 @@ pub struct FlyArgs {
     params: Option<PathBuf>,
 }
 
+/// `--led`, parsed and opened.
 fn led_backend(text: &str) -> Result<Box<dyn fls_offboard::led::Led>> {
-    if text == "log" {
-        return Ok(Box::new(LogLed::default()));
+    match LedSpec::parse(text).map_err(bad_input)?.open() {
+        Ok(led) => Ok(led),
+        Err(LedOpenError::Unsupported(message)) => Err(bad_input(message)),
+        Err(e) => Err(e.into()),
     }
-    let Some(rest) = text.strip_prefix("spi:") else {
-        return Err(bad_input(format!("--led {text:?}: expected log or spi:DEVICE:N")));
-    };
-    let (device, n) =
-        rest.rsplit_once(':').ok_or_else(|| bad_input(format!("--led {text:?}: expected spi:DEVICE:N")))?;
-    let n: usize = n
-        .parse()
-        .ok()
-        .filter(|n| (1..=1000).contains(n))
-        .ok_or_else(|| bad_input(format!("--led {text:?}: N must be 1–1000 LEDs")))?;
-    open_spi(device, n)
-}
-
-#[cfg(feature = "spidev")]
-fn open_spi(device: &str, n: usize) -> Result<Box<dyn fls_offboard::led::Led>> {
-    Ok(Box::new(fls_offboard::led::SpiWs2812::open(device, n)?))
-}
-
-#[cfg(not(feature = "spidev"))]
-fn open_spi(device: &str, _n: usize) -> Result<Box<dyn fls_offboard::led::Led>> {
-    Err(bad_input(format!(
-        "--led spi:{device}: this build has no SPI LED support; build with `--features spidev`"
-    )))
-}
-
-/// A parsed `--position-source`; opened only when flying (not for --dry-run).
-enum SourceSpec {
-    None,
-    Shm(PathBuf),
-    Camera(CameraConfig),
 }
 
 /// Whether this build can read a camera (`fls fly --position-source camera`).
 const CAMERA_SUPPORT: bool = cfg!(feature = "v4l2");
 
-fn no_camera_support() -> anyhow::Error {
-    bad_input(
-        "--position-source camera: this build has no camera support; build with `--features v4l2` \
-         (cargo build --release --features v4l2)",
-    )
-}
-
-fn position_source(args: &FlyArgs, text: &str) -> Result<SourceSpec> {
-    let spec = match text {
-        "none" => SourceSpec::None,
-        "shm" => SourceSpec::Shm(fls_core::shm::DEFAULT_SHM_PATH.into()),
-        "camera" => {
-            let Some(path) = &args.camera_config else {
-                return Err(bad_input(
-                    "--position-source camera needs --camera-config CAM.json (the camera's \
-                     camera_matrix, dist_coeffs and marker_points)",
-                ));
-            };
-            let config = CameraConfig::load(path).map_err(|e| match e {
-                fls_vision::VisionError::Io { .. } => bad_input(format!("--camera-config: {e}")),
-                other => bad_input(format!("--camera-config: {other}")),
-            })?;
-            // The localizer's own checks of the config (four marker points, intrinsics), now
-            // rather than after arming.
-            CameraPipeline::new(&config, &CameraSourceConfig::default())
-                .map_err(|e| bad_input(format!("--camera-config {}: {e}", path.display())))?;
-            if !CAMERA_SUPPORT {
-                return Err(no_camera_support());
-            }
-            SourceSpec::Camera(config)
-        }
-        other => match other.strip_prefix("shm:") {
-            Some(path) if !path.is_empty() => SourceSpec::Shm(path.into()),
-            _ => {
-                return Err(bad_input(format!(
-                    "--position-source {other:?}: expected shm, shm:PATH, camera or none"
-                )))
-            }
-        },
-    };
-    if args.camera_config.is_some() && !matches!(spec, SourceSpec::Camera(_)) {
-        return Err(bad_input(format!(
-            "--camera-config is only used with --position-source camera (got {text})"
-        )));
-    }
-    Ok(spec)
+/// One vehicle's `--position-source`, parsed (bad input names the flag).
+fn position_source(args: &FlyArgs, text: &str) -> Result<PositionSpec> {
+    PositionSpec::parse(text, args.camera_config.as_deref(), CAMERA_SUPPORT).map_err(bad_input)
 }
 
 /// An opened position source and, for the camera, a handle on its counters.
 type OpenedSource = (Option<Box<dyn PositionSource>>, Option<CameraStatsHandle>);
 
 /// Opens the position source.
-fn open_position_source(spec: SourceSpec, args: &FlyArgs) -> Result<OpenedSource> {
+fn open_position_source(spec: PositionSpec, args: &FlyArgs) -> Result<OpenedSource> {
     Ok(match spec {
-        SourceSpec::None => (None, None),
-        SourceSpec::Shm(path) => (Some(Box::new(ShmSource::new(path))), None),
-        SourceSpec::Camera(config) => {
+        PositionSpec::None => (None, None),
+        PositionSpec::Shm(path) => (Some(Box::new(ShmSource::new(path))), None),
+        PositionSpec::Camera(config) => {
             let camera = open_camera_source(&config, args)?;
             let stats = camera.stats_handle();
             (Some(Box::new(camera)), Some(stats))
@@ -222,12 +152,12 @@ fn open_camera_source(config: &CameraConfig, args: &FlyArgs) -> Result<CameraSou
         "--camera-width/--camera-height/--camera-fps",
         "fls fly: camera",
     )?;
-    Ok(CameraSource::spawn(frames, config, CameraSourceConfig::default())?)
+    Ok(CameraSource::spawn(frames, config, fls_offboard::camera_source::CameraSourceConfig::default())?)
 }
 
 #[cfg(not(feature = "v4l2"))]
 fn open_camera_source(_config: &CameraConfig, _args: &FlyArgs) -> Result<CameraSource> {
-    Err(no_camera_support())
+    Err(bad_input(fls_offboard::sources::NO_CAMERA_SUPPORT))
 }
 
 fn print_plan(t: &Trajectory, args: &FlyArgs, mission: &MissionConfig) {

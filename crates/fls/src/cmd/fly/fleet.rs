@@ -42,56 +42,6 @@ struct Fleet {
     closest: ClosestApproach,
 }
 
-/// The position source of each vehicle: one `--position-source` per `--connect`, or `none` once.
-fn sources(args: &FlyArgs, k: usize) -> Result<Vec<Option<PathBuf>>> {
-    let texts: Vec<&str> = match args.position_source.as_slice() {
-        [one] if one == "none" => vec!["none"; k],
-        list if list.len() == k => list.iter().map(String::as_str).collect(),
-        list => {
-            return Err(bad_input(format!(
-                "--position-source given {} time(s) for {k} vehicles: give one per --connect (shm:PATH \
-                 each, the localizer record of that FLS), or `none` once for all (the default, shm, \
-                 names one record)",
-                list.len()
-            )))
-        }
-    };
-    let mut out = Vec::with_capacity(k);
-    for (i, text) in texts.iter().enumerate() {
-        let spec = match *text {
-            "none" => None,
-            "camera" => {
-                return Err(bad_input(
-                    "--position-source camera flies one vehicle (one camera); with several give shm:PATH or none",
-                ))
-            }
-            "shm" => {
-                return Err(bad_input(format!(
-                    "--position-source shm for vehicle {}: with several vehicles name each one's record, shm:PATH",
-                    i + 1
-                )))
-            }
-            other => match other.strip_prefix("shm:") {
-                Some(path) if !path.is_empty() => Some(PathBuf::from(path)),
-                _ => return Err(bad_input(format!("--position-source {other:?}: expected shm:PATH or none"))),
-            },
-        };
-        if let Some(p) = &spec {
-            if out.iter().any(|o: &Option<PathBuf>| o.as_ref() == Some(p)) {
-                return Err(bad_input(format!(
-                    "--position-source shm:{} is given for two vehicles: each FLS has its own record",
-                    p.display()
-                )));
-            }
-        }
-        out.push(spec);
-    }
-    if args.camera_config.is_some() {
-        return Err(bad_input("--camera-config is only used with --position-source camera (one vehicle)"));
-    }
-    Ok(out)
-}
-
 /// Reads and checks every vehicle's trajectory, and the separation of the timed plan.
 fn members(args: &FlyArgs) -> Result<Fleet> {
     let k = args.connect.len();
@@ -104,7 +54,12 @@ fn members(args: &FlyArgs) -> Result<Fleet> {
     if k > MAX_VEHICLES {
         return Err(bad_input(format!("--connect given {k} times: at most {MAX_VEHICLES} vehicles")));
     }
-    let shms = sources(args, k)?;
+    let shms = fls_offboard::sources::PositionSpec::parse_fleet(
+        &args.position_source,
+        k,
+        args.camera_config.is_some(),
+    )
+    .map_err(bad_input)?;
     let mission = mission_config(args)?;
     let (limits, volume) = (fls_limits(args)?, flight_volume(args));
     let mut out = Vec::with_capacity(k);
