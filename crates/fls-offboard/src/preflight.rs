@@ -3,8 +3,12 @@
 //! vehicle's [`MotionLimits`]) or that leaves the lab's flight volume is refused. `fls fly` runs it
 //! against the flight controller's parameters, `fls illuminate` against the simulated vehicle's.
 
+use std::fmt::Write as _;
+
 use fls_core::params::MotionLimits;
 use fls_core::Trajectory;
+
+use crate::mission::MissionConfig;
 
 /// A trajectory the vehicle cannot fly, or that leaves the flight volume.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -97,6 +101,61 @@ pub fn check_feasible(
         }
     }
     Ok(())
+}
+
+/// What a flight of `t` will do, as `fls fly --dry-run` prints it: the connection, the setpoints,
+/// the passes, the procedure's timing, the letter's extent and altitude, the position source.
+pub fn plan_text(
+    t: &Trajectory,
+    mission: &MissionConfig,
+    connect: &str,
+    trajectory: &str,
+    source: &str,
+) -> String {
+    let mut s = String::new();
+    let pts = t.all_points();
+    let Some(&first) = pts.first() else { return s };
+    let (mut lo, mut hi) = (first, first);
+    for p in &pts {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    let pass_s = t.duration_s();
+    let total = mission.approach_s
+        + mission.hold_s
+        + pass_s * f64::from(mission.repeat)
+        + mission.return_s
+        + mission.hover_s;
+    let _ = writeln!(s, "plan for {} (not connecting: --dry-run)", trajectory);
+    let _ = writeln!(s, "  connect            {connect}");
+    let _ = writeln!(
+        s,
+        "  setpoints          {} at {} Hz ({:.1} s per pass, lit {:.1} s)",
+        t.setpoint_count(),
+        t.fps,
+        pass_s,
+        t.lit_duration_s()
+    );
+    let _ = writeln!(s, "  passes             {} (the last without its return)", mission.repeat);
+    let _ = writeln!(
+        s,
+        "  takeoff            {:.2} m, approach {} s, hold {} s, return {} s, hover {} s, land",
+        mission.takeoff_altitude_m, mission.approach_s, mission.hold_s, mission.return_s, mission.hover_s
+    );
+    let _ = writeln!(
+        s,
+        "  letter extent      x {:.3}…{:.3} m, z {:.3}…{:.3} m (altitude {:.2}…{:.2} m)",
+        lo.x,
+        hi.x,
+        lo.z,
+        hi.z,
+        mission.takeoff_altitude_m + lo.z,
+        mission.takeoff_altitude_m + hi.z
+    );
+    let _ = writeln!(s, "  time in the air    ≈ {total:.0} s plus takeoff and landing");
+    let _ = writeln!(s, "  position source    {}", source);
+    let _ = writeln!(s, "  checks             speed, acceleration and flight volume: ok");
+    s
 }
 
 #[cfg(test)]

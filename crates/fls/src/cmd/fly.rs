@@ -160,48 +160,6 @@ fn open_camera_source(_config: &CameraConfig, _args: &FlyArgs) -> Result<CameraS
     Err(bad_input(fls_offboard::sources::NO_CAMERA_SUPPORT))
 }
 
-fn print_plan(t: &Trajectory, args: &FlyArgs, mission: &MissionConfig) {
-    let (connect, trajectory) = (&args.connect[0], &args.trajectory[0]);
-    let pts = t.all_points();
-    let (mut lo, mut hi) = (pts[0], pts[0]);
-    for p in &pts {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
-    let pass_s = t.duration_s();
-    let total = mission.approach_s
-        + mission.hold_s
-        + pass_s * f64::from(mission.repeat)
-        + mission.return_s
-        + mission.hover_s;
-    println!("plan for {} (not connecting: --dry-run)", trajectory.display());
-    println!("  connect            {connect}");
-    println!(
-        "  setpoints          {} at {} Hz ({:.1} s per pass, lit {:.1} s)",
-        t.setpoint_count(),
-        t.fps,
-        pass_s,
-        t.lit_duration_s()
-    );
-    println!("  passes             {} (the last without its return)", mission.repeat);
-    println!(
-        "  takeoff            {:.2} m, approach {} s, hold {} s, return {} s, hover {} s, land",
-        mission.takeoff_altitude_m, mission.approach_s, mission.hold_s, mission.return_s, mission.hover_s
-    );
-    println!(
-        "  letter extent      x {:.3}…{:.3} m, z {:.3}…{:.3} m (altitude {:.2}…{:.2} m)",
-        lo.x,
-        hi.x,
-        lo.z,
-        hi.z,
-        mission.takeoff_altitude_m + lo.z,
-        mission.takeoff_altitude_m + hi.z
-    );
-    println!("  time in the air    ≈ {total:.0} s plus takeoff and landing");
-    println!("  position source    {}", args.position_source[0]);
-    println!("  checks             speed, acceleration and flight volume: ok");
-}
-
 /// Runs `fls fly`.
 pub fn run(args: FlyArgs) -> Result<()> {
     if args.repeat == 0 {
@@ -226,7 +184,16 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let source = position_source(&args, &args.position_source[0])?;
     let led = led_backend(&args.led)?;
     if args.dry_run {
-        print_plan(&trajectory, &args, &mission);
+        print!(
+            "{}",
+            fls_offboard::preflight::plan_text(
+                &trajectory,
+                &mission,
+                &args.connect[0],
+                &args.trajectory[0].display().to_string(),
+                &args.position_source[0]
+            )
+        );
         return Ok(());
     }
     let (source, camera_stats) = open_position_source(source, &args)?;
