@@ -41,6 +41,7 @@ pub mod error;
 pub mod exposure;
 pub mod flight;
 pub mod frames;
+pub mod led_light;
 pub mod plan;
 pub mod raster;
 pub mod skyc;

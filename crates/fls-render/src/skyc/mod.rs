@@ -38,6 +38,7 @@ use serde_json::{json, Value};
 use crate::RenderError;
 
 mod binary;
+mod describe;
 mod lights;
 mod read;
 

@@ -20,6 +20,7 @@ use fls_core::Trajectory;
 use fls_render::blender::{blender_script, BlenderOptions, BlenderScene};
 use fls_render::exposure::{flight_light_timed, trajectory_light_timed, TimedLight};
 use fls_render::frames::BakedAnimation;
+use fls_render::led_light::{flight_light_styled, trajectory_light_styled, StyledLightError};
 use fls_render::skyc::{show_from_fleet, show_from_trajectory, write_skyc, ShowLimits, SkycOptions};
 use fls_render::{AnimationOptions, LongExposureOptions, RenderError};
 
@@ -444,44 +445,21 @@ fn run_long_exposure_led(a: &LongExposureArgs, plan_path: &Path) -> Result<()> {
             .map_or(LedCommand::OFF, |s| s.command())
     };
     let (light, from): (Vec<_>, &Path) = match &a.flight {
-        None => {
-            let first = std::iter::once((trajectory.start_position, style(Some(0))));
-            (
-                first
-                    .chain(trajectory.setpoints().map(|sp| (sp.position, style(Some(sp.fragment)))))
-                    .collect(),
-                traj_path,
-            )
-        }
+        None => (trajectory_light_styled(&trajectory, &style), traj_path),
         Some(flight_path) => {
             let rows = super::read_flight(flight_path)?;
-            // 1 mm: the log's setpoints are the trajectory's (printed to round-trip precision).
-            let fragments = fls_core::flight_log::row_fragments(&rows, &trajectory, 1e-3);
-            // Every row of a flight of this trajectory logs one of its setpoints; a few matches
-            // (shared corners of two letters) do not make it the trajectory flown.
-            let in_trajectory =
-                rows.iter().filter(|r| r.phase == fls_core::flight_log::Phase::Trajectory).count();
-            let matched = fragments.iter().filter(|f| f.is_some()).count();
-            if in_trajectory == 0 || (matched as f64) < 0.99 * in_trajectory as f64 {
-                return Err(bad_input(format!(
+            let pass = a.picture.pass;
+            let light = flight_light_styled(&rows, &trajectory, &style, pass).map_err(|e| match e {
+                StyledLightError::NotThisTrajectory { matched, in_trajectory } => bad_input(format!(
                     "--flight {}: only {matched} of its {in_trajectory} rows in phase `trajectory` log a setpoint of --trajectory {} (is it the trajectory that was flown?)",
                     flight_path.display(),
                     traj_path.display()
-                )));
-            }
-            let pass = a.picture.pass;
-            let light = rows
-                .iter()
-                .zip(&fragments)
-                .filter(|(r, f)| f.is_some() && (pass == 0 || r.pass == pass))
-                .map(|(r, &f)| (r.position(), if r.led != 0 { style(f) } else { LedCommand::OFF }))
-                .collect::<Vec<_>>();
-            if light.is_empty() {
-                return Err(bad_input(format!(
-                    "--flight {}: no rows with phase `trajectory` in pass {pass} (use --pass 0 for all passes)",
+                )),
+                StyledLightError::EmptyPass { .. } => bad_input(format!(
+                    "--flight {}: {e} (use --pass 0 for all passes)",
                     flight_path.display()
-                )));
-            }
+                )),
+            })?;
             (light, flight_path.as_path())
         }
     };
@@ -550,27 +528,7 @@ fn run_skyc(a: SkycArgs) -> Result<()> {
     let mut buf = Cursor::new(Vec::new());
     let stats = write_skyc(&show, &limits, &mut buf).map_err(|e| render_err(first, e))?;
     write_file(&a.output, &buf.into_inner())?;
-    println!(
-        "wrote {} ({} drone{}): {:.1} s; max speed {:.2} m/s horizontal, {:.2} m/s vertical; max acceleration {:.2} m/s²; altitude ≤ {:.2} m, ≥ {:.2} m while lit",
-        a.output.display(),
-        show.drones.len(),
-        if show.drones.len() == 1 { "" } else { "s" },
-        stats.duration_s,
-        stats.max_speed_xy_mps,
-        stats.max_speed_z_mps,
-        stats.max_accel_mps2,
-        stats.max_altitude_m,
-        stats.min_lit_altitude_m,
-    );
-    println!(
-        "  on the drone: up to {} keyframes, {} bytes of trajectory in Skybrush's binary format (≤ {}), {} in a Crazyflie's memory (≤ {}{})",
-        stats.max_keyframes,
-        stats.max_trajectory_block_bytes,
-        fls_render::skyc::MAX_BLOCK_BYTES,
-        stats.max_crazyflie_trajectory_bytes,
-        fls_render::skyc::CRAZYFLIE_TRAJECTORY_MEMORY_BYTES,
-        if a.crazyflie { "" } else { "; --crazyflie checks it" }
-    );
+    print!("{}", stats.describe(&a.output.display().to_string(), show.drones.len(), a.crazyflie));
     Ok(())
 }
 
