@@ -35,4 +35,11 @@ pub enum OffboardError {
     /// A file format of fls-core (encoding the flight log, creating a run folder).
     #[error(transparent)]
     Core(#[from] fls_core::CoreError),
+    /// This build cannot drive what was asked for (a cargo feature is off); the message says how to
+    /// build it.
+    #[error("{0}")]
+    Unsupported(String),
+    /// The LED device failed.
+    #[error(transparent)]
+    Led(#[from] crate::led::LedError),
 }

@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use fls_vision::CameraConfig;
 
 use crate::camera_source::{CameraPipeline, CameraSourceConfig};
-use crate::led::{Led, LedError, LogLed};
+use crate::error::OffboardError;
+use crate::led::{Led, LogLed};
 
 /// The LED backend of `--led`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -21,17 +22,6 @@ pub enum LedSpec {
         /// LEDs on the strip, 1–1000.
         n_leds: usize,
     },
-}
-
-/// Why an LED backend did not open.
-#[derive(Debug, thiserror::Error)]
-pub enum LedOpenError {
-    /// This build cannot drive it (bad input: build with the feature).
-    #[error("{0}")]
-    Unsupported(String),
-    /// The device failed.
-    #[error(transparent)]
-    Device(#[from] LedError),
 }
 
 impl LedSpec {
@@ -54,7 +44,7 @@ impl LedSpec {
     }
 
     /// Opens the backend.
-    pub fn open(&self) -> Result<Box<dyn Led>, LedOpenError> {
+    pub fn open(&self) -> Result<Box<dyn Led>, OffboardError> {
         match self {
             LedSpec::Log => Ok(Box::new(LogLed::default())),
             LedSpec::Spi { device, n_leds } => open_spi(device, *n_leds),
@@ -63,13 +53,13 @@ impl LedSpec {
 }
 
 #[cfg(feature = "spidev")]
-fn open_spi(device: &str, n_leds: usize) -> Result<Box<dyn Led>, LedOpenError> {
+fn open_spi(device: &str, n_leds: usize) -> Result<Box<dyn Led>, OffboardError> {
     Ok(Box::new(crate::led::SpiWs2812::open(device, n_leds)?))
 }
 
 #[cfg(not(feature = "spidev"))]
-fn open_spi(device: &str, _n_leds: usize) -> Result<Box<dyn Led>, LedOpenError> {
-    Err(LedOpenError::Unsupported(format!(
+fn open_spi(device: &str, _n_leds: usize) -> Result<Box<dyn Led>, OffboardError> {
+    Err(OffboardError::Unsupported(format!(
         "--led spi:{device}: this build has no SPI LED support; build with `--features spidev`"
     )))
 }

@@ -44,6 +44,23 @@ pub enum RenderError {
         /// What is wrong, with the value.
         problem: String,
     },
+    /// A flight log is not of the trajectory it is styled by: too few of its trajectory-phase rows
+    /// log one of the trajectory's setpoints.
+    #[error(
+        "only {matched} of its {in_trajectory} rows in phase `trajectory` log a setpoint of the trajectory"
+    )]
+    NotThisTrajectory {
+        /// Rows that log a setpoint of the trajectory.
+        matched: usize,
+        /// Rows in phase `trajectory`.
+        in_trajectory: usize,
+    },
+    /// The pass asked for has no trajectory-phase rows.
+    #[error("no rows with phase `trajectory` in pass {pass}")]
+    EmptyPass {
+        /// The pass (1-based).
+        pass: u32,
+    },
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
@@ -59,9 +76,12 @@ impl RenderError {
     /// environment; the CLI exits with 2 for these.
     pub fn is_bad_input(&self) -> bool {
         match self {
-            Self::Empty { .. } | Self::InvalidOption { .. } | Self::Validation(_) | Self::Format { .. } => {
-                true
-            }
+            Self::Empty { .. }
+            | Self::InvalidOption { .. }
+            | Self::Validation(_)
+            | Self::Format { .. }
+            | Self::NotThisTrajectory { .. }
+            | Self::EmptyPass { .. } => true,
             Self::Io { source, .. } => matches!(
                 source.kind(),
                 std::io::ErrorKind::NotFound

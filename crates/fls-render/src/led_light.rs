@@ -6,27 +6,7 @@ use fls_core::vehicle::LedCommand;
 use fls_core::Trajectory;
 use nalgebra::Point3;
 
-/// Why a flight's light cannot be styled by a trajectory's fragments.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum StyledLightError {
-    /// Too few of the log's trajectory-phase rows log one of the trajectory's setpoints: it is not
-    /// the trajectory that was flown.
-    #[error(
-        "only {matched} of its {in_trajectory} rows in phase `trajectory` log a setpoint of the trajectory"
-    )]
-    NotThisTrajectory {
-        /// Rows that log a setpoint of the trajectory.
-        matched: usize,
-        /// Rows in phase `trajectory`.
-        in_trajectory: usize,
-    },
-    /// The pass asked for has no trajectory-phase rows.
-    #[error("no rows with phase `trajectory` in pass {pass}")]
-    EmptyPass {
-        /// The pass (1-based).
-        pass: u32,
-    },
-}
+use crate::error::RenderError;
 
 /// The trajectory's light: `start_position` in the first fragment's style, then every setpoint in
 /// its fragment's. `style` gives a fragment's command (`None`: the fragment is unknown).
@@ -48,12 +28,12 @@ pub fn flight_light_styled(
     trajectory: &Trajectory,
     style: &dyn Fn(Option<usize>) -> LedCommand,
     pass: u32,
-) -> Result<Vec<(Point3<f64>, LedCommand)>, StyledLightError> {
+) -> Result<Vec<(Point3<f64>, LedCommand)>, RenderError> {
     let fragments = row_fragments(rows, trajectory, 1e-3);
     let in_trajectory = rows.iter().filter(|r| r.phase == Phase::Trajectory).count();
     let matched = fragments.iter().filter(|f| f.is_some()).count();
     if in_trajectory == 0 || (matched as f64) < 0.99 * in_trajectory as f64 {
-        return Err(StyledLightError::NotThisTrajectory { matched, in_trajectory });
+        return Err(RenderError::NotThisTrajectory { matched, in_trajectory });
     }
     let light: Vec<_> = rows
         .iter()
@@ -62,7 +42,7 @@ pub fn flight_light_styled(
         .map(|(r, &f)| (r.position(), if r.led != 0 { style(f) } else { LedCommand::OFF }))
         .collect();
     if light.is_empty() {
-        return Err(StyledLightError::EmptyPass { pass });
+        return Err(RenderError::EmptyPass { pass });
     }
     Ok(light)
 }
@@ -111,11 +91,11 @@ mod tests {
         let rows = flown(&n, 1);
         let from_log = flight_light_styled(&rows, &n, &style, 1).unwrap();
         assert_eq!(from_log.len(), rows.len());
-        assert_eq!(flight_light_styled(&rows, &n, &style, 2), Err(StyledLightError::EmptyPass { pass: 2 }));
+        assert!(matches!(flight_light_styled(&rows, &n, &style, 2), Err(RenderError::EmptyPass { pass: 2 })));
         let o = fixture("O_0.4x0.6m_fps30_speed0.25.json");
         assert!(matches!(
             flight_light_styled(&flown(&o, 1), &n, &style, 1),
-            Err(StyledLightError::NotThisTrajectory { .. })
+            Err(RenderError::NotThisTrajectory { .. })
         ));
     }
 }

@@ -20,7 +20,7 @@ use fls_core::Trajectory;
 use fls_render::blender::{blender_script, BlenderOptions, BlenderScene};
 use fls_render::exposure::{flight_light_timed, trajectory_light_timed, TimedLight};
 use fls_render::frames::BakedAnimation;
-use fls_render::led_light::{flight_light_styled, trajectory_light_styled, StyledLightError};
+use fls_render::led_light::{flight_light_styled, trajectory_light_styled};
 use fls_render::skyc::{show_from_fleet, show_from_trajectory, write_skyc, ShowLimits, SkycOptions};
 use fls_render::{AnimationOptions, LongExposureOptions, RenderError};
 
@@ -450,15 +450,12 @@ fn run_long_exposure_led(a: &LongExposureArgs, plan_path: &Path) -> Result<()> {
             let rows = super::read_flight(flight_path)?;
             let pass = a.picture.pass;
             let light = flight_light_styled(&rows, &trajectory, &style, pass).map_err(|e| match e {
-                StyledLightError::NotThisTrajectory { matched, in_trajectory } => bad_input(format!(
+                RenderError::NotThisTrajectory { matched, in_trajectory } => bad_input(format!(
                     "--flight {}: only {matched} of its {in_trajectory} rows in phase `trajectory` log a setpoint of --trajectory {} (is it the trajectory that was flown?)",
                     flight_path.display(),
                     traj_path.display()
                 )),
-                StyledLightError::EmptyPass { .. } => bad_input(format!(
-                    "--flight {}: {e} (use --pass 0 for all passes)",
-                    flight_path.display()
-                )),
+                other => bad_input(format!("--flight {}: {other} (use --pass 0 for all passes)", flight_path.display())),
             })?;
             (light, flight_path.as_path())
         }

@@ -13,7 +13,7 @@ use fls_offboard::camera_source::{CameraSource, CameraStatsHandle};
 use fls_offboard::flight_record::{write_flight_log, Ending, FlyRecord, LogFolder};
 use fls_offboard::link::{Address, Tlog};
 use fls_offboard::mavlink_vehicle::{AppliedTuning, LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
-use fls_offboard::sources::{LedOpenError, LedSpec, PositionSpec};
+use fls_offboard::sources::{LedSpec, PositionSpec};
 use fls_offboard::summary::RunSummary;
 use fls_offboard::tracking::Levers;
 use fls_offboard::{MissionConfig, MissionRunner};
@@ -114,7 +114,7 @@ pub struct FlyArgs {
 fn led_backend(text: &str) -> Result<Box<dyn fls_offboard::led::Led>> {
     match LedSpec::parse(text).map_err(bad_input)?.open() {
         Ok(led) => Ok(led),
-        Err(LedOpenError::Unsupported(message)) => Err(bad_input(message)),
+        Err(fls_offboard::OffboardError::Unsupported(message)) => Err(bad_input(message)),
         Err(e) => Err(e.into()),
     }
 }
