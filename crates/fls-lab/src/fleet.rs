@@ -135,51 +135,8 @@ pub(crate) fn fly_letter(
     f: &FleetFlight,
     recognizer: &fls_legibility::Recognizer,
 ) -> Result<FleetRow> {
-    let k = fleet.drones.len();
-    let trajectories: Vec<Trajectory> = fleet.drones.iter().map(|d| d.trajectory.clone()).collect();
-    // Every FLS holds at its spot until the common start: late enough for the slowest takeoff.
-    let start_at_s = f.mission.ground_s + 8.0 + f.mission.approach_s + f.mission.hold_s;
-    let mission = MissionConfig { start_at_s: Some(start_at_s), last_pass_return: true, ..f.mission.clone() };
-    let progress = f.progress;
-    let report = fly_fleet(
-        &trajectories,
-        &mission,
-        |i| -> Result<SimVehicle> {
-            let spot = fleet.drones[i].spot;
-            let sim = SimConfig {
-                seed: f.sim.seed.wrapping_add(i as u64),
-                takeoff_spot_ne_m: [spot.y, spot.x],
-                ..f.sim.clone()
-            };
-            if f.camera_loop {
-                let camera = CameraLocalization::new(f.camera.clone(), sim.seed)
-                    .step(|| "starting the camera loop".into())?;
-                SimVehicle::with_source(sim, Box::new(camera)).step(|| "starting the simulator".into())
-            } else {
-                SimVehicle::new(sim).step(|| "starting the simulator".into())
-            }
-        },
-        |_, row: &FlightRow| {
-            if ((row.t_s * 120.0).round() as u64).is_multiple_of(12 * k as u64) {
-                progress.inc(1);
-            }
-        },
-    )
-    .step(|| format!("flying {} with {k} FLSs", plan.name))?;
-
-    let mut summaries = Vec::with_capacity(k);
-    for (i, (d, r)) in fleet.drones.iter().zip(&report.reports).enumerate() {
-        let sub = dir.join(format!("fls-{}", i + 1));
-        create_dir(&sub)?;
-        let mut buf = Vec::new();
-        d.trajectory.write_reference_json(&mut buf)?;
-        write_atomic(&sub.join("trajectory.json"), &buf)?;
-        let mut csv = Vec::new();
-        write_flight_csv(&r.rows, &mut csv)?;
-        write_atomic(&sub.join("flight.csv"), &csv)?;
-        let context = RunContext { letter: format!("{} fls-{}", plan.name, i + 1), ..f.context.clone() };
-        summaries.push(summarize(r, &d.trajectory, &context));
-    }
+    let report = fly_sim_fleet(plan, fleet, f)?;
+    let summaries = write_drones(dir, plan, fleet, &report, f)?;
     let union: Vec<FlightRow> = report.reports.iter().flat_map(|r| r.rows.iter().cloned()).collect();
     // The union is measured without centroid alignment: the FLSs' lit samples are not spread over
     // the letter like its setpoints (a slow piece gives more samples), so aligning the centroids
@@ -191,29 +148,12 @@ pub(crate) fn fly_letter(
     let (min_sep, at_s, pair) = report.closest_approach();
     let failsafe = report.first_failsafe.map(|(i, _, why)| format!("fls-{}: {why}", i + 1));
 
-    // One long exposure of every FLS's light, in the LED plan's colours or one colour per FLS.
-    let mut light = Vec::new();
-    for (i, r) in report.reports.iter().enumerate() {
-        let mut leds = r.led_per_row();
-        if f.colour_per_fls {
-            let rgb = fls_render::FLS_PALETTE[i % fls_render::FLS_PALETTE.len()];
-            for l in &mut leds {
-                l.rgb = rgb;
-            }
-        }
-        light.extend(fls_render::exposure::flight_light_led(&r.rows, &leds, None)?);
-    }
-    let legibility = match crate::reading::expose_and_read(recognizer, &light)? {
-        Some((pixmap, reading)) => {
-            write_atomic(&dir.join("long_exposure.png"), &fls_render::raster::encode_png(&pixmap)?)?;
-            Some(crate::reading::score_of(&reading, &plan.name))
-        }
-        None => None,
-    };
+    let legibility = read_union(dir, &plan.name, &report, f.colour_per_fls, recognizer)?;
     let mut buf = Vec::new();
     plan.trajectory.write_reference_json(&mut buf)?;
     write_atomic(&dir.join("trajectory.json"), &buf)?;
 
+    let k = fleet.drones.len();
     let flight_s = summaries.iter().map(|s| s.flight_s).fold(0.0, f64::max);
     let landed = summaries.iter().all(|s| s.landed);
     let opts = f.rules;
@@ -279,5 +219,94 @@ pub(crate) fn fly_letter(
         legibility: legibility.map(|l| (l.read, l.intended_score)),
         simulated_s: report.reports.iter().map(|r| r.rows.last().map_or(0.0, |x| x.t_s)).sum(),
         summary,
+    })
+}
+
+/// Flies the fleet of one letter in fresh simulators on one clock (each FLS from its spot, seeded
+/// apart), every FLS holding at its spot until the common start.
+fn fly_sim_fleet(plan: &Plan, fleet: &FleetPlan, f: &FleetFlight) -> Result<fls_offboard::FleetReport> {
+    let k = fleet.drones.len();
+    let trajectories: Vec<Trajectory> = fleet.drones.iter().map(|d| d.trajectory.clone()).collect();
+    // Every FLS holds at its spot until the common start: late enough for the slowest takeoff.
+    let start_at_s = f.mission.ground_s + 8.0 + f.mission.approach_s + f.mission.hold_s;
+    let mission = MissionConfig { start_at_s: Some(start_at_s), last_pass_return: true, ..f.mission.clone() };
+    let progress = f.progress;
+    fly_fleet(
+        &trajectories,
+        &mission,
+        |i| -> Result<SimVehicle> {
+            let spot = fleet.drones[i].spot;
+            let sim = SimConfig {
+                seed: f.sim.seed.wrapping_add(i as u64),
+                takeoff_spot_ne_m: [spot.y, spot.x],
+                ..f.sim.clone()
+            };
+            if f.camera_loop {
+                let camera = CameraLocalization::new(f.camera.clone(), sim.seed)
+                    .step(|| "starting the camera loop".into())?;
+                SimVehicle::with_source(sim, Box::new(camera)).step(|| "starting the simulator".into())
+            } else {
+                SimVehicle::new(sim).step(|| "starting the simulator".into())
+            }
+        },
+        |_, row: &FlightRow| {
+            if ((row.t_s * 120.0).round() as u64).is_multiple_of(12 * k as u64) {
+                progress.inc(1);
+            }
+        },
+    )
+    .step(|| format!("flying {} with {k} FLSs", plan.name))
+}
+
+/// Writes each FLS's `fls-<i>/trajectory.json` and `flight.csv` and returns their summaries.
+fn write_drones(
+    dir: &Path,
+    plan: &Plan,
+    fleet: &FleetPlan,
+    report: &fls_offboard::FleetReport,
+    f: &FleetFlight,
+) -> Result<Vec<RunSummary>> {
+    let mut summaries = Vec::with_capacity(fleet.drones.len());
+    for (i, (d, r)) in fleet.drones.iter().zip(&report.reports).enumerate() {
+        let sub = dir.join(format!("fls-{}", i + 1));
+        create_dir(&sub)?;
+        let mut buf = Vec::new();
+        d.trajectory.write_reference_json(&mut buf)?;
+        write_atomic(&sub.join("trajectory.json"), &buf)?;
+        let mut csv = Vec::new();
+        write_flight_csv(&r.rows, &mut csv)?;
+        write_atomic(&sub.join("flight.csv"), &csv)?;
+        let context = RunContext { letter: format!("{} fls-{}", plan.name, i + 1), ..f.context.clone() };
+        summaries.push(summarize(r, &d.trajectory, &context));
+    }
+    Ok(summaries)
+}
+
+/// One long exposure of every FLS's light, in the LED plan's colours or one colour per FLS,
+/// written as `long_exposure.png` and read; `None` when no LED was ever on.
+fn read_union(
+    dir: &Path,
+    letter: &str,
+    report: &fls_offboard::FleetReport,
+    colour_per_fls: bool,
+    recognizer: &fls_legibility::Recognizer,
+) -> Result<Option<LegibilityScore>> {
+    let mut light = Vec::new();
+    for (i, r) in report.reports.iter().enumerate() {
+        let mut leds = r.led_per_row();
+        if colour_per_fls {
+            let rgb = fls_render::FLS_PALETTE[i % fls_render::FLS_PALETTE.len()];
+            for l in &mut leds {
+                l.rgb = rgb;
+            }
+        }
+        light.extend(fls_render::exposure::flight_light_led(&r.rows, &leds, None)?);
+    }
+    Ok(match crate::reading::expose_and_read(recognizer, &light)? {
+        Some((pixmap, reading)) => {
+            write_atomic(&dir.join("long_exposure.png"), &fls_render::raster::encode_png(&pixmap)?)?;
+            Some(crate::reading::score_of(&reading, letter))
+        }
+        None => None,
     })
 }

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use fls_core::flight_log::FlightRow;
-use fls_core::params::Params;
+use fls_core::params::{MotionLimits, Params};
 use fls_mopl::fleet::{FleetPlan, SeparationRules};
 use fls_mopl::{Plan, Profile};
 use fls_offboard::led::LedPlan;
@@ -154,35 +154,8 @@ impl Experiment {
             return Err(bad("--repeat 0: fly the trajectory at least once".into()));
         }
         let k = self.fleet.fls;
-        let localization = match (self.localization, k) {
-            (Some(Localization::Camera), k) if k > 1 => {
-                return Err(bad(format!(
-                    "--localization camera with --fls {k}: the camera loop sees one 4-LED floor marker under the \
-                     letter, and several FLSs fly up to a metre from it, out of its view; use --localization truth"
-                )))
-            }
-            (Some(l), _) => l,
-            (None, 1) => Localization::Camera,
-            (None, _) => Localization::Truth,
-        };
-        let mut sim = SimConfig {
-            seed: self.seed,
-            params: self.params.clone(),
-            disturbances: self.disturbances,
-            blackout: self.localization_blackout,
-            ..SimConfig::default()
-        };
-        if let Some(v) = self.initial_battery_v {
-            sim.initial_battery_v = v;
-        }
-        sim.validate().map_err(|e| bad(format!("simulator settings: {e}")))?;
-        let mut camera =
-            CameraLoopConfig::from_params(&sim.params).step(|| "the camera loop's settings".into())?;
-        camera.marker_side_m = self.marker_side_m;
-        if localization == Localization::Camera {
-            camera.validate().map_err(|e| bad(format!("--marker-side: {e}")))?;
-        }
-        let limits = fls_sim::vehicle_limits(&sim).map_err(|e| bad(format!("parameters: {e}")))?;
+        let localization = self.localization_for(k)?;
+        let (mut sim, camera, limits) = self.simulator(localization)?;
         let mission = MissionConfig {
             repeat: self.repeat,
             takeoff_altitude_m: self.volume.takeoff_altitude_m,
@@ -190,38 +163,9 @@ impl Experiment {
             ..MissionConfig::default()
         };
         mission.validate().map_err(|e| bad(e.to_string()))?;
-
-        // The fls pipeline keeps the paper's timing (the same sampling, so the same illumination
-        // duration); its levers act on the setpoints' content and on the tracking.
-        let mut planner = self.planner.clone();
-        match self.pipeline {
-            Pipeline::Fls => {
-                planner.profile.get_or_insert(Profile::Reference);
-            }
-            Pipeline::Paper => {
-                if planner.profile == Some(Profile::Exact) {
-                    return Err(bad(
-                        "--pipeline paper --profile exact: the paper's pipeline flies the reference profile; drop --profile"
-                            .into(),
-                    ));
-                }
-                planner.profile = Some(Profile::Reference);
-            }
-        }
-        let levers = match self.pipeline {
-            Pipeline::Fls => Levers::parse(&self.levers).map_err(|e| bad(format!("--levers: {e}")))?,
-            Pipeline::Paper => Levers::default(),
-        };
-        planner.smooth_return |= levers.smooth_return;
-        planner.even_spacing |= levers.even_spacing;
+        let (planner, levers) = self.planner_and_levers()?;
         for (name, value) in levers.fc_params() {
             sim.params.set(name, *value);
-        }
-        if self.pipeline == Pipeline::Paper && self.levers != Levers::DEFAULT {
-            return Err(bad(format!(
-                "--levers {}: the paper's pipeline has none; use --pipeline fls",
-                self.levers
-            )));
         }
         let shapes = planner.shapes(&self.letters)?;
         let warnings = planner.warnings(&shapes);
@@ -230,13 +174,15 @@ impl Experiment {
             plan.trajectory.set_feed_forward(levers.feed_forward);
         }
         let mission = MissionConfig { tracking: levers.tracking(), ..mission };
-        let feasible = |name: &str, t: &fls_core::Trajectory| -> Result<()> {
+        // Every trajectory (a letter's, or each FLS's of it) within the vehicle's limits and the
+        // flight volume, and the LED plan fitting its fragments (named by the letter).
+        let feasible = |name: &str, letter: &str, t: &fls_core::Trajectory| -> Result<()> {
             check_feasible(name, t, &limits, &self.volume).map_err(|e| bad(e.to_string()))?;
-            mission.led.resolve(t).map_err(|e| bad(format!("{}: {}: {e}", self.led_source, name)))?;
+            mission.led.resolve(t).map_err(|e| bad(format!("{}: {letter}: {e}", self.led_source)))?;
             Ok(())
         };
         for plan in &plans {
-            feasible(&plan.name, &plan.trajectory)?;
+            feasible(&plan.name, &plan.name, &plan.trajectory)?;
         }
         if k != 1 && self.attribute {
             return Err(bad(format!("--attribute with --fls {k}: the attribution flies one FLS per letter")));
@@ -247,17 +193,7 @@ impl Experiment {
                 let fleet =
                     fleet::plan_letter(shape, plan, k, &self.fleet.rules, &levers, planner.even_spacing)?;
                 for d in &fleet.drones {
-                    check_feasible(
-                        &format!("{} FLS {}", plan.name, d.index),
-                        &d.trajectory,
-                        &limits,
-                        &self.volume,
-                    )
-                    .map_err(|e| bad(e.to_string()))?;
-                    mission
-                        .led
-                        .resolve(&d.trajectory)
-                        .map_err(|e| bad(format!("{}: {}: {e}", self.led_source, plan.name)))?;
+                    feasible(&format!("{} FLS {}", plan.name, d.index), &plan.name, &d.trajectory)?;
                 }
                 fleets.push(fleet);
             }
@@ -278,6 +214,79 @@ impl Experiment {
             fleets,
             warnings,
         })
+    }
+
+    /// The position source: as asked (the camera loop only with one FLS: it sees one floor marker
+    /// under the letter), else the camera loop for one FLS and truth for several.
+    fn localization_for(&self, k: usize) -> Result<Localization> {
+        Ok(match (self.localization, k) {
+            (Some(Localization::Camera), k) if k > 1 => {
+                return Err(LabError::BadInput(format!(
+                    "--localization camera with --fls {k}: the camera loop sees one 4-LED floor marker under the \
+                     letter, and several FLSs fly up to a metre from it, out of its view; use --localization truth"
+                )))
+            }
+            (Some(l), _) => l,
+            (None, 1) => Localization::Camera,
+            (None, _) => Localization::Truth,
+        })
+    }
+
+    /// The simulated vehicle's settings, its camera loop's and the motion limits its parameters give.
+    fn simulator(&self, localization: Localization) -> Result<(SimConfig, CameraLoopConfig, MotionLimits)> {
+        let bad = |m: String| LabError::BadInput(m);
+        let mut sim = SimConfig {
+            seed: self.seed,
+            params: self.params.clone(),
+            disturbances: self.disturbances,
+            blackout: self.localization_blackout,
+            ..SimConfig::default()
+        };
+        if let Some(v) = self.initial_battery_v {
+            sim.initial_battery_v = v;
+        }
+        sim.validate().map_err(|e| bad(format!("simulator settings: {e}")))?;
+        let mut camera =
+            CameraLoopConfig::from_params(&sim.params).step(|| "the camera loop's settings".into())?;
+        camera.marker_side_m = self.marker_side_m;
+        if localization == Localization::Camera {
+            camera.validate().map_err(|e| bad(format!("--marker-side: {e}")))?;
+        }
+        let limits = fls_sim::vehicle_limits(&sim).map_err(|e| bad(format!("parameters: {e}")))?;
+        Ok((sim, camera, limits))
+    }
+
+    /// The planner request and the levers of the pipeline: the fls pipeline keeps the paper's
+    /// timing (the same sampling, so the same illumination duration) and its levers act on the
+    /// setpoints' content and on the tracking; the paper's pipeline has none.
+    fn planner_and_levers(&self) -> Result<(PlanRequest, Levers)> {
+        let bad = |m: String| LabError::BadInput(m);
+        let mut planner = self.planner.clone();
+        let levers = match self.pipeline {
+            Pipeline::Fls => {
+                planner.profile.get_or_insert(Profile::Reference);
+                Levers::parse(&self.levers).map_err(|e| bad(format!("--levers: {e}")))?
+            }
+            Pipeline::Paper => {
+                if planner.profile == Some(Profile::Exact) {
+                    return Err(bad(
+                        "--pipeline paper --profile exact: the paper's pipeline flies the reference profile; drop --profile"
+                            .into(),
+                    ));
+                }
+                planner.profile = Some(Profile::Reference);
+                if self.levers != Levers::DEFAULT {
+                    return Err(bad(format!(
+                        "--levers {}: the paper's pipeline has none; use --pipeline fls",
+                        self.levers
+                    )));
+                }
+                Levers::default()
+            }
+        };
+        planner.smooth_return |= levers.smooth_return;
+        planner.even_spacing |= levers.even_spacing;
+        Ok((planner, levers))
     }
 }
 
@@ -353,38 +362,11 @@ impl Prepared {
                 fleet_summaries.push(row.summary);
                 continue;
             }
-            let flight = Flight { sim: &self.sim, camera: &self.camera, mission: &self.mission, progress };
-            let source = match self.localization {
-                Localization::Truth => Source::Truth,
-                Localization::Camera => Source::Camera,
-            };
-            let (report, camera_stats) = flight.fly(plan, source, true)?;
-            simulated_s += report.rows.last().map_or(0.0, |r| r.t_s);
-            let context = RunContext { letter: plan.name.clone(), ..context.clone() };
-            let mut summary = summarize(&report, &plan.trajectory, &context);
-            let letter = report::LetterFlight { plan, rows: &report.rows, leds: &report.led_per_row() };
-            if let Some(w) = report::write_letter(&dir, &letter, &mut summary, &recognizer)? {
-                warnings.push(w);
-            }
-            if let Some(stats) = camera_stats {
-                // Frames rendered and localized (every 120 Hz frame is rendered and localized).
-                let stats =
-                    *stats.lock().map_err(|_| LabError::Failed("camera-loop counters poisoned".into()))?;
-                let value = serde_json::json!({
-                    "format": "fls-camera-loop", "version": 1, "rate_hz": self.camera.rate_hz,
-                    "marker_side_m": self.camera.marker_side_m, "counters": stats,
-                });
-                write_atomic(
-                    &dir.join("camera_loop.json"),
-                    serde_json::to_string_pretty(&value)?.as_bytes(),
-                )?;
-            }
-            if self.attribute {
-                progress.set_message(format!("ablating {}", plan.name));
-                let a = attribute(&flight, plan, summary.delta_traj_mm)?;
-                write_atomic(&dir.join("attribution.json"), serde_json::to_string_pretty(&a)?.as_bytes())?;
-                attributions.push(a);
-            }
+            let alone = self.fly_alone(&dir, plan, &context, progress, &recognizer)?;
+            simulated_s += alone.simulated_s;
+            warnings.extend(alone.warning);
+            attributions.extend(alone.attribution);
+            let summary = alone.summary;
             table.push(RunRow::of_summary(&summary, folder));
             summaries.push(summary);
         }
@@ -409,15 +391,70 @@ impl Prepared {
         let mut markdown = report::table_markdown(&table, simulated_s, wall_s);
         if !attributions.is_empty() {
             markdown.push_str(&report::attribution_markdown(&attributions));
-            let bars: Vec<(String, Vec<(&str, f64)>)> =
-                attributions.iter().map(|a| (a.letter.clone(), a.components_mm.named().to_vec())).collect();
-            match fls_render::stacked_bars_png(&bars, "Where Δ_Traj comes from (mm each source adds)") {
-                Ok(png) => write_atomic(&out.join("attribution.png"), &png)?,
-                Err(e) => warnings.push(format!("attribution.png skipped ({e})")),
-            }
+            warnings.extend(write_attribution_png(out, &attributions)?);
         }
         write_atomic(&out.join("table.md"), markdown.as_bytes())?;
         Ok(RunOutcome { json, markdown, table, warnings })
+    }
+
+    /// Flies one letter with one FLS, writes its folder (and its attribution when asked).
+    fn fly_alone(
+        &self,
+        dir: &Path,
+        plan: &Plan,
+        context: &RunContext,
+        progress: &indicatif::ProgressBar,
+        recognizer: &fls_legibility::Recognizer,
+    ) -> Result<Alone> {
+        let flight = Flight { sim: &self.sim, camera: &self.camera, mission: &self.mission, progress };
+        let source = match self.localization {
+            Localization::Truth => Source::Truth,
+            Localization::Camera => Source::Camera,
+        };
+        let (report, camera_stats) = flight.fly(plan, source, true)?;
+        let context = RunContext { letter: plan.name.clone(), ..context.clone() };
+        let mut summary = summarize(&report, &plan.trajectory, &context);
+        let letter = report::LetterFlight { plan, rows: &report.rows, leds: &report.led_per_row() };
+        let warning = report::write_letter(dir, &letter, &mut summary, recognizer)?;
+        if let Some(stats) = camera_stats {
+            // Frames rendered and localized (every 120 Hz frame is rendered and localized).
+            let stats =
+                *stats.lock().map_err(|_| LabError::Failed("camera-loop counters poisoned".into()))?;
+            let value = serde_json::json!({
+                "format": "fls-camera-loop", "version": 1, "rate_hz": self.camera.rate_hz,
+                "marker_side_m": self.camera.marker_side_m, "counters": stats,
+            });
+            write_atomic(&dir.join("camera_loop.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
+        }
+        let mut attribution = None;
+        if self.attribute {
+            progress.set_message(format!("ablating {}", plan.name));
+            let a = attribute(&flight, plan, summary.delta_traj_mm)?;
+            write_atomic(&dir.join("attribution.json"), serde_json::to_string_pretty(&a)?.as_bytes())?;
+            attribution = Some(a);
+        }
+        let simulated_s = report.rows.last().map_or(0.0, |r| r.t_s);
+        Ok(Alone { summary, attribution, warning, simulated_s })
+    }
+}
+
+/// One letter flown by one FLS.
+struct Alone {
+    summary: fls_offboard::RunSummary,
+    attribution: Option<fls_metric::Attribution>,
+    /// A warning from writing its files (figures without fonts).
+    warning: Option<String>,
+    simulated_s: f64,
+}
+
+/// The stacked bars of the attribution (`attribution.png`); a warning instead when it cannot be
+/// drawn (no fonts).
+fn write_attribution_png(out: &Path, attributions: &[fls_metric::Attribution]) -> Result<Option<String>> {
+    let bars: Vec<(String, Vec<(&str, f64)>)> =
+        attributions.iter().map(|a| (a.letter.clone(), a.components_mm.named().to_vec())).collect();
+    match fls_render::stacked_bars_png(&bars, "Where Δ_Traj comes from (mm each source adds)") {
+        Ok(png) => write_atomic(&out.join("attribution.png"), &png).map(|()| None),
+        Err(e) => Ok(Some(format!("attribution.png skipped ({e})"))),
     }
 }
 
