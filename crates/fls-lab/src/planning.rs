@@ -138,6 +138,53 @@ impl PlanRequest {
     }
 }
 
+/// A plan's file format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlanFormat {
+    /// The reference trajectory JSON the original offboard controller flies.
+    Reference,
+    /// The reference animation JSON (each segment's whole smoothed path).
+    Animation,
+    /// One CSV row per setpoint.
+    Csv,
+}
+
+impl PlanFormat {
+    /// The file extension of the format.
+    pub fn extension(self) -> &'static str {
+        match self {
+            PlanFormat::Reference | PlanFormat::Animation => "json",
+            PlanFormat::Csv => "csv",
+        }
+    }
+}
+
+/// Writes one plan in `format`, atomically (a temporary file renamed into place).
+pub fn write_plan(plan: &Plan, format: PlanFormat, path: &std::path::Path) -> Result<()> {
+    let mut buf = Vec::with_capacity(64 * 1024);
+    match format {
+        PlanFormat::Reference => plan.trajectory.write_reference_json(&mut buf)?,
+        PlanFormat::Animation => plan.animation().write_json(&mut buf)?,
+        PlanFormat::Csv => plan.trajectory.write_csv(&mut buf)?,
+    }
+    crate::files::write_atomic(path, &buf)
+}
+
+/// Where one of several plans goes: `out` itself for a single plan (its folder created), or
+/// `out/<name>.<ext>` when there are several or `out` is a folder.
+pub fn plan_path(out: &std::path::Path, many: bool, name: &str, ext: &str) -> Result<std::path::PathBuf> {
+    use crate::error::StepContext;
+    if many || out.is_dir() {
+        std::fs::create_dir_all(out).step(|| format!("creating the folder {}", out.display()))?;
+        Ok(out.join(format!("{name}.{ext}")))
+    } else {
+        if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).step(|| format!("creating the folder {}", parent.display()))?;
+        }
+        Ok(out.to_path_buf())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -155,6 +202,21 @@ mod tests {
         assert_eq!(fast.settings_for("S", true).speed_mps, 0.5);
         assert_eq!(fast.settings_for("S", true).accel_mps2, 0.0);
         assert!(!fast.paper_defaults());
+    }
+
+    #[test]
+    fn one_plan_goes_to_the_path_and_several_into_the_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let one = dir.path().join("sub/N.json");
+        assert_eq!(plan_path(&one, false, "N", "json").unwrap(), one);
+        assert!(dir.path().join("sub").is_dir());
+        let many = dir.path().join("plans");
+        assert_eq!(plan_path(&many, true, "O", "csv").unwrap(), many.join("O.csv"));
+        let plans = PlanRequest::default().plan(&PlanRequest::default().shapes("N").unwrap(), false).unwrap();
+        write_plan(&plans[0], PlanFormat::Csv, &many.join("N.csv")).unwrap();
+        let text = std::fs::read_to_string(many.join("N.csv")).unwrap();
+        assert!(text.starts_with("t_s,x_m,y_m,z_m"), "{}", &text[..40]);
+        assert_eq!(PlanFormat::Animation.extension(), "json");
     }
 
     #[test]

@@ -1,10 +1,11 @@
 //! `fls plan`: letters or strokes → writing path → trajectory files and pictures.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
+use fls_lab::planning::{plan_path, write_plan, PlanFormat};
 use fls_lab::PlanRequest;
-use fls_mopl::{Plan, Profile};
+use fls_mopl::Profile;
 
 /// Sampling profile (see `--profile`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -134,25 +135,27 @@ pub fn run(args: PlanArgs) -> Result<()> {
     }
     let plans = request.plan(&shapes, false)?;
     let many = plans.len() > 1;
-    let ext = match args.format {
-        FormatArg::Reference | FormatArg::Animation => "json",
-        FormatArg::Csv => "csv",
+    let format = match args.format {
+        FormatArg::Reference => PlanFormat::Reference,
+        FormatArg::Animation => PlanFormat::Animation,
+        FormatArg::Csv => PlanFormat::Csv,
     };
+    let ext = format.extension();
     println!("letter  lit  dark  return  setpoints  duration_s  lit_s   file");
     for plan in &plans {
         let mut written = Vec::new();
         if let Some(out) = &args.output {
-            let path = target(out, many, &plan.name, ext)?;
-            write_plan(plan, args.format, &path)?;
+            let path = plan_path(out, many, &plan.name, ext)?;
+            write_plan(plan, format, &path)?;
             written.push(path.display().to_string());
         }
         if let Some(svg) = &args.svg {
-            let path = target(svg, many, &plan.name, "svg")?;
+            let path = plan_path(svg, many, &plan.name, "svg")?;
             crate::cmd::figures::write_plan_svg(plan, &path)?;
             written.push(path.display().to_string());
         }
         if let Some(png) = &args.png {
-            let path = target(png, many, &plan.name, "png")?;
+            let path = plan_path(png, many, &plan.name, "png")?;
             crate::cmd::figures::write_plan_png(plan, &path)?;
             written.push(path.display().to_string());
         }
@@ -171,29 +174,4 @@ pub fn run(args: PlanArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// The output path for one plan: `out` itself for a single plan, `out/<name>.<ext>` for several.
-fn target(out: &Path, many: bool, name: &str, ext: &str) -> Result<PathBuf> {
-    if many || out.is_dir() {
-        std::fs::create_dir_all(out).with_context(|| format!("creating the folder {}", out.display()))?;
-        Ok(out.join(format!("{name}.{ext}")))
-    } else {
-        if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent)
-                .with_context(|| format!("creating the folder {}", parent.display()))?;
-        }
-        Ok(out.to_path_buf())
-    }
-}
-
-/// Writes one plan in the chosen format, atomically (a temporary file renamed into place).
-pub fn write_plan(plan: &Plan, format: FormatArg, path: &Path) -> Result<()> {
-    let mut buf = Vec::with_capacity(64 * 1024);
-    match format {
-        FormatArg::Reference => plan.trajectory.write_reference_json(&mut buf)?,
-        FormatArg::Animation => plan.animation().write_json(&mut buf)?,
-        FormatArg::Csv => plan.trajectory.write_csv(&mut buf)?,
-    }
-    Ok(crate::cmd::write_atomic(path, &buf)?)
 }
