@@ -31,19 +31,20 @@ use std::io::{Seek, Write};
 use base64::Engine as _;
 
 use fls_core::Trajectory;
-use nalgebra::{Point3, Vector3};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
 use crate::RenderError;
 
 mod binary;
+mod build;
 mod describe;
 mod lights;
 mod read;
 
 pub use binary::{encoded_sizes, EncodedSizes, CRAZYFLIE_TRAJECTORY_MEMORY_BYTES, MAX_BLOCK_BYTES};
-use lights::quantize_lights;
+use build::build_drone;
 pub use lights::{decode_light_program, encode_light_program, LIGHT_TICKS_PER_S};
 pub use read::read_skyc;
 
@@ -291,46 +292,6 @@ pub struct ShowStats {
     pub max_crazyflie_trajectory_bytes: usize,
 }
 
-/// A trapezoid (or triangle) move over `distance` m from rest to rest, sampled every `tau_s`:
-/// the distance travelled at each sample after the start, the last exactly `distance`.
-fn rest_to_rest(distance: f64, speed: f64, accel: f64, tau_s: f64) -> Vec<f64> {
-    if distance <= 0.0 {
-        return Vec::new();
-    }
-    let t_acc = speed / accel;
-    let (t_acc, t_cruise, v) = if accel * t_acc * t_acc >= distance {
-        let t = (distance / accel).sqrt();
-        (t, 0.0, accel * t)
-    } else {
-        (t_acc, (distance - accel * t_acc * t_acc) / speed, speed)
-    };
-    let total = 2.0 * t_acc + t_cruise;
-    let n = (total / tau_s).ceil().max(1.0) as usize;
-    (1..=n)
-        .map(|k| {
-            let t = (k as f64 * tau_s).min(total);
-            if k == n {
-                distance
-            } else if t < t_acc {
-                0.5 * accel * t * t
-            } else if t < t_acc + t_cruise {
-                0.5 * accel * t_acc * t_acc + v * (t - t_acc)
-            } else {
-                let r = total - t;
-                distance - 0.5 * accel * r * r
-            }
-        })
-        .collect()
-}
-
-/// Keyframe k's time, s: k·τ rounded to a whole millisecond. Skybrush's upload encoder stores
-/// each segment's duration in whole milliseconds (rounding down), so keyframes 1/30 s apart would
-/// each lose a third of a millisecond and the drone would run ahead of its light program (0.76 s
-/// over a show of E); on whole milliseconds nothing is lost and no time is more than 0.5 ms off.
-fn keyframe_s(k: usize, tau: f64) -> f64 {
-    (k as f64 * tau * 1000.0).round() / 1000.0
-}
-
 /// Builds the show of a trajectory (see the module docs for its phases) and validates it.
 pub fn show_from_trajectory(
     trajectory: &Trajectory,
@@ -409,162 +370,6 @@ fn letter_camera(drones: &[ShowDrone]) -> ShowCamera {
     let extent = (hi[0] - lo[0]).max(hi[2] - lo[2]);
     let centre = [(lo[0] + hi[0]) / 2.0, lo[1], (lo[2] + hi[2]) / 2.0];
     ShowCamera::facing_letter(centre, (2.0 * extent).max(2.0))
-}
-
-/// A show's cues: `(time_s, name)`.
-type Cues = Vec<(f64, String)>;
-
-/// One drone of a show: its keyframes and light program, the show's cues, and the keyframe at
-/// which its first pass starts; `extra_hold` keyframes of hover are added before it eases in.
-fn build_drone(
-    trajectory: &Trajectory,
-    opts: &SkycOptions,
-    name: &str,
-    extra_hold: usize,
-) -> Result<(ShowDrone, Cues, usize), RenderError> {
-    let tau = trajectory.tau_s();
-    let lift = Vector3::new(0.0, 0.0, opts.takeoff_altitude_m);
-    let points = trajectory.all_points();
-    if points.len() < 2 {
-        return Err(RenderError::empty("trajectory", "needs at least one setpoint"));
-    }
-    let p0 = points[0] + lift;
-    // Ease in: accelerate from rest along the first step's direction, arriving at the start with
-    // the first step's velocity.
-    let v_first = (points[1] - points[0]) / tau;
-    let ease_in: Vec<Point3<f64>> = ease(p0, v_first, opts.ease_accel_mps2, tau, true);
-    let hover = ease_in.first().copied().unwrap_or(p0);
-    let home = Point3::new(hover.x, hover.y, 0.0);
-
-    // Every point is a whole number of τ after takeoff (no summed rounding errors).
-    let mut k = 0usize;
-    let mut t = 0.0;
-    let mut pts: Vec<(f64, Point3<f64>)> = vec![(0.0, home)];
-    let mut lights: Vec<LightSpan> = Vec::new();
-    let mut cues: Vec<(f64, String)> = vec![(0.0, "takeoff".into())];
-    let black = [0u8, 0, 0];
-    let push_light = |lights: &mut Vec<LightSpan>, start: f64, end: f64, color: [u8; 3]| {
-        if end <= start {
-            return;
-        }
-        match lights.last_mut() {
-            Some(last) if last.color == color && (last.end_s - start).abs() < 1e-9 => last.end_s = end,
-            _ => lights.push(LightSpan { start_s: start, end_s: end, color }),
-        }
-    };
-    // Takeoff: straight up to the hover point.
-    for d in rest_to_rest(hover.z, opts.climb_speed_mps, opts.ease_accel_mps2, tau) {
-        k += 1;
-        t = keyframe_s(k, tau);
-        pts.push((t, home + Vector3::new(0.0, 0.0, d)));
-    }
-    // Hold, then ease in.
-    let hold_steps = (opts.hold_s / tau).round() as usize;
-    for _ in 0..hold_steps + extra_hold {
-        k += 1;
-        t = keyframe_s(k, tau);
-        pts.push((t, hover));
-    }
-    for p in ease_in.iter().skip(1) {
-        k += 1;
-        t = keyframe_s(k, tau);
-        pts.push((t, *p));
-    }
-    // The ease ends exactly at the start; without one (a trajectory starting at rest) fly there.
-    let at_start = pts.last().is_some_and(|(_, p)| (p - p0).norm() <= 1e-12);
-    if !at_start {
-        k += 1;
-        t = keyframe_s(k, tau);
-        pts.push((t, p0));
-    }
-    push_light(&mut lights, 0.0, t, black);
-    let lead_in = k;
-    // The passes; the last one without its return fragment (unless `last_pass_return`).
-    for pass in 1..=opts.repeat {
-        cues.push((t, format!("pass {pass}")));
-        let last_pass = pass == opts.repeat;
-        let fragments = trajectory.fragments.iter();
-        let n_frag = trajectory.fragments.len();
-        for (i, f) in fragments.enumerate() {
-            if last_pass
-                && !opts.last_pass_return
-                && i + 1 == n_frag
-                && f.state == fls_core::SegmentState::Return
-                && n_frag > 1
-            {
-                break;
-            }
-            let start = t;
-            for p in &f.positions {
-                k += 1;
-                t = keyframe_s(k, tau);
-                pts.push((t, p + lift));
-            }
-            push_light(&mut lights, start, t, if f.state.is_lit() { opts.led_color } else { black });
-        }
-    }
-    // Ease out, hold, land.
-    let n = pts.len();
-    let v_last = (pts[n - 1].1 - pts[n - 2].1) / tau;
-    let end = pts[n - 1].1;
-    for p in ease(end, v_last, opts.ease_accel_mps2, tau, false).into_iter().skip(1) {
-        k += 1;
-        t = keyframe_s(k, tau);
-        pts.push((t, p));
-    }
-    let stop = pts[pts.len() - 1].1;
-    cues.push((t, "landing".into()));
-    for _ in 0..hold_steps {
-        k += 1;
-        t = keyframe_s(k, tau);
-        pts.push((t, stop));
-    }
-    for d in rest_to_rest(stop.z, opts.climb_speed_mps, opts.ease_accel_mps2, tau) {
-        k += 1;
-        t = keyframe_s(k, tau);
-        pts.push((t, stop - Vector3::new(0.0, 0.0, d)));
-    }
-    let lights_end = lights.last().map_or(0.0, |l| l.end_s);
-    push_light(&mut lights, lights_end, t, black);
-    let land_at = pts[pts.len() - 1].1;
-    // The light clock ticks every 20 ms: keep the spans as the file will hold them, so what we
-    // validate is what is written and a written show reads back equal.
-    let lights = quantize_lights(&lights);
-
-    let points: Vec<(f64, [f64; 3])> = pts.into_iter().map(|(t, p)| (t, p.into())).collect();
-    let drone = ShowDrone {
-        name: name.into(),
-        home: home.into(),
-        land_at: land_at.into(),
-        points: binary::simplify_keyframes(&points, opts.simplify_tolerance_m),
-        lights,
-    };
-    Ok((drone, cues, lead_in))
-}
-
-/// Samples a constant-acceleration ease between rest and velocity `v` at point `at`, every `tau`
-/// s: `into` gives the samples from rest up to `at` (inclusive, arriving with `v`), otherwise from
-/// `at` (leaving with `v`) to rest. A negligible `v` gives just `[at]`.
-fn ease(at: Point3<f64>, v: Vector3<f64>, accel: f64, tau: f64, into: bool) -> Vec<Point3<f64>> {
-    let speed = v.norm();
-    if speed < 1e-9 {
-        return vec![at];
-    }
-    let steps = (speed / accel / tau).ceil().max(1.0) as usize;
-    let duration = steps as f64 * tau;
-    let a = v / duration; // reaches |v| in exactly `steps` samples
-    (0..=steps)
-        .map(|k| {
-            let s = k as f64 * tau;
-            if into {
-                // Position relative to `at` at time s before arrival (s counts down to 0).
-                let r = duration - s;
-                at - v * r + a * (0.5 * r * r)
-            } else {
-                at + v * s - a * (0.5 * s * s)
-            }
-        })
-        .collect()
 }
 
 /// Checks a show against the limits: speeds of each straight segment, accelerations between
@@ -819,6 +624,7 @@ pub fn write_skyc<W: Write + Seek>(
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
+    use super::build::rest_to_rest;
     use super::*;
 
     #[test]

@@ -24,7 +24,7 @@ pub fn read_skyc<R: Read + Seek>(reader: R, what: &str) -> Result<Show, RenderEr
     };
     let mut root = member("show.json")?;
     resolve_refs(&mut root, &mut member, 0)?;
-    let field = |path: &str| ferr(format!("show.json: {path}"));
+    let field = |path: &str| field_error(what, path);
     if root.get("version").and_then(Value::as_u64) != Some(1) {
         return Err(field(&format!(
             "version must be 1, got {}",
@@ -38,88 +38,8 @@ pub fn read_skyc<R: Read + Seek>(reader: R, what: &str) -> Result<Show, RenderEr
     if drones_json.is_empty() {
         return Err(field("swarm.drones is empty: a show needs a drone"));
     }
-    let num3 = |v: &Value, path: &str| -> Result<[f64; 3], RenderError> {
-        let a = v
-            .as_array()
-            .filter(|a| a.len() == 3)
-            .ok_or_else(|| field(&format!("{path} must be [x, y, z]")))?;
-        let mut out = [0.0; 3];
-        for (k, x) in a.iter().enumerate() {
-            out[k] = x
-                .as_f64()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| field(&format!("{path}[{k}] must be a finite number")))?;
-        }
-        Ok(out)
-    };
-    let mut drones = Vec::new();
-    for (i, d) in drones_json.iter().enumerate() {
-        let s = d.get("settings").ok_or_else(|| field(&format!("swarm.drones[{i}].settings is missing")))?;
-        let tr = s
-            .get("trajectory")
-            .ok_or_else(|| field(&format!("swarm.drones[{i}].settings.trajectory is missing")))?;
-        let tpath = format!("swarm.drones[{i}].settings.trajectory");
-        if tr.get("version").and_then(Value::as_u64) != Some(1) {
-            return Err(field(&format!("{tpath}.version must be 1")));
-        }
-        let pts = tr
-            .get("points")
-            .and_then(Value::as_array)
-            .filter(|p| !p.is_empty())
-            .ok_or_else(|| field(&format!("{tpath}.points must be a non-empty list")))?;
-        let mut points = Vec::with_capacity(pts.len());
-        for (k, p) in pts.iter().enumerate() {
-            let a = p
-                .as_array()
-                .filter(|a| a.len() >= 2)
-                .ok_or_else(|| field(&format!("{tpath}.points[{k}] must be [t, [x, y, z], [...]]")))?;
-            let t = a[0]
-                .as_f64()
-                .filter(|t| t.is_finite())
-                .ok_or_else(|| field(&format!("{tpath}.points[{k}][0] must be a time")))?;
-            let pos = num3(&a[1], &format!("{tpath}.points[{k}][1]"))?;
-            if let Some(controls) = a.get(2) {
-                let c = controls
-                    .as_array()
-                    .ok_or_else(|| field(&format!("{tpath}.points[{k}][2] must be a list")))?;
-                if k == 0 && !c.is_empty() {
-                    return Err(field(&format!("{tpath}.points[0] (the start) must have no control points")));
-                }
-                if !c.is_empty() {
-                    return Err(field(&format!("{tpath}.points[{k}] has Bézier control points; this reader takes straight segments only")));
-                }
-            }
-            points.push((t, pos));
-        }
-        let lights = match s.get("lights") {
-            None => Vec::new(),
-            Some(l) => {
-                let lpath = format!("swarm.drones[{i}].settings.lights");
-                if l.get("version").and_then(Value::as_u64) != Some(1) {
-                    return Err(field(&format!("{lpath}.version must be 1")));
-                }
-                let data = l
-                    .get("data")
-                    .and_then(Value::as_str)
-                    .ok_or_else(|| field(&format!("{lpath}.data must be a base64 string")))?;
-                {
-                    let bytes =
-                        super::BASE64.decode(data).map_err(|e| field(&format!("{lpath}.data: {e}")))?;
-                    decode_light_program(&bytes, what)?
-                }
-            }
-        };
-        let home = match s.get("home") {
-            Some(h) => num3(h, &format!("swarm.drones[{i}].settings.home"))?,
-            None => points[0].1,
-        };
-        let land_at = match s.get("landAt") {
-            Some(h) => num3(h, &format!("swarm.drones[{i}].settings.landAt"))?,
-            None => points[points.len() - 1].1,
-        };
-        let name = s.get("name").and_then(Value::as_str).unwrap_or("").to_string();
-        drones.push(ShowDrone { name, home, land_at, points, lights });
-    }
+    let drones =
+        drones_json.iter().enumerate().map(|(i, d)| read_drone(i, d, what)).collect::<Result<Vec<_>, _>>()?;
     let environment =
         root.pointer("/environment/type").and_then(Value::as_str).unwrap_or("outdoor").to_string();
     if environment != "indoor" && environment != "outdoor" {
@@ -135,48 +55,8 @@ pub fn read_skyc<R: Read + Seek>(reader: R, what: &str) -> Result<Show, RenderEr
                 .collect()
         })
         .unwrap_or_default();
-    let validation = root.pointer("/settings/validation").map(|v| {
-        let d = ShowLimits::default();
-        let get = |k: &str, default: f64| v.get(k).and_then(Value::as_f64).unwrap_or(default);
-        ShowLimits {
-            max_altitude_m: get("maxAltitude", d.max_altitude_m),
-            max_speed_xy_mps: get("maxVelocityXY", d.max_speed_xy_mps),
-            max_speed_z_mps: get("maxVelocityZ", d.max_speed_z_mps),
-            max_accel_mps2: get("maxAccelerationXY", d.max_accel_mps2)
-                .min(get("maxAccelerationZ", f64::INFINITY)),
-            min_flight_altitude_m: get("minNavAltitude", d.min_flight_altitude_m),
-            ..d
-        }
-    });
-    let mut cameras = Vec::new();
-    if let Some(list) = root.pointer("/environment/cameras") {
-        let list = list.as_array().ok_or_else(|| field("environment.cameras must be a list"))?;
-        for (i, c) in list.iter().enumerate() {
-            let path = format!("environment.cameras[{i}]");
-            let numbers = |key: &str, n: usize, default: &[f64]| -> Result<Vec<f64>, RenderError> {
-                let Some(v) = c.get(key) else { return Ok(default.to_vec()) };
-                let a = v
-                    .as_array()
-                    .filter(|a| a.len() == n)
-                    .ok_or_else(|| field(&format!("{path}.{key} must be {n} numbers")))?;
-                a.iter()
-                    .map(|x| {
-                        x.as_f64()
-                            .filter(|x| x.is_finite())
-                            .ok_or_else(|| field(&format!("{path}.{key} must be {n} finite numbers")))
-                    })
-                    .collect()
-            };
-            let p = numbers("position", 3, &[0.0, 0.0, 0.0])?;
-            let q = numbers("orientation", 4, &[1.0, 0.0, 0.0, 0.0])?;
-            cameras.push(ShowCamera {
-                name: c.get("name").and_then(Value::as_str).unwrap_or("").to_string(),
-                position: [p[0], p[1], p[2]],
-                orientation: [q[0], q[1], q[2], q[3]],
-                default: c.get("default").and_then(Value::as_bool).unwrap_or(false),
-            });
-        }
-    }
+    let validation = root.pointer("/settings/validation").map(read_validation);
+    let cameras = read_cameras(&root, what)?;
     let sources = root
         .pointer("/meta/sources")
         .and_then(Value::as_array)
@@ -184,6 +64,151 @@ pub fn read_skyc<R: Read + Seek>(reader: R, what: &str) -> Result<Show, RenderEr
         .unwrap_or_default();
     let title = root.pointer("/meta/title").and_then(Value::as_str).map(String::from);
     Ok(Show { title, environment, cues, validation, sources, drones, cameras })
+}
+
+/// A malformed field of `show.json` in the archive `what`.
+fn field_error(what: &str, path: &str) -> RenderError {
+    RenderError::Format { what: what.into(), problem: format!("show.json: {path}") }
+}
+
+/// `[x, y, z]` of finite numbers at `path`.
+fn num3(v: &Value, path: &str, what: &str) -> Result<[f64; 3], RenderError> {
+    let a = v
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| field_error(what, &format!("{path} must be [x, y, z]")))?;
+    let mut out = [0.0; 3];
+    for (k, x) in a.iter().enumerate() {
+        out[k] = x
+            .as_f64()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| field_error(what, &format!("{path}[{k}] must be a finite number")))?;
+    }
+    Ok(out)
+}
+
+/// `swarm.drones[i]`: its trajectory (straight segments only), light program, home and landing spot.
+fn read_drone(i: usize, d: &Value, what: &str) -> Result<ShowDrone, RenderError> {
+    let field = |path: &str| field_error(what, path);
+    let s = d.get("settings").ok_or_else(|| field(&format!("swarm.drones[{i}].settings is missing")))?;
+    let tr = s
+        .get("trajectory")
+        .ok_or_else(|| field(&format!("swarm.drones[{i}].settings.trajectory is missing")))?;
+    let points = read_points(tr, &format!("swarm.drones[{i}].settings.trajectory"), what)?;
+    let lights = match s.get("lights") {
+        None => Vec::new(),
+        Some(l) => {
+            let lpath = format!("swarm.drones[{i}].settings.lights");
+            if l.get("version").and_then(Value::as_u64) != Some(1) {
+                return Err(field(&format!("{lpath}.version must be 1")));
+            }
+            let data = l
+                .get("data")
+                .and_then(Value::as_str)
+                .ok_or_else(|| field(&format!("{lpath}.data must be a base64 string")))?;
+            let bytes = super::BASE64.decode(data).map_err(|e| field(&format!("{lpath}.data: {e}")))?;
+            decode_light_program(&bytes, what)?
+        }
+    };
+    let home = match s.get("home") {
+        Some(h) => num3(h, &format!("swarm.drones[{i}].settings.home"), what)?,
+        None => points[0].1,
+    };
+    let land_at = match s.get("landAt") {
+        Some(h) => num3(h, &format!("swarm.drones[{i}].settings.landAt"), what)?,
+        None => points[points.len() - 1].1,
+    };
+    let name = s.get("name").and_then(Value::as_str).unwrap_or("").to_string();
+    Ok(ShowDrone { name, home, land_at, points, lights })
+}
+
+/// A trajectory's points `[t, [x, y, z], []]` (non-empty; no Bézier control points).
+fn read_points(tr: &Value, tpath: &str, what: &str) -> Result<Vec<(f64, [f64; 3])>, RenderError> {
+    let field = |path: &str| field_error(what, path);
+    if tr.get("version").and_then(Value::as_u64) != Some(1) {
+        return Err(field(&format!("{tpath}.version must be 1")));
+    }
+    let pts = tr
+        .get("points")
+        .and_then(Value::as_array)
+        .filter(|p| !p.is_empty())
+        .ok_or_else(|| field(&format!("{tpath}.points must be a non-empty list")))?;
+    let mut points = Vec::with_capacity(pts.len());
+    for (k, p) in pts.iter().enumerate() {
+        let a = p
+            .as_array()
+            .filter(|a| a.len() >= 2)
+            .ok_or_else(|| field(&format!("{tpath}.points[{k}] must be [t, [x, y, z], [...]]")))?;
+        let t = a[0]
+            .as_f64()
+            .filter(|t| t.is_finite())
+            .ok_or_else(|| field(&format!("{tpath}.points[{k}][0] must be a time")))?;
+        let pos = num3(&a[1], &format!("{tpath}.points[{k}][1]"), what)?;
+        if let Some(controls) = a.get(2) {
+            let c = controls
+                .as_array()
+                .ok_or_else(|| field(&format!("{tpath}.points[{k}][2] must be a list")))?;
+            if k == 0 && !c.is_empty() {
+                return Err(field(&format!("{tpath}.points[0] (the start) must have no control points")));
+            }
+            if !c.is_empty() {
+                return Err(field(&format!(
+                    "{tpath}.points[{k}] has Bézier control points; this reader takes straight segments only"
+                )));
+            }
+        }
+        points.push((t, pos));
+    }
+    Ok(points)
+}
+
+/// `settings.validation`: the show's limits (missing ones take ours).
+fn read_validation(v: &Value) -> ShowLimits {
+    let d = ShowLimits::default();
+    let get = |k: &str, default: f64| v.get(k).and_then(Value::as_f64).unwrap_or(default);
+    ShowLimits {
+        max_altitude_m: get("maxAltitude", d.max_altitude_m),
+        max_speed_xy_mps: get("maxVelocityXY", d.max_speed_xy_mps),
+        max_speed_z_mps: get("maxVelocityZ", d.max_speed_z_mps),
+        max_accel_mps2: get("maxAccelerationXY", d.max_accel_mps2)
+            .min(get("maxAccelerationZ", f64::INFINITY)),
+        min_flight_altitude_m: get("minNavAltitude", d.min_flight_altitude_m),
+        ..d
+    }
+}
+
+/// `environment.cameras`: name, position, orientation (w, x, y, z) and whether it is the default.
+fn read_cameras(root: &Value, what: &str) -> Result<Vec<ShowCamera>, RenderError> {
+    let field = |path: &str| field_error(what, path);
+    let mut cameras = Vec::new();
+    let Some(list) = root.pointer("/environment/cameras") else { return Ok(cameras) };
+    let list = list.as_array().ok_or_else(|| field("environment.cameras must be a list"))?;
+    for (i, c) in list.iter().enumerate() {
+        let path = format!("environment.cameras[{i}]");
+        let numbers = |key: &str, n: usize, default: &[f64]| -> Result<Vec<f64>, RenderError> {
+            let Some(v) = c.get(key) else { return Ok(default.to_vec()) };
+            let a = v
+                .as_array()
+                .filter(|a| a.len() == n)
+                .ok_or_else(|| field(&format!("{path}.{key} must be {n} numbers")))?;
+            a.iter()
+                .map(|x| {
+                    x.as_f64()
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| field(&format!("{path}.{key} must be {n} finite numbers")))
+                })
+                .collect()
+        };
+        let p = numbers("position", 3, &[0.0, 0.0, 0.0])?;
+        let q = numbers("orientation", 4, &[1.0, 0.0, 0.0, 0.0])?;
+        cameras.push(ShowCamera {
+            name: c.get("name").and_then(Value::as_str).unwrap_or("").to_string(),
+            position: [p[0], p[1], p[2]],
+            orientation: [q[0], q[1], q[2], q[3]],
+            default: c.get("default").and_then(Value::as_bool).unwrap_or(false),
+        });
+    }
+    Ok(cameras)
 }
 
 /// Replaces `{"$ref": "./member.json#"}` objects by the member's JSON (as Skybrush's loader does
