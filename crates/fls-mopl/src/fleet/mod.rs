@@ -42,9 +42,11 @@ use crate::plan::{fill_velocities, plan_path, PathOptions};
 use crate::{PlanError, PlannerSettings};
 use fls_core::{Fragment, SegmentState, Trajectory};
 
+mod search;
 mod separation;
 mod timing;
 
+use search::{bound_candidates, candidate_trajectories, Candidate};
 pub use separation::{check_separation, SeparationRules};
 use timing::{time_assignment, Timed};
 
@@ -372,54 +374,6 @@ fn spots(opts: &FleetOptions) -> Result<Vec<Point3<f64>>, PlanError> {
     Ok((0..k).map(|i| Point3::new(i as f64 * spacing - half, -depth, 0.0)).collect())
 }
 
-/// A lower-bounded assignment of pieces to FLSs.
-#[derive(Debug, Clone)]
-struct Candidate {
-    set: usize,
-    owner: Vec<usize>,
-    bound_ticks: usize,
-    total_ticks: usize,
-}
-
-/// Every assignment of `n` pieces to `k` FLSs, with its bound. An FLS may get none: it stays
-/// parked (dark, at its spot) when fewer FLSs draw the letter faster, e.g. a third FLS that could
-/// only wait for the other two; the planner then answers "how many" by leaving it out.
-fn bound_assignments(
-    set: usize,
-    pieces: &[Piece],
-    k: usize,
-    lit: &[usize],
-    dark: &[Vec<usize>],
-    out: &mut Vec<Candidate>,
-) -> usize {
-    let n = pieces.len();
-    let total = k.pow(n as u32);
-    let mut owner = vec![0usize; n];
-    for code in 0..total {
-        let mut c = code;
-        for o in owner.iter_mut() {
-            *o = c % k;
-            c /= k;
-        }
-        let mut span = vec![0usize; k];
-        let mut last: Vec<Option<usize>> = vec![None; k];
-        for (p, &d) in owner.iter().enumerate() {
-            if let Some(q) = last[d] {
-                span[d] += dark[q][p];
-            }
-            span[d] += lit[p];
-            last[d] = Some(p);
-        }
-        out.push(Candidate {
-            set,
-            owner: owner.clone(),
-            bound_ticks: span.iter().copied().max().unwrap_or(0),
-            total_ticks: span.iter().sum(),
-        });
-    }
-    total
-}
-
 /// `t` with `waits[m]` hold setpoints before fragment m (in a non-lit fragment: the previous one,
 /// or a DARK one of their own before a lit fragment that follows a lit one), padded at its end to
 /// `length` setpoints; velocities (and accelerations, when `t` has them) recomputed.
@@ -485,37 +439,7 @@ pub fn plan_fleet(
         ));
     }
     let path_options = PathOptions { smooth_return: false, ..*options };
-    let mut candidates = Vec::new();
-    let mut assignments = 0;
-    for (si, pieces) in sets.iter().enumerate() {
-        let lit: Vec<usize> = pieces
-            .iter()
-            .enumerate()
-            .map(|(i, p)| -> Result<usize, PlanError> {
-                Ok(segment_ticks(p.segment(i)?, settings, &path_options))
-            })
-            .collect::<Result<_, _>>()?;
-        let dark: Vec<Vec<usize>> = pieces
-            .iter()
-            .map(|a| {
-                pieces
-                    .iter()
-                    .map(|b| {
-                        if (b.start() - a.end()).norm() < SAME_POINT_M {
-                            0
-                        } else {
-                            segment_ticks(
-                                line(SegmentState::Dark, a.end(), b.start()),
-                                settings,
-                                &path_options,
-                            )
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        assignments += bound_assignments(si, pieces, k, &lit, &dark, &mut candidates);
-    }
+    let (mut candidates, assignments) = bound_candidates(&sets, k, settings, &path_options)?;
     // Best bound first; within a second of bound, fewer cuts first (each cut adds a stop and a
     // start), so the timed candidates are not all fine cuts of the same few ideas.
     let per_second = (1.0 / settings.tau_s()).round().max(1.0) as usize;
@@ -537,27 +461,11 @@ pub fn plan_fleet(
         .flat_map(|a| candidates.iter().filter(move |c| active(c) == a).take(opts.candidates))
         .collect();
     for cand in to_time {
-        let pieces = &sets[cand.set];
-        let mut trajs: Vec<Option<Trajectory>> = Vec::with_capacity(k);
-        for (d, spot) in spots.iter().enumerate() {
-            let mine: Vec<&Piece> =
-                pieces.iter().zip(&cand.owner).filter(|(_, o)| **o == d).map(|(p, _)| p).collect();
-            if mine.is_empty() {
-                trajs.push(None);
-                continue;
-            }
-            let path = drone_path(*spot, &mine)?;
-            trajs.push(Some(
-                plan_path(&format!("{} FLS {}", shape.name, d + 1), path, 0.0, settings, &path_options)
-                    .trajectory,
-            ));
-        }
-        let Some(template) = trajs.iter().flatten().next().cloned() else { continue };
-        let trajs: Vec<Trajectory> = trajs
-            .into_iter()
-            .zip(&spots)
-            .map(|(t, spot)| t.unwrap_or_else(|| parked(&template, *spot)))
-            .collect();
+        let Some(trajs) =
+            candidate_trajectories(shape, &sets[cand.set], cand, &spots, settings, &path_options)?
+        else {
+            continue;
+        };
         timed += 1;
         let Some(t) = time_assignment(&trajs, opts, tau) else { continue };
         if best
@@ -574,22 +482,7 @@ pub fn plan_fleet(
             format!("no timing of the {} best splits keeps the FLSs this far apart and out of each other's downwash", timed),
         ));
     };
-    let drones: Vec<DronePlan> = trajs
-        .iter()
-        .enumerate()
-        .map(|(d, tr)| {
-            let mut trajectory = with_waits(tr, &t.waits[d], t.length_ticks - 1);
-            trajectory.meta.letter = Some(shape.name.clone());
-            DronePlan {
-                index: d + 1,
-                spot: spots[d],
-                pieces: cand.owner.iter().enumerate().filter(|(_, o)| **o == d).map(|(i, _)| i).collect(),
-                start_delay_s: t.waits[d].first().copied().unwrap_or(0) as f64 * tau,
-                wait_s: t.waits[d].iter().sum::<usize>() as f64 * tau,
-                trajectory,
-            }
-        })
-        .collect();
+    let drones = drone_plans(&shape.name, &trajs, &t, cand, &spots, tau);
     let all: Vec<Trajectory> = drones.iter().map(|d| d.trajectory.clone()).collect();
     let closest = check_separation(&all, &SeparationRules::from(opts))?;
     Ok(FleetPlan {
@@ -602,6 +495,34 @@ pub fn plan_fleet(
         assignments,
         timed,
     })
+}
+
+/// Each FLS's plan of the timed assignment `t` of `cand`: its trajectory with its waits, its
+/// spot, its pieces, its start delay and total wait.
+fn drone_plans(
+    letter: &str,
+    trajs: &[Trajectory],
+    t: &Timed,
+    cand: &Candidate,
+    spots: &[Point3<f64>],
+    tau: f64,
+) -> Vec<DronePlan> {
+    trajs
+        .iter()
+        .enumerate()
+        .map(|(d, tr)| {
+            let mut trajectory = with_waits(tr, &t.waits[d], t.length_ticks - 1);
+            trajectory.meta.letter = Some(letter.to_string());
+            DronePlan {
+                index: d + 1,
+                spot: spots[d],
+                pieces: cand.owner.iter().enumerate().filter(|(_, o)| **o == d).map(|(i, _)| i).collect(),
+                start_delay_s: t.waits[d].first().copied().unwrap_or(0) as f64 * tau,
+                wait_s: t.waits[d].iter().sum::<usize>() as f64 * tau,
+                trajectory,
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]
