@@ -29,6 +29,24 @@ pub fn render(
     machine: &BTreeMap<String, Option<MachineReading>>,
 ) -> String {
     let mut h = String::new();
+    header(&mut h, rep, acc, title);
+    letters_section(&mut h, rep, machine);
+    if let Some(c) = &rep.conditions {
+        conditions_section(&mut h, c, machine);
+    }
+    sequences_section(&mut h, rep);
+    tests_section(&mut h, rep);
+    h += "</tbody></table><p class=\"muted\">p-values below 0.05 are in bold.</p></section><section><h2>Durations</h2>";
+    h += &analysis::boxplot_svg(
+        &analysis::correct_durations_by_sequence(rows, acc),
+        "Duration of correct answers by sequence",
+    );
+    h += "</section></main></body></html>";
+    h
+}
+
+/// The page head, the title line and the acceptance rule.
+fn header(h: &mut String, rep: &Report, acc: &Acceptance, title: &str) {
     let _ = write!(
         h,
         "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>Analysis · fls study</title>\
@@ -53,7 +71,11 @@ pub fn render(
         !acc.eight_as_s,
         if acc.eight_as_s { "do not count “8” as S" } else { "count “8” as S" },
     );
-    h += "<section><h2>Per letter (paper Table 2)</h2><table><thead><tr><th>Letter</th><th>Answers</th>\
+}
+
+/// Per letter (the paper's Table 2), with the machine's reading of each stimulus.
+fn letters_section(h: &mut String, rep: &Report, machine: &BTreeMap<String, Option<MachineReading>>) {
+    *h += "<section><h2>Per letter (paper Table 2)</h2><table><thead><tr><th>Letter</th><th>Answers</th>\
           <th>Detected</th><th>% detected</th><th>Mean confidence (correct)</th><th>Mean duration, correct (s)</th>\
           <th>Mean duration, all (s)</th><th title=\"fls legibility: what the recogniser reads in the stimulus's \
           long exposure, and the score of the letter\">Machine reading (score)</th></tr></thead><tbody>";
@@ -74,11 +96,12 @@ pub fn render(
             num(s.mean_duration_all_s, 2)
         );
     }
-    h += "</tbody></table></section>";
-    if let Some(c) = &rep.conditions {
-        conditions_section(&mut h, c, machine);
-    }
-    h += "<section><h2>Per sequence (Table 3)</h2><table><thead><tr><th>Sequence</th>\
+    *h += "</tbody></table></section>";
+}
+
+/// Per sequence (Table 3) and subjects by number of correct letters (Table 4).
+fn sequences_section(h: &mut String, rep: &Report) {
+    *h += "<section><h2>Per sequence (Table 3)</h2><table><thead><tr><th>Sequence</th>\
           <th>Subjects</th><th>% detected</th><th>Mean duration, correct (s)</th><th>Mean duration, all (s)</th>\
           </tr></thead><tbody>";
     for (q, s) in &rep.sequences {
@@ -92,13 +115,18 @@ pub fn render(
             num(s.mean_duration_all_s, 2)
         );
     }
-    h += "</tbody></table></section><section><h2>Subjects by number of correct letters (Table 4)</h2><table>\
+    *h +=
+        "</tbody></table></section><section><h2>Subjects by number of correct letters (Table 4)</h2><table>\
           <thead><tr><th>Correct letters</th><th>Subjects</th><th>% of subjects</th></tr></thead><tbody>";
     for (k, n) in &rep.subjects_by_correct {
         let pct = if rep.subjects == 0 { 0.0 } else { 100.0 * *n as f64 / rep.subjects as f64 };
         let _ = write!(h, "<tr><td>{k}</td><td>{n}</td><td>{pct:.0}%</td></tr>");
     }
-    h += "</tbody></table></section><section><h2>Tests</h2>";
+}
+
+/// The tests: chi-square with Yates pairs, ANOVA with Tukey pairs.
+fn tests_section(h: &mut String, rep: &Report) {
+    *h += "</tbody></table></section><section><h2>Tests</h2>";
     let c = &rep.chi_square;
     let _ = write!(
         h,
@@ -108,7 +136,7 @@ pub fn render(
         num(c.statistic, 3),
         p_cell(c.p)
     );
-    h += "<table><thead><tr><th>Pair of letters</th><th>χ² (Yates)</th><th>p</th></tr></thead><tbody>";
+    *h += "<table><thead><tr><th>Pair of letters</th><th>χ² (Yates)</th><th>p</th></tr></thead><tbody>";
     for p in &rep.pairwise {
         let _ = write!(
             h,
@@ -128,7 +156,7 @@ pub fn render(
         num(a.f, 3),
         p_cell(a.p)
     );
-    h += "<table><thead><tr><th>Pair of sequences</th><th>Mean difference (s)</th><th>q</th><th>p (Tukey HSD)</th>\
+    *h += "<table><thead><tr><th>Pair of sequences</th><th>Mean difference (s)</th><th>q</th><th>p (Tukey HSD)</th>\
           </tr></thead><tbody>";
     for t in &rep.tukey {
         let _ = write!(
@@ -141,13 +169,6 @@ pub fn render(
             p_cell(Some(t.p))
         );
     }
-    h += "</tbody></table><p class=\"muted\">p-values below 0.05 are in bold.</p></section><section><h2>Durations</h2>";
-    h += &analysis::boxplot_svg(
-        &analysis::correct_durations_by_sequence(rows, acc),
-        "Duration of correct answers by sequence",
-    );
-    h += "</section></main></body></html>";
-    h
 }
 
 /// The condition factor: per condition, per letter × condition (with the machine's reading of each
