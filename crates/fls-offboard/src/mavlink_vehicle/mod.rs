@@ -30,16 +30,21 @@ use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
 use nalgebra::{Point3, Vector3};
 
-use crate::led::{Led, LedError};
-use crate::link::{self, Address, FrameReader, LinkError, Tlog};
+use crate::led::Led;
+use crate::link::{self, Address, Tlog};
+mod error;
 mod forwarder;
 mod params;
+mod threads;
 
 pub use crate::odometry::{
     FcAttitude, PositionSample, PositionSource, ShmSource, ODOMETRY_QUALITY_VALID, ODOMETRY_RESET_GAP_S,
 };
+pub use error::MavlinkError;
 use forwarder::odometry_loop;
 pub use params::AppliedTuning;
+pub(crate) use threads::sleep_until;
+use threads::{heartbeat_loop, read_loop};
 
 // ArduPilot's vocabulary (modes, EKF flags, type masks) is fls-core's, shared with `fls sim
 // serve`. With acceleration we keep yaw commanded (0, as the original controller does): NOTES.md
@@ -50,102 +55,6 @@ pub use fls_core::ardupilot::{
     COPTER_MODE_GUIDED, COPTER_MODE_LAND, EKF_FLAGS_REQUIRED as EKF_HEALTHY_FLAGS,
     TYPE_MASK_POS_VEL_ACCEL_YAW, TYPE_MASK_POS_VEL_YAW,
 };
-
-/// What can go wrong on the link.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum MavlinkError {
-    /// Opening the transport or the log failed.
-    #[error(transparent)]
-    Link(#[from] LinkError),
-    /// No HEARTBEAT from a flight controller after connecting.
-    #[error("no HEARTBEAT from the flight controller within {seconds:.1} s of connecting")]
-    NoHeartbeat {
-        /// How long we waited, s.
-        seconds: f64,
-    },
-    /// The flight controller's HEARTBEAT stopped.
-    #[error("no HEARTBEAT from the flight controller for {seconds:.1} s (link lost or autopilot stopped)")]
-    HeartbeatLost {
-        /// Time since the last heartbeat, s.
-        seconds: f64,
-    },
-    /// A command was answered with something other than MAV_RESULT_ACCEPTED.
-    #[error("{command} refused by the flight controller: {result}{}", statustext.as_deref().map(|t| format!(" ({t})")).unwrap_or_default())]
-    CommandRefused {
-        /// The command.
-        command: &'static str,
-        /// The MAV_RESULT.
-        result: String,
-        /// The latest STATUSTEXT, which ArduPilot uses to say why.
-        statustext: Option<String>,
-    },
-    /// A command got no COMMAND_ACK.
-    #[error("{command}: no COMMAND_ACK after {attempts} attempts")]
-    NoAck {
-        /// The command.
-        command: &'static str,
-        /// Attempts made.
-        attempts: u32,
-    },
-    /// The flight controller never confirmed the EKF origin (no GPS_GLOBAL_ORIGIN answer).
-    #[error("the flight controller did not confirm the EKF origin within {seconds:.0} s (sent SET_GPS_GLOBAL_ORIGIN {attempts} times; no GPS_GLOBAL_ORIGIN came back; EKF_STATUS_REPORT flags {flags:#06x})")]
-    OriginNotSet {
-        /// How long we tried, s.
-        seconds: f64,
-        /// How many times the origin was sent.
-        attempts: u32,
-        /// The last EKF flags seen.
-        flags: u16,
-    },
-    /// The EKF did not become healthy.
-    #[error("the flight controller's EKF did not become healthy within {seconds:.0} s (EKF_STATUS_REPORT flags {flags:#06x}, want {want:#06x})")]
-    EkfNotHealthy {
-        /// How long we waited, s.
-        seconds: f64,
-        /// The last flags seen.
-        flags: u16,
-        /// The flags wanted.
-        want: u16,
-    },
-    /// Writing to the link failed.
-    #[error("sending {message}: {source}")]
-    Send {
-        /// The message.
-        message: &'static str,
-        /// What the operating system said.
-        source: std::io::Error,
-    },
-    /// A setpoint had a non-finite value.
-    #[error("setpoint with a non-finite value")]
-    NonFinite,
-    /// A PARAM_SET was not confirmed by a PARAM_VALUE with the new value.
-    #[error("setting {name} to {value}: the flight controller did not confirm it within {seconds:.0} s{}", got.map(|g| format!(" (it reports {g})")).unwrap_or_default())]
-    ParamNotSet {
-        /// The parameter.
-        name: String,
-        /// The value asked for.
-        value: f64,
-        /// The value the flight controller last reported, if any.
-        got: Option<f32>,
-        /// How long we tried, s.
-        seconds: f64,
-    },
-    /// The flight controller does not answer for a parameter (unknown name, or no reply).
-    #[error(
-        "the flight controller does not report the parameter {name} (not a parameter of this firmware?)"
-    )]
-    ParamUnknown {
-        /// The parameter.
-        name: String,
-    },
-    /// The operator interrupted the preparation (before anything was armed).
-    #[error("interrupted by the operator before arming")]
-    Interrupted,
-    /// The LED failed.
-    #[error(transparent)]
-    Led(#[from] LedError),
-}
 
 /// Settings of the link. Times in seconds.
 #[derive(Debug, Clone, PartialEq)]
@@ -629,112 +538,6 @@ impl MavlinkVehicle {
 impl Drop for MavlinkVehicle {
     fn drop(&mut self) {
         self.shutdown();
-    }
-}
-
-fn read_loop(
-    reader: Box<dyn std::io::Read + Send>,
-    telemetry: &Mutex<Telemetry>,
-    tlog: Option<&Tlog>,
-    stop: &AtomicBool,
-) {
-    let mut frames = FrameReader::new(reader);
-    while !stop.load(Ordering::SeqCst) {
-        let Ok((header, msg)) = frames.next_frame() else { return };
-        if let Some(t) = tlog {
-            t.record(&link::encode(header, &msg));
-        }
-        let mut t = lock(telemetry);
-        t.frames_received += 1;
-        if let MavMessage::HEARTBEAT(hb) = &msg {
-            // The first autopilot heard is ours (`is_none_or` is newer than our MSRV).
-            let same_fc = match t.fc {
-                None => true,
-                Some(fc) => (u32::from(fc.0), fc.1) == (header.system_id, header.component_id),
-            };
-            // Only an autopilot's heartbeat counts (a GCS or another companion sends INVALID).
-            if hb.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID && same_fc {
-                t.fc = Some((u8::try_from(header.system_id).unwrap_or(u8::MAX), header.component_id));
-                t.last_heartbeat = Some(Instant::now());
-                t.custom_mode = hb.custom_mode;
-                t.armed = hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
-            }
-            continue;
-        }
-        if t.fc.is_some_and(|(s, _)| u32::from(s) != header.system_id) {
-            continue;
-        }
-        match msg {
-            MavMessage::LOCAL_POSITION_NED(p) => {
-                t.position_ned_m = Point3::new(p.x.into(), p.y.into(), p.z.into());
-                t.velocity_ned_mps = Vector3::new(p.vx.into(), p.vy.into(), p.vz.into());
-                t.last_local_position = Some(Instant::now());
-            }
-            MavMessage::ATTITUDE(a) => {
-                t.rpy_rad = Vector3::new(a.roll.into(), a.pitch.into(), a.yaw.into());
-                t.last_attitude = Some(Instant::now());
-            }
-            MavMessage::SYS_STATUS(s) if s.voltage_battery != u16::MAX => {
-                t.battery_v = Some(f64::from(s.voltage_battery) / 1000.0)
-            }
-            MavMessage::BATTERY_STATUS(b) if t.battery_v.is_none() && b.voltages[0] != u16::MAX => {
-                t.battery_v = Some(
-                    b.voltages.iter().filter(|&&v| v != u16::MAX).map(|&v| f64::from(v)).sum::<f64>()
-                        / 1000.0,
-                );
-            }
-            MavMessage::EKF_STATUS_REPORT(e) => {
-                t.ekf_flags = e.flags.bits();
-                t.ekf_reported = true;
-            }
-            MavMessage::GLOBAL_POSITION_INT(g) => {
-                t.global_lat_e7 = g.lat;
-                t.global_seen = true;
-            }
-            MavMessage::GPS_GLOBAL_ORIGIN(g) => t.origin_lat_e7 = Some(g.latitude),
-            MavMessage::STATUSTEXT(s) => {
-                let text = text_of(&s.text[..]);
-                t.statustext.push(text);
-            }
-            MavMessage::PARAM_VALUE(p) => {
-                let name = text_of(&p.param_id[..]);
-                t.params.insert(name, p.param_value);
-            }
-            MavMessage::COMMAND_ACK(a) => t.acks.push((a.command as u32, a.result)),
-            _ => {}
-        }
-    }
-}
-
-pub(crate) fn sleep_until(deadline: Instant, stop: &AtomicBool) -> bool {
-    let now = Instant::now();
-    if deadline > now {
-        std::thread::sleep(deadline - now);
-    }
-    !stop.load(Ordering::SeqCst)
-}
-
-fn heartbeat_loop(outbox: &Outbox, stop: &AtomicBool) {
-    // A companion computer's heartbeat: MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID
-    // (<https://mavlink.io/en/services/heartbeat.html>), 1 Hz.
-    let msg = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: 0,
-        mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
-        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-        base_mode: MavModeFlag::empty(),
-        system_status: MavState::MAV_STATE_ACTIVE,
-        mavlink_version: 3,
-    });
-    let start = Instant::now();
-    let mut k = 0u32;
-    while !stop.load(Ordering::SeqCst) {
-        let _ = outbox.send("HEARTBEAT", &msg);
-        k += 1;
-        // Wake every 100 ms so a stop is seen quickly.
-        let due = start + Duration::from_secs(u64::from(k));
-        while Instant::now() < due && !stop.load(Ordering::SeqCst) {
-            std::thread::sleep(Duration::from_millis(100).min(due.saturating_duration_since(Instant::now())));
-        }
     }
 }
 
