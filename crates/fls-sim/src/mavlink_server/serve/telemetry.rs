@@ -1,0 +1,187 @@
+//! What `fls sim serve` streams: the 1 Hz HEARTBEAT (ArduCopter's base mode), the messages a
+//! ground station asked for at their intervals, and the low-battery warning.
+
+use fls_core::vehicle::{Vehicle, VehicleState};
+use mavlink::dialects::ardupilotmega::*;
+
+use super::{Serve, MODE_GUIDED, MODE_LAND};
+
+impl Serve {
+    pub(super) fn telemetry(&mut self, now: f64) {
+        if now >= self.next_heartbeat_s {
+            self.next_heartbeat_s += 1.0;
+            let armed = self.vehicle.state().is_ok_and(|s| s.armed);
+            let custom_mode = self.custom_mode();
+            // ArduCopter's GCS_MAVLINK_Copter::base_mode (ArduCopter/GCS_MAVLink_Copter.cpp):
+            // STABILIZE, MANUAL_INPUT and CUSTOM_MODE always; GUIDED while the horizontal position
+            // controller runs (SITL sets it in GUIDED even disarmed on the ground: base_mode 0x59;
+            // in LAND while flying); SAFETY_ARMED when armed.
+            let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+                | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED
+                | MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED;
+            if custom_mode == MODE_GUIDED || (armed && custom_mode == MODE_LAND) {
+                base |= MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED;
+            }
+            if armed {
+                base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+            }
+            self.send(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                custom_mode,
+                mavtype: MavType::MAV_TYPE_QUADROTOR,
+                autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+                base_mode: base,
+                system_status: if armed { MavState::MAV_STATE_ACTIVE } else { MavState::MAV_STATE_STANDBY },
+                mavlink_version: 3,
+            }));
+        }
+        let due: Vec<u32> = self
+            .streams
+            .iter_mut()
+            .filter_map(|s| {
+                let interval = s.interval_s?;
+                if now < s.next_s {
+                    return None;
+                }
+                // Keep the rhythm, but never queue a burst after a stall.
+                s.next_s = (s.next_s + interval).max(now);
+                Some(s.id)
+            })
+            .collect();
+        for id in due {
+            self.send_message(id);
+        }
+        let Ok(st) = self.vehicle.state() else { return };
+        let cells = f64::from(st.battery_cells.max(1));
+        if !self.battery_warned && st.battery_v < 3.7 * cells {
+            self.battery_warned = true;
+            self.event("failsafe", serde_json::json!({ "kind": "battery", "battery_v": st.battery_v }));
+            self.statustext(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                &format!("Battery 1 is low {:.2}V", st.battery_v),
+            );
+        }
+    }
+
+    pub(super) fn send_message(&mut self, id: u32) {
+        let Ok(st) = self.vehicle.state() else { return };
+        let boot_ms = (self.now_s() * 1000.0) as u32;
+        let msg = match id {
+            32 => MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+                time_boot_ms: boot_ms,
+                x: st.position_ned_m.x as f32,
+                y: st.position_ned_m.y as f32,
+                z: st.position_ned_m.z as f32,
+                vx: st.velocity_ned_mps.x as f32,
+                vy: st.velocity_ned_mps.y as f32,
+                vz: st.velocity_ned_mps.z as f32,
+            }),
+            30 => {
+                let t = self.vehicle.truth();
+                let (roll, pitch, yaw) = t.attitude.euler_angles();
+                MavMessage::ATTITUDE(ATTITUDE_DATA {
+                    time_boot_ms: boot_ms,
+                    roll: roll as f32,
+                    pitch: pitch as f32,
+                    yaw: yaw as f32,
+                    ..Default::default()
+                })
+            }
+            1 => MavMessage::SYS_STATUS(SYS_STATUS_DATA {
+                voltage_battery: (st.battery_v * 1000.0).round().clamp(0.0, 65534.0) as u16,
+                current_battery: -1,
+                battery_remaining: -1,
+                ..Default::default()
+            }),
+            147 => battery_status(&st),
+            // No report before the EKF's cores exist (as SITL).
+            193 if !self.ekf.started(self.now_s()) => return,
+            193 => MavMessage::EKF_STATUS_REPORT(EKF_STATUS_REPORT_DATA {
+                flags: EkfStatusFlags::from_bits_truncate(self.ekf.flags(self.now_s(), self.fusing())),
+                velocity_variance: 0.01,
+                pos_horiz_variance: 0.01,
+                pos_vert_variance: 0.01,
+                ..Default::default()
+            }),
+            33 => self.global_position_int(&st, boot_ms),
+            49 => {
+                let Some((lat, lon, alt)) = self.ekf.origin() else { return };
+                // time_usec: time since boot, as ArduPilot stamps it (AP_HAL::micros64).
+                MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
+                    latitude: lat,
+                    longitude: lon,
+                    altitude: alt,
+                    time_usec: (self.now_s() * 1e6) as u64,
+                })
+            }
+            242 => {
+                let Some((lat, lon, alt)) = self.ekf.home() else { return };
+                MavMessage::HOME_POSITION(HOME_POSITION_DATA {
+                    latitude: lat,
+                    longitude: lon,
+                    altitude: alt,
+                    q: [1.0, 0.0, 0.0, 0.0],
+                    ..Default::default()
+                })
+            }
+            148 => autopilot_version(),
+            _ => return,
+        };
+        self.send(&msg);
+    }
+
+    /// GLOBAL_POSITION_INT: ArduPilot streams it from boot; without a location (no origin, or an
+    /// EKF that fuses no position yet) its latitude and longitude are 0.
+    fn global_position_int(&self, st: &VehicleState, boot_ms: u32) -> MavMessage {
+        let Some((lat, lon, alt)) = self.ekf.origin().filter(|_| self.ekf.has_location(self.now_s())) else {
+            return MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+                time_boot_ms: boot_ms,
+                hdg: u16::MAX,
+                ..Default::default()
+            });
+        };
+        // Small-offset flat-earth conversion of the local position (metres → 1e-7 degrees).
+        let p = st.position_ned_m;
+        let dlat = p.x / 6_378_137.0 * 180.0 / std::f64::consts::PI * 1e7;
+        let dlon = p.y / (6_378_137.0 * (f64::from(lat) * 1e-7).to_radians().cos()) * 180.0
+            / std::f64::consts::PI
+            * 1e7;
+        MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+            time_boot_ms: boot_ms,
+            lat: lat + dlat as i32,
+            lon: lon + dlon as i32,
+            alt: alt - (p.z * 1000.0) as i32,
+            relative_alt: -(p.z * 1000.0) as i32,
+            vx: (st.velocity_ned_mps.x * 100.0) as i16,
+            vy: (st.velocity_ned_mps.y * 100.0) as i16,
+            vz: (st.velocity_ned_mps.z * 100.0) as i16,
+            hdg: u16::MAX,
+        })
+    }
+}
+
+/// BATTERY_STATUS of the one pack (cell voltages unknown: the total in the first slot).
+fn battery_status(st: &VehicleState) -> MavMessage {
+    let mut voltages = [u16::MAX; 10];
+    voltages[0] = (st.battery_v * 1000.0).round().clamp(0.0, 65534.0) as u16;
+    MavMessage::BATTERY_STATUS(BATTERY_STATUS_DATA {
+        voltages,
+        current_battery: -1,
+        battery_remaining: -1,
+        battery_function: MavBatteryFunction::MAV_BATTERY_FUNCTION_ALL,
+        mavtype: MavBatteryType::MAV_BATTERY_TYPE_LIPO,
+        ..Default::default()
+    })
+}
+
+/// What a ground station asks first; fls sim serve announces itself as ArduCopter 4.5.7 (the
+/// drone's firmware) with the capabilities the offboard controller relies on.
+fn autopilot_version() -> MavMessage {
+    MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
+        capabilities: MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MAVLINK2
+            | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+            | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+            | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,
+        flight_sw_version: (4 << 24) | (5 << 16) | (7 << 8) | 255,
+        ..Default::default()
+    })
+}
