@@ -81,6 +81,31 @@ pub fn flight_over_plan_svg(
         Some(("#BBBBBB", 1.0)),
         "panel",
     );
+    draw_axes(&mut svg, &map);
+
+    // Intended: each fragment from the previous fragment's last sample, in its state's colour.
+    let mut prev = trajectory.start_position;
+    for f in &trajectory.fragments {
+        let mut line = vec![map.px(&prev)];
+        line.extend(f.positions.iter().map(|p| map.px(p)));
+        let dash = if f.state.is_lit() { None } else { Some("8 5") };
+        let class = format!("intended intended-{}", f.state.as_str().to_ascii_lowercase());
+        svg.polyline(&line, state_color(f.state), if f.state.is_lit() { 7.0 } else { 3.0 }, dash, &class);
+        if let Some(last) = f.positions.last() {
+            prev = *last;
+        }
+    }
+    for (pass, pts) in &passes {
+        let color = PASS_COLORS[(pass.max(&1) - 1) as usize % PASS_COLORS.len()];
+        let line: Vec<(f64, f64)> = pts.iter().map(|p| map.px(p)).collect();
+        svg.polyline(&line, color, 1.6, None, "flown");
+    }
+    draw_legend(&mut svg, &passes);
+    Ok(svg.finish())
+}
+
+/// The plot's grid, tick labels and axis names, in metres of the letter frame.
+fn draw_axes(svg: &mut Svg, map: &PlaneMap) {
     let bounds = Bounds {
         x0: (PLOT.0 - map.origin_x) / map.px_per_m,
         x1: (PLOT.0 + PLOT.2 - map.origin_x) / map.px_per_m,
@@ -107,25 +132,10 @@ pub fn flight_over_plan_svg(
     }
     svg.text(PLOT.0 + PLOT.2, PLOT.1 + PLOT.3 + 18.0, 12.0, "#555555", Anchor::End, false, "x (m)");
     svg.text(PLOT.0 - 40.0, PLOT.1 - 4.0, 12.0, "#555555", Anchor::Start, false, "z (m)");
+}
 
-    // Intended: each fragment from the previous fragment's last sample, in its state's colour.
-    let mut prev = trajectory.start_position;
-    for f in &trajectory.fragments {
-        let mut line = vec![map.px(&prev)];
-        line.extend(f.positions.iter().map(|p| map.px(p)));
-        let dash = if f.state.is_lit() { None } else { Some("8 5") };
-        let class = format!("intended intended-{}", f.state.as_str().to_ascii_lowercase());
-        svg.polyline(&line, state_color(f.state), if f.state.is_lit() { 7.0 } else { 3.0 }, dash, &class);
-        if let Some(last) = f.positions.last() {
-            prev = *last;
-        }
-    }
-    for (pass, pts) in &passes {
-        let color = PASS_COLORS[(pass.max(&1) - 1) as usize % PASS_COLORS.len()];
-        let line: Vec<(f64, f64)> = pts.iter().map(|p| map.px(p)).collect();
-        svg.polyline(&line, color, 1.6, None, "flown");
-    }
-    // Legend: the intended path's states on one line, the flown passes (up to five) on the next.
+/// The legend: the intended path's states on one line, the flown passes (up to five) on the next.
+fn draw_legend(svg: &mut Svg, passes: &[(u32, Vec<Point3<f64>>)]) {
     let mut x = 90.0;
     for (color, label, width) in
         [(colors::LIT, "intended: lit", 7.0), (colors::DARK, "dark", 3.0), (colors::RETURN, "return", 3.0)]
@@ -157,7 +167,6 @@ pub fn flight_over_plan_svg(
         );
         x += 140.0;
     }
-    Ok(svg.finish())
 }
 
 /// [`flight_over_plan_svg`] as PNG bytes.
