@@ -184,32 +184,7 @@ impl<'o> MissionRunner<'o> {
                 member.raise_alarm();
             }
         }
-        // Land whatever happened, unless we never left the ground.
-        let airborne = flight.armed_at_s.is_some();
-        let landed = if airborne {
-            match flight.land() {
-                Ok(true) => true,
-                Ok(false) => {
-                    failsafe = failsafe.or(Some(Failsafe::LandTimeout));
-                    false
-                }
-                Err(message) => {
-                    if error.is_none() {
-                        error = Some(message);
-                    }
-                    failsafe = failsafe.or(Some(Failsafe::Link));
-                    false
-                }
-            }
-        } else {
-            true
-        };
-        if landed {
-            // A short stretch on the ground after the disarm (or before giving up on the ground).
-            if let Err(Stop::Link(message)) = flight.ground_for(flight.cfg.ground_s) {
-                error = error.or(Some(message));
-            }
-        }
+        let landed = flight.finish(&mut failsafe, &mut error);
         let end_s = flight.last_state.as_ref().map_or(flight.t0_s, |s| s.time_s);
         let flight_s = match (flight.armed_at_s, flight.disarmed_at_s) {
             (Some(a), Some(d)) => d - a,
@@ -307,6 +282,40 @@ fn move_stream(
             }
         })
         .collect()
+}
+
+impl<V: Vehicle> Flight<'_, '_, V> {
+    /// Lands whatever happened, unless the vehicle never left the ground, then stays a moment on
+    /// the ground; whether it ended landed. A landing that times out or loses the link adds its
+    /// failsafe (and the link's message) when none came before.
+    fn finish(&mut self, failsafe: &mut Option<Failsafe>, error: &mut Option<String>) -> bool {
+        let airborne = self.armed_at_s.is_some();
+        let landed = if airborne {
+            match self.land() {
+                Ok(true) => true,
+                Ok(false) => {
+                    *failsafe = failsafe.or(Some(Failsafe::LandTimeout));
+                    false
+                }
+                Err(message) => {
+                    if error.is_none() {
+                        *error = Some(message);
+                    }
+                    *failsafe = failsafe.or(Some(Failsafe::Link));
+                    false
+                }
+            }
+        } else {
+            true
+        };
+        if landed {
+            // A short stretch on the ground after the disarm (or before giving up on the ground).
+            if let Err(Stop::Link(message)) = self.ground_for(self.cfg.ground_s) {
+                *error = error.take().or(Some(message));
+            }
+        }
+        landed
+    }
 }
 
 struct Flight<'a, 'o, V: Vehicle> {
