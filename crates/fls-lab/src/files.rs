@@ -1,19 +1,10 @@
-//! Run folders and atomic writes (fls-core's, with this crate's error).
+//! Run folders and atomic writes (fls-core's), reading a `--flight` log.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use crate::error::{LabError, Result, StepContext};
 
-/// A new run folder `<root>/<prefix><UTC timestamp>` (`-2`, `-3` … when taken):
-/// [`fls_core::files::new_run_folder`].
-pub fn new_run_folder(root: &Path, prefix: &str) -> Result<PathBuf> {
-    Ok(fls_core::files::new_run_folder(root, prefix)?)
-}
-
-/// Writes through a temporary file: [`fls_core::files::write_atomic`].
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    Ok(fls_core::files::write_atomic(path, bytes)?)
-}
+pub use fls_core::files::{new_run_folder, write_atomic};
 
 /// Reads a flight log given as `--flight` (our `flight.csv`); a missing, unreadable or empty log
 /// is bad input naming the flag and the file.

@@ -11,7 +11,7 @@ use fls_mopl::{PathOptions, Plan};
 use fls_offboard::summary::{LegibilityScore, RunContext, RunSummary};
 use fls_offboard::tracking::Levers;
 use fls_offboard::{fly_fleet, summarize, MissionConfig};
-use fls_sim::{CameraLocalization, CameraLoopConfig, SimConfig, SimVehicle};
+use fls_sim::{CameraLoopConfig, SimConfig, SimVehicle};
 use serde::Serialize;
 
 use crate::error::{LabError, Result, StepContext};
@@ -241,13 +241,7 @@ fn fly_sim_fleet(plan: &Plan, fleet: &FleetPlan, f: &FleetFlight) -> Result<fls_
                 takeoff_spot_ne_m: [spot.y, spot.x],
                 ..f.sim.clone()
             };
-            if f.camera_loop {
-                let camera = CameraLocalization::new(f.camera.clone(), sim.seed)
-                    .step(|| "starting the camera loop".into())?;
-                SimVehicle::with_source(sim, Box::new(camera)).step(|| "starting the simulator".into())
-            } else {
-                SimVehicle::new(sim).step(|| "starting the simulator".into())
-            }
+            Ok(crate::illuminate::start_vehicle(sim, f.camera_loop.then_some(f.camera))?.0)
         },
         |_, row: &FlightRow| {
             if ((row.t_s * 120.0).round() as u64).is_multiple_of(12 * k as u64) {

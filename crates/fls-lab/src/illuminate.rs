@@ -453,7 +453,10 @@ fn write_attribution_png(out: &Path, attributions: &[fls_metric::Attribution]) -
     let bars: Vec<(String, Vec<(&str, f64)>)> =
         attributions.iter().map(|a| (a.letter.clone(), a.components_mm.named().to_vec())).collect();
     match fls_render::stacked_bars_png(&bars, "Where Δ_Traj comes from (mm each source adds)") {
-        Ok(png) => write_atomic(&out.join("attribution.png"), &png).map(|()| None),
+        Ok(png) => {
+            write_atomic(&out.join("attribution.png"), &png)?;
+            Ok(None)
+        }
         Err(e) => Ok(Some(format!("attribution.png skipped ({e})"))),
     }
 }
@@ -465,7 +468,7 @@ pub fn output_folder(given: Option<&Path>) -> Result<PathBuf> {
             std::fs::create_dir_all(out).step(|| format!("creating the output folder {}", out.display()))?;
             Ok(out.to_path_buf())
         }
-        None => crate::files::new_run_folder(Path::new("runs"), ""),
+        None => Ok(crate::files::new_run_folder(Path::new("runs"), "")?),
     }
 }
 
@@ -500,20 +503,11 @@ impl Flight<'_> {
     ) -> Result<(MissionReport, Option<CameraStats>)> {
         let mut sim = self.sim.clone();
         sim.disturbances = sim.disturbances && disturbances;
-        let starting = || "starting the simulator".to_string();
-        let (mut vehicle, stats) = match source {
-            Source::Truth => (SimVehicle::new(sim).step(starting)?, None),
-            Source::Perfect => {
-                sim.localization = sim.localization.exact();
-                (SimVehicle::new(sim).step(starting)?, None)
-            }
-            Source::Camera => {
-                let mut camera = CameraLocalization::new(self.camera.clone(), sim.seed)
-                    .step(|| "starting the camera loop".into())?;
-                let stats = camera.stats_handle();
-                (SimVehicle::with_source(sim, Box::new(camera)).step(starting)?, Some(stats))
-            }
-        };
+        if source == Source::Perfect {
+            sim.localization = sim.localization.exact();
+        }
+        let camera = (source == Source::Camera).then_some(self.camera);
+        let (mut vehicle, stats) = start_vehicle(sim, camera)?;
         let progress = self.progress;
         let report = MissionRunner::new(self.mission.clone())
             .with_observer(|row: &FlightRow| {
@@ -524,6 +518,24 @@ impl Flight<'_> {
             .fly(&mut vehicle, &plan.trajectory)
             .step(|| format!("flying {}", plan.name))?;
         Ok((report, stats))
+    }
+}
+
+/// A fresh simulated FLS: localized by the camera loop of `camera` (with a handle on its counters)
+/// or by the simulator's own localization model.
+pub(crate) fn start_vehicle(
+    sim: SimConfig,
+    camera: Option<&CameraLoopConfig>,
+) -> Result<(SimVehicle, Option<CameraStats>)> {
+    let starting = || "starting the simulator".to_string();
+    match camera {
+        None => Ok((SimVehicle::new(sim).step(starting)?, None)),
+        Some(config) => {
+            let mut camera = CameraLocalization::new(config.clone(), sim.seed)
+                .step(|| "starting the camera loop".into())?;
+            let stats = camera.stats_handle();
+            Ok((SimVehicle::with_source(sim, Box::new(camera)).step(starting)?, Some(stats)))
+        }
     }
 }
 

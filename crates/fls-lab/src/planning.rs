@@ -167,7 +167,7 @@ pub fn write_plan(plan: &Plan, format: PlanFormat, path: &std::path::Path) -> Re
         PlanFormat::Animation => plan.animation().write_json(&mut buf)?,
         PlanFormat::Csv => plan.trajectory.write_csv(&mut buf)?,
     }
-    crate::files::write_atomic(path, &buf)
+    Ok(crate::files::write_atomic(path, &buf)?)
 }
 
 /// Where one of several plans goes: `out` itself for a single plan (its folder created), or

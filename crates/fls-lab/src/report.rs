@@ -183,12 +183,11 @@ fn write_pictures(
 }
 
 pub(crate) fn table_markdown(table: &[RunRow], simulated_s: f64, wall_s: f64) -> String {
-    let paper = |l: &str| match l {
-        "S" => "7 / 51",
-        "E" => "25 / 42",
-        "O" => "8 / 56",
-        "N" => "18 / 46",
-        _ => "–",
+    let paper = |l: &str| {
+        crate::planning::PAPER_TABLE_1
+            .iter()
+            .find(|(letter, _, _)| *letter == l)
+            .map_or("–".to_string(), |(_, duration_s, delta_mm)| format!("{duration_s:.0} / {delta_mm:.0}"))
     };
     let fmt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1}"));
     let mut s = String::new();
