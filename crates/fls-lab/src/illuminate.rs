@@ -8,6 +8,7 @@ use fls_core::flight_log::FlightRow;
 use fls_core::params::{MotionLimits, Params};
 use fls_mopl::fleet::{FleetPlan, SeparationRules};
 use fls_mopl::{Plan, Profile};
+use fls_offboard::flight_record::Ending;
 use fls_offboard::led::LedPlan;
 use fls_offboard::preflight::{check_feasible, FlightVolume};
 use fls_offboard::summary::{Localization, Pipeline, RunContext};
@@ -111,22 +112,12 @@ pub struct RunOutcome {
     pub warnings: Vec<String>,
 }
 
-/// How a run ended.
-#[derive(Debug, PartialEq, Eq)]
-pub enum Ending {
-    /// Every letter flown and landed without a failsafe.
-    Landed,
-    /// A letter did not end landed and disarmed.
-    NotLanded(String),
-    /// A failsafe ended one or more flights (they landed; the files are written).
-    Failsafe(String),
-}
-
 impl RunOutcome {
-    /// How the run ended: the first letter that did not land, else every failsafe.
+    /// How the run ended, as a flight's ending: the first letter that did not land (failed), else
+    /// every failsafe (they landed), else flown.
     pub fn ending(&self) -> Ending {
         if let Some(row) = self.table.iter().find(|r| !r.landed) {
-            return Ending::NotLanded(format!(
+            return Ending::Failed(format!(
                 "{} did not end landed and disarmed (failsafe: {:?}); see {}",
                 row.letter, row.failsafe, row.folder
             ));
@@ -139,7 +130,7 @@ impl RunOutcome {
             })
             .collect();
         if aborted.is_empty() {
-            Ending::Landed
+            Ending::Flown(format!("{} letter(s) flown and landed", self.table.len()))
         } else {
             Ending::Failsafe(format!("a failsafe ended the flight of {}", aborted.join(", ")))
         }

@@ -50,6 +50,7 @@ pub mod reading;
 pub mod report;
 
 pub use error::{LabError, Result};
-pub use illuminate::{Ending, Experiment, FleetRequest, Prepared, RunOutcome};
+pub use fls_offboard::flight_record::Ending;
+pub use illuminate::{Experiment, FleetRequest, Prepared, RunOutcome};
 pub use planning::PlanRequest;
 pub use report::RunRow;

@@ -82,7 +82,7 @@ fn a_run_writes_each_letters_files_and_the_runs_summary() {
     let dir = tempfile::tempdir().unwrap();
     let prepared = experiment("L").prepare().unwrap();
     let outcome = prepared.run(dir.path(), &indicatif::ProgressBar::hidden()).unwrap();
-    assert_eq!(outcome.ending(), Ending::Landed);
+    assert!(matches!(outcome.ending(), Ending::Flown(_)), "{:?}", outcome.ending());
     for f in ["trajectory.json", "flight.csv", "vicon.json", "summary.json"] {
         assert!(dir.path().join("L").join(f).is_file(), "{f}");
     }

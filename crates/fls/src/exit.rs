@@ -51,3 +51,14 @@ pub fn code_for(err: &anyhow::Error) -> i32 {
     }
     1
 }
+
+/// A flight's (or a run's) ending as the exit status: its message on success, exit 3 for a
+/// failsafe that landed, 1 for any other failure.
+pub fn of_ending(ending: fls_offboard::flight_record::Ending) -> anyhow::Result<String> {
+    use fls_offboard::flight_record::Ending;
+    match ending {
+        Ending::Flown(message) => Ok(message),
+        Ending::Failsafe(message) => Err(failsafe_abort(message)),
+        Ending::Failed(message) => Err(anyhow::anyhow!(message)),
+    }
+}

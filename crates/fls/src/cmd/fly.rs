@@ -254,14 +254,8 @@ pub fn run(args: FlyArgs) -> Result<()> {
 /// A flight's ending as the exit status: 0 flown and landed (said on stdout), 3 a failsafe landed
 /// it, else 1.
 fn exit_with(ending: Ending) -> Result<()> {
-    match ending {
-        Ending::Flown(message) => {
-            println!("fls fly: {message}");
-            Ok(())
-        }
-        Ending::Failsafe(message) => Err(crate::exit::failsafe_abort(message)),
-        Ending::Failed(message) => Err(anyhow::anyhow!(message)),
-    }
+    println!("fls fly: {}", crate::exit::of_ending(ending)?);
+    Ok(())
 }
 
 /// Prints the flight's Δ_Traj (of what the rows hold: the flight controller's estimate over

@@ -5,14 +5,13 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use fls_lab::{Ending, Experiment};
+use fls_lab::Experiment;
 use fls_offboard::preflight::FlightVolume;
 use fls_offboard::summary::{Localization, Pipeline};
 use fls_offboard::tracking::Levers;
 
 use crate::cmd::plan::PlannerOptions;
 use crate::cmd::sim_options::{load_params, parse_blackout, LedOptions};
-use crate::exit::failsafe_abort;
 
 /// Where the FLS's position estimates come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -167,12 +166,8 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         print!("{}", outcome.markdown);
         println!("\nwritten to {}", out.display());
     }
-    match outcome.ending() {
-        Ending::Landed => Ok(()),
-        Ending::NotLanded(message) => Err(anyhow::anyhow!(message)),
-        // Every file is written; the run is not a result (exit 3).
-        Ending::Failsafe(message) => Err(failsafe_abort(message)),
-    }
+    // Every file is written; a run a failsafe ended is not a result (exit 3).
+    crate::exit::of_ending(outcome.ending()).map(|_| ())
 }
 
 /// A bar of `ticks` (0.1 s of simulated flight each), or none.
