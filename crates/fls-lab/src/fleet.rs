@@ -241,7 +241,7 @@ fn fly_sim_fleet(plan: &Plan, fleet: &FleetPlan, f: &FleetFlight) -> Result<fls_
                 takeoff_spot_ne_m: [spot.y, spot.x],
                 ..f.sim.clone()
             };
-            Ok(crate::illuminate::start_vehicle(sim, f.camera_loop.then_some(f.camera))?.0)
+            Ok(crate::vehicle::start_vehicle(sim, f.camera_loop.then_some(f.camera))?.0)
         },
         |_, row: &FlightRow| {
             if ((row.t_s * 120.0).round() as u64).is_multiple_of(12 * k as u64) {

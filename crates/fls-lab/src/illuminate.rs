@@ -14,13 +14,14 @@ use fls_offboard::preflight::{check_feasible, FlightVolume};
 use fls_offboard::summary::{Localization, Pipeline, RunContext};
 use fls_offboard::tracking::Levers;
 use fls_offboard::{summarize, MissionConfig, MissionReport, MissionRunner};
-use fls_sim::{CameraLocalization, CameraLoopConfig, CameraLoopStats, SimConfig, SimVehicle};
+use fls_sim::{CameraLoopConfig, SimConfig};
 
 use crate::error::{LabError, Result, StepContext};
 use crate::files::{create_dir, write_atomic};
 use crate::fleet::{self, FleetFlight};
 use crate::planning::PlanRequest;
 use crate::report::{self, RunFile, RunRow};
+use crate::vehicle::{start_vehicle, CameraStats};
 
 /// How many FLSs draw each letter and the rules that keep them apart.
 #[derive(Clone, Debug, PartialEq)]
@@ -482,8 +483,6 @@ struct Flight<'a> {
     progress: &'a indicatif::ProgressBar,
 }
 
-type CameraStats = std::sync::Arc<std::sync::Mutex<CameraLoopStats>>;
-
 impl Flight<'_> {
     /// Flies `plan` in a fresh simulator from `source`; `disturbances` false turns them off.
     fn fly(
@@ -509,24 +508,6 @@ impl Flight<'_> {
             .fly(&mut vehicle, &plan.trajectory)
             .step(|| format!("flying {}", plan.name))?;
         Ok((report, stats))
-    }
-}
-
-/// A fresh simulated FLS: localized by the camera loop of `camera` (with a handle on its counters)
-/// or by the simulator's own localization model.
-pub(crate) fn start_vehicle(
-    sim: SimConfig,
-    camera: Option<&CameraLoopConfig>,
-) -> Result<(SimVehicle, Option<CameraStats>)> {
-    let starting = || "starting the simulator".to_string();
-    match camera {
-        None => Ok((SimVehicle::new(sim).step(starting)?, None)),
-        Some(config) => {
-            let mut camera = CameraLocalization::new(config.clone(), sim.seed)
-                .step(|| "starting the camera loop".into())?;
-            let stats = camera.stats_handle();
-            Ok((SimVehicle::with_source(sim, Box::new(camera)).step(starting)?, Some(stats)))
-        }
     }
 }
 

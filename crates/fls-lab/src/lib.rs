@@ -48,6 +48,7 @@ pub mod illuminate;
 pub mod planning;
 pub mod reading;
 pub mod report;
+mod vehicle;
 
 pub use error::{LabError, Result};
 pub use fls_offboard::flight_record::Ending;
