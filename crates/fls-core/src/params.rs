@@ -192,6 +192,18 @@ pub struct MotionLimits {
     pub guided_timeout_s: f64,
 }
 
+/// `value` of the parameter `name` when it is finite and > 0.
+///
+/// # Errors
+/// [`CoreError::ParamRange`] naming the parameter and the value.
+pub fn positive(name: &str, value: f64) -> Result<f64, CoreError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(CoreError::ParamRange { name: name.into(), value, bound: "must be > 0".into() })
+    }
+}
+
 impl MotionLimits {
     /// The limits in `p` (ArduCopter's defaults for parameters the file does not have).
     ///
@@ -200,13 +212,6 @@ impl MotionLimits {
     /// outside 10–80°.
     pub fn from_params(p: &Params) -> Result<Self, CoreError> {
         let opt = |n: &str, d: f64| p.get(n).unwrap_or(d);
-        let positive = |name: &str, v: f64| -> Result<f64, CoreError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(CoreError::ParamRange { name: name.into(), value: v, bound: "must be > 0".into() })
-            }
-        };
         let angle_cd = match p.get("PSC_ANGLE_MAX") {
             Some(deg) if deg > 0.0 => deg * 100.0,
             _ => opt("ANGLE_MAX", 3000.0),

@@ -1,6 +1,7 @@
 //! The flight controller's settings ([`FcParams`]), read from an ArduPilot parameter file with
 //! the units converted to SI.
 
+use fls_core::params::positive;
 use nalgebra::Vector3;
 
 use crate::control::PidGains;
@@ -103,13 +104,6 @@ impl FcParams {
     pub fn from_params(p: &Params) -> Result<Self, SimError> {
         let req = |n: &str| p.require(n);
         let opt = |n: &str, d: f64| p.get(n).unwrap_or(d);
-        let positive = |field: &str, v: f64| -> Result<f64, SimError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(SimError::OutOfRange { field: field.into(), value: v, bound: "must be > 0".into() })
-            }
-        };
         // The motion envelope (lean limit, WPNAV speeds, GUID_TIMEOUT) is read once, by fls-core,
         // for the simulator and `fls fly` alike.
         let motion = fls_core::params::MotionLimits::from_params(p)?;
