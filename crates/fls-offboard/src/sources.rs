@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 
 use fls_vision::CameraConfig;
 
-use crate::camera_source::{CameraPipeline, CameraSourceConfig};
 use crate::error::OffboardError;
 use crate::led::{Led, LogLed};
+use fls_vision::pipeline::{CameraPipeline, PipelineConfig};
 
 /// The LED backend of `--led`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -79,6 +79,11 @@ pub enum PositionSpec {
 pub const NO_CAMERA_SUPPORT: &str = "--position-source camera: this build has no camera support; build with \
                                      `--features v4l2` (cargo build --release --features v4l2)";
 
+/// The record's path of `shm:PATH` (`None` for anything else, or an empty path).
+fn shm_path(text: &str) -> Option<PathBuf> {
+    text.strip_prefix("shm:").filter(|p| !p.is_empty()).map(PathBuf::from)
+}
+
 impl PositionSpec {
     /// Parses one vehicle's source; `camera_config` is `--camera-config` (needed by, and only
     /// allowed with, `camera`), `camera_support` whether this build reads a camera.
@@ -95,16 +100,16 @@ impl PositionSpec {
                 let config = CameraConfig::load(path).map_err(|e| format!("--camera-config: {e}"))?;
                 // The localizer's own checks of the config (four marker points, intrinsics), now
                 // rather than after arming.
-                CameraPipeline::new(&config, &CameraSourceConfig::default())
+                CameraPipeline::new(&config, &PipelineConfig::default())
                     .map_err(|e| format!("--camera-config {}: {e}", path.display()))?;
                 if !camera_support {
                     return Err(NO_CAMERA_SUPPORT.into());
                 }
                 PositionSpec::Camera(config)
             }
-            other => match other.strip_prefix("shm:") {
-                Some(path) if !path.is_empty() => PositionSpec::Shm(path.into()),
-                _ => {
+            other => match shm_path(other) {
+                Some(path) => PositionSpec::Shm(path),
+                None => {
                     return Err(format!(
                         "--position-source {other:?}: expected shm, shm:PATH, camera or none"
                     ))
@@ -152,9 +157,9 @@ impl PositionSpec {
                         i + 1
                     ))
                 }
-                other => match other.strip_prefix("shm:") {
-                    Some(path) if !path.is_empty() => Some(PathBuf::from(path)),
-                    _ => return Err(format!("--position-source {other:?}: expected shm:PATH or none")),
+                other => match shm_path(other) {
+                    Some(path) => Some(path),
+                    None => return Err(format!("--position-source {other:?}: expected shm:PATH or none")),
                 },
             };
             if let Some(p) = &spec {

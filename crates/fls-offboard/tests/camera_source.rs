@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use fls_core::frames::ned_from_localizer_record;
-use fls_offboard::camera_source::{CameraSource, CameraSourceConfig, CameraStats};
+use fls_offboard::camera_source::{CameraSource, CameraSourceConfig, CameraStats, PipelineConfig};
 use fls_offboard::led::LogLed;
 use fls_offboard::link::{self, Transport};
 use fls_offboard::mavlink_vehicle::{FcAttitude, LinkConfig, MavlinkVehicle, PositionSample, PositionSource};
@@ -131,7 +131,8 @@ fn fc_attitude_for_camera(roll: f64, pitch: f64, yaw: f64) -> FcAttitude {
 
 fn unfiltered(localizer: LocalizerParams) -> CameraSourceConfig {
     // The data set's frames are independent poses, not a flight: no filter across them.
-    CameraSourceConfig { localizer, filter: None, ..CameraSourceConfig::default() }
+    let pipeline = PipelineConfig { localizer, filter: None, ..PipelineConfig::default() };
+    CameraSourceConfig { pipeline, ..CameraSourceConfig::default() }
 }
 
 #[test]

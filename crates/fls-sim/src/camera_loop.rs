@@ -7,13 +7,14 @@
 //! 2. renders what the camera sees of the marker with `fls_vision::render` — Gaussian spots through
 //!    the full lens model, the spots smeared by the image motion over the exposure, read noise,
 //!    optional distractors (fixed bright points on the floor),
-//! 3. runs `fls_vision::Tracker` (localizer → constant-velocity Kalman filter) with the flight
-//!    controller's roll and pitch as the attitude prior — the truth plus a modelled AHRS error,
-//!    because the simulator's flight controller uses the true attitude internally (see
-//!    `flight_controller.rs`) and a prior without error would flatter the loop,
-//! 4. converts the filtered camera position from the marker frame to the vehicle's NED frame with
-//!    [`ned_from_marker`], the one conversion between the two (tested below), and removes the
-//!    camera's lever arm,
+//! 3. runs the real drone's camera pipeline, `fls_vision::pipeline::CameraPipeline` (localizer →
+//!    the reference controller's conversion of the levelled record to NED → constant-velocity
+//!    Kalman filter on the NED positions), with the flight controller's roll and pitch as the
+//!    attitude prior — the truth plus a modelled AHRS error, because the simulator's flight
+//!    controller uses the true attitude internally (see `flight_controller.rs`) and a prior
+//!    without error would flatter the loop — and its yaw as the hint among the marker's four
+//!    symmetric poses,
+//! 4. removes the camera's lever arm,
 //! 5. delivers it with the pipeline's latency (capture + processing + link).
 //!
 //! A frame the localizer rejects gives no fix: the flight controller dead-reckons, and the mission
@@ -55,8 +56,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use fls_vision::pipeline::{camera_prior_from_fc_attitude, CameraPipeline, PipelineConfig};
 use fls_vision::render::{RenderParams, Renderer};
-use fls_vision::{AttitudePrior, CameraConfig, KalmanParams, LocalizerParams, Pose, Tracker};
+use fls_vision::{CameraConfig, KalmanParams, LocalizerParams, Pose};
 
 use crate::localization::{LocalizationSource, PositionFix, TruthSample};
 use crate::params::Params;
@@ -278,7 +280,8 @@ fn camera_pose(
     Pose { camera_from_marker, t_m: -(camera_from_marker * c_marker.coords) }
 }
 
-/// Camera roll, pitch, yaw in the marker frame (dataset convention) for a body attitude.
+/// Camera roll, pitch, yaw in the marker frame (dataset convention) for a body attitude (the yaw
+/// is the localizer's hint).
 fn camera_rpy(attitude: &UnitQuaternion<f64>) -> (f64, f64, f64) {
     let marker_from_camera =
         ned_from_marker_rotation().inverse() * attitude.to_rotation_matrix() * body_from_camera_rotation();
@@ -298,10 +301,11 @@ pub struct CameraLoopStats {
     pub floor_fixes: u64,
 }
 
-/// Camera-in-the-loop localization: render → localize (with the FC's attitude) → filter → NED.
+/// Camera-in-the-loop localization: render → the drone's camera pipeline (localize with the FC's
+/// attitude → NED → filter).
 pub struct CameraLocalization {
     config: CameraLoopConfig,
-    tracker: Tracker,
+    pipeline: CameraPipeline,
     renderer: Renderer,
     marker_points: Vec<Point3<f64>>,
     scaled_camera: CameraConfig,
@@ -333,7 +337,14 @@ impl CameraLocalization {
     pub fn new(config: CameraLoopConfig, seed: u64) -> Result<Self, SimError> {
         config.validate()?;
         let scaled_camera = config.scaled_camera();
-        let tracker = Tracker::new(&scaled_camera, config.localizer, config.filter)?;
+        let pipeline = CameraPipeline::new(
+            &scaled_camera,
+            &PipelineConfig {
+                localizer: config.localizer,
+                filter: Some(config.filter),
+                marker_origin_ned_m: config.marker_origin_ned_m,
+            },
+        )?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         // Stream 3: the truth source uses 2 and the disturbances 1 (`localization.rs`,
         // `disturbance.rs`), so the processes stay independent for the same seed.
@@ -347,7 +358,7 @@ impl CameraLocalization {
         Ok(Self {
             marker_points: scaled_camera.marker_points_m.clone(),
             scaled_camera,
-            tracker,
+            pipeline,
             renderer: Renderer::new(),
             config,
             rng,
@@ -465,14 +476,14 @@ impl CameraLocalization {
         // A distinct, reproducible noise seed per frame.
         let frame_seed = self.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ self.frame;
         let fc_attitude = self.fc_attitude(&truth.attitude);
-        let (roll, pitch, yaw) = camera_rpy(&fc_attitude);
+        let (_, _, yaw) = camera_rpy(&fc_attitude);
+        let (fc_roll, fc_pitch, _) = fc_attitude.euler_angles();
         // `Renderer` draws exactly `fls_vision::render::render`'s frame, reusing its buffer.
         let image = self.renderer.render(&self.scaled_camera, &pose, &params, w, h, frame_seed);
-        self.tracker.localizer_mut().set_yaw_hint(Some(yaw));
-        let out =
-            self.tracker.step(dt, &image.view(), Some(AttitudePrior { roll_rad: roll, pitch_rad: pitch }));
+        self.pipeline.set_yaw_hint(Some(yaw));
+        let prior = camera_prior_from_fc_attitude(fc_roll, fc_pitch);
+        let estimate = self.pipeline.process(&image.view(), truth.time_s, Some(prior));
         self.stats.frames += 1;
-        let estimate = out.estimate.filter(|_| out.measurement.is_valid());
         let height_m = self.config.marker_origin_ned_m.z - truth.position_ned_m.z;
         let Some(est) = estimate else {
             if height_m > self.config.on_floor_height_m {
@@ -490,7 +501,7 @@ impl CameraLocalization {
             };
         };
         self.stats.localized += 1;
-        let camera_ned = ned_from_marker(&est.position_m, &self.config.marker_origin_ned_m);
+        let camera_ned = est.position_ned_m;
         // The lever arm, with the attitude the flight controller knows (what `VISO_POS_*` does).
         let body_ned = camera_ned - fc_attitude * self.config.camera_offset_body_m;
         self.last_fix_ned_m = Some(body_ned);
@@ -573,7 +584,7 @@ mod tests {
             let pose = Pose::from_camera(c, roll, pitch, 0.0);
             let r = fls_vision::shm::record_xyz_from_pose(
                 &pose,
-                Some(AttitudePrior { roll_rad: roll, pitch_rad: pitch }),
+                Some(fls_vision::AttitudePrior { roll_rad: roll, pitch_rad: pitch }),
             );
             let reference = Point3::new(r.y, -r.x, -r.z);
             assert_relative_eq!(ned_from_marker(&c, &Point3::origin()), reference, epsilon = 1e-12);

@@ -12,8 +12,10 @@
 //! - [`pose`]: AP3P, IPPE, Levenberg–Marquardt, and the attitude-aided solver.
 //! - [`localizer`]: the per-frame pipeline ([`Localizer::process`]), both our method and the
 //!   original's (`Method::Reference`).
-//! - [`kalman`]: constant-velocity filter for position and velocity (ODOMETRY); [`tracker`]
-//!   chains it after the localizer for a camera loop.
+//! - [`kalman`]: constant-velocity filter for position and velocity (ODOMETRY).
+//! - [`pipeline`]: the drone's camera pipeline (localizer → NED by the reference's record rule →
+//!   filter), one for the real drone (`fls fly --position-source camera`) and the simulated one
+//!   (`fls illuminate --localization camera`).
 //! - [`shm`]: the original's shared-memory record (DESIGN §3).
 //! - [`source`]: the [`FrameSource`] trait and [`FileSource`] (PNG/PGM files and folders);
 //!   [`v4l2`]: a Linux V4L2 camera source (cargo feature `v4l2`).
@@ -54,11 +56,11 @@ pub mod identify;
 pub mod kalman;
 pub mod localizer;
 pub mod output;
+pub mod pipeline;
 pub mod pose;
 pub mod render;
 pub mod shm;
 pub mod source;
-pub mod tracker;
 pub mod v4l2;
 
 pub use blobs::{Blob, BlobDetector, BlobParams, Detection};
@@ -70,4 +72,3 @@ pub use localizer::{AttitudePrior, Localizer, LocalizerOutput, LocalizerParams, 
 pub use pose::Pose;
 pub use shm::ShmRecord;
 pub use source::{FileSource, Frame, FrameSource, GrayFrame};
-pub use tracker::{Tracker, TrackerOutput};
