@@ -254,22 +254,36 @@ impl BlobDetector {
                 });
                 self.cur.push(Run { x0: x0 as u32, x1: (x - 1) as u32, label });
             }
-            // 8-connectivity: runs [a, b] and [c, d] on adjacent rows touch when a <= d + 1 and
-            // c <= b + 1. Both lists are sorted, so one merge pass suffices.
-            let mut j = 0usize;
-            for i in 0..self.cur.len() {
-                let r = self.cur[i];
-                while j < self.prev.len() && self.prev[j].x1 + 1 < r.x0 {
-                    j += 1;
-                }
-                let mut k = j;
-                while k < self.prev.len() && self.prev[k].x0 <= r.x1 + 1 {
-                    union(&mut self.comps, r.label, self.prev[k].label);
-                    k += 1;
-                }
-            }
-            std::mem::swap(&mut self.prev, &mut self.cur);
+            self.join_previous_row();
         }
+        self.keep_blobs(frame)
+    }
+
+    /// Joins the current row's runs with the touching runs of the row above, then makes the
+    /// current row the previous one. 8-connectivity: runs [a, b] and [c, d] on adjacent rows touch
+    /// when a <= d + 1 and c <= b + 1. Both lists are sorted, so one merge pass suffices.
+    #[inline]
+    fn join_previous_row(&mut self) {
+        let mut j = 0usize;
+        for i in 0..self.cur.len() {
+            let r = self.cur[i];
+            while j < self.prev.len() && self.prev[j].x1 + 1 < r.x0 {
+                j += 1;
+            }
+            let mut k = j;
+            while k < self.prev.len() && self.prev[k].x0 <= r.x1 + 1 {
+                union(&mut self.comps, r.label, self.prev[k].label);
+                k += 1;
+            }
+        }
+        std::mem::swap(&mut self.prev, &mut self.cur);
+    }
+
+    /// The components that pass the filters (away from the border, large enough as a polygon),
+    /// as blobs; `Flooded` when there are more than `max_blobs`.
+    fn keep_blobs(&mut self, frame: &GrayView<'_>) -> Detection {
+        let thr = self.params.threshold;
+        let (w, h) = (frame.width(), frame.height());
         let m = self.params.border_margin_px as u32;
         for i in 0..self.comps.len() {
             if self.comps[i].parent != i as u32 {

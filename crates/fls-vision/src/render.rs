@@ -73,6 +73,55 @@ pub fn led_pixels(config: &CameraConfig, pose: &Pose) -> Vec<Option<Point2<f64>>
     config.marker_points_m.iter().map(|p| config.camera.project(&pose.to_camera(p))).collect()
 }
 
+/// How one LED spot is drawn: a Gaussian of `sigma` px, smeared along the motion by averaging it
+/// over `taps` positions, inside a square window of `reach` px around its centre.
+#[derive(Debug, Clone, Copy)]
+struct SpotShape {
+    sigma: f64,
+    reach: f64,
+    taps: usize,
+    smear_px: (f64, f64),
+    peak_dn: f64,
+}
+
+impl SpotShape {
+    fn of(params: &RenderParams) -> Self {
+        let sigma = params.sigma_px.max(0.05);
+        let reach = (4.0 * sigma).ceil() + params.smear_px.0.abs().max(params.smear_px.1.abs()).ceil();
+        // Smear: average the spot over 9 positions along the motion.
+        let taps = if params.smear_px == (0.0, 0.0) { 1 } else { 9 };
+        SpotShape { sigma, reach, taps, smear_px: params.smear_px, peak_dn: params.peak_dn }
+    }
+
+    /// The window `(x0, y0, x1, y1)` (inclusive) the spot centred at `c` draws into, `None` when
+    /// it is not drawable (not finite, or wholly outside the frame).
+    fn window(&self, c: &Point2<f64>, width: usize, height: usize) -> Option<(usize, usize, usize, usize)> {
+        if !(c.x.is_finite() && c.y.is_finite()) || width == 0 || height == 0 {
+            return None;
+        }
+        let x0 = (c.x - self.reach).floor().max(0.0) as usize;
+        let y0 = (c.y - self.reach).floor().max(0.0) as usize;
+        let x1 = ((c.x + self.reach).ceil().min(width as f64 - 1.0)).max(-1.0) as isize;
+        let y1 = ((c.y + self.reach).ceil().min(height as f64 - 1.0)).max(-1.0) as isize;
+        if x1 < x0 as isize || y1 < y0 as isize {
+            return None;
+        }
+        Some((x0, y0, x1 as usize, y1 as usize))
+    }
+
+    /// What the spot centred at `c` adds to pixel (x, y), DN.
+    fn dn_at(&self, c: &Point2<f64>, x: usize, y: usize) -> f32 {
+        let mut v = 0.0;
+        for k in 0..self.taps {
+            let f = if self.taps == 1 { 0.0 } else { k as f64 / (self.taps - 1) as f64 - 0.5 };
+            let dx = x as f64 - (c.x + f * self.smear_px.0);
+            let dy = y as f64 - (c.y + f * self.smear_px.1);
+            v += (-(dx * dx + dy * dy) / (2.0 * self.sigma * self.sigma)).exp();
+        }
+        (self.peak_dn * v / self.taps as f64) as f32
+    }
+}
+
 /// Renders a `width`×`height` frame of the marker seen from `pose`, noise seeded by `seed`.
 pub fn render(
     config: &CameraConfig,
@@ -85,32 +134,13 @@ pub fn render(
     let mut acc = vec![params.background_dn as f32; width * height];
     let mut spots: Vec<Point2<f64>> = led_pixels(config, pose).into_iter().flatten().collect();
     spots.extend(params.distractors_px.iter().copied());
-    let sigma = params.sigma_px.max(0.05);
-    let reach = (4.0 * sigma).ceil() + params.smear_px.0.abs().max(params.smear_px.1.abs()).ceil();
-    // Smear: average the spot over 9 positions along the motion.
-    let taps = if params.smear_px == (0.0, 0.0) { 1 } else { 9 };
+    let shape = SpotShape::of(params);
     let mut touched = vec![false; if params.full_frame_noise { 0 } else { width * height }];
     for c in &spots {
-        if !(c.x.is_finite() && c.y.is_finite()) {
-            continue;
-        }
-        let x0 = (c.x - reach).floor().max(0.0) as usize;
-        let y0 = (c.y - reach).floor().max(0.0) as usize;
-        let x1 = ((c.x + reach).ceil().min(width as f64 - 1.0)).max(-1.0) as isize;
-        let y1 = ((c.y + reach).ceil().min(height as f64 - 1.0)).max(-1.0) as isize;
-        if x1 < x0 as isize || y1 < y0 as isize {
-            continue;
-        }
-        for y in y0..=y1 as usize {
-            for x in x0..=x1 as usize {
-                let mut v = 0.0;
-                for k in 0..taps {
-                    let f = if taps == 1 { 0.0 } else { k as f64 / (taps - 1) as f64 - 0.5 };
-                    let dx = x as f64 - (c.x + f * params.smear_px.0);
-                    let dy = y as f64 - (c.y + f * params.smear_px.1);
-                    v += (-(dx * dx + dy * dy) / (2.0 * sigma * sigma)).exp();
-                }
-                acc[y * width + x] += (params.peak_dn * v / taps as f64) as f32;
+        let Some((x0, y0, x1, y1)) = shape.window(c, width, height) else { continue };
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                acc[y * width + x] += shape.dn_at(c, x, y);
                 if !params.full_frame_noise {
                     touched[y * width + x] = true;
                 }
@@ -201,27 +231,10 @@ impl Renderer {
         self.spots.clear();
         self.spots.extend(led_pixels(config, pose).into_iter().flatten());
         self.spots.extend(params.distractors_px.iter().copied());
-        let sigma = params.sigma_px.max(0.05);
-        let reach = (4.0 * sigma).ceil() + params.smear_px.0.abs().max(params.smear_px.1.abs()).ceil();
-        let taps = if params.smear_px == (0.0, 0.0) { 1 } else { 9 };
-        // The same windows as `render`, one per drawable spot (a window per spot, in spot order).
-        let mut windows: Vec<Option<(usize, usize, usize, usize)>> = Vec::with_capacity(self.spots.len());
-        // (One small allocation per frame, a handful of entries.)
-        for c in &self.spots {
-            if !(c.x.is_finite() && c.y.is_finite()) || width == 0 || height == 0 {
-                windows.push(None);
-                continue;
-            }
-            let x0 = (c.x - reach).floor().max(0.0) as usize;
-            let y0 = (c.y - reach).floor().max(0.0) as usize;
-            let x1 = ((c.x + reach).ceil().min(width as f64 - 1.0)).max(-1.0) as isize;
-            let y1 = ((c.y + reach).ceil().min(height as f64 - 1.0)).max(-1.0) as isize;
-            if x1 < x0 as isize || y1 < y0 as isize {
-                windows.push(None);
-                continue;
-            }
-            windows.push(Some((x0, y0, x1 as usize, y1 as usize)));
-        }
+        let shape = SpotShape::of(params);
+        // The same windows as `render`, one per spot, in spot order (one small allocation per
+        // frame, a handful of entries).
+        let windows: Vec<_> = self.spots.iter().map(|c| shape.window(c, width, height)).collect();
         let Some(ymin) = windows.iter().flatten().map(|w| w.1).min() else {
             return &self.frame;
         };
@@ -260,14 +273,7 @@ impl Renderer {
                         if x < w.0 || x > w.2 || y < w.1 || y > w.3 {
                             continue;
                         }
-                        let mut v = 0.0;
-                        for k in 0..taps {
-                            let f = if taps == 1 { 0.0 } else { k as f64 / (taps - 1) as f64 - 0.5 };
-                            let dx = x as f64 - (c.x + f * params.smear_px.0);
-                            let dy = y as f64 - (c.y + f * params.smear_px.1);
-                            v += (-(dx * dx + dy * dy) / (2.0 * sigma * sigma)).exp();
-                        }
-                        acc += (params.peak_dn * v / taps as f64) as f32;
+                        acc += shape.dn_at(c, x, y);
                     }
                     let noisy = f64::from(acc) + params.read_noise_dn * rng.normal();
                     self.frame.data[y * width + x] = noisy.round().clamp(0.0, 255.0) as u8;

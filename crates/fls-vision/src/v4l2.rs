@@ -198,6 +198,54 @@ fn camera_err(device: &Path, reason: impl Into<String>) -> VisionError {
     VisionError::Camera { device: device.to_path_buf(), reason: reason.into() }
 }
 
+/// Opens `path` and checks that it is a single-planar V4L2 capture device with streaming I/O.
+#[cfg(feature = "v4l2")]
+fn open_capture_device(path: &Path) -> Result<linuxvideo::Device> {
+    use linuxvideo::{CapabilityFlags, Device};
+    let dev = Device::open(path).map_err(|e| {
+        camera_err(
+            path,
+            match e.kind() {
+                std::io::ErrorKind::NotFound => {
+                    "no such device (is the camera connected and its driver loaded? see `ls /dev/video*`)"
+                        .to_string()
+                }
+                std::io::ErrorKind::PermissionDenied => {
+                    "permission denied (is the user in the `video` group?)".to_string()
+                }
+                _ if e.raw_os_error() == Some(ENOTTY) => "not a V4L2 device".to_string(),
+                _ => format!("cannot open: {e}"),
+            },
+        )
+    })?;
+    let caps = dev
+        .capabilities()
+        .map_err(|e| camera_err(path, format!("querying capabilities: {e}")))?
+        .device_capabilities();
+    if !caps.contains(CapabilityFlags::VIDEO_CAPTURE) {
+        let why = if caps.contains(CapabilityFlags::VIDEO_CAPTURE_MPLANE) {
+            "a multi-planar capture device, which is not supported (use the single-planar node)"
+        } else {
+            "not a video capture device"
+        };
+        return Err(camera_err(path, why));
+    }
+    if !caps.contains(CapabilityFlags::STREAMING) {
+        return Err(camera_err(path, "the device has no streaming I/O"));
+    }
+    Ok(dev)
+}
+
+/// The formats a device offers, for messages: `GREY, YUYV`, or `none`.
+#[cfg(feature = "v4l2")]
+fn formats_text(offered: &[[u8; 4]]) -> String {
+    if offered.is_empty() {
+        "none".to_string()
+    } else {
+        offered.iter().map(|f| fourcc_text(*f)).collect::<Vec<_>>().join(", ")
+    }
+}
+
 /// Linux's ENOTTY: the ioctl is not for this kind of file (not a V4L2 node).
 #[cfg(feature = "v4l2")]
 const ENOTTY: i32 = 25;
@@ -213,53 +261,17 @@ impl V4l2Source {
     /// offers no accepted format (the error lists the ones it offers), or refuses the size.
     pub fn open(device: impl AsRef<Path>, params: &CaptureParams) -> Result<Self> {
         use linuxvideo::format::{PixFormat, PixelFormat};
-        use linuxvideo::{BufType, CapabilityFlags, Device, Fract};
+        use linuxvideo::{BufType, Fract};
 
         params.validate()?;
         let path = device.as_ref();
-        let dev = Device::open(path).map_err(|e| {
-            camera_err(
-                path,
-                match e.kind() {
-                    std::io::ErrorKind::NotFound => {
-                        "no such device (is the camera connected and its driver loaded? see `ls /dev/video*`)"
-                            .to_string()
-                    }
-                    std::io::ErrorKind::PermissionDenied => {
-                        "permission denied (is the user in the `video` group?)".to_string()
-                    }
-                    _ if e.raw_os_error() == Some(ENOTTY) => "not a V4L2 device".to_string(),
-                    _ => format!("cannot open: {e}"),
-                },
-            )
-        })?;
-        let caps = dev
-            .capabilities()
-            .map_err(|e| camera_err(path, format!("querying capabilities: {e}")))?
-            .device_capabilities();
-        if !caps.contains(CapabilityFlags::VIDEO_CAPTURE) {
-            let why = if caps.contains(CapabilityFlags::VIDEO_CAPTURE_MPLANE) {
-                "a multi-planar capture device, which is not supported (use the single-planar node)"
-            } else {
-                "not a video capture device"
-            };
-            return Err(camera_err(path, why));
-        }
-        if !caps.contains(CapabilityFlags::STREAMING) {
-            return Err(camera_err(path, "the device has no streaming I/O"));
-        }
+        let dev = open_capture_device(path)?;
         let offered: Vec<[u8; 4]> = dev
             .formats(BufType::VIDEO_CAPTURE)
             .map(|f| f.map(|f| f.pixel_format().as_fourcc()))
             .collect::<std::io::Result<_>>()
             .map_err(|e| camera_err(path, format!("listing formats: {e}")))?;
-        let offered_text = || {
-            if offered.is_empty() {
-                "none".to_string()
-            } else {
-                offered.iter().map(|f| fourcc_text(*f)).collect::<Vec<_>>().join(", ")
-            }
-        };
+        let offered_text = || formats_text(&offered);
         let fourcc = choose_fourcc(&offered).ok_or_else(|| {
             camera_err(
                 path,
