@@ -13,6 +13,9 @@ use std::io::Read;
 
 use serde::{Deserialize, Serialize};
 
+mod boxplot;
+pub use boxplot::boxplot_svg;
+
 use crate::stats;
 use crate::StudyError;
 
@@ -383,7 +386,32 @@ pub fn analyze(rows: &[ResponseRow], acc: &Acceptance) -> Report {
         table.push(counts);
         letters.insert(l.clone(), stats);
     }
+    let chi = stats::chi_square_independence(&table, false);
+    let chi_square = ChiSquareReport {
+        statistic: chi.map(|c| c.statistic),
+        dof: letter_names.len().saturating_sub(1),
+        n: rows.len(),
+        p: chi.map(|c| c.p),
+    };
+    let (subjects, subjects_by_correct) = subjects_by_correct(rows, &correct);
+    let (anova, tukey) = durations_by_sequence(rows, acc);
+    Report {
+        responses: rows.len(),
+        subjects,
+        acceptance: acc.clone(),
+        letters,
+        sequences: sequence_stats(rows, &correct),
+        subjects_by_correct,
+        chi_square,
+        pairwise: pairwise(&letter_names, &table),
+        anova,
+        tukey,
+        conditions: condition_report(rows, &correct),
+    }
+}
 
+/// Per sequence: its subjects, responses, detections and mean durations.
+fn sequence_stats(rows: &[ResponseRow], correct: &[bool]) -> BTreeMap<String, SequenceStats> {
     let mut sequences = BTreeMap::new();
     let seq_names: BTreeSet<String> = rows.iter().map(|r| r.sequence.clone()).collect();
     for s in &seq_names {
@@ -404,26 +432,25 @@ pub fn analyze(rows: &[ResponseRow], acc: &Acceptance) -> Report {
             },
         );
     }
+    sequences
+}
 
+/// How many subjects there are, and how many of them read 0, 1, 2, … letters correctly.
+fn subjects_by_correct(rows: &[ResponseRow], correct: &[bool]) -> (usize, BTreeMap<String, usize>) {
     let mut per_subject: BTreeMap<&str, usize> = BTreeMap::new();
-    for (r, &c) in rows.iter().zip(&correct) {
+    for (r, &c) in rows.iter().zip(correct) {
         *per_subject.entry(r.participant_id.as_str()).or_default() += usize::from(c);
     }
     let max_letters = rows.iter().map(|r| r.sequence.chars().count()).max().unwrap_or(0);
-    let mut subjects_by_correct: BTreeMap<String, usize> =
-        (0..=max_letters).map(|k| (k.to_string(), 0)).collect();
+    let mut by_correct: BTreeMap<String, usize> = (0..=max_letters).map(|k| (k.to_string(), 0)).collect();
     for &k in per_subject.values() {
-        *subjects_by_correct.entry(k.to_string()).or_default() += 1;
+        *by_correct.entry(k.to_string()).or_default() += 1;
     }
+    (per_subject.len(), by_correct)
+}
 
-    let chi = stats::chi_square_independence(&table, false);
-    let chi_square = ChiSquareReport {
-        statistic: chi.map(|c| c.statistic),
-        dof: letter_names.len().saturating_sub(1),
-        n: rows.len(),
-        p: chi.map(|c| c.p),
-    };
-
+/// The χ² test (with Yates's correction) of every pair of letters' correct/incorrect counts.
+fn pairwise(letter_names: &BTreeSet<String>, table: &[Vec<f64>]) -> Vec<PairReport> {
     let names: Vec<&String> = letter_names.iter().collect();
     let mut pairwise = Vec::new();
     for i in 0..names.len() {
@@ -437,7 +464,11 @@ pub fn analyze(rows: &[ResponseRow], acc: &Acceptance) -> Report {
             });
         }
     }
+    pairwise
+}
 
+/// One-way ANOVA and Tukey's HSD of the correct answers' durations, grouped by sequence.
+fn durations_by_sequence(rows: &[ResponseRow], acc: &Acceptance) -> (AnovaReport, Vec<TukeyReport>) {
     let groups = correct_durations_by_sequence(rows, acc);
     let group_names: Vec<String> = groups.keys().cloned().collect();
     let samples: Vec<Vec<f64>> = groups.into_values().collect();
@@ -461,136 +492,7 @@ pub fn analyze(rows: &[ResponseRow], acc: &Acceptance) -> Report {
             p: t.p,
         })
         .collect();
-
-    Report {
-        responses: rows.len(),
-        subjects: per_subject.len(),
-        acceptance: acc.clone(),
-        letters,
-        sequences,
-        subjects_by_correct,
-        chi_square,
-        pairwise,
-        anova,
-        tukey,
-        conditions: condition_report(rows, &correct),
-    }
-}
-
-/// Linear-interpolation quantile of sorted data (numpy's default, type 7).
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    let h = (sorted.len() - 1) as f64 * q;
-    let lo = h.floor() as usize;
-    let hi = h.ceil() as usize;
-    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
-}
-
-fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
-
-/// An SVG box plot of `groups` (name → values in seconds): box from the first to the third quartile,
-/// median line, whiskers to the furthest values within 1.5 IQR, points beyond them drawn as outliers.
-pub fn boxplot_svg(groups: &BTreeMap<String, Vec<f64>>, title: &str) -> String {
-    let (w, h) = (640.0_f64, 360.0_f64);
-    let (left, right, top, bottom) = (64.0, 20.0, 40.0, 48.0);
-    let max = groups.values().flatten().copied().fold(0.0_f64, f64::max);
-    let y_max = if max > 0.0 { nice_ceiling(max) } else { 1.0 };
-    let y = |v: f64| top + (h - top - bottom) * (1.0 - v / y_max);
-    let mut out = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {w} {h}\" width=\"{w}\" height=\"{h}\" \
-         font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"#fff\"/>\n\
-         <text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">{}</text>\n",
-        w / 2.0,
-        xml_escape(title)
-    );
-    for i in 0..=5 {
-        let v = y_max * f64::from(i) / 5.0;
-        let yy = y(v);
-        out += &format!(
-            "<line x1=\"{left}\" x2=\"{}\" y1=\"{yy:.1}\" y2=\"{yy:.1}\" stroke=\"#e3e3e3\"/>\
-             <text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{}</text>\n",
-            w - right,
-            left - 6.0,
-            yy + 4.0,
-            trim_number(v)
-        );
-    }
-    out += &format!(
-        "<text x=\"16\" y=\"{:.1}\" transform=\"rotate(-90 16 {:.1})\" text-anchor=\"middle\">duration (s)</text>\n",
-        (top + h - bottom) / 2.0,
-        (top + h - bottom) / 2.0
-    );
-    let n = groups.len().max(1) as f64;
-    let slot = (w - left - right) / n;
-    for (i, (name, values)) in groups.iter().enumerate() {
-        let cx = left + slot * (i as f64 + 0.5);
-        out += &format!(
-            "<text x=\"{cx:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{} (n={})</text>\n",
-            h - bottom + 20.0,
-            xml_escape(name),
-            values.len()
-        );
-        if values.is_empty() {
-            continue;
-        }
-        let mut v = values.clone();
-        v.sort_by(f64::total_cmp);
-        let (q1, med, q3) = (quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75));
-        let iqr = q3 - q1;
-        let lo_fence = q1 - 1.5 * iqr;
-        let hi_fence = q3 + 1.5 * iqr;
-        let whisk_lo = v.iter().copied().find(|&x| x >= lo_fence).unwrap_or(q1);
-        let whisk_hi = v.iter().rev().copied().find(|&x| x <= hi_fence).unwrap_or(q3);
-        let bw = (slot * 0.4).min(80.0);
-        out += &format!(
-            "<line x1=\"{cx:.1}\" x2=\"{cx:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#333\"/>\n\
-             <line x1=\"{:.1}\" x2=\"{:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#333\"/>\n\
-             <line x1=\"{:.1}\" x2=\"{:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#333\"/>\n\
-             <rect x=\"{:.1}\" y=\"{:.1}\" width=\"{bw:.1}\" height=\"{:.1}\" fill=\"#cfe0f5\" stroke=\"#2d5d9f\"/>\n\
-             <line x1=\"{:.1}\" x2=\"{:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#16365f\" stroke-width=\"2\"/>\n",
-            y(whisk_lo),
-            y(whisk_hi),
-            cx - bw / 4.0,
-            cx + bw / 4.0,
-            y(whisk_lo),
-            y(whisk_lo),
-            cx - bw / 4.0,
-            cx + bw / 4.0,
-            y(whisk_hi),
-            y(whisk_hi),
-            cx - bw / 2.0,
-            y(q3),
-            (y(q1) - y(q3)).max(0.5),
-            cx - bw / 2.0,
-            cx + bw / 2.0,
-            y(med),
-            y(med),
-        );
-        for &x in v.iter().filter(|&&x| x < lo_fence || x > hi_fence) {
-            out += &format!(
-                "<circle cx=\"{cx:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"none\" stroke=\"#333\"/>\n",
-                y(x)
-            );
-        }
-    }
-    out += "</svg>\n";
-    out
-}
-
-fn nice_ceiling(x: f64) -> f64 {
-    let mag = 10f64.powf(x.log10().floor());
-    for m in [1.0, 2.0, 2.5, 5.0, 10.0] {
-        if m * mag >= x {
-            return m * mag;
-        }
-    }
-    10.0 * mag
-}
-
-fn trim_number(v: f64) -> String {
-    let s = format!("{v:.1}");
-    s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
+    (anova, tukey)
 }
 
 #[cfg(test)]

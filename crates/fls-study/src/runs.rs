@@ -47,10 +47,51 @@ pub fn letter_stimulus(dir: &Path) -> Result<Option<Stimulus>, StudyError> {
     Ok((!csvs.is_empty()).then_some(Stimulus::FleetFlightLogs { csvs }))
 }
 
+/// The stimuli of one condition (`fls study serve --condition NAME=DIR`): each of the study's
+/// `letters` from its folder in `dir`, an `fls illuminate` run ([`letter_stimulus`]). A letter
+/// without a log is [`StudyError::Input`], which names `what` (the flag as given), the folder and
+/// the letters the study needs.
+pub fn condition_stimuli(
+    what: &str,
+    dir: &Path,
+    letters: &[String],
+) -> Result<BTreeMap<String, Stimulus>, StudyError> {
+    let mut stimuli = BTreeMap::new();
+    for l in letters {
+        let stimulus = letter_stimulus(&dir.join(l))?.ok_or_else(|| StudyError::Input {
+            message: format!(
+                "{what}: no {0}/{l}/flight.csv or {0}/{l}/fls-1/flight.csv (every letter of the study, {1}, needs one)",
+                dir.display(),
+                letters.concat()
+            ),
+        })?;
+        stimuli.insert(l.clone(), stimulus);
+    }
+    Ok(stimuli)
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    #[test]
+    fn a_condition_needs_a_log_for_every_letter_of_the_study() {
+        let root = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(root.path().join("N")).unwrap();
+        std::fs::write(root.path().join("N/flight.csv"), "n").unwrap();
+        let letters = ["N".to_string()];
+        let got = condition_stimuli("--condition one=DIR", root.path(), &letters).unwrap();
+        assert_eq!(got.len(), 1);
+        let letters = ["N".to_string(), "O".to_string()];
+        let err = condition_stimuli("--condition one=DIR", root.path(), &letters).unwrap_err();
+        assert!(matches!(err, StudyError::Input { .. }), "{err:?}");
+        let text = err.to_string();
+        assert!(
+            text.contains("--condition one=DIR") && text.contains("/O/flight.csv") && text.contains("NO"),
+            "{text}"
+        );
+    }
 
     #[test]
     fn letters_are_found_by_their_one_letter_folders_and_fleets_by_their_fls_folders() {

@@ -180,18 +180,9 @@ fn adopt_conditions(db: &Path, specs: &[String]) -> Result<()> {
             .split_once('=')
             .filter(|(n, d)| !n.trim().is_empty() && !d.is_empty())
             .ok_or_else(|| bad_input(format!("--condition {spec:?}: expected NAME=DIR")))?;
-        let dir = Path::new(dir);
-        let mut stimuli = std::collections::BTreeMap::new();
-        for l in &config.letters {
-            let stim = fls_study::runs::letter_stimulus(&dir.join(l)).map_err(lift)?.ok_or_else(|| {
-                bad_input(format!(
-                    "--condition {spec:?}: no {0}/{l}/flight.csv or {0}/{l}/fls-1/flight.csv (every letter of the study, {1}, needs one)",
-                    dir.display(),
-                    config.letters.concat()
-                ))
-            })?;
-            stimuli.insert(l.clone(), stim);
-        }
+        let what = format!("--condition {spec:?}");
+        let stimuli =
+            fls_study::runs::condition_stimuli(&what, Path::new(dir), &config.letters).map_err(lift)?;
         conditions.push((name.trim().to_string(), stimuli));
     }
     match store.adopt_conditions(&conditions).map_err(lift)? {
