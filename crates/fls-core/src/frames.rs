@@ -32,6 +32,40 @@ pub fn letter_velocity_from_ned(v_ned: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(v_ned.y, v_ned.x, -v_ned.z)
 }
 
+/// A place on the Earth: latitude and longitude in degrees, altitude in metres (up).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Geodetic {
+    /// Latitude, degrees north.
+    pub lat_deg: f64,
+    /// Longitude, degrees east.
+    pub lon_deg: f64,
+    /// Altitude, m.
+    pub alt_m: f64,
+}
+
+/// The radius of the flat-earth conversions, m (WGS-84's equatorial radius).
+const EARTH_RADIUS_M: f64 = 6_378_137.0;
+
+/// `p` as a NED point from `reference`, m, on the plane tangent at the reference (north along the
+/// meridian, east scaled by the reference's cos latitude): within 0.1 mm of the ellipsoid over
+/// the few metres an FLS flies.
+pub fn ned_from_geodetic(p: &Geodetic, reference: &Geodetic) -> Point3<f64> {
+    let north = (p.lat_deg - reference.lat_deg).to_radians() * EARTH_RADIUS_M;
+    let east =
+        (p.lon_deg - reference.lon_deg).to_radians() * EARTH_RADIUS_M * reference.lat_deg.to_radians().cos();
+    Point3::new(north, east, reference.alt_m - p.alt_m)
+}
+
+/// The inverse of [`ned_from_geodetic`].
+pub fn geodetic_from_ned(p_ned: &Point3<f64>, reference: &Geodetic) -> Geodetic {
+    Geodetic {
+        lat_deg: reference.lat_deg + (p_ned.x / EARTH_RADIUS_M).to_degrees(),
+        lon_deg: reference.lon_deg
+            + (p_ned.y / (EARTH_RADIUS_M * reference.lat_deg.to_radians().cos())).to_degrees(),
+        alt_m: reference.alt_m - p_ned.z,
+    }
+}
+
 /// What the reference controller sends the flight controller for a localizer record: the
 /// localizer's `(x, y, z)` (the marker in the — levelled — camera frame) becomes NED `(y, −x, −z)`.
 pub fn ned_from_localizer_record(record_xyz: &Vector3<f64>) -> Vector3<f64> {
@@ -83,6 +117,19 @@ pub fn body_from_camera() -> Rotation3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn geodetic_offsets_are_metres_on_the_tangent_plane_and_round_trip() {
+        let home = Geodetic { lat_deg: 60.0, lon_deg: 10.0, alt_m: 100.0 };
+        // 1e-5 degree of latitude is 1.113 m everywhere; of longitude, half that at 60° north.
+        let p = ned_from_geodetic(&Geodetic { lat_deg: 60.00001, lon_deg: 10.00001, alt_m: 101.5 }, &home);
+        assert!((p.x - 1.11319).abs() < 1e-4, "{p}");
+        assert!((p.y - 0.55660).abs() < 1e-4, "{p}");
+        assert!((p.z + 1.5).abs() < 1e-12, "up is minus down: {p}");
+        let q = Point3::new(-2.5, 1.25, -0.8);
+        let back = ned_from_geodetic(&geodetic_from_ned(&q, &home), &home);
+        assert!((back - q).norm() < 1e-9, "{back} vs {q}");
+    }
 
     #[test]
     fn the_marker_lies_east_south_down_and_the_camera_turned_90_degrees() {

@@ -8,11 +8,12 @@ use std::path::{Path, PathBuf};
 use fls_core::files::{new_run_folder, write_atomic};
 use fls_core::flight_log::{write_flight_csv, FlightRow, Phase};
 use fls_core::Trajectory;
+use fls_metric::{delta_traj_lit_mm, delta_traj_mm};
 use serde::Serialize;
 
 use crate::error::OffboardError;
 use crate::fleet::FleetReport;
-use crate::mavlink_vehicle::AppliedTuning;
+use crate::mavlink_vehicle::{AppliedTuning, TruthStats};
 use crate::mission::{Failsafe, MissionConfig, MissionReport};
 use crate::summary::{
     summarize, trajectory_window_s, write_summary, FlownRecord, Localization, RunContext, RunSummary,
@@ -84,10 +85,14 @@ pub struct FlyRecord {
     pub tuning: AppliedTuning,
     /// Unix time of the log's t = 0, s.
     pub start_unix_s: f64,
+    /// Whether the rows' true positions came from the endpoint (SIM_STATE) and how often not.
+    pub truth: TruthStats,
 }
 
 /// Writes one vehicle's `flight.csv` and `summary.json` into `dir` and returns the summary. The
-/// positions are what the flight controller reported; the run has no seed (a real flight).
+/// positions are the endpoint's truth where it sent one (SITL, `fls sim serve`), else what the
+/// flight controller reported; the Δ_Traj of the estimate is in the summary either way. The run
+/// has no seed (a real flight).
 pub fn write_flight_log(
     dir: &Path,
     report: &MissionReport,
@@ -108,8 +113,21 @@ pub fn write_flight_log(
     };
     let mut summary = summarize(report, trajectory, &context);
     summary.trajectory_window_s = trajectory_window_s(rows);
+    let true_positions = record.truth.reads > 0;
+    let (delta_traj_estimate_mm, delta_traj_estimate_lit_mm) = if true_positions {
+        let estimates: Vec<FlightRow> = rows
+            .iter()
+            .map(|r| FlightRow { x_m: r.est_x_m, y_m: r.est_y_m, z_m: r.est_z_m, ..r.clone() })
+            .collect();
+        (delta_traj_mm(&estimates, trajectory).ok(), delta_traj_lit_mm(&estimates, trajectory).ok())
+    } else {
+        (summary.delta_traj_mm, summary.delta_traj_lit_mm)
+    };
     summary.flown = Some(FlownRecord {
-        positions: "as the flight controller reports them (LOCAL_POSITION_NED)".into(),
+        positions: positions_text(&record.truth),
+        true_positions,
+        delta_traj_estimate_mm,
+        delta_traj_estimate_lit_mm,
         statustext: statustexts.to_vec(),
         start_unix_s: record.start_unix_s,
         fc_params_set: record.tuning.changes.clone(),
@@ -118,6 +136,24 @@ pub fn write_flight_log(
     write_summary(&path, &summary)
         .map_err(|source| OffboardError::Write { what: format!("writing {}", path.display()), source })?;
     Ok(summary)
+}
+
+/// Where the log's positions (`x_m`…`z_m`) come from, as the summary says it.
+fn positions_text(truth: &TruthStats) -> String {
+    if truth.reads == 0 {
+        return "as the flight controller reports them (LOCAL_POSITION_NED)".into();
+    }
+    let mut text =
+        "the endpoint's true position (SIM_STATE), anchored to the flight controller's estimate on the \
+                    ground; est_*: the estimate (LOCAL_POSITION_NED)"
+            .to_string();
+    if truth.stale_reads > 0 {
+        text += &format!(
+            "; {} state reads found SIM_STATE stale (over 0.5 s old): their rows hold the estimate",
+            truth.stale_reads
+        );
+    }
+    text
 }
 
 /// A vehicle of a fleet flight, as its summary names it.

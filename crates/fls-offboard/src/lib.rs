@@ -41,6 +41,7 @@ pub mod mavlink_vehicle;
 pub mod mission;
 pub mod odometry;
 pub mod preflight;
+pub mod sortie;
 pub mod sources;
 pub mod summary;
 pub mod tracking;

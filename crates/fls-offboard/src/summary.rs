@@ -153,8 +153,19 @@ pub struct RunSummary {
 /// What `fls fly` adds to a flight's summary.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FlownRecord {
-    /// Where the logged positions come from (the flight controller's estimate, not the truth).
+    /// Where the logged positions come from: the flight controller's estimate, or the endpoint's
+    /// true position where it sends one (SIM_STATE).
     pub positions: String,
+    /// Whether `x_m`…`z_m` hold the endpoint's true position (then `delta_traj_mm` is the true
+    /// path's); else they hold the estimate.
+    #[serde(default)]
+    pub true_positions: bool,
+    /// Δ_Traj of the flight controller's estimate (the `est_*` columns), mm.
+    #[serde(default)]
+    pub delta_traj_estimate_mm: Option<f64>,
+    /// Its lit form, mm.
+    #[serde(default)]
+    pub delta_traj_estimate_lit_mm: Option<f64>,
     /// The flight controller's STATUSTEXT messages, in order.
     pub statustext: Vec<String>,
     /// The Unix time of the log's t = 0, s (to match a motion-capture log).

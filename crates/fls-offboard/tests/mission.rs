@@ -368,6 +368,9 @@ fn golden_n_summary_has_small_delta_traj() {
     s.trajectory_window_s = Some(window);
     s.flown = Some(fls_offboard::summary::FlownRecord {
         positions: "as the flight controller reports them".into(),
+        true_positions: false,
+        delta_traj_estimate_mm: Some(12.5),
+        delta_traj_estimate_lit_mm: None,
         statustext: vec!["EKF3 IMU0 origin set".into()],
         start_unix_s: 1.7e9,
         fc_params_set: vec![fls_offboard::summary::ParamChange {

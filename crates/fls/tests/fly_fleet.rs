@@ -102,7 +102,17 @@ fn two_sim_serve_endpoints_fly_one_letter_together_and_keep_apart() {
         for f in ["flight.csv", "summary.json", "mavlink.tlog"] {
             assert!(log.join(format!("fls-{i}/{f}")).is_file(), "fls-{i}/{f} missing");
         }
+        // Each simulator sent its truth (SIM_STATE) on its own link: each log holds its true path
+        // and both Δ_Traj figures are printed.
+        let one = json(&log.join(format!("fls-{i}/summary.json")));
+        assert_eq!(one["true_positions"], true, "{one}");
+        assert!(one["delta_traj_estimate_mm"].as_f64().is_some_and(|v| v > 0.0), "{one}");
+        assert!(
+            t.contains(&format!("fls fly: FLS {i}: Δ_Traj of the flight controller's position estimate")),
+            "{t}"
+        );
     }
+    assert_eq!(t.matches("of the true path").count(), 2, "{t}");
     // The true positions of both simulators, matched in Unix time: never closer than the rule.
     let (a, b) = (vicon(&dir.path().join("sim-1")), vicon(&dir.path().join("sim-2")));
     assert!(a.len() > 100 && b.len() > 100, "{} and {} vicon samples", a.len(), b.len());

@@ -115,6 +115,22 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
     assert!(m.status.success(), "{}", text(&m));
     let metric: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
     let flown = find_number(&metric, "delta_traj_mm").expect("delta_traj_mm in fls metric --json");
+    // The endpoint sent its truth (SIM_STATE): the log's positions are the true path, whose Δ_Traj
+    // agrees with the motion-capture log's (11 mm latitude steps and other sample times aside), and
+    // the estimate's Δ_Traj is printed and kept beside it.
+    assert_eq!(summary["true_positions"], true, "{summary}");
+    let by_sim_state = summary["delta_traj_mm"].as_f64().unwrap();
+    let estimate = summary["delta_traj_estimate_mm"].as_f64().unwrap();
+    eprintln!("Δ_Traj true path by SIM_STATE {by_sim_state:.2} mm, by vicon.json {flown:.2} mm, estimate {estimate:.2} mm");
+    assert!(
+        (by_sim_state - flown).abs() <= 0.15 * flown + 1.0,
+        "SIM_STATE {by_sim_state:.1} vs vicon {flown:.1} mm"
+    );
+    assert!(
+        estimate > 0.0 && (estimate - by_sim_state).abs() > 1e-6,
+        "estimate {estimate} is its own figure"
+    );
+    assert!(text(&out).contains(&format!("of the true path {by_sim_state:.1} mm")), "{}", text(&out));
     let ill_dir = dir.path().join("ill");
     let i = Command::new(fls())
         .args([

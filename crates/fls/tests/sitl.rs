@@ -35,17 +35,18 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use fls_core::flight_log::{ViconFrame, ViconLog};
-use fls_core::frames::{letter_from_ned, localizer_record_from_ned, DEFAULT_TAKEOFF_ALTITUDE_M};
+use fls_core::frames::{
+    letter_from_ned, localizer_record_from_ned, ned_from_geodetic, Geodetic, DEFAULT_TAKEOFF_ALTITUDE_M,
+};
 use fls_core::shm::{encode_record, LocalizerRecord};
 use fls_core::trajectory::Trajectory;
 use fls_offboard::link::{encode, FrameReader};
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
-use nalgebra::{Point3, Vector3};
+use nalgebra::Point3;
 
 /// SITL's home: `fls fly`'s default EKF origin (any fixed place works indoors).
 const HOME: (f64, f64, f64) = (34.0205, -118.2856, 70.0);
-const EARTH_RADIUS_M: f64 = 6_378_137.0;
 
 /// The SITL binary and its defaults, or a panic that says what to set (an opt-in test that was
 /// asked to run must not pass without its peer).
@@ -203,9 +204,8 @@ fn truth_thread(port: u16, shm: PathBuf, truth: Arc<Mutex<Truth>>, stop: Arc<Ato
         let a0 = *alt0.get_or_insert(alt);
         // Flat earth around SITL's home; down from the height the vehicle started at, so that the
         // record says z = 0 on the ground (NOTES.md's height-datum trap).
-        let north = (lat - HOME.0).to_radians() * EARTH_RADIUS_M;
-        let east = (lon - HOME.1).to_radians() * EARTH_RADIUS_M * HOME.0.to_radians().cos();
-        let ned = Vector3::new(north, east, -(alt - a0));
+        let home = Geodetic { lat_deg: HOME.0, lon_deg: HOME.1, alt_m: a0 };
+        let ned = ned_from_geodetic(&Geodetic { lat_deg: lat, lon_deg: lon, alt_m: alt }, &home).coords;
         let unix = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64();
         let blackout = {
             let mut t = truth.lock().unwrap();
@@ -329,7 +329,7 @@ fn fly_on_sitl(
             .ok()
             .map(|r| r.delta_traj_m * 1e3)
     });
-    let estimate_mm = summary["delta_traj_mm"].as_f64();
+    let estimate_mm = summary["delta_traj_estimate_mm"].as_f64();
     Flight { out, summary, truth_mm, estimate_mm, max_up_m: truth.max_up_m, sitl_log, elapsed_s }
 }
 
@@ -366,11 +366,19 @@ fn sitl_flies_letters_and_lands() {
                 assert!(text(&f.out).contains("parameters put back"), "{}", text(&f.out));
             }
             let truth_mm = f.truth_mm.expect("a true path in the trajectory window");
+            // `fls fly` asked SITL for SIM_STATE on its own link too: its log's true path and
+            // this test's (SIM_STATE on the second port) are the same flight.
+            assert_eq!(f.summary["true_positions"], true, "{}", f.summary);
+            let fly_truth_mm = f.summary["delta_traj_mm"].as_f64().unwrap();
             println!(
-                "SITL {letter} run {run}: Δ_Traj true path {truth_mm:.1} mm, FC estimate {:.1} mm, top {:.3} m, {:.0} s",
+                "SITL {letter} run {run}: Δ_Traj true path {truth_mm:.1} mm (fls fly's own: {fly_truth_mm:.1}), FC estimate {:.1} mm, top {:.3} m, {:.0} s",
                 f.estimate_mm.unwrap_or(f64::NAN),
                 f.max_up_m,
                 f.elapsed_s
+            );
+            assert!(
+                (fly_truth_mm - truth_mm).abs() <= 0.15 * truth_mm + 1.0,
+                "fls fly's true path {fly_truth_mm:.1} mm vs the second port's {truth_mm:.1} mm"
             );
             // It followed the letter: the paper's own figures are 42–56 mm.
             assert!(truth_mm < 80.0, "{letter}: Δ_Traj of the true path {truth_mm:.1} mm");

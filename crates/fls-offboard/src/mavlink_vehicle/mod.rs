@@ -36,6 +36,7 @@ mod error;
 mod forwarder;
 mod params;
 mod threads;
+mod truth;
 
 pub use crate::odometry::{
     FcAttitude, PositionSample, PositionSource, ShmSource, ODOMETRY_QUALITY_VALID, ODOMETRY_RESET_GAP_S,
@@ -45,6 +46,7 @@ use forwarder::odometry_loop;
 pub use params::AppliedTuning;
 pub(crate) use threads::sleep_until;
 use threads::{heartbeat_loop, read_loop};
+pub use truth::TruthStats;
 
 // ArduPilot's vocabulary (modes, EKF flags, type masks) is fls-core's, shared with `fls sim
 // serve`. With acceleration we keep yaw commanded (0, as the original controller does): NOTES.md
@@ -132,6 +134,8 @@ pub(crate) struct Telemetry {
     statustext: Vec<String>,
     /// When the forwarder last sent a valid position.
     pub(crate) last_position_sent: Option<Instant>,
+    /// The latest SIM_STATE (the endpoint's true location), when it sends one.
+    sim_state: Option<truth::TruthFix>,
     /// Frames received, for tests.
     frames_received: u64,
 }
@@ -178,6 +182,7 @@ pub struct MavlinkVehicle {
     has_source: bool,
     battery_cells: u32,
     tlog: Option<Arc<Tlog>>,
+    truth: truth::TrueTrack,
 }
 
 impl std::fmt::Debug for MavlinkVehicle {
@@ -257,7 +262,19 @@ impl MavlinkVehicle {
                 odometry_loop(source, rate, start, &outbox, &telemetry, &stop);
             }));
         }
-        Self { config, start, telemetry, outbox, stop, threads, led, has_source, battery_cells: 2, tlog }
+        Self {
+            config,
+            start,
+            telemetry,
+            outbox,
+            stop,
+            threads,
+            led,
+            has_source,
+            battery_cells: 2,
+            tlog,
+            truth: Default::default(),
+        }
     }
 
     fn now_s(&self) -> f64 {
@@ -286,6 +303,13 @@ impl MavlinkVehicle {
     /// The STATUSTEXT messages received so far.
     pub fn statustexts(&self) -> Vec<String> {
         lock(&self.telemetry).statustext.clone()
+    }
+
+    /// How many state reads had the endpoint's true position (SIM_STATE: SITL, `fls sim serve`),
+    /// and how many found it stale; all zero when the endpoint sends none (a real flight
+    /// controller).
+    pub fn truth_stats(&self) -> TruthStats {
+        self.truth.stats()
     }
 
     /// Battery cells in use (from `OSD_CELL_COUNT` after [`MavlinkVehicle::prepare`], else 2).
@@ -372,7 +396,7 @@ impl MavlinkVehicle {
         // (<https://mavlink.io/en/messages/common.html#MAV_CMD_SET_MESSAGE_INTERVAL>).
         let fast = (1e6 / self.config.telemetry_rate_hz) as f32;
         for (id, interval_us) in
-            [(32.0, fast), (30.0, fast), (1.0, 2e5), (147.0, 2e5), (193.0, 2e5), (33.0, 2e5)]
+            [(32.0, fast), (30.0, fast), (108.0, fast), (1.0, 2e5), (147.0, 2e5), (193.0, 2e5), (33.0, 2e5)]
         {
             // ArduPilot versions without the command fall back to their SRn_ rates; not fatal.
             let _ = self.command(
@@ -651,7 +675,7 @@ impl Vehicle for MavlinkVehicle {
             mode,
             position_ned_m: t.position_ned_m,
             velocity_ned_mps: t.velocity_ned_mps,
-            true_position_ned_m: None,
+            true_position_ned_m: self.truth.position(t.sim_state.as_ref(), t.position_ned_m, t.armed, now),
             battery_v: t.battery_v.unwrap_or(f64::NAN),
             battery_cells: self.battery_cells,
             position_estimate_age_s: age,

@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use mavlink::dialects::ardupilotmega::*;
 use nalgebra::{Point3, Vector3};
 
+use super::truth::TruthFix;
 use super::{lock, text_of, Outbox, Telemetry};
 use crate::link::{self, FrameReader, Tlog};
 
@@ -71,6 +72,11 @@ pub(super) fn read_loop(
                 t.global_seen = true;
             }
             MavMessage::GPS_GLOBAL_ORIGIN(g) => t.origin_lat_e7 = Some(g.latitude),
+            MavMessage::SIM_STATE(s) => {
+                if let Some(fix) = TruthFix::from_sim_state(s.lat_int, s.lon_int, s.alt, Instant::now()) {
+                    t.sim_state = Some(fix);
+                }
+            }
             MavMessage::STATUSTEXT(s) => {
                 let text = text_of(&s.text[..]);
                 t.statustext.push(text);

@@ -25,7 +25,8 @@
 //!   shared-memory path the built-in localizer is the only source throughout.
 //! - Streams (rates set by MAV_CMD_SET_MESSAGE_INTERVAL or REQUEST_DATA_STREAM): LOCAL_POSITION_NED
 //!   and ATTITUDE at 10 Hz, SYS_STATUS, BATTERY_STATUS and EKF_STATUS_REPORT (once the EKF exists) at
-//!   2 Hz, GLOBAL_POSITION_INT at 4 Hz (latitude 0 without a location).
+//!   2 Hz, GLOBAL_POSITION_INT at 4 Hz (latitude 0 without a location); SIM_STATE (the true
+//!   attitude, velocity and location, as SITL sends it) only when asked for.
 //! - The virtual localizer: the built-in truth-plus-noise source's output is written as the
 //!   reference's shared-memory record (DESIGN §3) with `fls_core::frames::localizer_record_from_ned`,
 //!   so `fls fly --position-source shm` forwards it — the real drone's data path.

@@ -75,7 +75,16 @@ impl Serve {
             config,
             client,
             start: Instant::now(),
-            streams: vec![s(32, 10.0), s(30, 10.0), s(1, 2.0), s(147, 2.0), s(193, 2.0), s(33, 4.0)],
+            // SIM_STATE (108): off until asked for, as on SITL.
+            streams: vec![
+                s(32, 10.0),
+                s(30, 10.0),
+                s(1, 2.0),
+                s(147, 2.0),
+                s(193, 2.0),
+                s(33, 4.0),
+                Stream { id: 108, interval_s: None, next_s: 0.0 },
+            ],
             next_heartbeat_s: 0.0,
             last_custom_mode: MODE_STABILIZE,
             ekf,

@@ -6,17 +6,16 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use fls_core::flight_log::FlightRow;
 use fls_core::params::MotionLimits;
 use fls_core::Trajectory;
 use fls_offboard::camera_source::{CameraSource, CameraStatsHandle};
-use fls_offboard::flight_record::{write_flight_log, Ending, FlyRecord, LogFolder};
-use fls_offboard::link::{Address, Tlog};
-use fls_offboard::mavlink_vehicle::{AppliedTuning, LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
+use fls_offboard::flight_record::LogFolder;
+use fls_offboard::link::Address;
+use fls_offboard::mavlink_vehicle::{PositionSource, ShmSource};
+use fls_offboard::sortie::{Craft, Progress, Sortie};
 use fls_offboard::sources::{LedSpec, PositionSpec};
-use fls_offboard::summary::RunSummary;
 use fls_offboard::tracking::Levers;
-use fls_offboard::{MissionConfig, MissionRunner};
+use fls_offboard::MissionConfig;
 use fls_vision::CameraConfig;
 
 use crate::cmd::sim_options::{check_feasible, FlightVolume, LedOptions};
@@ -184,90 +183,105 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let source = position_source(&args, &args.position_source[0])?;
     let led = led_backend(&args.led)?;
     if args.dry_run {
-        print!(
-            "{}",
-            fls_offboard::preflight::plan_text(
-                &trajectory,
-                &mission,
-                &args.connect[0],
-                &args.trajectory[0].display().to_string(),
-                &args.position_source[0]
-            )
+        let plan = fls_offboard::preflight::plan_text(
+            &trajectory,
+            &mission,
+            &args.connect[0],
+            &what,
+            &args.position_source[0],
         );
+        print!("{plan}");
         return Ok(());
     }
-    let (source, camera_stats) = open_position_source(source, &args)?;
-    let log = LogFolder::open(args.log.as_deref())?;
-    let tlog = Some(Tlog::create(&log.dir.join("mavlink.tlog"))?);
-    let interrupt = interrupt_on_signals()?;
-    let mut vehicle = match MavlinkVehicle::connect(&address, LinkConfig::default(), source, led, tlog) {
-        Ok(v) => v,
-        Err(e) => {
-            log.discard();
-            return Err(e).with_context(|| format!("connecting to {address}"));
-        }
+    let (source, camera) = open_position_source(source, &args)?;
+    let craft = Craft {
+        connect: args.connect[0].clone(),
+        address,
+        trajectory_name: what,
+        trajectory,
+        source,
+        camera,
+        led,
     };
-    eprintln!("fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)");
-    vehicle.prepare_interruptible(&interrupt).context("preparing the flight controller")?;
+    fly(&args, &mission, LogFolder::open(args.log.as_deref())?, vec![craft])
+}
+
+/// Flies the crafts (one, or several together), saying on stderr what happens, and exits with
+/// how the flight ended.
+fn fly(args: &FlyArgs, mission: &MissionConfig, log: LogFolder, crafts: Vec<Craft>) -> Result<()> {
+    let interrupt = interrupt_on_signals()?;
     let levers = fly_levers(&args.levers)?;
-    let tuning = apply_fc_tuning(&vehicle, &levers, "fls fly")?;
-    eprintln!("fls fly: EKF healthy; flying {} pass(es) of {}", args.repeat, trajectory_path.display());
-    // The Unix time of the log's t = 0 (the runner starts its clock at its first state read, now),
-    // so the log can be matched with a motion-capture log such as `fls sim serve --out`'s vicon.json.
-    let start_unix_s = unix_now_s();
-    let mut last_phase = None;
-    let report = MissionRunner::new(mission.clone())
-        .with_interrupt(interrupt.clone())
-        .with_observer(|row: &FlightRow| {
-            if last_phase != Some(row.phase) {
-                last_phase = Some(row.phase);
-                eprintln!(
-                    "fls fly: {:7.2} s  {:<10} {}  {:.2} V",
-                    row.t_s,
-                    row.phase.as_str(),
-                    row.mode,
-                    row.battery_v
-                );
-            }
-        })
-        .fly(&mut vehicle, &trajectory);
-    restore_fc_tuning(&vehicle, &tuning, "fls fly");
-    let report = report.context("flying")?;
-    let statustexts = vehicle.statustexts();
-    let closed = vehicle.close();
-    if let Some(stats) = camera_stats.map(|h| h.stats()) {
-        eprintln!(
+    let sortie = Sortie { mission, levers: &levers, log, interrupt: &interrupt, progress: &show_progress };
+    let ending = sortie.fly(crafts)?;
+    println!("fls fly: {}", crate::exit::of_ending(ending)?);
+    Ok(())
+}
+
+/// Says on stderr what the flight is doing.
+fn show_progress(progress: Progress) {
+    let who = |fls: Option<usize>| fls.map_or("fls fly".to_string(), |i| format!("fls fly: FLS {i}"));
+    let mm = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1} mm"));
+    match progress {
+        Progress::Connected { fls: None, address } => eprintln!(
+            "fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)"
+        ),
+        Progress::Connected { fls: Some(i), address } => {
+            eprintln!("fls fly: FLS {i}: connected to {address}; waiting for heartbeat, origin, EKF")
+        }
+        Progress::Tuned { fls, applied } => {
+            eprintln!("{}: set for this flight: {}", who(fls), applied.describe())
+        }
+        Progress::Flying { passes, trajectory: Some(path), .. } => {
+            eprintln!("fls fly: EKF healthy; flying {passes} pass(es) of {path}")
+        }
+        Progress::Flying { vehicles, passes, trajectory: None } => {
+            eprintln!("fls fly: {vehicles} flight controllers ready; flying {passes} pass(es) together")
+        }
+        Progress::Phase { fls, row } => eprintln!(
+            "{}{:7.2} s  {:<10} {}  {:.2} V",
+            fls.map_or("fls fly: ".to_string(), |i| format!("fls fly: FLS {i} ")),
+            row.t_s,
+            row.phase.as_str(),
+            row.mode,
+            row.battery_v
+        ),
+        Progress::Restored { fls } => eprintln!("{}: flight-controller parameters put back", who(fls)),
+        Progress::NotRestored { fls, error, by_hand } => eprintln!(
+            "{}: warning: could not put the parameters back ({error}); set them by hand: {}",
+            who(fls),
+            by_hand.join(", ")
+        ),
+        Progress::Camera { stats } => eprintln!(
             "fls fly: camera: {} frames, {} localized ({} with the flight controller's attitude){}",
             stats.frames,
             stats.localized,
             stats.with_prior,
             stats.error.map(|e| format!("; stopped: {e}")).unwrap_or_default()
-        );
+        ),
+        Progress::Logged { fls, summary, dir } => {
+            let (estimate, estimate_lit, truth) = match &summary.flown {
+                Some(f) => (f.delta_traj_estimate_mm, f.delta_traj_estimate_lit_mm, f.true_positions),
+                None => (summary.delta_traj_mm, summary.delta_traj_lit_mm, false),
+            };
+            // The true path's where the endpoint sent it (SIM_STATE: SITL, fls sim serve).
+            let true_path = if truth {
+                format!(
+                    ", of the true path {} (lit: {})",
+                    mm(summary.delta_traj_mm),
+                    mm(summary.delta_traj_lit_mm)
+                )
+            } else {
+                String::new()
+            };
+            eprintln!(
+                "{}: Δ_Traj of the flight controller's position estimate {} (lit: {}){true_path}; log in {}",
+                who(fls),
+                mm(estimate),
+                mm(estimate_lit),
+                dir.display()
+            )
+        }
     }
-    let record = FlyRecord { levers: levers.names(), tuning, start_unix_s };
-    let summary = write_flight_log(&log.dir, &report, &trajectory, &statustexts, &record)?;
-    print_delta("fls fly", &summary, &log.dir);
-    closed.context("closing the link")?;
-    exit_with(Ending::of_mission(&report, &mission))
-}
-
-/// A flight's ending as the exit status: 0 flown and landed (said on stdout), 3 a failsafe landed
-/// it, else 1.
-fn exit_with(ending: Ending) -> Result<()> {
-    println!("fls fly: {}", crate::exit::of_ending(ending)?);
-    Ok(())
-}
-
-/// Prints the flight's Δ_Traj (of what the rows hold: the flight controller's estimate over
-/// MAVLink) and where the log is.
-fn print_delta(who: &str, summary: &RunSummary, dir: &Path) {
-    let mm = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1} mm"));
-    eprintln!(
-        "{who}: Δ_Traj of the flight controller's position estimate {} (lit: {}); log in {}",
-        mm(summary.delta_traj_mm),
-        mm(summary.delta_traj_lit_mm),
-        dir.display()
-    );
 }
 
 /// A trajectory file, read and checked.
@@ -303,10 +317,6 @@ fn interrupt_on_signals() -> Result<Arc<AtomicBool>> {
     Ok(interrupt)
 }
 
-fn unix_now_s() -> f64 {
-    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
-}
-
 /// The mission `fls fly` flies.
 fn mission_config(args: &FlyArgs) -> Result<MissionConfig> {
     let mission = MissionConfig {
@@ -317,7 +327,7 @@ fn mission_config(args: &FlyArgs) -> Result<MissionConfig> {
         // inconsistent" on SITL until its IMUs have agreed for a while): keep asking for 20 s
         // instead of the reference's 5.
         arm_attempts: REAL_FC_ARM_ATTEMPTS,
-        tracking: tracking_levers(&args.levers)?,
+        tracking: fly_levers(&args.levers)?.tracking(),
         ..MissionConfig::default()
     };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
@@ -333,41 +343,4 @@ pub(crate) fn fly_levers(list: &str) -> Result<Levers> {
         )));
     }
     Ok(levers)
-}
-
-/// The mission side of `--levers`.
-fn tracking_levers(list: &str) -> Result<fls_offboard::tracking::TrackingConfig> {
-    Ok(fly_levers(list)?.tracking())
-}
-
-/// Sets the flight-controller parameters of the levers (`gains`) before arming, and says so.
-fn apply_fc_tuning(vehicle: &MavlinkVehicle, levers: &Levers, who: &str) -> Result<AppliedTuning> {
-    let tuning = levers.fc_params();
-    if tuning.is_empty() {
-        return Ok(AppliedTuning::default());
-    }
-    let applied = AppliedTuning::apply(vehicle, tuning).with_context(|| {
-        format!("setting the flight controller's parameters of `--levers {}`", levers.names().join(","))
-    })?;
-    eprintln!("{who}: set for this flight: {}", applied.describe());
-    Ok(applied)
-}
-
-/// Puts the parameters of [`apply_fc_tuning`] back (ArduPilot keeps a PARAM_SET across reboots);
-/// when that fails, tells the operator which values to set by hand.
-fn restore_fc_tuning(vehicle: &MavlinkVehicle, tuning: &AppliedTuning, who: &str) {
-    if tuning.changes.is_empty() {
-        return;
-    }
-    match tuning.restore(vehicle) {
-        Ok(()) => eprintln!("{who}: flight-controller parameters put back"),
-        Err(e) => {
-            let by_hand: Vec<String> =
-                tuning.changes.iter().map(|c| format!("{} {}", c.name, c.old)).collect();
-            eprintln!(
-                "{who}: warning: could not put the parameters back ({e}); set them by hand: {}",
-                by_hand.join(", ")
-            );
-        }
-    }
 }

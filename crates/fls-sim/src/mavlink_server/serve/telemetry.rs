@@ -1,8 +1,10 @@
 //! What `fls sim serve` streams: the 1 Hz HEARTBEAT (ArduCopter's base mode), the messages a
 //! ground station asked for at their intervals, and the low-battery warning.
 
+use fls_core::frames::{geodetic_from_ned, Geodetic};
 use fls_core::vehicle::{Vehicle, VehicleState};
 use mavlink::dialects::ardupilotmega::*;
+use nalgebra::Point3;
 
 use super::{Serve, MODE_GUIDED, MODE_LAND};
 
@@ -123,6 +125,7 @@ impl Serve {
                     ..Default::default()
                 })
             }
+            108 => self.sim_state(),
             148 => autopilot_version(),
             _ => return,
         };
@@ -139,12 +142,12 @@ impl Serve {
                 ..Default::default()
             });
         };
-        // Small-offset flat-earth conversion of the local position (metres → 1e-7 degrees).
+        // The local position as an offset from the origin (metres → 1e-7 degrees).
         let p = st.position_ned_m;
-        let dlat = p.x / 6_378_137.0 * 180.0 / std::f64::consts::PI * 1e7;
-        let dlon = p.y / (6_378_137.0 * (f64::from(lat) * 1e-7).to_radians().cos()) * 180.0
-            / std::f64::consts::PI
-            * 1e7;
+        let origin = Geodetic { lat_deg: f64::from(lat) * 1e-7, lon_deg: f64::from(lon) * 1e-7, alt_m: 0.0 };
+        let at = geodetic_from_ned(&Point3::new(p.x, p.y, 0.0), &origin);
+        let dlat = (at.lat_deg - origin.lat_deg) * 1e7;
+        let dlon = (at.lon_deg - origin.lon_deg) * 1e7;
         MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
             time_boot_ms: boot_ms,
             lat: lat + dlat as i32,
@@ -158,6 +161,42 @@ impl Serve {
         })
     }
 }
+
+impl Serve {
+    /// SIM_STATE, as SITL sends it: the true attitude, velocity and location. The simulated world
+    /// lies at [`SIM_LOCATION`] (its NED origin, on the ground), whatever EKF origin a client sets.
+    fn sim_state(&self) -> MavMessage {
+        let t = self.vehicle.truth();
+        let (roll, pitch, yaw) = t.attitude.euler_angles();
+        let q = t.attitude.quaternion();
+        let at = geodetic_from_ned(&t.position_ned_m, &SIM_LOCATION);
+        MavMessage::SIM_STATE(SIM_STATE_DATA {
+            q1: q.w as f32,
+            q2: q.i as f32,
+            q3: q.j as f32,
+            q4: q.k as f32,
+            roll: roll as f32,
+            pitch: pitch as f32,
+            yaw: yaw as f32,
+            lat: at.lat_deg as f32,
+            lon: at.lon_deg as f32,
+            alt: at.alt_m as f32,
+            vn: t.velocity_ned_mps.x as f32,
+            ve: t.velocity_ned_mps.y as f32,
+            vd: t.velocity_ned_mps.z as f32,
+            lat_int: (at.lat_deg * 1e7).round() as i32,
+            lon_int: (at.lon_deg * 1e7).round() as i32,
+            ..Default::default()
+        })
+    }
+}
+
+/// Where the simulated world lies (SIM_STATE's locations): the default EKF origin's place.
+const SIM_LOCATION: Geodetic = Geodetic {
+    lat_deg: fls_core::vehicle::DEFAULT_EKF_ORIGIN.0,
+    lon_deg: fls_core::vehicle::DEFAULT_EKF_ORIGIN.1,
+    alt_m: fls_core::vehicle::DEFAULT_EKF_ORIGIN.2,
+};
 
 /// BATTERY_STATUS of the one pack (cell voltages unknown: the total in the first slot).
 fn battery_status(st: &VehicleState) -> MavMessage {

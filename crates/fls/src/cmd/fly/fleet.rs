@@ -1,25 +1,19 @@
 //! `fls fly` with several vehicles (repeat `--connect` and `--trajectory`): the FLSs of one timed
 //! plan (`fls illuminate --fls K`'s `fls-<i>/trajectory.json`) flown together over MAVLink by
-//! `fls_offboard::fly_together`, logged per FLS in `<log>/fls-<i>/` with a fleet summary beside.
+//! `fls_offboard::sortie`, logged per FLS in `<log>/fls-<i>/` with a fleet summary beside.
 
 use std::path::PathBuf;
-use std::sync::Mutex;
-use std::time::Instant;
 
-use anyhow::{Context, Result};
-use fls_core::flight_log::FlightRow;
+use anyhow::Result;
 use fls_core::Trajectory;
 use fls_mopl::fleet::{check_separation, ClosestApproach};
-use fls_offboard::flight_record::{
-    write_fleet_summary, write_flight_log, Ending, FleetMember, FlyRecord, LogFolder,
-};
-use fls_offboard::fly_together;
-use fls_offboard::link::{Address, Tlog};
-use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle, PositionSource, ShmSource};
+use fls_offboard::flight_record::LogFolder;
+use fls_offboard::link::Address;
+use fls_offboard::mavlink_vehicle::{PositionSource, ShmSource};
+use fls_offboard::sortie::Craft;
 
 use super::{
-    apply_fc_tuning, check_feasible, exit_with, flight_volume, fls_limits, fly_levers, interrupt_on_signals,
-    led_backend, mission_config, print_delta, read_checked_trajectory, restore_fc_tuning, unix_now_s,
+    check_feasible, flight_volume, fls_limits, fly, led_backend, mission_config, read_checked_trajectory,
     FlyArgs,
 };
 use crate::exit::bad_input;
@@ -126,97 +120,22 @@ fn print_plan(fleet: &Fleet, args: &FlyArgs) {
 /// Runs `fls fly` with several vehicles.
 pub(super) fn run(args: &FlyArgs) -> Result<()> {
     let fleet = members(args)?;
-    let members = &fleet.members;
-    let k = members.len();
-    let mission = fls_offboard::MissionConfig { last_pass_return: true, ..mission_config(args)? };
+    let mission = mission_config(args)?;
     if args.dry_run {
         print_plan(&fleet, args);
         return Ok(());
     }
-    let interrupt = interrupt_on_signals()?;
-    let log = LogFolder::open(args.log.as_deref())?;
-    let epoch = Instant::now();
-    let mut vehicles = Vec::with_capacity(k);
-    for (i, m) in members.iter().enumerate() {
-        let dir = log.dir.join(format!("fls-{}", i + 1));
-        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        let tlog = Some(Tlog::create(&dir.join("mavlink.tlog"))?);
-        let source = m.shm.clone().map(|p| Box::new(ShmSource::new(p)) as Box<dyn PositionSource>);
-        let config = LinkConfig { epoch: Some(epoch), ..LinkConfig::default() };
-        match MavlinkVehicle::connect(&m.address, config, source, led_backend(&args.led)?, tlog) {
-            Ok(v) => vehicles.push(v),
-            Err(e) => {
-                drop(vehicles);
-                log.discard();
-                return Err(e).with_context(|| format!("FLS {}: connecting to {}", i + 1, m.address));
-            }
-        }
+    let mut crafts = Vec::with_capacity(fleet.members.len());
+    for (m, trajectory) in fleet.members.into_iter().zip(fleet.trajectories) {
+        crafts.push(Craft {
+            connect: m.connect,
+            address: m.address,
+            trajectory_name: m.path.display().to_string(),
+            trajectory,
+            source: m.shm.map(|p| Box::new(ShmSource::new(p)) as Box<dyn PositionSource>),
+            camera: None,
+            led: led_backend(&args.led)?,
+        });
     }
-    for (i, v) in vehicles.iter_mut().enumerate() {
-        eprintln!(
-            "fls fly: FLS {}: connected to {}; waiting for heartbeat, origin, EKF",
-            i + 1,
-            members[i].address
-        );
-        v.prepare_interruptible(&interrupt)
-            .with_context(|| format!("FLS {}: preparing the flight controller", i + 1))?;
-    }
-    let levers = fly_levers(&args.levers)?;
-    let mut tunings = Vec::with_capacity(k);
-    for (i, v) in vehicles.iter().enumerate() {
-        match apply_fc_tuning(v, &levers, &format!("fls fly: FLS {}", i + 1)) {
-            Ok(t) => tunings.push(t),
-            Err(e) => {
-                for (j, t) in tunings.iter().enumerate() {
-                    restore_fc_tuning(&vehicles[j], t, &format!("fls fly: FLS {}", j + 1));
-                }
-                return Err(e.context(format!("FLS {}", i + 1)));
-            }
-        }
-    }
-    eprintln!("fls fly: {k} flight controllers ready; flying {} pass(es) together", args.repeat);
-    let log_zero_s = epoch.elapsed().as_secs_f64();
-    let start_unix_s = unix_now_s();
-    let phases = Mutex::new(vec![None; k]);
-    let observer = |i: usize, row: &FlightRow| {
-        let mut phases = phases.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        if phases[i] != Some(row.phase) {
-            phases[i] = Some(row.phase);
-            eprintln!(
-                "fls fly: FLS {} {:7.2} s  {:<10} {}  {:.2} V",
-                i + 1,
-                row.t_s,
-                row.phase.as_str(),
-                row.mode,
-                row.battery_v
-            );
-        }
-    };
-    let report =
-        fly_together(&mut vehicles, &fleet.trajectories, &mission, log_zero_s, &interrupt, &observer);
-    for (i, (v, t)) in vehicles.iter().zip(&tunings).enumerate() {
-        restore_fc_tuning(v, t, &format!("fls fly: FLS {}", i + 1));
-    }
-    let report = report.context("flying")?;
-    let mut closing = Vec::with_capacity(k);
-    for (i, v) in vehicles.into_iter().enumerate() {
-        let texts = v.statustexts();
-        closing.push((texts, v.close().with_context(|| format!("FLS {}: closing the link", i + 1))));
-    }
-    let names = levers.names();
-    for (i, ((r, t), tuning)) in report.reports.iter().zip(&fleet.trajectories).zip(tunings).enumerate() {
-        let dir = log.dir.join(format!("fls-{}", i + 1));
-        let record = FlyRecord { levers: names.clone(), tuning, start_unix_s };
-        let summary = write_flight_log(&dir, r, t, &closing[i].0, &record)?;
-        print_delta(&format!("fls fly: FLS {}", i + 1), &summary, &dir);
-    }
-    let named: Vec<FleetMember> = members
-        .iter()
-        .map(|m| FleetMember { connect: m.connect.clone(), trajectory: m.path.display().to_string() })
-        .collect();
-    write_fleet_summary(&log.dir, &report, &named, start_unix_s)?;
-    for (_, closed) in closing {
-        closed?;
-    }
-    exit_with(Ending::of_fleet(&report))
+    fly(args, &mission, LogFolder::open(args.log.as_deref())?, crafts)
 }
