@@ -60,6 +60,27 @@ impl FleetReport {
     }
 }
 
+/// Refuses trajectories that are not on one clock: the FLSs of one timed plan send their setpoints
+/// together, pass for pass, so every trajectory must have the first one's setpoint rate. `names[i]`
+/// names `trajectories[i]` in the message, which gives both names and both rates.
+///
+/// # Errors
+/// The first trajectory whose rate differs from the first one's.
+pub fn check_one_clock(names: &[String], trajectories: &[Trajectory]) -> Result<(), String> {
+    let Some(first) = trajectories.first() else { return Ok(()) };
+    let name = |i: usize| names.get(i).cloned().unwrap_or_else(|| format!("trajectory {}", i + 1));
+    match trajectories.iter().position(|t| (t.fps - first.fps).abs() > 1e-9) {
+        Some(i) => Err(format!(
+            "{}: {} Hz, but {} is {} Hz: the FLSs of one plan share one clock",
+            name(i),
+            trajectories[i].fps,
+            name(0),
+            first.fps
+        )),
+        None => Ok(()),
+    }
+}
+
 /// When a report's failsafe fired: its first row after the trajectory began in which it lands or
 /// heads home early, else its last row.
 fn failsafe_time(report: &MissionReport) -> f64 {
@@ -124,8 +145,8 @@ pub fn fly_fleet<V: Vehicle, E: From<OffboardError>>(
 /// `observer(i, row)` sees every row logged, from the vehicle's thread.
 ///
 /// # Errors
-/// A vehicle count that differs from the trajectories', a bad config or trajectory (checked for
-/// all before any vehicle moves).
+/// A vehicle count that differs from the trajectories', a bad config or trajectory, trajectories at
+/// different setpoint rates ([`check_one_clock`]); all checked before any vehicle moves.
 pub fn fly_together<V: Vehicle + Send>(
     vehicles: &mut [V],
     trajectories: &[Trajectory],
@@ -142,6 +163,7 @@ pub fn fly_together<V: Vehicle + Send>(
         });
     }
     config.validate()?;
+    check_one_clock(&[], trajectories).map_err(|message| OffboardError::InvalidTrajectory { message })?;
     let mut max_tau = 0.0f64;
     for (i, t) in trajectories.iter().enumerate() {
         t.validate(&format!("trajectory {}", i + 1))
@@ -191,4 +213,32 @@ pub fn fly_together<V: Vehicle + Send>(
         .min_by(earliest)
         .or_else(|| failsafes().min_by(earliest));
     Ok(FleetReport { reports, first_failsafe })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    fn at_fps(fps: f64) -> Trajectory {
+        Trajectory {
+            fps,
+            reference_duration_s: 0.0,
+            start_position: nalgebra::Point3::origin(),
+            fragments: Vec::new(),
+            meta: Default::default(),
+        }
+    }
+
+    #[test]
+    fn one_clock_names_the_odd_trajectory_and_both_rates() {
+        let names = ["N.json".to_string(), "O.json".to_string(), "S.json".to_string()];
+        assert_eq!(check_one_clock(&names, &[at_fps(30.0), at_fps(30.0)]), Ok(()));
+        assert_eq!(check_one_clock(&names, &[]), Ok(()));
+        let e = check_one_clock(&names, &[at_fps(30.0), at_fps(30.0), at_fps(20.0)]).unwrap_err();
+        assert_eq!(e, "S.json: 20 Hz, but N.json is 30 Hz: the FLSs of one plan share one clock");
+        // Without names, the trajectories are counted from 1.
+        let e = check_one_clock(&[], &[at_fps(30.0), at_fps(25.0)]).unwrap_err();
+        assert!(e.starts_with("trajectory 2: 25 Hz, but trajectory 1 is 30 Hz"), "{e}");
+    }
 }

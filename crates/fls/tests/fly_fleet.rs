@@ -188,6 +188,28 @@ fn fleet_flags_are_checked_before_connecting() {
     ]);
     assert_eq!(code, Some(2), "{msg}");
     assert!(msg.contains("FLS 1 and FLS 2") && msg.contains("closer than the minimum separation"), "{msg}");
+    // Two setpoint rates: the FLSs of one plan send their setpoints on one clock.
+    let other = dir.path().join("v25.json");
+    let o = Command::new(fls()).args(["plan", "V", "--fps", "25", "-o"]).arg(&other).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let other = other.to_str().unwrap();
+    let (code, msg) = run(&[
+        "--connect",
+        c1,
+        "--connect",
+        c2,
+        "--trajectory",
+        a,
+        "--trajectory",
+        other,
+        "--position-source",
+        "none",
+    ]);
+    assert_eq!(code, Some(2), "{msg}");
+    assert!(
+        msg.contains(&format!("--trajectory {other}: 25 Hz, but {a} is")) && msg.contains("one clock"),
+        "{msg}"
+    );
     // A good pair: the dry run names each vehicle's spot and the separation.
     let (code, msg) = run(&[
         "--connect",

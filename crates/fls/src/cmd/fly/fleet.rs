@@ -67,20 +67,12 @@ fn members(args: &FlyArgs) -> Result<Fleet> {
         let what = path.display().to_string();
         args.led_style.resolve(&mission.led, &what, &trajectory)?;
         check_feasible(&what, &trajectory, &limits, &volume)?;
-        if let (Some(first), Some(first_t)) = (out.first(), trajectories.first()) {
-            let (first, first_t): (&Member, &Trajectory) = (first, first_t);
-            if (trajectory.fps - first_t.fps).abs() > 1e-9 {
-                return Err(bad_input(format!(
-                    "--trajectory {what}: {} Hz, but {} is {} Hz: the FLSs of one plan share one clock",
-                    trajectory.fps,
-                    first.path.display(),
-                    first_t.fps
-                )));
-            }
-        }
         out.push(Member { address, connect: connect.clone(), path: path.clone(), shm });
         trajectories.push(trajectory);
     }
+    let names: Vec<String> = out.iter().map(|m| m.path.display().to_string()).collect();
+    fls_offboard::fleet::check_one_clock(&names, &trajectories)
+        .map_err(|e| bad_input(format!("--trajectory {e}")))?;
     let closest = check_separation(&trajectories, &args.separation.rules())
         .map_err(|e| bad_input(format!("the trajectories flown together: {e}")))?;
     Ok(Fleet { members: out, trajectories, closest })
