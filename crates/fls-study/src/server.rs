@@ -37,7 +37,7 @@ use crate::config::StudyConfig;
 use crate::design;
 use crate::report_html::html_escape;
 use crate::stimulus;
-use crate::store::{NewResponse, Refusal, Store};
+use crate::store::{NewResponse, Refusal, Store, StudySelection};
 use crate::StudyError;
 
 const INDEX_HTML: &str = include_str!("../assets/web/index.html");
@@ -422,27 +422,12 @@ async fn load_analysis(
     q: AnalysisQuery,
 ) -> ApiResult<(Vec<analysis::ResponseRow>, Acceptance, String, StudyConfig)> {
     with_store(st, move |s| {
-        let (current, config) = s.current_study()?;
-        let study = match q.study.as_deref() {
-            Some("all") => None,
-            Some(v) => Some(v.parse::<i64>().map_err(|_| StudyError::InvalidConfig {
-                message: format!("study: {v:?} is not a study id"),
-            })?),
-            None => Some(current),
-        };
-        let config = match study {
-            Some(id) => s.study(id)?,
-            None => config,
-        };
-        let mut acc = config.acceptance.clone();
+        let input = s.analysis_input(StudySelection::parse(q.study.as_deref())?)?;
+        let mut acc = input.acceptance;
         if let Some(e) = q.eight_as_s {
             acc.eight_as_s = e;
         }
-        let title = match study {
-            Some(id) => format!("study {id}: {}", s.study(id)?.name),
-            None => "all studies".to_string(),
-        };
-        Ok((s.responses(study)?, acc, title, config))
+        Ok((input.rows, acc, input.title, input.config))
     })
     .await
 }

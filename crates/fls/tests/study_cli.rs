@@ -147,6 +147,16 @@ fn analyze_reads_the_study_database() {
     assert_eq!(r["letters"]["N"]["mean_confidence_correct"], 4.0);
     let out = fls().args(["study", "analyze", "--study", "9", "--db"]).arg(&db).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--study: no study 9"), "{out:?}");
+    let out = fls().args(["study", "analyze", "--study", "last", "--db"]).arg(&db).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("--study: \"last\" is not a study id or `all`"),
+        "{out:?}"
+    );
+    let out = fls().args(["study", "analyze", "--json", "--study", "all", "--db"]).arg(&db).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(serde_json::from_slice::<Value>(&out.stdout).unwrap()["responses"], 16);
 }
 
 #[test]

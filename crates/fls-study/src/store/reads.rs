@@ -4,10 +4,78 @@
 use rusqlite::{params, OptionalExtension};
 
 use super::{now_ms, parse_conditions, ParticipantRecord, Progress, Store};
-use crate::analysis::ResponseRow;
-use crate::StudyError;
+use crate::analysis::{Acceptance, ResponseRow};
+use crate::{StudyConfig, StudyError};
+
+/// Which studies an analysis reads: the current one, one by id, or every study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StudySelection {
+    /// The current (newest) study.
+    Current,
+    /// The study with this id.
+    One(i64),
+    /// Every study's responses together.
+    All,
+}
+
+impl StudySelection {
+    /// Parses the analysis's `study` option (`fls study analyze --study`, the admin pages'
+    /// `?study=`): absent is the current study, `all` every study, else a study id.
+    ///
+    /// # Errors
+    /// [`StudyError::Input`] naming the value.
+    pub fn parse(text: Option<&str>) -> Result<Self, StudyError> {
+        match text.map(str::trim) {
+            None => Ok(Self::Current),
+            Some("all") => Ok(Self::All),
+            Some(v) => v.parse().map(Self::One).map_err(|_| StudyError::Input {
+                message: format!("study: {v:?} is not a study id or `all`"),
+            }),
+        }
+    }
+}
+
+/// What an analysis reads: the selected studies' responses and the rules that score them.
+#[derive(Debug, Clone)]
+pub struct AnalysisInput {
+    /// The responses, in the export schema.
+    pub rows: Vec<ResponseRow>,
+    /// The selected study's acceptance rules; for every study, the current study's.
+    pub acceptance: Acceptance,
+    /// The selected study's configuration; for every study, the current study's.
+    pub config: StudyConfig,
+    /// `study N: NAME`, or `all studies`.
+    pub title: String,
+}
 
 impl Store {
+    /// The responses of the `selection` and the acceptance rules of the study they belong to, for
+    /// the analysis (`fls study analyze --db`, the admin's analysis pages).
+    ///
+    /// # Errors
+    /// [`StudyError::Input`] for a study id the store does not have; the store's errors.
+    pub fn analysis_input(&self, selection: StudySelection) -> Result<AnalysisInput, StudyError> {
+        let (current, current_config) = self.current_study()?;
+        let (id, config) = match selection {
+            StudySelection::All => (None, current_config),
+            StudySelection::Current => (Some(current), current_config),
+            StudySelection::One(id) if id == current => (Some(id), current_config),
+            StudySelection::One(id) => {
+                let known: Option<i64> = self
+                    .conn
+                    .query_row("SELECT id FROM studies WHERE id = ?1", params![id], |r| r.get(0))
+                    .optional()
+                    .map_err(|e| self.err(e))?;
+                if known.is_none() {
+                    return Err(StudyError::Input { message: format!("study: no study {id}") });
+                }
+                (Some(id), self.study(id)?)
+            }
+        };
+        let title = id.map_or_else(|| "all studies".to_string(), |id| format!("study {id}: {}", config.name));
+        Ok(AnalysisInput { rows: self.responses(id)?, acceptance: config.acceptance.clone(), config, title })
+    }
+
     /// Every response of study `study_id` (all studies when `None`), in participant arrival and
     /// position order, in the export schema.
     pub fn responses(&self, study_id: Option<i64>) -> Result<Vec<ResponseRow>, StudyError> {
@@ -122,5 +190,59 @@ impl Store {
             })
             .optional()
             .map_err(|e| self.err(e))
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use crate::store::NewResponse;
+
+    /// One participant of the current study answering their first letter.
+    fn answer_first(s: &mut Store) {
+        let p = s.create_participant().unwrap();
+        let letter = p.sequence.chars().next().unwrap().to_string();
+        let r = NewResponse {
+            letter: letter.clone(),
+            position: 0,
+            answer: letter,
+            confidence: 3,
+            duration_ms: 900,
+        };
+        s.add_response(&p.id, &r).unwrap().unwrap();
+    }
+
+    #[test]
+    fn analysis_reads_the_selected_study_with_its_own_acceptance() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut s = Store::open(&dir.path().join("s.db")).unwrap();
+        let (first, _) = s.current_study().unwrap();
+        answer_first(&mut s);
+        let mut second = StudyConfig { name: "eights".into(), ..StudyConfig::default() };
+        second.acceptance.eight_as_s = true;
+        let second_id = s.create_study(&second).unwrap();
+        answer_first(&mut s);
+        answer_first(&mut s);
+
+        let current = s.analysis_input(StudySelection::Current).unwrap();
+        assert_eq!((current.rows.len(), current.acceptance.eight_as_s), (2, true));
+        assert_eq!(current.title, format!("study {second_id}: eights"));
+        let old = s.analysis_input(StudySelection::One(first)).unwrap();
+        assert_eq!((old.rows.len(), old.acceptance.eight_as_s), (1, false), "study 1 keeps its own rules");
+        assert!(old.title.starts_with(&format!("study {first}: ")), "{}", old.title);
+        let all = s.analysis_input(StudySelection::All).unwrap();
+        assert_eq!((all.rows.len(), all.acceptance.eight_as_s, all.title.as_str()), (3, true, "all studies"));
+        let missing = s.analysis_input(StudySelection::One(99)).unwrap_err();
+        assert!(missing.is_bad_input() && missing.to_string() == "study: no study 99", "{missing}");
+    }
+
+    #[test]
+    fn study_option_forms() {
+        assert_eq!(StudySelection::parse(None).unwrap(), StudySelection::Current);
+        assert_eq!(StudySelection::parse(Some("all")).unwrap(), StudySelection::All);
+        assert_eq!(StudySelection::parse(Some(" 3 ")).unwrap(), StudySelection::One(3));
+        let e = StudySelection::parse(Some("third")).unwrap_err();
+        assert!(e.is_bad_input() && e.to_string().contains("\"third\" is not a study id or `all`"), "{e}");
     }
 }

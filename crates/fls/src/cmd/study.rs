@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use fls_study::analysis::{self, Acceptance};
+use fls_study::store::StudySelection;
 use fls_study::{Store, StudyError};
 
 use crate::exit::bad_input;
@@ -218,21 +219,14 @@ fn analyze(a: AnalyzeArgs) -> Result<()> {
             return Err(bad_input(format!("--db: {} does not exist", path.display())));
         }
         let store = Store::open(path).map_err(lift)?;
-        let (current, config) = store.current_study().map_err(lift)?;
-        let study = match a.study.as_deref() {
-            None => Some(current),
-            Some("all") => None,
-            Some(v) => Some(
-                v.parse::<i64>()
-                    .map_err(|_| bad_input(format!("--study: {v:?} is not a study id or all")))?,
-            ),
-        };
-        acc = match study {
-            Some(id) if id == current => config.acceptance,
-            Some(id) => store.study(id).map_err(|_| bad_input(format!("--study: no study {id}")))?.acceptance,
-            None => config.acceptance,
-        };
-        store.responses(study).map_err(lift)?
+        // The library's messages name its option `study`: here that is the flag `--study`.
+        let selection = StudySelection::parse(a.study.as_deref()).map_err(|e| bad_input(format!("--{e}")))?;
+        let input = store.analysis_input(selection).map_err(|e| match e {
+            StudyError::Input { .. } => bad_input(format!("--{e}")),
+            other => lift(other),
+        })?;
+        acc = input.acceptance;
+        input.rows
     } else {
         return Err(bad_input("give --db FILE or --csv FILE"));
     };
