@@ -24,6 +24,7 @@
 #![deny(missing_docs)]
 
 pub mod ardupilot;
+pub mod clock;
 pub mod error;
 pub mod files;
 pub mod flight_log;

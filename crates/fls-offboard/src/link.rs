@@ -340,9 +340,7 @@ impl Tlog {
 
     /// Appends one frame with the current Unix time.
     pub fn record(&self, frame: &[u8]) {
-        let us = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_micros() as u64);
+        let us = fls_core::clock::unix_us();
         if let Ok(mut f) = self.file.lock() {
             // A full disk must not stop a flight: the log is best effort, flushed at the end.
             let _ = f.write_all(&us.to_be_bytes()).and_then(|()| f.write_all(frame));

@@ -13,7 +13,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex, PoisonError};
-use std::time::{Instant, SystemTime, UNIX_EPOCH};
+use std::time::Instant;
 
 use fls_core::flight_log::{FlightRow, Phase};
 use fls_core::Trajectory;
@@ -191,7 +191,7 @@ impl Sortie<'_> {
         // The Unix time of the log's t = 0 (the runner starts its clock at its first state read,
         // now), so the log can be matched with a motion-capture log such as `fls sim serve
         // --out`'s vicon.json.
-        let start_unix_s = unix_now_s();
+        let start_unix_s = fls_core::clock::unix_s();
         let phases = PhaseChanges::new(1);
         let report = MissionRunner::new(self.mission.clone())
             .with_interrupt(self.interrupt.clone())
@@ -257,7 +257,7 @@ impl Sortie<'_> {
         }
         (self.progress)(Progress::Flying { vehicles: k, passes: mission.repeat, trajectory: None });
         let log_zero_s = epoch.elapsed().as_secs_f64();
-        let start_unix_s = unix_now_s();
+        let start_unix_s = fls_core::clock::unix_s();
         let phases = PhaseChanges::new(k);
         let observer = |i: usize, row: &FlightRow| phases.report(self.progress, Some(i + 1), row);
         let report =
@@ -348,10 +348,6 @@ impl PhaseChanges {
             progress(Progress::Phase { fls, row });
         }
     }
-}
-
-fn unix_now_s() -> f64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
 }
 
 #[cfg(test)]

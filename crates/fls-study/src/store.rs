@@ -190,10 +190,7 @@ pub struct Store {
 }
 
 fn now_ms() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| i64::try_from(d.as_millis()).unwrap_or(i64::MAX))
-        .unwrap_or(0)
+    fls_core::clock::unix_ms()
 }
 
 impl Store {

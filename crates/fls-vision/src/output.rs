@@ -166,9 +166,7 @@ pub fn localize_frames(
         result.valid += usize::from(out.is_valid());
         writeln!(sink, "{}", json_line(Path::new(frame.name), &out)).map_err(sink_error)?;
         if let Some(shm) = &options.shm {
-            let ts = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0.0, |d| d.as_secs_f64());
+            let ts = fls_core::clock::unix_s();
             write_record(shm, &ShmRecord::from_output(&out, prior, ts))?;
         }
         if options.timing {

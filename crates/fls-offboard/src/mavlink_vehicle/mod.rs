@@ -432,9 +432,7 @@ impl MavlinkVehicle {
     /// an all-zero location: "Location cannot be (0, 0, 0)").
     fn wait_for_location(&mut self, interrupt: &AtomicBool) -> Result<(), MavlinkError> {
         let (lat, lon, alt) = self.config.origin;
-        let unix_us = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_micros() as u64);
+        let unix_us = fls_core::clock::unix_us();
         self.outbox.send(
             "SYSTEM_TIME",
             &MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA { time_unix_usec: unix_us, time_boot_ms: 0 }),

@@ -211,9 +211,7 @@ impl Serve {
         if now >= self.next_vicon_s {
             self.next_vicon_s = now + 0.01;
             let p = letter_from_ned(&self.vehicle.truth().position_ned_m, DEFAULT_TAKEOFF_ALTITUDE_M);
-            let unix = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0.0, |d| d.as_secs_f64());
+            let unix = fls_core::clock::unix_s();
             self.vicon.push(ViconFrame { t_s: unix, tvec: [p.x, p.y, p.z] });
         }
         if now >= self.next_vicon_write_s {
