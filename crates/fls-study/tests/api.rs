@@ -292,6 +292,18 @@ fn admin_creates_a_williams_study_with_a_video_and_the_analysis_follows() {
     assert_eq!(rep["letters"]["O"]["detected"], 1);
     assert_eq!(rep["letters"]["S"]["detected"], 1);
     assert_eq!(rep["letters"]["N"]["detected"], 0);
+    // A study the store does not have, or no id at all, is the request's mistake (422), not the
+    // server's.
+    for (query, message) in [("99", "no study 99"), ("last", "is not a study id")] {
+        let r = client()
+            .get(format!("{base}/api/admin/analysis.json?study={query}"))
+            .bearer_auth(TOKEN)
+            .send()
+            .unwrap();
+        assert_eq!(r.status().as_u16(), 422, "?study={query}");
+        let body = r.text().unwrap();
+        assert!(body.contains(message), "?study={query}: {body}");
+    }
     // Beside people's rates: the machine's reading of each letter's stimulus (issue 15); E is a
     // video here, which has no light path to read.
     assert!(rep["legibility"]["E"].is_null(), "{}", rep["legibility"]);
