@@ -173,19 +173,13 @@ fn fleet_flags_are_checked_before_connecting() {
         run(&[&["--connect", c1, "--connect", c2, "--trajectory", a, "--trajectory", b], &same[..]].concat());
     assert_eq!(code, Some(2), "{msg}");
     assert!(msg.contains("is given for two vehicles"), "{msg}");
+    // Both vehicles, these trajectories, no position source, and `extra`.
+    let pair = |t1: &str, t2: &str, extra: &[&str]| {
+        let base = ["--connect", c1, "--connect", c2, "--trajectory", t1, "--trajectory", t2];
+        run(&[&base[..], &["--position-source", "none"], extra].concat())
+    };
     // The same trajectory twice: both FLSs in one place at once.
-    let (code, msg) = run(&[
-        "--connect",
-        c1,
-        "--connect",
-        c2,
-        "--trajectory",
-        a,
-        "--trajectory",
-        a,
-        "--position-source",
-        "none",
-    ]);
+    let (code, msg) = pair(a, a, &[]);
     assert_eq!(code, Some(2), "{msg}");
     assert!(msg.contains("FLS 1 and FLS 2") && msg.contains("closer than the minimum separation"), "{msg}");
     // Two setpoint rates: the FLSs of one plan send their setpoints on one clock.
@@ -193,37 +187,14 @@ fn fleet_flags_are_checked_before_connecting() {
     let o = Command::new(fls()).args(["plan", "V", "--fps", "25", "-o"]).arg(&other).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
     let other = other.to_str().unwrap();
-    let (code, msg) = run(&[
-        "--connect",
-        c1,
-        "--connect",
-        c2,
-        "--trajectory",
-        a,
-        "--trajectory",
-        other,
-        "--position-source",
-        "none",
-    ]);
+    let (code, msg) = pair(a, other, &[]);
     assert_eq!(code, Some(2), "{msg}");
     assert!(
         msg.contains(&format!("--trajectory {other}: 25 Hz, but {a} is")) && msg.contains("one clock"),
         "{msg}"
     );
     // A good pair: the dry run names each vehicle's spot and the separation.
-    let (code, msg) = run(&[
-        "--connect",
-        c1,
-        "--connect",
-        c2,
-        "--trajectory",
-        a,
-        "--trajectory",
-        b,
-        "--position-source",
-        "none",
-        "--dry-run",
-    ]);
+    let (code, msg) = pair(a, b, &["--dry-run"]);
     assert_eq!(code, Some(0), "{msg}");
     assert!(
         msg.contains("plan for 2 FLSs") && msg.contains("stands at north -0.60") && msg.contains("closest"),
