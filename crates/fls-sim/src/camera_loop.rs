@@ -58,7 +58,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use fls_vision::pipeline::{camera_prior_from_fc_attitude, CameraPipeline, PipelineConfig};
 use fls_vision::render::{RenderParams, Renderer};
-use fls_vision::{CameraConfig, KalmanParams, LocalizerParams, Pose};
+use fls_vision::{CameraConfig, Pose};
 
 use crate::localization::{LocalizationSource, PositionFix, TruthSample};
 use crate::params::Params;
@@ -92,15 +92,15 @@ pub struct CameraLoopConfig {
     /// read noise 1.5 DN; within the reference data set's ranges, `ground_truth.json` → `ranges`).
     pub render: RenderParams,
     /// Fixed bright points on the floor (reflections, other lights), marker frame, m. Default none.
-    /// With distractors, set `localizer.max_extra_blobs` so the localizer may pick the marker.
+    /// With distractors, set `pipeline.localizer.max_extra_blobs` so the localizer may pick the
+    /// marker.
     pub distractors_marker_m: Vec<Point3<f64>>,
-    /// The localizer. Default `LocalizerParams::default()` (attitude-aided, 0.5 px gate).
-    pub localizer: LocalizerParams,
-    /// The filter. Default `KalmanParams::default()`.
-    pub filter: KalmanParams,
-    /// Where the marker's centre is, NED, m. Default the NED origin: the takeoff spot, under the
-    /// letter's centre line (the letter is flown at NED y = letter x ∈ [−w/2, w/2], DESIGN §2).
-    pub marker_origin_ned_m: Point3<f64>,
+    /// The drone's camera pipeline: its localizer, its filter and where the marker's centre is
+    /// (NED, m). Default `PipelineConfig::default()`, the real drone's (attitude-aided localizer
+    /// with a 0.5 px gate, the constant-velocity filter, the marker at the NED origin: the takeoff
+    /// spot, under the letter's centre line; the letter is flown at NED y = letter x ∈ [−w/2, w/2],
+    /// DESIGN §2).
+    pub pipeline: PipelineConfig,
     /// The camera's position on the body (FRD), m. Default `VISO_POS_X/Y/Z` of the parameters.
     pub camera_offset_body_m: Vector3<f64>,
     /// σ of the flight controller's roll and pitch error per axis, rad, a first-order Gauss–Markov
@@ -148,9 +148,7 @@ impl CameraLoopConfig {
             exposure_s: 0.002,
             render: RenderParams::default(),
             distractors_marker_m: Vec::new(),
-            localizer: LocalizerParams::default(),
-            filter: KalmanParams::default(),
-            marker_origin_ned_m: Point3::origin(),
+            pipeline: PipelineConfig::default(),
             camera_offset_body_m: offset,
             attitude_error_sigma_rad: 0.3f64.to_radians(),
             yaw_error_sigma_rad: 2f64.to_radians(),
@@ -244,8 +242,7 @@ impl CameraLoopConfig {
             (0.0..=0.5).contains(&self.on_floor_height_m),
             "must be in [0, 0.5]",
         )?;
-        self.localizer.validate()?;
-        self.filter.validate()?;
+        self.pipeline.validate()?;
         if self.scaled_camera().marker_points_m.len() != 4 {
             return Err(SimError::OutOfRange {
                 field: "camera_loop.camera.marker_points".into(),
@@ -337,14 +334,7 @@ impl CameraLocalization {
     pub fn new(config: CameraLoopConfig, seed: u64) -> Result<Self, SimError> {
         config.validate()?;
         let scaled_camera = config.scaled_camera();
-        let pipeline = CameraPipeline::new(
-            &scaled_camera,
-            &PipelineConfig {
-                localizer: config.localizer,
-                filter: Some(config.filter),
-                marker_origin_ned_m: config.marker_origin_ned_m,
-            },
-        )?;
+        let pipeline = CameraPipeline::new(&scaled_camera, &config.pipeline)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         // Stream 3: the truth source uses 2 and the disturbances 1 (`localization.rs`,
         // `disturbance.rs`), so the processes stay independent for the same seed.
@@ -435,7 +425,7 @@ impl CameraLocalization {
         let at = |s: f64| {
             let p = truth.position_ned_m + truth.velocity_ned_mps * s;
             let q = truth.attitude * UnitQuaternion::from_scaled_axis(omega_body * s);
-            camera_pose(&p, &q, &self.config.camera_offset_body_m, &self.config.marker_origin_ned_m)
+            camera_pose(&p, &q, &self.config.camera_offset_body_m, &self.config.pipeline.marker_origin_ned_m)
         };
         let (a, b) = (at(-half), at(half));
         let cam = &self.scaled_camera.camera;
@@ -464,7 +454,7 @@ impl CameraLocalization {
             &truth.position_ned_m,
             &truth.attitude,
             &self.config.camera_offset_body_m,
-            &self.config.marker_origin_ned_m,
+            &self.config.pipeline.marker_origin_ned_m,
         );
         let mut params = self.config.render.clone();
         params.smear_px = self.smear_px(truth);
@@ -484,7 +474,7 @@ impl CameraLocalization {
         let prior = camera_prior_from_fc_attitude(fc_roll, fc_pitch);
         let estimate = self.pipeline.process(&image.view(), truth.time_s, Some(prior));
         self.stats.frames += 1;
-        let height_m = self.config.marker_origin_ned_m.z - truth.position_ned_m.z;
+        let height_m = self.config.pipeline.marker_origin_ned_m.z - truth.position_ned_m.z;
         let Some(est) = estimate else {
             if height_m > self.config.on_floor_height_m {
                 self.stats.rejected_airborne += 1;
@@ -495,7 +485,7 @@ impl CameraLocalization {
             return match last_known {
                 Some(p) if resting => {
                     self.stats.floor_fixes += 1;
-                    Some(Point3::new(p.x, p.y, self.config.marker_origin_ned_m.z))
+                    Some(Point3::new(p.x, p.y, self.config.pipeline.marker_origin_ned_m.z))
                 }
                 _ => None,
             };
@@ -551,7 +541,8 @@ pub fn marker_pixels(
     attitude: &UnitQuaternion<f64>,
 ) -> Vec<Option<Point2<f64>>> {
     let cam = config.scaled_camera();
-    let pose = camera_pose(body_ned_m, attitude, &config.camera_offset_body_m, &config.marker_origin_ned_m);
+    let pose =
+        camera_pose(body_ned_m, attitude, &config.camera_offset_body_m, &config.pipeline.marker_origin_ned_m);
     cam.marker_points_m.iter().map(|m| cam.camera.project(&pose.to_camera(m))).collect()
 }
 

@@ -177,7 +177,7 @@ fn a_floor_distractor_is_rejected_by_default_and_told_apart_when_allowed() {
     let run = |extra: usize| {
         let mut cfg = CameraLoopConfig::from_params(&Params::fls_default()).unwrap();
         cfg.distractors_marker_m = vec![Point3::new(0.15, 0.0, 0.0)];
-        cfg.localizer.max_extra_blobs = extra;
+        cfg.pipeline.localizer.max_extra_blobs = extra;
         let mut cam = CameraLocalization::new(cfg, 4).unwrap();
         let fixes: Vec<PositionFix> = (0..120).filter_map(|k| cam.poll(&truth(k))).collect();
         (cam.stats(), fixes)
