@@ -112,6 +112,83 @@ pub enum Progress<'a> {
     },
 }
 
+/// The report as one line for the operator, to follow the command's own name and `": "` (`fls fly:
+/// FLS 2: connected to …`): a vehicle of several is named `FLS i`.
+impl std::fmt::Display for Progress<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let who = |fls: &Option<usize>| fls.map_or(String::new(), |i| format!("FLS {i}: "));
+        let mm = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1} mm"));
+        match self {
+            Progress::Connected { fls: None, address } => write!(
+                f,
+                "connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)"
+            ),
+            Progress::Connected { fls: Some(i), address } => {
+                write!(f, "FLS {i}: connected to {address}; waiting for heartbeat, origin, EKF")
+            }
+            Progress::Tuned { fls, applied } => {
+                write!(f, "{}set for this flight: {}", who(fls), applied.describe())
+            }
+            Progress::Flying { passes, trajectory: Some(path), .. } => {
+                write!(f, "EKF healthy; flying {passes} pass(es) of {path}")
+            }
+            Progress::Flying { vehicles, passes, trajectory: None } => {
+                write!(f, "{vehicles} flight controllers ready; flying {passes} pass(es) together")
+            }
+            Progress::Phase { fls, row } => write!(
+                f,
+                "{}{:7.2} s  {:<10} {}  {:.2} V",
+                fls.map_or(String::new(), |i| format!("FLS {i} ")),
+                row.t_s,
+                row.phase.as_str(),
+                row.mode,
+                row.battery_v
+            ),
+            Progress::Restored { fls } => write!(f, "{}flight-controller parameters put back", who(fls)),
+            Progress::NotRestored { fls, error, by_hand } => write!(
+                f,
+                "{}warning: could not put the parameters back ({error}); set them by hand: {}",
+                who(fls),
+                by_hand.join(", ")
+            ),
+            Progress::Camera { stats } => write!(
+                f,
+                "camera: {} frames, {} localized ({} with the flight controller's attitude){}",
+                stats.frames,
+                stats.localized,
+                stats.with_prior,
+                stats.error.as_ref().map(|e| format!("; stopped: {e}")).unwrap_or_default()
+            ),
+            Progress::Logged { fls, summary, dir } => {
+                let (estimate, estimate_lit, truth) = match &summary.flown {
+                    Some(flown) => {
+                        (flown.delta_traj_estimate_mm, flown.delta_traj_estimate_lit_mm, flown.true_positions)
+                    }
+                    None => (summary.delta_traj_mm, summary.delta_traj_lit_mm, false),
+                };
+                // The true path's where the endpoint sent it (SIM_STATE: SITL, fls sim serve).
+                let true_path = if truth {
+                    format!(
+                        ", of the true path {} (lit: {})",
+                        mm(summary.delta_traj_mm),
+                        mm(summary.delta_traj_lit_mm)
+                    )
+                } else {
+                    String::new()
+                };
+                write!(
+                    f,
+                    "{}Δ_Traj of the flight controller's position estimate {} (lit: {}){true_path}; log in {}",
+                    who(fls),
+                    mm(estimate),
+                    mm(estimate_lit),
+                    dir.display()
+                )
+            }
+        }
+    }
+}
+
 /// Why a flight over MAVLink did not get to its end. (A failsafe is not an error: the vehicle
 /// lands, the logs are written and the [`Ending`] says so.)
 #[derive(Debug, thiserror::Error)]

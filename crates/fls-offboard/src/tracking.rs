@@ -149,6 +149,21 @@ impl Levers {
         Ok(l)
     }
 
+    /// Parses the levers a flight takes (`fls fly --levers`): the planner's (`ff`, `smooth`,
+    /// `even`) are refused, since they come with the trajectory file.
+    ///
+    /// # Errors
+    /// As [`Levers::parse`], or a message naming the planner levers; each begins with `list`.
+    pub fn parse_flight(list: &str) -> Result<Self, String> {
+        let levers = Self::parse(list).map_err(|e| format!("{list}: {e}"))?;
+        if levers.feed_forward || levers.smooth_return || levers.even_spacing {
+            return Err(format!(
+                "{list}: `ff`, `smooth` and `even` are planner levers; they come with the trajectory file (fls plan)"
+            ));
+        }
+        Ok(levers)
+    }
+
     /// The names of the levers that are on, in the canonical order.
     pub fn names(&self) -> Vec<String> {
         let on = [
@@ -466,6 +481,17 @@ mod tests {
         assert!(Levers::parse("ff,warp").unwrap_err().contains("warp"));
         assert!(Levers::parse("lead").unwrap_err().contains("rehearsal"));
         assert_eq!(Levers::parse("outer").unwrap().tracking().outer.unwrap().kp, 1.0);
+    }
+
+    #[test]
+    fn a_flight_takes_the_tracking_levers_only() {
+        let l = Levers::parse_flight("fullpass,rehearsal,lead,gains").unwrap();
+        assert!(l.rehearsal && l.gains && !l.feed_forward);
+        for planner in ["ff", "rehearsal,smooth", "even"] {
+            let e = Levers::parse_flight(planner).unwrap_err();
+            assert!(e.starts_with(&format!("{planner}: ")) && e.contains("planner levers"), "{e}");
+        }
+        assert!(Levers::parse_flight("warp").unwrap_err().starts_with("warp: unknown lever"));
     }
 
     #[test]

@@ -97,6 +97,25 @@ impl Default for MissionConfig {
 }
 
 impl MissionConfig {
+    /// Arming attempts (1 s apart) against a real flight controller: ArduCopter refuses to arm for
+    /// some seconds after its EKF is ready ("Arm: Accels inconsistent" on SITL until its IMUs have
+    /// agreed for a while), so keep asking for 20 s instead of the reference's 5.
+    pub const REAL_FC_ARM_ATTEMPTS: u32 = 20;
+
+    /// The mission `fls fly` flies on a real flight controller (or one that behaves as one): the
+    /// defaults with these passes, takeoff altitude, light and tracking, and
+    /// [`Self::REAL_FC_ARM_ATTEMPTS`]. Not validated.
+    pub fn real_flight(repeat: u32, takeoff_altitude_m: f64, led: LedPlan, tracking: TrackingConfig) -> Self {
+        Self {
+            repeat,
+            takeoff_altitude_m,
+            led,
+            arm_attempts: Self::REAL_FC_ARM_ATTEMPTS,
+            tracking,
+            ..Self::default()
+        }
+    }
+
     /// Checks every field; the error names the field, its value and the bound.
     pub fn validate(&self) -> Result<(), OffboardError> {
         fn check(

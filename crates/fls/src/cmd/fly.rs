@@ -23,9 +23,6 @@ use crate::exit::bad_input;
 
 mod fleet;
 
-/// Arming attempts (1 s apart) against a real flight controller.
-const REAL_FC_ARM_ATTEMPTS: u32 = 20;
-
 /// Arguments of `fls fly`.
 #[derive(clap::Args)]
 #[command(
@@ -219,69 +216,7 @@ fn fly(args: &FlyArgs, mission: &MissionConfig, log: LogFolder, crafts: Vec<Craf
 
 /// Says on stderr what the flight is doing.
 fn show_progress(progress: Progress) {
-    let who = |fls: Option<usize>| fls.map_or("fls fly".to_string(), |i| format!("fls fly: FLS {i}"));
-    let mm = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1} mm"));
-    match progress {
-        Progress::Connected { fls: None, address } => eprintln!(
-            "fls fly: connected to {address}; waiting for the flight controller (heartbeat, origin, EKF)"
-        ),
-        Progress::Connected { fls: Some(i), address } => {
-            eprintln!("fls fly: FLS {i}: connected to {address}; waiting for heartbeat, origin, EKF")
-        }
-        Progress::Tuned { fls, applied } => {
-            eprintln!("{}: set for this flight: {}", who(fls), applied.describe())
-        }
-        Progress::Flying { passes, trajectory: Some(path), .. } => {
-            eprintln!("fls fly: EKF healthy; flying {passes} pass(es) of {path}")
-        }
-        Progress::Flying { vehicles, passes, trajectory: None } => {
-            eprintln!("fls fly: {vehicles} flight controllers ready; flying {passes} pass(es) together")
-        }
-        Progress::Phase { fls, row } => eprintln!(
-            "{}{:7.2} s  {:<10} {}  {:.2} V",
-            fls.map_or("fls fly: ".to_string(), |i| format!("fls fly: FLS {i} ")),
-            row.t_s,
-            row.phase.as_str(),
-            row.mode,
-            row.battery_v
-        ),
-        Progress::Restored { fls } => eprintln!("{}: flight-controller parameters put back", who(fls)),
-        Progress::NotRestored { fls, error, by_hand } => eprintln!(
-            "{}: warning: could not put the parameters back ({error}); set them by hand: {}",
-            who(fls),
-            by_hand.join(", ")
-        ),
-        Progress::Camera { stats } => eprintln!(
-            "fls fly: camera: {} frames, {} localized ({} with the flight controller's attitude){}",
-            stats.frames,
-            stats.localized,
-            stats.with_prior,
-            stats.error.map(|e| format!("; stopped: {e}")).unwrap_or_default()
-        ),
-        Progress::Logged { fls, summary, dir } => {
-            let (estimate, estimate_lit, truth) = match &summary.flown {
-                Some(f) => (f.delta_traj_estimate_mm, f.delta_traj_estimate_lit_mm, f.true_positions),
-                None => (summary.delta_traj_mm, summary.delta_traj_lit_mm, false),
-            };
-            // The true path's where the endpoint sent it (SIM_STATE: SITL, fls sim serve).
-            let true_path = if truth {
-                format!(
-                    ", of the true path {} (lit: {})",
-                    mm(summary.delta_traj_mm),
-                    mm(summary.delta_traj_lit_mm)
-                )
-            } else {
-                String::new()
-            };
-            eprintln!(
-                "{}: Δ_Traj of the flight controller's position estimate {} (lit: {}){true_path}; log in {}",
-                who(fls),
-                mm(estimate),
-                mm(estimate_lit),
-                dir.display()
-            )
-        }
-    }
+    eprintln!("fls fly: {progress}");
 }
 
 /// A trajectory file, read and checked.
@@ -319,28 +254,14 @@ fn interrupt_on_signals() -> Result<Arc<AtomicBool>> {
 
 /// The mission `fls fly` flies.
 fn mission_config(args: &FlyArgs) -> Result<MissionConfig> {
-    let mission = MissionConfig {
-        repeat: args.repeat,
-        takeoff_altitude_m: args.takeoff_altitude,
-        led: args.led_style.plan()?,
-        // Real ArduCopter refuses to arm for some seconds after its EKF is ready ("Arm: Accels
-        // inconsistent" on SITL until its IMUs have agreed for a while): keep asking for 20 s
-        // instead of the reference's 5.
-        arm_attempts: REAL_FC_ARM_ATTEMPTS,
-        tracking: fly_levers(&args.levers)?.tracking(),
-        ..MissionConfig::default()
-    };
+    let tracking = fly_levers(&args.levers)?.tracking();
+    let mission =
+        MissionConfig::real_flight(args.repeat, args.takeoff_altitude, args.led_style.plan()?, tracking);
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
     Ok(mission)
 }
 
 /// `--levers`, checked: the planner-side ones belong to `fls plan`.
 pub(crate) fn fly_levers(list: &str) -> Result<Levers> {
-    let levers = Levers::parse(list).map_err(|e| bad_input(format!("--levers: {e}")))?;
-    if levers.feed_forward || levers.smooth_return || levers.even_spacing {
-        return Err(bad_input(format!(
-            "--levers {list}: `ff`, `smooth` and `even` are planner levers; they come with the trajectory file (fls plan)"
-        )));
-    }
-    Ok(levers)
+    Levers::parse_flight(list).map_err(|e| bad_input(format!("--levers {e}")))
 }
