@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 
 use fls_core::flight_log::FlightRow;
 use fls_core::vehicle::LedCommand;
-use fls_legibility::{Reading, Recognizer};
+use fls_legibility::{Candidate, Reading, Recognizer};
 use fls_offboard::{LegibilityScore, ScoredChar};
+use serde::Serialize;
 
 use crate::error::{LabError, Result};
 use crate::files::read_flight;
@@ -108,6 +109,99 @@ pub fn intended_of_flight(dir: &Path) -> Option<String> {
     v.get("letter")?.as_str().map(str::to_string)
 }
 
+/// One picture's reading as `fls legibility` prints it.
+#[derive(Debug, Serialize)]
+pub struct PictureReading {
+    /// The picture's path (for a flight: its folder).
+    pub image: String,
+    /// `image` or `flight`.
+    pub source: &'static str,
+    /// Best first; scores sum to ≤ 1; `none` first when no character is seen.
+    pub candidates: Vec<Candidate>,
+    /// The intended character, when known.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub intended: Option<String>,
+    /// Its rank among A–Z, 0–9 and none (1 = read as intended).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub intended_rank: Option<usize>,
+    /// Its score.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub intended_score: Option<f64>,
+}
+
+impl PictureReading {
+    /// The printed form of `reading` of `image`, with the intended character's figures when known.
+    pub fn new(image: String, source: &'static str, reading: Reading, intended: Option<String>) -> Self {
+        let known = intended.as_deref().and_then(|c| reading.intended(c));
+        let (intended_rank, intended_score) = (known.map(|k| k.0), known.map(|k| k.1));
+        PictureReading {
+            image,
+            source,
+            candidates: reading.candidates,
+            intended,
+            intended_rank,
+            intended_score,
+        }
+    }
+}
+
+/// The characters `pictures` pictures are meant to show (`--intended CHARS`, one per picture, in
+/// order), upper-cased; `None` for each when not given.
+pub fn intended_chars(chars: Option<&str>, pictures: usize) -> Result<Vec<Option<String>>> {
+    let Some(chars) = chars else { return Ok(vec![None; pictures]) };
+    let cs: Vec<char> = chars.chars().collect();
+    if cs.len() != pictures {
+        return Err(LabError::bad_input(format!(
+            "--intended {chars:?}: {} characters for {pictures} pictures (give one per IMAGE, in order)",
+            cs.len()
+        )));
+    }
+    if let Some(c) = cs.iter().find(|c| !c.is_ascii_alphanumeric()) {
+        return Err(LabError::bad_input(format!("--intended {chars:?}: {c:?} is not one of A–Z, 0–9")));
+    }
+    Ok(cs.iter().map(|c| Some(c.to_ascii_uppercase().to_string())).collect())
+}
+
+/// The reading of every letter folder under `dir` (`fls legibility --flight DIR`), the intended
+/// letter from each folder's summary; a folder whose LED was never on is bad input.
+pub fn read_flights(recognizer: &Recognizer, dir: &Path) -> Result<Vec<PictureReading>> {
+    let mut out = Vec::new();
+    for folder in letter_folders(dir)? {
+        let rows = letter_rows(&folder)?;
+        let Some(reading) = read_flight_light(recognizer, &rows)? else {
+            return Err(LabError::bad_input(format!(
+                "--flight {}: the LED was never on in flight.csv: no light to read",
+                folder.display()
+            )));
+        };
+        out.push(PictureReading::new(
+            folder.display().to_string(),
+            "flight",
+            reading,
+            intended_of_flight(&folder),
+        ));
+    }
+    Ok(out)
+}
+
+/// The readings as a text table.
+pub fn readings_table(rows: &[PictureReading]) -> String {
+    let width = rows.iter().map(|r| r.image.chars().count()).max().unwrap_or(7).max(7);
+    let mut s =
+        format!("{:<width$}  read   score  then                      intended (rank, score)\n", "picture");
+    for r in rows {
+        let (top, score) = r.candidates.first().map_or(("none", 0.0), |c| (c.char.as_str(), c.score));
+        let then: Vec<String> =
+            r.candidates.iter().skip(1).take(3).map(|c| format!("{} {:.2}", c.char, c.score)).collect();
+        let want = match (&r.intended, r.intended_rank, r.intended_score) {
+            (Some(c), Some(k), Some(p)) => format!("{c} ({k}, {p:.2})"),
+            _ => "–".into(),
+        };
+        s += &format!("{:<width$}  {top:<5}  {score:.2}   {:<24}  {want}\n", r.image, then.join(", "));
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -131,5 +225,31 @@ mod tests {
         let score = score_of(&reading, "I");
         assert!(score.intended_rank >= 1 && score.candidates.len() <= 5);
         assert!((0.0..=1.0).contains(&score.intended_score));
+    }
+
+    #[test]
+    fn intended_characters_are_one_per_picture() {
+        assert_eq!(intended_chars(None, 2).unwrap(), [None, None]);
+        assert_eq!(intended_chars(Some("no"), 2).unwrap(), [Some("N".to_string()), Some("O".to_string())]);
+        for (chars, n, says) in [("NOS", 2, "3 characters for 2 pictures"), ("N?", 2, "'?' is not one of")] {
+            let e = intended_chars(Some(chars), n).unwrap_err();
+            assert!(e.is_bad_input() && e.to_string().contains(says), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_table_lists_each_reading_with_its_intended_rank() {
+        let c = |ch: &str, score| Candidate { char: ch.into(), score };
+        let row = PictureReading {
+            image: "n.png".into(),
+            source: "image",
+            candidates: vec![c("N", 0.7), c("H", 0.2)],
+            intended: Some("N".into()),
+            intended_rank: Some(1),
+            intended_score: Some(0.7),
+        };
+        let t = readings_table(&[row]);
+        assert!(t.lines().nth(1).unwrap().starts_with("n.png    N      0.70   H 0.20"), "{t}");
+        assert!(t.contains("N (1, 0.70)"), "{t}");
     }
 }
