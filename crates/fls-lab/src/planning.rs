@@ -147,6 +147,10 @@ pub enum PlanFormat {
     Animation,
     /// One CSV row per setpoint.
     Csv,
+    /// The figure of the writing path and trajectory (as the paper's Figures 2–3), SVG.
+    Svg,
+    /// The same figure, PNG.
+    Png,
 }
 
 impl PlanFormat {
@@ -155,6 +159,8 @@ impl PlanFormat {
         match self {
             PlanFormat::Reference | PlanFormat::Animation => "json",
             PlanFormat::Csv => "csv",
+            PlanFormat::Svg => "svg",
+            PlanFormat::Png => "png",
         }
     }
 }
@@ -166,8 +172,35 @@ pub fn write_plan(plan: &Plan, format: PlanFormat, path: &std::path::Path) -> Re
         PlanFormat::Reference => plan.trajectory.write_reference_json(&mut buf)?,
         PlanFormat::Animation => plan.animation().write_json(&mut buf)?,
         PlanFormat::Csv => plan.trajectory.write_csv(&mut buf)?,
+        PlanFormat::Svg => buf = with_figure(plan, fls_render::plan::plan_svg).into_bytes(),
+        PlanFormat::Png => buf = with_figure(plan, fls_render::plan::plan_png)?,
     }
     Ok(crate::files::write_atomic(path, &buf)?)
+}
+
+/// The figure's title: the plan's name, size, motion and profile.
+fn figure_title(plan: &Plan) -> String {
+    let s = &plan.settings;
+    let motion = if s.accel_mps2 > 0.0 {
+        format!("≤ {} m/s, {} m/s²", s.speed_mps, s.accel_mps2)
+    } else {
+        format!("{} m/s constant", s.speed_mps)
+    };
+    format!("{} — {} × {} m, {motion}, {} profile", plan.name, s.width_m, s.height_m, s.profile.as_str())
+}
+
+/// `draw` applied to the plan's figure (its control points and segments centred as the
+/// trajectory is).
+fn with_figure<T>(plan: &Plan, draw: impl FnOnce(&fls_render::plan::PlanFigure) -> T) -> T {
+    let title = figure_title(plan);
+    let control_points = plan.centred_control_points();
+    let segments = plan.centred_segments();
+    draw(&fls_render::plan::PlanFigure {
+        title: &title,
+        control_points: &control_points,
+        segments: &segments,
+        trajectory: &plan.trajectory,
+    })
 }
 
 /// Where one of several plans goes: `out` itself for a single plan (its folder created), or
@@ -217,6 +250,13 @@ mod tests {
         let text = std::fs::read_to_string(many.join("N.csv")).unwrap();
         assert!(text.starts_with("t_s,x_m,y_m,z_m"), "{}", &text[..40]);
         assert_eq!(PlanFormat::Animation.extension(), "json");
+        write_plan(&plans[0], PlanFormat::Svg, &many.join("N.svg")).unwrap();
+        let svg = std::fs::read_to_string(many.join("N.svg")).unwrap();
+        assert!(
+            svg.contains("<svg") && svg.contains("N — 0.4 × 0.6 m, ≤ 0.75 m/s, 0.1 m/s²"),
+            "{}",
+            &svg[..200]
+        );
     }
 
     #[test]

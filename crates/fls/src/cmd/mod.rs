@@ -1,7 +1,6 @@
 //! One module per subcommand: its clap arguments and a `run` function.
 
 pub mod export;
-pub mod figures;
 pub mod fleet;
 pub mod fly;
 pub mod illuminate;
@@ -28,8 +27,6 @@ pub fn read_trajectory(path: &std::path::Path) -> anyhow::Result<fls_core::Traje
 pub fn read_flight(path: &std::path::Path) -> anyhow::Result<Vec<fls_core::flight_log::FlightRow>> {
     Ok(fls_lab::files::read_flight(path)?)
 }
-
-pub use fls_core::files::write_atomic;
 
 /// Parses a colour as every command takes it: `#RRGGBB` (the `#` optional) or `R,G,B` (0–255 each).
 pub fn parse_colour(text: &str) -> Result<[u8; 3], String> {

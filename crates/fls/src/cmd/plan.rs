@@ -140,23 +140,13 @@ pub fn run(args: PlanArgs) -> Result<()> {
         FormatArg::Animation => PlanFormat::Animation,
         FormatArg::Csv => PlanFormat::Csv,
     };
-    let ext = format.extension();
     println!("letter  lit  dark  return  setpoints  duration_s  lit_s   file");
+    let outputs = [(&args.output, format), (&args.svg, PlanFormat::Svg), (&args.png, PlanFormat::Png)];
     for plan in &plans {
         let mut written = Vec::new();
-        if let Some(out) = &args.output {
-            let path = plan_path(out, many, &plan.name, ext)?;
+        for (out, format) in outputs.iter().filter_map(|(out, f)| out.as_ref().map(|o| (o, *f))) {
+            let path = plan_path(out, many, &plan.name, format.extension())?;
             write_plan(plan, format, &path)?;
-            written.push(path.display().to_string());
-        }
-        if let Some(svg) = &args.svg {
-            let path = plan_path(svg, many, &plan.name, "svg")?;
-            crate::cmd::figures::write_plan_svg(plan, &path)?;
-            written.push(path.display().to_string());
-        }
-        if let Some(png) = &args.png {
-            let path = plan_path(png, many, &plan.name, "png")?;
-            crate::cmd::figures::write_plan_png(plan, &path)?;
             written.push(path.display().to_string());
         }
         let n = plan.path.counts();
