@@ -1,10 +1,65 @@
 //! New studies made from the current one: shown from flight logs, or in conditions (`fls study
 //! serve --flights DIR`, `--condition NAME=DIR`).
 
+use std::path::Path;
+
 use super::Store;
 use crate::StudyError;
 
 impl Store {
+    /// `fls study serve --flights DIR`: every `DIR/<LETTER>/flight.csv` becomes its letter's
+    /// stimulus ([`Store::adopt_flight_logs`]). Returns what changed, in words; a folder with no
+    /// such log is [`StudyError::Input`].
+    pub fn adopt_flight_folder(&mut self, dir: &Path) -> Result<String, StudyError> {
+        let logs = crate::runs::flight_logs(dir)?;
+        if logs.is_empty() {
+            return Err(StudyError::Input {
+                message: format!(
+                    "--flights: no {}/<LETTER>/flight.csv (the layout of `fls illuminate -o DIR`)",
+                    dir.display()
+                ),
+            });
+        }
+        let (_, before) = self.current_study()?;
+        let flown = logs.keys().cloned().collect::<String>();
+        Ok(match self.adopt_flight_logs(&logs)? {
+            Some(id) if logs.keys().all(|l| before.letters.contains(l)) => {
+                format!("study {id}: letters {flown} now animated from their flight logs")
+            }
+            Some(id) => format!(
+                "study {id}: the flown letters {flown} (the study showed {}), each animated from its flight log",
+                before.letters.concat()
+            ),
+            None => "the current study already shows these flight logs".to_string(),
+        })
+    }
+
+    /// `fls study serve --condition NAME=DIR …`: each spec's run folder shows the current
+    /// study's letters in condition NAME ([`crate::runs::condition_stimuli`],
+    /// [`Store::adopt_conditions`]). Returns what changed, in words; a spec that is not NAME=DIR,
+    /// or a folder without a letter's log, is [`StudyError::Input`].
+    pub fn adopt_condition_specs(&mut self, specs: &[String]) -> Result<String, StudyError> {
+        let (_, config) = self.current_study()?;
+        let mut conditions = Vec::new();
+        for spec in specs {
+            let (name, dir) =
+                spec.split_once('=').filter(|(n, d)| !n.trim().is_empty() && !d.is_empty()).ok_or_else(
+                    || StudyError::Input { message: format!("--condition {spec:?}: expected NAME=DIR") },
+                )?;
+            let what = format!("--condition {spec:?}");
+            let stimuli = crate::runs::condition_stimuli(&what, Path::new(dir), &config.letters)?;
+            conditions.push((name.trim().to_string(), stimuli));
+        }
+        Ok(match self.adopt_conditions(&conditions)? {
+            Some(id) => format!(
+                "study {id}: letters {} shown in conditions {}",
+                config.letters.concat(),
+                conditions.iter().map(|(n, _)| format!("{n:?}")).collect::<Vec<_>>().join(", ")
+            ),
+            None => "the current study already has these conditions".to_string(),
+        })
+    }
+
     /// Makes the current study show these flight logs (letter → `flight.csv` text, e.g. from
     /// `fls illuminate --out DIR`) instead of its other stimuli: creates a new study that differs only
     /// in those stimuli, unless the current one already has them. When a log is of a letter the

@@ -2,7 +2,7 @@
 
 use std::io::Write;
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
@@ -129,10 +129,13 @@ fn serve(a: ServeArgs) -> Result<()> {
         }
     };
     if let Some(dir) = &a.flights {
-        adopt_flights(&a.db, dir)?;
+        eprintln!("{}", Store::open(&a.db).and_then(|mut s| s.adopt_flight_folder(dir)).map_err(lift)?);
     }
     if !a.condition.is_empty() {
-        adopt_conditions(&a.db, &a.condition)?;
+        eprintln!(
+            "{}",
+            Store::open(&a.db).and_then(|mut s| s.adopt_condition_specs(&a.condition)).map_err(lift)?
+        );
     }
     let db = a.db.clone();
     fls_study::server::serve(&a.db, listen, &token, |addr| {
@@ -143,58 +146,6 @@ fn serve(a: ServeArgs) -> Result<()> {
     })
     .map_err(lift)
     .with_context(|| format!("serving the study from {}", a.db.display()))
-}
-
-/// `--flights DIR`: every DIR/<LETTER>/flight.csv becomes its letter's stimulus; letters the
-/// current study does not show make a new study of the flown letters.
-fn adopt_flights(db: &Path, dir: &Path) -> Result<()> {
-    let mut store = Store::open(db).map_err(lift)?;
-    let logs = fls_study::runs::flight_logs(dir).map_err(lift)?;
-    if logs.is_empty() {
-        return Err(bad_input(format!(
-            "--flights: no {}/<LETTER>/flight.csv (the layout of `fls illuminate -o DIR`)",
-            dir.display()
-        )));
-    }
-    let (_, before) = store.current_study().map_err(lift)?;
-    match store.adopt_flight_logs(&logs).map_err(lift)? {
-        Some(id) if logs.keys().all(|l| before.letters.contains(l)) => eprintln!(
-            "study {id}: letters {} now animated from their flight logs",
-            logs.keys().cloned().collect::<String>()
-        ),
-        Some(id) => eprintln!(
-            "study {id}: the flown letters {} (the study showed {}), each animated from its flight log",
-            logs.keys().cloned().collect::<String>(),
-            before.letters.concat()
-        ),
-        None => eprintln!("the current study already shows these flight logs"),
-    }
-    Ok(())
-}
-
-fn adopt_conditions(db: &Path, specs: &[String]) -> Result<()> {
-    let mut store = Store::open(db).map_err(lift)?;
-    let (_, config) = store.current_study().map_err(lift)?;
-    let mut conditions = Vec::new();
-    for spec in specs {
-        let (name, dir) = spec
-            .split_once('=')
-            .filter(|(n, d)| !n.trim().is_empty() && !d.is_empty())
-            .ok_or_else(|| bad_input(format!("--condition {spec:?}: expected NAME=DIR")))?;
-        let what = format!("--condition {spec:?}");
-        let stimuli =
-            fls_study::runs::condition_stimuli(&what, Path::new(dir), &config.letters).map_err(lift)?;
-        conditions.push((name.trim().to_string(), stimuli));
-    }
-    match store.adopt_conditions(&conditions).map_err(lift)? {
-        Some(id) => eprintln!(
-            "study {id}: letters {} shown in conditions {}",
-            config.letters.concat(),
-            conditions.iter().map(|(n, _)| format!("{n:?}")).collect::<Vec<_>>().join(", ")
-        ),
-        None => eprintln!("the current study already has these conditions"),
-    }
-    Ok(())
 }
 
 fn analyze(a: AnalyzeArgs) -> Result<()> {
