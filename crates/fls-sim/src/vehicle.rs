@@ -131,6 +131,25 @@ impl SimConfig {
     }
 }
 
+/// Parses a localization blackout `START_S:DURATION_S` (simulation seconds, e.g. `25:2`) as
+/// [`SimConfig::blackout`] takes it.
+///
+/// # Errors
+/// A message quoting the text: not two numbers, a start below 0 or a duration not above 0.
+pub fn parse_blackout(text: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("{text:?}: expected START_S:DURATION_S, e.g. 25:2");
+    let (a, b) = text.split_once(':').ok_or_else(bad)?;
+    let start: f64 = a.trim().parse().map_err(|_| bad())?;
+    let duration: f64 = b.trim().parse().map_err(|_| bad())?;
+    if !(start.is_finite() && start >= 0.0) {
+        return Err(format!("{text:?}: START_S must be ≥ 0, got {start}"));
+    }
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(format!("{text:?}: DURATION_S must be > 0, got {duration}"));
+    }
+    Ok((start, duration))
+}
+
 /// The simulated FLS's limits: the motion limits of its parameters (fls-core's), with the
 /// horizontal speed lowered to what drag allows at the lean limit.
 pub type VehicleLimits = fls_core::params::MotionLimits;
@@ -494,5 +513,16 @@ mod tests {
         assert!(l.max_horizontal_speed_mps > 5.0 && l.max_horizontal_speed_mps <= 10.0);
         assert_eq!(l.max_climb_mps, 2.5);
         assert_eq!(l.max_descent_mps, 1.5);
+    }
+
+    #[test]
+    fn blackouts_parse_from_start_and_duration() {
+        assert_eq!(parse_blackout("25:2").unwrap(), (25.0, 2.0));
+        assert_eq!(parse_blackout(" 0 : 0.5 ").unwrap(), (0.0, 0.5));
+        let bad = [("25", "expected"), ("a:2", "expected"), ("-1:2", "START_S"), ("3:0", "DURATION_S")];
+        for (text, says) in bad.into_iter().chain([("3:inf", "DURATION_S")]) {
+            let e = parse_blackout(text).unwrap_err();
+            assert!(e.starts_with(&format!("{text:?}: ")) && e.contains(says), "{e}");
+        }
     }
 }
