@@ -5,7 +5,7 @@ use std::path::Path;
 
 use fls_core::flight_log::{FlightRow, Phase};
 use fls_core::Trajectory;
-use fls_metric::{delta_traj_lit_mm, delta_traj_mm, TargetShape};
+use fls_metric::{delta_traj_lit_mm, delta_traj_mm, FlownLog, TargetShape, Window};
 use serde::{Deserialize, Serialize};
 
 use crate::led::LitFragmentStyle;
@@ -253,6 +253,27 @@ pub fn summary_window_s(summary: &serde_json::Value, unix_stamped: bool) -> Opti
     Some([a + offset, b + offset])
 }
 
+/// For a flight log given to `fls metric`: the numbers its summary states for a
+/// `flight.csv` (`Err((rows, stated))` when the summary states another row count than the log
+/// has: the log is cut short or not the one it describes) and, for a motion-capture log, the
+/// trajectory window (`Ok(None)` without one).
+pub fn log_context(
+    log: &FlownLog,
+    summary: Option<&serde_json::Value>,
+) -> Result<Option<Window>, (usize, u64)> {
+    let Some(summary) = summary else { return Ok(None) };
+    match log {
+        FlownLog::Flight(rows) => match stated_log_rows(summary) {
+            Some(want) if want as usize != rows.len() => Err((rows.len(), want)),
+            _ => Ok(None),
+        },
+        FlownLog::Vicon(v) => {
+            let unix = v.frames.first().is_some_and(|f| f.t_s > 1e8);
+            Ok(summary_window_s(summary, unix).and_then(|[a, b]| Window::new(a, b).ok()))
+        }
+    }
+}
+
 /// Builds the summary of one flown letter. Δ_Traj is computed from the report's rows (true
 /// positions) exactly as `fls metric` computes it; a form with no samples is `None`.
 pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunContext) -> RunSummary {
@@ -314,5 +335,19 @@ mod beside_tests {
         assert_eq!(stated_log_rows(&s), Some(3031));
         assert_eq!(summary_window_s(&s, false), Some([10.0, 25.0]));
         assert_eq!(summary_window_s(&s, true), Some([1.7e9 + 10.0, 1.7e9 + 25.0]));
+    }
+
+    #[test]
+    fn a_log_is_checked_against_its_summary() {
+        let summary: serde_json::Value = serde_json::from_str(
+            r#"{"log_rows": 3, "trajectory_window_s": [10.0, 25.0], "start_unix_s": 1.7e9}"#,
+        )
+        .unwrap();
+        assert_eq!(log_context(&FlownLog::Flight(vec![]), Some(&summary)), Err((0, 3)));
+        assert_eq!(log_context(&FlownLog::Flight(vec![]), None), Ok(None));
+        let vicon = br#"{"frames": [{"t_s": 1700000001.0, "tvec": [0, 0, 1]}]}"#;
+        let vicon = FlownLog::parse(vicon, "vicon.json").unwrap();
+        let w = log_context(&vicon, Some(&summary)).unwrap().unwrap();
+        assert_eq!((w.t0_s, w.t1_s), (1.7e9 + 10.0, 1.7e9 + 25.0));
     }
 }

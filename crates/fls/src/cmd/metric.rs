@@ -40,25 +40,6 @@ pub struct MetricArgs {
     pub all_phases: bool,
 }
 
-/// A `flight.csv` whose summary states another row count was cut short (or is not the summary's).
-fn check_row_count(rows: usize, summary: Option<&serde_json::Value>, flight_name: &str) -> Result<()> {
-    match summary.and_then(summary::stated_log_rows) {
-        Some(want) if want as usize != rows => Err(bad_input(format!(
-            "--flight {flight_name}: {rows} rows, but the summary.json beside it says {want} (`log_rows`): \
-             the log is truncated or not the one the summary describes"
-        ))),
-        _ => Ok(()),
-    }
-}
-
-/// For a `vicon.json` without --window: the trajectory window of the summary beside it.
-fn window_from_summary(log: &FlownLog, summary: Option<&serde_json::Value>) -> Option<Window> {
-    let FlownLog::Vicon(v) = log else { return None };
-    let unix = v.frames.first().is_some_and(|f| f.t_s > 1e8);
-    let [a, b] = summary::summary_window_s(summary?, unix)?;
-    Window::new(a, b).ok()
-}
-
 /// Runs `fls metric`.
 pub fn run(args: MetricArgs) -> Result<()> {
     let explicit_window = match &args.window {
@@ -69,12 +50,14 @@ pub fn run(args: MetricArgs) -> Result<()> {
     let bytes = std::fs::read(&args.flight)
         .map_err(|e| bad_input(format!("--flight {flight_name}: cannot read: {e}")))?;
     let log = FlownLog::parse(&bytes, &flight_name).map_err(|e| bad_input(format!("--flight {e}")))?;
-    let summary = summary::summary_beside(&args.flight);
-    if let FlownLog::Flight(rows) = &log {
-        check_row_count(rows.len(), summary.as_ref(), &flight_name)?;
-    }
-    let summary_window =
-        if explicit_window.is_none() { window_from_summary(&log, summary.as_ref()) } else { None };
+    let beside = summary::summary_beside(&args.flight);
+    let summary_window = summary::log_context(&log, beside.as_ref()).map_err(|(rows, want)| {
+        bad_input(format!(
+            "--flight {flight_name}: {rows} rows, but the summary.json beside it says {want} (`log_rows`): \
+             the log is truncated or not the one the summary describes"
+        ))
+    })?;
+    let summary_window = summary_window.filter(|_| explicit_window.is_none());
     if let Some(w) = &summary_window {
         eprintln!(
             "fls metric: {flight_name}: the trajectory window {:.3}:{:.3} s from the summary.json beside it (--window overrides)",
