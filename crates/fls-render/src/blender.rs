@@ -99,6 +99,33 @@ impl BlenderScene {
         Ok(BlenderScene { title: title.into(), fps, drones })
     }
 
+    /// One trajectory ([`Self::from_trajectory`]) or several of one timed plan
+    /// ([`Self::from_fleet`]); none is an error.
+    pub fn from_trajectories(trajectories: &[Trajectory], title: &str) -> Result<Self, RenderError> {
+        match trajectories {
+            [] => Err(RenderError::empty("scene", "has no trajectory")),
+            [one] => Ok(Self::from_trajectory(one, title)),
+            several => Self::from_fleet(several, title),
+        }
+    }
+
+    /// One flight log ([`Self::from_flight`]) or several on one clock
+    /// ([`Self::from_fleet_flights`]), resampled at `fps`.
+    pub fn from_flights(logs: &[Vec<FlightRow>], fps: f64, title: &str) -> Result<Self, RenderError> {
+        match logs {
+            [one] => Self::from_flight(one, fps, title),
+            several => Self::from_fleet_flights(several, fps, title),
+        }
+    }
+
+    /// Gives each FLS its own colour of [`crate::FLS_PALETTE`] (orange, cyan, magenta, lime, …),
+    /// instead of the scene's LED colour.
+    pub fn colour_each_fls(&mut self) {
+        for (i, d) in self.drones.iter_mut().enumerate() {
+            d.color = Some(crate::FLS_PALETTE[i % crate::FLS_PALETTE.len()]);
+        }
+    }
+
     /// Frames in the scene (the longest drone's).
     pub fn frames(&self) -> usize {
         self.drones.iter().map(|d| d.positions.len()).max().unwrap_or(0)
@@ -635,5 +662,21 @@ mod tests {
         assert_eq!((fleet.drones[0].name.as_str(), fleet.drones[1].name.as_str()), ("FLS 1", "FLS 2"));
         let back = vec![row(1.0, 0.0, 0), row(0.5, 0.0, 0)];
         assert!(BlenderScene::from_flight(&back, 2.0, "f").unwrap_err().to_string().contains("rows[1].t_s"));
+    }
+
+    #[test]
+    fn one_trajectory_is_one_fls_and_several_are_numbered_in_their_own_colours() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/N_0.4x0.6m_fps30_speed0.75_accel0.1.json");
+        let n = Trajectory::read_file(&path).unwrap();
+        let one = BlenderScene::from_trajectories(std::slice::from_ref(&n), "N").unwrap();
+        assert_eq!(one.drones.iter().map(|d| d.name.as_str()).collect::<Vec<_>>(), ["FLS"]);
+        let mut two = BlenderScene::from_trajectories(&[n.clone(), n], "NN").unwrap();
+        assert_eq!(two.drones.iter().map(|d| d.name.as_str()).collect::<Vec<_>>(), ["FLS 1", "FLS 2"]);
+        assert!(two.drones.iter().all(|d| d.color.is_none()));
+        two.colour_each_fls();
+        assert_eq!(two.drones[1].color, Some(crate::FLS_PALETTE[1]));
+        assert!(BlenderScene::from_trajectories(&[], "none").is_err());
+        assert!(BlenderScene::from_flights(&[], 30.0, "none").is_err());
     }
 }

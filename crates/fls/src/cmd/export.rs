@@ -364,34 +364,20 @@ fn timed_light(source: &SourceArgs, pass: u32) -> Result<(TimedLight, PathBuf)> 
 
 fn run_blender(a: BlenderArgs) -> Result<()> {
     require_extension(&a.output, &["py"])?;
-    let (mut scene, from) = match (a.trajectory.as_slice(), a.flight.as_slice()) {
-        ([path], []) => {
-            (BlenderScene::from_trajectory(&read_trajectory(path)?, &title_of(path)), path.clone())
-        }
-        ([], [path]) => {
-            let rows = super::read_flight(path)?;
-            let scene =
-                BlenderScene::from_flight(&rows, a.fps, &title_of(path)).map_err(|e| render_err(path, e))?;
-            (scene, path.clone())
-        }
+    let (scene, from) = match (a.trajectory.as_slice(), a.flight.as_slice()) {
         ([], []) => return Err(bad_input("give --trajectory FILE or --flight FILE")),
         (paths, []) => {
             let trajectories: Vec<_> = paths.iter().map(|p| read_trajectory(p)).collect::<Result<_>>()?;
-            let scene = BlenderScene::from_fleet(&trajectories, &title_of(&paths[0]))
-                .map_err(|e| render_err(&paths[0], e))?;
-            (scene, paths[0].clone())
+            (BlenderScene::from_trajectories(&trajectories, &title_of(&paths[0])), &paths[0])
         }
         (_, paths) => {
             let logs: Vec<_> = paths.iter().map(|p| super::read_flight(p)).collect::<Result<_>>()?;
-            let scene = BlenderScene::from_fleet_flights(&logs, a.fps, &title_of(&paths[0]))
-                .map_err(|e| render_err(&paths[0], e))?;
-            (scene, paths[0].clone())
+            (BlenderScene::from_flights(&logs, a.fps, &title_of(&paths[0])), &paths[0])
         }
     };
+    let mut scene = scene.map_err(|e| render_err(from, e))?;
     if a.colour_per_fls {
-        for (i, d) in scene.drones.iter_mut().enumerate() {
-            d.color = Some(fls_render::FLS_PALETTE[i % fls_render::FLS_PALETTE.len()]);
-        }
+        scene.colour_each_fls();
     }
     let opts = BlenderOptions {
         led_color: a.color,
@@ -399,7 +385,7 @@ fn run_blender(a: BlenderArgs) -> Result<()> {
         trail: !a.no_trail,
         ..BlenderOptions::default()
     };
-    let script = blender_script(&scene, &opts).map_err(|e| render_err(&from, e))?;
+    let script = blender_script(&scene, &opts).map_err(|e| render_err(from, e))?;
     write_file(&a.output, script.as_bytes())?;
     let fls = if scene.drones.len() == 1 { String::new() } else { format!(", {} FLSs", scene.drones.len()) };
     println!("wrote {} ({} frames at {} fps{fls})", a.output.display(), scene.frames(), scene.fps);
