@@ -68,6 +68,21 @@ pub fn decode_png(bytes: &[u8]) -> Result<tiny_skia::Pixmap, RenderError> {
     tiny_skia::Pixmap::decode_png(bytes).map_err(|e| RenderError::Image(e.to_string()))
 }
 
+/// Parses a colour as every `fls` command takes it: `#RRGGBB` (the `#` optional) or `R,G,B` (0–255
+/// each).
+///
+/// # Errors
+/// A message quoting the text and showing both forms.
+pub fn parse_colour(text: &str) -> Result<[u8; 3], String> {
+    let bad = || format!("{text:?} is not a colour: use #RRGGBB or R,G,B, e.g. #FFA500 or 255,165,0");
+    if text.contains(',') {
+        let v: Vec<u8> =
+            text.split(',').map(|p| p.trim().parse::<u8>()).collect::<Result<_, _>>().map_err(|_| bad())?;
+        return <[u8; 3]>::try_from(v).map_err(|_| bad());
+    }
+    parse_hex_color(&format!("#{}", text.trim_start_matches('#'))).ok_or_else(bad)
+}
+
 /// Parses a `#RRGGBB` colour.
 pub fn parse_hex_color(text: &str) -> Option<[u8; 3]> {
     let hex = text.strip_prefix('#')?;
@@ -76,4 +91,20 @@ pub fn parse_hex_color(text: &str) -> Option<[u8; 3]> {
     }
     let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).ok();
     Some([byte(0)?, byte(2)?, byte(4)?])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colours_are_hex_with_or_without_hash_or_three_numbers() {
+        for text in ["#FFA500", "ffa500", "255,165,0", " 255, 165 ,0"] {
+            assert_eq!(parse_colour(text), Ok([255, 165, 0]), "{text}");
+        }
+        for bad in ["#FFA50", "orange", "255,165", "256,0,0", "1,2,3,4", "#GGGGGG"] {
+            let e = parse_colour(bad).unwrap_err();
+            assert!(e.starts_with(&format!("{bad:?} is not a colour")), "{e}");
+        }
+    }
 }

@@ -28,13 +28,4 @@ pub fn read_flight(path: &std::path::Path) -> anyhow::Result<Vec<fls_core::fligh
     Ok(fls_lab::files::read_flight(path)?)
 }
 
-/// Parses a colour as every command takes it: `#RRGGBB` (the `#` optional) or `R,G,B` (0–255 each).
-pub fn parse_colour(text: &str) -> Result<[u8; 3], String> {
-    let bad = || format!("{text:?} is not a colour: use #RRGGBB or R,G,B, e.g. #FFA500 or 255,165,0");
-    if text.contains(',') {
-        let v: Vec<u8> =
-            text.split(',').map(|p| p.trim().parse::<u8>()).collect::<Result<_, _>>().map_err(|_| bad())?;
-        return <[u8; 3]>::try_from(v).map_err(|_| bad());
-    }
-    fls_render::raster::parse_hex_color(&format!("#{}", text.trim_start_matches('#'))).ok_or_else(bad)
-}
+pub use fls_render::raster::parse_colour;
