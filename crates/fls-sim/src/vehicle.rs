@@ -150,6 +150,17 @@ pub fn parse_blackout(text: &str) -> Result<(f64, f64), String> {
     Ok((start, duration))
 }
 
+/// Parses a takeoff spot `NORTH,EAST` in metres from the origin (e.g. `0.6,-0.45`) as
+/// [`SimConfig::takeoff_spot_ne_m`] takes it.
+///
+/// # Errors
+/// A message quoting the text when it is not two numbers.
+pub fn parse_takeoff_spot(text: &str) -> Result<[f64; 2], String> {
+    let bad = || format!("{text:?}: expected NORTH,EAST in metres, e.g. 0.6,-0.45");
+    let (n, e) = text.split_once(',').ok_or_else(bad)?;
+    Ok([n.trim().parse().map_err(|_| bad())?, e.trim().parse().map_err(|_| bad())?])
+}
+
 /// The simulated FLS's limits: the motion limits of its parameters (fls-core's), with the
 /// horizontal speed lowered to what drag allows at the lean limit.
 pub type VehicleLimits = fls_core::params::MotionLimits;
@@ -524,5 +535,8 @@ mod tests {
             let e = parse_blackout(text).unwrap_err();
             assert!(e.starts_with(&format!("{text:?}: ")) && e.contains(says), "{e}");
         }
+        assert_eq!(parse_takeoff_spot("0.6,-0.45").unwrap(), [0.6, -0.45]);
+        assert!(parse_takeoff_spot("0.6").unwrap_err().starts_with("\"0.6\": expected NORTH,EAST"));
+        assert!(parse_takeoff_spot("a,b").is_err());
     }
 }

@@ -72,15 +72,6 @@ struct ServeArgs {
     out: Option<PathBuf>,
 }
 
-/// `NORTH,EAST` in metres.
-fn parse_spot(text: &str) -> Result<[f64; 2]> {
-    let bad = || bad_input(format!("--takeoff-spot {text:?}: expected NORTH,EAST in metres, e.g. 0.6,-0.45"));
-    let (n, e) = text.split_once(',').ok_or_else(bad)?;
-    let n: f64 = n.trim().parse().map_err(|_| bad())?;
-    let e: f64 = e.trim().parse().map_err(|_| bad())?;
-    Ok([n, e])
-}
-
 /// Runs `fls sim`.
 pub fn run(args: SimArgs) -> Result<()> {
     match args.command {
@@ -107,7 +98,8 @@ fn serve(args: ServeArgs) -> Result<()> {
         sim.initial_battery_v = v;
     }
     if let Some(text) = &args.takeoff_spot {
-        sim.takeoff_spot_ne_m = parse_spot(text)?;
+        sim.takeoff_spot_ne_m =
+            fls_sim::parse_takeoff_spot(text).map_err(|e| bad_input(format!("--takeoff-spot {e}")))?;
     }
     sim.validate().map_err(|e| bad_input(format!("simulator settings: {e}")))?;
     let blackout = args.localization_blackout.as_deref().map(parse_blackout).transpose()?;
