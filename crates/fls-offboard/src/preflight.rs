@@ -158,6 +158,44 @@ pub fn plan_text(
     s
 }
 
+/// One vehicle of several in [`fleet_plan_text`].
+pub struct FleetMemberPlan<'a> {
+    /// Its address as given (`--connect`).
+    pub connect: &'a str,
+    /// Its trajectory's file.
+    pub trajectory_name: &'a str,
+    /// Its trajectory.
+    pub trajectory: &'a Trajectory,
+    /// Where its position estimates come from, in words (`shm:PATH`, `none`).
+    pub source: &'a str,
+}
+
+/// What a flight of several FLSs together will do, as `fls fly --dry-run` prints it: each
+/// vehicle's address, trajectory, pass and lit time and the spot it stands on (below its start),
+/// the timed plan's separation (`separation`, in words), the passes.
+pub fn fleet_plan_text(members: &[FleetMemberPlan], separation: &str, repeat: u32) -> String {
+    let mut s = format!("plan for {} FLSs flown together (not connecting: --dry-run)\n", members.len());
+    for (i, m) in members.iter().enumerate() {
+        let (t, start) = (m.trajectory, m.trajectory.start_position);
+        let _ = writeln!(
+            s,
+            "  FLS {}  {}  {}  {:.1} s a pass, lit {:.1} s; stands at north {:.2}, east {:.2} m (below its start); positions {}",
+            i + 1,
+            m.connect,
+            m.trajectory_name,
+            t.duration_s(),
+            t.lit_duration_s(),
+            start.y,
+            start.x,
+            m.source
+        );
+    }
+    let _ = writeln!(s, "  separation         {separation}");
+    let _ = writeln!(s, "  passes             {repeat}, each flying its return (they stay in step)");
+    let _ = writeln!(s, "  checks             speed, acceleration, flight volume and separation: ok");
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -194,5 +232,41 @@ mod tests {
         assert!(e.reason.contains("of the floor"), "{e}");
         let e = check_feasible("high", &line(0.25, 0.4, 1.7), &limits, &volume).unwrap_err();
         assert!(e.reason.contains("--max-altitude 2.5"), "{e}");
+    }
+
+    #[test]
+    fn a_fleet_plan_names_every_vehicle_and_where_it_stands() {
+        let a = line(0.25, 0.4, 0.2);
+        let mut b = line(0.25, 0.4, 0.2);
+        b.start_position = Point3::new(0.5, 0.0, 0.2);
+        let members = [
+            FleetMemberPlan {
+                connect: "tcp:127.0.0.1:5760",
+                trajectory_name: "a.json",
+                trajectory: &a,
+                source: "none",
+            },
+            FleetMemberPlan {
+                connect: "tcp:127.0.0.1:5770",
+                trajectory_name: "b.json",
+                trajectory: &b,
+                source: "shm:/dev/shm/b",
+            },
+        ];
+        let text = fleet_plan_text(&members, "closest 0.500 m", 3);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "plan for 2 FLSs flown together (not connecting: --dry-run)");
+        assert!(
+            lines[1].starts_with("  FLS 1  tcp:127.0.0.1:5760  a.json  1.6 s a pass, lit 1.6 s"),
+            "{}",
+            lines[1]
+        );
+        assert!(
+            lines[2].contains("north 0.00, east 0.50 m (below its start); positions shm:/dev/shm/b"),
+            "{}",
+            lines[2]
+        );
+        assert_eq!(lines[3], "  separation         closest 0.500 m");
+        assert!(lines[4].starts_with("  passes             3,"));
     }
 }

@@ -234,6 +234,23 @@ pub struct ClosestApproach {
     pub drones: (usize, usize),
 }
 
+impl ClosestApproach {
+    /// In words, with the rules it was checked against: `closest 0.383 m (FLS 1 and 3 at 4.20 s of
+    /// a pass); rules: 0.25 m, downwash 0.15 × 0.5 m`.
+    pub fn describe(&self, rules: &SeparationRules) -> String {
+        format!(
+            "closest {:.3} m (FLS {} and {} at {:.2} s of a pass); rules: {} m, downwash {} × {} m",
+            self.distance_m,
+            self.drones.0,
+            self.drones.1,
+            self.t_s,
+            rules.min_separation_m,
+            rules.downwash_radius_m,
+            rules.downwash_depth_m
+        )
+    }
+}
+
 /// A letter shared among several FLSs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FleetPlan {

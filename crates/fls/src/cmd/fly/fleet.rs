@@ -10,6 +10,7 @@ use fls_mopl::fleet::{check_separation, ClosestApproach};
 use fls_offboard::flight_record::LogFolder;
 use fls_offboard::link::Address;
 use fls_offboard::mavlink_vehicle::{PositionSource, ShmSource};
+use fls_offboard::preflight::{fleet_plan_text, FleetMemberPlan};
 use fls_offboard::sortie::Craft;
 
 use super::{
@@ -79,34 +80,22 @@ fn members(args: &FlyArgs) -> Result<Fleet> {
 }
 
 fn print_plan(fleet: &Fleet, args: &FlyArgs) {
-    println!("plan for {} FLSs flown together (not connecting: --dry-run)", fleet.members.len());
-    for (i, (m, t)) in fleet.members.iter().zip(&fleet.trajectories).enumerate() {
-        let s = t.start_position;
-        println!(
-            "  FLS {}  {}  {}  {:.1} s a pass, lit {:.1} s; stands at north {:.2}, east {:.2} m (below its start); positions {}",
-            i + 1,
-            m.connect,
-            m.path.display(),
-            t.duration_s(),
-            t.lit_duration_s(),
-            s.y,
-            s.x,
-            m.shm.as_ref().map_or("none".to_string(), |p| format!("shm:{}", p.display()))
-        );
-    }
-    let c = &fleet.closest;
-    println!(
-        "  separation         closest {:.3} m (FLS {} and {} at {:.2} s of a pass); rules: {} m, downwash {} × {} m",
-        c.distance_m,
-        c.drones.0,
-        c.drones.1,
-        c.t_s,
-        args.separation.min_separation,
-        args.separation.downwash_radius,
-        args.separation.downwash_depth
-    );
-    println!("  passes             {}, each flying its return (they stay in step)", args.repeat);
-    println!("  checks             speed, acceleration, flight volume and separation: ok");
+    let sources: Vec<String> = fleet
+        .members
+        .iter()
+        .map(|m| m.shm.as_ref().map_or("none".to_string(), |p| format!("shm:{}", p.display())))
+        .collect();
+    let names: Vec<String> = fleet.members.iter().map(|m| m.path.display().to_string()).collect();
+    let members: Vec<FleetMemberPlan> = (0..fleet.members.len())
+        .map(|i| FleetMemberPlan {
+            connect: &fleet.members[i].connect,
+            trajectory_name: &names[i],
+            trajectory: &fleet.trajectories[i],
+            source: &sources[i],
+        })
+        .collect();
+    let separation = fleet.closest.describe(&args.separation.rules());
+    print!("{}", fleet_plan_text(&members, &separation, args.repeat));
 }
 
 /// Runs `fls fly` with several vehicles.
