@@ -114,6 +114,38 @@ impl Levers {
     const NAMES: [&'static str; 9] =
         ["ff", "smooth", "even", "fullpass", "rehearsal", "lead", "learn", "outer", "gains"];
 
+    /// What each lever of [`Self::NAMES`] does, in the same order, for `--levers` help.
+    const WHAT: [&'static str; 9] = [
+        "acceleration feed-forward",
+        "a return tangent to the strokes, constant-speed letters",
+        "constant-speed strokes sampled evenly along their length, same number of setpoints",
+        "the last pass flies its return too",
+        "one dark pass first",
+        "per-axis lead identified on the rehearsal; needs `rehearsal`",
+        "learning across passes; needs `rehearsal`",
+        "an offboard outer position loop, kp 1",
+        "the FLS's stiffer horizontal position-controller gains on the flight controller",
+    ];
+
+    /// The levers in words for `--levers` help: `planner` includes the planner's own (`ff`,
+    /// `smooth`, `even`), which a flight takes from its trajectory file instead.
+    pub fn help(planner: bool) -> String {
+        let tuning: Vec<String> = FLS_POSITION_TUNING.iter().map(|(name, v)| format!("{name} {v}")).collect();
+        let levers: Vec<String> = Self::NAMES
+            .iter()
+            .zip(Self::WHAT)
+            .skip(if planner { 0 } else { 3 })
+            .map(|(name, what)| match *name {
+                "gains" => format!(
+                    "`gains` ({what}: {}, set with PARAM_SET before arming and put back after landing)",
+                    tuning.join(", ")
+                ),
+                _ => format!("`{name}` ({what})"),
+            })
+            .collect();
+        format!("comma-separated from {}, or `none`", levers.join(", "))
+    }
+
     fn flags(&mut self) -> [&mut bool; 9] {
         [
             &mut self.feed_forward,
@@ -481,6 +513,20 @@ mod tests {
         assert!(Levers::parse("ff,warp").unwrap_err().contains("warp"));
         assert!(Levers::parse("lead").unwrap_err().contains("rehearsal"));
         assert_eq!(Levers::parse("outer").unwrap().tracking().outer.unwrap().kp, 1.0);
+    }
+
+    #[test]
+    fn the_help_names_every_lever_once_and_the_tuning_it_sets() {
+        let all = Levers::help(true);
+        for name in Levers::NAMES {
+            assert_eq!(all.matches(&format!("`{name}` (")).count(), 1, "{name}: {all}");
+        }
+        assert!(all.contains("PSC_POSXY_P 2, PSC_VELXY_P 6, PSC_VELXY_D 1"), "{all}");
+        let flight = Levers::help(false);
+        assert!(
+            !flight.contains("`ff`") && flight.starts_with("comma-separated from `fullpass`"),
+            "{flight}"
+        );
     }
 
     #[test]

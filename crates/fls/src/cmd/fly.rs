@@ -35,14 +35,12 @@ pub struct FlyArgs {
     /// trajectory's start (--dry-run prints where); they start their first pass together.
     #[arg(long, value_name = "ADDRESS", required = true)]
     connect: Vec<String>,
-    /// Tracking levers of the fls pipeline (docs/notes/accuracy.md), comma-separated from
-    /// `fullpass` (the last pass flies its return too), `rehearsal` (one dark pass first), `lead`
-    /// (per-axis lead identified on the rehearsal), `learn` (learning across passes), `outer`
-    /// (offboard outer position loop) and `gains` (the FLS's position-controller gains, PSC_POSXY_P
-    /// 2, PSC_VELXY_P 6, PSC_VELXY_D 1, set with PARAM_SET before arming and put back after
-    /// landing), or `none` (the paper's mission). The acceleration feed-forward comes with the trajectory file
-    /// (`fls plan` writes it for the exact profile).
-    #[arg(long, value_name = "LIST", default_value = "none")]
+    /// Tracking levers of the fls pipeline (docs/notes/accuracy.md), or `none` (the paper's mission).
+    #[arg(long, value_name = "LIST", default_value = "none", long_help = format!(
+        "Tracking levers of the fls pipeline (docs/notes/accuracy.md): {}. `none` flies the paper's mission. \
+         The acceleration feed-forward comes with the trajectory file (`fls plan` writes it for the exact profile).",
+        Levers::help(false)
+    ))]
     levers: String,
     /// The trajectory: reference JSON (DESIGN §3), or the trajectory CSV (`.csv`, `fls plan --format
     /// csv`).

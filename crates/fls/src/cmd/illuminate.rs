@@ -69,16 +69,12 @@ pub struct IlluminateArgs {
     /// Planning and tracking pipeline: `fls` (ours) or `paper` (the paper's, for comparison).
     #[arg(long, value_enum, default_value_t = PipelineArg::Fls)]
     pipeline: PipelineArg,
-    /// The fls pipeline's levers, to measure them alone or together (docs/notes/accuracy.md):
-    /// comma-separated from `ff` (acceleration feed-forward), `smooth` (a return tangent to the
-    /// strokes, constant-speed letters), `even` (constant-speed strokes sampled evenly along their
-    /// length, same number of setpoints), `fullpass` (the last pass flies its return too),
-    /// `rehearsal` (one dark pass first), `lead` (per-axis lead identified on the rehearsal; needs
-    /// `rehearsal`), `learn` (learning across passes; needs `rehearsal`), `outer` (an offboard
-    /// outer position loop, kp 1), `gains` (the FLS's stiffer horizontal position-controller
-    /// gains on the flight controller: PSC_POSXY_P 2, PSC_VELXY_P 6, PSC_VELXY_D 1, over --params),
-    /// or `none`.
-    #[arg(long, value_name = "LIST", default_value = Levers::DEFAULT)]
+    /// The fls pipeline's levers, to measure them alone or together (docs/notes/accuracy.md).
+    #[arg(long, value_name = "LIST", default_value = Levers::DEFAULT, long_help = format!(
+        "The fls pipeline's levers, to measure them alone or together (docs/notes/accuracy.md): {} \
+         (the gains over --params).",
+        Levers::help(true)
+    ))]
     levers: String,
     #[command(flatten)]
     planner: PlannerOptions,
