@@ -18,7 +18,7 @@ use fls_offboard::tracking::Levers;
 use fls_offboard::MissionConfig;
 use fls_vision::CameraConfig;
 
-use crate::cmd::sim_options::{check_feasible, FlightVolume, LedOptions};
+use crate::cmd::sim_options::{check_feasible, LedOptions, VolumeArgs};
 use crate::exit::bad_input;
 
 mod fleet;
@@ -49,9 +49,8 @@ pub struct FlyArgs {
     /// Passes over the trajectory; the last skips its return segment.
     #[arg(long, default_value_t = 3, value_name = "N")]
     repeat: u32,
-    /// Takeoff altitude, m; also the letter's bottom.
-    #[arg(long, default_value_t = 1.0, value_name = "M")]
-    takeoff_altitude: f64,
+    #[command(flatten)]
+    volume: VolumeArgs,
     /// Where position estimates come from, forwarded as ODOMETRY at 120 Hz: the localizer's
     /// shared-memory record (shm, at /dev/shm/pos_shared_mem, or shm:PATH), the camera (our
     /// localizer on live frames, with the flight controller's attitude as its prior; needs
@@ -84,12 +83,6 @@ pub struct FlyArgs {
     /// Check the trajectory and print the plan; do not connect.
     #[arg(long)]
     dry_run: bool,
-    /// Flight volume: highest allowed altitude of any setpoint, m.
-    #[arg(long, default_value_t = 2.5, value_name = "M")]
-    max_altitude: f64,
-    /// Flight volume: largest allowed sideways distance of any setpoint from the takeoff point, m.
-    #[arg(long, default_value_t = 1.5, value_name = "M")]
-    max_lateral: f64,
     /// The light: `log` (record the commands only) or `spi:DEVICE:N` (a WS2812 strip of N LEDs on a
     /// Linux SPI device, e.g. spi:/dev/spidev0.0:8; needs the `spidev` cargo feature).
     #[arg(long, default_value = "log", value_name = "log|spi:DEVICE:N")]
@@ -174,7 +167,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let mission = mission_config(&args)?;
     let what = trajectory_path.display().to_string();
     args.led_style.resolve(&mission.led, &what, &trajectory)?;
-    check_feasible(&what, &trajectory, &fls_limits(&args)?, &flight_volume(&args))?;
+    check_feasible(&what, &trajectory, &fls_limits(&args)?, &args.volume.volume())?;
     let source = position_source(&args, &args.position_source[0])?;
     let led = led_backend(&args.led)?;
     if args.dry_run {
@@ -233,14 +226,6 @@ fn fls_limits(args: &FlyArgs) -> Result<MotionLimits> {
     MotionLimits::from_params(&params).map_err(|e| bad_input(format!("--params: {e}")))
 }
 
-fn flight_volume(args: &FlyArgs) -> FlightVolume {
-    FlightVolume {
-        takeoff_altitude_m: args.takeoff_altitude,
-        max_altitude_m: args.max_altitude,
-        max_lateral_m: args.max_lateral,
-    }
-}
-
 /// An interrupt flag raised by SIGINT and SIGTERM.
 fn interrupt_on_signals() -> Result<Arc<AtomicBool>> {
     let interrupt = Arc::new(AtomicBool::new(false));
@@ -253,8 +238,12 @@ fn interrupt_on_signals() -> Result<Arc<AtomicBool>> {
 /// The mission `fls fly` flies.
 fn mission_config(args: &FlyArgs) -> Result<MissionConfig> {
     let tracking = fly_levers(&args.levers)?.tracking();
-    let mission =
-        MissionConfig::real_flight(args.repeat, args.takeoff_altitude, args.led_style.plan()?, tracking);
+    let mission = MissionConfig::real_flight(
+        args.repeat,
+        args.volume.takeoff_altitude,
+        args.led_style.plan()?,
+        tracking,
+    );
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
     Ok(mission)
 }

@@ -6,12 +6,11 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use fls_lab::Experiment;
-use fls_offboard::preflight::FlightVolume;
 use fls_offboard::summary::{Localization, Pipeline};
 use fls_offboard::tracking::Levers;
 
 use crate::cmd::plan::PlannerOptions;
-use crate::cmd::sim_options::{load_params, parse_blackout, LedOptions};
+use crate::cmd::sim_options::{load_params, parse_blackout, LedOptions, VolumeArgs};
 
 /// Where the FLS's position estimates come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -91,15 +90,8 @@ pub struct IlluminateArgs {
     /// ArduPilot parameter file (QGroundControl format) [default: the FLS v5.3 file, built in].
     #[arg(long, value_name = "FILE")]
     params: Option<PathBuf>,
-    /// Takeoff altitude, m; also the letter's bottom.
-    #[arg(long, default_value_t = 1.0, value_name = "M")]
-    takeoff_altitude: f64,
-    /// Flight volume: highest allowed altitude of any setpoint, m (an indoor lab's ceiling margin).
-    #[arg(long, default_value_t = 2.5, value_name = "M")]
-    max_altitude: f64,
-    /// Flight volume: largest allowed sideways distance of any setpoint from the takeoff point, m.
-    #[arg(long, default_value_t = 1.5, value_name = "M")]
-    max_lateral: f64,
+    #[command(flatten)]
+    volume: VolumeArgs,
     /// Also fly each letter under ablations (perfect localization; no disturbances; an ideal
     /// tracker) with the same seed and report how many mm each source adds:
     /// `<letter>/attribution.json`, a table and `attribution.png` (docs/notes/accuracy.md).
@@ -136,11 +128,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         localization_blackout,
         disturbances: !args.no_disturbances,
         params: load_params(args.params.as_deref())?,
-        volume: FlightVolume {
-            takeoff_altitude_m: args.takeoff_altitude,
-            max_altitude_m: args.max_altitude,
-            max_lateral_m: args.max_lateral,
-        },
+        volume: args.volume.volume(),
         attribute: args.attribute,
         led: args.led.plan()?,
         led_source: args.led.plan_name(),

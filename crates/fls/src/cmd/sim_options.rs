@@ -41,6 +41,32 @@ pub fn check_feasible(
     fls_offboard::preflight::check_feasible(name, t, limits, volume).map_err(|e| bad_input(e.to_string()))
 }
 
+/// The takeoff altitude and the flight volume every setpoint must stay in (`fls illuminate`, `fls
+/// fly`), checked before anything flies.
+#[derive(clap::Args, Debug, Clone)]
+pub struct VolumeArgs {
+    /// Takeoff altitude, m; also the letter's bottom.
+    #[arg(long, default_value_t = 1.0, value_name = "M")]
+    pub takeoff_altitude: f64,
+    /// Flight volume: highest allowed altitude of any setpoint, m (an indoor lab's ceiling margin).
+    #[arg(long, default_value_t = 2.5, value_name = "M")]
+    pub max_altitude: f64,
+    /// Flight volume: largest allowed sideways distance of any setpoint from the takeoff point, m.
+    #[arg(long, default_value_t = 1.5, value_name = "M")]
+    pub max_lateral: f64,
+}
+
+impl VolumeArgs {
+    /// The volume as the pre-flight check takes it.
+    pub fn volume(&self) -> FlightVolume {
+        FlightVolume {
+            takeoff_altitude_m: self.takeoff_altitude,
+            max_altitude_m: self.max_altitude,
+            max_lateral_m: self.max_lateral,
+        }
+    }
+}
+
 /// The light's colour and brightness, per fragment: `--led-color` and `--led-brightness` give the
 /// default style of every lit fragment, `--led-plan FILE` a default and per-fragment overrides.
 #[derive(clap::Args, Debug, Clone)]

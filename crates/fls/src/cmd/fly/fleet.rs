@@ -13,10 +13,7 @@ use fls_offboard::mavlink_vehicle::{PositionSource, ShmSource};
 use fls_offboard::preflight::{fleet_plan_text, FleetMemberPlan};
 use fls_offboard::sortie::Craft;
 
-use super::{
-    check_feasible, flight_volume, fls_limits, fly, led_backend, mission_config, read_checked_trajectory,
-    FlyArgs,
-};
+use super::{check_feasible, fls_limits, fly, led_backend, mission_config, read_checked_trajectory, FlyArgs};
 use crate::exit::bad_input;
 
 /// Most vehicles one `fls fly` drives.
@@ -56,7 +53,7 @@ fn members(args: &FlyArgs) -> Result<Fleet> {
     )
     .map_err(bad_input)?;
     let mission = mission_config(args)?;
-    let (limits, volume) = (fls_limits(args)?, flight_volume(args));
+    let (limits, volume) = (fls_limits(args)?, args.volume.volume());
     let mut out = Vec::with_capacity(k);
     let mut trajectories: Vec<Trajectory> = Vec::with_capacity(k);
     for ((connect, path), shm) in args.connect.iter().zip(&args.trajectory).zip(shms) {
