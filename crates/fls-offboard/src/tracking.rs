@@ -127,19 +127,23 @@ impl Levers {
         "the FLS's stiffer horizontal position-controller gains on the flight controller",
     ];
 
-    /// The levers in words for `--levers` help: `planner` includes the planner's own (`ff`,
-    /// `smooth`, `even`), which a flight takes from its trajectory file instead.
-    pub fn help(planner: bool) -> String {
+    /// The levers in words for `--levers` help. `for_flight` (`fls fly`) leaves out the planner's
+    /// own (`ff`, `smooth`, `even`), which a flight takes from its trajectory file, and says how the
+    /// gains reach the flight controller (PARAM_SET, put back after landing); otherwise (`fls
+    /// illuminate`) the gains are set over the simulator's `--params`.
+    pub fn help(for_flight: bool) -> String {
         let tuning: Vec<String> = FLS_POSITION_TUNING.iter().map(|(name, v)| format!("{name} {v}")).collect();
+        let how = if for_flight {
+            "set with PARAM_SET before arming and put back after landing"
+        } else {
+            "over --params"
+        };
         let levers: Vec<String> = Self::NAMES
             .iter()
             .zip(Self::WHAT)
-            .skip(if planner { 0 } else { 3 })
+            .skip(if for_flight { 3 } else { 0 })
             .map(|(name, what)| match *name {
-                "gains" => format!(
-                    "`gains` ({what}: {}, set with PARAM_SET before arming and put back after landing)",
-                    tuning.join(", ")
-                ),
+                "gains" => format!("`gains` ({what}: {}, {how})", tuning.join(", ")),
                 _ => format!("`{name}` ({what})"),
             })
             .collect();
@@ -517,12 +521,13 @@ mod tests {
 
     #[test]
     fn the_help_names_every_lever_once_and_the_tuning_it_sets() {
-        let all = Levers::help(true);
+        let all = Levers::help(false);
         for name in Levers::NAMES {
             assert_eq!(all.matches(&format!("`{name}` (")).count(), 1, "{name}: {all}");
         }
-        assert!(all.contains("PSC_POSXY_P 2, PSC_VELXY_P 6, PSC_VELXY_D 1"), "{all}");
-        let flight = Levers::help(false);
+        assert!(all.contains("PSC_POSXY_P 2, PSC_VELXY_P 6, PSC_VELXY_D 1, over --params)"), "{all}");
+        let flight = Levers::help(true);
+        assert!(flight.contains("PSC_VELXY_D 1, set with PARAM_SET"), "{flight}");
         assert!(
             !flight.contains("`ff`") && flight.starts_with("comma-separated from `fullpass`"),
             "{flight}"

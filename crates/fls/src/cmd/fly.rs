@@ -39,7 +39,7 @@ pub struct FlyArgs {
     #[arg(long, value_name = "LIST", default_value = "none", long_help = format!(
         "Tracking levers of the fls pipeline (docs/notes/accuracy.md): {}. `none` flies the paper's mission. \
          The acceleration feed-forward comes with the trajectory file (`fls plan` writes it for the exact profile).",
-        Levers::help(false)
+        Levers::help(true)
     ))]
     levers: String,
     /// The trajectory: reference JSON (DESIGN §3), or the trajectory CSV (`.csv`, `fls plan --format

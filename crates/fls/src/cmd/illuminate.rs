@@ -70,9 +70,8 @@ pub struct IlluminateArgs {
     pipeline: PipelineArg,
     /// The fls pipeline's levers, to measure them alone or together (docs/notes/accuracy.md).
     #[arg(long, value_name = "LIST", default_value = Levers::DEFAULT, long_help = format!(
-        "The fls pipeline's levers, to measure them alone or together (docs/notes/accuracy.md): {} \
-         (the gains over --params).",
-        Levers::help(true)
+        "The fls pipeline's levers, to measure them alone or together (docs/notes/accuracy.md): {}.",
+        Levers::help(false)
     ))]
     levers: String,
     #[command(flatten)]
