@@ -163,11 +163,11 @@ pub struct FleetMemberPlan<'a> {
     /// Its address as given (`--connect`).
     pub connect: &'a str,
     /// Its trajectory's file.
-    pub trajectory_name: &'a str,
+    pub trajectory_name: String,
     /// Its trajectory.
     pub trajectory: &'a Trajectory,
     /// Where its position estimates come from, in words (`shm:PATH`, `none`).
-    pub source: &'a str,
+    pub source: String,
 }
 
 /// What a flight of several FLSs together will do, as `fls fly --dry-run` prints it: each
@@ -242,15 +242,15 @@ mod tests {
         let members = [
             FleetMemberPlan {
                 connect: "tcp:127.0.0.1:5760",
-                trajectory_name: "a.json",
+                trajectory_name: "a.json".into(),
                 trajectory: &a,
-                source: "none",
+                source: "none".into(),
             },
             FleetMemberPlan {
                 connect: "tcp:127.0.0.1:5770",
-                trajectory_name: "b.json",
+                trajectory_name: "b.json".into(),
                 trajectory: &b,
-                source: "shm:/dev/shm/b",
+                source: "shm:/dev/shm/b".into(),
             },
         ];
         let text = fleet_plan_text(&members, "closest 0.500 m", 3);

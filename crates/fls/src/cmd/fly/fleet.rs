@@ -77,18 +77,15 @@ fn members(args: &FlyArgs) -> Result<Fleet> {
 }
 
 fn print_plan(fleet: &Fleet, args: &FlyArgs) {
-    let sources: Vec<String> = fleet
+    let members: Vec<FleetMemberPlan> = fleet
         .members
         .iter()
-        .map(|m| m.shm.as_ref().map_or("none".to_string(), |p| format!("shm:{}", p.display())))
-        .collect();
-    let names: Vec<String> = fleet.members.iter().map(|m| m.path.display().to_string()).collect();
-    let members: Vec<FleetMemberPlan> = (0..fleet.members.len())
-        .map(|i| FleetMemberPlan {
-            connect: &fleet.members[i].connect,
-            trajectory_name: &names[i],
-            trajectory: &fleet.trajectories[i],
-            source: &sources[i],
+        .zip(&fleet.trajectories)
+        .map(|(m, trajectory)| FleetMemberPlan {
+            connect: &m.connect,
+            trajectory_name: m.path.display().to_string(),
+            trajectory,
+            source: m.shm.as_ref().map_or("none".to_string(), |p| format!("shm:{}", p.display())),
         })
         .collect();
     let separation = fleet.closest.describe(&args.separation.rules());
