@@ -1,4 +1,4 @@
-//! Run folders and atomic writes (fls-core's), reading a `--flight` log.
+//! Run folders and atomic writes (fls-core's), reading a `--trajectory` file and a `--flight` log.
 
 use std::path::Path;
 
@@ -23,6 +23,15 @@ pub fn read_flight(path: &Path) -> Result<Vec<fls_core::flight_log::FlightRow>> 
         )));
     }
     Ok(rows)
+}
+
+/// Reads a trajectory file given as `--trajectory` (the trajectory CSV by extension, else the
+/// reference JSON: `Trajectory::read_file`); a missing file is bad input naming the flag.
+pub fn read_trajectory(path: &Path) -> Result<fls_core::Trajectory> {
+    if !path.is_file() {
+        return Err(LabError::BadInput(format!("--trajectory {}: no such file", path.display())));
+    }
+    fls_core::Trajectory::read_file(path).step(|| format!("reading --trajectory {}", path.display()))
 }
 
 /// Creates `dir` and its parents.

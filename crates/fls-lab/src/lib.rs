@@ -3,7 +3,8 @@
 //! by the same mission code that flies the real drone, logged, measured (Δ_Traj), read as a
 //! viewer would ([`reading`]) and pictured — into a run folder that no other run shares
 //! ([`files::new_run_folder`]), with one typed summary per letter (`fls_offboard::summary`) and
-//! one per run.
+//! one per run. [`export`] is `fls export`: a trajectory's or a flight's pictures, animations and
+//! files for other tools.
 //!
 //! ```no_run
 //! use fls_lab::{Experiment, FleetRequest, PlanRequest};
@@ -42,6 +43,7 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod export;
 pub mod files;
 mod fleet;
 pub mod illuminate;

@@ -12,17 +12,15 @@
 //! fls export trajectory --frames baked.json --fps 24 -o T.json   # ... and back, to fly it
 //! ```
 
-use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
-use fls_core::Trajectory;
-use fls_render::blender::{blender_script, BlenderOptions, BlenderScene};
-use fls_render::exposure::{flight_light_timed, trajectory_light_timed, TimedLight};
+use anyhow::Result;
+use fls_lab::export::{self, LightSource};
+use fls_render::blender::{blender_script, BlenderOptions};
+use fls_render::exposure::TimedLight;
 use fls_render::frames::BakedAnimation;
-use fls_render::led_light::{flight_light_styled, trajectory_light_styled};
-use fls_render::skyc::{show_from_fleet, show_from_trajectory, write_skyc, ShowLimits, SkycOptions};
-use fls_render::{AnimationOptions, LongExposureOptions, RenderError};
+use fls_render::skyc::{ShowLimits, SkycOptions};
+use fls_render::{AnimationOptions, LongExposureOptions};
 
 use crate::exit::bad_input;
 
@@ -278,104 +276,19 @@ pub fn run(args: ExportArgs) -> Result<()> {
     }
 }
 
-/// Reads a trajectory (reference JSON, or the CSV by extension), as every command does.
-fn read_trajectory(path: &Path) -> Result<Trajectory> {
-    crate::cmd::read_trajectory(path)
-}
-
-/// Refuses an output name whose extension is not one this export writes (`-o x.jpg` for a PNG),
-/// instead of writing another format under it.
-fn require_extension(path: &Path, allowed: &[&str]) -> Result<()> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    match ext {
-        Some(e) if allowed.contains(&e.as_str()) => Ok(()),
-        other => Err(bad_input(format!(
-            "-o {}: this export writes {}; got {}",
-            path.display(),
-            allowed.iter().map(|a| format!(".{a}")).collect::<Vec<_>>().join(" or "),
-            other.map_or("no extension".to_string(), |e| format!(".{e}"))
-        ))),
-    }
-}
-
-/// Turns a render error into the CLI's: bad input (exit 2) when it is about the input, naming
-/// the file it concerns.
-fn render_err(what: &Path, err: RenderError) -> anyhow::Error {
-    // The library names its option fields; say which flag sets each.
-    const FLAGS: [(&str, &str); 13] = [
-        ("width_px", "--width"),
-        ("height_px", "--height"),
-        ("core_width_px", "--core-width"),
-        ("glow_width_px", "--glow-width"),
-        ("glow_strength", "--glow-strength"),
-        ("trail_s", "--trail"),
-        ("max_speed_xy_mps", "--max-speed-xy"),
-        ("max_speed_z_mps", "--max-speed-z"),
-        ("max_accel_mps2", "--max-accel"),
-        ("max_altitude_m", "--max-altitude"),
-        ("min_flight_altitude_m", "--min-altitude"),
-        ("takeoff_altitude_m", "--takeoff-altitude"),
-        ("simplify_tolerance_m", "--simplify (in m)"),
-    ];
-    let mut message = err.to_string();
-    for (field, flag) in FLAGS {
-        message = message.replace(field, flag);
-    }
-    let path = what.display().to_string();
-    let message = if message.contains(&path) { message } else { format!("{path}: {message}") };
-    if err.is_bad_input() {
-        bad_input(message)
-    } else {
-        anyhow::anyhow!(message)
-    }
-}
-
-fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
-}
-
-fn title_of(path: &Path) -> String {
-    path.file_stem().map_or_else(|| "FLS".to_string(), |s| s.to_string_lossy().into_owned())
-}
-
-/// The source's light samples `(t_s, position, led_on)` and the file they came from.
+/// The source's light (`fls_lab::export::timed_light`) and the file it came from.
 fn timed_light(source: &SourceArgs, pass: u32) -> Result<(TimedLight, PathBuf)> {
-    match (&source.trajectory, &source.flight) {
-        (Some(path), _) => Ok((trajectory_light_timed(&read_trajectory(path)?), path.clone())),
-        (None, Some(path)) => {
-            let rows = super::read_flight(path)?;
-            let selected = if pass == 0 { None } else { Some(pass) };
-            let light = flight_light_timed(&rows, selected);
-            if light.is_empty() {
-                let which = if pass == 0 { "any pass".to_string() } else { format!("pass {pass}") };
-                return Err(bad_input(format!(
-                    "--flight {}: no rows with phase `trajectory` in {which} (use --pass 0 for all passes)",
-                    path.display()
-                )));
-            }
-            Ok((light, path.clone()))
-        }
-        (None, None) => Err(bad_input("give --trajectory FILE or --flight FILE")),
-    }
+    let from = match (&source.trajectory, &source.flight) {
+        (Some(path), _) => LightSource::Trajectory(path),
+        (None, Some(path)) => LightSource::Flight(path, pass),
+        (None, None) => return Err(bad_input("give --trajectory FILE or --flight FILE")),
+    };
+    Ok((export::timed_light(from)?, from.path().to_path_buf()))
 }
 
 fn run_blender(a: BlenderArgs) -> Result<()> {
-    require_extension(&a.output, &["py"])?;
-    let (scene, from) = match (a.trajectory.as_slice(), a.flight.as_slice()) {
-        ([], []) => return Err(bad_input("give --trajectory FILE or --flight FILE")),
-        (paths, []) => {
-            let trajectories: Vec<_> = paths.iter().map(|p| read_trajectory(p)).collect::<Result<_>>()?;
-            (BlenderScene::from_trajectories(&trajectories, &title_of(&paths[0])), &paths[0])
-        }
-        (_, paths) => {
-            let logs: Vec<_> = paths.iter().map(|p| super::read_flight(p)).collect::<Result<_>>()?;
-            (BlenderScene::from_flights(&logs, a.fps, &title_of(&paths[0])), &paths[0])
-        }
-    };
-    let mut scene = scene.map_err(|e| render_err(from, e))?;
+    export::check_output(&a.output, &["py"])?;
+    let mut scene = export::blender_scene(&a.trajectory, &a.flight, a.fps)?;
     if a.colour_per_fls {
         scene.colour_each_fls();
     }
@@ -385,15 +298,16 @@ fn run_blender(a: BlenderArgs) -> Result<()> {
         trail: !a.no_trail,
         ..BlenderOptions::default()
     };
-    let script = blender_script(&scene, &opts).map_err(|e| render_err(from, e))?;
-    write_file(&a.output, script.as_bytes())?;
+    let from = a.trajectory.first().or(a.flight.first()).map_or(Path::new(""), PathBuf::as_path);
+    let script = blender_script(&scene, &opts).map_err(|e| export::render_error(from, e))?;
+    export::write_output(&a.output, script.as_bytes())?;
     let fls = if scene.drones.len() == 1 { String::new() } else { format!(", {} FLSs", scene.drones.len()) };
     println!("wrote {} ({} frames at {} fps{fls})", a.output.display(), scene.frames(), scene.fps);
     Ok(())
 }
 
 fn run_long_exposure(a: LongExposureArgs) -> Result<()> {
-    require_extension(&a.output, &["png"])?;
+    export::check_output(&a.output, &["png"])?;
     if let Some(plan_path) = &a.led_plan {
         return run_long_exposure_led(&a, plan_path);
     }
@@ -405,9 +319,9 @@ fn run_long_exposure(a: LongExposureArgs) -> Result<()> {
     let source = SourceArgs { trajectory: a.trajectory.clone(), flight: a.flight.clone() };
     let (timed, from) = timed_light(&source, a.picture.pass)?;
     let light: Vec<_> = timed.iter().map(|(_, p, on)| (*p, *on)).collect();
-    let png =
-        fls_render::long_exposure_png(&light, &a.picture.options()).map_err(|e| render_err(&from, e))?;
-    write_file(&a.output, &png)?;
+    let png = fls_render::long_exposure_png(&light, &a.picture.options())
+        .map_err(|e| export::render_error(&from, e))?;
+    export::write_output(&a.output, &png)?;
     println!("wrote {}", a.output.display());
     Ok(())
 }
@@ -415,46 +329,24 @@ fn run_long_exposure(a: LongExposureArgs) -> Result<()> {
 /// `fls export long-exposure --led-plan`: every sample in the colour and brightness its fragment
 /// shows under the plan.
 fn run_long_exposure_led(a: &LongExposureArgs, plan_path: &Path) -> Result<()> {
-    use fls_core::vehicle::LedCommand;
     let Some(traj_path) = &a.trajectory else {
         return Err(bad_input(
             "--led-plan needs --trajectory FILE (with --flight: the trajectory that was flown, to know each row's fragment)",
         ));
     };
-    let trajectory = read_trajectory(traj_path)?;
     let options = crate::cmd::sim_options::LedOptions::from_plan_file(plan_path.to_path_buf());
-    let plan = options.plan()?;
-    let resolved = options.resolve(&plan, &traj_path.display().to_string(), &trajectory)?;
-    let style = |fragment: Option<usize>| {
-        fragment
-            .and_then(|f| resolved.by_fragment.get(f).copied().flatten())
-            .map_or(LedCommand::OFF, |s| s.command())
-    };
-    let (light, from): (Vec<_>, &Path) = match &a.flight {
-        None => (trajectory_light_styled(&trajectory, &style), traj_path),
-        Some(flight_path) => {
-            let rows = super::read_flight(flight_path)?;
-            let pass = a.picture.pass;
-            let light = flight_light_styled(&rows, &trajectory, &style, pass).map_err(|e| match e {
-                RenderError::NotThisTrajectory { matched, in_trajectory } => bad_input(format!(
-                    "--flight {}: only {matched} of its {in_trajectory} rows in phase `trajectory` log a setpoint of --trajectory {} (is it the trajectory that was flown?)",
-                    flight_path.display(),
-                    traj_path.display()
-                )),
-                other => bad_input(format!("--flight {}: {other} (use --pass 0 for all passes)", flight_path.display())),
-            })?;
-            (light, flight_path.as_path())
-        }
-    };
+    let flight = a.flight.as_deref().map(|f| (f, a.picture.pass));
+    let light = export::styled_light(traj_path, flight, &options.plan()?, &options.plan_name())?;
+    let from = a.flight.as_deref().unwrap_or(traj_path);
     let png = fls_render::exposure::long_exposure_led_png(&light, &a.picture.options())
-        .map_err(|e| render_err(from, e))?;
-    write_file(&a.output, &png)?;
+        .map_err(|e| export::render_error(from, e))?;
+    export::write_output(&a.output, &png)?;
     println!("wrote {}", a.output.display());
     Ok(())
 }
 
 fn run_gif(a: GifArgs) -> Result<()> {
-    require_extension(&a.output, &["gif", "png", "apng"])?;
+    export::check_output(&a.output, &["gif", "png", "apng"])?;
     let (timed, from) = timed_light(&a.source, a.picture.pass)?;
     let opts = AnimationOptions {
         exposure: a.picture.options(),
@@ -462,23 +354,14 @@ fn run_gif(a: GifArgs) -> Result<()> {
         trail_s: a.trail,
         show_dark_head: true,
     };
-    let mut bytes = Vec::new();
-    let apng =
-        a.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("apng"));
-    if apng {
-        fls_render::exposure::write_apng(&timed, &opts, &mut bytes).map_err(|e| render_err(&from, e))?;
-    } else {
-        fls_render::exposure::write_gif(&timed, &opts, &mut bytes).map_err(|e| render_err(&from, e))?;
-    }
-    write_file(&a.output, &bytes)?;
+    let bytes = export::animation(&timed, &opts, &a.output, &from)?;
+    export::write_output(&a.output, &bytes)?;
     println!("wrote {}", a.output.display());
     Ok(())
 }
 
 fn run_skyc(a: SkycArgs) -> Result<()> {
-    require_extension(&a.output, &["skyc"])?;
-    let trajectories: Vec<_> = a.trajectory.iter().map(|p| read_trajectory(p)).collect::<Result<_>>()?;
-    let first = &a.trajectory[0];
+    export::check_output(&a.output, &["skyc"])?;
     let limits = ShowLimits {
         max_speed_xy_mps: a.max_speed_xy,
         max_speed_z_mps: a.max_speed_z,
@@ -487,56 +370,33 @@ fn run_skyc(a: SkycArgs) -> Result<()> {
         min_flight_altitude_m: a.min_altitude,
         crazyflie: a.crazyflie,
     };
-    let simplify_mm = a.simplify.unwrap_or(if a.crazyflie { 2.0 } else { 0.0 });
     let opts = SkycOptions {
-        simplify_tolerance_m: simplify_mm / 1000.0,
-        title: a.title.clone().unwrap_or_else(|| title_of(first)),
+        simplify_tolerance_m: a.simplify.unwrap_or(if a.crazyflie { 2.0 } else { 0.0 }) / 1000.0,
         repeat: a.repeat,
         takeoff_altitude_m: a.takeoff_altitude,
         led_color: a.color,
-        sources: a
-            .trajectory
-            .iter()
-            .map(|t| t.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned()))
-            .collect(),
-        limits: limits.clone(),
-        last_pass_return: trajectories.len() > 1,
+        limits,
         ..SkycOptions::default()
     };
-    let (show, _) = if trajectories.len() == 1 {
-        show_from_trajectory(&trajectories[0], &opts).map_err(|e| render_err(first, e))?
-    } else {
-        show_from_fleet(&trajectories, &opts).map_err(|e| render_err(first, e))?
-    };
-    let mut buf = Cursor::new(Vec::new());
-    let stats = write_skyc(&show, &limits, &mut buf).map_err(|e| render_err(first, e))?;
-    write_file(&a.output, &buf.into_inner())?;
-    print!("{}", stats.describe(&a.output.display().to_string(), show.drones.len(), a.crazyflie));
+    let (bytes, stats, drones) = export::skyc(&a.trajectory, a.title.clone(), opts)?;
+    export::write_output(&a.output, &bytes)?;
+    print!("{}", stats.describe(&a.output.display().to_string(), drones, a.crazyflie));
     Ok(())
 }
 
 fn run_frames(a: FramesArgs) -> Result<()> {
-    require_extension(&a.output, &["json"])?;
-    let trajectory = read_trajectory(&a.trajectory)?;
+    export::check_output(&a.output, &["json"])?;
+    let trajectory = fls_lab::files::read_trajectory(&a.trajectory)?;
     let baked = BakedAnimation::from_trajectory(&trajectory, a.color);
-    write_file(&a.output, baked.to_json().as_bytes())?;
+    export::write_output(&a.output, baked.to_json().as_bytes())?;
     println!("wrote {} ({} frames)", a.output.display(), baked.frames.len());
     Ok(())
 }
 
 fn run_from_frames(a: FromFramesArgs) -> Result<()> {
-    require_extension(&a.output, &["json", "csv"])?;
-    let what = a.frames.display().to_string();
-    let text = std::fs::read_to_string(&a.frames).map_err(|e| bad_input(format!("--frames {what}: {e}")))?;
-    let baked = BakedAnimation::from_json(&text, &what).map_err(|e| render_err(&a.frames, e))?;
-    let trajectory = baked.to_trajectory(a.fps, &what).map_err(|e| render_err(&a.frames, e))?;
-    let mut bytes = Vec::new();
-    if a.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
-        trajectory.write_csv(&mut bytes).context("encoding the trajectory CSV")?;
-    } else {
-        trajectory.write_reference_json(&mut bytes)?;
-    }
-    write_file(&a.output, &bytes)?;
+    export::check_output(&a.output, &["json", "csv"])?;
+    let (trajectory, bytes) = export::trajectory_from_frames(&a.frames, a.fps, &a.output)?;
+    export::write_output(&a.output, &bytes)?;
     println!(
         "wrote {} ({} setpoints in {} fragments)",
         a.output.display(),
