@@ -68,6 +68,28 @@ impl Default for LongExposureOptions {
 }
 
 impl LongExposureOptions {
+    /// A picture of `width_px` × `height_px` with a trail of core width `core_width_px` in a glow
+    /// `glow_width_px` wide and `glow_strength` bright, the other fields at their defaults. The
+    /// margin is 40 px around a picture of the default size, an eighth of the short side around a
+    /// smaller one; a glow no wider than the core is no glow.
+    pub fn picture(
+        width_px: u32,
+        height_px: u32,
+        core_width_px: f64,
+        glow_width_px: f64,
+        glow_strength: f64,
+    ) -> Self {
+        LongExposureOptions {
+            width_px,
+            height_px,
+            margin_px: (width_px.min(height_px) as f64 / 8.0).min(40.0),
+            core_width_px,
+            glow_width_px: glow_width_px.max(core_width_px),
+            glow_strength: if glow_width_px <= core_width_px { 0.0 } else { glow_strength },
+            ..LongExposureOptions::default()
+        }
+    }
+
     /// Checks every field; the error names the field, its value and the allowed range.
     pub fn validate(&self) -> Result<(), RenderError> {
         for (field, v) in [("width_px", self.width_px), ("height_px", self.height_px)] {

@@ -274,3 +274,15 @@ fn apng_has_one_frame_per_step_with_exact_delays() {
     let fc = info.frame_control().unwrap();
     assert_eq!((fc.delay_num, fc.delay_den), (1, 4));
 }
+
+#[test]
+fn a_picture_keeps_its_margin_inside_and_a_glow_no_wider_than_the_core_is_off() {
+    let default = LongExposureOptions::picture(480, 640, 4.0, 22.0, 0.5);
+    assert_eq!(default, LongExposureOptions::default());
+    let small = LongExposureOptions::picture(120, 160, 2.0, 8.0, 0.5);
+    assert_eq!(small.margin_px, 15.0);
+    assert!(small.validate().is_ok());
+    let no_glow = LongExposureOptions::picture(480, 640, 4.0, 3.0, 0.5);
+    assert_eq!((no_glow.glow_width_px, no_glow.glow_strength), (4.0, 0.0));
+    assert!(no_glow.validate().is_ok());
+}

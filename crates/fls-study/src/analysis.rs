@@ -140,6 +140,18 @@ impl Acceptance {
         Self { synonyms, eight_as_s: false }
     }
 
+    /// Reads an extra accepted answer `LETTER=ANSWER` (`fls study analyze --synonym O=circular`):
+    /// the letter upper-cased, the answer as given.
+    ///
+    /// # Errors
+    /// A message quoting the text when it is not one character, `=`, and a non-blank answer.
+    pub fn parse_synonym(spec: &str) -> Result<(String, String), String> {
+        spec.split_once('=')
+            .filter(|(l, ans)| l.chars().count() == 1 && !ans.trim().is_empty())
+            .map(|(letter, answer)| (letter.to_uppercase(), answer.to_string()))
+            .ok_or_else(|| format!("{spec:?} is not LETTER=ANSWER"))
+    }
+
     /// Trim, collapse whitespace, fold case.
     pub fn normalise(answer: &str) -> String {
         answer.split_whitespace().collect::<Vec<_>>().join(" ").to_uppercase()
@@ -499,6 +511,18 @@ fn durations_by_sequence(rows: &[ResponseRow], acc: &Acceptance) -> (AnovaReport
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn synonyms_are_one_letter_and_an_answer() {
+        assert_eq!(
+            Acceptance::parse_synonym("o=circular").unwrap(),
+            ("O".to_string(), "circular".to_string())
+        );
+        assert_eq!(Acceptance::parse_synonym("S=a b=c").unwrap().1, "a b=c");
+        for bad in ["OS=x", "O=", "O= ", "O", "=x"] {
+            assert_eq!(Acceptance::parse_synonym(bad).unwrap_err(), format!("{bad:?} is not LETTER=ANSWER"));
+        }
+    }
 
     fn paper_rows() -> Vec<ResponseRow> {
         // The paper's counts, laid out as the acceptance check does: S 4, E 6, O 9, N 13 of 20.

@@ -4,7 +4,10 @@
 mod cmd;
 mod exit;
 
-use clap::{Parser, Subcommand};
+use std::io::Write;
+
+use anyhow::Context;
+use clap::{CommandFactory, Parser, Subcommand};
 
 /// Plan, simulate, fly, measure and evaluate letters drawn by Flying Light Specks (FLS).
 ///
@@ -118,26 +121,17 @@ fn main() {
         Command::Fly(args) => cmd::fly::run(args),
         Command::Sim(args) => cmd::sim::run(args),
         Command::Manpage => {
-            use clap::CommandFactory;
             let mut roff = Vec::new();
-            clap_mangen::Man::new(Cli::command()).render(&mut roff).map_err(anyhow::Error::from).and_then(
-                |()| {
-                    anyhow::Context::context(
-                        std::io::Write::write_all(&mut std::io::stdout(), &roff),
-                        "writing the manual page",
-                    )
-                },
-            )
+            clap_mangen::Man::new(Cli::command())
+                .render(&mut roff)
+                .map_err(anyhow::Error::from)
+                .and_then(|()| std::io::stdout().write_all(&roff).context("writing the manual page"))
         }
         Command::Completions(args) => {
-            use clap::CommandFactory;
             // Into memory first: `generate` panics when its writer fails (a closed pipe).
             let mut script = Vec::new();
             clap_complete::generate(args.shell, &mut Cli::command(), "fls", &mut script);
-            anyhow::Context::context(
-                std::io::Write::write_all(&mut std::io::stdout(), &script),
-                "writing the completions",
-            )
+            std::io::stdout().write_all(&script).context("writing the completions")
         }
     };
     if let Err(err) = result {

@@ -109,6 +109,24 @@ pub enum ServerError {
     Sim(#[from] SimError),
 }
 
+/// Reads a listen address as `fls sim serve --listen` takes it: `tcp:HOST:PORT`, as `fls fly
+/// --connect` writes it, or `HOST:PORT`, as `fls study serve` does. Only loopback addresses are
+/// served ([`MavlinkServer::bind`]).
+///
+/// # Errors
+/// A message quoting the text: not an address, or not a loopback one.
+pub fn parse_listen(text: &str) -> Result<SocketAddr, String> {
+    let addr: SocketAddr = text
+        .strip_prefix("tcp:")
+        .unwrap_or(text)
+        .parse()
+        .map_err(|_| format!("{text:?}: expected tcp:127.0.0.1:PORT (or 127.0.0.1:PORT)"))?;
+    if !addr.ip().is_loopback() {
+        return Err(format!("{text:?}: the simulator serves loopback addresses only (127.0.0.1)"));
+    }
+    Ok(addr)
+}
+
 /// Settings of the virtual autopilot.
 #[derive(Debug, Clone)]
 pub struct ServerConfig {
@@ -290,4 +308,21 @@ fn accept(
             }
         }
     });
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn listen_addresses_are_loopback_with_or_without_tcp() {
+        assert_eq!(parse_listen("tcp:127.0.0.1:5760").unwrap(), "127.0.0.1:5760".parse().unwrap());
+        assert_eq!(parse_listen("[::1]:5770").unwrap().port(), 5770);
+        assert_eq!(
+            parse_listen("10.0.0.1:5760").unwrap_err(),
+            "\"10.0.0.1:5760\": the simulator serves loopback addresses only (127.0.0.1)"
+        );
+        assert!(parse_listen("localhost").unwrap_err().starts_with("\"localhost\": expected tcp:"));
+    }
 }

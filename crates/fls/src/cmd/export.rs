@@ -130,18 +130,14 @@ pub struct PictureArgs {
 
 impl PictureArgs {
     fn options(&self) -> LongExposureOptions {
-        LongExposureOptions {
-            width_px: self.width,
-            height_px: self.height,
-            color: self.color,
-            background: self.background,
-            core_width_px: self.core_width,
-            glow_width_px: self.glow_width.max(self.core_width),
-            glow_strength: if self.glow_width <= self.core_width { 0.0 } else { self.glow_strength },
-            // 40 px around a picture of the default size, less around a small one.
-            margin_px: (self.width.min(self.height) as f64 / 8.0).min(40.0),
-            ..LongExposureOptions::default()
-        }
+        let picture = LongExposureOptions::picture(
+            self.width,
+            self.height,
+            self.core_width,
+            self.glow_width,
+            self.glow_strength,
+        );
+        LongExposureOptions { color: self.color, background: self.background, ..picture }
     }
 }
 

@@ -2,8 +2,6 @@
 //! ArduCopter or `fls sim serve`, with the same mission runner as `fls illuminate`.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use fls_core::params::MotionLimits;
@@ -197,7 +195,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
 /// Flies the crafts (one, or several together), saying on stderr what happens, and exits with
 /// how the flight ended.
 fn fly(args: &FlyArgs, mission: &MissionConfig, log: LogFolder, crafts: Vec<Craft>) -> Result<()> {
-    let interrupt = interrupt_on_signals()?;
+    let interrupt = super::stop_on_signals()?;
     let levers = fly_levers(&args.levers)?;
     let sortie = Sortie { mission, levers: &levers, log, interrupt: &interrupt, progress: &show_progress };
     let ending = sortie.fly(crafts)?;
@@ -224,15 +222,6 @@ fn read_checked_trajectory(path: &Path) -> Result<Trajectory> {
 fn fls_limits(args: &FlyArgs) -> Result<MotionLimits> {
     let params = crate::cmd::sim_options::load_params(args.params.as_deref())?;
     MotionLimits::from_params(&params).map_err(|e| bad_input(format!("--params: {e}")))
-}
-
-/// An interrupt flag raised by SIGINT and SIGTERM.
-fn interrupt_on_signals() -> Result<Arc<AtomicBool>> {
-    let interrupt = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, interrupt.clone()).context("installing the signal handler")?;
-    }
-    Ok(interrupt)
 }
 
 /// The mission `fls fly` flies.

@@ -211,12 +211,7 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
     let mut loc = Localizer::new(&config, params).map_err(vision_err)?;
     // A camera runs until --frames or Ctrl-C/SIGTERM, which end the loop between frames so the
     // outputs are complete and flushed.
-    let stop = Arc::new(AtomicBool::new(false));
-    if live {
-        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-            signal_hook::flag::register(sig, stop.clone()).context("installing the signal handler")?;
-        }
-    }
+    let stop = if live { super::stop_on_signals()? } else { Arc::new(AtomicBool::new(false)) };
     let mut sink: Box<dyn Write> = match &args.json_out {
         Some(p) => Box::new(BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("--output {}", p.display()))?,

@@ -1,11 +1,9 @@
 //! `fls sim serve`: the simulated FLS behind a MAVLink endpoint, in real time (the virtual autopilot).
 
 use std::path::PathBuf;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use fls_sim::mavlink_server::{MavlinkServer, ServerConfig};
+use fls_sim::mavlink_server::{parse_listen, MavlinkServer, ServerConfig};
 use fls_sim::SimConfig;
 
 use crate::cmd::sim_options::{load_params, parse_blackout};
@@ -80,17 +78,7 @@ pub fn run(args: SimArgs) -> Result<()> {
 }
 
 fn serve(args: ServeArgs) -> Result<()> {
-    // tcp:HOST:PORT, as `fls fly --connect` writes it, or HOST:PORT, as `fls study serve` does.
-    let addr_text = args.listen.strip_prefix("tcp:").unwrap_or(&args.listen);
-    let addr: std::net::SocketAddr = addr_text.parse().map_err(|_| {
-        bad_input(format!("--listen {:?}: expected tcp:127.0.0.1:PORT (or 127.0.0.1:PORT)", args.listen))
-    })?;
-    if !addr.ip().is_loopback() {
-        return Err(bad_input(format!(
-            "--listen {:?}: the simulator serves loopback addresses only (127.0.0.1)",
-            args.listen
-        )));
-    }
+    let addr = parse_listen(&args.listen).map_err(|e| bad_input(format!("--listen {e}")))?;
     let params = load_params(args.params.as_deref())?;
     let mut sim =
         SimConfig { seed: args.seed, params, disturbances: !args.no_disturbances, ..SimConfig::default() };
@@ -123,10 +111,7 @@ fn serve(args: ServeArgs) -> Result<()> {
         ekf_start_s: args.ekf_start_s,
     };
     let server = MavlinkServer::bind(addr, config).map_err(|e| bad_input(e.to_string()))?;
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, stop.clone()).context("installing the signal handler")?;
-    }
+    let stop = super::stop_on_signals()?;
     eprintln!(
         "fls sim serve: MAVLink 2 on tcp:{}, seed {}, localizer record {}",
         server.local_addr()?,

@@ -152,14 +152,11 @@ fn analyze(a: AnalyzeArgs) -> Result<()> {
     if a.study.is_some() && a.csv.is_some() {
         return Err(bad_input("--study applies to --db only"));
     }
-    let mut extra = Vec::new();
-    for s in &a.synonym {
-        let (letter, answer) = s
-            .split_once('=')
-            .filter(|(l, ans)| l.chars().count() == 1 && !ans.trim().is_empty())
-            .ok_or_else(|| bad_input(format!("--synonym: {s:?} is not LETTER=ANSWER")))?;
-        extra.push((letter.to_uppercase(), answer.to_string()));
-    }
+    let extra: Vec<(String, String)> = a
+        .synonym
+        .iter()
+        .map(|s| Acceptance::parse_synonym(s).map_err(|e| bad_input(format!("--synonym: {e}"))))
+        .collect::<Result<_>>()?;
     let mut acc = Acceptance::default();
     let rows = if let Some(path) = &a.csv {
         let f = std::fs::File::open(path)
