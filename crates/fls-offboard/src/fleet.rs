@@ -81,6 +81,39 @@ pub fn check_one_clock(names: &[String], trajectories: &[Trajectory]) -> Result<
     }
 }
 
+/// Most vehicles one `fls fly` drives.
+pub const MAX_VEHICLES: usize = 8;
+
+/// The addresses of the vehicles of one `fls fly` (`--connect`, repeated), each flying one of
+/// `trajectories` trajectory files in the same order: as many of each, at most [`MAX_VEHICLES`],
+/// each address valid and given once.
+///
+/// # Errors
+/// A message naming the flags and the address at fault.
+pub fn vehicle_addresses(
+    connects: &[String],
+    trajectories: usize,
+) -> Result<Vec<crate::link::Address>, String> {
+    let k = connects.len();
+    if trajectories != k {
+        return Err(format!(
+            "--connect given {k} times but --trajectory {trajectories} times: one trajectory per vehicle, in the same order"
+        ));
+    }
+    if k > MAX_VEHICLES {
+        return Err(format!("--connect given {k} times: at most {MAX_VEHICLES} vehicles"));
+    }
+    let mut addresses = Vec::with_capacity(k);
+    for (i, connect) in connects.iter().enumerate() {
+        addresses
+            .push(crate::link::Address::parse(connect).map_err(|e| format!("--connect {connect}: {e}"))?);
+        if connects[..i].contains(connect) {
+            return Err(format!("--connect {connect} is given twice: one address per vehicle"));
+        }
+    }
+    Ok(addresses)
+}
+
 /// When a report's failsafe fired: its first row after the trajectory began in which it lands or
 /// heads home early, else its last row.
 fn failsafe_time(report: &MissionReport) -> f64 {
@@ -219,6 +252,26 @@ pub fn fly_together<V: Vehicle + Send>(
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
+
+    #[test]
+    fn a_fleet_has_one_trajectory_and_one_address_per_vehicle() {
+        let connects = |list: &[&str]| list.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let two = connects(&["tcp:127.0.0.1:5760", "tcp:127.0.0.1:5770"]);
+        assert_eq!(vehicle_addresses(&two, 2).unwrap().len(), 2);
+        assert_eq!(
+            vehicle_addresses(&two, 3).unwrap_err(),
+            "--connect given 2 times but --trajectory 3 times: one trajectory per vehicle, in the same order"
+        );
+        let nine: Vec<String> = (0..9).map(|i| format!("tcp:127.0.0.1:{}", 5760 + i)).collect();
+        assert_eq!(vehicle_addresses(&nine, 9).unwrap_err(), "--connect given 9 times: at most 8 vehicles");
+        let twice = connects(&["tcp:127.0.0.1:5760", "tcp:127.0.0.1:5760"]);
+        assert_eq!(
+            vehicle_addresses(&twice, 2).unwrap_err(),
+            "--connect tcp:127.0.0.1:5760 is given twice: one address per vehicle"
+        );
+        let bad = connects(&["tcp:127.0.0.1:5760", "carrier-pigeon"]);
+        assert!(vehicle_addresses(&bad, 2).unwrap_err().starts_with("--connect carrier-pigeon: "));
+    }
 
     fn at_fps(fps: f64) -> Trajectory {
         Trajectory {

@@ -9,7 +9,6 @@ use anyhow::Result;
 use fls_core::params::{MotionLimits, Params};
 use fls_core::Trajectory;
 use fls_offboard::led::{LedPlan, ResolvedLedPlan};
-use fls_offboard::led_plan_file::combine;
 pub use fls_offboard::preflight::FlightVolume;
 
 use crate::exit::bad_input;
@@ -21,14 +20,7 @@ pub fn parse_blackout(text: &str) -> Result<(f64, f64)> {
 
 /// The autopilot parameters of `--params FILE`, or the built-in FLS v5.3 file.
 pub fn load_params(path: Option<&Path>) -> Result<Params> {
-    match path {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| bad_input(format!("--params {}: cannot read the file: {e}", path.display())))?;
-            Params::parse(&text).map_err(|e| bad_input(format!("--params {}: {e}", path.display())))
-        }
-        None => Ok(Params::fls_default()),
-    }
+    Ok(fls_lab::files::read_params(path)?)
 }
 
 /// [`fls_offboard::preflight::check_feasible`] with its refusal as bad input (exit 2).
@@ -100,14 +92,11 @@ impl LedOptions {
     /// The plan these options describe, checked as far as it can be without a trajectory
     /// (`fls_offboard::led_plan_file::combine`).
     pub fn plan(&self) -> Result<LedPlan> {
-        let text = match &self.led_plan {
-            Some(path) => Some(std::fs::read_to_string(path).map_err(|e| {
-                bad_input(format!("--led-plan {}: cannot read the file: {e}", path.display()))
-            })?),
-            None => None,
-        };
-        let rgb = self.led_color.as_deref().map(parse_rgb).transpose()?;
-        combine(text.as_deref(), &self.plan_name(), rgb, self.led_brightness).map_err(|e| bad_input(e.0))
+        Ok(fls_lab::files::read_led_plan(
+            self.led_plan.as_deref(),
+            self.led_color.as_deref(),
+            self.led_brightness,
+        )?)
     }
 
     /// `plan` applied to the trajectory called `name` (a letter or a file), before any flight: an
@@ -118,14 +107,6 @@ impl LedOptions {
 
     /// How the plan was given, for messages: `--led-plan FILE` or `--led-color/--led-brightness`.
     pub fn plan_name(&self) -> String {
-        match &self.led_plan {
-            Some(path) => format!("--led-plan {}", path.display()),
-            None => "--led-color/--led-brightness".to_string(),
-        }
+        fls_lab::files::led_plan_source(self.led_plan.as_deref())
     }
-}
-
-/// Parses `--led-color R,G,B`.
-fn parse_rgb(text: &str) -> Result<[u8; 3]> {
-    crate::cmd::parse_colour(text).map_err(|e| bad_input(format!("--led-color: {e}")))
 }

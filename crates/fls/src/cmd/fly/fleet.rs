@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use fls_core::Trajectory;
 use fls_mopl::fleet::{check_separation, ClosestApproach};
+use fls_offboard::fleet::vehicle_addresses;
 use fls_offboard::flight_record::LogFolder;
 use fls_offboard::link::Address;
 use fls_offboard::mavlink_vehicle::{PositionSource, ShmSource};
@@ -15,9 +16,6 @@ use fls_offboard::sortie::Craft;
 
 use super::{check_feasible, fls_limits, fly, led_backend, mission_config, read_checked_trajectory, FlyArgs};
 use crate::exit::bad_input;
-
-/// Most vehicles one `fls fly` drives.
-const MAX_VEHICLES: usize = 8;
 
 /// One vehicle of the fleet: where it is, what it flies, where its positions come from.
 struct Member {
@@ -36,16 +34,8 @@ struct Fleet {
 
 /// Reads and checks every vehicle's trajectory, and the separation of the timed plan.
 fn members(args: &FlyArgs) -> Result<Fleet> {
-    let k = args.connect.len();
-    if args.trajectory.len() != k {
-        return Err(bad_input(format!(
-            "--connect given {k} times but --trajectory {} times: one trajectory per vehicle, in the same order",
-            args.trajectory.len()
-        )));
-    }
-    if k > MAX_VEHICLES {
-        return Err(bad_input(format!("--connect given {k} times: at most {MAX_VEHICLES} vehicles")));
-    }
+    let addresses = vehicle_addresses(&args.connect, args.trajectory.len()).map_err(bad_input)?;
+    let k = addresses.len();
     let shms = fls_offboard::sources::PositionSpec::parse_fleet(
         &args.position_source,
         k,
@@ -56,11 +46,9 @@ fn members(args: &FlyArgs) -> Result<Fleet> {
     let (limits, volume) = (fls_limits(args)?, args.volume.volume());
     let mut out = Vec::with_capacity(k);
     let mut trajectories: Vec<Trajectory> = Vec::with_capacity(k);
-    for ((connect, path), shm) in args.connect.iter().zip(&args.trajectory).zip(shms) {
-        let address = Address::parse(connect).map_err(|e| bad_input(format!("--connect {connect}: {e}")))?;
-        if out.iter().any(|m: &Member| &m.connect == connect) {
-            return Err(bad_input(format!("--connect {connect} is given twice: one address per vehicle")));
-        }
+    for (((connect, address), path), shm) in
+        args.connect.iter().zip(addresses).zip(&args.trajectory).zip(shms)
+    {
         let trajectory = read_checked_trajectory(path)?;
         let what = path.display().to_string();
         args.led_style.resolve(&mission.led, &what, &trajectory)?;
