@@ -57,6 +57,13 @@ pub enum VisionError {
         /// What went wrong, in words (with the formats or sizes the device offers when that helps).
         reason: String,
     },
+    /// The camera device does not exist: a wrong path, or the camera is not connected (bad input;
+    /// a device that exists but fails is [`VisionError::Camera`]).
+    #[error("camera {device}: no such device (is the camera connected and its driver loaded? see `ls /dev/video*`)")]
+    NoSuchCamera {
+        /// The device node asked for.
+        device: PathBuf,
+    },
     /// A line of an attitude-prior file is not `{"file", "roll_rad", "pitch_rad"}`.
     #[error("{} line {line}: {reason}", path.display())]
     PriorFile {
@@ -86,6 +93,7 @@ impl VisionError {
             self,
             VisionError::CameraConfig { .. }
                 | VisionError::InvalidSetting { .. }
+                | VisionError::NoSuchCamera { .. }
                 | VisionError::FrameSize { .. }
                 | VisionError::Image { .. }
                 | VisionError::PriorFile { .. }

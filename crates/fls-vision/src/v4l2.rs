@@ -203,13 +203,12 @@ fn camera_err(device: &Path, reason: impl Into<String>) -> VisionError {
 fn open_capture_device(path: &Path) -> Result<linuxvideo::Device> {
     use linuxvideo::{CapabilityFlags, Device};
     let dev = Device::open(path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            return VisionError::NoSuchCamera { device: path.to_path_buf() };
+        }
         camera_err(
             path,
             match e.kind() {
-                std::io::ErrorKind::NotFound => {
-                    "no such device (is the camera connected and its driver loaded? see `ls /dev/video*`)"
-                        .to_string()
-                }
                 std::io::ErrorKind::PermissionDenied => {
                     "permission denied (is the user in the `video` group?)".to_string()
                 }
@@ -374,6 +373,18 @@ impl V4l2Source {
     pub fn device(&self) -> &Path {
         &self.device
     }
+
+    /// What the camera streams, in words: `/dev/video0 streaming GREY 640x480 at 120.0 Hz`.
+    pub fn describe(&self) -> String {
+        let rate = self.rate_hz.map_or("the driver's rate".to_string(), |r| format!("{r:.1} Hz"));
+        format!(
+            "{} streaming {} {}x{} at {rate}",
+            self.device.display(),
+            self.format(),
+            self.width,
+            self.height
+        )
+    }
 }
 
 #[cfg(feature = "v4l2")]
@@ -467,7 +478,8 @@ mod tests {
         let e = V4l2Source::open("/dev/video-fls-missing-97", &CaptureParams::default()).unwrap_err();
         let text = e.to_string();
         assert!(text.contains("/dev/video-fls-missing-97") && text.contains("no such device"), "{text}");
-        assert!(matches!(e, VisionError::Camera { .. }));
+        assert!(matches!(e, VisionError::NoSuchCamera { .. }));
+        assert!(e.is_bad_input(), "a missing device is the user's to fix");
     }
 
     #[cfg(feature = "v4l2")]
@@ -478,5 +490,6 @@ mod tests {
         let e = V4l2Source::open(&path, &CaptureParams::default()).unwrap_err().to_string();
         let _ = std::fs::remove_file(&path);
         assert!(e.contains(&path.display().to_string()) && e.contains("not a V4L2 device"), "{e}");
+        assert!(!VisionError::Camera { device: path, reason: String::new() }.is_bad_input());
     }
 }

@@ -83,6 +83,18 @@ fn localize_missing_device_exits_2_and_names_the_path() {
     assert!(text(&o).contains("/dev/video-fls-missing-42"), "{}", text(&o));
 }
 
+#[cfg(feature = "v4l2")]
+#[test]
+fn localize_device_with_a_bad_size_exits_2_and_names_the_size_flags() {
+    let o = fls()
+        .args(["localize", "--device", "/dev/video-fls-missing-42", "--width", "0", "--config"])
+        .arg(camera_config())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--width/--height/--fps: setting `width_px` = 0"), "{}", text(&o));
+}
+
 #[test]
 fn fly_camera_without_a_camera_config_exits_2_and_names_the_flag() {
     let dir = tempfile::tempdir().unwrap();

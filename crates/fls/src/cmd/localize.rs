@@ -128,22 +128,19 @@ pub(crate) fn open_v4l2(
     who: &str,
 ) -> anyhow::Result<fls_vision::v4l2::V4l2Source> {
     let params = fls_vision::v4l2::CaptureParams { width_px, height_px, rate_hz, ..Default::default() };
-    params.validate().map_err(|e| bad_input(format!("{size_flags}: {e}")))?;
     let camera = fls_vision::v4l2::V4l2Source::open(device, &params).map_err(|e| {
-        if device.exists() {
-            anyhow::Error::new(e).context(device_flag.to_string())
+        let flag = if matches!(e, fls_vision::VisionError::InvalidSetting { .. }) {
+            size_flags
         } else {
-            bad_input(format!("{device_flag}: {e}"))
+            device_flag
+        };
+        if e.is_bad_input() {
+            bad_input(format!("{flag}: {e}"))
+        } else {
+            anyhow::Error::new(e).context(flag.to_string())
         }
     })?;
-    eprintln!(
-        "{who}: {} streaming {} {}x{} at {}",
-        device.display(),
-        camera.format(),
-        camera.size_px().0,
-        camera.size_px().1,
-        camera.rate_hz().map_or("the driver's rate".to_string(), |r| format!("{r:.1} Hz"))
-    );
+    eprintln!("{who}: {}", camera.describe());
     Ok(camera)
 }
 
