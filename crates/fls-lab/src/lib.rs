@@ -4,7 +4,8 @@
 //! viewer would ([`reading`]) and pictured — into a run folder that no other run shares
 //! ([`files::new_run_folder`]), with one typed summary per letter (`fls_offboard::summary`) and
 //! one per run. [`export`] is `fls export`: a trajectory's or a flight's pictures, animations and
-//! files for other tools.
+//! files for other tools; [`measuring`] is `fls metric`'s measurement of a log file against a
+//! trajectory file.
 //!
 //! ```no_run
 //! use fls_lab::{Experiment, FleetRequest, PlanRequest};
@@ -47,6 +48,7 @@ pub mod export;
 pub mod files;
 mod fleet;
 pub mod illuminate;
+pub mod measuring;
 pub mod planning;
 pub mod reading;
 pub mod report;

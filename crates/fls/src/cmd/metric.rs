@@ -1,12 +1,12 @@
 //! `fls metric`: Δ_Traj of a flight log (`flight.csv` or `vicon.json`) against a trajectory file
-//! (DESIGN §6). The numbers come from `fls-metric`; this file only reads files and prints.
+//! (DESIGN §6). The measurement is `fls_lab::measuring`'s (numbers from `fls-metric`); this file reads flags
+//! and prints.
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use fls_metric::report::{measure, Measurement};
-use fls_metric::{DeltaOptions, FlownLog, MetricError, TargetShape, Window};
-use fls_offboard::summary;
+use fls_lab::measuring::{measure_files, MetricRequest};
+use fls_metric::{DeltaOptions, TargetShape, Window};
 
 use crate::exit::bad_input;
 
@@ -42,54 +42,30 @@ pub struct MetricArgs {
 
 /// Runs `fls metric`.
 pub fn run(args: MetricArgs) -> Result<()> {
-    let explicit_window = match &args.window {
-        Some(text) => Some(text.parse::<Window>().map_err(|e| bad_input(format!("--window: {e}")))?),
-        None => None,
-    };
-    let flight_name = args.flight.display().to_string();
-    let bytes = std::fs::read(&args.flight)
-        .map_err(|e| bad_input(format!("--flight {flight_name}: cannot read: {e}")))?;
-    let log = FlownLog::parse(&bytes, &flight_name).map_err(|e| bad_input(format!("--flight {e}")))?;
-    let beside = summary::summary_beside(&args.flight);
-    let summary_window = summary::log_context(&log, beside.as_ref()).map_err(|(rows, want)| {
-        bad_input(format!(
-            "--flight {flight_name}: {rows} rows, but the summary.json beside it says {want} (`log_rows`): \
-             the log is truncated or not the one the summary describes"
-        ))
-    })?;
-    let summary_window = summary_window.filter(|_| explicit_window.is_none());
-    if let Some(w) = &summary_window {
-        eprintln!(
-            "fls metric: {flight_name}: the trajectory window {:.3}:{:.3} s from the summary.json beside it (--window overrides)",
-            w.t0_s, w.t1_s
-        );
-    }
-    let window = explicit_window.or(summary_window);
-    let trajectory = crate::cmd::read_trajectory(&args.trajectory)?;
-    let options = DeltaOptions {
-        shape: if args.polyline { TargetShape::Polyline } else { TargetShape::Points },
-        align_centroids: !args.no_align,
-    };
-    let trajectory_name = args.trajectory.display().to_string();
-    let measurement = Measurement {
-        log: &log,
-        flight_name: &flight_name,
-        trajectory: &trajectory,
-        trajectory_name: &trajectory_name,
-        window,
-        options,
+    let window = args.window.as_deref().map(str::parse::<Window>).transpose();
+    let request = MetricRequest {
+        flight: &args.flight,
+        trajectory: &args.trajectory,
+        window: window.map_err(|e| bad_input(format!("--window: {e}")))?,
+        options: DeltaOptions {
+            shape: if args.polyline { TargetShape::Polyline } else { TargetShape::Points },
+            align_centroids: !args.no_align,
+        },
         all_phases: args.all_phases,
     };
-    let report = measure(&measurement).map_err(|e| match e {
-        MetricError::NoFlownSamples { selection } => {
-            bad_input(format!("--flight {flight_name}: no samples selected ({selection})"))
-        }
-        other => bad_input(format!("{flight_name}: {other}")),
-    })?;
+    let measured = measure_files(&request)?;
+    if let Some(w) = &measured.summary_window {
+        eprintln!(
+            "fls metric: {}: the trajectory window {:.3}:{:.3} s from the summary.json beside it (--window overrides)",
+            args.flight.display(),
+            w.t0_s,
+            w.t1_s
+        );
+    }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report).context("writing JSON")?);
+        println!("{}", serde_json::to_string_pretty(&measured.report).context("writing JSON")?);
     } else {
-        print!("{}", report.table());
+        print!("{}", measured.report.table());
     }
     Ok(())
 }
