@@ -36,6 +36,13 @@ pub enum MetricError {
         /// What is wrong.
         problem: String,
     },
+    /// A time window written as text (`T0:T1`) that does not read as two numbers of seconds; the
+    /// problem quotes the text.
+    #[error("{problem}")]
+    WindowText {
+        /// What is wrong, quoting the text.
+        problem: String,
+    },
     /// A flight log could not be read or recognised.
     #[error("{what}: {message}")]
     BadLog {

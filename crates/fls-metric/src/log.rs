@@ -52,7 +52,7 @@ impl std::str::FromStr for Window {
     type Err = MetricError;
     /// Parses `T0:T1` (seconds).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let bad = |problem: String| MetricError::InvalidWindow { t0_s: f64::NAN, t1_s: f64::NAN, problem };
+        let bad = |problem: String| MetricError::WindowText { problem };
         let (a, b) =
             s.split_once(':').ok_or_else(|| bad(format!("{s:?} is not of the form T0:T1 (seconds)")))?;
         let num = |v: &str| {
@@ -279,6 +279,20 @@ impl FlownLog {
 mod tests {
     use super::*;
 
+    #[test]
+    fn a_window_text_that_is_not_two_numbers_is_quoted_in_the_error() {
+        assert_eq!("2:20".parse::<Window>().unwrap(), Window::new(2.0, 20.0).unwrap());
+        assert_eq!(
+            "5".parse::<Window>().unwrap_err().to_string(),
+            "\"5\" is not of the form T0:T1 (seconds)"
+        );
+        assert_eq!(
+            "a:3".parse::<Window>().unwrap_err().to_string(),
+            "\"a\" in \"a:3\" is not a number of seconds"
+        );
+        assert!("3:2".parse::<Window>().unwrap_err().to_string().starts_with("window 3:2: "));
+    }
+
     fn row(t: f64, phase: Phase, led: u8, x: f64) -> FlightRow {
         FlightRow {
             led,
@@ -339,7 +353,8 @@ mod tests {
         assert_eq!("10:20.5".parse::<Window>().unwrap(), Window { t0_s: 10.0, t1_s: 20.5 });
         for bad in ["10", "a:2", "3:1", "1:inf"] {
             let e = bad.parse::<Window>().unwrap_err().to_string();
-            assert!(e.contains("window"), "{bad}: {e}");
+            // A text that is not two numbers is quoted; two numbers out of order name the window.
+            assert!(e.contains(&format!("{bad:?}")) || e.starts_with("window "), "{bad}: {e}");
         }
     }
 
