@@ -20,7 +20,7 @@ use crate::StudyError;
 
 mod adopt;
 mod reads;
-pub use reads::{AnalysisInput, StudySelection};
+pub use reads::{read_responses, AnalysisInput, ResponseSource, StudySelection};
 
 /// The schema version this code writes (kept in `PRAGMA user_version`).
 pub const SCHEMA_VERSION: i64 = 2;

@@ -35,6 +35,52 @@ impl StudySelection {
     }
 }
 
+/// Where `fls study analyze` reads its responses: a CSV export, or a study database and the study
+/// in it (`--study`: an id or `all`; `None` the current study).
+#[derive(Debug, Clone, Copy)]
+pub enum ResponseSource<'a> {
+    /// A CSV with the export schema (`--csv`).
+    Csv(&'a std::path::Path),
+    /// A study database (`--db`) and the study to read (`--study`).
+    Db {
+        /// The database file.
+        path: &'a std::path::Path,
+        /// The study: its id, `all`, or `None` for the current one.
+        study: Option<&'a str>,
+    },
+}
+
+/// The responses of `source` and the acceptance rules that score them: the default rules for a
+/// CSV, the selected study's own for a database.
+///
+/// # Errors
+/// [`StudyError::Input`] naming the flag (`--csv`, `--db`, `--study`) for a missing file or an
+/// unknown study, the CSV's or the database's own errors otherwise.
+pub fn read_responses(source: ResponseSource<'_>) -> Result<(Vec<ResponseRow>, Acceptance), StudyError> {
+    let input = |message: String| StudyError::Input { message };
+    match source {
+        ResponseSource::Csv(path) => {
+            let file = std::fs::File::open(path)
+                .map_err(|e| input(format!("--csv: cannot open {}: {e}", path.display())))?;
+            Ok((crate::analysis::read_csv(file, &path.display().to_string())?, Acceptance::default()))
+        }
+        ResponseSource::Db { path, study } => {
+            if !path.is_file() {
+                return Err(input(format!("--db: {} does not exist", path.display())));
+            }
+            let store = Store::open(path)?;
+            // The selection's messages name the option `study`: as a flag it is `--study`.
+            let as_flag = |e: StudyError| match e {
+                StudyError::Input { message } => input(format!("--{message}")),
+                other => other,
+            };
+            let selection = StudySelection::parse(study).map_err(as_flag)?;
+            let chosen = store.analysis_input(selection).map_err(as_flag)?;
+            Ok((chosen.rows, chosen.acceptance))
+        }
+    }
+}
+
 /// What an analysis reads: the selected studies' responses and the rules that score them.
 #[derive(Debug, Clone)]
 pub struct AnalysisInput {
@@ -197,6 +243,26 @@ impl Store {
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn responses_come_from_a_csv_or_a_database_and_missing_ones_name_the_flag() {
+        let dir = tempfile::tempdir().unwrap();
+        let csv = dir.path().join("r.csv");
+        std::fs::write(&csv, format!("{}\n1,NOSE,0,N,N,4,1200\n", crate::analysis::CSV_HEADER)).unwrap();
+        let (rows, acceptance) = read_responses(ResponseSource::Csv(&csv)).unwrap();
+        assert_eq!((rows.len(), acceptance), (1, Acceptance::default()));
+        let none = dir.path().join("none");
+        let err = read_responses(ResponseSource::Csv(&none)).unwrap_err();
+        assert!(err.is_bad_input() && err.to_string().starts_with("--csv: cannot open "), "{err}");
+        let err = read_responses(ResponseSource::Db { path: &none, study: None }).unwrap_err();
+        assert_eq!(err.to_string(), format!("--db: {} does not exist", none.display()));
+        let db = dir.path().join("s.db");
+        drop(Store::open(&db).unwrap());
+        let err = read_responses(ResponseSource::Db { path: &db, study: Some("x") }).unwrap_err();
+        assert!(err.is_bad_input() && err.to_string().starts_with("--study: \"x\""), "{err}");
+        let (rows, _) = read_responses(ResponseSource::Db { path: &db, study: Some("all") }).unwrap();
+        assert!(rows.is_empty());
+    }
     use crate::store::NewResponse;
 
     /// One participant of the current study answering their first letter.

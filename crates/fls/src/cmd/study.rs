@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use fls_study::analysis::{self, Acceptance};
-use fls_study::store::StudySelection;
+use fls_study::store::{read_responses, ResponseSource};
 use fls_study::{Store, StudyError};
 
 use crate::exit::bad_input;
@@ -157,27 +157,12 @@ fn analyze(a: AnalyzeArgs) -> Result<()> {
         .iter()
         .map(|s| Acceptance::parse_synonym(s).map_err(|e| bad_input(format!("--synonym: {e}"))))
         .collect::<Result<_>>()?;
-    let mut acc = Acceptance::default();
-    let rows = if let Some(path) = &a.csv {
-        let f = std::fs::File::open(path)
-            .map_err(|e| bad_input(format!("--csv: cannot open {}: {e}", path.display())))?;
-        analysis::read_csv(f, &path.display().to_string()).map_err(lift)?
-    } else if let Some(path) = &a.db {
-        if !path.is_file() {
-            return Err(bad_input(format!("--db: {} does not exist", path.display())));
-        }
-        let store = Store::open(path).map_err(lift)?;
-        // The library's messages name its option `study`: here that is the flag `--study`.
-        let selection = StudySelection::parse(a.study.as_deref()).map_err(|e| bad_input(format!("--{e}")))?;
-        let input = store.analysis_input(selection).map_err(|e| match e {
-            StudyError::Input { .. } => bad_input(format!("--{e}")),
-            other => lift(other),
-        })?;
-        acc = input.acceptance;
-        input.rows
-    } else {
-        return Err(bad_input("give --db FILE or --csv FILE"));
+    let source = match (&a.csv, &a.db) {
+        (Some(path), _) => ResponseSource::Csv(path),
+        (None, Some(path)) => ResponseSource::Db { path, study: a.study.as_deref() },
+        (None, None) => return Err(bad_input("give --db FILE or --csv FILE")),
     };
+    let (rows, mut acc) = read_responses(source).map_err(lift)?;
     for (letter, answer) in extra {
         acc.synonyms.entry(letter).or_default().push(answer);
     }
