@@ -218,9 +218,45 @@ pub fn plan_path(out: &std::path::Path, many: bool, name: &str, ext: &str) -> Re
     }
 }
 
+/// The header of the table `fls plan` prints, one [`table_row`] a plan below it.
+pub const TABLE_HEADER: &str = "letter  lit  dark  return  setpoints  duration_s  lit_s   file";
+
+/// A plan's row of the `fls plan` table: its segment counts, setpoints, durations and the files
+/// written for it (`-` for none).
+pub fn table_row(plan: &Plan, written: &[String]) -> String {
+    let n = plan.path.counts();
+    let t = &plan.trajectory;
+    format!(
+        "{:>6}  {:>3}  {:>4}  {:>6}  {:>9}  {:>10.2}  {:>5.2}   {}",
+        plan.name,
+        n.lit,
+        n.dark,
+        n.return_,
+        t.setpoint_count(),
+        t.duration_s(),
+        t.lit_duration_s(),
+        if written.is_empty() { "-".to_string() } else { written.join(", ") }
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_table_row_lines_up_under_the_header() {
+        let request = PlanRequest::default();
+        #[allow(clippy::unwrap_used)]
+        let plans = request.plan(&request.shapes("N").unwrap(), false).unwrap();
+        let row = table_row(&plans[0], &[]);
+        let n = plans[0].path.counts();
+        assert!(row.starts_with(&format!("     N  {:>3}  {:>4}  {:>6}", n.lit, n.dark, n.return_)), "{row}");
+        assert!(row.ends_with("   -"), "{row}");
+        let header_file = TABLE_HEADER.find("file").unwrap_or(0);
+        let written = table_row(&plans[0], &["N.json".into(), "N.svg".into()]);
+        assert_eq!(written.find("N.json"), Some(header_file), "{written}");
+        assert!(written.ends_with("N.json, N.svg"));
+    }
 
     #[test]
     fn paper_settings_are_slow_and_constant_for_s_and_o_only() {

@@ -578,3 +578,50 @@ async fn admin_upload_asset(
 pub fn random_token() -> String {
     format!("{:032x}", rand::random::<u128>())
 }
+
+/// The admin token to serve with: the one given (`--admin-token`), or a fresh [`random_token`];
+/// the flag says whether it was made here (the caller shows it, or nobody could log in).
+///
+/// # Errors
+/// [`StudyError::Input`] for a blank token.
+pub fn admin_token(given: Option<String>) -> Result<(String, bool), StudyError> {
+    match given {
+        Some(t) if t.trim().is_empty() => Err(StudyError::Input { message: "--admin-token: empty".into() }),
+        Some(t) => Ok((t, false)),
+        None => Ok((random_token(), true)),
+    }
+}
+
+/// Reads where to listen: `HOST:PORT`, or `tcp:HOST:PORT` as `fls fly --connect` writes it.
+///
+/// # Errors
+/// [`StudyError::Input`] quoting the text.
+pub fn parse_listen(text: &str) -> Result<SocketAddr, StudyError> {
+    text.strip_prefix("tcp:").unwrap_or(text).parse().map_err(|_| StudyError::Input {
+        message: format!("--listen: {text:?} is not HOST:PORT (or tcp:HOST:PORT)"),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn a_blank_admin_token_is_refused_and_none_makes_one() {
+        assert_eq!(admin_token(Some("s3cret".into())).unwrap(), ("s3cret".to_string(), false));
+        assert_eq!(admin_token(Some("  ".into())).unwrap_err().to_string(), "--admin-token: empty");
+        let (made, fresh) = admin_token(None).unwrap();
+        assert!(fresh && made.len() == 32 && made.chars().all(|c| c.is_ascii_hexdigit()), "{made}");
+        assert_ne!(made, admin_token(None).unwrap().0);
+    }
+
+    #[test]
+    fn listen_addresses_take_an_optional_tcp_prefix() {
+        assert_eq!(parse_listen("tcp:0.0.0.0:8080").unwrap(), "0.0.0.0:8080".parse().unwrap());
+        assert_eq!(parse_listen("127.0.0.1:1").unwrap().port(), 1);
+        let err = parse_listen("bad").unwrap_err();
+        assert!(err.is_bad_input());
+        assert_eq!(err.to_string(), "--listen: \"bad\" is not HOST:PORT (or tcp:HOST:PORT)");
+    }
+}

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use fls_lab::planning::{plan_path, write_plan, PlanFormat};
+use fls_lab::planning::{plan_path, table_row, write_plan, PlanFormat, TABLE_HEADER};
 use fls_lab::PlanRequest;
 use fls_mopl::Profile;
 
@@ -140,7 +140,7 @@ pub fn run(args: PlanArgs) -> Result<()> {
         FormatArg::Animation => PlanFormat::Animation,
         FormatArg::Csv => PlanFormat::Csv,
     };
-    println!("letter  lit  dark  return  setpoints  duration_s  lit_s   file");
+    println!("{TABLE_HEADER}");
     let outputs = [(&args.output, format), (&args.svg, PlanFormat::Svg), (&args.png, PlanFormat::Png)];
     for plan in &plans {
         let mut written = Vec::new();
@@ -149,19 +149,7 @@ pub fn run(args: PlanArgs) -> Result<()> {
             write_plan(plan, format, &path)?;
             written.push(path.display().to_string());
         }
-        let n = plan.path.counts();
-        let t = &plan.trajectory;
-        println!(
-            "{:>6}  {:>3}  {:>4}  {:>6}  {:>9}  {:>10.2}  {:>5.2}   {}",
-            plan.name,
-            n.lit,
-            n.dark,
-            n.return_,
-            t.setpoint_count(),
-            t.duration_s(),
-            t.lit_duration_s(),
-            if written.is_empty() { "-".to_string() } else { written.join(", ") }
-        );
+        println!("{}", table_row(plan, &written));
     }
     Ok(())
 }

@@ -1,7 +1,6 @@
 //! `fls study`: run the human-subject study's web app and analyse its responses (DESIGN §4).
 
 use std::io::Write;
-use std::net::SocketAddr;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -115,19 +114,11 @@ fn lift(e: StudyError) -> anyhow::Error {
 }
 
 fn serve(a: ServeArgs) -> Result<()> {
-    let listen: SocketAddr =
-        a.listen.strip_prefix("tcp:").unwrap_or(&a.listen).parse().map_err(|_| {
-            bad_input(format!("--listen: {:?} is not HOST:PORT (or tcp:HOST:PORT)", a.listen))
-        })?;
-    let token = match a.admin_token {
-        Some(t) if t.trim().is_empty() => return Err(bad_input("--admin-token: empty")),
-        Some(t) => t,
-        None => {
-            let t = fls_study::server::random_token();
-            eprintln!("admin token (none was given): {t}");
-            t
-        }
-    };
+    let listen = fls_study::server::parse_listen(&a.listen).map_err(lift)?;
+    let (token, made_here) = fls_study::server::admin_token(a.admin_token).map_err(lift)?;
+    if made_here {
+        eprintln!("admin token (none was given): {token}");
+    }
     if let Some(dir) = &a.flights {
         eprintln!("{}", Store::open(&a.db).and_then(|mut s| s.adopt_flight_folder(dir)).map_err(lift)?);
     }
