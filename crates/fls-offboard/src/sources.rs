@@ -84,7 +84,34 @@ fn shm_path(text: &str) -> Option<PathBuf> {
     text.strip_prefix("shm:").filter(|p| !p.is_empty()).map(PathBuf::from)
 }
 
+/// An opened position source (`None`: the flight controller's own) and, for a camera, the handle
+/// to its statistics.
+pub type OpenedSource = (
+    Option<Box<dyn crate::mavlink_vehicle::PositionSource>>,
+    Option<crate::camera_source::CameraStatsHandle>,
+);
+
 impl PositionSpec {
+    /// Opens the source for a flight: none, the localizer's record, or the camera source that
+    /// `open_camera` starts from the camera configuration (the capture device is the caller's).
+    ///
+    /// # Errors
+    /// `open_camera`'s.
+    pub fn open<E>(
+        self,
+        open_camera: impl FnOnce(&CameraConfig) -> Result<crate::camera_source::CameraSource, E>,
+    ) -> Result<OpenedSource, E> {
+        Ok(match self {
+            PositionSpec::None => (None, None),
+            PositionSpec::Shm(path) => (Some(Box::new(crate::mavlink_vehicle::ShmSource::new(path))), None),
+            PositionSpec::Camera(config) => {
+                let camera = open_camera(&config)?;
+                let stats = camera.stats_handle();
+                (Some(Box::new(camera)), Some(stats))
+            }
+        })
+    }
+
     /// Parses one vehicle's source; `camera_config` is `--camera-config` (needed by, and only
     /// allowed with, `camera`), `camera_support` whether this build reads a camera.
     pub fn parse(text: &str, camera_config: Option<&Path>, camera_support: bool) -> Result<Self, String> {
@@ -183,6 +210,17 @@ impl PositionSpec {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    #[test]
+    fn opening_a_source_opens_a_camera_only_for_camera() {
+        let never = |_: &CameraConfig| -> Result<crate::camera_source::CameraSource, String> {
+            Err("no camera asked for".into())
+        };
+        let (source, stats) = PositionSpec::None.open(never).unwrap();
+        assert!(source.is_none() && stats.is_none());
+        let (source, stats) = PositionSpec::Shm(PathBuf::from("/dev/shm/fls-test")).open(never).unwrap();
+        assert!(source.is_some() && stats.is_none());
+    }
 
     #[test]
     fn led_specs_parse_and_name_the_flag_when_wrong() {

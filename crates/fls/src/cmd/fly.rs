@@ -6,10 +6,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use fls_core::params::MotionLimits;
 use fls_core::Trajectory;
-use fls_offboard::camera_source::{CameraSource, CameraStatsHandle};
+use fls_offboard::camera_source::CameraSource;
 use fls_offboard::flight_record::LogFolder;
 use fls_offboard::link::Address;
-use fls_offboard::mavlink_vehicle::{PositionSource, ShmSource};
 use fls_offboard::sortie::{Craft, Progress, Sortie};
 use fls_offboard::sources::{LedSpec, PositionSpec};
 use fls_offboard::tracking::Levers;
@@ -104,30 +103,6 @@ fn led_backend(text: &str) -> Result<Box<dyn fls_offboard::led::Led>> {
     }
 }
 
-/// Whether this build can read a camera (`fls fly --position-source camera`).
-const CAMERA_SUPPORT: bool = cfg!(feature = "v4l2");
-
-/// One vehicle's `--position-source`, parsed (bad input names the flag).
-fn position_source(args: &FlyArgs, text: &str) -> Result<PositionSpec> {
-    PositionSpec::parse(text, args.camera_config.as_deref(), CAMERA_SUPPORT).map_err(bad_input)
-}
-
-/// An opened position source and, for the camera, a handle on its counters.
-type OpenedSource = (Option<Box<dyn PositionSource>>, Option<CameraStatsHandle>);
-
-/// Opens the position source.
-fn open_position_source(spec: PositionSpec, args: &FlyArgs) -> Result<OpenedSource> {
-    Ok(match spec {
-        PositionSpec::None => (None, None),
-        PositionSpec::Shm(path) => (Some(Box::new(ShmSource::new(path))), None),
-        PositionSpec::Camera(config) => {
-            let camera = open_camera_source(&config, args)?;
-            let stats = camera.stats_handle();
-            (Some(Box::new(camera)), Some(stats))
-        }
-    })
-}
-
 #[cfg(feature = "v4l2")]
 fn open_camera_source(config: &CameraConfig, args: &FlyArgs) -> Result<CameraSource> {
     let frames = super::localize::open_v4l2(
@@ -166,7 +141,10 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let what = trajectory_path.display().to_string();
     args.led_style.resolve(&mission.led, &what, &trajectory)?;
     check_feasible(&what, &trajectory, &fls_limits(&args)?, &args.volume.volume())?;
-    let source = position_source(&args, &args.position_source[0])?;
+    // A camera source needs a build with the camera (the `v4l2` feature).
+    let camera_support = cfg!(feature = "v4l2");
+    let source = PositionSpec::parse(&args.position_source[0], args.camera_config.as_deref(), camera_support)
+        .map_err(bad_input)?;
     let led = led_backend(&args.led)?;
     if args.dry_run {
         let plan = fls_offboard::preflight::plan_text(
@@ -179,7 +157,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
         print!("{plan}");
         return Ok(());
     }
-    let (source, camera) = open_position_source(source, &args)?;
+    let (source, camera) = source.open(|config| open_camera_source(config, &args))?;
     let craft = Craft {
         connect: args.connect[0].clone(),
         address,
