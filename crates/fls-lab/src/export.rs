@@ -43,7 +43,7 @@ const FLAGS: [(&str, &str); 13] = [
 pub fn render_error(file: &Path, err: RenderError) -> LabError {
     let mut message = err.to_string();
     for (field, flag) in FLAGS {
-        message = message.replace(field, flag);
+        message = replace_word(&message, field, flag);
     }
     let path = file.display().to_string();
     let message = if message.contains(&path) { message } else { format!("{path}: {message}") };
@@ -52,6 +52,23 @@ pub fn render_error(file: &Path, err: RenderError) -> LabError {
     } else {
         LabError::Failed(message)
     }
+}
+
+/// `text` with every `word` that stands alone (not inside a longer name: `width_px` is not
+/// replaced in `core_width_px`) replaced by `with`.
+fn replace_word(text: &str, word: &str, with: &str) -> String {
+    let in_name = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || c == '_');
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find(word) {
+        let (before, after) = (&rest[..at], &rest[at + word.len()..]);
+        let whole = !in_name(before.chars().next_back()) && !in_name(after.chars().next());
+        out.push_str(before);
+        out.push_str(if whole { with } else { word });
+        rest = after;
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Refuses an output name whose extension is not one of `allowed` (`-o x.jpg` for a PNG), instead
@@ -269,6 +286,19 @@ mod tests {
         assert!(err.is_bad_input());
         assert_eq!(err.to_string(), "E.json: --width = 0: must be between 16 and 8192");
         assert!(!render_error(Path::new("E.json"), RenderError::NoFonts).is_bad_input());
+        // A field whose name ends in another's is named by its own flag, not by a half-replaced one.
+        let err = render_error(
+            Path::new("E.json"),
+            RenderError::invalid(
+                "glow_width_px",
+                900,
+                "must be at least core_width_px and at most 400 pixels",
+            ),
+        );
+        assert_eq!(
+            err.to_string(),
+            "E.json: --glow-width = 900: must be at least --core-width and at most 400 pixels"
+        );
     }
 
     #[test]
