@@ -421,7 +421,11 @@ impl Trajectory {
             return Err(CoreError::invalid(
                 what,
                 "header",
-                format!("must be {}, got {:?}", expected.join(","), headers),
+                format!(
+                    "must be {}, got {}",
+                    expected.join(","),
+                    headers.iter().collect::<Vec<_>>().join(",")
+                ),
             ));
         }
         let mut rows = Vec::new();
@@ -663,6 +667,12 @@ mod tests {
         assert_eq!(back.fragments, t.fragments);
         assert_eq!(back.start_position, t.start_position);
         assert!((back.fps - 30.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_csv_with_another_header_names_both_headers() {
+        let e = Trajectory::read_csv("t_s,x\n1,2\n".as_bytes(), "T.csv").unwrap_err().to_string();
+        assert!(e.ends_with("must be t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,state, got t_s,x"), "{e}");
     }
 
     #[test]
