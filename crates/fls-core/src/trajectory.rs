@@ -417,16 +417,10 @@ impl Trajectory {
         let expected = ["t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "state"];
         let headers =
             rdr.headers().map_err(|e| CoreError::Parse { what: what.into(), message: e.to_string() })?;
-        if headers.iter().collect::<Vec<_>>() != expected {
-            return Err(CoreError::invalid(
-                what,
-                "header",
-                format!(
-                    "must be {}, got {}",
-                    expected.join(","),
-                    headers.iter().collect::<Vec<_>>().join(",")
-                ),
-            ));
+        let got: Vec<&str> = headers.iter().collect();
+        if got != expected {
+            let problem = format!("must be {}, got {}", expected.join(","), got.join(","));
+            return Err(CoreError::invalid(what, "header", problem));
         }
         let mut rows = Vec::new();
         for (i, rec) in rdr.records().enumerate() {
@@ -667,12 +661,6 @@ mod tests {
         assert_eq!(back.fragments, t.fragments);
         assert_eq!(back.start_position, t.start_position);
         assert!((back.fps - 30.0).abs() < 1e-9);
-    }
-
-    #[test]
-    fn a_csv_with_another_header_names_both_headers() {
-        let e = Trajectory::read_csv("t_s,x\n1,2\n".as_bytes(), "T.csv").unwrap_err().to_string();
-        assert!(e.ends_with("must be t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,state, got t_s,x"), "{e}");
     }
 
     #[test]

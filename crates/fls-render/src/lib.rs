@@ -36,6 +36,7 @@
 //! offboard code, whose outputs it receives as data.
 #![deny(missing_docs)]
 
+pub mod animation;
 pub mod blender;
 pub mod error;
 pub mod exposure;
