@@ -189,8 +189,8 @@ pub fn animation(
 /// The Blender scene of several trajectory files (one FLS each, on one clock) or several flight
 /// logs (`fps` frames per second), titled by the first file.
 pub fn blender_scene(trajectories: &[PathBuf], flights: &[PathBuf], fps: f64) -> Result<BlenderScene> {
-    let scene = match (trajectories, flights) {
-        ([], []) => return Err(LabError::bad_input("give --trajectory FILE or --flight FILE")),
+    match (trajectories, flights) {
+        ([], []) => Err(LabError::bad_input("give --trajectory FILE or --flight FILE")),
         (paths, []) => {
             let read: Vec<Trajectory> = paths.iter().map(|p| read_trajectory(p)).collect::<Result<_>>()?;
             BlenderScene::from_trajectories(&read, &title_of(&paths[0]))
@@ -201,8 +201,7 @@ pub fn blender_scene(trajectories: &[PathBuf], flights: &[PathBuf], fps: f64) ->
             BlenderScene::from_flights(&logs, fps, &title_of(&paths[0]))
                 .map_err(|e| render_error(&paths[0], e))
         }
-    };
-    scene
+    }
 }
 
 /// A Skybrush show of the trajectory files (one drone; several fly one timed plan, every pass with
