@@ -179,9 +179,9 @@ pub fn animation(
     let apng =
         output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("apng"));
     let written = if apng {
-        fls_render::exposure::write_apng(light, opts, &mut bytes)
+        fls_render::animation::write_apng(light, opts, &mut bytes)
     } else {
-        fls_render::exposure::write_gif(light, opts, &mut bytes)
+        fls_render::animation::write_gif(light, opts, &mut bytes)
     };
     written.map(|()| bytes).map_err(|e| render_error(source, e))
 }

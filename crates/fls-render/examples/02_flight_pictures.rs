@@ -41,6 +41,6 @@ fn main() {
     let file = std::fs::File::create(out.join("light.gif")).unwrap();
     let start = std::time::Instant::now();
     let anim = fls_render::AnimationOptions::default();
-    fls_render::exposure::write_gif(&timed, &anim, std::io::BufWriter::new(file)).unwrap();
+    fls_render::animation::write_gif(&timed, &anim, std::io::BufWriter::new(file)).unwrap();
     println!("wrote {} (GIF in {:.1} s)", out.display(), start.elapsed().as_secs_f64());
 }

@@ -1,4 +1,5 @@
-//! Long-exposure pictures and animations: what a viewer of the illumination sees.
+//! Long-exposure pictures: what a viewer of the illumination sees. (Animations of the light moving
+//! are the `animation` module's; it draws its frames with the strokes here.)
 //!
 //! The light's positions come as samples `(point, led_on)` in flight order. The light is on during
 //! the step that *ends* at a sample whose flag is on: a trajectory's LED is on while it moves
@@ -433,5 +434,3 @@ pub(crate) fn draw_trail_capped(
     };
     stroke_with(pixmap, opts.core_width_px * 0.4, white(intensity), BlendMode::Lighten);
 }
-
-pub use crate::animation::{write_apng, write_gif, Animation, AnimationOptions, MAX_FRAMES};

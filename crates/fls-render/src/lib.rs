@@ -12,7 +12,7 @@
 //!   written, and converted to a trajectory that can be flown.
 //! - [`skyc`]: the Skybrush show file (`.skyc`): export with validation, and a reader.
 //! - [`exposure`]: what a viewer sees: the long exposure of the LED's trail ([`long_exposure_png`])
-//!   and an animation of the light with its fading trail ([`exposure::write_gif`]).
+//!   and an animation of the light with its fading trail ([`animation::write_gif`]).
 //!
 //! Figures are written as SVG text by a small writer ([`svg`]) and rasterised with resvg
 //! ([`raster`]), so an SVG and a PNG of the same figure show the same picture.
@@ -48,8 +48,9 @@ pub mod raster;
 pub mod skyc;
 pub mod svg;
 
+pub use animation::AnimationOptions;
 pub use error::RenderError;
-pub use exposure::{long_exposure_png, AnimationOptions, LongExposureOptions};
+pub use exposure::{long_exposure_png, LongExposureOptions};
 pub use flight::{error_over_time_png, flight_over_plan_png, grouped_bars_png, stacked_bars_png};
 pub use plan::{plan_layout, plan_png, plan_svg, PlanFigure, PlanLayout};
 

@@ -6,9 +6,9 @@
 mod common;
 
 use fls_core::{SegmentState, Trajectory};
+use fls_render::animation::{write_gif, Animation};
 use fls_render::exposure::{
-    flight_light, flight_light_timed, long_exposure, trajectory_light, trajectory_light_timed, write_gif,
-    Animation,
+    flight_light, flight_light_timed, long_exposure, trajectory_light, trajectory_light_timed,
 };
 use fls_render::svg::PlaneMap;
 use fls_render::{AnimationOptions, LongExposureOptions, RenderError};
@@ -265,7 +265,7 @@ fn apng_has_one_frame_per_step_with_exact_delays() {
         ..AnimationOptions::default()
     };
     let mut bytes = Vec::new();
-    fls_render::exposure::write_apng(&samples, &opts, &mut bytes).unwrap();
+    fls_render::animation::write_apng(&samples, &opts, &mut bytes).unwrap();
     let decoder = png::Decoder::new(bytes.as_slice());
     let reader = decoder.read_info().unwrap();
     let info = reader.info();
