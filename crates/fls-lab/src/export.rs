@@ -145,9 +145,8 @@ pub fn styled_light(
     plan_name: &str,
 ) -> Result<Vec<(Point3<f64>, LedCommand)>> {
     let trajectory = read_trajectory(trajectory_path)?;
-    let resolved = plan
-        .resolve(&trajectory)
-        .map_err(|e| LabError::BadInput(format!("{plan_name}: {}: {e}", trajectory_path.display())))?;
+    let name = trajectory_path.display().to_string();
+    let resolved = crate::files::resolve_led_plan(plan, plan_name, &name, &trajectory)?;
     let style = |fragment: Option<usize>| {
         fragment
             .and_then(|f| resolved.by_fragment.get(f).copied().flatten())

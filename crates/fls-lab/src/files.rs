@@ -52,6 +52,18 @@ pub fn led_plan_source(plan_file: Option<&Path>) -> String {
     }
 }
 
+/// `plan` applied to the trajectory called `name` (a letter or a file), before anything flies: an
+/// override naming a fragment the trajectory does not have, or one that is not lit, is bad input
+/// naming how the plan was given (`source`, [`led_plan_source`]) and the trajectory.
+pub fn resolve_led_plan(
+    plan: &fls_offboard::led::LedPlan,
+    source: &str,
+    name: &str,
+    trajectory: &fls_core::Trajectory,
+) -> Result<fls_offboard::led::ResolvedLedPlan> {
+    plan.resolve(trajectory).map_err(|e| LabError::BadInput(format!("{source}: {name}: {e}")))
+}
+
 /// The LED plan of `--led-plan FILE` (when given) with the default style of `--led-color R,G,B`
 /// and `--led-brightness B` (`fls_offboard::led_plan_file::combine`), checked as far as it can be
 /// without a trajectory; every refusal is bad input naming the flag or file.

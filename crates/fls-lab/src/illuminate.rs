@@ -170,7 +170,7 @@ impl Experiment {
         // flight volume, and the LED plan fitting its fragments (named by the letter).
         let feasible = |name: &str, letter: &str, t: &fls_core::Trajectory| -> Result<()> {
             check_feasible(name, t, &limits, &self.volume).map_err(|e| bad(e.to_string()))?;
-            mission.led.resolve(t).map_err(|e| bad(format!("{}: {letter}: {e}", self.led_source)))?;
+            crate::files::resolve_led_plan(&mission.led, &self.led_source, letter, t)?;
             Ok(())
         };
         for plan in &plans {

@@ -188,7 +188,7 @@ fn show_progress(progress: Progress) {
 
 /// A trajectory file, read and checked.
 fn read_checked_trajectory(path: &Path) -> Result<Trajectory> {
-    let trajectory = crate::cmd::read_trajectory(path)?;
+    let trajectory = fls_lab::files::read_trajectory(path)?;
     trajectory
         .validate(&path.display().to_string())
         .with_context(|| format!("--trajectory {}", path.display()))?;
@@ -198,7 +198,7 @@ fn read_checked_trajectory(path: &Path) -> Result<Trajectory> {
 /// The vehicle's limits for the pre-flight check, from its parameters (`--params`, or the FLS's own
 /// file): what its position controller lets a trajectory ask of it.
 fn fls_limits(args: &FlyArgs) -> Result<MotionLimits> {
-    let params = crate::cmd::sim_options::load_params(args.params.as_deref())?;
+    let params = fls_lab::files::read_params(args.params.as_deref())?;
     MotionLimits::from_params(&params).map_err(|e| bad_input(format!("--params: {e}")))
 }
 

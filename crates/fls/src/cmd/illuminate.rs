@@ -10,7 +10,7 @@ use fls_offboard::summary::{Localization, Pipeline};
 use fls_offboard::tracking::Levers;
 
 use crate::cmd::plan::PlannerOptions;
-use crate::cmd::sim_options::{load_params, parse_blackout, LedOptions, VolumeArgs};
+use crate::cmd::sim_options::{parse_blackout, LedOptions, VolumeArgs};
 
 /// Where the FLS's position estimates come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -126,7 +126,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
         initial_battery_v: args.initial_battery_v,
         localization_blackout,
         disturbances: !args.no_disturbances,
-        params: load_params(args.params.as_deref())?,
+        params: fls_lab::files::read_params(args.params.as_deref())?,
         volume: args.volume.volume(),
         attribute: args.attribute,
         led: args.led.plan()?,

@@ -13,11 +13,6 @@ pub mod sim;
 pub mod sim_options;
 pub mod study;
 
-/// Reads a trajectory file given as `--trajectory` (`fls_lab::files::read_trajectory`).
-pub fn read_trajectory(path: &std::path::Path) -> anyhow::Result<fls_core::Trajectory> {
-    Ok(fls_lab::files::read_trajectory(path)?)
-}
-
 pub use fls_render::raster::parse_colour;
 
 /// A flag that SIGINT (Ctrl-C) and SIGTERM set: long work checks it between steps and stops with

@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use fls_sim::mavlink_server::{parse_listen, MavlinkServer, ServerConfig};
 use fls_sim::SimConfig;
 
-use crate::cmd::sim_options::{load_params, parse_blackout};
+use crate::cmd::sim_options::parse_blackout;
 use crate::exit::bad_input;
 
 /// Arguments of `fls sim`.
@@ -79,7 +79,7 @@ pub fn run(args: SimArgs) -> Result<()> {
 
 fn serve(args: ServeArgs) -> Result<()> {
     let addr = parse_listen(&args.listen).map_err(|e| bad_input(format!("--listen {e}")))?;
-    let params = load_params(args.params.as_deref())?;
+    let params = fls_lab::files::read_params(args.params.as_deref())?;
     let mut sim =
         SimConfig { seed: args.seed, params, disturbances: !args.no_disturbances, ..SimConfig::default() };
     if let Some(v) = args.initial_battery_v {

@@ -3,10 +3,10 @@
 //! illuminate`, `fls fly`). The check itself is `fls_offboard::preflight`, the LED plan file format
 //! `fls_offboard::led_plan_file`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Result;
-use fls_core::params::{MotionLimits, Params};
+use fls_core::params::MotionLimits;
 use fls_core::Trajectory;
 use fls_offboard::led::{LedPlan, ResolvedLedPlan};
 pub use fls_offboard::preflight::FlightVolume;
@@ -16,11 +16,6 @@ use crate::exit::bad_input;
 /// Parses `--localization-blackout START_S:DURATION_S` (simulation seconds).
 pub fn parse_blackout(text: &str) -> Result<(f64, f64)> {
     fls_sim::parse_blackout(text).map_err(|e| bad_input(format!("--localization-blackout {e}")))
-}
-
-/// The autopilot parameters of `--params FILE`, or the built-in FLS v5.3 file.
-pub fn load_params(path: Option<&Path>) -> Result<Params> {
-    Ok(fls_lab::files::read_params(path)?)
 }
 
 /// [`fls_offboard::preflight::check_feasible`] with its refusal as bad input (exit 2).
@@ -102,7 +97,7 @@ impl LedOptions {
     /// `plan` applied to the trajectory called `name` (a letter or a file), before any flight: an
     /// override naming a fragment the trajectory does not have, or one that is not lit, is bad input.
     pub fn resolve(&self, plan: &LedPlan, name: &str, trajectory: &Trajectory) -> Result<ResolvedLedPlan> {
-        plan.resolve(trajectory).map_err(|e| bad_input(format!("{}: {name}: {e}", self.plan_name())))
+        Ok(fls_lab::files::resolve_led_plan(plan, &self.plan_name(), name, trajectory)?)
     }
 
     /// How the plan was given, for messages: `--led-plan FILE` or `--led-color/--led-brightness`.
