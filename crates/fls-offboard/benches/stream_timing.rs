@@ -17,10 +17,10 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use fls_core::vehicle::{NedSetpoint, Vehicle};
+use fls_mavlink::ardupilot::MavMessage;
 use fls_offboard::led::LogLed;
 use fls_offboard::link::{FrameReader, Transport};
 use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle, PositionSample, PositionSource};
-use mavlink::dialects::ardupilotmega::MavMessage;
 use nalgebra::Point3;
 
 struct Fresh;
@@ -117,12 +117,12 @@ fn main() {
         let mut w = s.try_clone().unwrap();
         std::thread::spawn(move || {
             use std::io::Write;
-            let hb = MavMessage::HEARTBEAT(mavlink::dialects::ardupilotmega::HEARTBEAT_DATA {
-                autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            let hb = MavMessage::HEARTBEAT(fls_mavlink::ardupilot::HEARTBEAT_DATA {
+                autopilot: fls_mavlink::ardupilot::MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
                 ..Default::default()
             });
             let bytes = fls_offboard::link::encode(
-                mavlink::MavHeader { system_id: 1, component_id: 1, sequence: 0 },
+                fls_mavlink::MavHeader { system_id: 1, component_id: 1, sequence: 0 },
                 &hb,
             );
             while w.write_all(&bytes).is_ok() {

@@ -22,9 +22,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use mavlink::dialects::ardupilotmega::MavMessage;
-use mavlink::error::MessageReadError;
-use mavlink::MavHeader;
+use fls_mavlink::ardupilot::MavMessage;
+use fls_mavlink::error::MessageReadError;
+use fls_mavlink::{MavHeader, MavlinkVersion, Message};
 
 /// What can go wrong opening or using a link.
 #[derive(Debug, thiserror::Error)]
@@ -281,7 +281,7 @@ fn open_serial(device: &str, baud: u32, stop: StopFlag) -> io::Result<Transport>
 
 /// MAVLink 2 frames from a byte stream.
 pub struct FrameReader<R: Read> {
-    reader: mavlink::MavlinkReader<R>,
+    reader: fls_mavlink::MavlinkReader<R>,
 }
 
 impl<R: Read> std::fmt::Debug for FrameReader<R> {
@@ -293,21 +293,47 @@ impl<R: Read> std::fmt::Debug for FrameReader<R> {
 impl<R: Read> FrameReader<R> {
     /// A reader over `reader`.
     pub fn new(reader: R) -> Self {
-        Self { reader: mavlink::MavlinkReader::new(reader) }
+        Self { reader: fls_mavlink::MavlinkReader::new(reader) }
     }
 
-    /// The next valid frame. Bytes that are not a frame with a valid CRC are skipped, and so are
-    /// frames with a good CRC whose payload does not decode.
+    /// The next valid frame that decodes. Bytes that are not a frame with a valid CRC are
+    /// skipped, and so are frames with a good CRC whose payload does not decode (a message
+    /// outside fls-mavlink's subset, or a value outside its enum).
     ///
     /// # Errors
     /// The transport's error (end of stream, closed link).
     pub fn next_frame(&mut self) -> io::Result<(MavHeader, MavMessage)> {
         loop {
-            match self.reader.read_message::<MavMessage>(mavlink::MavlinkVersion::V2) {
-                Ok(frame) => return Ok(frame),
+            if let Some(frame) = self.next_any(|_| {})? {
+                return Ok(frame);
+            }
+        }
+    }
+
+    /// The next frame of any message of ArduPilot's dialect whose CRC is valid, handed to `raw`
+    /// as it came off the link (for a `.tlog`, which keeps every frame), and decoded when it is
+    /// one of fls-mavlink's messages.
+    ///
+    /// # Errors
+    /// The transport's error (end of stream, closed link).
+    pub fn next_any(&mut self, raw: impl FnOnce(&[u8])) -> io::Result<Option<(MavHeader, MavMessage)>> {
+        loop {
+            let frame = match self
+                .reader
+                .read_raw_message_with_dialect(&fls_mavlink::Ardupilot, MavlinkVersion::V2)
+            {
+                Ok(frame) => frame,
                 Err(MessageReadError::Io(e)) => return Err(e),
                 Err(MessageReadError::Parse(_)) => continue,
-            }
+            };
+            raw(fls_mavlink::raw_bytes(&frame));
+            let header = MavHeader {
+                system_id: frame.system_id(),
+                component_id: frame.component_id(),
+                sequence: frame.sequence(),
+            };
+            let message = MavMessage::parse(frame.version(), frame.message_id(), frame.payload()).ok();
+            return Ok(message.map(|m| (header, m)));
         }
     }
 }
@@ -316,11 +342,12 @@ impl<R: Read> FrameReader<R> {
 pub fn encode(header: MavHeader, message: &MavMessage) -> Vec<u8> {
     let mut buf = Vec::with_capacity(64);
     // Writing into a Vec cannot fail.
-    let _ = mavlink::write_v2_msg(&mut buf, header, message);
+    let _ = fls_mavlink::write_v2_msg(&mut buf, header, message);
     buf
 }
 
-/// A `.tlog` file of every frame sent and received.
+/// A `.tlog` file of every frame sent and received (received: every frame of ArduPilot's dialect
+/// with a valid CRC, as it came, also those fls does not decode).
 #[derive(Debug)]
 pub struct Tlog {
     path: PathBuf,
@@ -363,7 +390,7 @@ impl Tlog {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use mavlink::dialects::ardupilotmega::{MavAutopilot, MavModeFlag, MavState, MavType, HEARTBEAT_DATA};
+    use fls_mavlink::ardupilot::{MavAutopilot, MavModeFlag, MavState, MavType, HEARTBEAT_DATA};
 
     #[test]
     fn addresses_parse_and_bad_ones_are_named() {
@@ -430,5 +457,49 @@ mod tests {
             n += 1;
         }
         assert_eq!(n, 22, "every good frame, and only those");
+    }
+
+    /// A MAVLink 2 frame of RAW_IMU (id 27, CRC_EXTRA 144), a message ArduPilot streams that
+    /// fls-mavlink does not decode, built by hand.
+    fn raw_imu_frame(sequence: u8) -> Vec<u8> {
+        let payload = [1u8, 2, 3];
+        let mut frame = vec![0xFD, payload.len() as u8, 0, 0, sequence, 1, 1, 27, 0, 0];
+        frame.extend(payload);
+        let crc = fls_mavlink::calculate_crc(&frame[1..], 144);
+        frame.extend(crc.to_le_bytes());
+        frame
+    }
+
+    #[test]
+    fn a_frame_of_a_message_outside_the_subset_is_kept_whole_and_not_decoded() {
+        let h = MavHeader { system_id: 1, component_id: 1, sequence: 8 };
+        let heartbeat_frame = encode(h, &heartbeat());
+        let imu = raw_imu_frame(9);
+        let mut bad_imu = imu.clone();
+        bad_imu[10] ^= 0x40; // a payload byte: the CRC no longer holds
+        let mut bytes = raw_imu_frame(7);
+        bytes.extend(&bad_imu);
+        bytes.extend(&heartbeat_frame);
+        bytes.extend(&imu);
+
+        let mut r = FrameReader::new(io::Cursor::new(bytes));
+        let mut raw = Vec::new();
+        let mut decoded = Vec::new();
+        while let Ok(frame) = r.next_any(|b| raw.push(b.to_vec())) {
+            decoded.push(frame.map(|(h, m)| (h.sequence, m)));
+        }
+        assert_eq!(
+            raw,
+            vec![raw_imu_frame(7), heartbeat_frame, imu],
+            "each good frame as it came, the bad one skipped"
+        );
+        assert_eq!(decoded, vec![None, Some((8, heartbeat())), None]);
+
+        // next_frame gives only what decodes.
+        let mut bytes = raw_imu_frame(1);
+        bytes.extend(encode(h, &heartbeat()));
+        let mut r = FrameReader::new(io::Cursor::new(bytes));
+        assert_eq!(r.next_frame().unwrap(), (h, heartbeat()));
+        assert!(r.next_frame().is_err());
     }
 }

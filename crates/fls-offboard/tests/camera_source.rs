@@ -12,14 +12,14 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use fls_core::frames::ned_from_localizer_record;
+use fls_mavlink::ardupilot::*;
+use fls_mavlink::MavHeader;
 use fls_offboard::camera_source::{CameraSource, CameraSourceConfig, CameraStats, PipelineConfig};
 use fls_offboard::led::LogLed;
 use fls_offboard::link::{self, Transport};
 use fls_offboard::mavlink_vehicle::{FcAttitude, LinkConfig, MavlinkVehicle, PositionSample, PositionSource};
 use fls_vision::source::{load_gray, Frame, FrameSource, GrayFrame};
 use fls_vision::{CameraConfig, LocalizerParams, Pose, VisionError};
-use mavlink::dialects::ardupilotmega::*;
-use mavlink::MavHeader;
 use nalgebra::{Point3, Rotation3, Vector3};
 use serde_json::Value;
 

@@ -9,13 +9,13 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use fls_core::vehicle::{FlightMode, NedSetpoint, Vehicle};
+use fls_mavlink::ardupilot::*;
+use fls_mavlink::MavHeader;
 use fls_offboard::led::LogLed;
 use fls_offboard::link::{self, Address, FrameReader};
 use fls_offboard::mavlink_vehicle::{
     LinkConfig, MavlinkError, MavlinkVehicle, PositionSample, PositionSource,
 };
-use mavlink::dialects::ardupilotmega::*;
-use mavlink::MavHeader;
 use nalgebra::{Point3, Vector3};
 
 fn heartbeat(armed: bool) -> MavMessage {
@@ -37,7 +37,18 @@ fn frame(msg: &MavMessage) -> Vec<u8> {
     link::encode(MavHeader { system_id: 1, component_id: 1, sequence: 0 }, msg)
 }
 
-/// A scripted FC: heartbeats every 100 ms with garbage between frames; acknowledges every
+/// A RAW_IMU frame (id 27, CRC_EXTRA 144), as ArduPilot streams it: a message of its dialect that
+/// fls-mavlink does not decode.
+fn raw_imu_frame() -> Vec<u8> {
+    let payload = [0x11u8, 0x22, 0x33, 0x44];
+    let mut f = vec![0xFD, payload.len() as u8, 0, 0, 0, 1, 1, 27, 0, 0];
+    f.extend(payload);
+    let crc = fls_mavlink::calculate_crc(&f[1..], 144);
+    f.extend(crc.to_le_bytes());
+    f
+}
+
+/// A scripted FC: heartbeats and RAW_IMU every 100 ms with garbage between frames; acknowledges every
 /// COMMAND_LONG (arming refused); records what it receives. Stops sending when `silent` is set.
 struct FakeFc {
     received: Arc<Mutex<Vec<(Instant, MavMessage)>>>,
@@ -62,6 +73,7 @@ fn fake_fc() -> FakeFc {
             while !s2.load(Ordering::SeqCst) {
                 let mut bytes = garbage.clone();
                 bytes.extend(frame(&heartbeat(false)));
+                bytes.extend(raw_imu_frame());
                 if w2.lock().unwrap().write_all(&bytes).is_err() {
                     return;
                 }
@@ -126,6 +138,32 @@ fn connect_with(port: u16, source: Box<dyn PositionSource>) -> MavlinkVehicle {
     let addr = Address::parse(&format!("tcp:127.0.0.1:{port}")).unwrap();
     MavlinkVehicle::connect(&addr, LinkConfig::default(), Some(source), Box::new(LogLed::default()), None)
         .unwrap()
+}
+
+#[test]
+fn the_tlog_keeps_every_frame_of_the_dialect_also_those_fls_does_not_decode() {
+    let fc = fake_fc();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("mavlink.tlog");
+    let addr = Address::parse(&format!("tcp:127.0.0.1:{}", fc.port)).unwrap();
+    let tlog = link::Tlog::create(&path).unwrap();
+    let v = MavlinkVehicle::connect(
+        &addr,
+        LinkConfig::default(),
+        Some(Box::new(Ticker(0))),
+        Box::new(LogLed::default()),
+        Some(tlog),
+    )
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(450));
+    let frames = v.frames_received();
+    drop(v);
+    // Each record: 8 bytes of time, then the frame.
+    let bytes = std::fs::read(&path).unwrap();
+    let imu = raw_imu_frame();
+    let kept = bytes.windows(imu.len()).filter(|w| *w == imu.as_slice()).count();
+    assert!(kept >= 3, "{kept} RAW_IMU frames in the tlog after 0.45 s");
+    assert!(frames >= 6, "frames received, heartbeats and RAW_IMU: {frames}");
 }
 
 fn connect(port: u16) -> MavlinkVehicle {

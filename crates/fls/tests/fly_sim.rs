@@ -470,7 +470,7 @@ fn sim_serve_skips_garbage_and_keeps_serving() {
     let t0 = Instant::now();
     let mut heartbeats = 0;
     while heartbeats < 2 && t0.elapsed() < Duration::from_secs(5) {
-        if let Ok((_, mavlink::dialects::ardupilotmega::MavMessage::HEARTBEAT(_))) = frames.next_frame() {
+        if let Ok((_, fls_mavlink::ardupilot::MavMessage::HEARTBEAT(_))) = frames.next_frame() {
             heartbeats += 1;
         }
     }

@@ -13,9 +13,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use fls_mavlink::ardupilot::*;
+use fls_mavlink::MavHeader;
 use fls_offboard::link::{encode, FrameReader};
-use mavlink::dialects::ardupilotmega::*;
-use mavlink::MavHeader;
 
 /// `fls sim serve` on a free port with its event log in `out`, once it listens; its EKF exists
 /// `ekf_start_s` after start.

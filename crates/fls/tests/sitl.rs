@@ -40,9 +40,9 @@ use fls_core::frames::{
 };
 use fls_core::shm::{encode_record, LocalizerRecord};
 use fls_core::trajectory::Trajectory;
+use fls_mavlink::ardupilot::*;
+use fls_mavlink::MavHeader;
 use fls_offboard::link::{encode, FrameReader};
-use mavlink::dialects::ardupilotmega::*;
-use mavlink::MavHeader;
 use nalgebra::Point3;
 
 /// SITL's home: `fls fly`'s default EKF origin (any fixed place works indoors).

@@ -9,7 +9,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use mavlink::dialects::ardupilotmega::*;
+use fls_mavlink::ardupilot::*;
 use nalgebra::{Point3, Rotation3, Vector3};
 
 use super::{lock, sleep_until, Outbox, Telemetry};

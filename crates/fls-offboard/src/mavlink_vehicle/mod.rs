@@ -26,8 +26,8 @@ use std::time::{Duration, Instant};
 
 pub use fls_core::ardupilot::copter_mode_name;
 use fls_core::vehicle::{FlightMode, LedCommand, NedSetpoint, Vehicle, VehicleState};
-use mavlink::dialects::ardupilotmega::*;
-use mavlink::MavHeader;
+use fls_mavlink::ardupilot::*;
+use fls_mavlink::MavHeader;
 use nalgebra::{Point3, Vector3};
 
 use crate::led::Led;

@@ -8,7 +8,7 @@
 
 use std::time::{Duration, Instant};
 
-use mavlink::dialects::ardupilotmega::*;
+use fls_mavlink::ardupilot::*;
 
 use super::{lock, param_id, MavlinkError, MavlinkVehicle};
 use crate::summary::ParamChange;

@@ -5,12 +5,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use mavlink::dialects::ardupilotmega::*;
+use fls_mavlink::ardupilot::*;
 use nalgebra::{Point3, Vector3};
 
 use super::truth::TruthFix;
 use super::{lock, text_of, Outbox, Telemetry};
-use crate::link::{self, FrameReader, Tlog};
+use crate::link::{FrameReader, Tlog};
 
 pub(super) fn read_loop(
     reader: Box<dyn std::io::Read + Send>,
@@ -20,12 +20,15 @@ pub(super) fn read_loop(
 ) {
     let mut frames = FrameReader::new(reader);
     while !stop.load(Ordering::SeqCst) {
-        let Ok((header, msg)) = frames.next_frame() else { return };
-        if let Some(t) = tlog {
-            t.record(&link::encode(header, &msg));
-        }
+        let frame = frames.next_any(|bytes| {
+            if let Some(t) = tlog {
+                t.record(bytes);
+            }
+        });
+        let Ok(frame) = frame else { return };
         let mut t = lock(telemetry);
         t.frames_received += 1;
+        let Some((header, msg)) = frame else { continue };
         if let MavMessage::HEARTBEAT(hb) = &msg {
             // The first autopilot heard is ours (`is_none_or` is newer than our MSRV).
             let same_fc = match t.fc {

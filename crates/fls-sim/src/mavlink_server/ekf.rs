@@ -12,7 +12,7 @@
 //!   location is accepted, and is what made SITL panic in `Copter::read_inertia`: we accept it too,
 //!   with a warning.
 
-use mavlink::dialects::ardupilotmega::{MavResult, MavSeverity};
+use fls_mavlink::ardupilot::{MavResult, MavSeverity};
 
 /// A location: latitude and longitude in 1e-7 degrees, altitude in mm.
 pub type Location = (i32, i32, i32);
@@ -233,7 +233,7 @@ impl EkfModel {
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
-    use mavlink::dialects::ardupilotmega::EkfStatusFlags as F;
+    use fls_mavlink::ardupilot::EkfStatusFlags as F;
 
     #[test]
     fn fls_cores_ekf_flags_are_the_dialects() {

@@ -44,8 +44,8 @@ use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use mavlink::dialects::ardupilotmega::MavMessage;
-use mavlink::MavHeader;
+use fls_mavlink::ardupilot::MavMessage;
+use fls_mavlink::MavHeader;
 use nalgebra::Point3;
 
 use crate::localization::{LocalizationSource, PositionFix, TruthSample, TruthWithNoise};
@@ -294,17 +294,19 @@ fn accept(
     let Ok(reader) = stream.try_clone() else { return };
     *lock(client) = Some(Client { id, stream, seq: 0 });
     std::thread::spawn(move || {
-        let mut r = mavlink::MavlinkReader::new(reader);
+        let mut r = fls_mavlink::MavlinkReader::new(reader);
         loop {
-            match r.read_message::<MavMessage>(mavlink::MavlinkVersion::V2) {
+            match r.read_message_with_dialect(&fls_mavlink::Ardupilot, fls_mavlink::MavlinkVersion::V2) {
                 Ok((h, m)) => {
                     if tx.send((id, h, m)).is_err() {
                         return;
                     }
                 }
-                Err(mavlink::error::MessageReadError::Io(_)) => return,
-                // A frame with a good CRC that does not decode: skip it, as ArduPilot does.
-                Err(mavlink::error::MessageReadError::Parse(_)) => {}
+                Err(fls_mavlink::error::MessageReadError::Io(_)) => return,
+                // A frame with a good CRC that does not decode (a message outside fls-mavlink's
+                // subset, which the stand-in does not handle, or a bad value): skip it, as
+                // ArduPilot does.
+                Err(fls_mavlink::error::MessageReadError::Parse(_)) => {}
             }
         }
     });

@@ -10,8 +10,8 @@ use fls_core::flight_log::{ViconFrame, ViconLog};
 use fls_core::frames::{letter_from_ned, localizer_record_from_ned, DEFAULT_TAKEOFF_ALTITUDE_M};
 use fls_core::shm::LocalizerRecord;
 use fls_core::vehicle::{copter_mode_name, FlightMode, NedSetpoint, Vehicle};
-use mavlink::dialects::ardupilotmega::*;
-use mavlink::MavHeader;
+use fls_mavlink::ardupilot::*;
+use fls_mavlink::MavHeader;
 use nalgebra::{Point3, Vector3};
 
 use super::ekf::{EkfModel, Said, WARNING_PREFIX};
@@ -134,7 +134,7 @@ impl Serve {
             MavHeader { system_id: u32::from(SYSTEM_ID), component_id: COMPONENT_ID, sequence: client.seq };
         client.seq = client.seq.wrapping_add(1);
         let mut buf = Vec::with_capacity(64);
-        let _ = mavlink::write_v2_msg(&mut buf, header, msg);
+        let _ = fls_mavlink::write_v2_msg(&mut buf, header, msg);
         if client.stream.write_all(&buf).is_err() {
             *c = None;
         }

@@ -3,7 +3,7 @@
 
 use fls_core::frames::{geodetic_from_ned, Geodetic};
 use fls_core::vehicle::{Vehicle, VehicleState};
-use mavlink::dialects::ardupilotmega::*;
+use fls_mavlink::ardupilot::*;
 use nalgebra::Point3;
 
 use super::{Serve, MODE_GUIDED, MODE_LAND};
