@@ -9,11 +9,14 @@
 //! | `udpout:HOST:PORT` | send UDP datagrams to HOST:PORT (and read the replies) |
 //! | `tcp:HOST:PORT` | connect to a TCP server (ArduPilot SITL listens on tcp 5760) |
 //!
-//! Framing is the `mavlink` crate's MAVLink 2 parser over a [`PeekReader`]: it looks for the v2
-//! start byte 0xFD, checks the CRC with the message's CRC_EXTRA and skips anything else, so garbage
-//! bytes and frames of unknown messages are dropped without losing the frames after them
-//! (<https://mavlink.io/en/guide/serialization.html>). [`Tlog`] records every frame in the
-//! `.tlog` layout MAVProxy and pymavlink read: an 8-byte big-endian Unix time in µs before each frame.
+//! Framing is `mavlink-core`'s MAVLink 2 reader (re-exported by fls-mavlink): it looks for the v2
+//! start byte 0xFD, checks the CRC with the message's CRC_EXTRA (known for every message of
+//! ArduPilot's dialect, [`fls_mavlink::Ardupilot`]) and skips anything else, so garbage bytes and
+//! frames of other dialects are dropped without losing the frames after them
+//! (<https://mavlink.io/en/guide/serialization.html>); a good frame of a message fls does not decode
+//! is skipped by [`FrameReader::next_frame`] but handed on by [`FrameReader::next_any`]. [`Tlog`]
+//! records every frame in the `.tlog` layout MAVProxy and pymavlink read: an 8-byte big-endian Unix
+//! time in µs before each frame.
 
 use std::io::{self, Read, Write};
 use std::net::{SocketAddr, TcpStream, ToSocketAddrs, UdpSocket};
