@@ -12,12 +12,12 @@
 //! (a `.tlog`), and decodes the subset; a frame of another message decodes to
 //! [`error::ParserError::UnknownMessage`], which readers skip.
 //!
-//! Why not the `mavlink` crate's generated dialect: it compiles all 325 messages of ArduPilot's dialect
-//! and cannot leave any out (and with `mav2-message-extensions` it builds the code generator a
-//! second time, as a normal dependency): a cold release build of `fls` took ≈ 20 s longer on 2
-//! cores (docs/benchmarks.md). The framing, readers, writers and traits are the `mavlink-core`
-//! crate's, re-exported here: `fls_mavlink::MavHeader`, `fls_mavlink::write_v2_msg` and so on are
-//! the items `mavlink::` names.
+//! Why not the `mavlink` crate's generated dialect: it compiles all 325 messages of ArduPilot's
+//! dialect and cannot leave any out (and with `mav2-message-extensions` it builds the code
+//! generator a second time, as a normal dependency): a cold release build of `fls` took ≈ 13 s
+//! longer on 2 cores (docs/benchmarks.md). The framing, readers, writers and traits are the
+//! `mavlink-core` crate's, re-exported here: `fls_mavlink::MavHeader`, `fls_mavlink::write_v2_msg`
+//! and so on are the items `mavlink::` names.
 
 use std::convert::Infallible;
 
