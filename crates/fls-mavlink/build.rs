@@ -18,6 +18,12 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     }
+    // The generator's own `mod.rs` puts each dialect behind a `dialect-<name>` feature; the one
+    // dialect here is always there.
+    if let Err(e) = std::fs::write(out_dir.join("dialect.rs"), "pub mod ardupilot;\n") {
+        eprintln!("writing dialect.rs: {e}");
+        return ExitCode::FAILURE;
+    }
     // The generated code has optional derives behind features this crate does not offer.
     println!("cargo::rustc-check-cfg=cfg(feature, values(\"serde\", \"arbitrary\", \"ts-rs\"))");
 

@@ -24,10 +24,18 @@ use std::convert::Infallible;
 pub use mavlink_core::*;
 
 /// The generated code: no documentation (the definitions carry no descriptions) and the code
-/// generator's style.
-#[allow(missing_docs, clippy::all, clippy::unwrap_used, clippy::expect_used, unused_qualifications)]
+/// generator's style (the protocol's names: `MAV_CMD_...`, `HEARTBEAT_DATA`).
+#[allow(
+    missing_docs,
+    non_camel_case_types,
+    non_snake_case,
+    clippy::all,
+    clippy::unwrap_used,
+    clippy::expect_used,
+    unused_qualifications
+)]
 mod generated {
-    include!(concat!(env!("OUT_DIR"), "/mod.rs"));
+    include!(concat!(env!("OUT_DIR"), "/dialect.rs"));
     include!(concat!(env!("OUT_DIR"), "/crc_extra.rs"));
 }
 
