@@ -1,27 +1,34 @@
 """A pymavlink link to a running ArduCopter SITL flown the way `fls fly` flies it (ExternalNav with SITL's
 true pose as ODOMETRY), shared by the SITL experiment scripts (sitl_ff_experiment.py, step_response.py).
 
-  link = SitlLink()            # tcp:127.0.0.1:5760, streams requested
+  link = SitlLink()            # $SITL_ADDRESS or tcp:127.0.0.1:5760, streams requested
   link.start(record=None)      # EKF initialised, origin until confirmed, location, GUIDED, arm, take off 1 m
   link.pump(dt)                # receive for dt s, answering each SIM_STATE with ODOMETRY
   link.truth                   # NED true position, m (from SIM_STATE, relative to the start)
   link.on_truth = fn           # called with each new true position (recording)
 """
-import math, time
+import math, os, time
 
 HOME = (34.0205, -118.2856)
 EARTH_RADIUS_M = 6378137
 
 
 class SitlLink:
-    def __init__(self, address="tcp:127.0.0.1:5760", odometry_hz=100):
+    def __init__(self, address=None, odometry_hz=100, smooth=False):
         from pymavlink import mavutil
+        address = address or os.environ.get("SITL_ADDRESS", "tcp:127.0.0.1:5760")
         self.m = mavutil.mavlink_connection(address, source_system=1, source_component=191)
         self.m.wait_heartbeat(timeout=30)
         for mid, hz in [(108, odometry_hz), (193, 5), (33, 5), (49, 1)]:
             self.m.mav.command_long_send(1, 1, 511, 0, mid, 1e6 / hz, 0, 0, 0, 0, 0)
         self.truth, self.alt0, self.flags, self.lat, self.armed = None, None, 0, 0, False
         self.on_truth = None
+        # SIM_STATE's position is SITL's own Location: latitude and longitude in 1e-7 degrees,
+        # altitude in centimetres: steps of 11.1 mm north, 9.2 mm east here and 10 mm up.
+        # `smoothed` is SIM_STATE's velocity integrated and pulled towards that position with a
+        # 2 s time constant (a complementary filter). `truth` (sent back as ODOMETRY) is
+        # `smoothed` with smooth=True, else the quantized position.
+        self.smooth, self.quantized, self.smoothed, self._last = smooth, None, None, None
 
     def pump(self, dt):
         end = time.time() + dt
@@ -40,7 +47,19 @@ class SitlLink:
                 self.alt0 = alt
             n = math.radians(lat - HOME[0]) * EARTH_RADIUS_M
             e = math.radians(lon - HOME[1]) * EARTH_RADIUS_M * math.cos(math.radians(HOME[0]))
-            self.truth = (n, e, -(alt - self.alt0))
+            self.quantized = (n, e, -(alt - self.alt0))
+            now = time.time()
+            v = (msg.vn, msg.ve, msg.vd)
+            if self.smoothed is None:
+                self.smoothed = self.quantized
+            else:
+                t_last, v_last = self._last
+                dt = min(0.1, now - t_last)
+                k = min(1.0, dt / 2.0)
+                predicted = [p + 0.5 * (a + b) * dt for p, a, b in zip(self.smoothed, v_last, v)]
+                self.smoothed = tuple(p + k * (q - p) for p, q in zip(predicted, self.quantized))
+            self._last = (now, v)
+            self.truth = self.smoothed if self.smooth else self.quantized
             if self.on_truth:
                 self.on_truth(self.truth)
             nan = float("nan")

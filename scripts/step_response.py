@@ -1,9 +1,19 @@
 """Step responses, simulator vs ArduCopter SITL (issue 12, simulator fidelity; docs/simulator.md).
 
   step_response.py analyze FILE.csv        rise time, overshoot, lag of the two steps in FILE.csv
-  step_response.py sitl OUT.csv            fly the steps on a running SITL (tcp:127.0.0.1:5760, the
-                                           ExternalNav defaults of crates/fls/tests/fixtures/sitl/),
-                                           write OUT.csv, then analyze it
+  step_response.py sitl OUT.csv [quantized|smoothed]
+                                           fly the steps on a running SITL ($SITL_ADDRESS or
+                                           tcp:127.0.0.1:5760, the ExternalNav defaults of
+                                           crates/fls/tests/fixtures/sitl/), sending SIM_STATE's
+                                           quantized (default) or smoothed position as ODOMETRY
+                                           (sitl_link.py), write OUT.csv (the smoothed true
+                                           position), then analyze it
+  step_response.py hover OUT.csv [SECONDS [quantized|smoothed]]
+                                           hold 1 m on a running SITL for SECONDS (default 30),
+                                           sending SIM_STATE's quantized position (default) or its
+                                           smoothed one as ODOMETRY (sitl_link.py); the smoothed true
+                                           position and the EKF's (LOCAL_POSITION_NED) to OUT.csv,
+                                           then their spread (SITL's hover wander)
 
 The steps (both sides): hover at 1 m; at t = 10 s a 0.5 m step east; at t = 20 s a 0.5 m step up;
 position setpoints (velocity 0, yaw 0 commanded: type mask 2496) at 30 Hz; perfect localization
@@ -34,11 +44,13 @@ def analyze(path):
     return out
 
 
-def sitl(path):
+def sitl(path, feed="quantized"):
     from sitl_link import SitlLink
-    link = SitlLink(odometry_hz=120)
+    link = SitlLink(odometry_hz=120, smooth={"quantized": False, "smoothed": True}[feed])
     log, t0 = [], [None]
-    link.on_truth = lambda p: t0[0] is not None and log.append((time.time() - t0[0], p[0], p[1], -p[2]))
+    # Measured on the smoothed true position whatever is fed (SIM_STATE's own steps are 1 cm).
+    link.on_truth = lambda p: t0[0] is not None and log.append(
+        (time.time() - t0[0], link.smoothed[0], link.smoothed[1], -link.smoothed[2]))
     link.start()
     t0[0] = time.time() - 6.0
     while time.time() - t0[0] < 30.0:
@@ -54,5 +66,50 @@ def sitl(path):
     analyze(path)
 
 
+def spread(path):
+    """Per axis of a hover log: the true position's σ and peak to peak, and the EKF estimate's error."""
+    rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(open(path))]
+    for axis in ("north", "east", "up"):
+        x = [r[f"{axis}_m"] for r in rows]
+        err = [r[f"ekf_{axis}_m"] - r[f"{axis}_m"] for r in rows if r[f"ekf_{axis}_m"] == r[f"ekf_{axis}_m"]]
+        mean = sum(x) / len(x)
+        sd = (sum((v - mean) ** 2 for v in x) / len(x)) ** 0.5
+        emean = sum(err) / max(1, len(err))
+        esd = (sum((v - emean) ** 2 for v in err) / max(1, len(err))) ** 0.5
+        print(f"{path}: {axis}: true σ {sd * 1e3:.1f} mm, peak to peak {(max(x) - min(x)) * 1e3:.1f} mm; "
+              f"EKF − true {emean * 1e3:+.1f} ± {esd * 1e3:.1f} mm")
+
+
+def hover(path, seconds="30", feed="quantized"):
+    from sitl_link import SitlLink
+    link = SitlLink(odometry_hz=120, smooth={"quantized": False, "smoothed": True}[feed])
+    link.m.mav.command_long_send(1, 1, 511, 0, 32, 1e6 / 50, 0, 0, 0, 0, 0)
+    ekf = [float("nan")] * 3
+    handle = link._handle
+
+    def with_estimate(msg):
+        if msg.get_type() == "LOCAL_POSITION_NED":
+            ekf[:] = [msg.x, msg.y, msg.z]
+        handle(msg)
+    link._handle = with_estimate
+    log, t0 = [], [None]
+    link.on_truth = lambda p: t0[0] is not None and log.append(
+        (time.time() - t0[0], *link.smoothed, *ekf, *link.quantized[:2]))
+    link.start()
+    # LOCAL_POSITION_NED is relative to the EKF origin, the truth to the start: the mean of their
+    # difference is the offset of the two frames, its σ the estimate's error (spread()).
+    t0[0] = time.time()
+    while time.time() - t0[0] < float(seconds) + 4.0:
+        link.target(2496, (0.0, 0.0, -1.0))
+        link.pump(1 / 30)
+    link.land(wait_s=8)
+    with open(path, "w") as f:
+        f.write("t_s,north_m,east_m,up_m,ekf_north_m,ekf_east_m,ekf_up_m,quantized_north_m,quantized_east_m\n")
+        for t, n, e, d, en, ee, ed, qn, qe in log:
+            if 4.0 <= t <= float(seconds) + 4.0:
+                f.write(f"{t:.4f},{n:.5f},{e:.5f},{-d:.5f},{en:.5f},{ee:.5f},{-ed:.5f},{qn:.5f},{qe:.5f}\n")
+    spread(path)
+
+
 if __name__ == "__main__":
-    {"analyze": analyze, "sitl": sitl}[sys.argv[1]](sys.argv[2])
+    {"analyze": analyze, "sitl": sitl, "hover": hover, "spread": spread}[sys.argv[1]](*sys.argv[2:])

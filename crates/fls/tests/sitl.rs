@@ -12,6 +12,8 @@
 //! beside the binary's `build/` folder; `tests/fixtures/sitl/extnav.parm` is added after it
 //! (ExternalNav, no GPS), then the files of `FLS_SITL_EXTRA_DEFAULTS` (comma-separated; e.g.
 //! `tests/fixtures/sitl/fls_outer_loops.parm`, the FLS's own position-controller gains).
+//! `FLS_SITL_INSTANCE` (default 0) picks SITL's instance number, hence its ports (5760 + 10·i);
+//! `FLS_SITL_KEEP=DIR` keeps each letter flight's folder in `DIR`.
 //! `FLS_SITL_LETTERS` (default `N`) and `FLS_SITL_RUNS` (default 1) repeat the flight test for the
 //! figures in docs/notes/sitl.md and docs/notes/accuracy.md; `FLS_SITL_PIPELINE` = `fls` (default:
 //! `fls plan`'s exact profile with its acceleration feed-forward) or `paper` (the reference profile,
@@ -19,8 +21,22 @@
 //!
 //! The drone's localizer is stood in for by a thread that reads SITL's true pose (SIM_STATE, on
 //! SITL's second MAVLink port) and writes it as the localizer's shared-memory record, which
-//! `fls fly --position-source shm:PATH` forwards as ODOMETRY — the real drone's data path. The same
-//! thread keeps the true path, against which Δ_Traj is measured (centroid-aligned).
+//! `fls fly --position-source shm:PATH` forwards as ODOMETRY — the real drone's data path.
+//!
+//! SIM_STATE's position is SITL's `Location`: latitude and longitude in 1e-7 degrees, altitude in
+//! centimetres, so steps of 11.1 mm north, 9.2 mm east (at the test's home) and 10 mm up. Fed back as
+//! they are, the steps make SITL's quad wander by 1–1.5 cm (σ) in a hover (docs/notes/sitl.md). So
+//! by default the thread feeds SIM_STATE's velocity integrated and pulled towards the stepped
+//! position with a 2 s time constant (a complementary filter, [`Smoother`]);
+//! `FLS_SITL_FEED=quantized` feeds the steps, as these tests did before 2026-12-24.
+//!
+//! Δ_Traj is measured on SITL's **exact** path: the SIM2 record of its DataFlash log, the physics
+//! model's position from home in double-precision metres (read with pymavlink by
+//! `tests/fixtures/sitl/sim2_csv.py`), put on the Unix clock by the `time_boot_ms` of the ATTITUDE
+//! messages the thread received. It is also measured on SIM_STATE's stepped path, which is what
+//! `fls fly`'s own log holds, and both paths' distance from the exact one is printed (the check of
+//! the clock). SIM_STATE is not quite the physics: it steps, and its east axis came out 0.5–1.2 %
+//! shorter than SIM2's (docs/notes/sitl.md).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -78,6 +94,30 @@ fn sitl_setup() -> (PathBuf, String) {
     (bin, defaults)
 }
 
+/// With `FLS_SITL_KEEP=DIR`, a flight's folder (plan, `fls fly`'s log, SITL's log and DataFlash
+/// log, the true paths as CSV) is copied to `DIR/<name>` when the flight is over, pass or fail.
+struct Keep(PathBuf, String);
+
+impl Drop for Keep {
+    fn drop(&mut self) {
+        if let Some(keep) = std::env::var_os("FLS_SITL_KEEP") {
+            let to = Path::new(&keep).join(&self.1);
+            let _ = std::fs::remove_dir_all(&to);
+            let _ = std::fs::create_dir_all(&keep);
+            let status = Command::new("cp").arg("-r").arg(&self.0).arg(&to).status();
+            eprintln!("FLS_SITL_KEEP: {} → {} ({status:?})", self.0.display(), to.display());
+        }
+    }
+}
+
+/// The SITL instance the tests start (`FLS_SITL_INSTANCE`, default 0): another number lets a second
+/// run of these tests fly beside the first.
+fn sitl_instance() -> u16 {
+    std::env::var("FLS_SITL_INSTANCE").map_or(0, |i| {
+        i.parse().unwrap_or_else(|_| panic!("FLS_SITL_INSTANCE={i}: use a small whole number"))
+    })
+}
+
 /// One SITL instance in its own folder (instance `i`: ports 5760 + 10·i and 5762 + 10·i).
 struct Sitl {
     _child: Kill,
@@ -125,14 +165,58 @@ impl Sitl {
 /// What the truth thread shares with the test.
 #[derive(Default)]
 struct Truth {
-    /// True positions, letter frame, Unix time.
+    /// True positions as SIM_STATE gives them (1-cm steps), letter frame, Unix time.
     frames: Vec<ViconFrame>,
+    /// The same smoothed ([`Smoother`]), whether fed or not.
+    smoothed: Vec<ViconFrame>,
+    /// (SITL's boot time, s; Unix time of arrival, s) of each ATTITUDE on the second port: SITL's
+    /// clock against ours, to put its log's SIM2 records on the Unix clock.
+    clock: Vec<(f64, f64)>,
     /// Stop writing valid records (the localization failsafe).
     blackout: bool,
     /// A SIM_BATT_VOLTAGE to set now (the battery failsafe).
     set_battery_v: Option<f32>,
     /// Highest true altitude above the start, m.
     max_up_m: f64,
+}
+
+/// SIM_STATE's velocity integrated (trapezoids, arrival times) and pulled towards its stepped
+/// position with time constant [`Smoother::TAU_S`]: the steps' error averages out once the
+/// vehicle moves (it crosses a step many times a second), the velocity's drift is pulled back.
+#[derive(Default)]
+struct Smoother {
+    last: Option<(f64, [f64; 3], [f64; 3])>,
+}
+
+impl Smoother {
+    const TAU_S: f64 = 2.0;
+
+    /// The smoothed north, east, down for a stepped `ned` and velocity `v_ned` that came at `t_s`.
+    fn update(&mut self, t_s: f64, ned: [f64; 3], v_ned: [f64; 3]) -> [f64; 3] {
+        let out = match self.last {
+            None => ned,
+            Some((t0, p, v0)) => {
+                let dt = (t_s - t0).clamp(0.0, 0.1);
+                let k = (dt / Self::TAU_S).min(1.0);
+                [0, 1, 2].map(|i| {
+                    let predicted = p[i] + 0.5 * (v0[i] + v_ned[i]) * dt;
+                    predicted + k * (ned[i] - predicted)
+                })
+            }
+        };
+        self.last = Some((t_s, out, v_ned));
+        out
+    }
+}
+
+/// Whether the stand-in localizer feeds SIM_STATE's smoothed path (the default) or its steps
+/// (`FLS_SITL_FEED=quantized`, how these tests fed SITL before 2026-12-24).
+fn feed_smoothed() -> bool {
+    match std::env::var("FLS_SITL_FEED").as_deref() {
+        Ok("quantized") => false,
+        Err(_) | Ok("smoothed") => true,
+        Ok(other) => panic!("FLS_SITL_FEED={other}: use quantized or smoothed"),
+    }
 }
 
 /// The stand-in localizer: SITL's true pose (SIM_STATE on SITL's second port) → the localizer's
@@ -157,15 +241,19 @@ fn truth_thread(port: u16, shm: PathBuf, truth: Arc<Mutex<Truth>>, stop: Arc<Ato
         seq = seq.wrapping_add(1);
         let _ = writer.write_all(&encode(h, msg));
     };
-    // SIM_STATE (108) at 100 Hz.
-    let interval = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        command: MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
-        param1: 108.0,
-        param2: 10_000.0,
-        target_system: 1,
-        target_component: 1,
-        ..Default::default()
-    });
+    // SIM_STATE (108) at 100 Hz, ATTITUDE (30, SITL's clock) at 50 Hz.
+    let interval = |id: f32, us: f32| {
+        MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            command: MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+            param1: id,
+            param2: us,
+            target_system: 1,
+            target_component: 1,
+            ..Default::default()
+        })
+    };
+    let smoothed = feed_smoothed();
+    let mut smoother = Smoother::default();
     let heartbeat = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
         mavtype: MavType::MAV_TYPE_GCS,
         autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
@@ -182,7 +270,8 @@ fn truth_thread(port: u16, shm: PathBuf, truth: Arc<Mutex<Truth>>, stop: Arc<Ato
             last_hb = Instant::now();
             send(&heartbeat);
             if !got_state {
-                send(&interval);
+                send(&interval(108.0, 10_000.0));
+                send(&interval(30.0, 20_000.0));
             }
         }
         if let Some(v) = truth.lock().unwrap().set_battery_v.take() {
@@ -197,7 +286,15 @@ fn truth_thread(port: u16, shm: PathBuf, truth: Arc<Mutex<Truth>>, stop: Arc<Ato
             }));
         }
         let Ok((_, msg)) = frames.next_frame() else { return };
-        let MavMessage::SIM_STATE(s) = msg else { continue };
+        let unix = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64();
+        let s = match msg {
+            MavMessage::SIM_STATE(s) => s,
+            MavMessage::ATTITUDE(a) => {
+                truth.lock().unwrap().clock.push((f64::from(a.time_boot_ms) * 1e-3, unix));
+                continue;
+            }
+            _ => continue,
+        };
         got_state = true;
         let (lat, lon) = (f64::from(s.lat_int) * 1e-7, f64::from(s.lon_int) * 1e-7);
         let alt = f64::from(s.alt);
@@ -206,15 +303,19 @@ fn truth_thread(port: u16, shm: PathBuf, truth: Arc<Mutex<Truth>>, stop: Arc<Ato
         // record says z = 0 on the ground (NOTES.md's height-datum trap).
         let home = Geodetic { lat_deg: HOME.0, lon_deg: HOME.1, alt_m: a0 };
         let ned = ned_from_geodetic(&Geodetic { lat_deg: lat, lon_deg: lon, alt_m: alt }, &home).coords;
-        let unix = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64();
+        let v = [s.vn, s.ve, s.vd].map(f64::from);
+        let smooth = nalgebra::Vector3::from(smoother.update(unix, [ned.x, ned.y, ned.z], v));
+        let fed = if smoothed { smooth } else { ned };
         let blackout = {
             let mut t = truth.lock().unwrap();
             let p = letter_from_ned(&Point3::from(ned), DEFAULT_TAKEOFF_ALTITUDE_M);
             t.frames.push(ViconFrame { t_s: unix, tvec: [p.x, p.y, p.z] });
+            let p = letter_from_ned(&Point3::from(smooth), DEFAULT_TAKEOFF_ALTITUDE_M);
+            t.smoothed.push(ViconFrame { t_s: unix, tvec: [p.x, p.y, p.z] });
             t.max_up_m = t.max_up_m.max(-ned.z);
             t.blackout
         };
-        let xyz = localizer_record_from_ned(&ned);
+        let xyz = localizer_record_from_ned(&fed);
         let rec = LocalizerRecord {
             valid: !blackout,
             xyz_m: [xyz.x as f32, xyz.y as f32, xyz.z as f32],
@@ -251,11 +352,91 @@ fn plan(dir: &Path, letter: &str) -> PathBuf {
     out
 }
 
+/// SITL's exact true path (SIM2 in its DataFlash log, `sim2_csv.py`) on the Unix clock, letter
+/// frame, every 4th record (SITL writes it at 400 Hz); `None` when SITL left no log or pymavlink
+/// cannot read it. `clock` is the truth thread's (SITL boot time, Unix arrival) pairs: the offset
+/// of the two clocks is the smallest arrival − boot within a second of each record (the arrival
+/// only ever lags).
+fn exact_path(dir: &Path, clock: &[(f64, f64)]) -> Option<ViconLog> {
+    let logs = dir.join("logs");
+    let number = std::fs::read_to_string(logs.join("LASTLOG.TXT")).ok()?;
+    let bin = logs.join(format!("{:08}.BIN", number.trim().parse::<u32>().ok()?));
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/sitl/sim2_csv.py");
+    let out = Command::new("python3").arg(script).arg(&bin).output().ok()?;
+    if !out.status.success() {
+        eprintln!("sim2_csv.py on {}: {}", bin.display(), String::from_utf8_lossy(&out.stderr));
+        return None;
+    }
+    let mut clock: Vec<(f64, f64)> = clock.iter().map(|&(boot, unix)| (boot, unix - boot)).collect();
+    clock.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let offset_at = |boot: f64| {
+        let from = clock.partition_point(|c| c.0 < boot - 1.0);
+        let to = clock.partition_point(|c| c.0 <= boot + 1.0);
+        clock[from..to].iter().map(|c| c.1).reduce(f64::min)
+    };
+    let mut down0 = None;
+    let mut frames = Vec::new();
+    for line in String::from_utf8_lossy(&out.stdout).lines().skip(1).step_by(4) {
+        let v: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
+        let [boot, n, e, d] = v[..] else { continue };
+        let Some(offset) = offset_at(boot) else { continue };
+        // Down from where the vehicle stood at the log's start, as the stepped path's.
+        let d0 = *down0.get_or_insert(d);
+        let p = letter_from_ned(&Point3::new(n, e, d - d0), DEFAULT_TAKEOFF_ALTITUDE_M);
+        frames.push(ViconFrame { t_s: boot + offset, tvec: [p.x, p.y, p.z] });
+    }
+    (!frames.is_empty()).then_some(ViconLog { frames })
+}
+
+/// A true path as CSV (Unix time, letter frame), kept in the flight's folder.
+fn write_path(path: &Path, frames: &[ViconFrame]) {
+    let mut csv = String::from("t_s,x_m,y_m,z_m\n");
+    for f in frames {
+        csv.push_str(&format!("{:.4},{:.5},{:.5},{:.5}\n", f.t_s, f.tvec[0], f.tvec[1], f.tvec[2]));
+    }
+    std::fs::write(path, csv).unwrap();
+}
+
+/// The mean offset and RMS distance about it, m, between `stepped` and `exact` (interpolated)
+/// when `exact` is read `shift_s` later: the check of [`exact_path`]'s clock.
+fn apart(stepped: &[ViconFrame], exact: &[ViconFrame], shift_s: f64) -> ([f64; 3], f64) {
+    let mut d = Vec::with_capacity(stepped.len());
+    for f in stepped {
+        let t = f.t_s + shift_s;
+        let i = exact.partition_point(|x| x.t_s < t);
+        if i == 0 || i >= exact.len() {
+            continue;
+        }
+        let (a, b) = (&exact[i - 1], &exact[i]);
+        let w = (t - a.t_s) / (b.t_s - a.t_s);
+        d.push([0, 1, 2].map(|k| f.tvec[k] - (a.tvec[k] + w * (b.tvec[k] - a.tvec[k]))));
+    }
+    let n = d.len().max(1) as f64;
+    let mean = [0, 1, 2].map(|k| d.iter().map(|x| x[k]).sum::<f64>() / n);
+    let rms =
+        (d.iter().map(|x| (0..3).map(|k| (x[k] - mean[k]).powi(2)).sum::<f64>()).sum::<f64>() / n).sqrt();
+    (mean, rms)
+}
+
+/// The shift in −0.2…0.2 s (2 ms grid) at which `exact` read later matches `path` best.
+fn best_shift_s(path: &[ViconFrame], exact: &[ViconFrame]) -> f64 {
+    (-100..=100)
+        .map(|k| f64::from(k) * 0.002)
+        .map(|shift| (apart(path, exact, shift).1, shift))
+        .fold((f64::MAX, 0.0), |a, b| if b.0 < a.0 { b } else { a })
+        .1
+}
+
 /// One flight of `letter` on a fresh SITL: its output, summary and true-path Δ_Traj.
 struct Flight {
     out: Output,
     summary: serde_json::Value,
+    /// On SIM_STATE's stepped path, and on SITL's exact one (SIM2).
     truth_mm: Option<f64>,
+    exact_mm: Option<f64>,
+    /// How much later the exact path matches the stepped one best ([`best_shift_s`]): ≈ 0 when
+    /// [`exact_path`] put SIM2 on the right clock.
+    clock_shift_s: Option<f64>,
     estimate_mm: Option<f64>,
     max_up_m: f64,
     sitl_log: String,
@@ -270,7 +451,7 @@ fn fly_on_sitl(
     extra: &[&str],
     during: impl FnOnce(&Arc<Mutex<Truth>>, &Path) + Send + 'static,
 ) -> Flight {
-    let sitl = Sitl::start(dir, 0);
+    let sitl = Sitl::start(dir, sitl_instance());
     let shm = dir.join("pos_shared_mem");
     let truth = Arc::new(Mutex::new(Truth::default()));
     let stop = Arc::new(AtomicBool::new(false));
@@ -323,14 +504,47 @@ fn fly_on_sitl(
             let b = w[1].as_f64().unwrap_or(0.0) + t0;
             fls_metric::log::Window::new(a, b).unwrap()
         });
-    let vicon = ViconLog { frames: truth.frames.clone() };
-    let truth_mm = window.as_ref().and_then(|w| {
-        fls_metric::log::vicon_form(&vicon, &traj, &fls_metric::DeltaOptions::default(), Some(w))
-            .ok()
-            .map(|r| r.delta_traj_m * 1e3)
-    });
+    let delta_mm = |vicon: &ViconLog| {
+        window.as_ref().and_then(|w| {
+            fls_metric::log::vicon_form(vicon, &traj, &fls_metric::DeltaOptions::default(), Some(w))
+                .ok()
+                .map(|r| r.delta_traj_m * 1e3)
+        })
+    };
+    let truth_mm = delta_mm(&ViconLog { frames: truth.frames.clone() });
+    let exact = exact_path(dir, &truth.clock);
+    write_path(&dir.join("stepped_path.csv"), &truth.frames);
+    write_path(&dir.join("smoothed_path.csv"), &truth.smoothed);
+    let mut clock_shift_s = None;
+    if let Some(exact) = &exact {
+        write_path(&dir.join("exact_path.csv"), &exact.frames);
+        for (name, path) in [("stepped", &truth.frames), ("smoothed", &truth.smoothed)] {
+            let (mean, rms) = apart(path, &exact.frames, 0.0);
+            let shift = best_shift_s(path, &exact.frames);
+            println!(
+                "  {name} − exact path: {:?} mm on average, {:.1} mm RMS about that; best {:+.0} ms later",
+                mean.map(|m| (m * 1e4).round() / 10.0),
+                rms * 1e3,
+                shift * 1e3
+            );
+            if name == "stepped" {
+                clock_shift_s = Some(shift);
+            }
+        }
+    }
+    let exact_mm = exact.as_ref().and_then(delta_mm);
     let estimate_mm = summary["delta_traj_estimate_mm"].as_f64();
-    Flight { out, summary, truth_mm, estimate_mm, max_up_m: truth.max_up_m, sitl_log, elapsed_s }
+    Flight {
+        out,
+        summary,
+        truth_mm,
+        exact_mm,
+        clock_shift_s,
+        estimate_mm,
+        max_up_m: truth.max_up_m,
+        sitl_log,
+        elapsed_s,
+    }
 }
 
 fn assert_landed_without_panic(f: &Flight) {
@@ -348,6 +562,7 @@ fn sitl_flies_letters_and_lands() {
         for run in 1..=runs {
             let dir = tempfile::tempdir().unwrap();
             let traj = plan(dir.path(), letter);
+            let _keep = Keep(dir.path().to_path_buf(), format!("{letter}-{run}"));
             let levers: &[&str] = match std::env::var("FLS_SITL_PIPELINE").as_deref() {
                 Ok("fls") => &["--levers", "fullpass,rehearsal,lead,gains"],
                 _ => &[],
@@ -370,8 +585,13 @@ fn sitl_flies_letters_and_lands() {
             // this test's (SIM_STATE on the second port) are the same flight.
             assert_eq!(f.summary["true_positions"], true, "{}", f.summary);
             let fly_truth_mm = f.summary["delta_traj_mm"].as_f64().unwrap();
+            let exact_mm = f.exact_mm.expect("SITL's exact path (SIM2 in its DataFlash log)");
+            // SIM2 is on the Unix clock: the stepped path matches it best within a few ms.
+            let shift = f.clock_shift_s.unwrap();
+            assert!(shift.abs() <= 0.02, "the exact path matches SIM_STATE's best {shift:+.3} s later");
             println!(
-                "SITL {letter} run {run}: Δ_Traj true path {truth_mm:.1} mm (fls fly's own: {fly_truth_mm:.1}), FC estimate {:.1} mm, top {:.3} m, {:.0} s",
+                "SITL {letter} run {run} (feed {}): Δ_Traj exact path {exact_mm:.1} mm, stepped path {truth_mm:.1} mm (fls fly's own: {fly_truth_mm:.1}), FC estimate {:.1} mm, top {:.3} m, {:.0} s",
+                if feed_smoothed() { "smoothed" } else { "quantized" },
                 f.estimate_mm.unwrap_or(f64::NAN),
                 f.max_up_m,
                 f.elapsed_s
@@ -382,6 +602,12 @@ fn sitl_flies_letters_and_lands() {
             );
             // It followed the letter: the paper's own figures are 42–56 mm.
             assert!(truth_mm < 80.0, "{letter}: Δ_Traj of the true path {truth_mm:.1} mm");
+            // The stepped path is the exact one give or take its steps and SIM_STATE's own error
+            // (1–2 mm in Δ_Traj in every flight measured).
+            assert!(
+                (exact_mm - truth_mm).abs() <= 0.5 * truth_mm + 1.0,
+                "exact path {exact_mm:.1} mm vs SIM_STATE's {truth_mm:.1} mm"
+            );
             // And at the right height: the takeoff altitude plus the letter (no height-datum offset).
             let traj = Trajectory::read_reference_file(&traj).unwrap();
             let top = traj.setpoints().map(|s| s.position.z).fold(f64::MIN, f64::max);
@@ -421,4 +647,54 @@ fn sitl_battery_failsafe_lands_and_disarms() {
 fn sitl_localization_failsafe_lands_and_disarms() {
     // The localizer stops giving valid records.
     failsafe_on_sitl("localization", |t| t.blackout = true);
+}
+
+/// A path of `n` samples at 100 Hz: a 0.2 m, 0.1 Hz sine east, a slow drift north, a 0.3 m,
+/// 0.07 Hz sine down (NED, m), and its velocity.
+fn wavy(n: usize) -> Vec<(f64, [f64; 3], [f64; 3])> {
+    use std::f64::consts::TAU;
+    (0..n)
+        .map(|i| {
+            let t = i as f64 * 0.01;
+            let p = [0.004 * t, 0.2 * (TAU * 0.1 * t).sin(), -1.0 + 0.3 * (TAU * 0.07 * t).sin()];
+            let v =
+                [0.004, 0.2 * TAU * 0.1 * (TAU * 0.1 * t).cos(), 0.3 * TAU * 0.07 * (TAU * 0.07 * t).cos()];
+            (t, p, v)
+        })
+        .collect()
+}
+
+#[test]
+fn the_smoother_recovers_a_moving_path_from_its_centimetre_steps() {
+    let steps = [0.0111, 0.0092, 0.01];
+    let mut smoother = Smoother::default();
+    let (mut stepped_sq, mut smoothed_sq, mut n) = (0.0, 0.0, 0);
+    for (t, p, v) in wavy(3000) {
+        let q = [0, 1, 2].map(|k| (p[k] / steps[k]).round() * steps[k]);
+        let s = smoother.update(t, q, v);
+        if t >= 5.0 {
+            stepped_sq += (0..3).map(|k| (q[k] - p[k]).powi(2)).sum::<f64>();
+            smoothed_sq += (0..3).map(|k| (s[k] - p[k]).powi(2)).sum::<f64>();
+            n += 1;
+        }
+    }
+    let (stepped, smoothed) = ((stepped_sq / n as f64).sqrt(), (smoothed_sq / n as f64).sqrt());
+    // The steps alone are off by ≈ 1 cm/√12 per axis; the smoother by a fraction of that.
+    assert!(stepped > 4.5e-3, "stepped {stepped}");
+    assert!(smoothed < 1.5e-3, "smoothed {smoothed} against stepped {stepped}");
+    println!("stepped {:.2} mm, smoothed {:.2} mm RMS", stepped * 1e3, smoothed * 1e3);
+}
+
+#[test]
+fn the_clock_check_finds_a_path_read_late() {
+    let frames = |delay_s: f64| -> Vec<ViconFrame> {
+        wavy(2000).into_iter().map(|(t, p, _)| ViconFrame { t_s: t + delay_s, tvec: p }).collect()
+    };
+    let exact = frames(0.0);
+    // The same path stamped 30 ms late: the exact one matches it 30 ms later, and 0 apart there.
+    let late = frames(0.03);
+    let shift = best_shift_s(&late, &exact);
+    assert!((shift + 0.03).abs() < 1e-9 || (shift - 0.03).abs() < 1e-9, "{shift}");
+    assert!(apart(&late, &exact, shift).1 < 1e-4);
+    assert!(apart(&late, &exact, 0.0).1 > 2e-3, "{}", apart(&late, &exact, 0.0).1);
 }
