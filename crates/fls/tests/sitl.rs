@@ -178,6 +178,8 @@ struct Truth {
     set_battery_v: Option<f32>,
     /// Highest true altitude above the start, m.
     max_up_m: f64,
+    /// The latest true altitude above the start, m.
+    up_m: f64,
 }
 
 /// SIM_STATE's velocity integrated (trapezoids, arrival times) and pulled towards its stepped
@@ -313,6 +315,7 @@ fn truth_thread(port: u16, shm: PathBuf, truth: Arc<Mutex<Truth>>, stop: Arc<Ato
             let p = letter_from_ned(&Point3::from(smooth), DEFAULT_TAKEOFF_ALTITUDE_M);
             t.smoothed.push(ViconFrame { t_s: unix, tvec: [p.x, p.y, p.z] });
             t.max_up_m = t.max_up_m.max(-ned.z);
+            t.up_m = -ned.z;
             t.blackout
         };
         let xyz = localizer_record_from_ned(&fed);
@@ -620,19 +623,33 @@ fn sitl_flies_letters_and_lands() {
     }
 }
 
-/// Flies N on SITL, does `fault` to the truth thread 25 s after the start (airborne, in the
-/// approach or the passes), and checks that `fls fly` named the failsafe, landed and disarmed.
+/// Flies N on SITL, does `fault` to the truth thread 3 s after the vehicle first is 0.8 m up
+/// (airborne, at the end of the takeoff or in the approach), and checks that the fault came
+/// airborne and that `fls fly` named the failsafe, landed and disarmed. (A fixed time from the
+/// start was not enough: arming can take SITL 20 s and more, and a fault on the ground proves
+/// nothing.)
 fn failsafe_on_sitl(name: &str, fault: impl FnOnce(&mut Truth) + Send + 'static) {
     let dir = tempfile::tempdir().unwrap();
     let traj = plan(dir.path(), "N");
+    let _keep = Keep(dir.path().to_path_buf(), format!("{name}-failsafe"));
+    let faulted_at_m = Arc::new(Mutex::new(None));
+    let faulted = faulted_at_m.clone();
     let f = fly_on_sitl(dir.path(), &traj, &[], move |truth, _| {
-        std::thread::sleep(Duration::from_secs(25));
-        fault(&mut truth.lock().unwrap());
+        let deadline = Instant::now() + Duration::from_secs(120);
+        while truth.lock().unwrap().up_m < 0.8 && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        std::thread::sleep(Duration::from_secs(3));
+        let mut t = truth.lock().unwrap();
+        *faulted.lock().unwrap() = Some(t.up_m);
+        fault(&mut t);
     });
+    let up = faulted_at_m.lock().unwrap().expect("the fault was done");
+    assert!(up > 0.5, "the {name} fault came at {up:.2} m above the start, not airborne:\n{}", text(&f.out));
     assert_landed_without_panic(&f);
     let all = text(&f.out);
     assert!(all.to_lowercase().contains(name), "the {name} failsafe is named:\n{all}");
-    println!("SITL {name} failsafe: {}", all.lines().last().unwrap_or_default());
+    println!("SITL {name} failsafe ({up:.2} m up): {}", all.lines().last().unwrap_or_default());
 }
 
 #[test]
