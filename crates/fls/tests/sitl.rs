@@ -13,7 +13,7 @@
 //! (ExternalNav, no GPS), then the files of `FLS_SITL_EXTRA_DEFAULTS` (comma-separated; e.g.
 //! `tests/fixtures/sitl/fls_outer_loops.parm`, the FLS's own position-controller gains).
 //! `FLS_SITL_INSTANCE` (default 0) picks SITL's instance number, hence its ports (5760 + 10·i);
-//! `FLS_SITL_KEEP=DIR` keeps each letter flight's folder in `DIR`.
+//! `FLS_SITL_KEEP=DIR` keeps each flight's folder (letters and failsafes) in `DIR`.
 //! `FLS_SITL_LETTERS` (default `N`) and `FLS_SITL_RUNS` (default 1) repeat the flight test for the
 //! figures in docs/notes/sitl.md and docs/notes/accuracy.md; `FLS_SITL_PIPELINE` = `fls` (default:
 //! `fls plan`'s exact profile with its acceleration feed-forward) or `paper` (the reference profile,
@@ -34,8 +34,8 @@
 //! model's position from home in double-precision metres (read with pymavlink by
 //! `tests/fixtures/sitl/sim2_csv.py`), put on the Unix clock by the `time_boot_ms` of the ATTITUDE
 //! messages the thread received. It is also measured on SIM_STATE's stepped path, which is what
-//! `fls fly`'s own log holds, and both paths' distance from the exact one is printed (the check of
-//! the clock). SIM_STATE is not quite the physics: it steps, and its east axis came out 0.5–1.2 %
+//! `fls fly`'s own log holds. The letter test checks the clock: the stepped path must match the
+//! exact one best within 20 ms of its stamps. SIM_STATE is not quite the physics: it steps, and its east axis came out 0.5–1.2 %
 //! shorter than SIM2's (docs/notes/sitl.md).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
