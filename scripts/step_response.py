@@ -1,19 +1,22 @@
 """Step responses, simulator vs ArduCopter SITL (issue 12, simulator fidelity; docs/simulator.md).
 
   step_response.py analyze FILE.csv        rise time, overshoot, lag of the two steps in FILE.csv
-  step_response.py sitl OUT.csv [quantized|smoothed]
+  step_response.py sitl OUT.csv [smoothed|quantized]
                                            fly the steps on a running SITL ($SITL_ADDRESS or
                                            tcp:127.0.0.1:5760, the ExternalNav defaults of
                                            crates/fls/tests/fixtures/sitl/), sending SIM_STATE's
-                                           quantized (default) or smoothed position as ODOMETRY
+                                           smoothed (default) or quantized position as ODOMETRY
                                            (sitl_link.py), write OUT.csv (the smoothed true
                                            position), then analyze it
-  step_response.py hover OUT.csv [SECONDS [quantized|smoothed]]
+  step_response.py hover OUT.csv [SECONDS [smoothed|quantized]]
                                            hold 1 m on a running SITL for SECONDS (default 30),
-                                           sending SIM_STATE's quantized position (default) or its
-                                           smoothed one as ODOMETRY (sitl_link.py); the smoothed true
+                                           feeding as above; the smoothed and the quantized true
                                            position and the EKF's (LOCAL_POSITION_NED) to OUT.csv,
-                                           then their spread (SITL's hover wander)
+                                           then their spread
+  step_response.py exact HOVER.csv LOG.BIN SITL's exact position (SIM2 in the DataFlash log SITL
+                                           wrote in its folder, logs/NNNNNNNN.BIN) over that hover:
+                                           its σ per axis (SITL's hover wander) and how far the
+                                           smoothed and the quantized positions were from it
 
 The steps (both sides): hover at 1 m; at t = 10 s a 0.5 m step east; at t = 20 s a 0.5 m step up;
 position setpoints (velocity 0, yaw 0 commanded: type mask 2496) at 30 Hz; perfect localization
@@ -44,7 +47,7 @@ def analyze(path):
     return out
 
 
-def sitl(path, feed="quantized"):
+def sitl(path, feed="smoothed"):
     from sitl_link import SitlLink
     link = SitlLink(odometry_hz=120, smooth={"quantized": False, "smoothed": True}[feed])
     log, t0 = [], [None]
@@ -80,7 +83,7 @@ def spread(path):
               f"EKF − true {emean * 1e3:+.1f} ± {esd * 1e3:.1f} mm")
 
 
-def hover(path, seconds="30", feed="quantized"):
+def hover(path, seconds="30", feed="smoothed"):
     from sitl_link import SitlLink
     link = SitlLink(odometry_hz=120, smooth={"quantized": False, "smoothed": True}[feed])
     link.m.mav.command_long_send(1, 1, 511, 0, 32, 1e6 / 50, 0, 0, 0, 0, 0)
@@ -111,5 +114,38 @@ def hover(path, seconds="30", feed="quantized"):
     spread(path)
 
 
+def exact(hover_csv, log_bin):
+    """SIM2 over a hover log: put on the log's clock by the shift that best matches the smoothed
+    path (0.5 s grid over the whole log, then 2 ms), then σ per axis and the others' error."""
+    import bisect
+    from pymavlink import mavutil
+    log = mavutil.mavlink_connection(log_bin)
+    t, ne = [], []
+    while (m := log.recv_match(type="SIM2")) is not None:
+        t.append(m.TimeUS * 1e-6)
+        ne.append((m.PN, m.PE))
+    rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(open(hover_csv))]
+
+    def at(time_s, axis):
+        i = bisect.bisect_left(t, time_s)
+        if i <= 0 or i >= len(t):
+            return None
+        w = (time_s - t[i - 1]) / (t[i] - t[i - 1])
+        return ne[i - 1][axis] * (1 - w) + ne[i][axis] * w
+
+    def cost(shift):
+        d = [(r["north_m"] - x) ** 2 for r in rows[::5] if (x := at(r["t_s"] + shift, 0)) is not None]
+        return (sum(d) / len(d)) ** 0.5 if len(d) > 50 else float("inf")
+    shift = min((x * 0.5 for x in range(int(t[-1] * 2))), key=cost)
+    shift = min((shift + x * 0.002 for x in range(-500, 500)), key=cost)
+    for axis, name in ((0, "north"), (1, "east")):
+        pairs = [(x, r) for r in rows if (x := at(r["t_s"] + shift, axis)) is not None]
+        x = [p[0] for p in pairs]
+        sd = lambda v: (sum((a - sum(v) / len(v)) ** 2 for a in v) / len(v)) ** 0.5
+        print(f"{hover_csv}: {name}: SIM2 σ {sd(x) * 1e3:.1f} mm; smoothed − SIM2 "
+              f"±{sd([r[f'{name}_m'] - a for a, r in pairs]) * 1e3:.1f} mm, quantized − SIM2 "
+              f"±{sd([r[f'quantized_{name}_m'] - a for a, r in pairs]) * 1e3:.1f} mm (SIM2 read {shift:.3f} s later)")
+
+
 if __name__ == "__main__":
-    {"analyze": analyze, "sitl": sitl, "hover": hover, "spread": spread}[sys.argv[1]](*sys.argv[2:])
+    {"analyze": analyze, "sitl": sitl, "hover": hover, "spread": spread, "exact": exact}[sys.argv[1]](*sys.argv[2:])
