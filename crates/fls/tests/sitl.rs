@@ -95,7 +95,7 @@ fn sitl_setup() -> (PathBuf, String) {
 }
 
 /// With `FLS_SITL_KEEP=DIR`, a flight's folder (plan, `fls fly`'s log, SITL's log and DataFlash
-/// log, the true paths as CSV) is copied to `DIR/<name>` when the flight is over, pass or fail.
+/// log, the true paths as `vicon.json` files) is copied to `DIR/<name>` when the flight is over, pass or fail.
 struct Keep(PathBuf, String);
 
 impl Drop for Keep {
@@ -391,13 +391,10 @@ fn exact_path(dir: &Path, clock: &[(f64, f64)]) -> Option<ViconLog> {
     (!frames.is_empty()).then_some(ViconLog { frames })
 }
 
-/// A true path as CSV (Unix time, letter frame), kept in the flight's folder.
-fn write_path(path: &Path, frames: &[ViconFrame]) {
-    let mut csv = String::from("t_s,x_m,y_m,z_m\n");
-    for f in frames {
-        csv.push_str(&format!("{:.4},{:.5},{:.5},{:.5}\n", f.t_s, f.tvec[0], f.tvec[1], f.tvec[2]));
-    }
-    std::fs::write(path, csv).unwrap();
+/// A true path kept in the flight's folder as a `vicon.json` (Unix time, letter frame), which
+/// `fls metric` and the other readers of that format take.
+fn write_path(path: &Path, log: &ViconLog) {
+    log.write_json(std::fs::File::create(path).unwrap()).unwrap();
 }
 
 /// The mean offset and RMS distance about it, m, between `stepped` and `exact` (interpolated)
@@ -514,14 +511,16 @@ fn fly_on_sitl(
                 .map(|r| r.delta_traj_m * 1e3)
         })
     };
-    let truth_mm = delta_mm(&ViconLog { frames: truth.frames.clone() });
+    let stepped = ViconLog { frames: truth.frames.clone() };
+    let smoothed = ViconLog { frames: truth.smoothed.clone() };
+    let truth_mm = delta_mm(&stepped);
     let exact = exact_path(dir, &truth.clock);
-    write_path(&dir.join("stepped_path.csv"), &truth.frames);
-    write_path(&dir.join("smoothed_path.csv"), &truth.smoothed);
+    write_path(&dir.join("stepped_path.json"), &stepped);
+    write_path(&dir.join("smoothed_path.json"), &smoothed);
     let mut clock_shift_s = None;
     if let Some(exact) = &exact {
-        write_path(&dir.join("exact_path.csv"), &exact.frames);
-        for (name, path) in [("stepped", &truth.frames), ("smoothed", &truth.smoothed)] {
+        write_path(&dir.join("exact_path.json"), exact);
+        for (name, path) in [("stepped", &stepped.frames), ("smoothed", &smoothed.frames)] {
             let (mean, rms) = apart(path, &exact.frames, 0.0);
             let shift = best_shift_s(path, &exact.frames);
             println!(
