@@ -44,6 +44,10 @@ impl Default for FleetRequest {
     }
 }
 
+/// Largest `--attitude-error`, degrees: the camera loop takes up to 0.5 rad; past a few degrees
+/// the prior no longer describes a flight controller's attitude at all.
+const MAX_ATTITUDE_ERROR_DEG: f64 = 10.0;
+
 /// One `fls illuminate` run: what to fly and how (its flags, parsed; the defaults are the CLI's).
 #[derive(Clone, Debug)]
 pub struct Experiment {
@@ -57,6 +61,10 @@ pub struct Experiment {
     pub localization: Option<Localization>,
     /// Side of the floor marker the camera loop sees, m.
     pub marker_side_m: f64,
+    /// Camera loop: σ of the flight controller's roll and pitch error, degrees — the error of the
+    /// attitude prior the localizer takes (a first-order Gauss–Markov process, τ 5 s;
+    /// `CameraLoopConfig::attitude_error_sigma_rad`). The CLI's default is 0.3.
+    pub attitude_error_deg: f64,
     /// Which pipeline plans and flies.
     pub pipeline: Pipeline,
     /// The fls pipeline's levers as a list (`Levers::parse`).
@@ -241,7 +249,15 @@ impl Experiment {
         let mut camera =
             CameraLoopConfig::from_params(&sim.params).step(|| "the camera loop's settings".into())?;
         camera.marker_side_m = self.marker_side_m;
+        camera.attitude_error_sigma_rad = self.attitude_error_deg.to_radians();
         if localization == Localization::Camera {
+            // Checked here in the flag's unit; the config's own check (below) speaks radians.
+            let a = self.attitude_error_deg;
+            if !(a.is_finite() && (0.0..=MAX_ATTITUDE_ERROR_DEG).contains(&a)) {
+                return Err(bad(format!(
+                    "--attitude-error {a}: must be in [0, {MAX_ATTITUDE_ERROR_DEG}] degrees"
+                )));
+            }
             camera.validate().map_err(|e| bad(format!("--marker-side: {e}")))?;
         }
         let limits = fls_sim::vehicle_limits(&sim).map_err(|e| bad(format!("parameters: {e}")))?;
@@ -414,7 +430,8 @@ impl Prepared {
                 *stats.lock().map_err(|_| LabError::Failed("camera-loop counters poisoned".into()))?;
             let value = serde_json::json!({
                 "format": "fls-camera-loop", "version": 1, "rate_hz": self.camera.rate_hz,
-                "marker_side_m": self.camera.marker_side_m, "counters": stats,
+                "marker_side_m": self.camera.marker_side_m,
+                "attitude_error_sigma_deg": self.camera.attitude_error_sigma_rad.to_degrees(), "counters": stats,
             });
             write_atomic(&dir.join("camera_loop.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
         }

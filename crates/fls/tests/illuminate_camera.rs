@@ -56,3 +56,54 @@ fn a_bad_marker_side_is_bad_input() {
         .code(2)
         .stderr(predicates::str::contains("marker_side_m"));
 }
+
+/// Flies N once through the camera loop with `--attitude-error DEG`; returns its Δ_Traj and the
+/// σ its camera_loop.json records.
+fn camera_n(deg: &str) -> (f64, f64) {
+    let dir = tempfile::tempdir().unwrap();
+    Command::cargo_bin("fls")
+        .unwrap()
+        .args(["illuminate", "N", "--localization", "camera", "--repeat", "1", "--seed", "1"])
+        .args(["--attitude-error", deg, "--quiet", "--out"])
+        .arg(dir.path())
+        .assert()
+        .success();
+    let s = json(&dir.path().join("N").join("summary.json"));
+    let c = json(&dir.path().join("N").join("camera_loop.json"));
+    (s["delta_traj_mm"].as_f64().unwrap(), c["attitude_error_sigma_deg"].as_f64().unwrap())
+}
+
+#[test]
+fn the_attitude_prior_error_reaches_the_localizer_and_moves_the_letter() {
+    // Height × angle: 1.5° at 1.0–1.6 m is 26–42 mm of slow position error, which the flight
+    // controller follows; the true attitude leaves the camera's noise only.
+    let (exact, exact_sigma) = camera_n("0");
+    let (poor, poor_sigma) = camera_n("1.5");
+    assert_eq!(exact_sigma, 0.0);
+    assert!((poor_sigma - 1.5).abs() < 1e-9, "{poor_sigma}");
+    assert!(poor > 2.0 * exact, "N with a 1.5° prior error {poor} mm, with the true attitude {exact} mm");
+}
+
+#[test]
+fn a_bad_attitude_error_is_bad_input() {
+    for bad in ["-0.1", "45", "NaN"] {
+        let dir = tempfile::tempdir().unwrap();
+        Command::cargo_bin("fls")
+            .unwrap()
+            .args([
+                "illuminate",
+                "N",
+                "--localization",
+                "camera",
+                "--attitude-error",
+                bad,
+                "--quiet",
+                "--out",
+            ])
+            .arg(dir.path())
+            .assert()
+            .code(2)
+            .stderr(predicates::str::contains("--attitude-error"));
+        assert!(!dir.path().join("N").exists(), "{bad}: nothing flown");
+    }
+}

@@ -58,6 +58,12 @@ pub struct IlluminateArgs {
     /// reference marker].
     #[arg(long, default_value_t = 0.04, value_name = "M")]
     marker_side: f64,
+    /// For --localization camera: σ of the simulated flight controller's roll and pitch error, the
+    /// error of the attitude prior the localizer takes, degrees (a slow Gauss–Markov process, τ
+    /// 5 s). Its slow position error, height × angle, is most of what the camera loop adds
+    /// (docs/notes/accuracy.md); 0 gives the localizer the true attitude.
+    #[arg(long, default_value_t = 0.3, value_name = "DEG", allow_negative_numbers = true)]
+    attitude_error: f64,
     /// Output folder [default: a new runs/<UTC timestamp> (…-2, -3 when that exists)]. (`--out`
     /// is an old spelling of it.)
     #[arg(short = 'o', long = "output", alias = "out", value_name = "DIR")]
@@ -117,6 +123,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
             LocalizationArg::Camera => Localization::Camera,
         }),
         marker_side_m: args.marker_side,
+        attitude_error_deg: args.attitude_error,
         pipeline: match args.pipeline {
             PipelineArg::Fls => Pipeline::Fls,
             PipelineArg::Paper => Pipeline::Paper,
