@@ -27,8 +27,13 @@ class SitlLink:
         # altitude in centimetres: steps of 11.1 mm north, 9.2 mm east here and 10 mm up.
         # `smoothed` is SIM_STATE's velocity integrated and pulled towards that position with a
         # 2 s time constant (a complementary filter). `truth` (sent back as ODOMETRY) is
-        # `smoothed` with smooth=True, else the quantized position.
+        # `smoothed` with smooth=True, else the quantized position. SITL truncates the steps
+        # towards zero from an origin it moves to the vehicle once a second, so a moving position
+        # trails by half a step: before the filter, north and east are moved half a step along
+        # the last second's net displacement (in proportion below half a step), as the Rust
+        # stand-in in crates/fls/tests/sitl.rs does (`Smoother`).
         self.smooth, self.quantized, self.smoothed, self._last = smooth, None, None, None
+        self._recent = []  # (time, vn, ve) over the last second
 
     def pump(self, dt):
         end = time.time() + dt
@@ -50,14 +55,21 @@ class SitlLink:
             self.quantized = (n, e, -(alt - self.alt0))
             now = time.time()
             v = (msg.vn, msg.ve, msg.vd)
+            self._recent = [r for r in self._recent if r[0] >= now - 1.0] + [(now, msg.vn, msg.ve)]
+            moved = [sum(0.5 * (a[i] + b[i]) * (b[0] - a[0]) for a, b in zip(self._recent, self._recent[1:]))
+                     for i in (1, 2)]
+            step_n = math.radians(1e-7) * EARTH_RADIUS_M
+            steps = (step_n, step_n * math.cos(math.radians(HOME[0])))
+            shifted = [q + 0.5 * st * max(-1.0, min(1.0, d / (0.5 * st)))
+                       for q, st, d in zip(self.quantized[:2], steps, moved)] + [self.quantized[2]]
             if self.smoothed is None:
-                self.smoothed = self.quantized
+                self.smoothed = tuple(shifted)
             else:
                 t_last, v_last = self._last
                 dt = min(0.1, now - t_last)
                 k = min(1.0, dt / 2.0)
                 predicted = [p + 0.5 * (a + b) * dt for p, a, b in zip(self.smoothed, v_last, v)]
-                self.smoothed = tuple(p + k * (q - p) for p, q in zip(predicted, self.quantized))
+                self.smoothed = tuple(p + k * (q - p) for p, q in zip(predicted, shifted))
             self._last = (now, v)
             self.truth = self.smoothed if self.smooth else self.quantized
             if self.on_truth:

@@ -24,19 +24,20 @@
 //! `fls fly --position-source shm:PATH` forwards as ODOMETRY — the real drone's data path.
 //!
 //! SIM_STATE's position is SITL's `Location`: latitude and longitude in 1e-7 degrees, altitude in
-//! centimetres, so steps of 11.1 mm north, 9.2 mm east (at the test's home) and 10 mm up. Fed back as
-//! they are, the steps make SITL's quad wander by 1–1.5 cm (σ) in a hover (docs/notes/sitl.md). So
-//! by default the thread feeds SIM_STATE's velocity integrated and pulled towards the stepped
-//! position with a 2 s time constant (a complementary filter, [`Smoother`]);
-//! `FLS_SITL_FEED=quantized` feeds the steps, as these tests did before 2026-12-24.
+//! centimetres, so steps of 11.1 mm north, 9.2 mm east (at the test's home) and 10 mm up, and a
+//! moving vehicle's steps trail it by half a step on average (SITL truncates them towards zero from
+//! an origin it moves once a second). Fed back as they are, the steps make SITL's quad wander by
+//! 1–1.5 cm (σ) in a hover (docs/notes/sitl.md). So by default the thread feeds SIM_STATE's velocity
+//! integrated and pulled towards the stepped position, shifted by that half step, with a 2 s time
+//! constant (a complementary filter, [`Smoother`]); `FLS_SITL_FEED=quantized` feeds the steps, as
+//! these tests did before 2026-12-24.
 //!
 //! Δ_Traj is measured on SITL's **exact** path: the SIM2 record of its DataFlash log, the physics
 //! model's position from home in double-precision metres (read with pymavlink by
 //! `tests/fixtures/sitl/sim2_csv.py`), put on the Unix clock by the `time_boot_ms` of the ATTITUDE
 //! messages the thread received. It is also measured on SIM_STATE's stepped path, which is what
 //! `fls fly`'s own log holds. The letter test checks the clock: the stepped path must match the
-//! exact one best within 20 ms of its stamps. SIM_STATE is not quite the physics: it steps, and its east axis came out 0.5–1.2 %
-//! shorter than SIM2's (docs/notes/sitl.md).
+//! exact one best within 20 ms of its stamps.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -182,19 +183,51 @@ struct Truth {
     up_m: f64,
 }
 
+/// SIM_STATE's latitude and longitude steps at [`HOME`], m (1e-7 degree north; east, times the
+/// cosine of the latitude).
+fn location_steps_m() -> [f64; 2] {
+    let north = (1e-7f64).to_radians() * 6_378_137.0;
+    [north, north * HOME.0.to_radians().cos()]
+}
+
 /// SIM_STATE's velocity integrated (trapezoids, arrival times) and pulled towards its stepped
 /// position with time constant [`Smoother::TAU_S`]: the steps' error averages out once the
 /// vehicle moves (it crosses a step many times a second), the velocity's drift is pulled back.
+///
+/// The steps are not rounded but **truncated towards zero**, from an origin SITL moves to the
+/// (stepped) vehicle once a second (`Aircraft::update_position` → `Location::offset_latlng`, SITL
+/// 4.7): moving, the reported position trails the true one by half a step on average (in flight,
+/// 4.5–5.1 mm along the letter's axis, opposite signs for the two directions). So horizontally the
+/// stepped position is first moved half a step along the net displacement of the last second (in
+/// proportion below half a step), which an unmoving axis leaves alone.
 #[derive(Default)]
 struct Smoother {
     last: Option<(f64, [f64; 3], [f64; 3])>,
+    /// (arrival time, north and east velocity) over the last [`Smoother::REBASE_S`].
+    recent: std::collections::VecDeque<(f64, [f64; 2])>,
 }
 
 impl Smoother {
     const TAU_S: f64 = 2.0;
+    /// How often SITL moves its location's origin to the vehicle, s.
+    const REBASE_S: f64 = 1.0;
 
     /// The smoothed north, east, down for a stepped `ned` and velocity `v_ned` that came at `t_s`.
     fn update(&mut self, t_s: f64, ned: [f64; 3], v_ned: [f64; 3]) -> [f64; 3] {
+        self.recent.push_back((t_s, [v_ned[0], v_ned[1]]));
+        while self.recent.front().is_some_and(|&(t, _)| t < t_s - Self::REBASE_S) {
+            self.recent.pop_front();
+        }
+        let moved =
+            self.recent.iter().zip(self.recent.iter().skip(1)).fold([0.0; 2], |d, ((t0, v0), (t1, v1))| {
+                [0, 1].map(|i| d[i] + 0.5 * (v0[i] + v1[i]) * (t1 - t0))
+            });
+        let steps = location_steps_m();
+        let mut ned = ned;
+        for i in 0..2 {
+            let half = 0.5 * steps[i];
+            ned[i] += half * (moved[i] / half).clamp(-1.0, 1.0);
+        }
         let out = match self.last {
             None => ned,
             Some((t0, p, v0)) => {
@@ -680,25 +713,58 @@ fn wavy(n: usize) -> Vec<(f64, [f64; 3], [f64; 3])> {
         .collect()
 }
 
+/// SITL's stepped location of a true NED path, horizontally: truncated towards zero from an
+/// origin moved to the stepped position every [`Smoother::REBASE_S`] (as `Aircraft::update_position`
+/// does); vertically: centimetres, floored.
+struct SitlSteps {
+    origin: [f64; 2],
+    next_rebase_s: f64,
+}
+
+impl SitlSteps {
+    fn step(&mut self, t: f64, p: [f64; 3]) -> [f64; 3] {
+        let steps = location_steps_m();
+        let q = [0, 1].map(|i| self.origin[i] + ((p[i] - self.origin[i]) / steps[i]).trunc() * steps[i]);
+        if t >= self.next_rebase_s {
+            self.origin = q;
+            self.next_rebase_s += Smoother::REBASE_S;
+        }
+        [q[0], q[1], (p[2] / 0.01).floor() * 0.01]
+    }
+}
+
 #[test]
 fn the_smoother_recovers_a_moving_path_from_its_centimetre_steps() {
-    let steps = [0.0111, 0.0092, 0.01];
-    let mut smoother = Smoother::default();
-    let (mut stepped_sq, mut smoothed_sq, mut n) = (0.0, 0.0, 0);
-    for (t, p, v) in wavy(3000) {
-        let q = [0, 1, 2].map(|k| (p[k] / steps[k]).round() * steps[k]);
+    let mut sitl = SitlSteps { origin: [0.0; 2], next_rebase_s: 0.37 };
+    let (mut smoother, mut plain) = (Smoother::default(), Smoother::default());
+    // Per axis, about its mean (Δ_Traj aligns centroids): squared errors, sums.
+    let mut err: [Vec<[f64; 3]>; 3] = Default::default();
+    for (t, p, v) in wavy(6000) {
+        let q = sitl.step(t, p);
         let s = smoother.update(t, q, v);
+        // The same filter without the half-step shift: its window emptied, it sees no motion.
+        plain.recent.clear();
+        let u = plain.update(t, q, v);
         if t >= 5.0 {
-            stepped_sq += (0..3).map(|k| (q[k] - p[k]).powi(2)).sum::<f64>();
-            smoothed_sq += (0..3).map(|k| (s[k] - p[k]).powi(2)).sum::<f64>();
-            n += 1;
+            for (e, x) in err.iter_mut().zip([q, s, u]) {
+                e.push([0, 1, 2].map(|k| x[k] - p[k]));
+            }
         }
     }
-    let (stepped, smoothed) = ((stepped_sq / n as f64).sqrt(), (smoothed_sq / n as f64).sqrt());
-    // The steps alone are off by ≈ 1 cm/√12 per axis; the smoother by a fraction of that.
-    assert!(stepped > 4.5e-3, "stepped {stepped}");
-    assert!(smoothed < 1.5e-3, "smoothed {smoothed} against stepped {stepped}");
-    println!("stepped {:.2} mm, smoothed {:.2} mm RMS", stepped * 1e3, smoothed * 1e3);
+    let rms = |e: &[[f64; 3]], k: usize| {
+        let m = e.iter().map(|x| x[k]).sum::<f64>() / e.len() as f64;
+        (e.iter().map(|x| (x[k] - m).powi(2)).sum::<f64>() / e.len() as f64).sqrt()
+    };
+    let [stepped, smoothed, unshifted] = [0, 1, 2].map(|j| [0, 1, 2].map(|k| rms(&err[j], k)));
+    println!("east (moving), RMS about the mean: stepped {:.2} mm, smoothed {:.2} mm, without the half-step shift {:.2} mm", stepped[1] * 1e3, smoothed[1] * 1e3, unshifted[1] * 1e3);
+    // Moving east: the truncated steps are off by ≈ a step/√3 about their mean, most of it the
+    // half-step lag that flips with the direction; the smoother is well below, and the shift is
+    // what takes the lag out.
+    assert!(stepped[1] > 4.0e-3, "stepped {:?}", stepped);
+    assert!(smoothed[1] < 1.5e-3, "smoothed {:?} against stepped {:?}", smoothed, stepped);
+    assert!(unshifted[1] > 2.0 * smoothed[1], "without the shift {:?}, with {:?}", unshifted, smoothed);
+    // Down (floored centimetres, a constant half-centimetre off): smoothed well below the steps.
+    assert!(smoothed[2] < 0.5 * stepped[2], "down: smoothed {} stepped {}", smoothed[2], stepped[2]);
 }
 
 #[test]
