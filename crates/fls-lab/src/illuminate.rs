@@ -431,7 +431,8 @@ impl Prepared {
             let value = serde_json::json!({
                 "format": "fls-camera-loop", "version": 1, "rate_hz": self.camera.rate_hz,
                 "marker_side_m": self.camera.marker_side_m,
-                "attitude_error_sigma_deg": self.camera.attitude_error_sigma_rad.to_degrees(), "counters": stats,
+                "attitude_error_sigma_deg": self.camera.attitude_error_sigma_rad.to_degrees(),
+                "counters": stats,
             });
             write_atomic(&dir.join("camera_loop.json"), serde_json::to_string_pretty(&value)?.as_bytes())?;
         }

@@ -737,7 +737,7 @@ impl SitlSteps {
 fn the_smoother_recovers_a_moving_path_from_its_centimetre_steps() {
     let mut sitl = SitlSteps { origin: [0.0; 2], next_rebase_s: 0.37 };
     let (mut smoother, mut plain) = (Smoother::default(), Smoother::default());
-    // Per axis, about its mean (Δ_Traj aligns centroids): squared errors, sums.
+    // The errors of the steps, the smoother and the unshifted filter against the truth, per sample.
     let mut err: [Vec<[f64; 3]>; 3] = Default::default();
     for (t, p, v) in wavy(6000) {
         let q = sitl.step(t, p);
@@ -751,6 +751,7 @@ fn the_smoother_recovers_a_moving_path_from_its_centimetre_steps() {
             }
         }
     }
+    // RMS per axis about the mean (Δ_Traj aligns centroids).
     let rms = |e: &[[f64; 3]], k: usize| {
         let m = e.iter().map(|x| x[k]).sum::<f64>() / e.len() as f64;
         (e.iter().map(|x| (x[k] - m).powi(2)).sum::<f64>() / e.len() as f64).sqrt()
