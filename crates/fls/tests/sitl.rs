@@ -183,11 +183,13 @@ struct Truth {
     up_m: f64,
 }
 
-/// SIM_STATE's latitude and longitude steps at [`HOME`], m (1e-7 degree north; east, times the
-/// cosine of the latitude).
+/// SIM_STATE's latitude and longitude steps at [`HOME`], m: one 1e-7-degree step each, through
+/// the same flat-earth conversion the thread uses.
 fn location_steps_m() -> [f64; 2] {
-    let north = (1e-7f64).to_radians() * 6_378_137.0;
-    [north, north * HOME.0.to_radians().cos()]
+    let home = Geodetic { lat_deg: HOME.0, lon_deg: HOME.1, alt_m: 0.0 };
+    let step =
+        ned_from_geodetic(&Geodetic { lat_deg: HOME.0 + 1e-7, lon_deg: HOME.1 + 1e-7, alt_m: 0.0 }, &home);
+    [step.x, step.y]
 }
 
 /// SIM_STATE's velocity integrated (trapezoids, arrival times) and pulled towards its stepped
@@ -550,10 +552,10 @@ fn fly_on_sitl(
     let exact = exact_path(dir, &truth.clock);
     write_path(&dir.join("stepped_path.json"), &stepped);
     write_path(&dir.join("smoothed_path.json"), &smoothed);
-    let mut clock_shift_s = None;
-    if let Some(exact) = &exact {
+    // The clock check is the stepped path's best shift; the smoothed one's is printed with it.
+    let clock_shift_s = exact.as_ref().map(|exact| {
         write_path(&dir.join("exact_path.json"), exact);
-        for (name, path) in [("stepped", &stepped.frames), ("smoothed", &smoothed.frames)] {
+        let shifts = [("stepped", &stepped.frames), ("smoothed", &smoothed.frames)].map(|(name, path)| {
             let (mean, rms) = apart(path, &exact.frames, 0.0);
             let shift = best_shift_s(path, &exact.frames);
             println!(
@@ -562,11 +564,10 @@ fn fly_on_sitl(
                 rms * 1e3,
                 shift * 1e3
             );
-            if name == "stepped" {
-                clock_shift_s = Some(shift);
-            }
-        }
-    }
+            shift
+        });
+        shifts[0]
+    });
     let exact_mm = exact.as_ref().and_then(delta_mm);
     let estimate_mm = summary["delta_traj_estimate_mm"].as_f64();
     Flight {
