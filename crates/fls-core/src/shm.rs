@@ -97,6 +97,116 @@ impl RecordWriter {
     }
 }
 
+/// The one-writer lock of a record: a file `<record>.lock` beside it (the record keeps the
+/// reference's 40-byte layout, which the reference controller reads), held with an exclusive
+/// advisory lock (`flock`) for as long as the writer runs. The operating system drops the lock
+/// when the writer's process ends, however it ends, so a stale lock file never blocks the next
+/// writer. The file holds the holder's process id and what it is, for the refusal's message.
+#[derive(Debug)]
+pub struct WriterLock {
+    _file: std::fs::File,
+    path: std::path::PathBuf,
+}
+
+/// Why a record's writer lock could not be taken.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LockError {
+    /// Another writer holds it.
+    #[error("the localizer record {record} already has a writer ({holder}; its lock {lock}): two writers would mix two vehicles' positions; stop it or give this one another record")]
+    Held {
+        /// The record.
+        record: std::path::PathBuf,
+        /// The lock file.
+        lock: std::path::PathBuf,
+        /// What the lock file says of its holder.
+        holder: String,
+    },
+    /// The lock file could not be opened or written.
+    #[error("the localizer record's lock {path}: {source}")]
+    Io {
+        /// The lock file.
+        path: std::path::PathBuf,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+}
+
+impl WriterLock {
+    /// The lock file of the record at `record`.
+    pub fn path_for(record: &std::path::Path) -> std::path::PathBuf {
+        let mut name = record.as_os_str().to_owned();
+        name.push(".lock");
+        name.into()
+    }
+
+    /// Takes the lock of the record at `record` for `who` (e.g. `fls sim serve`), or says who
+    /// holds it.
+    ///
+    /// # Errors
+    /// [`LockError::Held`] naming the record and the other writer; [`LockError::Io`].
+    pub fn acquire(record: &std::path::Path, who: &str) -> Result<Self, LockError> {
+        use std::io::{Read, Seek, SeekFrom, Write};
+        let path = Self::path_for(record);
+        let io = |source| LockError::Io { path: path.clone(), source };
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .read(true)
+            .write(true)
+            .open(&path)
+            .map_err(io)?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = file.read_to_string(&mut holder);
+                let holder = holder.trim();
+                return Err(LockError::Held {
+                    record: record.to_path_buf(),
+                    lock: path.clone(),
+                    holder: if holder.is_empty() {
+                        "a process that has not said who it is".into()
+                    } else {
+                        holder.into()
+                    },
+                });
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
+        }
+        file.set_len(0).and_then(|()| file.seek(SeekFrom::Start(0))).map_err(io)?;
+        writeln!(file, "pid {}: {who}", std::process::id()).and_then(|()| file.flush()).map_err(io)?;
+        Ok(Self { _file: file, path })
+    }
+
+    /// The lock file.
+    pub fn path(&self) -> &std::path::Path {
+        &self.path
+    }
+}
+
+/// Who writes the record at `record` now, if anyone: what its lock file says, while the lock is
+/// held (`fls doctor`: "the localizer record's writer alive").
+///
+/// # Errors
+/// The lock file exists but cannot be read or tested.
+pub fn current_writer(record: &std::path::Path) -> std::io::Result<Option<String>> {
+    let path = WriterLock::path_for(record);
+    let file = match std::fs::File::open(&path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    match file.try_lock_shared() {
+        // Nobody holds it: a lock file left by a writer that has ended.
+        Ok(()) => Ok(None),
+        Err(std::fs::TryLockError::WouldBlock) => {
+            Ok(Some(std::fs::read_to_string(&path).unwrap_or_default().trim().to_string()))
+        }
+        Err(std::fs::TryLockError::Error(e)) => Err(e),
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
@@ -118,6 +228,25 @@ mod tests {
         assert_eq!(bytes.len(), RECORD_LEN);
         assert_eq!(decode_record(&bytes).unwrap(), rec(2.0));
         let _ = std::fs::remove_file(&dir);
+    }
+
+    #[test]
+    fn a_second_writer_is_refused_naming_the_record_and_the_first() {
+        let record = std::env::temp_dir().join(format!("fls-core-lock-{}", std::process::id()));
+        assert_eq!(current_writer(&record).unwrap(), None);
+        let first = WriterLock::acquire(&record, "fls sim serve").unwrap();
+        let e = WriterLock::acquire(&record, "fls localize").unwrap_err().to_string();
+        assert!(e.contains(&record.display().to_string()), "{e}");
+        assert!(e.contains(&format!("pid {}: fls sim serve", std::process::id())), "{e}");
+        let writer = current_writer(&record).unwrap().unwrap();
+        assert!(writer.ends_with("fls sim serve"), "{writer}");
+        drop(first);
+        // Released with its holder: the next writer takes it, and says who it is.
+        let second = WriterLock::acquire(&record, "fls localize").unwrap();
+        assert!(current_writer(&record).unwrap().unwrap().ends_with("fls localize"));
+        drop(second);
+        assert_eq!(current_writer(&record).unwrap(), None);
+        let _ = std::fs::remove_file(WriterLock::path_for(&record));
     }
 
     #[test]

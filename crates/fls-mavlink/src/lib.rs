@@ -41,6 +41,8 @@ mod generated {
 
 pub use generated::ardupilot;
 
+pub mod serial;
+
 /// The CRC_EXTRA of any message of ArduPilot's dialect (`None` for an id it does not have).
 pub fn crc_extra(message_id: u32) -> Option<u8> {
     let table = generated::CRC_EXTRA;

@@ -87,6 +87,8 @@ pub struct FlyRecord {
     pub start_unix_s: f64,
     /// Whether the rows' true positions came from the endpoint (SIM_STATE) and how often not.
     pub truth: TruthStats,
+    /// The streams the link carried.
+    pub link: crate::summary::LinkRecord,
 }
 
 /// Writes one vehicle's `flight.csv` and `summary.json` into `dir` and returns the summary. The
@@ -131,6 +133,7 @@ pub fn write_flight_log(
         statustext: statustexts.to_vec(),
         start_unix_s: record.start_unix_s,
         fc_params_set: record.tuning.changes.clone(),
+        link: Some(record.link.clone()),
     });
     let path = dir.join("summary.json");
     write_summary(&path, &summary)

@@ -6,6 +6,7 @@
 //!   [`fls_core::vehicle::Vehicle`] trait so the simulator and a real MAVLink link fly the same code.
 //!   It logs the flight (`flight.csv` rows) at ≥ 100 Hz.
 //! - [`summary`]: the per-letter `summary.json` (DESIGN §3) from a mission report.
+//! - [`budget`]: the link budget: every stream in bytes on the wire, chosen to fit a serial link.
 //! - [`link`]: MAVLink transports (`serial:`, `udpin:`, `udpout:`, `tcp:`), MAVLink 2 framing, `.tlog`.
 //! - [`mavlink_vehicle`]: [`MavlinkVehicle`](mavlink_vehicle::MavlinkVehicle), the
 //!   [`Vehicle`](fls_core::vehicle::Vehicle) implementation over a real link, and the ODOMETRY
@@ -29,6 +30,7 @@
 //! vehicle's clock is a monotonic `Instant`.
 #![deny(missing_docs)]
 
+pub mod budget;
 pub mod camera_source;
 pub mod error;
 pub mod fleet;

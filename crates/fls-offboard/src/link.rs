@@ -264,22 +264,10 @@ pub fn open(address: &Address, stop: StopFlag) -> Result<Transport, LinkError> {
 }
 
 fn open_serial(device: &str, baud: u32, stop: StopFlag) -> io::Result<Transport> {
-    use serial::SerialPort;
-    let mut port = serial::open(device).map_err(io::Error::from)?;
-    port.reconfigure(&|s| {
-        s.set_baud_rate(serial::BaudRate::from_speed(baud as usize))?;
-        s.set_char_size(serial::Bits8);
-        s.set_parity(serial::ParityNone);
-        s.set_stop_bits(serial::Stop1);
-        s.set_flow_control(serial::FlowNone);
-        Ok(())
-    })
-    .map_err(io::Error::from)?;
-    port.set_timeout(Duration::from_millis(200)).map_err(io::Error::from)?;
-    // The port's settings belong to the device, so a second descriptor for writing shares them and
-    // lets the reader thread block without holding a lock the writers need.
-    let w = std::fs::OpenOptions::new().write(true).open(device)?;
-    Ok(Transport { reader: Box::new(Patient { inner: port, stop }), writer: Box::new(w) })
+    // One open of the device, shared by the reader and the writer (fls_mavlink::serial says why).
+    let (reader, writer) =
+        fls_mavlink::serial::open(device, baud, Duration::from_millis(200), Duration::from_millis(200))?;
+    Ok(Transport { reader: Box::new(Patient { inner: reader, stop }), writer: Box::new(writer) })
 }
 
 /// MAVLink 2 frames from a byte stream.

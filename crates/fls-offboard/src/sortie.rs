@@ -18,6 +18,7 @@ use std::time::Instant;
 use fls_core::flight_log::{FlightRow, Phase};
 use fls_core::Trajectory;
 
+use crate::budget::LinkPlan;
 use crate::camera_source::{CameraStats, CameraStatsHandle};
 use crate::flight_record::{
     write_fleet_summary, write_flight_log, Ending, FleetMember, FlyRecord, LogFolder,
@@ -45,6 +46,8 @@ pub struct Craft {
     pub camera: Option<CameraStatsHandle>,
     /// Its light.
     pub led: Box<dyn Led>,
+    /// The streams its link carries (the link budget's choice, [`LinkPlan::choose`]).
+    pub link: LinkPlan,
 }
 
 /// What the flight is doing, for the caller to show. `fls` is the vehicle's number from 1 when
@@ -246,9 +249,10 @@ impl Sortie<'_> {
     }
 
     fn fly_one(self, craft: Craft) -> Result<Ending, SortieError> {
-        let Craft { address, trajectory_name, trajectory, source, camera, led, .. } = craft;
+        let Craft { address, trajectory_name, trajectory, source, camera, led, link, .. } = craft;
         let tlog = Some(Tlog::create(&self.log.dir.join("mavlink.tlog"))?);
-        let mut vehicle = match MavlinkVehicle::connect(&address, LinkConfig::default(), source, led, tlog) {
+        let config = LinkConfig::default().with_plan(&link);
+        let mut vehicle = match MavlinkVehicle::connect(&address, config, source, led, tlog) {
             Ok(v) => v,
             Err(source) => {
                 self.log.discard();
@@ -281,7 +285,8 @@ impl Sortie<'_> {
         if let Some(stats) = camera.map(|h| h.stats()) {
             (self.progress)(Progress::Camera { stats });
         }
-        let record = FlyRecord { levers: self.levers.names(), tuning, start_unix_s, truth };
+        let record =
+            FlyRecord { levers: self.levers.names(), tuning, start_unix_s, truth, link: link.record() };
         self.log_flight(None, &self.log.dir, &report, &trajectory, &texts, &record)?;
         closed.map_err(|e| step(None, "closing the link", e))?;
         Ok(Ending::of_mission(&report, self.mission))
@@ -296,13 +301,14 @@ impl Sortie<'_> {
         let mut addresses = Vec::with_capacity(k);
         let mut trajectories = Vec::with_capacity(k);
         let mut members = Vec::with_capacity(k);
+        let mut links = Vec::with_capacity(k);
         for (i, (craft, dir)) in crafts.into_iter().zip(&dirs).enumerate() {
             std::fs::create_dir_all(dir).map_err(|source| OffboardError::Write {
                 what: format!("creating {}", dir.display()),
                 source,
             })?;
             let tlog = Some(Tlog::create(&dir.join("mavlink.tlog"))?);
-            let config = LinkConfig { epoch: Some(epoch), ..LinkConfig::default() };
+            let config = LinkConfig { epoch: Some(epoch), ..LinkConfig::default().with_plan(&craft.link) };
             match MavlinkVehicle::connect(&craft.address, config, craft.source, craft.led, tlog) {
                 Ok(v) => vehicles.push(v),
                 Err(source) => {
@@ -312,6 +318,7 @@ impl Sortie<'_> {
                 }
             }
             addresses.push(craft.address);
+            links.push(craft.link.record());
             trajectories.push(craft.trajectory);
             members.push(FleetMember { connect: craft.connect, trajectory: craft.trajectory_name });
         }
@@ -348,7 +355,13 @@ impl Sortie<'_> {
         let names = self.levers.names();
         for (i, ((r, t), tuning)) in report.reports.iter().zip(&trajectories).zip(tunings).enumerate() {
             let (texts, truth, _) = &closing[i];
-            let record = FlyRecord { levers: names.clone(), tuning, start_unix_s, truth: *truth };
+            let record = FlyRecord {
+                levers: names.clone(),
+                tuning,
+                start_unix_s,
+                truth: *truth,
+                link: links[i].clone(),
+            };
             self.log_flight(Some(i + 1), &dirs[i], r, t, texts, &record)?;
         }
         write_fleet_summary(&self.log.dir, &report, &members, start_unix_s)?;
@@ -466,6 +479,15 @@ mod tests {
             source: None,
             camera: None,
             led: Box::new(LogLed::default()),
+            link: crate::budget::LinkPlan::choose(
+                &Address::parse(connect).unwrap(),
+                &crate::budget::LinkNeeds {
+                    forwards_positions: false,
+                    ekf_uses_external_velocity: false,
+                    setpoint_rate_hz: 30.0,
+                },
+            )
+            .unwrap(),
         }
     }
 

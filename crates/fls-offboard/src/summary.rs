@@ -172,6 +172,30 @@ pub struct FlownRecord {
     pub start_unix_s: f64,
     /// Each flight-controller parameter a lever set for the flight and put back after it.
     pub fc_params_set: Vec<ParamChange>,
+    /// The streams the link carried (the link budget's choice, `crate::budget`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<LinkRecord>,
+}
+
+/// The link budget's choice for a flight, as its summary keeps it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LinkRecord {
+    /// The serial link's baud rate; `None` for TCP or UDP.
+    pub baud: Option<u32>,
+    /// The message that carried the positions (`ODOMETRY`, `VISION_POSITION_ESTIMATE`), if any.
+    pub position: Option<String>,
+    /// Positions a second at most, Hz.
+    pub position_rate_hz: f64,
+    /// The position stream's byte budget, B/s (`None`: no limit).
+    pub position_budget_bps: Option<f64>,
+    /// LOCAL_POSITION_NED and ATTITUDE, Hz.
+    pub telemetry_rate_hz: f64,
+    /// SIM_STATE, Hz (0: not asked for).
+    pub truth_rate_hz: f64,
+    /// The planned uplink, B/s.
+    pub up_bps: f64,
+    /// The planned downlink, B/s.
+    pub down_bps: f64,
 }
 
 /// A flight-controller parameter set for one flight.

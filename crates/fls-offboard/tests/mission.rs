@@ -378,6 +378,16 @@ fn golden_n_summary_has_small_delta_traj() {
             old: 1.5,
             new: 2.0,
         }],
+        link: Some(fls_offboard::summary::LinkRecord {
+            baud: Some(115_200),
+            position: Some("VISION_POSITION_ESTIMATE".into()),
+            position_rate_hz: 120.0,
+            position_budget_bps: Some(6093.0),
+            telemetry_rate_hz: 50.0,
+            truth_rate_hz: 10.0,
+            up_bps: 7251.0,
+            down_bps: 6051.0,
+        }),
     });
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("summary.json");

@@ -30,6 +30,7 @@ use fls_mavlink::ardupilot::*;
 use fls_mavlink::MavHeader;
 use nalgebra::{Point3, Vector3};
 
+use crate::budget::{LinkPlan, PositionMessage};
 use crate::led::Led;
 use crate::link::{self, Address, Tlog};
 mod error;
@@ -80,6 +81,13 @@ pub struct LinkConfig {
     pub ekf_timeout_s: f64,
     /// Rate requested for LOCAL_POSITION_NED and ATTITUDE, Hz. Default 50.
     pub telemetry_rate_hz: f64,
+    /// Rate requested for SIM_STATE (the true state a simulator sends), Hz; 0 turns it off.
+    /// Default 50.
+    pub truth_rate_hz: f64,
+    /// The message that carries the positions. Default ODOMETRY.
+    pub position_message: PositionMessage,
+    /// Bytes a second the position stream may use (`None`: no limit). Default `None`.
+    pub position_budget_bps: Option<f64>,
     /// EKF origin sent with SET_GPS_GLOBAL_ORIGIN: latitude, longitude (degrees), altitude (m).
     /// Default [`fls_core::vehicle::DEFAULT_EKF_ORIGIN`].
     pub origin: (f64, f64, f64),
@@ -87,6 +95,20 @@ pub struct LinkConfig {
     /// link opens. Several vehicles flown together (`crate::fleet::fly_together`) share one, so a
     /// time means the same moment on all of them.
     pub epoch: Option<Instant>,
+}
+
+impl LinkConfig {
+    /// This configuration with the streams of `plan` (the link budget's choice).
+    pub fn with_plan(mut self, plan: &LinkPlan) -> Self {
+        self.telemetry_rate_hz = plan.telemetry_rate_hz;
+        self.truth_rate_hz = plan.truth_rate_hz;
+        if let Some(m) = plan.position {
+            self.position_message = m;
+            self.odometry_rate_hz = plan.position_rate_hz;
+        }
+        self.position_budget_bps = plan.position_budget_bps;
+        self
+    }
 }
 
 impl Default for LinkConfig {
@@ -101,6 +123,9 @@ impl Default for LinkConfig {
             command_attempts: 3,
             ekf_timeout_s: 30.0,
             telemetry_rate_hz: fls_core::ardupilot::TELEMETRY_RATE_HZ,
+            truth_rate_hz: fls_core::ardupilot::TELEMETRY_RATE_HZ,
+            position_message: PositionMessage::Odometry,
+            position_budget_bps: None,
             origin: fls_core::vehicle::DEFAULT_EKF_ORIGIN,
             epoch: None,
         }
@@ -257,9 +282,13 @@ impl MavlinkVehicle {
         let has_source = source.is_some();
         if let Some(source) = source {
             let (outbox, telemetry, stop) = (outbox.clone(), telemetry.clone(), stop.clone());
-            let rate = config.odometry_rate_hz;
+            let stream = forwarder::PositionStream {
+                rate_hz: config.odometry_rate_hz,
+                message: config.position_message,
+                budget_bps: config.position_budget_bps,
+            };
             threads.push(std::thread::spawn(move || {
-                odometry_loop(source, rate, start, &outbox, &telemetry, &stop);
+                odometry_loop(source, stream, start, &outbox, &telemetry, &stop);
             }));
         }
         Self {
@@ -394,15 +423,14 @@ impl MavlinkVehicle {
         }
         // MAV_CMD_SET_MESSAGE_INTERVAL: param1 message id, param2 interval in µs
         // (<https://mavlink.io/en/messages/common.html#MAV_CMD_SET_MESSAGE_INTERVAL>).
-        let fast = (1e6 / self.config.telemetry_rate_hz) as f32;
         for (id, interval_us) in
-            [(32.0, fast), (30.0, fast), (108.0, fast), (1.0, 2e5), (147.0, 2e5), (193.0, 2e5), (33.0, 2e5)]
+            crate::budget::message_intervals(self.config.telemetry_rate_hz, self.config.truth_rate_hz)
         {
             // ArduPilot versions without the command fall back to their SRn_ rates; not fatal.
             let _ = self.command(
                 "MAV_CMD_SET_MESSAGE_INTERVAL",
                 MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
-                [id, interval_us, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [id as f32, interval_us, 0.0, 0.0, 0.0, 0.0, 0.0],
             );
         }
         if let Some(cells) = self.read_param("OSD_CELL_COUNT", 2.0) {

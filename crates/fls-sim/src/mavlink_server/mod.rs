@@ -37,6 +37,7 @@
 //! peer); the simulation keeps running between clients.
 
 use std::collections::VecDeque;
+use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -107,24 +108,62 @@ pub enum ServerError {
     /// The simulator's settings are invalid.
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// Another writer holds the localizer record.
+    #[error(transparent)]
+    Record(#[from] fls_core::shm::LockError),
+}
+
+/// Where `fls sim serve` listens.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Listen {
+    /// A loopback TCP port (a ground station or `fls fly --connect tcp:` connects to it).
+    Tcp(SocketAddr),
+    /// A serial device at a baud rate: the flight controller's end of a UART (`fls fly --connect
+    /// serial:` on the other end, through a cable, a pseudo-terminal pair or a relay).
+    Serial {
+        /// The device, e.g. `/dev/ttyUSB0` or `/dev/pts/3`.
+        device: String,
+        /// Baud rate.
+        baud: u32,
+    },
+}
+
+impl std::fmt::Display for Listen {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Tcp(a) => write!(f, "tcp:{a}"),
+            Self::Serial { device, baud } => write!(f, "serial:{device}:{baud}"),
+        }
+    }
 }
 
 /// Reads a listen address as `fls sim serve --listen` takes it: `tcp:HOST:PORT`, as `fls fly
-/// --connect` writes it, or `HOST:PORT`, as `fls study serve` does. Only loopback addresses are
-/// served ([`MavlinkServer::bind`]).
+/// --connect` writes it, or `HOST:PORT`, as `fls study serve` does (only loopback addresses are
+/// served), or `serial:DEVICE:BAUD`.
 ///
 /// # Errors
-/// A message quoting the text: not an address, or not a loopback one.
-pub fn parse_listen(text: &str) -> Result<SocketAddr, String> {
-    let addr: SocketAddr = text
-        .strip_prefix("tcp:")
-        .unwrap_or(text)
-        .parse()
-        .map_err(|_| format!("{text:?}: expected tcp:127.0.0.1:PORT (or 127.0.0.1:PORT)"))?;
+/// A message quoting the text: not an address, not a loopback one, or a bad baud.
+pub fn parse_listen(text: &str) -> Result<Listen, String> {
+    if let Some(rest) = text.strip_prefix("serial:") {
+        let (device, baud) = rest.rsplit_once(':').ok_or_else(|| {
+            format!("{text:?}: expected serial:DEVICE:BAUD, e.g. serial:/dev/ttyUSB0:115200")
+        })?;
+        if device.is_empty() {
+            return Err(format!("{text:?}: empty device"));
+        }
+        let baud: u32 = baud.parse().map_err(|_| format!("{text:?}: baud {baud:?} is not a number"))?;
+        if !(1200..=12_000_000).contains(&baud) {
+            return Err(format!("{text:?}: baud {baud} is outside 1200–12000000"));
+        }
+        return Ok(Listen::Serial { device: device.to_string(), baud });
+    }
+    let addr: SocketAddr = text.strip_prefix("tcp:").unwrap_or(text).parse().map_err(|_| {
+        format!("{text:?}: expected tcp:127.0.0.1:PORT (or 127.0.0.1:PORT, or serial:DEVICE:BAUD)")
+    })?;
     if !addr.ip().is_loopback() {
         return Err(format!("{text:?}: the simulator serves loopback addresses only (127.0.0.1)"));
     }
-    Ok(addr)
+    Ok(Listen::Tcp(addr))
 }
 
 /// Settings of the virtual autopilot.
@@ -194,15 +233,25 @@ impl LocalizationSource for ServerSource {
 
 /// The virtual autopilot, bound and ready to [`MavlinkServer::run`].
 pub struct MavlinkServer {
-    listener: TcpListener,
+    endpoint: Endpoint,
     config: ServerConfig,
+    /// The localizer record's one-writer lock, held while the server lives.
+    _record_lock: Option<fls_core::shm::WriterLock>,
+}
+
+/// The bound end of the link.
+enum Endpoint {
+    Tcp(TcpListener),
+    /// The serial port, opened; its one client is whoever is on the other end.
+    Serial {
+        name: String,
+        ends: Option<fls_mavlink::serial::SerialEnds>,
+    },
 }
 
 impl std::fmt::Debug for MavlinkServer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("MavlinkServer")
-            .field("addr", &self.listener.local_addr().ok())
-            .finish_non_exhaustive()
+        f.debug_struct("MavlinkServer").field("endpoint", &self.endpoint_name()).finish_non_exhaustive()
     }
 }
 
@@ -210,7 +259,7 @@ type Inbox = Receiver<(u64, MavHeader, MavMessage)>;
 
 struct Client {
     id: u64,
-    stream: TcpStream,
+    stream: Box<dyn Write + Send>,
     seq: u8,
 }
 
@@ -219,26 +268,75 @@ impl MavlinkServer {
     /// machine; port 0 picks a free port).
     ///
     /// # Errors
-    /// [`ServerError::Listen`], [`ServerError::Sim`] for invalid settings.
+    /// [`ServerError::Listen`], [`ServerError::Sim`] for invalid settings, [`ServerError::Record`]
+    /// when another writer holds the localizer record.
     pub fn bind(addr: SocketAddr, config: ServerConfig) -> Result<Self, ServerError> {
-        if !addr.ip().is_loopback() {
-            return Err(ServerError::Listen {
-                address: addr.to_string(),
-                problem: "only loopback addresses (127.0.0.1) are served".into(),
-            });
-        }
+        Self::open(&Listen::Tcp(addr), config)
+    }
+
+    /// Binds `listen`: a loopback TCP port, or a serial device (opened now, 8N1).
+    ///
+    /// # Errors
+    /// As [`MavlinkServer::bind`]; a serial device that cannot be opened is [`ServerError::Listen`].
+    pub fn open(listen: &Listen, config: ServerConfig) -> Result<Self, ServerError> {
         config.sim.validate()?;
-        let listener = TcpListener::bind(addr)
-            .map_err(|e| ServerError::Listen { address: addr.to_string(), problem: e.to_string() })?;
-        Ok(Self { listener, config })
+        // One writer per record: a second server (or `fls localize --shm`) on the same record would
+        // feed one vehicle another's positions.
+        let record_lock = config
+            .shm_path
+            .as_deref()
+            .map(|p| fls_core::shm::WriterLock::acquire(p, &format!("fls sim serve --listen {listen}")))
+            .transpose()?;
+        let endpoint = match listen {
+            Listen::Tcp(addr) => {
+                if !addr.ip().is_loopback() {
+                    return Err(ServerError::Listen {
+                        address: addr.to_string(),
+                        problem: "only loopback addresses (127.0.0.1) are served".into(),
+                    });
+                }
+                Endpoint::Tcp(
+                    TcpListener::bind(addr).map_err(|e| ServerError::Listen {
+                        address: addr.to_string(),
+                        problem: e.to_string(),
+                    })?,
+                )
+            }
+            Listen::Serial { device, baud } => {
+                // Reads wait for bytes (a quiet line is no error); writes give up after 200 ms, so a
+                // stalled wire cannot stall the simulation.
+                let (reader, writer) = fls_mavlink::serial::open(
+                    device,
+                    *baud,
+                    Duration::from_secs(3600),
+                    Duration::from_millis(200),
+                )
+                .map_err(|e| ServerError::Listen { address: listen.to_string(), problem: e.to_string() })?;
+                Endpoint::Serial { name: listen.to_string(), ends: Some((reader, writer)) }
+            }
+        };
+        Ok(Self { endpoint, config, _record_lock: record_lock })
     }
 
     /// The bound address (with the port chosen when 0 was asked for).
     ///
     /// # Errors
-    /// The operating system's error.
+    /// The operating system's error; a serial endpoint has no socket address.
     pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
-        self.listener.local_addr()
+        match &self.endpoint {
+            Endpoint::Tcp(l) => l.local_addr(),
+            Endpoint::Serial { name, .. } => {
+                Err(std::io::Error::other(format!("{name} is a serial endpoint, not a socket")))
+            }
+        }
+    }
+
+    /// What the server listens on, as `--listen` spells it (the port chosen for port 0).
+    pub fn endpoint_name(&self) -> String {
+        match &self.endpoint {
+            Endpoint::Tcp(l) => l.local_addr().map_or_else(|e| format!("tcp ({e})"), |a| format!("tcp:{a}")),
+            Endpoint::Serial { name, .. } => name.clone(),
+        }
     }
 
     /// Serves in real time until `stop` is set.
@@ -255,9 +353,12 @@ impl MavlinkServer {
         let vehicle = SimVehicle::with_source(self.config.sim.clone(), Box::new(source))?;
         let (tx, rx) = channel();
         let client: Arc<Mutex<Option<Client>>> = Arc::new(Mutex::new(None));
-        self.listener
-            .set_nonblocking(true)
-            .map_err(|e| ServerError::Listen { address: "listener".into(), problem: e.to_string() })?;
+        let mut endpoint = self.endpoint;
+        if let Endpoint::Tcp(listener) = &endpoint {
+            listener
+                .set_nonblocking(true)
+                .map_err(|e| ServerError::Listen { address: "listener".into(), problem: e.to_string() })?;
+        }
         let events = self.config.events_path.as_deref().map(EventLog::create).transpose()?;
         let mut state = Serve::new(vehicle, shared, self.config, client.clone());
         state.events = events;
@@ -267,10 +368,23 @@ impl MavlinkServer {
         );
         let mut next_id = 0u64;
         while !stop.load(Ordering::SeqCst) {
-            if let Ok((stream, peer)) = self.listener.accept() {
-                next_id += 1;
-                accept(stream, next_id, &client, tx.clone());
-                state.event("client", serde_json::json!({ "id": next_id, "peer": peer.to_string() }));
+            match &mut endpoint {
+                Endpoint::Tcp(listener) => {
+                    if let Ok((stream, peer)) = listener.accept() {
+                        next_id += 1;
+                        accept(stream, next_id, &client, tx.clone());
+                        state.event("client", serde_json::json!({ "id": next_id, "peer": peer.to_string() }));
+                    }
+                }
+                Endpoint::Serial { name, ends } => {
+                    // The wire's other end is the one client, for as long as the server runs.
+                    if let Some((reader, writer)) = ends.take() {
+                        next_id += 1;
+                        *lock(&client) = Some(Client { id: next_id, stream: Box::new(writer), seq: 0 });
+                        spawn_reader(reader, next_id, tx.clone());
+                        state.event("client", serde_json::json!({ "id": next_id, "peer": name.clone() }));
+                    }
+                }
             }
             state.step(&rx)?;
             std::thread::sleep(Duration::from_micros(500));
@@ -292,7 +406,12 @@ fn accept(
     // A stalled client must not stall the simulation.
     let _ = stream.set_write_timeout(Some(Duration::from_millis(200)));
     let Ok(reader) = stream.try_clone() else { return };
-    *lock(client) = Some(Client { id, stream, seq: 0 });
+    *lock(client) = Some(Client { id, stream: Box::new(stream), seq: 0 });
+    spawn_reader(reader, id, tx);
+}
+
+/// Reads the client's frames on a thread of its own, into the server's inbox, until the link ends.
+fn spawn_reader(reader: impl Read + Send + 'static, id: u64, tx: Sender<(u64, MavHeader, MavMessage)>) {
     std::thread::spawn(move || {
         let mut r = fls_mavlink::MavlinkReader::new(reader);
         loop {
@@ -319,8 +438,18 @@ mod tests {
 
     #[test]
     fn listen_addresses_are_loopback_with_or_without_tcp() {
-        assert_eq!(parse_listen("tcp:127.0.0.1:5760").unwrap(), "127.0.0.1:5760".parse().unwrap());
-        assert_eq!(parse_listen("[::1]:5770").unwrap().port(), 5770);
+        assert_eq!(
+            parse_listen("tcp:127.0.0.1:5760").unwrap(),
+            Listen::Tcp("127.0.0.1:5760".parse().unwrap())
+        );
+        assert_eq!(parse_listen("[::1]:5770").unwrap(), Listen::Tcp("[::1]:5770".parse().unwrap()));
+        assert_eq!(
+            parse_listen("serial:/dev/ttyUSB0:115200").unwrap(),
+            Listen::Serial { device: "/dev/ttyUSB0".into(), baud: 115_200 }
+        );
+        for bad in ["serial:/dev/ttyUSB0", "serial::115200", "serial:/dev/x:fast", "serial:/dev/x:12"] {
+            assert!(parse_listen(bad).unwrap_err().starts_with(&format!("{bad:?}")), "{bad}");
+        }
         assert_eq!(
             parse_listen("10.0.0.1:5760").unwrap_err(),
             "\"10.0.0.1:5760\": the simulator serves loopback addresses only (127.0.0.1)"

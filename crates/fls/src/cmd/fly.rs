@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use fls_core::params::MotionLimits;
 use fls_core::Trajectory;
+use fls_offboard::budget::{LinkNeeds, LinkPlan};
 use fls_offboard::camera_source::CameraSource;
 use fls_offboard::flight_record::LogFolder;
 use fls_offboard::link::Address;
@@ -146,6 +147,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let source = PositionSpec::parse(&args.position_source[0], args.camera_config.as_deref(), camera_support)
         .map_err(bad_input)?;
     let led = led_backend(&args.led)?;
+    let link = link_plan(&args, &address, &trajectory, !matches!(source, PositionSpec::None))?;
     if args.dry_run {
         let plan = fls_offboard::preflight::plan_text(
             &trajectory,
@@ -155,6 +157,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
             &args.position_source[0],
         );
         print!("{plan}");
+        println!("\nLink budget ({}):\n{}", link.summary(), link.table());
         return Ok(());
     }
     let (source, camera) = source.open(|config| open_camera_source(config, &args))?;
@@ -166,6 +169,7 @@ pub fn run(args: FlyArgs) -> Result<()> {
         source,
         camera,
         led,
+        link,
     };
     fly(&args, &mission, LogFolder::open(args.log.as_deref())?, vec![craft])
 }
@@ -200,6 +204,19 @@ fn read_checked_trajectory(path: &Path) -> Result<Trajectory> {
 fn fls_limits(args: &FlyArgs) -> Result<MotionLimits> {
     let params = fls_lab::files::read_params(args.params.as_deref())?;
     MotionLimits::from_params(&params).map_err(|e| bad_input(format!("--params: {e}")))
+}
+
+/// The streams of the link at `address`, chosen to fit it (refused, before anything connects, when
+/// nothing does).
+pub(crate) fn link_plan(
+    args: &FlyArgs,
+    address: &Address,
+    trajectory: &Trajectory,
+    forwards_positions: bool,
+) -> Result<LinkPlan> {
+    let params = fls_lab::files::read_params(args.params.as_deref())?;
+    let needs = LinkNeeds::of_flight(trajectory, &params, forwards_positions);
+    LinkPlan::choose(address, &needs).map_err(|e| bad_input(format!("--connect {address}: {e}")))
 }
 
 /// The mission `fls fly` flies.

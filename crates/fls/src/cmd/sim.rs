@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use fls_sim::mavlink_server::{parse_listen, MavlinkServer, ServerConfig};
+
 use fls_sim::SimConfig;
 
 use crate::cmd::sim_options::parse_blackout;
@@ -26,10 +27,12 @@ enum SimCommand {
 /// Arguments of `fls sim serve`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  fls sim serve                                   # tcp:127.0.0.1:5760, like ArduPilot SITL\n  fls sim serve --initial-battery-v 7.55          # battery failsafe\n  fls sim serve --shm none                        # the autopilot's own position source"
+    after_help = "Examples:\n  fls sim serve                                   # tcp:127.0.0.1:5760, like ArduPilot SITL\n  fls sim serve --initial-battery-v 7.55          # battery failsafe\n  fls sim serve --shm none                        # the autopilot's own position source\n  fls sim serve --listen serial:/dev/ttyUSB0:115200   # the drone's UART, 8N1"
 )]
 struct ServeArgs {
-    /// Where to listen: tcp:127.0.0.1:PORT or 127.0.0.1:PORT (loopback only).
+    /// Where to listen: tcp:127.0.0.1:PORT or 127.0.0.1:PORT (loopback only), or serial:DEVICE:BAUD
+    /// (the flight controller's end of a UART, 8N1: a USB serial adapter, or one side of a
+    /// pseudo-terminal pair or relay for `fls fly --connect serial:` on the other).
     #[arg(long, default_value = "tcp:127.0.0.1:5760", value_name = "ADDRESS")]
     listen: String,
     /// Seed of every random process.
@@ -110,11 +113,11 @@ fn serve(args: ServeArgs) -> Result<()> {
         events_path,
         ekf_start_s: args.ekf_start_s,
     };
-    let server = MavlinkServer::bind(addr, config).map_err(|e| bad_input(e.to_string()))?;
+    let server = MavlinkServer::open(&addr, config).map_err(|e| bad_input(e.to_string()))?;
     let stop = super::stop_on_signals()?;
     eprintln!(
-        "fls sim serve: MAVLink 2 on tcp:{}, seed {}, localizer record {}",
-        server.local_addr()?,
+        "fls sim serve: MAVLink 2 on {}, seed {}, localizer record {}",
+        server.endpoint_name(),
         args.seed,
         shm_path.as_ref().map_or("none (internal position source)".to_string(), |p| p.display().to_string())
     );

@@ -52,3 +52,33 @@ pub fn metric_json(flight: &std::path::Path, trajectory: &std::path::Path) -> se
     assert!(o.status.success(), "{}", text(&o));
     serde_json::from_slice(&o.stdout).unwrap()
 }
+
+/// A run's `summary.json`.
+pub fn summary(dir: &std::path::Path) -> serde_json::Value {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Δ_Traj (mm) of the simulator's true path (`fls sim serve -o SIM`'s vicon.json, rewritten every
+/// second: call after the server has run a second past the flight) in the flight's trajectory
+/// window, by `fls metric`.
+pub fn true_delta_traj_mm(
+    sim: &std::path::Path,
+    fly_summary: &serde_json::Value,
+    trajectory: &std::path::Path,
+) -> f64 {
+    let start = fly_summary["start_unix_s"].as_f64().unwrap();
+    let w = &fly_summary["trajectory_window_s"];
+    let window = format!("{}:{}", start + w[0].as_f64().unwrap(), start + w[1].as_f64().unwrap());
+    let m = std::process::Command::new(fls())
+        .args(["metric", "--json", "--window", &window, "--flight"])
+        .arg(sim.join("vicon.json"))
+        .arg("--trajectory")
+        .arg(trajectory)
+        .output()
+        .unwrap();
+    assert!(m.status.success(), "{}", text(&m));
+    let v: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
+    v["delta_traj_mm"].as_f64().unwrap_or_else(|| panic!("no delta_traj_mm in {v}"))
+}

@@ -90,7 +90,9 @@ pub(super) fn run(args: &FlyArgs) -> Result<()> {
     }
     let mut crafts = Vec::with_capacity(fleet.members.len());
     for (m, trajectory) in fleet.members.into_iter().zip(fleet.trajectories) {
+        let link = super::link_plan(args, &m.address, &trajectory, m.shm.is_some())?;
         crafts.push(Craft {
+            link,
             connect: m.connect,
             address: m.address,
             trajectory_name: m.path.display().to_string(),
