@@ -132,4 +132,9 @@ pub trait Vehicle {
     /// Waits until the vehicle clock reads `time_s` (the simulator steps its physics; a real link
     /// sleeps on a monotonic clock while it keeps forwarding localization).
     fn wait_until(&mut self, time_s: f64) -> Result<(), Self::Error>;
+    /// Stops forwarding positions from a source the mission found lying (one that does not move
+    /// as the vehicle is commanded: another vehicle's record, say), so the flight controller falls
+    /// back on its own estimate and failsafes. The default does nothing (a vehicle with no
+    /// forwarded source).
+    fn distrust_position_source(&mut self) {}
 }

@@ -270,17 +270,20 @@ pub enum Ending {
     Failed(String),
 }
 
-fn landed_text(landed: bool) -> &'static str {
-    if landed {
+fn landed_text(report: &MissionReport) -> &'static str {
+    if !report.armed {
+        "never armed: it stayed on the ground"
+    } else if report.landed {
         "landed and disarmed"
     } else {
         "NOT confirmed landed"
     }
 }
 
-/// A failsafe that landed the vehicle is [`Ending::Failsafe`]; one that did not land it a failure.
-fn by_failsafe(message: String, landed: bool) -> Ending {
-    if landed {
+/// A failsafe that landed the vehicle (or kept it from arming) is [`Ending::Failsafe`]; one that
+/// did not land it a failure.
+fn by_failsafe(message: String, report: &MissionReport) -> Ending {
+    if report.landed || !report.armed {
         Ending::Failsafe(message)
     } else {
         Ending::Failed(message)
@@ -288,10 +291,33 @@ fn by_failsafe(message: String, landed: bool) -> Ending {
 }
 
 impl Ending {
+    /// A flight that flew but is implausible (`"verdict": "implausible"` in a summary: Δ_Traj over
+    /// [`crate::summary::IMPLAUSIBLE_DELTA_TRAJ_MM`]) is a failure, not a success.
+    pub fn judged(self, summaries: &[RunSummary]) -> Ending {
+        let Ending::Flown(message) = self else { return self };
+        let off: Vec<String> = summaries
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.verdict.as_deref() == Some("implausible"))
+            .map(|(i, s)| {
+                let who = if summaries.len() > 1 { format!("FLS {}: ", i + 1) } else { String::new() };
+                format!("{who}Δ_Traj {:.0} mm", s.delta_traj_mm.unwrap_or(f64::NAN))
+            })
+            .collect();
+        if off.is_empty() {
+            return Ending::Flown(message);
+        }
+        Ending::Failed(format!(
+            "implausible flight: {} (over {:.0} mm: the flight did not draw its trajectory; is the position source this vehicle's?); {message}",
+            off.join(", "),
+            crate::summary::IMPLAUSIBLE_DELTA_TRAJ_MM
+        ))
+    }
+
     /// How one vehicle's mission ended.
     pub fn of_mission(report: &MissionReport, mission: &MissionConfig) -> Ending {
         let last_v = report.rows.iter().rev().find(|r| r.battery_v.is_finite()).map(|r| r.battery_v);
-        let landed = landed_text(report.landed);
+        let landed = landed_text(report);
         // A lost flight controller outranks whatever the runner noticed first (a silent autopilot
         // also stops the localizer's record in the simulator): say so first.
         if let Some(e) = report.error.as_deref().filter(|e| e.contains("HEARTBEAT")) {
@@ -311,14 +337,21 @@ impl Ending {
                     mission.min_cell_voltage_v,
                     last_v.unwrap_or(f64::NAN),
                 ),
-                report.landed,
+                report,
             ),
             Some(Failsafe::Localization) => by_failsafe(
                 format!(
                     "localization failsafe: no valid position estimate for {} s; {landed}",
                     mission.localization_timeout_s,
                 ),
-                report.landed,
+                report,
+            ),
+            Some(Failsafe::PositionSource) => by_failsafe(
+                format!(
+                    "position-source failsafe: {}; stopped forwarding it and landed on the flight controller's own estimate; {landed}",
+                    report.error.as_deref().unwrap_or("the position source does not follow this vehicle"),
+                ),
+                report,
             ),
             Some(Failsafe::Interrupt) => {
                 Ending::Failed(format!("interrupted by the operator (SIGINT/SIGTERM); {landed}"))
@@ -393,6 +426,7 @@ mod tests {
     fn report(landed: bool, failsafe: Option<Failsafe>, error: Option<&str>) -> MissionReport {
         MissionReport {
             rows: Vec::new(),
+            armed: true,
             landed,
             failsafe,
             error: error.map(String::from),
@@ -408,6 +442,18 @@ mod tests {
             led_commands: Vec::new(),
             lead: crate::tracking::AxisLead::ZERO,
         }
+    }
+
+    #[test]
+    fn a_vehicle_that_never_armed_has_not_landed_and_says_it_stayed_on_the_ground() {
+        let mission = MissionConfig::default();
+        let r = MissionReport { armed: false, ..report(false, Some(Failsafe::Localization), None) };
+        match Ending::of_mission(&r, &mission) {
+            Ending::Failsafe(m) => assert!(m.contains("never armed: it stayed on the ground"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+        let r = MissionReport { armed: false, ..report(false, Some(Failsafe::ArmFailed), None) };
+        assert!(matches!(Ending::of_mission(&r, &mission), Ending::Failed(m) if m.contains("never armed")));
     }
 
     #[test]

@@ -287,9 +287,9 @@ impl Sortie<'_> {
         }
         let record =
             FlyRecord { levers: self.levers.names(), tuning, start_unix_s, truth, link: link.record() };
-        self.log_flight(None, &self.log.dir, &report, &trajectory, &texts, &record)?;
+        let summary = self.log_flight(None, &self.log.dir, &report, &trajectory, &texts, &record)?;
         closed.map_err(|e| step(None, "closing the link", e))?;
-        Ok(Ending::of_mission(&report, self.mission))
+        Ok(Ending::of_mission(&report, self.mission).judged(std::slice::from_ref(&summary)))
     }
 
     fn fly_several(self, crafts: Vec<Craft>) -> Result<Ending, SortieError> {
@@ -353,6 +353,7 @@ impl Sortie<'_> {
         let closing: Vec<_> =
             vehicles.into_iter().map(|v| (v.statustexts(), v.truth_stats(), v.close())).collect();
         let names = self.levers.names();
+        let mut summaries = Vec::with_capacity(k);
         for (i, ((r, t), tuning)) in report.reports.iter().zip(&trajectories).zip(tunings).enumerate() {
             let (texts, truth, _) = &closing[i];
             let record = FlyRecord {
@@ -362,13 +363,13 @@ impl Sortie<'_> {
                 truth: *truth,
                 link: links[i].clone(),
             };
-            self.log_flight(Some(i + 1), &dirs[i], r, t, texts, &record)?;
+            summaries.push(self.log_flight(Some(i + 1), &dirs[i], r, t, texts, &record)?);
         }
         write_fleet_summary(&self.log.dir, &report, &members, start_unix_s)?;
         for (i, (_, _, closed)) in closing.into_iter().enumerate() {
             closed.map_err(|e| step(Some(i + 1), "closing the link", e))?;
         }
-        Ok(Ending::of_fleet(&report))
+        Ok(Ending::of_fleet(&report).judged(&summaries))
     }
 
     /// Writes one vehicle's flight log and summary into `dir`, and says so.
@@ -380,10 +381,10 @@ impl Sortie<'_> {
         trajectory: &Trajectory,
         statustexts: &[String],
         record: &FlyRecord,
-    ) -> Result<(), SortieError> {
+    ) -> Result<RunSummary, SortieError> {
         let summary = write_flight_log(dir, report, trajectory, statustexts, record)?;
         (self.progress)(Progress::Logged { fls, summary: &summary, dir });
-        Ok(())
+        Ok(summary)
     }
 
     /// Sets the flight-controller parameters of the levers (`gains`) before arming.

@@ -91,6 +91,10 @@ pub struct RunSummary {
     pub letter: String,
     /// Δ_Traj, paper form (DESIGN §6), mm; `null` when no row was logged in `phase == trajectory`.
     pub delta_traj_mm: Option<f64>,
+    /// `implausible` when Δ_Traj exceeds [`IMPLAUSIBLE_DELTA_TRAJ_MM`] (a flight that far off its
+    /// drawing is no result, whatever else went right), `ok` otherwise; absent without a Δ_Traj.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<String>,
     /// Δ_Traj, lit form (DESIGN §6), mm; `null` when the LED was never on.
     pub delta_traj_lit_mm: Option<f64>,
     /// How Δ_Traj was computed: `points` (nearest setpoint) with centroid alignment.
@@ -105,7 +109,11 @@ pub struct RunSummary {
     pub repeats: u32,
     /// Passes flown to their end.
     pub passes_completed: u32,
-    /// On the ground and disarmed at the end.
+    /// Whether the vehicle armed (`false`: the flight stopped before it left the ground).
+    #[serde(default = "default_true")]
+    pub armed: bool,
+    /// Armed, flew, and was confirmed on the ground and disarmed at the end (`false` for a
+    /// vehicle that never armed).
     pub landed: bool,
     /// `null`, or why the mission ended early (`battery`, `localization`, `interrupt`, …).
     pub failsafe: Option<String>,
@@ -298,15 +306,32 @@ pub fn log_context(
     }
 }
 
+/// A flight whose Δ_Traj exceeds this, mm, is `"verdict": "implausible"`: ten times the paper's
+/// worst letter's flown error (56 mm) would be 0.56 m, larger than the letters themselves; fls
+/// flies every letter under 15 mm in the simulator and the paper under 60 mm, so 100 mm is past
+/// any flight that drew its letter.
+pub const IMPLAUSIBLE_DELTA_TRAJ_MM: f64 = 100.0;
+
+/// The verdict on a Δ_Traj (see [`RunSummary::verdict`]).
+pub fn verdict_of(delta_traj_mm: Option<f64>) -> Option<String> {
+    delta_traj_mm.map(|d| if d > IMPLAUSIBLE_DELTA_TRAJ_MM { "implausible" } else { "ok" }.to_string())
+}
+
+fn default_true() -> bool {
+    true
+}
+
 /// Builds the summary of one flown letter. Δ_Traj is computed from the report's rows (true
 /// positions) exactly as `fls metric` computes it; a form with no samples is `None`.
 pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunContext) -> RunSummary {
     let m = &trajectory.meta;
+    let delta = delta_traj_mm(&report.rows, trajectory).ok();
     RunSummary {
         format: SUMMARY_FORMAT.into(),
         version: SUMMARY_VERSION,
         letter: context.letter.clone(),
-        delta_traj_mm: delta_traj_mm(&report.rows, trajectory).ok(),
+        delta_traj_mm: delta,
+        verdict: verdict_of(delta),
         delta_traj_lit_mm: delta_traj_lit_mm(&report.rows, trajectory).ok(),
         delta_traj_target: TargetShape::Points,
         illumination_s: report.illumination_s,
@@ -314,6 +339,7 @@ pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunC
         flight_s: report.flight_s,
         repeats: report.repeats,
         passes_completed: report.passes_completed,
+        armed: report.armed,
         landed: report.landed,
         failsafe: report.failsafe.map(|f| f.as_str().to_string()),
         error: report.error.clone(),

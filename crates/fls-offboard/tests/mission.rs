@@ -33,6 +33,8 @@ struct Mock {
     last_fix_s: Option<f64>,
     arm_failures: u32,
     takeoff_stuck: bool,
+    /// The climb stops at this height, m (a takeoff that rises but never reaches its altitude).
+    takeoff_ceiling_m: Option<f64>,
     /// The clock never advances (a broken vehicle): the runner must still finish.
     frozen: bool,
     /// (time, setpoint, LED on when sent)
@@ -56,6 +58,7 @@ impl Mock {
             last_fix_s: None,
             arm_failures: 0,
             takeoff_stuck: false,
+            takeoff_ceiling_m: None,
             frozen: false,
             sent: Vec::new(),
             led: LedCommand::OFF,
@@ -87,8 +90,9 @@ impl Mock {
                     let v = sp.velocity_mps + (sp.position_m - self.pos) / 0.1;
                     self.pos += v * dt;
                 } else if let Some(alt) = self.takeoff_alt {
-                    if !self.takeoff_stuck && -self.pos.z < alt {
-                        self.pos.z = (self.pos.z - 0.5 * dt).max(-alt);
+                    let top = self.takeoff_ceiling_m.map_or(alt, |c| c.min(alt));
+                    if !self.takeoff_stuck && -self.pos.z < top {
+                        self.pos.z = (self.pos.z - 0.5 * dt).max(-top);
                         self.landed = false;
                     }
                 }
@@ -403,6 +407,25 @@ fn golden_n_summary_has_small_delta_traj() {
     let back: fls_offboard::summary::RunSummary = serde_json::from_str(&text).unwrap();
     assert_eq!(back, s);
     assert!(!dir.path().join("summary.json.tmp").exists());
+
+    // A good flight's verdict is `ok`; one whose Δ_Traj is over 100 mm is implausible, and a
+    // flight that flew all its passes and landed is then a failure, not a success.
+    use fls_offboard::flight_record::Ending;
+    assert_eq!(s.verdict.as_deref(), Some("ok"));
+    assert_eq!(value["verdict"], "ok");
+    let flown = || Ending::Flown("flew 3 pass(es) and landed".into());
+    assert_eq!(flown().judged(std::slice::from_ref(&s)), flown());
+    let off = fls_offboard::summary::RunSummary {
+        delta_traj_mm: Some(799.5),
+        verdict: fls_offboard::summary::verdict_of(Some(799.5)),
+        ..s.clone()
+    };
+    assert_eq!(off.verdict.as_deref(), Some("implausible"));
+    match flown().judged(&[s.clone(), off]) {
+        Ending::Failed(m) => assert!(m.starts_with("implausible flight: FLS 2: Δ_Traj 800 mm"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(fls_offboard::summary::verdict_of(None), None);
 }
 
 #[test]
@@ -492,17 +515,32 @@ fn arming_that_never_succeeds_stays_on_the_ground() {
     mock.arm_failures = 100;
     let r = fly(&t, &mut mock, MissionConfig { arm_attempts: 3, ..Default::default() });
     assert_eq!(r.failsafe, Some(Failsafe::ArmFailed));
-    assert!(r.landed);
+    // It never armed: on the ground, but not "landed" (nothing flew).
+    assert!(!r.landed && !r.armed);
     assert!(r.rows.iter().all(|row| row.phase == Phase::Ground));
     assert_eq!(r.setpoints_sent, 0);
     assert_eq!(r.flight_s, 0.0);
 }
 
 #[test]
-fn takeoff_that_never_reaches_altitude_times_out_and_lands() {
+fn a_takeoff_whose_estimate_does_not_rise_is_a_position_source_failsafe() {
     let t = small_letter();
     let mut mock = Mock::new();
     mock.takeoff_stuck = true;
+    let r = fly(&t, &mut mock, MissionConfig::default());
+    assert_eq!(r.failsafe, Some(Failsafe::PositionSource));
+    assert!(r.error.as_deref().unwrap().contains("rose 0.00 m in the 1.5 s"), "{:?}", r.error);
+    assert!(r.landed && !mock.armed);
+    // Caught 1.5 s after the takeoff command, not at the 15 s timeout.
+    let takeoff_rows = r.rows.iter().filter(|row| row.phase == Phase::Takeoff).count();
+    assert!((takeoff_rows as f64 - 1.5 * 120.0).abs() <= 2.0, "{takeoff_rows}");
+}
+
+#[test]
+fn takeoff_that_never_reaches_altitude_times_out_and_lands() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    mock.takeoff_ceiling_m = Some(0.5);
     let r = fly(&t, &mut mock, MissionConfig { takeoff_timeout_s: 5.0, ..Default::default() });
     assert_eq!(r.failsafe, Some(Failsafe::TakeoffTimeout));
     assert!(r.landed && !mock.armed);
@@ -518,7 +556,8 @@ fn a_vehicle_whose_clock_stalls_cannot_hang_the_runner() {
     mock.frozen = true;
     mock.last_fix_s = Some(100.0);
     let r = fly(&t, &mut mock, MissionConfig::default());
-    assert_eq!(r.failsafe, Some(Failsafe::TakeoffTimeout));
+    // Its frozen clock freezes its position too: the takeoff check finds it not rising.
+    assert_eq!(r.failsafe, Some(Failsafe::PositionSource));
     assert!(!r.landed);
 }
 
@@ -529,7 +568,8 @@ fn no_position_estimate_before_takeoff_never_arms() {
     mock.blackout = Some((-1.0, 1000.0));
     let r = fly(&t, &mut mock, MissionConfig { preflight_timeout_s: 2.0, ..Default::default() });
     assert_eq!(r.failsafe, Some(Failsafe::Localization));
-    assert!(r.landed && r.arm_attempts == 0 && !mock.armed);
+    // It never armed, so it did not land: it stayed on the ground.
+    assert!(!r.landed && !r.armed && r.arm_attempts == 0 && !mock.armed);
 }
 
 #[test]

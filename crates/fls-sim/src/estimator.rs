@@ -99,6 +99,8 @@ pub struct Estimator {
     loop_dt_s: f64,
     fixes_fused: u64,
     last_fusion_s: Option<f64>,
+    /// When a height fix alone was last fused, s.
+    last_height_fusion_s: Option<f64>,
 }
 
 impl Estimator {
@@ -115,6 +117,7 @@ impl Estimator {
             loop_dt_s,
             fixes_fused: 0,
             last_fusion_s: None,
+            last_height_fusion_s: None,
         }
     }
 
@@ -176,10 +179,34 @@ impl Estimator {
         if interval + 1e-9 < self.config.min_fusion_interval_s {
             return false;
         }
-        let t = interval.min(0.2);
+        self.correct(fix_ned_m, interval, [true; 3]);
+        self.last_fusion_s = Some(now_s);
+        self.fixes_fused += 1;
+        true
+    }
+
+    /// Fuses a height fix alone (NED z, m; the rangefinder while no full fix comes), on its own
+    /// fusion interval; does nothing before the first full fix has initialised the estimate.
+    pub fn fuse_height(&mut self, z_ned_m: f64, now_s: f64) -> bool {
+        if self.last_fusion_s.is_none() {
+            return false;
+        }
+        let interval = self.last_height_fusion_s.map_or(self.config.min_fusion_interval_s, |t| now_s - t);
+        if interval + 1e-9 < self.config.min_fusion_interval_s {
+            return false;
+        }
+        let fix = Point3::new(0.0, 0.0, z_ned_m);
+        self.correct(&fix, interval, [false, false, true]);
+        self.last_height_fusion_s = Some(now_s);
+        true
+    }
+
+    /// The correction of the axes in `axes` towards `fix_ned_m`, `interval_s` after the last one.
+    fn correct(&mut self, fix_ned_m: &Point3<f64>, interval_s: f64, axes: [bool; 3]) {
+        let t = interval_s.min(0.2);
         let n = self.history.len();
         let delayed = self.history[(self.head + 1) % n];
-        let innovation = fix_ned_m - delayed;
+        let innovation = Vector3::from_fn(|i, _| if axes[i] { fix_ned_m[i] - delayed[i] } else { 0.0 });
         let gains = |w: f64| Vector3::new(3.0 * w * t, 3.0 * w * w * t, w * w * w * t);
         let g_xy = gains(self.config.bandwidth_xy_radps);
         let g_z = gains(self.config.bandwidth_z_radps);
@@ -193,9 +220,6 @@ impl Estimator {
         for h in &mut self.history {
             *h += dp;
         }
-        self.last_fusion_s = Some(now_s);
-        self.fixes_fused += 1;
-        true
     }
 }
 

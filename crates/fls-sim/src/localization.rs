@@ -58,6 +58,11 @@ pub trait LocalizationSource {
     fn rate_hz(&self) -> f64;
     /// The name logged as `localization` (`truth`, `camera`).
     fn name(&self) -> &'static str;
+    /// A height fix (NED z, m) from a sensor of its own (the FLS's rangefinder) while `poll` gives
+    /// no full fixes, fused into the height alone. Default: none.
+    fn poll_height(&mut self, _truth: &TruthSample) -> Option<f64> {
+        None
+    }
 }
 
 /// Settings of [`TruthWithNoise`].

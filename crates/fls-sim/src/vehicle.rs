@@ -354,6 +354,9 @@ impl SimVehicle {
             if let Some(fix) = self.source.poll(&truth) {
                 self.in_flight.push_back(fix);
             }
+            if let Some(z) = self.source.poll_height(&truth) {
+                self.fc.fuse_height(z);
+            }
         }
         let now = self.time_s();
         while let Some(fix) = self.in_flight.front().copied() {
@@ -379,6 +382,9 @@ impl SimVehicle {
             battery_a: b.current_a,
             battery_resistance_ohm: b.spec.resistance_ohm,
         };
+        let lost =
+            self.last_fix_arrival_s.is_none_or(|t| now - t > crate::flight_controller::POSITION_LOST_S);
+        self.fc.set_position_lost(lost);
         self.actuators = self.fc.update(&sensors);
     }
 

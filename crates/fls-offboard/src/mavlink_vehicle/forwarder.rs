@@ -18,7 +18,7 @@ use crate::budget::{PositionMessage, PositionPacer};
 use crate::odometry::{FcAttitude, PositionSource, ODOMETRY_QUALITY_VALID, ODOMETRY_RESET_GAP_S};
 
 /// What the forwarder sends.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) struct PositionStream {
     /// Source reads a second.
     pub(crate) rate_hz: f64,
@@ -26,6 +26,8 @@ pub(crate) struct PositionStream {
     pub(crate) message: PositionMessage,
     /// The stream's byte budget, B/s (`None`: no limit).
     pub(crate) budget_bps: Option<f64>,
+    /// Set when the source is not to be trusted any more: nothing more is sent.
+    pub(crate) cut: std::sync::Arc<AtomicBool>,
 }
 
 /// Reads the source at the stream's rate (tick k due k/rate after `start`, so the stream does not
@@ -61,6 +63,9 @@ pub(crate) fn odometry_loop(
         };
         source.observe_attitude(attitude);
         let Some(sample) = source.poll() else { continue };
+        if stream.cut.load(std::sync::atomic::Ordering::SeqCst) {
+            continue;
+        }
         let now_s = start.elapsed().as_secs_f64();
         // After a gap the localizer may have re-acquired somewhere else: count a reset, so the
         // EKF takes the next position as a jump instead of fusing it as a fast motion

@@ -205,6 +205,8 @@ pub struct MavlinkVehicle {
     threads: Vec<JoinHandle<()>>,
     led: Box<dyn Led>,
     has_source: bool,
+    /// Set when the mission found the source lying: the forwarder sends nothing more.
+    source_cut: Arc<AtomicBool>,
     battery_cells: u32,
     tlog: Option<Arc<Tlog>>,
     truth: truth::TrueTrack,
@@ -280,12 +282,15 @@ impl MavlinkVehicle {
             threads.push(std::thread::spawn(move || heartbeat_loop(&outbox, &stop)));
         }
         let has_source = source.is_some();
+        let source_cut = Arc::new(AtomicBool::new(false));
         if let Some(source) = source {
             let (outbox, telemetry, stop) = (outbox.clone(), telemetry.clone(), stop.clone());
+            let cut = source_cut.clone();
             let stream = forwarder::PositionStream {
                 rate_hz: config.odometry_rate_hz,
                 message: config.position_message,
                 budget_bps: config.position_budget_bps,
+                cut,
             };
             threads.push(std::thread::spawn(move || {
                 odometry_loop(source, stream, start, &outbox, &telemetry, &stop);
@@ -300,6 +305,7 @@ impl MavlinkVehicle {
             threads,
             led,
             has_source,
+            source_cut,
             battery_cells: 2,
             tlog,
             truth: Default::default(),
@@ -708,6 +714,10 @@ impl Vehicle for MavlinkVehicle {
             // ArduCopter disarms itself after touchdown in LAND (LAND_DISARM), so disarmed is down.
             landed: !t.armed,
         })
+    }
+
+    fn distrust_position_source(&mut self) {
+        self.source_cut.store(true, Ordering::SeqCst);
     }
 
     fn wait_until(&mut self, time_s: f64) -> Result<(), MavlinkError> {

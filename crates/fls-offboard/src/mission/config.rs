@@ -54,6 +54,21 @@ pub struct MissionConfig {
     pub battery_low_for_s: f64,
     /// Position-estimate age that triggers the localization failsafe, s (DESIGN §5: 1 s). Default 1.
     pub localization_timeout_s: f64,
+    /// The position source's check at takeoff: this long after the takeoff command, s, the
+    /// estimate must be `source_rise_m` above where it was, else the source is not this vehicle's
+    /// (failsafe `position_source`). Default 1.5: the simulated FLS's estimate is 0.4 m up by
+    /// then; one fed a resting vehicle's record, 0.1 m (its IMU's share), while the vehicle itself
+    /// climbs faster and faster.
+    pub source_rise_s: f64,
+    /// See `source_rise_s`, m. Default 0.2.
+    pub source_rise_m: f64,
+    /// In the air after the takeoff, the estimate farther than this from the setpoint, m, for
+    /// `source_follow_s` means the source does not follow the vehicle (failsafe
+    /// `position_source`). Default 0.5 (tracking errors are centimetres; a lead of 0.2 s at
+    /// 0.75 m/s is 0.15 m).
+    pub source_follow_m: f64,
+    /// See `source_follow_m`, s. Default 1.
+    pub source_follow_s: f64,
     /// The tracking levers: a dark rehearsal pass and a per-axis lead (crate::tracking). Default
     /// none (the paper's mission).
     pub tracking: TrackingConfig,
@@ -89,6 +104,10 @@ impl Default for MissionConfig {
             min_cell_voltage_v: 3.7,
             battery_low_for_s: 0.5,
             localization_timeout_s: 1.0,
+            source_rise_s: 1.5,
+            source_rise_m: 0.2,
+            source_follow_m: 0.5,
+            source_follow_s: 1.0,
             tracking: TrackingConfig::default(),
             start_at_s: None,
             last_pass_return: false,
@@ -170,6 +189,10 @@ impl MissionConfig {
             "must be in (0, 1]",
         )?;
         check(pos(self.takeoff_timeout_s), "takeoff_timeout_s", self.takeoff_timeout_s, "must be positive")?;
+        check(pos(self.source_rise_s), "source_rise_s", self.source_rise_s, "must be positive")?;
+        check(pos(self.source_rise_m), "source_rise_m", self.source_rise_m, "must be positive")?;
+        check(pos(self.source_follow_m), "source_follow_m", self.source_follow_m, "must be positive")?;
+        check(pos(self.source_follow_s), "source_follow_s", self.source_follow_s, "must be positive")?;
         check(pos(self.land_timeout_s), "land_timeout_s", self.land_timeout_s, "must be positive")?;
         check(
             pos(self.preflight_timeout_s),

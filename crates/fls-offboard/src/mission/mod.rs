@@ -167,6 +167,10 @@ impl<'o> MissionRunner<'o> {
             lead: AxisLead::ZERO,
             outer: OuterState::default(),
             last_send_s: None,
+            source_fault: None,
+            source_off_since: None,
+            source_track: std::collections::VecDeque::new(),
+            source_stale_since: None,
         };
         let mut failsafe = None;
         let mut error = None;
@@ -184,6 +188,11 @@ impl<'o> MissionRunner<'o> {
                 member.raise_alarm();
             }
         }
+        if failsafe == Some(Failsafe::PositionSource) {
+            // Land on the flight controller's own estimate, not on the lying source.
+            flight.vehicle.distrust_position_source();
+            error = error.or(flight.source_fault.take());
+        }
         let landed = flight.finish(&mut failsafe, &mut error);
         let end_s = flight.last_state.as_ref().map_or(flight.t0_s, |s| s.time_s);
         let flight_s = match (flight.armed_at_s, flight.disarmed_at_s) {
@@ -195,6 +204,7 @@ impl<'o> MissionRunner<'o> {
         let pass_setpoints = trajectory.fragments.iter().filter(|f| f.state != SegmentState::Return);
         let illumination_s = pass_setpoints.map(|f| f.positions.len()).sum::<usize>() as f64 * tau;
         Ok(MissionReport {
+            armed: flight.armed_at_s.is_some(),
             landed,
             failsafe,
             error,
@@ -286,7 +296,8 @@ fn move_stream(
 
 impl<V: Vehicle> Flight<'_, '_, V> {
     /// Lands whatever happened, unless the vehicle never left the ground, then stays a moment on
-    /// the ground; whether it ended landed. A landing that times out or loses the link adds its
+    /// the ground; whether it armed, flew and was confirmed landed (a vehicle that never armed has
+    /// not landed). A landing that times out or loses the link adds its
     /// failsafe (and the link's message) when none came before.
     fn finish(&mut self, failsafe: &mut Option<Failsafe>, error: &mut Option<String>) -> bool {
         let airborne = self.armed_at_s.is_some();
@@ -306,9 +317,10 @@ impl<V: Vehicle> Flight<'_, '_, V> {
                 }
             }
         } else {
-            true
+            // Never armed: it stayed on the ground, but nothing flew, so nothing landed.
+            false
         };
-        if landed {
+        if landed || !airborne {
             // A short stretch on the ground after the disarm (or before giving up on the ground).
             if let Err(Stop::Link(message)) = self.ground_for(self.cfg.ground_s) {
                 *error = error.take().or(Some(message));
@@ -319,6 +331,14 @@ impl<V: Vehicle> Flight<'_, '_, V> {
 }
 
 struct Flight<'a, 'o, V: Vehicle> {
+    /// Why the position source was found lying ([`Failsafe::PositionSource`]).
+    source_fault: Option<String>,
+    /// Since when the estimate has been farther than `source_follow_m` from the setpoint.
+    source_off_since: Option<f64>,
+    /// The estimate and the setpoint (letter frame) over the last 2·`source_follow_s`.
+    source_track: std::collections::VecDeque<(f64, Point3<f64>, Point3<f64>)>,
+    /// Since when the estimate has not changed at all (stale telemetry).
+    source_stale_since: Option<f64>,
     vehicle: &'a mut V,
     cfg: &'a MissionConfig,
     interrupt: Option<&'a AtomicBool>,
@@ -355,6 +375,13 @@ struct Flight<'a, 'o, V: Vehicle> {
     outer: OuterState,
     last_send_s: Option<f64>,
 }
+
+/// The least horizontal move of the setpoint, m, over which the estimate must be seen to follow.
+pub const SOURCE_MOVE_MIN_M: f64 = 0.1;
+/// The least share of the setpoint's move, over the same window, that the estimate must make.
+pub const SOURCE_MOVE_SHARE: f64 = 0.3;
+/// An estimate unchanged this long, s, is stale: the position-source checks wait for news.
+const STALE_ESTIMATE_S: f64 = 0.25;
 
 fn link<E: std::error::Error>(what: &str) -> impl FnOnce(E) -> Stop + '_ {
     move |e| Stop::Link(format!("{what}: {e}"))
@@ -433,9 +460,73 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             self.battery_low_since = None;
         }
         match state.position_estimate_age_s {
-            Some(age) if age <= self.cfg.localization_timeout_s => Ok(()),
-            _ => Err(Stop::Failsafe(Failsafe::Localization)),
+            Some(age) if age <= self.cfg.localization_timeout_s => {}
+            _ => return Err(Stop::Failsafe(Failsafe::Localization)),
         }
+        self.check_source_follows(state)
+    }
+
+    /// After the takeoff: an estimate that does not move as the setpoints do, or stays far from
+    /// them, means the positions forwarded are not this vehicle's (failsafe `position_source`).
+    ///
+    /// Horizontally, over the last `source_follow_s`·2 s: when the setpoint moved at least
+    /// [`SOURCE_MOVE_MIN_M`] and the estimate less than [`SOURCE_MOVE_SHARE`] of that, the
+    /// estimate is not following — a flight controller chasing a setpoint it never sees itself
+    /// reach flies away; the distance alone would not show it (the stuck estimate can sit within
+    /// centimetres of a slow setpoint).
+    fn check_source_follows(&mut self, state: &VehicleState) -> Result<(), Stop> {
+        if !matches!(self.phase, Phase::Approach | Phase::Hold | Phase::Trajectory | Phase::Return) {
+            self.source_off_since = None;
+            self.source_track.clear();
+            return Ok(());
+        }
+        let est = letter_from_ned(&state.position_ned_m, self.alt());
+        // An estimate that stopped changing altogether is stale telemetry (a flight controller gone
+        // silent: the heartbeat check's to judge), not a source that lies.
+        if self.source_track.back().is_some_and(|b| b.1 == est) {
+            let since = *self.source_stale_since.get_or_insert(state.time_s);
+            if state.time_s - since > STALE_ESTIMATE_S {
+                self.source_track.clear();
+                self.source_off_since = None;
+            }
+            return Ok(());
+        }
+        self.source_stale_since = None;
+        let window_s = 2.0 * self.cfg.source_follow_s;
+        self.source_track.push_back((state.time_s, est, self.sp_letter));
+        while self.source_track.front().is_some_and(|f| state.time_s - f.0 > window_s) {
+            self.source_track.pop_front();
+        }
+        if let Some(&(t0, est0, sp0)) = self.source_track.front() {
+            let horizontal = |a: Point3<f64>, b: Point3<f64>| (a.x - b.x).hypot(a.y - b.y);
+            let (sp_moved, est_moved) = (horizontal(self.sp_letter, sp0), horizontal(est, est0));
+            if state.time_s - t0 >= window_s - 1e-6
+                && sp_moved >= SOURCE_MOVE_MIN_M
+                && est_moved < SOURCE_MOVE_SHARE * sp_moved
+            {
+                self.source_fault = Some(format!(
+                    "the setpoint moved {sp_moved:.2} m across in {window_s:.1} s and the position estimate {est_moved:.3} m: \
+                     the position source does not follow this vehicle"
+                ));
+                return Err(Stop::Failsafe(Failsafe::PositionSource));
+            }
+        }
+        let off = (est - self.sp_letter).norm();
+        if off <= self.cfg.source_follow_m {
+            self.source_off_since = None;
+            return Ok(());
+        }
+        let since = *self.source_off_since.get_or_insert(state.time_s);
+        if state.time_s - since >= self.cfg.source_follow_s {
+            self.source_fault = Some(format!(
+                "the position estimate stayed {off:.2} m from the setpoint for {:.1} s (at most {:.2} m): \
+                 the position source does not follow this vehicle",
+                state.time_s - since,
+                self.cfg.source_follow_m
+            ));
+            return Err(Stop::Failsafe(Failsafe::PositionSource));
+        }
+        Ok(())
     }
 
     /// Logs ticks in the current phase for `duration_s`.

@@ -28,11 +28,15 @@ pub enum Failsafe {
     /// The vehicle was not holding at the trajectory's start by `start_at_s` (several FLSs start
     /// together; one that is late would break the timed plan).
     LateStart,
+    /// The position estimate does not move as the vehicle is commanded: it did not rise during
+    /// the takeoff, or it stayed far from the setpoints. Its source may belong to another vehicle;
+    /// forwarding stops and the vehicle lands.
+    PositionSource,
 }
 
 impl Failsafe {
     /// The reason as written in `summary.json`: `battery`, `localization`, `interrupt`,
-    /// `arm_failed`, `takeoff_timeout`, `land_timeout`, `link`, `late_start`.
+    /// `arm_failed`, `takeoff_timeout`, `land_timeout`, `link`, `late_start`, `position_source`.
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Battery => "battery",
@@ -43,6 +47,7 @@ impl Failsafe {
             Self::LandTimeout => "land_timeout",
             Self::Link => "link",
             Self::LateStart => "late_start",
+            Self::PositionSource => "position_source",
         }
     }
 }
@@ -66,7 +71,9 @@ pub struct MissionReport {
     /// `fls_core::flight_log::write_flight_csv`.
     #[serde(skip)]
     pub rows: Vec<FlightRow>,
-    /// On the ground and disarmed at the end.
+    /// Whether the vehicle armed (a mission stopped before arming has not flown).
+    pub armed: bool,
+    /// Armed, flew, and was confirmed on the ground and disarmed at the end.
     pub landed: bool,
     /// Why the mission ended early, or `None` when it flew all passes and landed.
     pub failsafe: Option<Failsafe>,

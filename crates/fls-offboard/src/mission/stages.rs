@@ -64,11 +64,37 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         self.checks = Checks::Air;
         self.phase = Phase::Takeoff;
         self.sp_letter = hover_letter;
+        let ground_alt = self.last_state.as_ref().map_or(0.0, |s| -s.position_ned_m.z);
         self.vehicle.takeoff(self.alt()).map_err(link("take off"))?;
         let reached = self.alt() * cfg.takeoff_reached_fraction;
-        match self.wait_for(cfg.takeoff_timeout_s, |s| -s.position_ned_m.z >= reached)? {
-            Some(state) => Ok(state),
-            None => Err(Stop::Failsafe(Failsafe::TakeoffTimeout)),
+        let commanded_s = self.next_log_time();
+        let deadline = commanded_s + cfg.takeoff_timeout_s;
+        let mut checked = false;
+        loop {
+            let state = self.tick()?;
+            let alt = -state.position_ned_m.z;
+            if alt >= reached {
+                return Ok(state);
+            }
+            // A climbing vehicle whose estimate stays on the ground is flown on positions that are
+            // not its own: every second more it climbs on, faster (its controller winds up).
+            if !checked && self.next_log_time() >= commanded_s + cfg.source_rise_s {
+                checked = true;
+                if alt - ground_alt >= cfg.source_rise_m {
+                    continue;
+                }
+                self.source_fault = Some(format!(
+                    "the position estimate rose {:.2} m in the {:.1} s after the takeoff command (at least {:.2} m expected): \
+                     the position source does not follow this vehicle (or the vehicle does not climb)",
+                    alt - ground_alt,
+                    cfg.source_rise_s,
+                    cfg.source_rise_m
+                ));
+                return Err(Stop::Failsafe(Failsafe::PositionSource));
+            }
+            if self.next_log_time() >= deadline {
+                return Err(Stop::Failsafe(Failsafe::TakeoffTimeout));
+            }
         }
     }
 

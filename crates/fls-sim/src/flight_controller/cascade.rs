@@ -156,6 +156,14 @@ impl FlightController {
         let dt = self.dt_s;
         let pos_ne = Vector2::new(est_p.x, est_p.y);
         let vel_ne = Vector2::new(est_v.x, est_v.y);
+        if self.mode == FlightMode::Land && self.position_lost {
+            // Level, no position control; the targets follow the estimate for when fixes return.
+            self.pos_target_ne = pos_ne;
+            self.vel_desired_ne = Vector2::zeros();
+            self.accel_desired_ne = Vector2::zeros();
+            self.vel_pid_ne.reset();
+            return (0.0, 0.0);
+        }
         let mut vel_target = sqrt_controller_2d(self.pos_target_ne - pos_ne, p.pos_xy_p, p.accel_xy_mps2, dt);
         vel_target = limit_length(vel_target, p.speed_xy_mps) + self.vel_desired_ne;
         let accel_pid = self.vel_pid_ne.update(vel_target, vel_ne, dt, self.accel_limit_ne);

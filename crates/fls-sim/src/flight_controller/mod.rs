@@ -104,6 +104,9 @@ pub struct FcTelemetry {
     pub land_complete: bool,
 }
 
+/// Seconds without a position fix after which the controller counts its position as lost.
+pub const POSITION_LOST_S: f64 = 1.0;
+
 /// The flight controller.
 #[derive(Debug, Clone)]
 pub struct FlightController {
@@ -114,6 +117,8 @@ pub struct FlightController {
     guided: GuidedSub,
     land_complete: bool,
     land_counter_s: f64,
+    /// No position fix for [`POSITION_LOST_S`]: LAND flies level, without position control.
+    position_lost: bool,
     estimator: Estimator,
     // Guided command (extrapolated each loop).
     cmd_pos_ned: Point3<f64>,
@@ -177,6 +182,7 @@ impl FlightController {
             armed: false,
             guided: GuidedSub::Idle,
             land_complete: true,
+            position_lost: false,
             land_counter_s: 0.0,
             estimator,
             cmd_pos_ned: Point3::origin(),
@@ -393,6 +399,11 @@ impl FlightController {
         self.estimator.fuse(position_ned_m, self.time_s)
     }
 
+    /// Fuses a height fix (NED z, m) alone: the rangefinder while there is no full fix.
+    pub fn fuse_height(&mut self, z_ned_m: f64) -> bool {
+        self.estimator.fuse_height(z_ned_m, self.time_s)
+    }
+
     fn disarm(&mut self) {
         self.armed = false;
         self.mode = FlightMode::Disarmed;
@@ -449,6 +460,14 @@ impl FlightController {
         for pid in &mut self.rate_pid {
             pid.reset();
         }
+    }
+
+    /// Tells the controller whether its estimate still has position fixes: without them for
+    /// [`POSITION_LOST_S`], LAND descends level with no horizontal position control, as
+    /// ArduCopter's LAND does without a position estimate (`mode_land.cpp`: `nogps_run`, the
+    /// pilot's lean only, and there is no pilot here), instead of chasing a dead-reckoned position.
+    pub fn set_position_lost(&mut self, lost: bool) {
+        self.position_lost = lost;
     }
 
     /// One loop: estimator, mode logic, cascade, mixer. Returns the four actuator outputs (0–1),

@@ -201,7 +201,19 @@ struct ServerSource {
     localizer: TruthWithNoise,
     shared: Arc<Mutex<SourceShared>>,
     internal_only: bool,
+    /// `EK3_SRC1_POSZ` 2: the EKF's height is the rangefinder's, not ExternalNav's z.
+    rangefinder_height: bool,
+    /// The rangefinder stand-in's last height, NED z, m: the built-in localizer's (truth plus its
+    /// noise), as fresh as its last fix.
+    last_height_ned_m: Option<f64>,
+    /// The rangefinder stand-in's height not yet handed out alone ([`LocalizationSource::poll_height`]).
+    fresh_height: Option<f64>,
+    /// When the last ExternalNav fix was handed to the EKF, simulation s.
+    last_external_s: Option<f64>,
 }
+
+/// ExternalNav silent this long, s: the rangefinder's heights are fused alone.
+const EXTERNAL_SILENT_S: f64 = 0.1;
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
@@ -213,21 +225,40 @@ impl LocalizationSource for ServerSource {
         let mut s = lock(&self.shared);
         if let Some(f) = fix {
             s.localizer_out.push_back((f, *truth));
+            self.last_height_ned_m = Some(f.position_ned_m.z);
+            self.fresh_height = Some(f.position_ned_m.z);
         }
         if self.internal_only || !s.external_seen {
             return fix;
         }
-        s.external.pop_front().map(|p| PositionFix {
+        // ExternalNav gives the horizontal position; with EK3_SRC1_POSZ 2 (the FLS's file) the
+        // height is the rangefinder's (AP_NavEKF_Source: the position sources are per axis), so a
+        // forwarded position that lies cannot lie about the height.
+        let height = self.last_height_ned_m.filter(|_| self.rangefinder_height);
+        let fix = s.external.pop_front().map(|p| PositionFix {
             capture_time_s: truth.time_s,
             arrival_time_s: truth.time_s,
-            position_ned_m: p,
-        })
+            position_ned_m: Point3::new(p.x, p.y, height.unwrap_or(p.z)),
+        });
+        if fix.is_some() {
+            self.last_external_s = Some(truth.time_s);
+        }
+        fix
     }
     fn rate_hz(&self) -> f64 {
         self.localizer.rate_hz()
     }
     fn name(&self) -> &'static str {
         "truth"
+    }
+    /// The rangefinder goes on when ExternalNav stops (a forwarder that fails, or one cut off for
+    /// lying): its height, on the built-in localizer's schedule, while no external fix is queued.
+    fn poll_height(&mut self, truth: &TruthSample) -> Option<f64> {
+        let silent = self.last_external_s.is_some_and(|t| truth.time_s - t > EXTERNAL_SILENT_S);
+        if !self.rangefinder_height || self.internal_only || !silent {
+            return None;
+        }
+        self.fresh_height.take()
     }
 }
 
@@ -349,6 +380,10 @@ impl MavlinkServer {
             localizer: TruthWithNoise::new(self.config.sim.localization, self.config.sim.seed),
             shared: shared.clone(),
             internal_only: self.config.shm_path.is_none(),
+            rangefinder_height: self.config.sim.params.get("EK3_SRC1_POSZ") == Some(2.0),
+            last_height_ned_m: None,
+            fresh_height: None,
+            last_external_s: None,
         };
         let vehicle = SimVehicle::with_source(self.config.sim.clone(), Box::new(source))?;
         let (tx, rx) = channel();

@@ -181,6 +181,16 @@ fn fly(args: &FlyArgs, mission: &MissionConfig, log: LogFolder, crafts: Vec<Craf
     let levers = fly_levers(&args.levers)?;
     let sortie = Sortie { mission, levers: &levers, log, interrupt: &interrupt, progress: &show_progress };
     let ending = sortie.fly(crafts)?;
+    if let fls_offboard::flight_record::Ending::Failsafe(m) | fls_offboard::flight_record::Ending::Failed(m) =
+        &ending
+    {
+        if m.starts_with("position-source failsafe") {
+            eprintln!(
+                "fls fly: the position source was --position-source {}",
+                args.position_source.join(" ")
+            );
+        }
+    }
     println!("fls fly: {}", crate::exit::of_ending(ending)?);
     Ok(())
 }

@@ -206,6 +206,14 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
         }
     };
     let mut loc = Localizer::new(&config, params).map_err(vision_err)?;
+    // One writer per record: a second localizer (or `fls sim serve`) on it would mix two vehicles'
+    // positions. Held until the command ends.
+    let _record_lock = args
+        .shm
+        .as_deref()
+        .map(|p| fls_core::shm::WriterLock::acquire(p, "fls localize --shm"))
+        .transpose()
+        .map_err(|e| bad_input(format!("--shm: {e}")))?;
     // A camera runs until --frames or Ctrl-C/SIGTERM, which end the loop between frames so the
     // outputs are complete and flushed.
     let stop = if live { super::stop_on_signals()? } else { Arc::new(AtomicBool::new(false)) };
