@@ -100,8 +100,14 @@ fn fly_dry_run(mut c: Command, trajectory: &Path, extra: &[&str]) -> Output {
 
 /// `fls localize` over the fixture frames (the 14 dataset frames: valid, saturated, bright, edge,
 /// decoy, empty; and the 3 frames where the reference pipeline's AP3P root choice is close),
-/// with `method`; the JSON lines, and stdout.
-fn localize(mut c: Command, dir: &Path, name: &str, method: &str) -> (Vec<serde_json::Value>, String) {
+/// with `method` (and `--timing` over one pass when `timing`); the JSON lines, and stdout.
+fn localize(
+    mut c: Command,
+    dir: &Path,
+    name: &str,
+    method: &str,
+    timing: bool,
+) -> (Vec<serde_json::Value>, String) {
     let out = dir.join(format!("{name}.jsonl"));
     c.args(["localize", "--method", method, "--config"])
         .arg(camera_config())
@@ -109,8 +115,7 @@ fn localize(mut c: Command, dir: &Path, name: &str, method: &str) -> (Vec<serde_
         .arg(&out)
         .arg(vision_fixtures().join("frames"))
         .arg(vision_fixtures().join("root_choice"));
-    if name.starts_with("pi") {
-        // A sanity figure only: this is emulation, not the Pi 5 (docs/benchmarks.md).
+    if timing {
         c.args(["--timing", "--timing-passes", "1"]);
     }
     let o = run(c);
@@ -151,8 +156,9 @@ fn the_pi_binary_reports_the_same_version() {
 fn the_pi_binary_localizes_the_fixture_frames_as_the_x86_binary_does() {
     let dir = tempfile::tempdir().unwrap();
     for method in ["fls", "reference"] {
-        let (host, _) = localize(x86(), dir.path(), &format!("x86-{method}"), method);
-        let (arm, stdout) = localize(pi(), dir.path(), &format!("pi-{method}"), method);
+        let (host, _) = localize(x86(), dir.path(), &format!("x86-{method}"), method, false);
+        // Timed for a sanity figure only: this is emulation, not the Pi 5 (docs/benchmarks.md).
+        let (arm, stdout) = localize(pi(), dir.path(), &format!("pi-{method}"), method, true);
         assert_eq!(host.len(), 17, "{method}: the 14 dataset frames and 3 root-choice frames");
         assert_eq!(arm.len(), host.len(), "{method}");
         let (mut valid, mut worst_m, mut worst_rad) = (0, 0.0_f64, 0.0_f64);
