@@ -67,6 +67,35 @@ pub enum CoreError {
         /// The bound it violates, in words.
         bound: String,
     },
+    /// A firmware version that is not `major.minor.patch` (e.g. `4.5.7`).
+    #[error("firmware version {text:?}: expected MAJOR.MINOR.PATCH, e.g. 4.5.7 or 4.8.0")]
+    FirmwareVersion {
+        /// The text given.
+        text: String,
+    },
+    /// A value cannot be carried from one spelling of a parameter to the other.
+    #[error("{from} cannot be converted to {to}: {why}")]
+    ParamNotConvertible {
+        /// The name the value is given under.
+        from: String,
+        /// The name it was to be given under.
+        to: String,
+        /// Why not.
+        why: String,
+    },
+    /// A parameter file names a parameter the firmware it is for does not have under either
+    /// spelling.
+    #[error("{what} line {line}: the firmware has no parameter {name}{}", other.as_ref().map(|o| format!(" (nor {o}, its other name)")).unwrap_or_default())]
+    ParamUnknownToFirmware {
+        /// The file.
+        what: String,
+        /// 1-based line number.
+        line: usize,
+        /// The name in the file.
+        name: String,
+        /// Its other spelling, when the parameter was renamed.
+        other: Option<String>,
+    },
     /// The file declares a format or version this build does not know.
     #[error("{what}: unsupported {key} {value:?} (this build reads {supported})")]
     Unsupported {
@@ -102,7 +131,10 @@ impl CoreError {
             | Self::Unsupported { .. }
             | Self::ParamSyntax { .. }
             | Self::ParamMissing { .. }
-            | Self::ParamRange { .. } => true,
+            | Self::ParamRange { .. }
+            | Self::FirmwareVersion { .. }
+            | Self::ParamNotConvertible { .. }
+            | Self::ParamUnknownToFirmware { .. } => true,
         }
     }
 }
