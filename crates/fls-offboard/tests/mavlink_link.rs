@@ -14,7 +14,7 @@ use fls_mavlink::MavHeader;
 use fls_offboard::led::LogLed;
 use fls_offboard::link::{self, Address, FrameReader};
 use fls_offboard::mavlink_vehicle::{
-    LinkConfig, MavlinkError, MavlinkVehicle, PositionSample, PositionSource,
+    AppliedTuning, LinkConfig, MavlinkError, MavlinkVehicle, PositionSample, PositionSource,
 };
 use nalgebra::{Point3, Vector3};
 
@@ -54,9 +54,38 @@ struct FakeFc {
     received: Arc<Mutex<Vec<(Instant, MavMessage)>>>,
     silent: Arc<AtomicBool>,
     port: u16,
+    /// The fake's parameters (name, value), as PARAM_REQUEST_READ and PARAM_SET find them.
+    params: Arc<Mutex<Vec<(String, f32)>>>,
 }
 
 fn fake_fc() -> FakeFc {
+    fake_fc_with(&[])
+}
+
+/// The PARAM_VALUE of parameter `i` of `params`.
+fn param_value(params: &[(String, f32)], i: usize) -> MavMessage {
+    let mut id = [0u8; 16];
+    for (d, b) in id.iter_mut().zip(params[i].0.bytes()) {
+        *d = b;
+    }
+    MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+        param_value: params[i].1,
+        param_count: params.len() as u16,
+        param_index: i as u16,
+        param_id: id.into(),
+        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+    })
+}
+
+fn id_text(id: &[u8]) -> String {
+    id.iter().take_while(|b| **b != 0).map(|b| *b as char).collect()
+}
+
+/// A fake flight controller with these parameters: it answers PARAM_REQUEST_READ of a name it has
+/// and takes PARAM_SET of one (echoed as PARAM_VALUE); other names get no answer, as on ArduCopter.
+fn fake_fc_with(initial: &[(&str, f32)]) -> FakeFc {
+    let params = Arc::new(Mutex::new(initial.iter().map(|(n, v)| (n.to_string(), *v)).collect::<Vec<_>>()));
+    let p = params.clone();
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let port = listener.local_addr().unwrap().port();
     let received = Arc::new(Mutex::new(Vec::new()));
@@ -82,6 +111,24 @@ fn fake_fc() -> FakeFc {
         });
         let mut frames = FrameReader::new(stream);
         while let Ok((_, msg)) = frames.next_frame() {
+            let answer = match &msg {
+                MavMessage::PARAM_REQUEST_READ(r) => {
+                    let ps = p.lock().unwrap();
+                    ps.iter().position(|(n, _)| *n == id_text(&r.param_id[..])).map(|i| param_value(&ps, i))
+                }
+                MavMessage::PARAM_SET(set) => {
+                    let mut ps = p.lock().unwrap();
+                    let found = ps.iter().position(|(n, _)| *n == id_text(&set.param_id[..]));
+                    found.map(|i| {
+                        ps[i].1 = set.param_value;
+                        param_value(&ps, i)
+                    })
+                }
+                _ => None,
+            };
+            if let Some(a) = answer {
+                let _ = writer.lock().unwrap().write_all(&frame(&a));
+            }
             if let MavMessage::COMMAND_LONG(c) = &msg {
                 let result = if c.command == MavCmd::MAV_CMD_COMPONENT_ARM_DISARM {
                     MavResult::MAV_RESULT_FAILED
@@ -100,7 +147,7 @@ fn fake_fc() -> FakeFc {
             r.lock().unwrap().push((Instant::now(), msg));
         }
     });
-    FakeFc { received, silent, port }
+    FakeFc { received, silent, port, params }
 }
 
 struct Ticker(u32);
@@ -396,4 +443,40 @@ fn odometry_carries_quality_estimator_and_a_reset_after_a_gap() {
     assert_eq!(counters[..29].iter().filter(|&&c| c != 0).count(), 0, "no reset before the gap");
     assert_eq!(*counters.last().unwrap(), 1, "one reset after the 0.7 s gap: {counters:?}");
     assert!(counters.windows(2).all(|w| w[1] == w[0] || w[1] == w[0] + 1));
+}
+
+fn param_of(fc: &FakeFc, name: &str) -> Option<f32> {
+    fc.params.lock().unwrap().iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+}
+
+#[test]
+fn tuning_is_set_under_the_names_and_units_of_the_firmware_and_put_back() {
+    // An ArduCopter 4.8 flight controller: PSC_NE_POS_P, and PSC_NE_VEL_IMAX in m/s² where 4.5's
+    // PSC_VELXY_IMAX was in cm/s² (AC_PosControl.cpp convert_parameters, × 0.01).
+    let fc = fake_fc_with(&[("PSC_NE_POS_P", 1.5), ("PSC_NE_VEL_IMAX", 10.0)]);
+    let v = connect(fc.port);
+    let applied = AppliedTuning::apply(&v, &[("PSC_POSXY_P", 2.0), ("PSC_VELXY_IMAX", 500.0)]).unwrap();
+    let got: Vec<(&str, f64, f64)> =
+        applied.changes.iter().map(|c| (c.name.as_str(), c.old, c.new)).collect();
+    assert_eq!(got, [("PSC_NE_POS_P", 1.5, 2.0), ("PSC_NE_VEL_IMAX", 10.0, 5.0)]);
+    assert_eq!((param_of(&fc, "PSC_NE_POS_P"), param_of(&fc, "PSC_NE_VEL_IMAX")), (Some(2.0), Some(5.0)));
+    applied.restore(&v).unwrap();
+    assert_eq!((param_of(&fc, "PSC_NE_POS_P"), param_of(&fc, "PSC_NE_VEL_IMAX")), (Some(1.5), Some(10.0)));
+    // The drone's 4.5.7 names on a 4.5.7 flight controller: unchanged.
+    let old = fake_fc_with(&[("PSC_POSXY_P", 1.5)]);
+    let v = connect(old.port);
+    let applied = AppliedTuning::apply(&v, &[("PSC_POSXY_P", 2.0)]).unwrap();
+    assert_eq!(applied.changes[0].name, "PSC_POSXY_P");
+    assert_eq!(param_of(&old, "PSC_POSXY_P"), Some(2.0));
+}
+
+#[test]
+fn a_parameter_under_neither_name_is_an_error_naming_both_and_undoes_what_was_set() {
+    let fc = fake_fc_with(&[("PSC_NE_VEL_P", 2.0)]);
+    let v = connect(fc.port);
+    let e = AppliedTuning::apply(&v, &[("PSC_VELXY_P", 6.0), ("PSC_POSXY_P", 2.0)]).unwrap_err();
+    let msg = e.to_string();
+    assert!(matches!(e, MavlinkError::ParamUnknown { .. }), "{msg}");
+    assert!(msg.contains("PSC_POSXY_P") && msg.contains("PSC_NE_POS_P"), "{msg}");
+    assert_eq!(param_of(&fc, "PSC_NE_VEL_P"), Some(2.0), "the gain set first was put back");
 }

@@ -83,14 +83,21 @@ pub enum MavlinkError {
         /// How long we tried, s.
         seconds: f64,
     },
-    /// The flight controller does not answer for a parameter (unknown name, or no reply).
+    /// The flight controller does not answer for a parameter under any of its names (unknown to
+    /// this firmware, or no reply).
     #[error(
-        "the flight controller does not report the parameter {name} (not a parameter of this firmware?)"
+        "the flight controller does not report the parameter {name}{} (not a parameter of this firmware?)",
+        other.as_ref().map(|o| format!(" under either name, {name} or {o}")).unwrap_or_default()
     )]
     ParamUnknown {
-        /// The parameter.
+        /// The parameter, as fls names it (ArduCopter 4.5).
         name: String,
+        /// Its other spelling ([`fls_core::params::RENAMES`]), also asked for.
+        other: Option<String>,
     },
+    /// A value could not be carried to the name the flight controller uses.
+    #[error(transparent)]
+    ParamName(#[from] fls_core::CoreError),
     /// The operator interrupted the preparation (before anything was armed).
     #[error("interrupted by the operator before arming")]
     Interrupted,

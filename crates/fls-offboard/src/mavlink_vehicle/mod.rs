@@ -405,7 +405,7 @@ impl MavlinkVehicle {
                 [id, interval_us, 0.0, 0.0, 0.0, 0.0, 0.0],
             );
         }
-        if let Some(cells) = self.read_param("OSD_CELL_COUNT", 2.0) {
+        if let Some(cells) = self.read_param_as("OSD_CELL_COUNT", 2.0) {
             if (1.0..=14.0).contains(&cells) {
                 self.battery_cells = cells as u32;
             }
