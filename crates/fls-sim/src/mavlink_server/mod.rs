@@ -11,7 +11,10 @@
 //!   come with a STATUSTEXT saying why, as ArduPilot's "Arm: …" messages do.
 //! - SET_MODE, SET_POSITION_TARGET_LOCAL_NED (MAV_FRAME_LOCAL_NED), REQUEST_DATA_STREAM,
 //!   PARAM_REQUEST_READ/LIST → PARAM_VALUE (each parameter's own type; a list paced at
-//!   [`PARAM_LIST_RATE_HZ`]), SET_GPS_GLOBAL_ORIGIN.
+//!   [`PARAM_LIST_RATE_HZ`]), PARAM_SET, SET_GPS_GLOBAL_ORIGIN. Parameters are served under the
+//!   names and in the units of [`ServerConfig::firmware`] (`fls_core::params::RENAMES`: 4.5.7's
+//!   `PSC_POSXY_P` is 4.8.0's `PSC_NE_POS_P`), whatever spelling the parameter file uses; a name the
+//!   firmware does not use is unknown, as on ArduCopter (no answer, a PARAM_SET ignored).
 //! - The EKF's start-up, origin and home follow ArduCopter's rules ([`EkfModel`]): an origin before
 //!   the EKF exists is dropped, one before its initialisation forgotten; a home needs an origin and
 //!   comes from the EKF position; a commanded home without a location — what made SITL panic — is
@@ -44,6 +47,7 @@ use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use fls_core::params::FirmwareVersion;
 use fls_mavlink::ardupilot::MavMessage;
 use fls_mavlink::MavHeader;
 use nalgebra::Point3;
@@ -148,6 +152,9 @@ pub struct ServerConfig {
     /// the IMUs have settled; an origin sent before is dropped without an answer). Default
     /// [`EKF_START_S`].
     pub ekf_start_s: f64,
+    /// Which ArduCopter release the parameters are named and scaled for (PARAM_VALUE, PARAM_SET).
+    /// Default [`FirmwareVersion::FLS_DRONE`], the drone's 4.5.7.
+    pub firmware: FirmwareVersion,
 }
 
 /// Shared between the server loop and the localization source inside the simulator.

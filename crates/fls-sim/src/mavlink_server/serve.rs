@@ -50,8 +50,11 @@ pub(super) struct Serve {
     battery_warned: bool,
     pub(super) event_error: Option<ServerError>,
     statustext_id: u16,
-    /// The parameters in the order PARAM_VALUE indexes them (PARAM_SET changes their values).
+    /// The parameters in the order PARAM_VALUE indexes them, named and scaled for
+    /// [`ServerConfig::firmware`] (PARAM_SET changes their values).
     params: Vec<(String, f64)>,
+    /// Each served parameter's name in the parameter file (`config.sim.params`), by index.
+    file_names: Vec<String>,
     param_queue: VecDeque<usize>,
     next_param_s: f64,
     pub(super) events: Option<EventLog>,
@@ -68,8 +71,8 @@ impl Serve {
     ) -> Self {
         let s = |id: u32, hz: f64| Stream { id, interval_s: Some(1.0 / hz), next_s: 0.0 };
         let ekf = EkfModel::new(config.ekf_start_s);
-        let params = config.sim.params.iter().map(|(n, v)| (n.to_string(), v)).collect();
-        Self {
+        let (params, file_names, unconverted) = served_params(&config);
+        let mut serve = Self {
             vehicle,
             shared,
             config,
@@ -97,12 +100,21 @@ impl Serve {
             event_error: None,
             statustext_id: 0,
             params,
+            file_names,
             param_queue: VecDeque::new(),
             next_param_s: 0.0,
             events: None,
             last_armed: false,
             last_mode: MODE_STABILIZE,
+        };
+        for (name, why) in unconverted {
+            let firmware = serve.config.firmware.to_string();
+            serve.event(
+                "param_not_respelled",
+                serde_json::json!({ "name": name, "firmware": firmware, "why": why }),
+            );
         }
+        serve
     }
 
     /// Appends to the event log (a write error is kept for [`Serve::step`] to report).
@@ -427,14 +439,21 @@ impl Serve {
             self.event("param_set", serde_json::json!({ "name": name, "value": value, "result": "ignored" }));
             return;
         };
-        let value = match self.config.sim.params.mavlink_type(name) {
+        let value = match self.param_type(i) {
             Some(1..=8) => value.round(),
             _ => f64::from(value as f32),
         };
         let old = self.params[i].1;
+        let file_name = self.file_names[i].clone();
         let mut params = self.config.sim.params.clone();
-        params.set(name, value);
-        let result = match self.vehicle.retune(&params) {
+        let result = match fls_core::params::convert(name, &file_name, value) {
+            Err(e) => Err(e.to_string()),
+            Ok(file_value) => {
+                params.set(&file_name, file_value);
+                self.vehicle.retune(&params).map_err(|e| e.to_string())
+            }
+        };
+        let result = match result {
             Ok(()) => {
                 self.params[i].1 = value;
                 self.config.sim.params = params;
@@ -452,6 +471,21 @@ impl Serve {
         self.param_value(i);
     }
 
+    /// The MAV_PARAM_TYPE of served parameter `index`: the file's type column when the firmware
+    /// keeps the file's name or only renamed it; a rescaled parameter is a float (ArduPilot's 4.7
+    /// renames to SI units made them so), as is one without a type.
+    fn param_type(&self, index: usize) -> Option<u8> {
+        let (served, file) = (self.params.get(index)?.0.as_str(), self.file_names.get(index)?.as_str());
+        let plain = served == file
+            || fls_core::params::rename_of(file)
+                .is_some_and(|r| r.conversion == fls_core::params::Conversion::Scale(1.0));
+        if plain {
+            self.config.sim.params.mavlink_type(file)
+        } else {
+            None
+        }
+    }
+
     /// PARAM_VALUE of parameter `index` (of [`Serve::params`]).
     fn param_value(&self, index: usize) {
         let Some((name, value)) = self.params.get(index) else { return };
@@ -467,7 +501,7 @@ impl Serve {
             param_id: id.into(),
             // Each parameter's own type, as ArduPilot sends it (GCS_Param.cpp uses the AP_Param
             // type); the drone's file records them in its type column.
-            param_type: match self.config.sim.params.mavlink_type(name) {
+            param_type: match self.param_type(index) {
                 Some(1) => MavParamType::MAV_PARAM_TYPE_UINT8,
                 Some(2) => MavParamType::MAV_PARAM_TYPE_INT8,
                 Some(4) => MavParamType::MAV_PARAM_TYPE_INT16,
@@ -657,6 +691,29 @@ fn reason(e: &SimError) -> String {
         SimError::CommandRejected { reason, .. } => reason.clone(),
         other => other.to_string(),
     }
+}
+
+/// The parameter file's parameters as firmware `config.firmware` names and scales them, each with
+/// its name in the file, and the ones that keep the file's name because their value cannot be
+/// carried over (a redefined parameter, `ARMING_CHECK` → `ARMING_SKIPCHK`), with the reason.
+#[allow(clippy::type_complexity)]
+fn served_params(config: &ServerConfig) -> (Vec<(String, f64)>, Vec<String>, Vec<(String, String)>) {
+    let mut served = Vec::new();
+    let mut file_names = Vec::new();
+    let mut unconverted = Vec::new();
+    for (name, value) in config.sim.params.iter() {
+        let want = fls_core::params::name_for(name, config.firmware);
+        let (served_name, served_value) = match fls_core::params::convert(name, want, value) {
+            Ok(v) => (want, v),
+            Err(e) => {
+                unconverted.push((name.to_string(), e.to_string()));
+                (name, value)
+            }
+        };
+        served.push((served_name.to_string(), served_value));
+        file_names.push(name.to_string());
+    }
+    (served, file_names, unconverted)
 }
 
 /// A MAVLink parameter id: up to 16 bytes, NUL-terminated when shorter.

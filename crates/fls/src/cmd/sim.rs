@@ -26,7 +26,7 @@ enum SimCommand {
 /// Arguments of `fls sim serve`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  fls sim serve                                   # tcp:127.0.0.1:5760, like ArduPilot SITL\n  fls sim serve --initial-battery-v 7.55          # battery failsafe\n  fls sim serve --shm none                        # the autopilot's own position source"
+    after_help = "Examples:\n  fls sim serve                                   # tcp:127.0.0.1:5760, like ArduPilot SITL\n  fls sim serve --initial-battery-v 7.55          # battery failsafe\n  fls sim serve --shm none                        # the autopilot's own position source\n  fls sim serve --firmware 4.8.0                  # parameters as ArduCopter 4.8 names them (PSC_NE_POS_P, ...)"
 )]
 struct ServeArgs {
     /// Where to listen: tcp:127.0.0.1:PORT or 127.0.0.1:PORT (loopback only).
@@ -38,6 +38,12 @@ struct ServeArgs {
     /// ArduPilot parameter file (QGroundControl format) [default: the FLS v5.3 file, built in].
     #[arg(long, value_name = "FILE")]
     params: Option<PathBuf>,
+    /// Which ArduCopter release to answer as for parameters: their names and units in PARAM_VALUE
+    /// and PARAM_SET, whatever spelling --params uses (4.7 renamed PSC_POSXY_P to PSC_NE_POS_P,
+    /// WPNAV_SPEED in cm/s to WP_SPD in m/s, …; the table is fls_core::params::RENAMES). A name the
+    /// release does not use is unknown, as on ArduCopter. E.g. 4.5.7 (the drone's) or 4.8.0.
+    #[arg(long, default_value = "4.5.7", value_name = "MAJOR.MINOR.PATCH")]
+    firmware: String,
     /// Open-circuit battery voltage at the start, V [default: 8.4, a full 2S pack].
     #[arg(long, value_name = "V", allow_negative_numbers = true)]
     initial_battery_v: Option<f64>,
@@ -79,6 +85,8 @@ pub fn run(args: SimArgs) -> Result<()> {
 
 fn serve(args: ServeArgs) -> Result<()> {
     let addr = parse_listen(&args.listen).map_err(|e| bad_input(format!("--listen {e}")))?;
+    let firmware: fls_core::params::FirmwareVersion =
+        args.firmware.parse().map_err(|e| bad_input(format!("--firmware: {e}")))?;
     let params = fls_lab::files::read_params(args.params.as_deref())?;
     let mut sim =
         SimConfig { seed: args.seed, params, disturbances: !args.no_disturbances, ..SimConfig::default() };
@@ -109,11 +117,12 @@ fn serve(args: ServeArgs) -> Result<()> {
         vicon_path,
         events_path,
         ekf_start_s: args.ekf_start_s,
+        firmware,
     };
     let server = MavlinkServer::bind(addr, config).map_err(|e| bad_input(e.to_string()))?;
     let stop = super::stop_on_signals()?;
     eprintln!(
-        "fls sim serve: MAVLink 2 on tcp:{}, seed {}, localizer record {}",
+        "fls sim serve: MAVLink 2 on tcp:{}, seed {}, ArduCopter {firmware}'s parameter names, localizer record {}",
         server.local_addr()?,
         args.seed,
         shm_path.as_ref().map_or("none (internal position source)".to_string(), |p| p.display().to_string())
