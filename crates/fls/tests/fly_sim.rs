@@ -183,26 +183,48 @@ fn fly_n_over_tcp_lands_and_matches_illuminate() {
 
 #[test]
 fn the_gains_lever_sets_the_flight_controller_for_the_flight_and_puts_it_back() {
+    gains_on(None, ["PSC_POSXY_P", "PSC_VELXY_P", "PSC_VELXY_D"]);
+}
+
+#[test]
+fn the_gains_lever_finds_the_gains_under_the_names_of_arducopter_4_8() {
+    // Regression: on ArduCopter 4.8.0-dev SITL `fls fly --levers ...,gains` stopped before arming
+    // with "the flight controller does not report the parameter PSC_POSXY_P": 4.7 renamed it
+    // PSC_NE_POS_P, and the live path asked for the 4.5 name only.
+    gains_on(Some("4.8.0"), ["PSC_NE_POS_P", "PSC_NE_VEL_P", "PSC_NE_VEL_D"]);
+}
+
+/// `fls fly --levers gains` against `fls sim serve` (as ArduCopter `firmware` names its
+/// parameters, default the drone's 4.5.7): each gain is set under the firmware's name `names`
+/// before the flight, read back and put back after it.
+fn gains_on(firmware: Option<&str>, names: [&str; 3]) {
     let dir = tempfile::tempdir().unwrap();
     let traj = plan_n(dir.path());
-    let (_sim, port) = serve(dir.path(), &["--seed", "1", "--out", dir.path().join("sim").to_str().unwrap()]);
+    let sim_dir = dir.path().join("sim");
+    let mut args = vec!["--seed", "1", "--out"];
+    args.push(sim_dir.to_str().unwrap());
+    if let Some(f) = firmware {
+        args.extend(["--firmware", f]);
+    }
+    let (_sim, port) = serve(dir.path(), &args);
     let log = dir.path().join("fly");
     let out = wait(
         fly(dir.path(), port, &traj, &["--repeat", "1", "--levers", "gains", "-o", log.to_str().unwrap()]),
         Duration::from_secs(90),
     );
     assert!(out.status.success(), "{}", text(&out));
-    assert!(text(&out).contains("set for this flight: PSC_POSXY_P 1.5 → 2"), "{}", text(&out));
+    assert!(text(&out).contains(&format!("set for this flight: {} 1.5 → 2", names[0])), "{}", text(&out));
     assert!(text(&out).contains("parameters put back"), "{}", text(&out));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(log.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["levers"], serde_json::json!(["gains"]));
     let set = summary["fc_params_set"].as_array().unwrap();
-    let names: Vec<&str> = set.iter().map(|p| p["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["PSC_POSXY_P", "PSC_VELXY_P", "PSC_VELXY_D"]);
+    let recorded: Vec<&str> = set.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(recorded, names);
     assert_eq!((set[1]["old"].as_f64(), set[1]["new"].as_f64()), (Some(2.0), Some(6.0)));
-    // The simulated ArduCopter took each new value before the flight and the old ones after it.
-    let events: Vec<serde_json::Value> = std::fs::read_to_string(dir.path().join("sim/events.jsonl"))
+    // The simulated ArduCopter took each new value before the flight and the old ones after it,
+    // under its own names (and answered nothing under the others).
+    let events: Vec<serde_json::Value> = std::fs::read_to_string(sim_dir.join("events.jsonl"))
         .unwrap()
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
@@ -214,10 +236,10 @@ fn the_gains_lever_sets_the_flight_controller_for_the_flight_and_puts_it_back() 
             (e["name"].as_str().unwrap().to_string(), e["value"].as_f64().unwrap(), e["result"].to_string())
         })
         .collect();
+    assert!(seen.iter().all(|(n, _, r)| names.contains(&n.as_str()) && r.contains("accepted")), "{seen:?}");
     let accepted =
         |name: &str, v: f64| seen.iter().position(|(n, x, r)| n == name && *x == v && r.contains("accepted"));
-    for (name, old, new) in [("PSC_POSXY_P", 1.5, 2.0), ("PSC_VELXY_P", 2.0, 6.0), ("PSC_VELXY_D", 0.5, 1.0)]
-    {
+    for (name, old, new) in [(names[0], 1.5, 2.0), (names[1], 2.0, 6.0), (names[2], 0.5, 1.0)] {
         let (set_at, back_at) = (accepted(name, new), accepted(name, old));
         assert!(set_at.is_some() && back_at.is_some() && set_at < back_at, "{name}: {seen:?}");
     }
