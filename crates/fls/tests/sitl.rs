@@ -12,6 +12,15 @@
 //! beside the binary's `build/` folder; `tests/fixtures/sitl/extnav.parm` is added after it
 //! (ExternalNav, no GPS), then the files of `FLS_SITL_EXTRA_DEFAULTS` (comma-separated; e.g.
 //! `tests/fixtures/sitl/fls_outer_loops.parm`, the FLS's own position-controller gains).
+//!
+//! Our defaults files are written with the drone's ArduCopter 4.5.7 names; SITL ignores a name it
+//! does not have without a word. So before each SITL a probe instance boots with `copter.parm`
+//! alone and reports its parameter list (PARAM_REQUEST_LIST, [`param_names`]; once per test
+//! process), and each of our files is rewritten for those names by `fls_core::params::RENAMES`
+//! (`translate_defaults`: 4.8's `PSC_NE_POS_P` for `PSC_POSXY_P`, `WP_SPD` in m/s for
+//! `WPNAV_SPEED` in cm/s, …) into the flight's folder; a name the firmware has under neither
+//! spelling stops the test, naming both. (`param_names` and the rewriting are tested in CI against
+//! `fls sim serve --firmware 4.8.0` and `4.5.7`.)
 //! `FLS_SITL_INSTANCE` (default 0) picks SITL's instance number, hence its ports (5760 + 10·i);
 //! `FLS_SITL_KEEP=DIR` keeps each flight's folder (letters and failsafes) in `DIR`.
 //! `FLS_SITL_LETTERS` (default `N`) and `FLS_SITL_RUNS` (default 1) repeat the flight test for the
@@ -41,8 +50,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::{fls, text, Kill};
+use common::{fls, free_port, text, wait_listening, Kill};
 
+use std::collections::BTreeSet;
 use std::io::Write;
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
@@ -65,9 +75,10 @@ use nalgebra::Point3;
 /// SITL's home: `fls fly`'s default EKF origin (any fixed place works indoors).
 const HOME: (f64, f64, f64) = (34.0205, -118.2856, 70.0);
 
-/// The SITL binary and its defaults, or a panic that says what to set (an opt-in test that was
+/// The SITL binary, ArduPilot's copter defaults, and our defaults files (extnav.parm, then the
+/// files of `FLS_SITL_EXTRA_DEFAULTS`), or a panic that says what to set (an opt-in test that was
 /// asked to run must not pass without its peer).
-fn sitl_setup() -> (PathBuf, String) {
+fn sitl_setup() -> (PathBuf, PathBuf, Vec<PathBuf>) {
     let bin = std::env::var_os("FLS_SITL").map(PathBuf::from).expect(
         "FLS_SITL is not set: these tests need ArduCopter SITL (FLS_SITL=/path/to/arducopter); \
          they did not run",
@@ -83,16 +94,116 @@ fn sitl_setup() -> (PathBuf, String) {
         "SITL defaults {} not found: set FLS_SITL_DEFAULTS to ArduPilot's Tools/autotest/default_params/copter.parm",
         copter.display()
     );
-    let ours = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/sitl/extnav.parm");
-    let mut defaults = format!("{},{}", copter.display(), ours.display());
+    let mut ours = vec![Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/sitl/extnav.parm")];
     if let Ok(extra) = std::env::var("FLS_SITL_EXTRA_DEFAULTS") {
         for f in extra.split(',').filter(|f| !f.is_empty()) {
             assert!(Path::new(f).is_file(), "FLS_SITL_EXTRA_DEFAULTS: {f} is not a file");
-            defaults.push(',');
-            defaults.push_str(f);
+            ours.push(PathBuf::from(f));
         }
     }
-    (bin, defaults)
+    (bin, copter, ours)
+}
+
+/// Our defaults files rewritten for a firmware with the parameters `known` into `dir` (same file
+/// names), or the error of the first name the firmware has under neither spelling.
+fn defaults_for(known: &BTreeSet<String>, ours: &[PathBuf], dir: &Path) -> Result<Vec<PathBuf>, String> {
+    ours.iter()
+        .map(|f| {
+            let text = std::fs::read_to_string(f).map_err(|e| format!("{}: {e}", f.display()))?;
+            let what = f.display().to_string();
+            let out = fls_core::params::translate_defaults(&text, &what, &|n| known.contains(n))
+                .map_err(|e| e.to_string())?;
+            let to = dir.join(f.file_name().unwrap_or_default());
+            std::fs::write(&to, out).map_err(|e| format!("{}: {e}", to.display()))?;
+            Ok(to)
+        })
+        .collect()
+}
+
+/// Every parameter name an autopilot on 127.0.0.1:`port` reports: PARAM_REQUEST_LIST, then
+/// PARAM_REQUEST_READ by index for any the list skipped, until all `param_count` have come.
+fn param_names(port: u16, timeout: Duration) -> Result<BTreeSet<String>, String> {
+    let deadline = Instant::now() + timeout;
+    let stream = loop {
+        match TcpStream::connect(("127.0.0.1", port)) {
+            Ok(s) => break s,
+            Err(_) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(200)),
+            Err(e) => return Err(format!("port {port}: {e}")),
+        }
+    };
+    stream.set_read_timeout(Some(Duration::from_millis(200))).map_err(|e| e.to_string())?;
+    let mut writer = stream.try_clone().map_err(|e| e.to_string())?;
+    let mut seq = 0u8;
+    let mut send = |msg: &MavMessage| {
+        let h = MavHeader { system_id: 255, component_id: 190, sequence: seq };
+        seq = seq.wrapping_add(1);
+        let _ = writer.write_all(&encode(h, msg));
+    };
+    let heartbeat = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        mavtype: MavType::MAV_TYPE_GCS,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        mavlink_version: 3,
+        ..Default::default()
+    });
+    let list =
+        MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA { target_system: 1, target_component: 1 });
+    let mut frames = FrameReader::new(stream);
+    let mut by_index: std::collections::BTreeMap<u16, String> = Default::default();
+    let mut count: Option<u16> = None;
+    let mut last_new = Instant::now();
+    let mut asked = Instant::now() - Duration::from_secs(10);
+    while Instant::now() < deadline {
+        if asked.elapsed() > Duration::from_secs(1) && last_new.elapsed() > Duration::from_millis(500) {
+            send(&heartbeat);
+            match count {
+                None => send(&list),
+                Some(n) => {
+                    for i in (0..n).filter(|i| !by_index.contains_key(i)).take(50) {
+                        send(&MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+                            param_index: i as i16,
+                            target_system: 1,
+                            target_component: 1,
+                            param_id: [0u8; 16].into(),
+                        }));
+                    }
+                }
+            }
+            asked = Instant::now();
+        }
+        let Ok((_, msg)) = frames.next_frame() else { continue };
+        if let MavMessage::PARAM_VALUE(p) = msg {
+            let name: String = p.param_id[..].iter().take_while(|b| **b != 0).map(|b| *b as char).collect();
+            count = Some(p.param_count);
+            if by_index.insert(p.param_index, name).is_none() {
+                last_new = Instant::now();
+            }
+            if by_index.len() >= usize::from(p.param_count) {
+                return Ok(by_index.into_values().collect());
+            }
+        }
+    }
+    Err(format!(
+        "port {port}: {} of {} parameters in {:.0} s",
+        by_index.len(),
+        count.map_or("?".to_string(), |c| c.to_string()),
+        timeout.as_secs_f64()
+    ))
+}
+
+/// The parameter names of the SITL binary `bin`, from a probe instance booted with ArduPilot's
+/// copter defaults alone (once per test process: the binary does not change).
+fn sitl_param_names(bin: &Path, copter: &Path, dir: &Path, instance: u16) -> BTreeSet<String> {
+    static KNOWN: std::sync::OnceLock<BTreeSet<String>> = std::sync::OnceLock::new();
+    KNOWN
+        .get_or_init(|| {
+            let probe = dir.join("probe");
+            std::fs::create_dir_all(&probe).unwrap();
+            let copter = copter.display().to_string();
+            let sitl = Sitl::launch(bin, &copter, &probe, instance);
+            param_names(sitl.port(), Duration::from_secs(60))
+                .unwrap_or_else(|e| panic!("SITL's parameter list: {e}\n{}", sitl.log()))
+        })
+        .clone()
 }
 
 /// With `FLS_SITL_KEEP=DIR`, a flight's folder (plan, `fls fly`'s log, SITL's log and DataFlash
@@ -127,8 +238,20 @@ struct Sitl {
 }
 
 impl Sitl {
+    /// SITL with ArduPilot's copter defaults and ours, written for the firmware's parameter names.
     fn start(dir: &Path, instance: u16) -> Self {
-        let (bin, defaults) = sitl_setup();
+        let (bin, copter, ours) = sitl_setup();
+        let known = sitl_param_names(&bin, &copter, dir, instance);
+        let ours = defaults_for(&known, &ours, dir).unwrap_or_else(|e| panic!("SITL defaults: {e}"));
+        let mut defaults = copter.display().to_string();
+        for f in &ours {
+            defaults.push(',');
+            defaults.push_str(&f.display().to_string());
+        }
+        Self::launch(&bin, &defaults, dir, instance)
+    }
+
+    fn launch(bin: &Path, defaults: &str, dir: &Path, instance: u16) -> Self {
         let port = 5760 + 10 * instance;
         assert!(
             std::net::TcpListener::bind(("0.0.0.0", port)).is_ok(),
@@ -138,7 +261,7 @@ impl Sitl {
         let log = std::fs::File::create(dir.join("sitl.log")).unwrap();
         let child = Command::new(bin)
             .current_dir(dir)
-            .args(["--model", "quad", "--speedup", "1", "--home", &home, "--defaults", &defaults, "-w"])
+            .args(["--model", "quad", "--speedup", "1", "--home", &home, "--defaults", defaults, "-w"])
             .args(["-I", &instance.to_string()])
             .stdin(Stdio::null())
             .stdout(log.try_clone().unwrap())
@@ -781,4 +904,72 @@ fn the_clock_check_finds_a_path_read_late() {
     assert!((shift + 0.03).abs() < 1e-9 || (shift - 0.03).abs() < 1e-9, "{shift}");
     assert!(apart(&late, &exact, shift).1 < 1e-4);
     assert!(apart(&late, &exact, 0.0).1 > 2e-3, "{}", apart(&late, &exact, 0.0).1);
+}
+
+/// `fls sim serve --firmware FIRMWARE` on a free port, and the names it reports.
+fn sim_param_names(firmware: &str) -> BTreeSet<String> {
+    let port = free_port();
+    let _sim = Kill(
+        Command::new(fls())
+            .args(["sim", "serve", "--listen", &format!("tcp:127.0.0.1:{port}"), "--shm", "none"])
+            .args(["--firmware", firmware])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    wait_listening(port, "sim serve");
+    param_names(port, Duration::from_secs(20)).unwrap()
+}
+
+#[test]
+fn the_defaults_files_are_written_for_the_names_the_firmware_reports() {
+    // Regression: ArduCopter 4.8.0-dev SITL ignored fls_outer_loops.parm's 4.5 names
+    // (PSC_POSXY_P, …) without a word. The harness now reads the firmware's parameter list and
+    // respells each file by fls_core::params::RENAMES; here against fls sim serve as 4.8 and 4.5.7.
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/sitl");
+    let ours = [fixtures.join("extnav.parm"), fixtures.join("fls_outer_loops.parm")];
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap();
+    let has = |text: &str, line: &str| text.lines().any(|l| l == line);
+
+    let v4_8 = sim_param_names("4.8.0");
+    assert!(v4_8.contains("PSC_NE_POS_P") && !v4_8.contains("PSC_POSXY_P"), "{} names", v4_8.len());
+    let dir = tempfile::tempdir().unwrap();
+    let out = defaults_for(&v4_8, &ours, dir.path()).unwrap();
+    let (extnav, outer) = (read(&out[0]), read(&out[1]));
+    assert!(has(&extnav, "GPS1_TYPE 0") && has(&extnav, "VISO_TYPE 1"), "{extnav}");
+    for line in [
+        "PSC_NE_POS_P 1.5",
+        "PSC_NE_VEL_P 2",
+        "PSC_NE_VEL_IMAX 10",
+        "PSC_D_POS_P 3",
+        "PSC_D_VEL_IMAX 10",
+        "PSC_JERK_NE 5",
+        "PSC_JERK_D 5",
+        "ATC_ANGLE_MAX 30",
+        "ATC_ACC_R_MAX 0",
+        "WP_SPD 10",
+        "WP_ACC 2.5",
+        "WP_JERK 1",
+    ] {
+        assert!(has(&outer, line), "{line} missing from\n{outer}");
+    }
+    assert!(!outer.contains("PSC_POSXY_P") && !outer.contains("WPNAV_"), "{outer}");
+
+    let v4_5 = sim_param_names("4.5.7");
+    let dir = tempfile::tempdir().unwrap();
+    let out = defaults_for(&v4_5, &ours, dir.path()).unwrap();
+    let (extnav, outer) = (read(&out[0]), read(&out[1]));
+    // extnav.parm was written with 4.6's GPS1_TYPE: 4.5.7 calls it GPS_TYPE.
+    assert!(has(&extnav, "GPS_TYPE 0"), "{extnav}");
+    assert!(has(&outer, "PSC_POSXY_P 1.5") && has(&outer, "WPNAV_SPEED 1000"), "{outer}");
+
+    // A name neither firmware has: an error naming it (and both spellings of a renamed one).
+    let bad = dir.path().join("bad.parm");
+    std::fs::write(&bad, "PSC_POSXY_P 1.5\nSIM_NOT_A_PARAM 1\n").unwrap();
+    let e = defaults_for(&v4_8, &[bad], dir.path()).unwrap_err();
+    assert!(e.contains("line 2") && e.contains("SIM_NOT_A_PARAM"), "{e}");
+    let only_new: BTreeSet<String> = ["VISO_TYPE".to_string()].into();
+    let e = defaults_for(&only_new, &[fixtures.join("fls_outer_loops.parm")], dir.path()).unwrap_err();
+    assert!(e.contains("ANGLE_MAX") && e.contains("ATC_ANGLE_MAX"), "{e}");
 }
