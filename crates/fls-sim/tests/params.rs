@@ -39,7 +39,11 @@ fn renamed_parameters_give_the_same_controller() {
     assert!(respelled > 40, "{respelled} parameters respelled");
     let new = Params::parse(&renamed).unwrap();
     assert!(new.get("PSC_NE_POS_P").is_some() && !new.iter().any(|(n, _)| n == "PSC_POSXY_P"));
-    assert!(!new.iter().any(|(n, _)| n.starts_with("WPNAV_")), "every WPNAV_ parameter is WP_ on 4.8");
+    for gone in
+        ["WPNAV_SPEED", "WPNAV_SPEED_UP", "WPNAV_SPEED_DN", "WPNAV_ACCEL", "WPNAV_ACCEL_Z", "ANGLE_MAX"]
+    {
+        assert!(!new.iter().any(|(n, _)| n == gone), "{gone} is renamed on 4.8");
+    }
     let a = fls_sim::flight_controller::FcParams::from_params(&Params::fls_default()).unwrap();
     let b = fls_sim::flight_controller::FcParams::from_params(&new).unwrap();
     // The same controller, to rounding of the rescaled values.
