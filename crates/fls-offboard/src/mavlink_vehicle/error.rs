@@ -95,9 +95,10 @@ pub enum MavlinkError {
         /// Its other spelling ([`fls_core::params::RENAMES`]), also asked for.
         other: Option<String>,
     },
-    /// A value could not be carried to the name the flight controller uses.
+    /// A value could not be carried to the name the flight controller uses (boxed: the error
+    /// travels in every `Result` of the link).
     #[error(transparent)]
-    ParamName(#[from] fls_core::CoreError),
+    ParamName(Box<fls_core::CoreError>),
     /// The operator interrupted the preparation (before anything was armed).
     #[error("interrupted by the operator before arming")]
     Interrupted,

@@ -179,7 +179,8 @@ impl AppliedTuning {
                 other: fls_core::params::rename_of(name).map(|r| r.other(name).to_string()),
             });
         };
-        let new = fls_core::params::convert(name, &fc_name, value)?;
+        let new = fls_core::params::convert(name, &fc_name, value)
+            .map_err(|e| MavlinkError::ParamName(Box::new(e)))?;
         vehicle.set_param(&fc_name, new, PARAM_TIMEOUT_S)?;
         Ok(ParamChange { name: fc_name, old: f64::from(old), new })
     }
