@@ -5,8 +5,8 @@
   CRC_EXTRA and enum value: tests/against_pymavlink.rs). Written by tools/subset.py:
 
     tools/subset.py DEFINITIONS_DIR ardupilotmega.xml OUT_DIR ATTITUDE AUTOPILOT_VERSION \
-      BATTERY_STATUS COMMAND_ACK COMMAND_LONG EKF_STATUS_REPORT GLOBAL_POSITION_INT \
-      GPS_GLOBAL_ORIGIN HEARTBEAT HOME_POSITION LOCAL_POSITION_NED ODOMETRY \
+      BATTERY_STATUS COMMAND_ACK COMMAND_LONG EKF_STATUS_REPORT EXTENDED_SYS_STATE \
+      GLOBAL_POSITION_INT GPS_GLOBAL_ORIGIN HEARTBEAT HOME_POSITION LOCAL_POSITION_NED ODOMETRY \
       PARAM_REQUEST_LIST PARAM_REQUEST_READ PARAM_SET PARAM_VALUE REQUEST_DATA_STREAM \
       SET_GPS_GLOBAL_ORIGIN SET_MODE SET_POSITION_TARGET_LOCAL_NED SIM_STATE STATUSTEXT \
       SYSTEM_TIME SYS_STATUS VISION_POSITION_ESTIMATE
@@ -343,6 +343,13 @@
       <entry value="20" name="MAV_FRAME_LOCAL_FRD" />
       <entry value="21" name="MAV_FRAME_LOCAL_FLU" />
     </enum>
+    <enum name="MAV_LANDED_STATE">
+      <entry value="0" name="MAV_LANDED_STATE_UNDEFINED" />
+      <entry value="1" name="MAV_LANDED_STATE_ON_GROUND" />
+      <entry value="2" name="MAV_LANDED_STATE_IN_AIR" />
+      <entry value="3" name="MAV_LANDED_STATE_TAKEOFF" />
+      <entry value="4" name="MAV_LANDED_STATE_LANDING" />
+    </enum>
     <enum name="MAV_MODE_FLAG" bitmask="true">
       <entry value="128" name="MAV_MODE_FLAG_SAFETY_ARMED" />
       <entry value="64" name="MAV_MODE_FLAG_MANUAL_INPUT_ENABLED" />
@@ -515,6 +522,13 @@
       <entry value="47" name="MAV_TYPE_VTOL_GYRODYNE" />
       <entry value="48" name="MAV_TYPE_GRIPPER" />
       <entry value="49" name="MAV_TYPE_RADIO" />
+    </enum>
+    <enum name="MAV_VTOL_STATE">
+      <entry value="0" name="MAV_VTOL_STATE_UNDEFINED" />
+      <entry value="1" name="MAV_VTOL_STATE_TRANSITION_TO_FW" />
+      <entry value="2" name="MAV_VTOL_STATE_TRANSITION_TO_MC" />
+      <entry value="3" name="MAV_VTOL_STATE_MC" />
+      <entry value="4" name="MAV_VTOL_STATE_FW" />
     </enum>
     <enum name="POSITION_TARGET_TYPEMASK" bitmask="true">
       <entry value="1" name="POSITION_TARGET_TYPEMASK_X_IGNORE" />
@@ -776,6 +790,10 @@
       <field type="float" name="approach_z" />
       <extensions />
       <field type="uint64_t" name="time_usec" />
+    </message>
+    <message id="245" name="EXTENDED_SYS_STATE">
+      <field type="uint8_t" name="vtol_state" enum="MAV_VTOL_STATE" />
+      <field type="uint8_t" name="landed_state" enum="MAV_LANDED_STATE" />
     </message>
     <message id="253" name="STATUSTEXT">
       <field type="uint8_t" name="severity" enum="MAV_SEVERITY" />

@@ -2,7 +2,7 @@
 //! reads back, and what the stand-in answers.
 //!
 //! [`ardupilot`] is generated at build time by `mavlink-bindgen` from `definitions/ardupilot.xml`:
-//! the 25 messages the code uses, out of ArduPilot's dialect (`ardupilotmega.xml` and its
+//! the 26 messages the code uses, out of ArduPilot's dialect (`ardupilotmega.xml` and its
 //! includes), with every enum their fields name complete. The wire format is the dialect's: the
 //! same ids, fields and CRC_EXTRA (checked against pymavlink in `tests/against_pymavlink.rs`), so
 //! any ArduPilot or MAVLink peer understands these messages.

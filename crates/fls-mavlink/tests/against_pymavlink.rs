@@ -70,7 +70,7 @@ print(json.dumps({"problems": problems, "decoded": decoded,
 #[test]
 fn pymavlink_agrees_on_every_message_and_enum_and_decodes_what_we_encode() {
     let ids = MavMessage::all_ids();
-    assert_eq!(ids.len(), 25, "the subset's messages");
+    assert_eq!(ids.len(), 26, "the subset's messages");
     let mut messages = Vec::new();
     let mut stream = Vec::new();
     let mut names = Vec::new();
@@ -124,5 +124,5 @@ fn pymavlink_agrees_on_every_message_and_enum_and_decodes_what_we_encode() {
         rows > 300 && unknown * 10 < rows,
         "{unknown} of {rows} messages of crc_extra.txt unknown to pymavlink"
     );
-    eprintln!("pymavlink agrees: 25 messages, {entries} enum entries ({enum_unknown} newer than its copy), {rows} CRC_EXTRA ({unknown} newer)");
+    eprintln!("pymavlink agrees: 26 messages, {entries} enum entries ({enum_unknown} newer than its copy), {rows} CRC_EXTRA ({unknown} newer)");
 }
