@@ -312,6 +312,11 @@ impl SimVehicle {
         self.quad.battery()
     }
 
+    /// Whether a take-off is under way (ArduCopter's MAV_LANDED_STATE_TAKEOFF).
+    pub fn taking_off(&self) -> bool {
+        self.fc.taking_off()
+    }
+
     /// The flight controller's internals.
     pub fn fc_telemetry(&self) -> FcTelemetry {
         self.fc.telemetry()

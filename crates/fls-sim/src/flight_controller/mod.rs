@@ -155,6 +155,11 @@ fn accel_z_gains(p: &FcParams) -> PidGains {
 /// The heading the FLS holds, rad: north (the original controller commands yaw 0).
 const YAW_TARGET_RAD: f64 = 0.0;
 
+/// ArduCopter's STABILIZE, the mode it boots in, as the controller reports it once armed there
+/// (disarmed, the boot mode is [`FlightMode::Disarmed`]: no mode chosen yet). Not flown: on the
+/// ground the motors idle; a take-off needs GUIDED.
+pub const STABILIZE: FlightMode = FlightMode::Other("STABILIZE");
+
 impl FlightController {
     /// A disarmed controller at the NED origin.
     ///
@@ -305,25 +310,38 @@ impl FlightController {
                 self.disarm();
                 Ok(())
             }
+            // STABILIZE on the ground only: in the air it would need a pilot's sticks.
+            STABILIZE if self.land_complete && !self.taking_off() => {
+                self.mode = if self.armed { STABILIZE } else { FlightMode::Disarmed };
+                self.guided = GuidedSub::Idle;
+                Ok(())
+            }
             FlightMode::Other(name) => Err(SimError::CommandRejected {
                 command: "set_mode",
-                reason: format!("mode {name} is not simulated (GUIDED and LAND are)"),
+                reason: format!(
+                    "mode {name} is not simulated (GUIDED and LAND are, STABILIZE on the ground)"
+                ),
             }),
         }
     }
 
     /// Arms. `estimate_healthy` is the vehicle's verdict on the position estimate.
     ///
+    /// ArduCopter arms in GUIDED and in STABILIZE, the mode it boots in (`Disarmed` here: no mode
+    /// chosen yet); armed from there the controller is in STABILIZE ([`STABILIZE`]): motors at
+    /// MOT_SPIN_ARM on the ground, no take-off until a mode that takes off is chosen (as a ground
+    /// station's take-off does: GUIDED, then MAV_CMD_NAV_TAKEOFF).
+    ///
     /// # Errors
-    /// [`SimError::CommandRejected`] outside GUIDED or without a healthy estimate.
+    /// [`SimError::CommandRejected`] in another mode or without a healthy estimate.
     pub fn arm(&mut self, estimate_healthy: bool) -> Result<(), SimError> {
         if self.armed {
             return Ok(());
         }
-        if self.mode != FlightMode::Guided {
+        if !matches!(self.mode, FlightMode::Guided | FlightMode::Disarmed) {
             return Err(SimError::CommandRejected {
                 command: "arm",
-                reason: format!("mode is {}; set GUIDED first", self.mode.name()),
+                reason: format!("mode {} cannot arm (GUIDED and STABILIZE can)", self.mode.name()),
             });
         }
         if !estimate_healthy {
@@ -331,6 +349,9 @@ impl FlightController {
                 command: "arm",
                 reason: "position estimate not healthy (no recent external position)".into(),
             });
+        }
+        if self.mode == FlightMode::Disarmed {
+            self.mode = STABILIZE;
         }
         self.armed = true;
         self.land_complete = true;
@@ -354,9 +375,11 @@ impl FlightController {
             return Err(SimError::CommandRejected { command: "takeoff", reason: "not armed".into() });
         }
         if self.mode != FlightMode::Guided {
+            // ArduCopter's Mode::do_user_takeoff refuses in a mode without a user take-off
+            // (STABILIZE has none: ArduCopter/mode.h `has_user_takeoff`).
             return Err(SimError::CommandRejected {
                 command: "takeoff",
-                reason: format!("mode is {}; take-off needs GUIDED", self.mode.name()),
+                reason: format!("mode {} has no take-off; take-off needs GUIDED", self.mode.name()),
             });
         }
         if !self.land_complete {
@@ -602,7 +625,19 @@ mod tests {
     #[test]
     fn arming_rules() {
         let mut fc = FlightController::new(&Params::fls_default()).unwrap();
-        assert!(fc.arm(true).is_err());
+        // ArduCopter arms in STABILIZE, its boot mode, but does not take off there.
+        assert!(fc.arm(false).is_err());
+        fc.arm(true).unwrap();
+        assert_eq!(fc.mode(), STABILIZE);
+        assert!(fc.armed());
+        assert!(fc.takeoff(1.0).unwrap_err().to_string().contains("take-off needs GUIDED"));
+        fc.set_mode(STABILIZE).unwrap();
+        assert_eq!(fc.mode(), STABILIZE, "STABILIZE again, on the ground");
+        fc.set_mode(FlightMode::Guided).unwrap();
+        fc.takeoff(1.0).unwrap();
+        assert!(fc.taking_off());
+        assert!(fc.set_mode(STABILIZE).is_err(), "STABILIZE is not flown");
+        let mut fc = FlightController::new(&Params::fls_default()).unwrap();
         fc.set_mode(FlightMode::Guided).unwrap();
         assert!(fc.arm(false).is_err());
         assert!(fc.takeoff(1.0).is_err());

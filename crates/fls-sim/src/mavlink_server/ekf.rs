@@ -202,6 +202,11 @@ impl EkfModel {
         MavResult::MAV_RESULT_ACCEPTED
     }
 
+    /// Whether [`EkfModel::gps_stand_in`] would give an origin and home now.
+    pub fn gps_stand_in_ready(&self, now_s: f64, fresh_fix: bool, external: bool) -> bool {
+        !external && self.origin.is_none() && self.aligned(now_s) && fresh_fix
+    }
+
     /// A bare ground station (no ODOMETRY, no origin) flying on the built-in position source: that
     /// source stands in for SITL's simulated GPS and gives the EKF its origin and home at the first
     /// arming request once the EKF is aligned and has fixes. (SITL with GPS would set them itself
@@ -215,7 +220,7 @@ impl EkfModel {
         location: Location,
         said: &mut Vec<Said>,
     ) -> bool {
-        if external || self.origin.is_some() || !self.aligned(now_s) || !fresh_fix {
+        if !self.gps_stand_in_ready(now_s, fresh_fix, external) {
             return false;
         }
         self.origin = Some(location);

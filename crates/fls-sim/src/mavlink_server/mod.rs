@@ -77,7 +77,7 @@ fn gps_stand_in_location() -> Location {
 }
 
 /// Message ids MAV_CMD_REQUEST_MESSAGE can ask for.
-const REQUESTABLE: &[u32] = &[1, 30, 32, 33, 49, 147, 148, 193, 242];
+const REQUESTABLE: &[u32] = &[1, 30, 32, 33, 49, 147, 148, 193, 242, 245];
 
 /// How many PARAM_VALUE messages a parameter list sends per second: ArduPilot queues the list and
 /// sends what the link's bandwidth allows each loop (GCS_Param.cpp `queued_param_send`), never the

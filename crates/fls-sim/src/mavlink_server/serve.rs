@@ -20,8 +20,10 @@ use super::{
     gps_stand_in_location, lock, Client, Inbox, ServerConfig, ServerError, SourceShared, COMPONENT_ID,
     MODE_GUIDED, MODE_LAND, MODE_STABILIZE, PARAM_LIST_RATE_HZ, REQUESTABLE, SYSTEM_ID,
 };
+use crate::flight_controller::STABILIZE;
 use crate::{SimError, SimVehicle};
 
+mod status;
 mod telemetry;
 
 /// A stream of one message id: interval and next due time (s since start).
@@ -48,6 +50,9 @@ pub(super) struct Serve {
     next_vicon_s: f64,
     next_vicon_write_s: f64,
     battery_warned: bool,
+    /// Energy drawn from the pack since start, Wh (BATTERY_STATUS `energy_consumed`).
+    consumed_wh: f64,
+    last_energy_s: f64,
     pub(super) event_error: Option<ServerError>,
     statustext_id: u16,
     /// The parameters in the order PARAM_VALUE indexes them (PARAM_SET changes their values).
@@ -75,7 +80,7 @@ impl Serve {
             config,
             client,
             start: Instant::now(),
-            // SIM_STATE (108): off until asked for, as on SITL.
+            // SIM_STATE (108) and EXTENDED_SYS_STATE (245): off until asked for, as on SITL.
             streams: vec![
                 s(32, 10.0),
                 s(30, 10.0),
@@ -84,6 +89,7 @@ impl Serve {
                 s(193, 2.0),
                 s(33, 4.0),
                 Stream { id: 108, interval_s: None, next_s: 0.0 },
+                Stream { id: 245, interval_s: None, next_s: 0.0 },
             ],
             next_heartbeat_s: 0.0,
             last_custom_mode: MODE_STABILIZE,
@@ -94,6 +100,8 @@ impl Serve {
             next_vicon_s: 0.0,
             next_vicon_write_s: 1.0,
             battery_warned: false,
+            consumed_wh: 0.0,
+            last_energy_s: 0.0,
             event_error: None,
             statustext_id: 0,
             params,
@@ -183,6 +191,7 @@ impl Serve {
         match mode {
             FlightMode::Guided => self.last_custom_mode = MODE_GUIDED,
             FlightMode::Land => self.last_custom_mode = MODE_LAND,
+            STABILIZE => self.last_custom_mode = MODE_STABILIZE,
             // ArduCopter stays in its mode when it disarms; so does the heartbeat.
             FlightMode::Disarmed | FlightMode::Other(_) => {}
         }
@@ -312,6 +321,7 @@ impl Serve {
         let r = match custom_mode {
             MODE_GUIDED => self.vehicle.set_mode(FlightMode::Guided),
             MODE_LAND => self.vehicle.set_mode(FlightMode::Land),
+            MODE_STABILIZE => self.vehicle.set_mode(STABILIZE),
             other => {
                 self.statustext(
                     MavSeverity::MAV_SEVERITY_WARNING,
@@ -495,7 +505,13 @@ impl Serve {
         let result = match c.command {
             MavCmd::MAV_CMD_DO_SET_MODE => self.set_mode(c.param2 as u32),
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if c.param1 >= 0.5 => {
-                if self.ekf.home().is_none() && !self.gps_stand_in() {
+                let armed = self.vehicle.state().is_ok_and(|s| s.armed);
+                if !armed && !matches!(self.custom_mode(), MODE_STABILIZE | MODE_GUIDED) {
+                    // ArduCopter arms in the modes that allow it (`Mode::allows_arming`): of ours,
+                    // STABILIZE and GUIDED, not LAND (AP_Arming_Copter `mandatory_checks`).
+                    self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Arm: Mode not armable");
+                    MAV_RESULT_FAILED
+                } else if self.ekf.home().is_none() && !self.gps_stand_in() {
                     // What SITL answered with no origin (AP_Arming's AHRS check).
                     self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Arm: AHRS: waiting for home");
                     MAV_RESULT_FAILED
@@ -546,6 +562,14 @@ impl Serve {
                 MAV_RESULT_ACCEPTED
             }
             MavCmd::MAV_CMD_DO_SET_HOME => self.set_home(c),
+            // GCS_Common.cpp `handle_command_get_home_position`: FAILED until there is a home,
+            // then HOME_POSITION and GPS_GLOBAL_ORIGIN.
+            MavCmd::MAV_CMD_GET_HOME_POSITION if self.ekf.home().is_none() => MAV_RESULT_FAILED,
+            MavCmd::MAV_CMD_GET_HOME_POSITION => {
+                self.send_message(242);
+                self.send_message(49);
+                MAV_RESULT_ACCEPTED
+            }
             _ => MAV_RESULT_UNSUPPORTED,
         };
         self.event(

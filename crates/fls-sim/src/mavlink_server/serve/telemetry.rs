@@ -2,10 +2,11 @@
 //! ground station asked for at their intervals, and the low-battery warning.
 
 use fls_core::frames::{geodetic_from_ned, Geodetic};
-use fls_core::vehicle::{Vehicle, VehicleState};
+use fls_core::vehicle::{FlightMode, Vehicle, VehicleState};
 use fls_mavlink::ardupilot::*;
 use nalgebra::Point3;
 
+use super::status::{self, BatteryReading, Flight, SensorInputs};
 use super::{Serve, MODE_GUIDED, MODE_LAND};
 
 impl Serve {
@@ -53,6 +54,10 @@ impl Serve {
             self.send_message(id);
         }
         let Ok(st) = self.vehicle.state() else { return };
+        // The energy drawn, as the battery monitor integrates voltage times current.
+        let b = self.vehicle.battery();
+        self.consumed_wh += b.voltage_v * b.current_a * (now - self.last_energy_s).max(0.0) / 3600.0;
+        self.last_energy_s = now;
         let cells = f64::from(st.battery_cells.max(1));
         if !self.battery_warned && st.battery_v < 3.7 * cells {
             self.battery_warned = true;
@@ -88,13 +93,21 @@ impl Serve {
                     ..Default::default()
                 })
             }
-            1 => MavMessage::SYS_STATUS(SYS_STATUS_DATA {
-                voltage_battery: (st.battery_v * 1000.0).round().clamp(0.0, 65534.0) as u16,
-                current_battery: -1,
-                battery_remaining: -1,
-                ..Default::default()
-            }),
-            147 => battery_status(&st),
+            1 => MavMessage::SYS_STATUS(status::sys_status(
+                &self.config.sim.params,
+                &self.sensor_inputs(&st),
+                &self.battery_reading(&st),
+            )),
+            147 => MavMessage::BATTERY_STATUS(status::battery_status(
+                &self.config.sim.params,
+                &self.battery_reading(&st),
+                self.consumed_wh,
+            )),
+            245 => MavMessage::EXTENDED_SYS_STATE(status::extended_sys_state(Flight {
+                landed: st.landed,
+                landing: st.mode == fls_core::vehicle::FlightMode::Land,
+                taking_off: self.vehicle.taking_off(),
+            })),
             // No report before the EKF's cores exist (as SITL).
             193 if !self.ekf.started(self.now_s()) => return,
             193 => MavMessage::EKF_STATUS_REPORT(EKF_STATUS_REPORT_DATA {
@@ -163,6 +176,31 @@ impl Serve {
 }
 
 impl Serve {
+    /// What SYS_STATUS's masks are made of now.
+    fn sensor_inputs(&self, st: &VehicleState) -> SensorInputs {
+        let now = self.now_s();
+        let (fresh, external) = self.fixes();
+        let flying = !st.landed && matches!(st.mode, FlightMode::Guided | FlightMode::Land);
+        SensorInputs {
+            armed: st.armed,
+            ahrs_initialised: self.ekf.initialised(now),
+            ahrs_healthy: self.ekf.aligned(now),
+            vision_healthy: external && fresh,
+            position_control_active: st.armed && (flying || self.vehicle.taking_off()),
+            // What the arming request checks (apart from the mode): a home, or one the GPS
+            // stand-in gives at once, and fresh fixes.
+            prearm_ok: fresh
+                && (self.ekf.home().is_some() || self.ekf.gps_stand_in_ready(now, fresh, external)),
+            battery_failsafe: self.battery_warned,
+        }
+    }
+
+    /// The battery monitor's reading of the simulated pack.
+    fn battery_reading(&self, st: &VehicleState) -> BatteryReading {
+        let b = self.vehicle.battery();
+        BatteryReading { voltage_v: st.battery_v, current_a: b.current_a, consumed_mah: b.drawn_ah * 1000.0 }
+    }
+
     /// SIM_STATE, as SITL sends it: the true attitude, velocity and location. The simulated world
     /// lies at [`SIM_LOCATION`] (its NED origin, on the ground), whatever EKF origin a client sets.
     fn sim_state(&self) -> MavMessage {
@@ -197,20 +235,6 @@ const SIM_LOCATION: Geodetic = Geodetic {
     lon_deg: fls_core::vehicle::DEFAULT_EKF_ORIGIN.1,
     alt_m: fls_core::vehicle::DEFAULT_EKF_ORIGIN.2,
 };
-
-/// BATTERY_STATUS of the one pack (cell voltages unknown: the total in the first slot).
-fn battery_status(st: &VehicleState) -> MavMessage {
-    let mut voltages = [u16::MAX; 10];
-    voltages[0] = (st.battery_v * 1000.0).round().clamp(0.0, 65534.0) as u16;
-    MavMessage::BATTERY_STATUS(BATTERY_STATUS_DATA {
-        voltages,
-        current_battery: -1,
-        battery_remaining: -1,
-        battery_function: MavBatteryFunction::MAV_BATTERY_FUNCTION_ALL,
-        mavtype: MavBatteryType::MAV_BATTERY_TYPE_LIPO,
-        ..Default::default()
-    })
-}
 
 /// What a ground station asks first; fls sim serve announces itself as ArduCopter 4.5.7 (the
 /// drone's firmware) with the capabilities the offboard controller relies on.
