@@ -3,12 +3,14 @@
 //!
 //! - HEARTBEAT at 1 Hz with MAV_TYPE_QUADROTOR and MAV_AUTOPILOT_ARDUPILOTMEGA, ArduCopter's custom
 //!   mode numbers (STABILIZE 0, GUIDED 4, LAND 9) and its base_mode flags (MANUAL_INPUT always).
-//! - COMMAND_LONG → COMMAND_ACK addressed to the requester: MAV_CMD_DO_SET_MODE,
-//!   MAV_CMD_COMPONENT_ARM_DISARM (refused without a home: "Arm: AHRS: waiting for home"),
+//! - COMMAND_LONG → COMMAND_ACK addressed to the requester: MAV_CMD_DO_SET_MODE (GUIDED, LAND,
+//!   STABILIZE on the ground), MAV_CMD_COMPONENT_ARM_DISARM (in STABILIZE, the boot mode, or
+//!   GUIDED, as ArduCopter; refused in LAND, and without a home: "Arm: AHRS: waiting for home"),
 //!   MAV_CMD_NAV_TAKEOFF (MAV_RESULT_FAILED unless armed in GUIDED, as ArduCopter's
 //!   `do_user_takeoff` refuses), MAV_CMD_NAV_LAND, MAV_CMD_SET_MESSAGE_INTERVAL,
-//!   MAV_CMD_REQUEST_MESSAGE, MAV_CMD_DO_SET_HOME; anything else MAV_RESULT_UNSUPPORTED. Refusals
-//!   come with a STATUSTEXT saying why, as ArduPilot's "Arm: …" messages do.
+//!   MAV_CMD_REQUEST_MESSAGE, MAV_CMD_DO_SET_HOME, MAV_CMD_GET_HOME_POSITION (FAILED before a
+//!   home); anything else MAV_RESULT_UNSUPPORTED. Refusals come with a STATUSTEXT saying why, as
+//!   ArduPilot's "Arm: …" messages do.
 //! - SET_MODE, SET_POSITION_TARGET_LOCAL_NED (MAV_FRAME_LOCAL_NED), REQUEST_DATA_STREAM,
 //!   PARAM_REQUEST_READ/LIST → PARAM_VALUE (each parameter's own type; a list paced at
 //!   [`PARAM_LIST_RATE_HZ`]), SET_GPS_GLOBAL_ORIGIN.
@@ -26,7 +28,9 @@
 //! - Streams (rates set by MAV_CMD_SET_MESSAGE_INTERVAL or REQUEST_DATA_STREAM): LOCAL_POSITION_NED
 //!   and ATTITUDE at 10 Hz, SYS_STATUS, BATTERY_STATUS and EKF_STATUS_REPORT (once the EKF exists) at
 //!   2 Hz, GLOBAL_POSITION_INT at 4 Hz (latitude 0 without a location); SIM_STATE (the true
-//!   attitude, velocity and location, as SITL sends it) only when asked for.
+//!   attitude, velocity and location, as SITL sends it) and EXTENDED_SYS_STATE (the landed state)
+//!   only when asked for. SYS_STATUS and BATTERY_STATUS are filled as ArduCopter fills them
+//!   (sensor masks, remaining capacity, no battery fault; `serve/status.rs`).
 //! - The virtual localizer: the built-in truth-plus-noise source's output is written as the
 //!   reference's shared-memory record (DESIGN §3) with `fls_core::frames::localizer_record_from_ned`,
 //!   so `fls fly --position-source shm` forwards it — the real drone's data path.
