@@ -7,6 +7,8 @@
 //!   It logs the flight (`flight.csv` rows) at ≥ 100 Hz.
 //! - [`summary`]: the per-letter `summary.json` (DESIGN §3) from a mission report.
 //! - [`budget`]: the link budget: every stream in bytes on the wire, chosen to fit a serial link.
+//! - [`doctor`]: the preflight check of `fls doctor`: flight controller, ExternalNav parameters,
+//!   link budget, localizer record, battery, one pass/fail row each.
 //! - [`link`]: MAVLink transports (`serial:`, `udpin:`, `udpout:`, `tcp:`), MAVLink 2 framing, `.tlog`.
 //! - [`mavlink_vehicle`]: [`MavlinkVehicle`](mavlink_vehicle::MavlinkVehicle), the
 //!   [`Vehicle`](fls_core::vehicle::Vehicle) implementation over a real link, and the ODOMETRY
@@ -32,6 +34,7 @@
 
 pub mod budget;
 pub mod camera_source;
+pub mod doctor;
 pub mod error;
 pub mod fleet;
 pub mod flight_record;

@@ -43,6 +43,10 @@ enum Command {
     Fly(cmd::fly::FlyArgs),
     /// The simulated FLS as a MAVLink autopilot (`fls sim serve`), in real time.
     Sim(cmd::sim::SimArgs),
+    /// Check before a flight, on the drone or against any MAVLink endpoint: flight controller,
+    /// ExternalNav parameters, the link budget, the localizer, the LED, the battery (a pass/fail
+    /// table; exit 0 only when nothing fails).
+    Doctor(cmd::doctor::DoctorArgs),
     /// Run the human-subject study (web app, SQLite store) and analyse its responses.
     Study(cmd::study::StudyArgs),
     /// Print a shell completion script: `fls completions bash > /etc/bash_completion.d/fls`, or
@@ -120,6 +124,7 @@ fn main() {
         Command::Study(args) => cmd::study::run(args),
         Command::Fly(args) => cmd::fly::run(args),
         Command::Sim(args) => cmd::sim::run(args),
+        Command::Doctor(args) => cmd::doctor::run(args),
         Command::Manpage => {
             let mut roff = Vec::new();
             clap_mangen::Man::new(Cli::command())

@@ -330,6 +330,11 @@ impl MavlinkVehicle {
         Ok(())
     }
 
+    /// Whether a HEARTBEAT of the flight controller has come.
+    pub fn heard_heartbeat(&self) -> bool {
+        lock(&self.telemetry).last_heartbeat.is_some()
+    }
+
     /// Frames received so far (any message).
     pub fn frames_received(&self) -> u64 {
         lock(&self.telemetry).frames_received

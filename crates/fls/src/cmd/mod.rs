@@ -1,5 +1,6 @@
 //! One module per subcommand: its clap arguments and a `run` function.
 
+pub mod doctor;
 pub mod export;
 pub mod fleet;
 pub mod fly;
