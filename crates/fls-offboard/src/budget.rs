@@ -523,7 +523,7 @@ fn setpoint_example() -> MavMessage {
         afz: 1.0,
         yaw: 0.0,
         yaw_rate: 0.0,
-        type_mask: PositionTargetTypemask::from_bits_truncate(crate::mavlink_vehicle::TYPE_MASK_POS_VEL_YAW),
+        type_mask: PositionTargetTypemask::from_bits_truncate(fls_core::ardupilot::TYPE_MASK_POS_VEL_YAW),
         target_system: 1,
         target_component: 1,
         coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,

@@ -353,6 +353,13 @@ impl Ending {
                 ),
                 report,
             ),
+            Some(Failsafe::Fence) => by_failsafe(
+                format!(
+                    "fence failsafe: {}; {landed}",
+                    report.error.as_deref().unwrap_or("the position estimate left the flight's box")
+                ),
+                report,
+            ),
             Some(Failsafe::Interrupt) => {
                 Ending::Failed(format!("interrupted by the operator (SIGINT/SIGTERM); {landed}"))
             }

@@ -37,6 +37,8 @@ struct Mock {
     takeoff_ceiling_m: Option<f64>,
     /// The clock never advances (a broken vehicle): the runner must still finish.
     frozen: bool,
+    /// From this vehicle time on, it flies east at 2 m/s whatever it is told (a fly-away).
+    flyaway_from_s: Option<f64>,
     /// (time, setpoint, LED on when sent)
     sent: Vec<(f64, NedSetpoint, bool)>,
     led: LedCommand,
@@ -60,6 +62,7 @@ impl Mock {
             takeoff_stuck: false,
             takeoff_ceiling_m: None,
             frozen: false,
+            flyaway_from_s: None,
             sent: Vec::new(),
             led: LedCommand::OFF,
             led_changes: Vec::new(),
@@ -84,6 +87,9 @@ impl Mock {
                     self.armed = false;
                     self.mode = FlightMode::Disarmed;
                 }
+            }
+            FlightMode::Guided if self.flyaway_from_s.is_some_and(|f| t >= f) => {
+                self.pos.y += 2.0 * dt;
             }
             FlightMode::Guided => {
                 if let Some(sp) = self.sp {
@@ -534,6 +540,26 @@ fn a_takeoff_whose_estimate_does_not_rise_is_a_position_source_failsafe() {
     // Caught 1.5 s after the takeoff command, not at the 15 s timeout.
     let takeoff_rows = r.rows.iter().filter(|row| row.phase == Phase::Takeoff).count();
     assert!((takeoff_rows as f64 - 1.5 * 120.0).abs() <= 2.0, "{takeoff_rows}");
+}
+
+#[test]
+fn an_estimate_that_leaves_the_flights_box_lands_it() {
+    let t = small_letter();
+    let mut mock = Mock::new();
+    // 10 s after the start: after the takeoff, in the approach or the passes.
+    mock.flyaway_from_s = Some(110.0);
+    let r = fly(&t, &mut mock, MissionConfig::default());
+    assert_eq!(r.failsafe, Some(Failsafe::Fence), "{:?} {:?}", r.failsafe, r.error);
+    let e = r.error.as_deref().unwrap();
+    // East in NED is the letter frame's x.
+    assert!(e.contains("left the flight's box: x ="), "{e}");
+    assert!(r.landed && !mock.armed);
+    // Caught within the margin's worth of flying: 0.5 m at 2 m/s, plus a tick.
+    let x_max = r.rows.iter().map(|row| row.x_m).fold(f64::MIN, f64::max);
+    let box_x = t.fragments.iter().flat_map(|f| f.positions.iter().map(|p| p.x)).fold(0.0f64, f64::max);
+    assert!(x_max <= box_x + 0.5 + 0.05, "{x_max} against {box_x} + 0.5");
+    let bad = MissionConfig { fence_margin_m: 0.0, ..Default::default() }.validate().unwrap_err().to_string();
+    assert!(bad.contains("fence_margin_m"), "{bad}");
 }
 
 #[test]

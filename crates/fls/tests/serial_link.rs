@@ -197,7 +197,21 @@ fn dry_run_prints_the_link_budget() {
     {
         assert!(t.contains(want), "{want:?} in\n{t}");
     }
-    for bad in ["serial:/dev/ttyAMA0:fast", "serial::115200"] {
+    for bad in [
+        "serial:/dev/ttyAMA0:fast",
+        "serial::115200",
+        "serial:/dev/ttyAMA0:115200 --fence-margin 0",
+        "serial:/dev/ttyAMA0:115200 --fence-margin -1",
+    ] {
+        let (bad, extra) = bad.split_once(' ').map_or((bad, None), |(a, b)| (a, Some(b)));
+        if let Some(extra) = extra {
+            let mut args: Vec<&str> = vec!["fly", "--connect", bad, "--dry-run"];
+            args.extend(extra.split(' '));
+            let o = Command::new(fls()).args(&args).arg("--trajectory").arg(&traj).output().unwrap();
+            assert_eq!(o.status.code(), Some(2), "{extra}: {}", text(&o));
+            assert!(text(&o).contains("--fence-margin"), "{extra}: {}", text(&o));
+            continue;
+        }
         let o = Command::new(fls())
             .args(["fly", "--connect", bad, "--dry-run", "--trajectory"])
             .arg(&traj)

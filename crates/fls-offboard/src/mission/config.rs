@@ -69,6 +69,10 @@ pub struct MissionConfig {
     pub source_follow_m: f64,
     /// See `source_follow_m`, s. Default 1.
     pub source_follow_s: f64,
+    /// The flight's own geofence: the box of the trajectory, the hover point and the column down to
+    /// the takeoff spot, grown by this margin, m; an estimate outside it lands the vehicle
+    /// (failsafe `fence`). Default 0.5.
+    pub fence_margin_m: f64,
     /// The tracking levers: a dark rehearsal pass and a per-axis lead (crate::tracking). Default
     /// none (the paper's mission).
     pub tracking: TrackingConfig,
@@ -108,6 +112,7 @@ impl Default for MissionConfig {
             source_rise_m: 0.2,
             source_follow_m: 0.5,
             source_follow_s: 1.0,
+            fence_margin_m: 0.5,
             tracking: TrackingConfig::default(),
             start_at_s: None,
             last_pass_return: false,
@@ -189,6 +194,7 @@ impl MissionConfig {
             "must be in (0, 1]",
         )?;
         check(pos(self.takeoff_timeout_s), "takeoff_timeout_s", self.takeoff_timeout_s, "must be positive")?;
+        check(pos(self.fence_margin_m), "fence_margin_m", self.fence_margin_m, "must be positive")?;
         check(pos(self.source_rise_s), "source_rise_s", self.source_rise_s, "must be positive")?;
         check(pos(self.source_rise_m), "source_rise_m", self.source_rise_m, "must be positive")?;
         check(pos(self.source_follow_m), "source_follow_m", self.source_follow_m, "must be positive")?;

@@ -34,10 +34,12 @@ use crate::tracking::{AxisLead, OuterState};
 use crate::OffboardError;
 
 mod config;
+mod guards;
 mod report;
 mod stages;
 
 pub use config::MissionConfig;
+pub use guards::{FlightBox, SOURCE_MOVE_MIN_M, SOURCE_MOVE_SHARE};
 pub use report::{Failsafe, LedEvent, MissionReport};
 
 /// Why the flight loop stopped early.
@@ -171,6 +173,8 @@ impl<'o> MissionRunner<'o> {
             source_off_since: None,
             source_track: std::collections::VecDeque::new(),
             source_stale_since: None,
+            fence: None,
+            fence_breach: None,
         };
         let mut failsafe = None;
         let mut error = None;
@@ -187,6 +191,9 @@ impl<'o> MissionRunner<'o> {
             if let Some(member) = &self.fleet {
                 member.raise_alarm();
             }
+        }
+        if failsafe == Some(Failsafe::Fence) {
+            error = error.or(flight.fence_breach.take());
         }
         if failsafe == Some(Failsafe::PositionSource) {
             // Land on the flight controller's own estimate, not on the lying source.
@@ -339,6 +346,10 @@ struct Flight<'a, 'o, V: Vehicle> {
     source_track: std::collections::VecDeque<(f64, Point3<f64>, Point3<f64>)>,
     /// Since when the estimate has not changed at all (stale telemetry).
     source_stale_since: Option<f64>,
+    /// The flight's own geofence, from the preflight on.
+    fence: Option<FlightBox>,
+    /// Where the estimate left it.
+    fence_breach: Option<String>,
     vehicle: &'a mut V,
     cfg: &'a MissionConfig,
     interrupt: Option<&'a AtomicBool>,
@@ -375,13 +386,6 @@ struct Flight<'a, 'o, V: Vehicle> {
     outer: OuterState,
     last_send_s: Option<f64>,
 }
-
-/// The least horizontal move of the setpoint, m, over which the estimate must be seen to follow.
-pub const SOURCE_MOVE_MIN_M: f64 = 0.1;
-/// The least share of the setpoint's move, over the same window, that the estimate must make.
-pub const SOURCE_MOVE_SHARE: f64 = 0.3;
-/// An estimate unchanged this long, s, is stale: the position-source checks wait for news.
-const STALE_ESTIMATE_S: f64 = 0.25;
 
 fn link<E: std::error::Error>(what: &str) -> impl FnOnce(E) -> Stop + '_ {
     move |e| Stop::Link(format!("{what}: {e}"))
@@ -463,70 +467,14 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             Some(age) if age <= self.cfg.localization_timeout_s => {}
             _ => return Err(Stop::Failsafe(Failsafe::Localization)),
         }
+        if let Some(fence) = &self.fence {
+            let est = letter_from_ned(&state.position_ned_m, self.alt());
+            if let Some(outside) = fence.outside(&est) {
+                self.fence_breach = Some(outside);
+                return Err(Stop::Failsafe(Failsafe::Fence));
+            }
+        }
         self.check_source_follows(state)
-    }
-
-    /// After the takeoff: an estimate that does not move as the setpoints do, or stays far from
-    /// them, means the positions forwarded are not this vehicle's (failsafe `position_source`).
-    ///
-    /// Horizontally, over the last `source_follow_s`·2 s: when the setpoint moved at least
-    /// [`SOURCE_MOVE_MIN_M`] and the estimate less than [`SOURCE_MOVE_SHARE`] of that, the
-    /// estimate is not following — a flight controller chasing a setpoint it never sees itself
-    /// reach flies away; the distance alone would not show it (the stuck estimate can sit within
-    /// centimetres of a slow setpoint).
-    fn check_source_follows(&mut self, state: &VehicleState) -> Result<(), Stop> {
-        if !matches!(self.phase, Phase::Approach | Phase::Hold | Phase::Trajectory | Phase::Return) {
-            self.source_off_since = None;
-            self.source_track.clear();
-            return Ok(());
-        }
-        let est = letter_from_ned(&state.position_ned_m, self.alt());
-        // An estimate that stopped changing altogether is stale telemetry (a flight controller gone
-        // silent: the heartbeat check's to judge), not a source that lies.
-        if self.source_track.back().is_some_and(|b| b.1 == est) {
-            let since = *self.source_stale_since.get_or_insert(state.time_s);
-            if state.time_s - since > STALE_ESTIMATE_S {
-                self.source_track.clear();
-                self.source_off_since = None;
-            }
-            return Ok(());
-        }
-        self.source_stale_since = None;
-        let window_s = 2.0 * self.cfg.source_follow_s;
-        self.source_track.push_back((state.time_s, est, self.sp_letter));
-        while self.source_track.front().is_some_and(|f| state.time_s - f.0 > window_s) {
-            self.source_track.pop_front();
-        }
-        if let Some(&(t0, est0, sp0)) = self.source_track.front() {
-            let horizontal = |a: Point3<f64>, b: Point3<f64>| (a.x - b.x).hypot(a.y - b.y);
-            let (sp_moved, est_moved) = (horizontal(self.sp_letter, sp0), horizontal(est, est0));
-            if state.time_s - t0 >= window_s - 1e-6
-                && sp_moved >= SOURCE_MOVE_MIN_M
-                && est_moved < SOURCE_MOVE_SHARE * sp_moved
-            {
-                self.source_fault = Some(format!(
-                    "the setpoint moved {sp_moved:.2} m across in {window_s:.1} s and the position estimate {est_moved:.3} m: \
-                     the position source does not follow this vehicle"
-                ));
-                return Err(Stop::Failsafe(Failsafe::PositionSource));
-            }
-        }
-        let off = (est - self.sp_letter).norm();
-        if off <= self.cfg.source_follow_m {
-            self.source_off_since = None;
-            return Ok(());
-        }
-        let since = *self.source_off_since.get_or_insert(state.time_s);
-        if state.time_s - since >= self.cfg.source_follow_s {
-            self.source_fault = Some(format!(
-                "the position estimate stayed {off:.2} m from the setpoint for {:.1} s (at most {:.2} m): \
-                 the position source does not follow this vehicle",
-                state.time_s - since,
-                self.cfg.source_follow_m
-            ));
-            return Err(Stop::Failsafe(Failsafe::PositionSource));
-        }
-        Ok(())
     }
 
     /// Logs ticks in the current phase for `duration_s`.
@@ -679,6 +627,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
 
     fn run(&mut self, trajectory: &Trajectory, passes_completed: &mut u32) -> Result<(), Stop> {
         let hover_letter = self.preflight()?;
+        self.fence = Some(FlightBox::of(trajectory, hover_letter, self.alt(), self.cfg.fence_margin_m));
         self.arm()?;
         let state = self.take_off(hover_letter)?;
         let pass_start = self.approach_and_hold(trajectory, &state)?;

@@ -32,11 +32,14 @@ pub enum Failsafe {
     /// the takeoff, or it stayed far from the setpoints. Its source may belong to another vehicle;
     /// forwarding stops and the vehicle lands.
     PositionSource,
+    /// The estimate left the flight's box (the trajectory, the hover point and the column down to
+    /// the takeoff spot) grown by `fence_margin_m`.
+    Fence,
 }
 
 impl Failsafe {
     /// The reason as written in `summary.json`: `battery`, `localization`, `interrupt`,
-    /// `arm_failed`, `takeoff_timeout`, `land_timeout`, `link`, `late_start`, `position_source`.
+    /// `arm_failed`, `takeoff_timeout`, `land_timeout`, `link`, `late_start`, `position_source`, `fence`.
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Battery => "battery",
@@ -48,6 +51,7 @@ impl Failsafe {
             Self::Link => "link",
             Self::LateStart => "late_start",
             Self::PositionSource => "position_source",
+            Self::Fence => "fence",
         }
     }
 }

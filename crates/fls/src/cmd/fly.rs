@@ -24,7 +24,7 @@ mod fleet;
 /// Arguments of `fls fly`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json         # the FLS\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory E/fls-1/trajectory.json --position-source shm:/dev/shm/fls1 \\\n          --connect tcp:127.0.0.1:5770 --trajectory E/fls-2/trajectory.json --position-source shm:/dev/shm/fls2 -o runs/E2   # two FLSs, one letter\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json -o runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run\n  fls fly --connect serial:/dev/ttyAMA0:921600 --trajectory N.json --position-source camera --camera-config CAM.json   # our localizer on the drone's camera (--features v4l2)"
+    after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:115200 --trajectory N.json         # the FLS (SERIAL1_BAUD 115)\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory E/fls-1/trajectory.json --position-source shm:/dev/shm/fls1 \\\n          --connect tcp:127.0.0.1:5770 --trajectory E/fls-2/trajectory.json --position-source shm:/dev/shm/fls2 -o runs/E2   # two FLSs, one letter\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json -o runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run\n  fls fly --connect serial:/dev/ttyAMA0:115200 --trajectory N.json --position-source camera --camera-config CAM.json   # our localizer on the drone's camera (--features v4l2)"
 )]
 pub struct FlyArgs {
     /// The flight controller: serial:DEVICE:BAUD, udpin:HOST:PORT, udpout:HOST:PORT or tcp:HOST:PORT.
@@ -89,6 +89,11 @@ pub struct FlyArgs {
     led_style: LedOptions,
     #[command(flatten)]
     separation: crate::cmd::fleet::SeparationArgs,
+    /// The flight's own geofence: the box of the trajectory, the hover point and the column down to
+    /// the takeoff spot, grown by this margin, m; a position estimate outside it lands the vehicle
+    /// (failsafe `fence`).
+    #[arg(long, default_value_t = 0.5, value_name = "M", allow_negative_numbers = true)]
+    fence_margin: f64,
     /// The flight controller's ArduPilot parameter file (QGroundControl format), for the pre-flight
     /// check of speeds, accelerations and the setpoint rate [default: the FLS v5.3 file, built in].
     #[arg(long, value_name = "FILE")]
@@ -238,6 +243,10 @@ fn mission_config(args: &FlyArgs) -> Result<MissionConfig> {
         args.led_style.plan()?,
         tracking,
     );
+    if !(args.fence_margin.is_finite() && args.fence_margin > 0.0 && args.fence_margin <= 100.0) {
+        return Err(bad_input(format!("--fence-margin {}: expected metres in (0, 100]", args.fence_margin)));
+    }
+    let mission = MissionConfig { fence_margin_m: args.fence_margin, ..mission };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
     Ok(mission)
 }
