@@ -51,7 +51,10 @@ impl FlightBox {
 }
 
 /// The least horizontal move of the setpoint, m, over which the estimate must be seen to follow.
-pub const SOURCE_MOVE_MIN_M: f64 = 0.1;
+pub const SOURCE_MOVE_MIN_M: f64 = 0.08;
+/// How long a vehicle may trail its setpoints, s: the setpoint's move is judged up to this long
+/// before the estimate's (the paper's pipeline trails by ≈ 0.4 s).
+pub const SOURCE_LAG_S: f64 = 1.0;
 /// The least share of the setpoint's move, over the same window, that the estimate must make.
 pub const SOURCE_MOVE_SHARE: f64 = 0.3;
 /// An estimate unchanged this long, s, is stale: the position-source checks wait for news.
@@ -61,9 +64,9 @@ impl<V: Vehicle> Flight<'_, '_, V> {
     /// After the takeoff: an estimate that does not move as the setpoints do, or stays far from
     /// them, means the positions forwarded are not this vehicle's (failsafe `position_source`).
     ///
-    /// Horizontally, over the last `source_follow_s`·2 s: when the setpoint moved at least
-    /// [`SOURCE_MOVE_MIN_M`] and the estimate less than [`SOURCE_MOVE_SHARE`] of that, the
-    /// estimate is not following — a flight controller chasing a setpoint it never sees itself
+    /// Horizontally, over the last `source_follow_s`·2 s: when the setpoint got at least
+    /// [`SOURCE_MOVE_MIN_M`] from where it was (until [`SOURCE_LAG_S`] ago) and the estimate less
+    /// than [`SOURCE_MOVE_SHARE`] of that, the estimate is not following — a flight controller chasing a setpoint it never sees itself
     /// reach flies away; the distance alone would not show it (the stuck estimate can sit within
     /// centimetres of a slow setpoint).
     pub(super) fn check_source_follows(&mut self, state: &VehicleState) -> Result<(), Stop> {
@@ -91,14 +94,25 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         }
         if let Some(&(t0, est0, sp0)) = self.source_track.front() {
             let horizontal = |a: Point3<f64>, b: Point3<f64>| (a.x - b.x).hypot(a.y - b.y);
-            let (sp_moved, est_moved) = (horizontal(self.sp_letter, sp0), horizontal(est, est0));
+            // How far each got from where it was at the window's start: the setpoint until
+            // SOURCE_LAG_S ago (a vehicle may trail its setpoints by that much), the estimate until
+            // now. The farthest, not the net move, so a stroke that turns back still counts.
+            let lag_end = state.time_s - SOURCE_LAG_S;
+            let sp_moved = self
+                .source_track
+                .iter()
+                .take_while(|s| s.0 <= lag_end)
+                .map(|s| horizontal(s.2, sp0))
+                .fold(0.0, f64::max);
+            let est_moved = self.source_track.iter().map(|s| horizontal(s.1, est0)).fold(0.0, f64::max);
             if state.time_s - t0 >= window_s - 1e-6
                 && sp_moved >= SOURCE_MOVE_MIN_M
                 && est_moved < SOURCE_MOVE_SHARE * sp_moved
             {
                 self.source_fault = Some(format!(
-                    "the setpoint moved {sp_moved:.2} m across in {window_s:.1} s and the position estimate {est_moved:.3} m: \
-                     the position source does not follow this vehicle"
+                    "the setpoint moved {sp_moved:.2} m across and the position estimate {est_moved:.3} m in {window_s:.1} s \
+                     (at least {:.0} % of it expected within {SOURCE_LAG_S:.0} s): the position source does not follow this vehicle",
+                    SOURCE_MOVE_SHARE * 100.0
                 ));
                 return Err(Stop::Failsafe(Failsafe::PositionSource));
             }

@@ -444,6 +444,11 @@ impl FlightController {
             }
             return;
         }
+        // A take-off in progress ends: LAND takes over (ArduCopter's mode change stops the
+        // take-off), so the land detector, which waits while taking off, can declare touchdown.
+        if self.taking_off() {
+            self.guided = GuidedSub::PosVel;
+        }
         // Hold the horizontal position where the shaped target is.
         self.cmd_pos_ned = Point3::new(self.pos_target_ne.x, self.pos_target_ne.y, -self.pos_target_up);
         self.cmd_vel_ned = Vector3::zeros();

@@ -536,6 +536,7 @@ impl Serve {
 
     fn command(&mut self, c: &COMMAND_LONG_DATA, from: MavHeader) {
         use MavResult::*;
+        let mut after_ack: Vec<u32> = Vec::new();
         let result = match c.command {
             MavCmd::MAV_CMD_DO_SET_MODE => self.set_mode(c.param2 as u32),
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if c.param1 >= 0.5 => {
@@ -600,8 +601,8 @@ impl Serve {
             // then HOME_POSITION and GPS_GLOBAL_ORIGIN.
             MavCmd::MAV_CMD_GET_HOME_POSITION if self.ekf.home().is_none() => MAV_RESULT_FAILED,
             MavCmd::MAV_CMD_GET_HOME_POSITION => {
-                self.send_message(242);
-                self.send_message(49);
+                // Queued, so they follow the COMMAND_ACK as ArduPilot's stream loop sends them.
+                after_ack = vec![242, 49];
                 MAV_RESULT_ACCEPTED
             }
             _ => MAV_RESULT_UNSUPPORTED,
@@ -616,6 +617,9 @@ impl Serve {
             }),
         );
         self.ack(c.command, result, from);
+        for id in after_ack {
+            self.send_message(id);
+        }
     }
 
     /// Whether the vehicle has fresh position fixes, and whether any came by ExternalNav.
