@@ -54,14 +54,7 @@ fn fly(dir: &Path, port: u16, traj: &Path, extra: &[&str]) -> Child {
 }
 
 fn wait(child: Child, timeout: Duration) -> Output {
-    let id = child.id();
-    let watchdog = std::thread::spawn(move || {
-        std::thread::sleep(timeout);
-        let _ = Command::new("kill").arg("-9").arg(id.to_string()).status();
-    });
-    let out = child.wait_with_output().unwrap();
-    drop(watchdog);
-    out
+    common::wait_output(child, timeout)
 }
 
 #[test]

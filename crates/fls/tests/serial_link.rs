@@ -32,15 +32,7 @@ fn plan_n(dir: &Path) -> PathBuf {
 
 /// Runs `cmd` to completion, killed after `timeout`.
 fn run(mut cmd: Command, timeout: Duration) -> Output {
-    let child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
-    let id = child.id();
-    let watchdog = std::thread::spawn(move || {
-        std::thread::sleep(timeout);
-        let _ = Command::new("kill").arg("-9").arg(id.to_string()).status();
-    });
-    let out = child.wait_with_output().unwrap();
-    drop(watchdog);
-    out
+    common::wait_output(cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap(), timeout)
 }
 
 fn serve(listen: &str, shm: &Path, sim: &Path) -> Kill {

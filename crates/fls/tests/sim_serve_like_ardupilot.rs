@@ -11,7 +11,7 @@ use std::io::Write;
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use fls_mavlink::ardupilot::*;
 use fls_mavlink::MavHeader;
@@ -31,16 +31,7 @@ fn serve(out: &Path, ekf_start_s: &str) -> (Kill, u16) {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(10);
-    // Wait for the socket without connecting to it (a connection would be a client).
-    while !std::fs::read_to_string("/proc/net/tcp")
-        .unwrap_or_default()
-        .lines()
-        .any(|l| l.contains(&format!(":{port:04X} 00000000:0000 0A")))
-    {
-        assert!(Instant::now() < deadline, "sim serve did not listen");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    common::wait_listening_quietly(port, "sim serve");
     (Kill(child), port)
 }
 

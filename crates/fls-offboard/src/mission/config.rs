@@ -67,7 +67,7 @@ pub struct MissionConfig {
     /// `position_source`). Default 0.5 (tracking errors are centimetres; a lead of 0.2 s at
     /// 0.75 m/s is 0.15 m).
     pub source_follow_m: f64,
-    /// See `source_follow_m`, s. Default 1.
+    /// See `source_follow_m`, s; the move check looks back twice this long. Default 0.75.
     pub source_follow_s: f64,
     /// The flight's own geofence: the box of the trajectory, the hover point and the column down to
     /// the takeoff spot, grown by this margin, m; an estimate outside it lands the vehicle
@@ -111,7 +111,7 @@ impl Default for MissionConfig {
             source_rise_s: 1.5,
             source_rise_m: 0.2,
             source_follow_m: 0.5,
-            source_follow_s: 1.0,
+            source_follow_s: 0.75,
             fence_margin_m: 0.5,
             tracking: TrackingConfig::default(),
             start_at_s: None,

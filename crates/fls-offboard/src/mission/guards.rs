@@ -51,10 +51,10 @@ impl FlightBox {
 }
 
 /// The least horizontal move of the setpoint, m, over which the estimate must be seen to follow.
-pub const SOURCE_MOVE_MIN_M: f64 = 0.08;
+pub const SOURCE_MOVE_MIN_M: f64 = 0.06;
 /// How long a vehicle may trail its setpoints, s: the setpoint's move is judged up to this long
 /// before the estimate's (the paper's pipeline trails by ≈ 0.4 s).
-pub const SOURCE_LAG_S: f64 = 1.0;
+pub const SOURCE_LAG_S: f64 = 0.6;
 /// The least share of the setpoint's move, over the same window, that the estimate must make.
 pub const SOURCE_MOVE_SHARE: f64 = 0.3;
 /// An estimate unchanged this long, s, is stale: the position-source checks wait for news.

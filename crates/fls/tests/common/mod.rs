@@ -82,3 +82,29 @@ pub fn true_delta_traj_mm(
     let v: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
     v["delta_traj_mm"].as_f64().unwrap_or_else(|| panic!("no delta_traj_mm in {v}"))
 }
+
+/// Waits (up to 10 s) until something listens on 127.0.0.1:`port`, without connecting to it (a
+/// connection would be a client of its own): reads the kernel's table of listening sockets.
+pub fn wait_listening_quietly(port: u16, what: &str) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    while !std::fs::read_to_string("/proc/net/tcp")
+        .unwrap_or_default()
+        .lines()
+        .any(|l| l.contains(&format!(":{port:04X} 00000000:0000 0A")))
+    {
+        assert!(std::time::Instant::now() < deadline, "{what} did not listen on 127.0.0.1:{port}");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// Waits for `child` to end, killing it after `timeout`; its output.
+pub fn wait_output(child: Child, timeout: std::time::Duration) -> Output {
+    let id = child.id();
+    let watchdog = std::thread::spawn(move || {
+        std::thread::sleep(timeout);
+        let _ = std::process::Command::new("kill").arg("-9").arg(id.to_string()).status();
+    });
+    let out = child.wait_with_output().unwrap();
+    drop(watchdog);
+    out
+}
