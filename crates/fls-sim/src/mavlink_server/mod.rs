@@ -1,4 +1,4 @@
-//! The virtual autopilot: [`SimVehicle`] behind a MAVLink 2 TCP endpoint, in real time, answering
+//! The virtual autopilot: [`SimVehicle`] behind a MAVLink 2 TCP or serial endpoint, in real time, answering
 //! like ArduCopter SITL (`fls sim serve`; what was checked on SITL and how: docs/notes/sitl.md).
 //!
 //! - HEARTBEAT at 1 Hz with MAV_TYPE_QUADROTOR and MAV_AUTOPILOT_ARDUPILOTMEGA, ArduCopter's custom
@@ -40,8 +40,16 @@
 //! - The event log (`events.jsonl`, [`ServerConfig::events_path`]): client connections, commands and
 //!   their results, mode changes, arming, origin and home, failsafes, STATUSTEXTs, warnings.
 //!
+//! - The localizer record has one writer: the server holds `fls_core::shm::WriterLock` on it, and
+//!   a second server on the same record is refused at [`MavlinkServer::open`].
+//! - With `EK3_SRC1_POSZ 2` the EKF's height is the rangefinder stand-in's (the built-in
+//!   localizer's height), also while ExternalNav is silent: a forwarded position that lies cannot
+//!   lie about the height, as on the FLS.
+//!
 //! One TCP client at a time (a new connection replaces the old one, as a serial port has one
-//! peer); the simulation keeps running between clients.
+//! peer); the simulation keeps running between clients. `serial:DEVICE:BAUD` ([`Listen::Serial`])
+//! serves the flight controller's end of a UART instead: the device is opened at start, and
+//! whoever is on the other end is the client.
 
 use std::collections::VecDeque;
 use std::io::{Read, Write};
