@@ -52,6 +52,10 @@ pub struct Check {
 /// What to check.
 #[derive(Debug, Clone)]
 pub struct DoctorConfig {
+    /// The light, as `fls fly --led` takes it.
+    pub led: String,
+    /// Whether positions come from the camera (its rate and view are `fls localize`'s to check).
+    pub camera: bool,
     /// The flight controller.
     pub address: Address,
     /// The localizer's record, when positions come from one.
@@ -64,6 +68,52 @@ pub struct DoctorConfig {
     pub heartbeat_timeout_s: f64,
 }
 
+impl DoctorConfig {
+    /// The checks of `fls doctor`'s flags, each checked: `connect` and `position_source` as `fls fly`
+    /// takes them, the LED, the setpoint rate (Hz) and the heartbeat timeout (s).
+    ///
+    /// # Errors
+    /// A message naming the flag and its value.
+    pub fn from_flags(
+        connect: &str,
+        position_source: &str,
+        led: &str,
+        setpoint_rate_hz: f64,
+        heartbeat_timeout_s: f64,
+    ) -> Result<Self, String> {
+        let address = Address::parse(connect).map_err(|e| format!("--connect: {e}"))?;
+        if !(setpoint_rate_hz.is_finite() && setpoint_rate_hz > 0.0 && setpoint_rate_hz <= 1000.0) {
+            return Err(format!("--setpoint-rate {setpoint_rate_hz}: expected Hz in (0, 1000]"));
+        }
+        if !(heartbeat_timeout_s.is_finite() && heartbeat_timeout_s > 0.0 && heartbeat_timeout_s <= 600.0) {
+            return Err(format!("--timeout {heartbeat_timeout_s}: expected seconds in (0, 600]"));
+        }
+        crate::sources::LedSpec::parse(led)?;
+        let camera = position_source == "camera";
+        let record = match position_source {
+            "none" | "camera" => None,
+            other => match crate::sources::PositionSpec::parse(other, None, false)? {
+                crate::sources::PositionSpec::Shm(p) => Some(p),
+                _ => None,
+            },
+        };
+        Ok(Self {
+            led: led.to_string(),
+            camera,
+            address,
+            record,
+            setpoint_rate_hz,
+            min_cell_voltage_v: crate::MissionConfig::default().min_cell_voltage_v,
+            heartbeat_timeout_s,
+        })
+    }
+}
+
+/// Whether no row failed.
+pub fn ready(rows: &[Check]) -> bool {
+    rows.iter().all(|r| r.verdict != Verdict::Fail)
+}
+
 fn check(item: impl Into<String>, verdict: Verdict, detail: impl Into<String>) -> Check {
     Check { item: item.into(), verdict, detail: detail.into() }
 }
@@ -72,6 +122,18 @@ fn check(item: impl Into<String>, verdict: Verdict, detail: impl Into<String>) -
 /// the rows that need it are skipped).
 pub fn run(config: &DoctorConfig) -> Vec<Check> {
     let mut rows = Vec::new();
+    if config.camera {
+        rows.push(check(
+            "camera",
+            Verdict::Skip,
+            "checked by `fls localize --device /dev/videoN --frames 120 --timing` (rate, marker in view)",
+        ));
+    }
+    let led = crate::sources::LedSpec::parse(&config.led).map_err(crate::OffboardError::Unsupported);
+    rows.push(match led.and_then(|spec| spec.open()) {
+        Ok(_) => check(format!("LED {}", config.led), Verdict::Pass, "opened"),
+        Err(e) => check(format!("LED {}", config.led), Verdict::Fail, e.to_string()),
+    });
     rows.extend(record_checks(config.record.as_ref()));
     let link = LinkConfig { connect_timeout_s: config.heartbeat_timeout_s, ..LinkConfig::default() };
     let vehicle = match MavlinkVehicle::connect(

@@ -291,6 +291,23 @@ fn by_failsafe(message: String, report: &MissionReport) -> Ending {
 }
 
 impl Ending {
+    /// A position-source failsafe's message with the source named as the operator gave it
+    /// (`--position-source` of `fls fly`); other endings unchanged.
+    pub fn naming_source(self, source: &str) -> Ending {
+        let name = |m: String| {
+            if m.starts_with("position-source failsafe") {
+                format!("{m} (the position source: --position-source {source})")
+            } else {
+                m
+            }
+        };
+        match self {
+            Ending::Failsafe(m) => Ending::Failsafe(name(m)),
+            Ending::Failed(m) => Ending::Failed(name(m)),
+            flown => flown,
+        }
+    }
+
     /// A flight that flew but is implausible (`"verdict": "implausible"` in a summary: Δ_Traj over
     /// [`crate::summary::IMPLAUSIBLE_DELTA_TRAJ_MM`]) is a failure, not a success.
     pub fn judged(self, summaries: &[RunSummary]) -> Ending {

@@ -111,7 +111,7 @@ impl<V: Vehicle> Flight<'_, '_, V> {
             {
                 self.source_fault = Some(format!(
                     "the setpoint moved {sp_moved:.2} m across and the position estimate {est_moved:.3} m in {window_s:.1} s \
-                     (at least {:.0} % of it expected within {SOURCE_LAG_S:.0} s): the position source does not follow this vehicle",
+                     (at least {:.0} % of it expected within {SOURCE_LAG_S:.1} s): the position source does not follow this vehicle",
                     SOURCE_MOVE_SHARE * 100.0
                 ));
                 return Err(Stop::Failsafe(Failsafe::PositionSource));

@@ -2,8 +2,6 @@
 
 use anyhow::Result;
 use fls_offboard::doctor::{DoctorConfig, Verdict};
-use fls_offboard::link::Address;
-use fls_offboard::sources::{LedSpec, PositionSpec};
 
 use crate::exit::bad_input;
 
@@ -36,50 +34,15 @@ pub struct DoctorArgs {
 
 /// Runs `fls doctor`.
 pub fn run(args: DoctorArgs) -> Result<()> {
-    let address = Address::parse(&args.connect).map_err(|e| bad_input(format!("--connect: {e}")))?;
-    if !(args.setpoint_rate.is_finite() && args.setpoint_rate > 0.0 && args.setpoint_rate <= 1000.0) {
-        return Err(bad_input(format!("--setpoint-rate {}: expected Hz in (0, 1000]", args.setpoint_rate)));
-    }
-    if !(args.timeout.is_finite() && args.timeout > 0.0 && args.timeout <= 600.0) {
-        return Err(bad_input(format!("--timeout {}: expected seconds in (0, 600]", args.timeout)));
-    }
-    let record = match args.position_source.as_str() {
-        "none" | "camera" => None,
-        other => match PositionSpec::parse(other, None, false).map_err(bad_input)? {
-            PositionSpec::Shm(p) => Some(p),
-            _ => None,
-        },
-    };
-    let mut rows = Vec::new();
-    if args.position_source == "camera" {
-        rows.push(fls_offboard::doctor::Check {
-            item: "camera".into(),
-            verdict: Verdict::Skip,
-            detail:
-                "checked by `fls localize --device /dev/videoN --frames 120 --timing` (rate, marker in view)"
-                    .into(),
-        });
-    }
-    rows.push(match LedSpec::parse(&args.led).map_err(bad_input)?.open() {
-        Ok(_) => fls_offboard::doctor::Check {
-            item: format!("LED {}", args.led),
-            verdict: Verdict::Pass,
-            detail: "opened".into(),
-        },
-        Err(e) => fls_offboard::doctor::Check {
-            item: format!("LED {}", args.led),
-            verdict: Verdict::Fail,
-            detail: e.to_string(),
-        },
-    });
-    let config = DoctorConfig {
-        address,
-        record,
-        setpoint_rate_hz: args.setpoint_rate,
-        min_cell_voltage_v: fls_offboard::MissionConfig::default().min_cell_voltage_v,
-        heartbeat_timeout_s: args.timeout,
-    };
-    rows.extend(fls_offboard::doctor::run(&config));
+    let config = DoctorConfig::from_flags(
+        &args.connect,
+        &args.position_source,
+        &args.led,
+        args.setpoint_rate,
+        args.timeout,
+    )
+    .map_err(bad_input)?;
+    let rows = fls_offboard::doctor::run(&config);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
@@ -87,10 +50,12 @@ pub fn run(args: DoctorArgs) -> Result<()> {
     }
     let failed: Vec<&str> =
         rows.iter().filter(|r| r.verdict == Verdict::Fail).map(|r| r.item.as_str()).collect();
-    if failed.is_empty() {
-        println!("fls doctor: ready to fly ({} checks)", rows.len());
-        Ok(())
-    } else {
-        anyhow::bail!("fls doctor: not ready to fly: {} failed: {}", failed.len(), failed.join(", "))
-    }
+    anyhow::ensure!(
+        fls_offboard::doctor::ready(&rows),
+        "fls doctor: not ready to fly: {} failed: {}",
+        failed.len(),
+        failed.join(", ")
+    );
+    println!("fls doctor: ready to fly ({} checks)", rows.len());
+    Ok(())
 }

@@ -154,14 +154,11 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let led = led_backend(&args.led)?;
     let link = link_plan(&args, &address, &trajectory, !matches!(source, PositionSpec::None))?;
     if args.dry_run {
-        let plan = fls_offboard::preflight::plan_text(
-            &trajectory,
-            &mission,
-            &args.connect[0],
-            &what,
-            &args.position_source[0],
+        let source_text = &args.position_source[0];
+        print!(
+            "{}",
+            fls_offboard::preflight::plan_text(&trajectory, &mission, &args.connect[0], &what, source_text)
         );
-        print!("{plan}");
         println!("\nLink budget ({}):\n{}", link.summary(), link.table());
         return Ok(());
     }
@@ -185,17 +182,7 @@ fn fly(args: &FlyArgs, mission: &MissionConfig, log: LogFolder, crafts: Vec<Craf
     let interrupt = super::stop_on_signals()?;
     let levers = fly_levers(&args.levers)?;
     let sortie = Sortie { mission, levers: &levers, log, interrupt: &interrupt, progress: &show_progress };
-    let ending = sortie.fly(crafts)?;
-    if let fls_offboard::flight_record::Ending::Failsafe(m) | fls_offboard::flight_record::Ending::Failed(m) =
-        &ending
-    {
-        if m.starts_with("position-source failsafe") {
-            eprintln!(
-                "fls fly: the position source was --position-source {}",
-                args.position_source.join(" ")
-            );
-        }
-    }
+    let ending = sortie.fly(crafts)?.naming_source(&args.position_source.join(" "));
     println!("fls fly: {}", crate::exit::of_ending(ending)?);
     Ok(())
 }
@@ -221,16 +208,14 @@ fn fls_limits(args: &FlyArgs) -> Result<MotionLimits> {
     MotionLimits::from_params(&params).map_err(|e| bad_input(format!("--params: {e}")))
 }
 
-/// The streams of the link at `address`, chosen to fit it (refused, before anything connects, when
-/// nothing does).
+/// The streams of the link at `address`, chosen to fit it (refused before anything connects).
 pub(crate) fn link_plan(
     args: &FlyArgs,
     address: &Address,
-    trajectory: &Trajectory,
-    forwards_positions: bool,
+    t: &Trajectory,
+    positions: bool,
 ) -> Result<LinkPlan> {
-    let params = fls_lab::files::read_params(args.params.as_deref())?;
-    let needs = LinkNeeds::of_flight(trajectory, &params, forwards_positions);
+    let needs = LinkNeeds::of_flight(t, &fls_lab::files::read_params(args.params.as_deref())?, positions);
     LinkPlan::choose(address, &needs).map_err(|e| bad_input(format!("--connect {address}: {e}")))
 }
 
@@ -243,10 +228,12 @@ fn mission_config(args: &FlyArgs) -> Result<MissionConfig> {
         args.led_style.plan()?,
         tracking,
     );
-    if !(args.fence_margin.is_finite() && args.fence_margin > 0.0 && args.fence_margin <= 100.0) {
-        return Err(bad_input(format!("--fence-margin {}: expected metres in (0, 100]", args.fence_margin)));
-    }
-    let mission = MissionConfig { fence_margin_m: args.fence_margin, ..mission };
+    let m = args.fence_margin;
+    anyhow::ensure!(
+        m.is_finite() && m > 0.0 && m <= 100.0,
+        bad_input(format!("--fence-margin {m}: expected metres in (0, 100]"))
+    );
+    let mission = MissionConfig { fence_margin_m: m, ..mission };
     mission.validate().map_err(|e| bad_input(e.to_string()))?;
     Ok(mission)
 }

@@ -206,8 +206,7 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
         }
     };
     let mut loc = Localizer::new(&config, params).map_err(vision_err)?;
-    // One writer per record: a second localizer (or `fls sim serve`) on it would mix two vehicles'
-    // positions. Held until the command ends.
+    // One writer per record (two would mix two vehicles' positions), held until the command ends.
     let _record_lock = args
         .shm
         .as_deref()
