@@ -114,9 +114,13 @@ pub(crate) fn odometry_loop(
                 ("VISION_POSITION_ESTIMATE", msg)
             }
         };
-        let bytes = crate::link::encode(fls_mavlink::MavHeader::default(), &msg).len();
-        if !pacer.admit(bytes, now_s) {
-            continue;
+        // Only a link with a byte budget needs the frame's length (the header's fields do not
+        // change it).
+        if stream.budget_bps.is_some() {
+            let bytes = crate::link::encode(fls_mavlink::MavHeader::default(), &msg).len();
+            if !pacer.admit(bytes, now_s) {
+                continue;
+            }
         }
         if outbox.send(name, &msg).is_ok() {
             lock(telemetry).last_position_sent = Some(Instant::now());
