@@ -225,12 +225,14 @@ fn param(vehicle: &MavlinkVehicle, name: &str) -> Option<f64> {
 fn param_checks(vehicle: &MavlinkVehicle, config: &DoctorConfig) -> Vec<Check> {
     let mut rows = Vec::new();
     let mut want = |name: &str, ok: &dyn Fn(f64) -> bool, wanted: &str, fail: Verdict| {
-        let row = match param(vehicle, name) {
+        let value = param(vehicle, name);
+        let row = match value {
             None => check(name, Verdict::Fail, "not reported by the flight controller"),
             Some(v) if ok(v) => check(name, Verdict::Pass, format!("{v}")),
             Some(v) => check(name, fail, format!("{v}, want {wanted}")),
         };
         rows.push(row);
+        value
     };
     // ExternalNav flight (AP_NavEKF_Source: 6 ExternalNav, 2 rangefinder, 1 baro, 0 none).
     want("AHRS_EKF_TYPE", &|v| v == 3.0, "3 (EKF3)", Verdict::Fail);
@@ -241,31 +243,33 @@ fn param_checks(vehicle: &MavlinkVehicle, config: &DoctorConfig) -> Vec<Check> {
         "1 (baro), 2 (rangefinder) or 6 (ExternalNav)",
         Verdict::Fail,
     );
-    want("EK3_SRC1_VELXY", &|v| v == 0.0 || v == 6.0, "0 (none) or 6 (ExternalNav)", Verdict::Fail);
+    let velxy =
+        want("EK3_SRC1_VELXY", &|v| v == 0.0 || v == 6.0, "0 (none) or 6 (ExternalNav)", Verdict::Fail);
     want("VISO_TYPE", &|v| v >= 1.0, "1 (MAVLink) or another vision type that takes MAVLink", Verdict::Fail);
     want("ARMING_CHECK", &|v| v != 0.0, "non-zero: the pre-arm checks on", Verdict::Warn);
     want(
         "FENCE_ENABLE",
         &|v| v != 0.0,
-        "1: fls fly sets no geofence of its own yet, so only the flight controller's fence bounds a fly-away",
+        "1: fls fly lands on its own when the estimate leaves the flight's box, but sets no fence on the \
+         flight controller, whose fence alone bounds a fly-away the estimate does not show",
         Verdict::Warn,
     );
     // The companion link: SERIAL1 (the Pi 5's UART on the FLS, DESIGN §5).
     want("SERIAL1_PROTOCOL", &|v| v == 2.0, "2 (MAVLink 2)", Verdict::Fail);
-    rows.push(link_check(vehicle, config));
+    rows.push(link_check(vehicle, config, velxy == Some(6.0)));
     rows
 }
 
 /// `SERIAL1_BAUD` (in ArduPilot's kbaud code) against the link budget, and against the baud of a
 /// serial `--connect`.
-fn link_check(vehicle: &MavlinkVehicle, config: &DoctorConfig) -> Check {
+fn link_check(vehicle: &MavlinkVehicle, config: &DoctorConfig, ekf_uses_external_velocity: bool) -> Check {
     let Some(code) = param(vehicle, "SERIAL1_BAUD") else {
         return check("SERIAL1_BAUD", Verdict::Fail, "not reported by the flight controller");
     };
     let baud = serial_baud_of(code);
     let needs = LinkNeeds {
         forwards_positions: true,
-        ekf_uses_external_velocity: param(vehicle, "EK3_SRC1_VELXY") == Some(6.0),
+        ekf_uses_external_velocity,
         setpoint_rate_hz: config.setpoint_rate_hz,
     };
     let device = match &config.address {
