@@ -6,6 +6,18 @@ use crate::error::{LabError, Result, StepContext};
 
 pub use fls_core::files::{new_run_folder, write_atomic};
 
+/// The folder a drawing's files go in, named after it: letters, digits, `-`, `_` and `.` kept,
+/// anything else (a space, a `/` of a text or shape name) `_`, so a name never leaves the run
+/// folder or needs quoting.
+pub fn folder_name(name: &str) -> String {
+    let kept: String =
+        name.chars().map(|c| if c.is_ascii_alphanumeric() || "-_.".contains(c) { c } else { '_' }).collect();
+    match kept.as_str() {
+        "" | "." | ".." => format!("_{kept}"),
+        _ => kept,
+    }
+}
+
 /// Reads a flight log given as `--flight` (our `flight.csv`); a missing, unreadable or empty log
 /// is bad input naming the flag and the file.
 pub fn read_flight(path: &Path) -> Result<Vec<fls_core::flight_log::FlightRow>> {

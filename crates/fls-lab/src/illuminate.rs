@@ -51,7 +51,7 @@ const MAX_ATTITUDE_ERROR_DEG: f64 = 10.0;
 /// One `fls illuminate` run: what to fly and how (its flags, parsed; the defaults are the CLI's).
 #[derive(Clone, Debug)]
 pub struct Experiment {
-    /// Letters (A–Z), one flight each; with a strokes file, the shape's name.
+    /// Letters (A–Z), one flight each (empty: NOSE, or none with a text); with a strokes file, the shape's name.
     pub letters: String,
     /// Passes over each trajectory.
     pub repeat: u32,
@@ -107,6 +107,8 @@ pub struct Prepared {
     plans: Vec<Plan>,
     fleets: Vec<FleetPlan>,
     warnings: Vec<String>,
+    /// The one plan is a text (`--text`): its summary says so.
+    text: bool,
 }
 
 /// What a run wrote and how it ended.
@@ -167,7 +169,11 @@ impl Experiment {
         for (name, value) in levers.fc_params() {
             sim.params.set(name, *value);
         }
-        let shapes = planner.shapes(&self.letters)?;
+        let letters = match self.letters.as_str() {
+            "" if planner.text.is_none() => "NOSE",
+            l => l,
+        };
+        let shapes = planner.shapes(letters)?;
         let warnings = planner.warnings(&shapes);
         let mut plans = planner.plan(&shapes, self.planner.paper_defaults())?;
         for plan in &mut plans {
@@ -213,6 +219,7 @@ impl Experiment {
             plans,
             fleets,
             warnings,
+            text: planner.text.is_some(),
         })
     }
 
@@ -349,7 +356,7 @@ impl Prepared {
         let mut fleet_summaries = Vec::new();
         let mut warnings = Vec::new();
         for (n, plan) in self.plans.iter().enumerate() {
-            let dir = out.join(&plan.name);
+            let dir = out.join(crate::files::folder_name(&plan.name));
             create_dir(&dir)?;
             progress.set_message(format!("flying {}", plan.name));
             let folder = dir.display().to_string();
@@ -423,6 +430,7 @@ impl Prepared {
         let context = RunContext { letter: plan.name.clone(), ..context.clone() };
         let mut summary = summarize(&report, &plan.trajectory, &context);
         let letter = report::LetterFlight { plan, rows: &report.rows, leds: &report.led_per_row() };
+        summary.text = self.text.then(|| plan.name.clone());
         let warning = report::write_letter(dir, &letter, &mut summary, recognizer)?;
         if let Some(stats) = camera_stats {
             // Frames rendered and localized (every 120 Hz frame is rendered and localized).

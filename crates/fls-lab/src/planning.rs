@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use fls_mopl::letters::{self, Shape};
+use fls_mopl::text;
 use fls_mopl::{plan_shape_with, PathOptions, Plan, PlannerSettings, Profile};
 
 use crate::error::{LabError, Result};
@@ -43,6 +44,13 @@ pub struct PlanRequest {
     pub profile: Option<Profile>,
     /// A strokes file to plan instead of the built-in letters (its shape is named by the text).
     pub strokes: Option<PathBuf>,
+    /// A text to plan as one drawing (`--text`): the paper's capitals and the font's glyphs on one
+    /// baseline, `height_m` the capital height.
+    pub text: Option<String>,
+    /// A Hershey font file (JHF) for the text's non-capitals [default: futural, built in].
+    pub font: Option<PathBuf>,
+    /// Extra space after each glyph of a text, m.
+    pub spacing_m: f64,
     /// For constant-speed letters: a return tangent to the strokes.
     pub smooth_return: bool,
     /// Write each setpoint's acceleration for the reference profile too.
@@ -61,6 +69,9 @@ impl Default for PlanRequest {
             height_m: 0.6,
             profile: None,
             strokes: None,
+            text: None,
+            font: None,
+            spacing_m: 0.0,
             smooth_return: false,
             feed_forward: false,
             even_spacing: false,
@@ -91,6 +102,9 @@ impl PlanRequest {
 
     /// The shapes named by `text`: built-in letters, or the strokes file's shape called `text`.
     pub fn shapes(&self, text: &str) -> Result<Vec<Shape>> {
+        if let Some(t) = &self.text {
+            return Ok(vec![self.text_shape(t, text)?]);
+        }
         match &self.strokes {
             Some(path) => {
                 if text.is_empty() {
@@ -105,6 +119,42 @@ impl PlanRequest {
             }
             None => letters::shapes_for_text(text).map_err(|e| LabError::bad_input(e.to_string())),
         }
+    }
+
+    /// `--text`'s one drawing: a single capital is the paper's letter itself (planned exactly as
+    /// `fls plan L`); any other text is laid out with the font.
+    fn text_shape(&self, t: &str, letters: &str) -> Result<Shape> {
+        let bad = |m: String| LabError::bad_input(m);
+        if !letters.is_empty() {
+            return Err(bad(format!("--text {t:?} and the letters {letters:?}: give one of them")));
+        }
+        if self.strokes.is_some() {
+            return Err(bad("--text and --strokes: give one of them".into()));
+        }
+        let mut chars = t.chars();
+        if let (Some(c), None) = (chars.next(), chars.next()) {
+            if c.is_ascii_uppercase() {
+                return letters::builtin(c).map_err(|e| bad(e.to_string()));
+            }
+        }
+        let owned;
+        let font = match &self.font {
+            None => text::Font::futural(),
+            Some(path) => {
+                let body = std::fs::read_to_string(path)
+                    .map_err(|e| bad(format!("--font {}: cannot read the file: {e}", path.display())))?;
+                let name = path.file_stem().map_or("font".into(), |s| s.to_string_lossy().into_owned());
+                owned = text::Font::parse_jhf(&body, &name)
+                    .map_err(|e| bad(format!("--font {}: {e}", path.display())))?;
+                &owned
+            }
+        };
+        let layout = text::TextLayout {
+            height_m: self.height_m,
+            capital_width_m: self.width_m,
+            spacing_m: self.spacing_m,
+        };
+        Ok(text::layout(t, font, &layout).map_err(|e| bad(e.to_string()))?.shape)
     }
 
     /// Warnings about the shapes as given (a strokes file whose shape is flat in the design frame).
@@ -136,6 +186,53 @@ impl PlanRequest {
             })
             .collect()
     }
+}
+
+/// One row of `fls letters`: a character that can be planned, where its strokes come from and its
+/// writing path's segment counts at the default size.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct GlyphRow {
+    /// The character.
+    pub letter: String,
+    /// `paper` (the paper's strokes, A–Z) or the font's name.
+    pub source: String,
+    /// The writing path's segments by state.
+    #[serde(flatten)]
+    pub counts: fls_mopl::SegmentCounts,
+    /// Control points over all strokes.
+    pub control_points: usize,
+}
+
+/// Every character `fls plan` and `--text` can draw (the space aside): the paper's 26 capitals,
+/// then the default font's other printable ASCII glyphs.
+pub fn glyph_rows() -> Result<Vec<GlyphRow>> {
+    let bad = |e: fls_mopl::PlanError| LabError::Failed(e.to_string());
+    let s = PlannerSettings::default();
+    let mut rows = Vec::new();
+    for c in letters::builtin_letters() {
+        let strokes = letters::builtin(c).map_err(bad)?.scaled_strokes(s.width_m, s.height_m);
+        rows.push(glyph_row(c, "paper", &strokes).map_err(bad)?);
+    }
+    let font = text::Font::futural();
+    let layout = text::TextLayout { height_m: s.height_m, capital_width_m: s.width_m, spacing_m: 0.0 };
+    for c in font.chars().filter(|c| c.is_ascii_graphic() && !c.is_ascii_uppercase()) {
+        let glyph = text::layout(&c.to_string(), font, &layout).map_err(bad)?;
+        rows.push(glyph_row(c, &font.name, &glyph.shape.strokes).map_err(bad)?);
+    }
+    Ok(rows)
+}
+
+fn glyph_row(
+    c: char,
+    source: &str,
+    strokes: &[Vec<nalgebra::Point3<f64>>],
+) -> std::result::Result<GlyphRow, fls_mopl::PlanError> {
+    Ok(GlyphRow {
+        letter: c.to_string(),
+        source: source.to_string(),
+        counts: fls_mopl::WritingPath::from_strokes(strokes)?.counts(),
+        control_points: strokes.iter().map(Vec::len).sum(),
+    })
 }
 
 /// A plan's file format.

@@ -15,13 +15,33 @@ pub enum PlanError {
         bound: &'static str,
     },
     /// The text to plan is empty.
-    #[error("no letter given: the text to plan is empty")]
+    #[error("no letter given: the letters are empty; name them (e.g. N), or give --text or --strokes")]
     EmptyText,
     /// A character has no built-in strokes.
     #[error("unknown letter {letter:?}: built-in letters are A–Z (use --strokes FILE for other shapes)")]
     UnknownLetter {
         /// The character.
         letter: char,
+    },
+    /// A character of a text that neither the paper's capitals nor the font have.
+    #[error(
+        "unknown character {ch:?} (U+{code:04X}) in the text: the paper's capitals are A–Z and the {font} font has \
+         printable ASCII (space to ~); use --font FILE for another Hershey font",
+        code = *ch as u32
+    )]
+    UnknownGlyph {
+        /// The character.
+        ch: char,
+        /// The font's name.
+        font: String,
+    },
+    /// A Hershey font file that cannot be read.
+    #[error("font {what}: {message}")]
+    FontFile {
+        /// The file (or the built-in font's name).
+        what: String,
+        /// What is wrong, naming the line.
+        message: String,
     },
     /// The shape has no strokes.
     #[error("{what}: no strokes")]

@@ -5,6 +5,7 @@
 //! fragment of setpoints every τ = 1/fps under a speed/acceleration profile ([`Profile`]).
 //!
 //! - [`letters`]: the 26 built-in letters and user strokes files.
+//! - [`text`]: a text as one drawing (the paper's capitals and a Hershey single-stroke font).
 //! - [`spline`]: FITPACK-style interpolating parametric splines.
 //! - [`path`]: writing paths, curves, arc length.
 //! - [`profile`]: the exact and the reference sampling of a segment.
@@ -28,6 +29,7 @@ pub mod plan;
 pub mod profile;
 pub mod settings;
 pub mod spline;
+pub mod text;
 
 pub use error::PlanError;
 pub use path::{SegmentCounts, WritingPath};

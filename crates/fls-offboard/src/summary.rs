@@ -149,6 +149,9 @@ pub struct RunSummary {
     /// LED was never on or the caller did not score it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legibility: Option<LegibilityScore>,
+    /// The text flown as one drawing (`--text`); absent for letters and shapes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub text: Option<String>,
     /// The first and last log time of phase `trajectory`, s: the window of the paper form, which
     /// `fls metric` takes to measure a `vicon.json` beside the log ([`trajectory_window_s`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -360,6 +363,7 @@ pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunC
         log_rows: report.rows.len(),
         led_fragments: report.led_fragments.clone(),
         legibility: None,
+        text: None,
         trajectory_window_s: None,
         flown: None,
     }

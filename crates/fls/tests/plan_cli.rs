@@ -78,7 +78,10 @@ fn letters_json_lists_26_letters() {
     let out = fls().args(["letters", "--json"]).assert().success().get_output().stdout.clone();
     let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
     let rows = v.as_array().unwrap();
-    assert_eq!(rows.len(), 26);
+    // The paper's 26 capitals, then futural's other 68 printable ASCII glyphs (the space aside).
+    assert_eq!(rows.iter().filter(|r| r["source"] == "paper").count(), 26);
+    assert_eq!(rows.iter().filter(|r| r["source"] == "futural").count(), 68);
+    assert!(rows.iter().any(|r| r["letter"] == "n") && rows.iter().any(|r| r["letter"] == "7"));
     let n = rows.iter().find(|r| r["letter"] == "N").unwrap();
     assert_eq!(
         (n["lit"].as_u64(), n["dark"].as_u64(), n["return"].as_u64(), n["total"].as_u64()),
@@ -153,4 +156,43 @@ fn help_explains_units_and_defaults() {
     for want in ["m/s", "m/s²", "[default: 30]", "--strokes", "reference"] {
         assert!(help.contains(want), "--help lacks {want:?}");
     }
+}
+
+#[test]
+fn a_text_is_one_drawing_and_an_unknown_character_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("hello.json");
+    fls().args(["plan", "--text", "Hi 42", "-o"]).arg(&out).assert().success();
+    let t: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let states: Vec<&str> =
+        t["segments"].as_array().unwrap().iter().map(|s| s["state"].as_str().unwrap()).collect();
+    assert_eq!(states.iter().filter(|s| **s == "RETURN").count(), 1, "{states:?}");
+    assert!(states.iter().filter(|s| **s == "LIT").count() >= 6, "{states:?}");
+    // One baseline: the lowest lit point is z = 0 (no descender in "Hi 42"), the highest the top of
+    // the i's dot, one font unit (0.6 m / 21) above the cap height.
+    let lit_z: Vec<f64> = t["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["state"] == "LIT")
+        .flat_map(|s| {
+            s["position"].as_array().unwrap().iter().map(|p| p[2].as_f64().unwrap()).collect::<Vec<_>>()
+        })
+        .collect();
+    let (lo, hi) = lit_z.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), z| (l.min(*z), h.max(*z)));
+    assert!(lo.abs() < 0.005 && (hi - 0.6 * 22.0 / 21.0).abs() < 0.005, "z from {lo} to {hi}");
+    // A one-capital text is the paper's letter itself.
+    let (a, b) = (dir.path().join("a.json"), dir.path().join("b.json"));
+    fls().args(["plan", "--text", "N", "--profile", "reference", "-o"]).arg(&a).assert().success();
+    fls().args(["plan", "N", "--profile", "reference", "-o"]).arg(&b).assert().success();
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    for (text, named) in [("Aéb", "U+00E9"), ("☃", "U+2603")] {
+        let bad = dir.path().join("bad.json");
+        let assert = fls().args(["plan", "--text", text, "-o"]).arg(&bad).assert().code(2);
+        let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+        assert!(stderr.contains(named) && !stderr.contains("Usage"), "{stderr}");
+        assert!(!bad.exists());
+    }
+    let assert = fls().args(["plan", "N", "--text", "N"]).assert().code(2);
+    assert!(String::from_utf8_lossy(&assert.get_output().stderr).contains("give one of them"));
 }

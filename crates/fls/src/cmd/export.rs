@@ -1,16 +1,6 @@
 //! `fls export`: pictures, animations and files for other tools, made by `fls-render` from a
 //! trajectory file or a flight log. This file only reads arguments and files and writes results.
-//!
-//! ```text
-//! fls export blender --trajectory E.json -o E.py          # Blender script (DESIGN §4)
-//! fls export blender --flight run/E/flight.csv -o E.py    # ... of what was flown
-//! fls export long-exposure --trajectory E.json -o E.png   # what a viewer sees
-//! fls export gif --trajectory E.json -o E.gif             # the light moving, at true timing
-//! fls export gif --trajectory E.json -o E.apng            # ... as an animated PNG
-//! fls export skyc --trajectory E.json -o E.skyc           # Skybrush show, validated first
-//! fls export frames --trajectory E.json -o E.frames.json  # per-frame data, Blender-baked shape
-//! fls export trajectory --frames baked.json --fps 24 -o T.json   # ... and back, to fly it
-//! ```
+//! Every export with an example: docs/design.md §4.
 
 use std::path::{Path, PathBuf};
 
@@ -84,8 +74,7 @@ pub struct BlenderArgs {
     /// The script to write.
     #[arg(short, long, value_name = "SCRIPT.py")]
     pub output: PathBuf,
-    /// Frames per second when animating a flight log (the trajectory's own fps is used for a
-    /// trajectory). Default 30.
+    /// Frames per second when animating a flight log (a trajectory keeps its own fps).
     #[arg(long, default_value_t = 30.0, value_name = "FPS")]
     pub fps: f64,
     /// The LED's colour, #RRGGBB. Default #FFA500.

@@ -40,9 +40,9 @@ pub enum PipelineArg {
     after_help = "Examples:\n  fls illuminate                  # NOSE with the paper's settings per letter\n  fls illuminate N --seed 7 -o runs/n7\n  fls illuminate N --initial-battery-v 7.55      # battery failsafe\n  fls illuminate N --localization-blackout 25:2  # localization failsafe\n  fls illuminate N --led-plan colours.json       # a colour and brightness per stroke"
 )]
 pub struct IlluminateArgs {
-    /// Letters to illuminate (A–Z), one flight each; with --strokes, the shape's name.
-    #[arg(value_name = "LETTERS", default_value = "NOSE")]
-    letters: String,
+    /// Letters to illuminate (A–Z), one flight each [default: NOSE, none with --text]; with --strokes, the shape's name.
+    #[arg(value_name = "LETTERS")]
+    letters: Option<String>,
     /// Passes over each trajectory; the last pass skips its return segment.
     #[arg(long, default_value_t = 3, value_name = "N")]
     repeat: u32,
@@ -115,7 +115,7 @@ pub struct IlluminateArgs {
 pub fn run(args: IlluminateArgs) -> Result<()> {
     let localization_blackout = args.localization_blackout.as_deref().map(parse_blackout).transpose()?;
     let experiment = Experiment {
-        letters: args.letters.clone(),
+        letters: args.letters.clone().unwrap_or_default(),
         repeat: args.repeat,
         seed: args.seed,
         localization: args.localization.map(|l| match l {

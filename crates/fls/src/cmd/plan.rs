@@ -61,11 +61,19 @@ pub struct PlannerOptions {
     /// names the shape.
     #[arg(long, value_name = "FILE")]
     pub strokes: Option<PathBuf>,
-    /// For a constant-speed letter (--accel 0): make the return move (last stroke's end → first
-    /// stroke's start) a curve tangent to both strokes instead of a straight line, so the letter
-    /// turns no corner at full speed there (the fls pipeline's planner lever; costs flight time, no
-    /// illumination time). With acceleration the profile stops at every segment end, so there is no
-    /// corner to avoid and the return stays straight.
+    /// Plan TEXT as one drawing: the paper's capitals A–Z and every other printable ASCII character
+    /// from a single-stroke Hershey font on one baseline (--height the capital height, --width a capital's).
+    #[arg(long, value_name = "TEXT")]
+    pub text: Option<String>,
+    /// Hershey font file (JHF) for --text [default: futural, Hershey Simplex Roman, built in].
+    #[arg(long, value_name = "FILE")]
+    pub font: Option<PathBuf>,
+    /// Extra space after each glyph of --text, m.
+    #[arg(long, default_value_t = 0.0, value_name = "M", allow_negative_numbers = true)]
+    pub spacing: f64,
+    /// For a constant-speed letter (--accel 0): a return move tangent to the last and first strokes,
+    /// so no corner is turned at full speed (a lever of the fls pipeline; with --accel > 0 the
+    /// profile stops at every segment end and the return stays straight).
     #[arg(long)]
     pub smooth_return: bool,
     /// Write each setpoint's acceleration (the feed-forward `fls fly` sends) for the reference
@@ -93,6 +101,9 @@ impl PlannerOptions {
                 ProfileArg::Reference => Profile::Reference,
             }),
             strokes: self.strokes.clone(),
+            text: self.text.clone(),
+            font: self.font.clone(),
+            spacing_m: self.spacing,
             smooth_return: self.smooth_return,
             feed_forward: self.feed_forward,
             even_spacing: self.even_spacing,
@@ -103,12 +114,12 @@ impl PlannerOptions {
 /// Arguments of `fls plan`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  fls plan N --profile reference -o N.json\n  fls plan NOSE -o plans/ --svg plans/\n  fls plan LOGO --strokes logo.json --png logo.png"
+    after_help = "Examples:\n  fls plan N --profile reference -o N.json\n  fls plan NOSE -o plans/ --svg plans/\n  fls plan LOGO --strokes logo.json --png logo.png\n  fls plan --text \"HELLO 42\" -o hello.json"
 )]
 pub struct PlanArgs {
     /// Letters to plan (A–Z, case-insensitive), or the shape's name with --strokes.
-    #[arg(value_name = "TEXT")]
-    text: String,
+    #[arg(value_name = "LETTERS")]
+    letters: Option<String>,
     #[command(flatten)]
     planner: PlannerOptions,
     /// File format of -o.
@@ -129,7 +140,7 @@ pub struct PlanArgs {
 /// Runs `fls plan`.
 pub fn run(args: PlanArgs) -> Result<()> {
     let request = args.planner.request();
-    let shapes = request.shapes(&args.text)?;
+    let shapes = request.shapes(args.letters.as_deref().unwrap_or_default())?;
     for w in request.warnings(&shapes) {
         eprintln!("warning: {w}");
     }
