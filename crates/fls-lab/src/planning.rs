@@ -188,6 +188,105 @@ impl PlanRequest {
     }
 }
 
+/// `fls plan --fls K` (K ≥ 2): `plan`'s drawing shared among K FLSs on one clock (the planner's
+/// split search, checked for separation over the whole timed plan), the same settings and path
+/// options as the one-FLS plan.
+pub fn plan_fleet(
+    request: &PlanRequest,
+    shape: &Shape,
+    plan: &Plan,
+    k: usize,
+    rules: &fls_mopl::fleet::SeparationRules,
+) -> Result<fls_mopl::fleet::FleetPlan> {
+    let options = PathOptions { smooth_return: false, even_spacing: request.even_spacing };
+    let opts = fls_mopl::fleet::FleetOptions::with_rules(k, rules);
+    let mut fleet = fls_mopl::fleet::plan_fleet(shape, &plan.settings, &options, &opts)
+        .map_err(|e| LabError::bad_input(e.to_string()))?;
+    if request.feed_forward {
+        for d in &mut fleet.drones {
+            d.trajectory.derive_accelerations();
+        }
+    }
+    Ok(fleet)
+}
+
+/// `fls plan --fls K`: every plan's fleet, written under `out` when given (`out/fls-<i>/…` for one
+/// plan, `out/<name>/fls-<i>/…` for several); one table row each ([`fleet_row`]).
+pub fn fleets(
+    request: &PlanRequest,
+    shapes: &[Shape],
+    plans: &[Plan],
+    k: usize,
+    rules: &fls_mopl::fleet::SeparationRules,
+    out: Option<&std::path::Path>,
+    format: PlanFormat,
+) -> Result<Vec<String>> {
+    let mut rows = Vec::new();
+    for (plan, shape) in plans.iter().zip(shapes) {
+        let fleet = plan_fleet(request, shape, plan, k, rules)?;
+        let dir = out.map(|o| {
+            if plans.len() > 1 {
+                o.join(crate::files::folder_name(&plan.name))
+            } else {
+                o.to_path_buf()
+            }
+        });
+        let written = dir.map(|d| write_fleet(&fleet, format, &d)).transpose()?.unwrap_or_default();
+        rows.push(fleet_row(&fleet, &written));
+    }
+    Ok(rows)
+}
+
+/// Writes each FLS's trajectory of `fleet` as `dir/fls-<i>/trajectory.<ext>` (the layout of `fls
+/// illuminate --fls K`), atomically; returns the files.
+pub fn write_fleet(
+    fleet: &fls_mopl::fleet::FleetPlan,
+    format: PlanFormat,
+    dir: &std::path::Path,
+) -> Result<Vec<std::path::PathBuf>> {
+    use crate::error::StepContext;
+    let mut written = Vec::new();
+    for d in &fleet.drones {
+        let sub = dir.join(format!("fls-{}", d.index));
+        std::fs::create_dir_all(&sub).step(|| format!("creating the folder {}", sub.display()))?;
+        let path = sub.join(format!("trajectory.{}", format.extension()));
+        let mut buf = Vec::with_capacity(64 * 1024);
+        match format {
+            PlanFormat::Csv => d.trajectory.write_csv(&mut buf)?,
+            PlanFormat::Reference => d.trajectory.write_reference_json(&mut buf)?,
+            other => {
+                return Err(LabError::bad_input(format!(
+                    "--fls with --format {other:?}: each FLS's trajectory is written as reference JSON or CSV"
+                )))
+            }
+        }
+        crate::files::write_atomic(&path, &buf)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// The row of `fls plan --fls K`'s table for a fleet: its FLSs, illumination against its lower
+/// bound, and the closest approach.
+pub fn fleet_row(fleet: &fls_mopl::fleet::FleetPlan, written: &[std::path::PathBuf]) -> String {
+    let drawing = fleet.drones.iter().filter(|d| !d.pieces.is_empty()).count();
+    format!(
+        "{}: {} FLSs ({drawing} drawing), illumination {:.2} s (lower bound {:.2} s), closest {:.3} m; {} assignments searched, {} timed{}",
+        fleet.letter,
+        fleet.drones.len(),
+        fleet.illumination_s,
+        fleet.lower_bound_s,
+        fleet.closest.distance_m,
+        fleet.assignments,
+        fleet.timed,
+        if written.is_empty() {
+            String::new()
+        } else {
+            format!("\n  {}", written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join("\n  "))
+        }
+    )
+}
+
 /// One row of `fls letters`: a character that can be planned, where its strokes come from and its
 /// writing path's segment counts at the default size.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

@@ -196,3 +196,33 @@ fn a_text_is_one_drawing_and_an_unknown_character_is_named() {
     let assert = fls().args(["plan", "N", "--text", "N"]).assert().code(2);
     assert!(String::from_utf8_lossy(&assert.get_output().stderr).contains("give one of them"));
 }
+
+#[test]
+fn a_text_shared_among_flss_is_written_per_fls_and_keeps_its_separation() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("k3");
+    fls().args(["plan", "--text", "HELLO", "--fls", "3", "-o"]).arg(&out).assert().success();
+    let read = |i: usize| -> fls_core::Trajectory {
+        fls_core::Trajectory::read_file(&out.join(format!("fls-{i}/trajectory.json"))).unwrap()
+    };
+    let fleet: Vec<fls_core::Trajectory> = (1..=3).map(read).collect();
+    let lit = fleet.iter().filter(|t| t.fragments.iter().any(|f| f.state.is_lit())).count();
+    assert!(lit >= 2, "{lit} FLSs draw");
+    // Recomputed here: every pair at least the default 0.25 m apart at every setpoint time.
+    let points: Vec<Vec<nalgebra::Point3<f64>>> = fleet.iter().map(|t| t.all_points()).collect();
+    let n = points.iter().map(Vec::len).max().unwrap();
+    for a in 0..3 {
+        for b in a + 1..3 {
+            for i in 0..n {
+                let (p, q) = (points[a][i.min(points[a].len() - 1)], points[b][i.min(points[b].len() - 1)]);
+                assert!(
+                    (p - q).norm() >= 0.25,
+                    "FLS {} and {} at setpoint {i}: {}",
+                    a + 1,
+                    b + 1,
+                    (p - q).norm()
+                );
+            }
+        }
+    }
+}

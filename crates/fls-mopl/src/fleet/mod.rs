@@ -474,9 +474,12 @@ pub fn plan_fleet(
         owners.dedup();
         owners.len()
     };
-    let to_time: Vec<&Candidate> = (1..=k)
-        .flat_map(|a| candidates.iter().filter(move |c| active(c) == a).take(opts.candidates))
-        .collect();
+    // A contiguous split's bound is close to its timing (its FLSs work on different stretches and
+    // rarely wait), so fewer are timed: each timing of a text's long trajectories costs far more.
+    let contiguous = sets.iter().any(|s| !search::exhaustive(s.len(), k));
+    let per_count = if contiguous { opts.candidates.min(search::CONTIGUOUS_TIMED) } else { opts.candidates };
+    let to_time: Vec<&Candidate> =
+        (1..=k).flat_map(|a| candidates.iter().filter(move |c| active(c) == a).take(per_count)).collect();
     for cand in to_time {
         let Some(trajs) =
             candidate_trajectories(shape, &sets[cand.set], cand, &spots, settings, &path_options)?
@@ -484,7 +487,7 @@ pub fn plan_fleet(
             continue;
         };
         timed += 1;
-        let Some(t) = time_assignment(&trajs, opts, tau) else { continue };
+        let Some(t) = time_assignment(&trajs, opts, tau, contiguous) else { continue };
         if best
             .as_ref()
             .is_none_or(|(b, _, _)| (t.window_ticks, t.length_ticks) < (b.window_ticks, b.length_ticks))

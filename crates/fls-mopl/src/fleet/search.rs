@@ -57,6 +57,72 @@ fn bound_assignments(
     total
 }
 
+/// The most assignments enumerated for one piece set (4⁸, a letter cut into 8 pieces for 4 FLSs);
+/// a set with more (a text's dozens of strokes) is searched over contiguous runs instead.
+pub(super) const EXHAUSTIVE_MAX: usize = 65_536;
+
+/// Candidates of each number of drawing FLSs timed in full after a contiguous search.
+pub(super) const CONTIGUOUS_TIMED: usize = 4;
+
+/// Whether `n` pieces among `k` FLSs are searched exhaustively (else over contiguous runs).
+pub(super) fn exhaustive(n: usize, k: usize) -> bool {
+    u32::try_from(n).ok().and_then(|n| k.checked_pow(n)).is_some_and(|total| total <= EXHAUSTIVE_MAX)
+}
+
+/// Every split of the `n` pieces, in the designer's order, into `a` ≤ `k` contiguous runs, run `j`
+/// flown by the `j`-th of `a` FLSs spread over the `k` spots left to right (the others parked):
+/// Σₐ C(n−1, a−1) candidates (9,139 for 40 pieces and 4 FLSs), each bounded like an assignment.
+/// A text's strokes go glyph by glyph from left to right, so each FLS gets a stretch of the text
+/// and its neighbours work elsewhere; an exhaustive search of kⁿ assignments does not scale past a
+/// letter, and a split that interleaves FLSs along a line of text only adds dark moves between
+/// them.
+fn bound_contiguous(
+    set: usize,
+    pieces: &[Piece],
+    k: usize,
+    lit: &[usize],
+    dark: &[Vec<usize>],
+    out: &mut Vec<Candidate>,
+) -> usize {
+    let n = pieces.len();
+    // Ticks of run a..b (inclusive) flown by one FLS: its pieces and the dark moves between them.
+    let run = |a: usize, b: usize| -> usize {
+        (a..=b).map(|p| lit[p]).sum::<usize>() + (a..b).map(|p| dark[p][p + 1]).sum::<usize>()
+    };
+    let mut count = 0;
+    for active in 1..=k.min(n) {
+        let fls_of =
+            |j: usize| if active == 1 { k / 2 } else { (j * (k - 1) + (active - 1) / 2) / (active - 1) };
+        // Cut positions c₁ < … < c_{a−1} in 1..n, as a combination walked in lexicographic order.
+        let mut cuts: Vec<usize> = (1..active).collect();
+        loop {
+            let mut owner = vec![0usize; n];
+            let mut spans = Vec::with_capacity(active);
+            let mut start = 0;
+            for (j, &end) in cuts.iter().chain(std::iter::once(&n)).enumerate() {
+                owner[start..end].fill(fls_of(j));
+                spans.push(run(start, end - 1));
+                start = end;
+            }
+            out.push(Candidate {
+                set,
+                owner,
+                bound_ticks: spans.iter().copied().max().unwrap_or(0),
+                total_ticks: spans.iter().sum(),
+            });
+            count += 1;
+            // The next combination: the rightmost cut that can move right does, those after it follow.
+            let m = cuts.len();
+            let Some(i) = (0..m).rev().find(|&i| cuts[i] < n - (m - i)) else { break };
+            cuts[i] += 1;
+            for j in i + 1..m {
+                cuts[j] = cuts[j - 1] + 1;
+            }
+        }
+    }
+    count
+}
+
 /// Every assignment of every piece set to `k` FLSs with its bound (each piece's lit ticks, and the
 /// dark move between two pieces an FLS draws one after the other), and how many there were.
 pub(super) fn bound_candidates(
@@ -75,13 +141,17 @@ pub(super) fn bound_candidates(
                 Ok(segment_ticks(p.segment(i)?, settings, path_options))
             })
             .collect::<Result<_, _>>()?;
+        let exhaustive = exhaustive(pieces.len(), k);
+        // The contiguous search needs only the moves from each piece to the next.
         let dark: Vec<Vec<usize>> = pieces
             .iter()
-            .map(|a| {
+            .enumerate()
+            .map(|(i, a)| {
                 pieces
                     .iter()
-                    .map(|b| {
-                        if (b.start() - a.end()).norm() < SAME_POINT_M {
+                    .enumerate()
+                    .map(|(j, b)| {
+                        if !exhaustive && j != i + 1 || (b.start() - a.end()).norm() < SAME_POINT_M {
                             0
                         } else {
                             segment_ticks(
@@ -94,7 +164,11 @@ pub(super) fn bound_candidates(
                     .collect()
             })
             .collect();
-        assignments += bound_assignments(si, pieces, k, &lit, &dark, &mut candidates);
+        assignments += if exhaustive {
+            bound_assignments(si, pieces, k, &lit, &dark, &mut candidates)
+        } else {
+            bound_contiguous(si, pieces, k, &lit, &dark, &mut candidates)
+        };
     }
     Ok((candidates, assignments))
 }

@@ -17,8 +17,21 @@ fn first_conflict(
     rules: &SeparationRules,
     margin: f64,
 ) -> Option<usize> {
+    first_conflict_from(0, a, shift_a, placed, horizon, rules, margin)
+}
+
+/// [`first_conflict`] from tick `from` on (the ticks before are known to be clear).
+fn first_conflict_from(
+    from: usize,
+    a: &[Point3<f64>],
+    shift_a: usize,
+    placed: &[(&[Point3<f64>], usize)],
+    horizon: usize,
+    rules: &SeparationRules,
+    margin: f64,
+) -> Option<usize> {
     let at = |tl: &[Point3<f64>], shift: usize, t: usize| tl[t.saturating_sub(shift).min(tl.len() - 1)];
-    (0..horizon).find(|&t| {
+    (from..horizon).find(|&t| {
         let p = at(a, shift_a, t);
         placed.iter().any(|(tl, s)| conflict(&p, &at(tl, *s, t), rules, margin).is_some())
     })
@@ -107,6 +120,9 @@ fn place(
     let others: Vec<(&[Point3<f64>], usize)> = placed.iter().map(|(t, s)| (t.as_slice(), *s)).collect();
     let far = placed.iter().map(|(t, s)| t.len() + s).max().unwrap_or(0);
     let mut m = 0;
+    // Ticks before `clear` are known to be free of conflicts: the timeline before move m's wait
+    // does not change while move m's wait grows.
+    let mut clear = 0;
     while m < n {
         if waits.iter().sum::<usize>() > limit {
             return None;
@@ -114,32 +130,49 @@ fn place(
         let tl = d.timeline(&waits[..=m]);
         // Only up to the end of move m here; the last move also holds its end until all are done.
         let upto = if m + 1 == n { far.max(tl.len()) } else { tl.len() };
-        let Some(t) = first_conflict(&tl, 0, &others, upto, rules, margin) else {
+        let move_start = tl.len() - d.moves[m].len();
+        let wait_start = move_start - waits[m];
+        let Some(t) = first_conflict_from(clear.min(wait_start), &tl, 0, &others, upto, rules, margin) else {
+            clear = tl.len();
             m += 1;
             continue;
         };
-        let move_start = tl.len() - d.moves[m].len();
         if t >= move_start || m == 0 {
             waits[m] += step;
+            clear = clear.min(wait_start);
         } else {
             // It cannot even hold where move m − 1 left it: that move waits longer instead.
             waits[m] = 0;
             m -= 1;
             waits[m] += step;
+            clear = 0;
         }
     }
     Some(waits)
 }
 
-/// Times one assignment: for each order of the FLSs, each in turn takes the waits that keep it
-/// clear of those already placed ([`place`]); the order with the shortest illumination wins.
-pub(super) fn time_assignment(trajs: &[Trajectory], opts: &FleetOptions, tau: f64) -> Option<Timed> {
+/// Times one assignment: for each order of the FLSs (every order, or with `ends_only` left to
+/// right and right to left, for a contiguous split whose FLSs mostly work apart), each in turn
+/// takes the waits that keep it clear of those already placed ([`place`]); the order with the
+/// shortest illumination wins.
+pub(super) fn time_assignment(
+    trajs: &[Trajectory],
+    opts: &FleetOptions,
+    tau: f64,
+    ends_only: bool,
+) -> Option<Timed> {
     let rules = SeparationRules::from(opts);
     let moves: Vec<Moves> = trajs.iter().map(Moves::of).collect();
     let step = ((opts.delay_step_s / tau).round() as usize).max(1);
     let limit: usize = trajs.iter().map(|t| t.setpoint_count()).sum::<usize>() + 1;
     let mut best: Option<Timed> = None;
-    for order in permutations(trajs.len()) {
+    let orders = if ends_only {
+        let forward: Vec<usize> = (0..trajs.len()).collect();
+        vec![forward.iter().rev().copied().collect(), forward]
+    } else {
+        permutations(trajs.len())
+    };
+    for order in orders {
         let mut waits: Vec<Vec<usize>> = moves.iter().map(|m| vec![0; m.moves.len()]).collect();
         let mut placed: Vec<(Vec<Point3<f64>>, usize)> = Vec::new();
         let mut ok = true;

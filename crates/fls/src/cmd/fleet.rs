@@ -29,12 +29,11 @@ impl SeparationArgs {
     }
 }
 
-/// The multi-FLS options of `fls illuminate`.
+/// The multi-FLS options of `fls illuminate` and `fls plan`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct FleetArgs {
-    /// FLSs per letter, 1–4. 1 flies each letter with one FLS (as without the flag); K ≥ 2 shares
-    /// each letter's lit strokes among K FLSs flown together on one clock, each logged in
-    /// `<letter>/fls-<i>/` (docs/notes/multi-fls.md).
+    /// FLSs per drawing, 1–4: K ≥ 2 shares its lit strokes among K FLSs on one clock, each in
+    /// `<drawing>/fls-<i>/` (docs/notes/multi-fls.md).
     #[arg(long = "fls", default_value_t = 1, value_name = "K")]
     pub fls: usize,
     #[command(flatten)]

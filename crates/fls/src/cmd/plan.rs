@@ -76,8 +76,7 @@ pub struct PlannerOptions {
     /// profile stops at every segment end and the return stays straight).
     #[arg(long)]
     pub smooth_return: bool,
-    /// Write each setpoint's acceleration (the feed-forward `fls fly` sends) for the reference
-    /// profile too; the exact profile always carries it.
+    /// Write each setpoint's acceleration (`fls fly`'s feed-forward) for the reference profile too.
     #[arg(long)]
     pub feed_forward: bool,
     /// With the reference profile at constant speed: the original's number of setpoints per
@@ -135,6 +134,8 @@ pub struct PlanArgs {
     /// Draw the writing path and trajectory as PNG (a file, or a folder for several letters).
     #[arg(long, value_name = "PATH")]
     png: Option<PathBuf>,
+    #[command(flatten)]
+    fleet: super::fleet::FleetArgs,
 }
 
 /// Runs `fls plan`.
@@ -151,6 +152,15 @@ pub fn run(args: PlanArgs) -> Result<()> {
         FormatArg::Animation => PlanFormat::Animation,
         FormatArg::Csv => PlanFormat::Csv,
     };
+    if args.fleet.fls != 1 {
+        let (k, rules) = (args.fleet.fls, args.fleet.separation.rules());
+        for row in
+            fls_lab::planning::fleets(&request, &shapes, &plans, k, &rules, args.output.as_deref(), format)?
+        {
+            println!("{row}");
+        }
+        return Ok(());
+    }
     println!("{TABLE_HEADER}");
     let outputs = [(&args.output, format), (&args.svg, PlanFormat::Svg), (&args.png, PlanFormat::Png)];
     for plan in &plans {
