@@ -40,24 +40,20 @@ impl BSpline {
             knots.push(u[first + i]);
         }
         knots.extend(std::iter::repeat_n(1.0, k + 1));
-        let mut a = DMatrix::<f64>::zeros(m, m);
-        let mut basis = vec![0.0; k + 1];
-        for (i, &ui) in u.iter().enumerate() {
+        // Row i of the collocation matrix: the k+1 basis functions non-zero at u[i], from column
+        // span − k.
+        let mut rows = Vec::with_capacity(m);
+        for &ui in &u {
             let span = find_span(&knots, k, m, ui);
-            basis_functions(&knots, k, span, ui, &mut basis);
-            for (r, b) in basis.iter().enumerate() {
-                a[(i, span - k + r)] = *b;
-            }
+            let mut basis = [0.0; 4];
+            basis_functions(&knots, k, span, ui, &mut basis[..=k]);
+            rows.push((span - k, basis));
         }
-        let lu = a.lu();
-        let mut coeffs = vec![Vector3::zeros(); m];
-        for axis in 0..3 {
-            let rhs = DVector::from_iterator(m, points.iter().map(|p| p[axis]));
-            let sol = lu.solve(&rhs)?;
-            for (c, v) in coeffs.iter_mut().zip(sol.iter()) {
-                c[axis] = *v;
-            }
-        }
+        let coeffs = if m <= DENSE_UP_TO {
+            solve_dense(&rows, k, points)?
+        } else {
+            solve_banded(&rows, k, points).or_else(|| solve_dense(&rows, k, points))?
+        };
         if coeffs.iter().any(|c| !c.iter().all(|v| v.is_finite())) {
             return None;
         }
@@ -111,6 +107,79 @@ impl BSpline {
         }
         b
     }
+}
+
+/// Up to this many points the collocation system is solved by dense LU, as it always was (the
+/// letters' strokes have at most 11, so their splines stay bit-for-bit what they were); beyond it,
+/// a drawing's curve of hundreds of points, by banded elimination: O(m) instead of O(m³), 2,000
+/// points in well under a millisecond instead of seconds.
+const DENSE_UP_TO: usize = 64;
+
+/// Solves the collocation system (`rows`: each row's first column and its k+1 entries) for the
+/// coefficients through `points`, by LU with partial pivoting of the dense matrix.
+fn solve_dense(rows: &[(usize, [f64; 4])], k: usize, points: &[Point3<f64>]) -> Option<Vec<Vector3<f64>>> {
+    let m = rows.len();
+    let mut a = DMatrix::<f64>::zeros(m, m);
+    for (i, (first, basis)) in rows.iter().enumerate() {
+        for (r, b) in basis.iter().take(k + 1).enumerate() {
+            a[(i, first + r)] = *b;
+        }
+    }
+    let lu = a.lu();
+    let mut coeffs = vec![Vector3::zeros(); m];
+    for axis in 0..3 {
+        let rhs = DVector::from_iterator(m, points.iter().map(|p| p[axis]));
+        let sol = lu.solve(&rhs)?;
+        for (c, v) in coeffs.iter_mut().zip(sol.iter()) {
+            c[axis] = *v;
+        }
+    }
+    Some(coeffs)
+}
+
+/// The same system solved in its band (row i's entries lie in columns first[i] ..= first[i] + k,
+/// with first[i] non-decreasing) by Gaussian elimination without pivoting, which is stable for a
+/// B-spline collocation matrix: it is totally positive (de Boor, *A Practical Guide to Splines*,
+/// XIII; his BANFAC does the same). `None` if a pivot is not positive (then the dense LU decides).
+fn solve_banded(rows: &[(usize, [f64; 4])], k: usize, points: &[Point3<f64>]) -> Option<Vec<Vector3<f64>>> {
+    let m = rows.len();
+    // Bandwidths below and above the diagonal; band[i][c + below − i] holds column c of row i.
+    let below = rows.iter().enumerate().map(|(i, (first, _))| i.saturating_sub(*first)).max().unwrap_or(0);
+    let above =
+        rows.iter().enumerate().map(|(i, (first, _))| (first + k).saturating_sub(i)).max().unwrap_or(0);
+    let width = below + above + 1;
+    let mut band = vec![0.0; m * width];
+    for (i, (first, basis)) in rows.iter().enumerate() {
+        for (r, b) in basis.iter().take(k + 1).enumerate() {
+            band[i * width + first + r + below - i] = *b;
+        }
+    }
+    let mut x: Vec<Vector3<f64>> = points.iter().map(|p| p.coords).collect();
+    for p in 0..m {
+        let pivot = band[p * width + below];
+        if !(pivot > 0.0 && pivot.is_finite()) {
+            return None;
+        }
+        for r in p + 1..m.min(p + below + 1) {
+            let factor = band[r * width + p + below - r] / pivot;
+            if factor == 0.0 {
+                continue;
+            }
+            for c in p..m.min(p + above + 1) {
+                band[r * width + c + below - r] -= factor * band[p * width + c + below - p];
+            }
+            let xp = x[p];
+            x[r] -= xp * factor;
+        }
+    }
+    for i in (0..m).rev() {
+        let mut v = x[i];
+        for c in i + 1..m.min(i + above + 1) {
+            v -= x[c] * band[i * width + c + below - i];
+        }
+        x[i] = v / band[i * width + below];
+    }
+    Some(x)
 }
 
 /// Cumulative chord length normalised to [0, 1].
@@ -262,6 +331,37 @@ mod tests {
             let h = 1e-6;
             let fd = (s.point(u + h) - s.point(u - h)) / (2.0 * h);
             assert_relative_eq!(d.vector(u), fd, epsilon = 1e-6);
+        }
+    }
+
+    #[test]
+    fn the_banded_solve_agrees_with_the_dense_one() {
+        // A wiggly curve of 300 points, irregularly spaced: both solvers give the same spline.
+        let p: Vec<Point3<f64>> = (0..300)
+            .map(|i| {
+                let t = i as f64 * 0.05 + 0.02 * (i as f64 * 1.7).sin();
+                Point3::new(t.cos() * (1.0 + 0.3 * t), 0.1 * t, (2.0 * t).sin())
+            })
+            .collect();
+        let s = BSpline::interpolate(&p).unwrap();
+        let u = chord_parameters(&p);
+        let k = s.degree();
+        let rows: Vec<(usize, [f64; 4])> = u
+            .iter()
+            .map(|&ui| {
+                let span = find_span(s.knots(), k, p.len(), ui);
+                let mut basis = [0.0; 4];
+                basis_functions(s.knots(), k, span, ui, &mut basis[..=k]);
+                (span - k, basis)
+            })
+            .collect();
+        let banded = solve_banded(&rows, k, &p).unwrap();
+        let dense = solve_dense(&rows, k, &p).unwrap();
+        for (b, d) in banded.iter().zip(&dense) {
+            assert_relative_eq!(b, d, epsilon = 1e-10);
+        }
+        for (pi, ui) in p.iter().zip(&u) {
+            assert_relative_eq!(s.point(*ui), *pi, epsilon = 1e-10);
         }
     }
 
