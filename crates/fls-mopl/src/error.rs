@@ -71,6 +71,14 @@ pub enum PlanError {
         /// What is wrong, naming the field or the line and column.
         message: String,
     },
+    /// An SVG drawing that cannot be drawn: not SVG, nothing visible to draw, or of zero size.
+    #[error("{what}: {problem}")]
+    Drawing {
+        /// The file.
+        what: String,
+        /// What is wrong with it, in words.
+        problem: String,
+    },
     /// A multi-FLS request that cannot be met: more FLSs than the letter can be split for, a
     /// separation the flight volume cannot hold, a setting out of range.
     #[error("{setting} = {value}: {problem}")]

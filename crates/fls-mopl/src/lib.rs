@@ -5,6 +5,7 @@
 //! fragment of setpoints every τ = 1/fps under a speed/acceleration profile ([`Profile`]).
 //!
 //! - [`letters`]: the 26 built-in letters and user strokes files.
+//! - [`drawing`]: shapes from SVG drawings (paths, lines, polygons, circles, …), curves kept.
 //! - [`spline`]: FITPACK-style interpolating parametric splines.
 //! - [`path`]: writing paths, curves, arc length.
 //! - [`profile`]: the exact and the reference sampling of a segment.
@@ -17,9 +18,10 @@
 //! assert_eq!(plan.trajectory.setpoint_count(), 600); // the golden file's count
 //! ```
 //!
-//! Depends only on `fls-core`; it prints nothing and touches no files.
+//! Depends only on `fls-core` (and `usvg` to read SVG); it prints nothing and touches no files.
 #![deny(missing_docs)]
 
+pub mod drawing;
 pub mod error;
 pub mod fleet;
 pub mod letters;
