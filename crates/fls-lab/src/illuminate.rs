@@ -272,7 +272,10 @@ impl Experiment {
         let mut planner = self.planner.clone();
         let levers = match self.pipeline {
             Pipeline::Fls => {
-                planner.profile.get_or_insert(Profile::Reference);
+                // A drawing has no paper timing to keep, and its curves need the exact profile's
+                // speed limit from curvature (the reference one turns them at up to 2 m/s²).
+                let fits = if planner.drawing.is_some() { Profile::Exact } else { Profile::Reference };
+                planner.profile.get_or_insert(fits);
                 Levers::parse(&self.levers).map_err(|e| bad(format!("--levers: {e}")))?
             }
             Pipeline::Paper => {

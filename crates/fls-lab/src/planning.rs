@@ -43,6 +43,9 @@ pub struct PlanRequest {
     pub profile: Option<Profile>,
     /// A strokes file to plan instead of the built-in letters (its shape is named by the text).
     pub strokes: Option<PathBuf>,
+    /// An SVG drawing to plan instead of letters, scaled into width × height (its shape is named by
+    /// the file's stem; the text is not used). `fls_mopl::drawing` says how it is drawn.
+    pub drawing: Option<PathBuf>,
     /// For constant-speed letters: a return tangent to the strokes.
     pub smooth_return: bool,
     /// Write each setpoint's acceleration for the reference profile too.
@@ -61,6 +64,7 @@ impl Default for PlanRequest {
             height_m: 0.6,
             profile: None,
             strokes: None,
+            drawing: None,
             smooth_return: false,
             feed_forward: false,
             even_spacing: false,
@@ -89,8 +93,17 @@ impl PlanRequest {
         self.speed_mps.is_none() && self.accel_mps2.is_none()
     }
 
-    /// The shapes named by `text`: built-in letters, or the strokes file's shape called `text`.
+    /// The shapes named by `text`: built-in letters, or the strokes file's shape called `text`; or
+    /// the drawing's shape.
     pub fn shapes(&self, text: &str) -> Result<Vec<Shape>> {
+        if let Some(path) = &self.drawing {
+            return self.drawing_shape(path).map(|shape| vec![shape]);
+        }
+        if text.is_empty() && self.strokes.is_none() {
+            return Err(LabError::bad_input(
+                "nothing to plan: the text is empty (give the letters as TEXT, or --drawing FILE.svg)",
+            ));
+        }
         match &self.strokes {
             Some(path) => {
                 if text.is_empty() {
@@ -105,6 +118,19 @@ impl PlanRequest {
             }
             None => letters::shapes_for_text(text).map_err(|e| LabError::bad_input(e.to_string())),
         }
+    }
+
+    /// The shape of the SVG drawing at `path`, named by its file stem.
+    fn drawing_shape(&self, path: &std::path::Path) -> Result<Shape> {
+        let what = format!("--drawing {}", path.display());
+        if self.strokes.is_some() {
+            return Err(LabError::bad_input(format!("{what} with --strokes: plan one of them")));
+        }
+        let body = std::fs::read(path)
+            .map_err(|e| LabError::bad_input(format!("{what}: cannot read the file: {e}")))?;
+        let name = path.file_stem().map_or_else(|| "drawing".into(), |s| s.to_string_lossy().into_owned());
+        fls_mopl::drawing::shape_from_svg(&body, &name, &what, self.width_m, self.height_m)
+            .map_err(|e| LabError::bad_input(e.to_string()))
     }
 
     /// Warnings about the shapes as given (a strokes file whose shape is flat in the design frame).
@@ -304,5 +330,29 @@ mod tests {
         let err = strokes.shapes("LOGO").unwrap_err();
         assert!(err.is_bad_input() && err.to_string().contains("/nonexistent/strokes.json"), "{err}");
         assert!(strokes.shapes("").unwrap_err().to_string().contains("TEXT is empty"));
+        let nothing = PlanRequest::default().shapes("").unwrap_err();
+        assert!(nothing.is_bad_input() && nothing.to_string().contains("--drawing"), "{nothing}");
+    }
+
+    #[test]
+    fn a_drawing_is_one_shape_named_by_its_file_and_a_bad_one_is_bad_input() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("ring.svg");
+        std::fs::write(
+            &file,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><circle cx="5" cy="5" r="4" stroke="black" fill="none"/></svg>"#,
+        )
+        .unwrap();
+        let request = PlanRequest { drawing: Some(file.clone()), ..PlanRequest::default() };
+        let shapes = request.shapes("").unwrap();
+        assert_eq!((shapes.len(), shapes[0].name.as_str()), (1, "ring"));
+        assert_eq!(shapes[0].frame, fls_mopl::letters::StrokeFrame::Metres);
+        let plans = request.plan(&shapes, false).unwrap();
+        assert_eq!(plans[0].path.counts().lit, 1);
+        std::fs::write(&file, "not <xml").unwrap();
+        let err = request.shapes("").unwrap_err();
+        assert!(err.is_bad_input() && err.to_string().contains("ring.svg: not an SVG file"), "{err}");
+        let both = PlanRequest { strokes: Some(file.clone()), ..request };
+        assert!(both.shapes("").unwrap_err().to_string().contains("with --strokes"));
     }
 }

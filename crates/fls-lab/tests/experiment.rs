@@ -79,6 +79,22 @@ fn the_fls_pipeline_keeps_the_papers_timing_and_per_letter_speeds() {
 }
 
 #[test]
+fn a_drawing_is_one_plan_named_by_its_file_with_the_exact_profile() {
+    // The exact profile's speed limit from curvature, since a drawing has no paper timing to keep.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("wave.svg");
+    let wave = r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 50">
+        <path d="M 0 25 C 25 -25, 25 75, 50 25 S 75 -25, 100 25" stroke="black" fill="none"/></svg>"#;
+    std::fs::write(&file, wave).unwrap();
+    let planner = PlanRequest { drawing: Some(file), ..PlanRequest::default() };
+    let prepared = Experiment { planner, ..experiment("NOSE") }.prepare().unwrap();
+    let [plan] = prepared.plans() else { panic!("one plan") };
+    assert_eq!(plan.name, "wave");
+    assert_eq!(plan.settings.profile, fls_mopl::Profile::Exact);
+    assert_eq!(plan.path.counts().lit, 1, "one smooth stroke");
+}
+
+#[test]
 fn a_run_writes_each_letters_files_and_the_runs_summary() {
     let dir = tempfile::tempdir().unwrap();
     let prepared = experiment("L").prepare().unwrap();

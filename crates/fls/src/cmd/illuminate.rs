@@ -41,7 +41,7 @@ pub enum PipelineArg {
 )]
 pub struct IlluminateArgs {
     /// Letters to illuminate (A–Z), one flight each; with --strokes, the shape's name.
-    #[arg(value_name = "LETTERS", default_value = "NOSE")]
+    #[arg(value_name = "LETTERS", default_value = "NOSE", conflicts_with = "drawing")]
     letters: String,
     /// Passes over each trajectory; the last pass skips its return segment.
     #[arg(long, default_value_t = 3, value_name = "N")]

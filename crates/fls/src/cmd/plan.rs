@@ -1,4 +1,4 @@
-//! `fls plan`: letters or strokes → writing path → trajectory files and pictures.
+//! `fls plan`: letters, strokes or a drawing → writing path → trajectory files and pictures.
 
 use std::path::PathBuf;
 
@@ -48,24 +48,23 @@ pub struct PlannerOptions {
     /// Letter height, m.
     #[arg(long, default_value_t = 0.6, value_name = "M", allow_negative_numbers = true)]
     pub height: f64,
-    /// How setpoints are sampled: `exact` keeps the speed and acceleration limits and ends every
-    /// fragment exactly at its segment's end; `reference` reproduces the original planner.
-    /// [default: `fls plan` exact; `fls illuminate` reference for both pipelines (the paper's
-    /// timing, so the paper's illumination duration)]
+    /// How setpoints are sampled: `exact` keeps the speed and acceleration limits and ends every fragment
+    /// exactly at its segment's end; `reference` reproduces the original planner [default: exact; for
+    /// letters in `fls illuminate`, reference in either pipeline (the paper's timing and illumination)]
     #[arg(long, value_enum, value_name = "PROFILE")]
     pub profile: Option<ProfileArg>,
-    /// Plan a shape from a strokes file instead of built-in letters: JSON, either a list of strokes
-    /// or {"strokes": [...], "frame": "design"|"metres"}; each stroke a list of [x, y, z] control
-    /// points. `design` (default) is the built-in letters' 0.8 × 2 box, scaled to --width × --height
-    /// and centred; `metres` is the letter frame (x right, y depth, z up), used as given. TEXT then
-    /// names the shape.
+    /// Plan a strokes file's shape, named by TEXT: JSON, a list of strokes or {"strokes": [...], "frame":
+    /// "design"|"metres"}, each a list of [x, y, z] control points; `design` (default): the letters' 0.8 × 2
+    /// box scaled to --width × --height, centred; `metres`: the letter frame (x right, y depth, z up).
     #[arg(long, value_name = "FILE")]
     pub strokes: Option<PathBuf>,
-    /// For a constant-speed letter (--accel 0): make the return move (last stroke's end → first
-    /// stroke's start) a curve tangent to both strokes instead of a straight line, so the letter
-    /// turns no corner at full speed there (the fls pipeline's planner lever; costs flight time, no
-    /// illumination time). With acceleration the profile stops at every segment end, so there is no
-    /// corner to avoid and the return stays straight.
+    /// Plan an SVG drawing, named by its file stem: its paths and shapes (transforms applied), each subpath
+    /// lit, curves kept, scaled into --width × --height keeping its aspect (x centred, z up from 0).
+    #[arg(long, value_name = "FILE.svg", conflicts_with = "strokes")]
+    pub drawing: Option<PathBuf>,
+    /// For a constant-speed letter (--accel 0): make the return move (last stroke's end → first stroke's
+    /// start) a curve tangent to both strokes, so no corner is turned at full speed (the fls pipeline's
+    /// lever; costs flight time, not illumination). With acceleration the return stays straight.
     #[arg(long)]
     pub smooth_return: bool,
     /// Write each setpoint's acceleration (the feed-forward `fls fly` sends) for the reference
@@ -93,6 +92,7 @@ impl PlannerOptions {
                 ProfileArg::Reference => Profile::Reference,
             }),
             strokes: self.strokes.clone(),
+            drawing: self.drawing.clone(),
             smooth_return: self.smooth_return,
             feed_forward: self.feed_forward,
             even_spacing: self.even_spacing,
@@ -103,12 +103,12 @@ impl PlannerOptions {
 /// Arguments of `fls plan`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  fls plan N --profile reference -o N.json\n  fls plan NOSE -o plans/ --svg plans/\n  fls plan LOGO --strokes logo.json --png logo.png"
+    after_help = "Examples:\n  fls plan N --profile reference -o N.json\n  fls plan NOSE -o plans/ --svg plans/\n  fls plan LOGO --strokes logo.json --png logo.png\n  fls plan --drawing logo.svg -o logo.json"
 )]
 pub struct PlanArgs {
     /// Letters to plan (A–Z, case-insensitive), or the shape's name with --strokes.
-    #[arg(value_name = "TEXT")]
-    text: String,
+    #[arg(value_name = "TEXT", conflicts_with = "drawing")]
+    text: Option<String>,
     #[command(flatten)]
     planner: PlannerOptions,
     /// File format of -o.
@@ -129,7 +129,7 @@ pub struct PlanArgs {
 /// Runs `fls plan`.
 pub fn run(args: PlanArgs) -> Result<()> {
     let request = args.planner.request();
-    let shapes = request.shapes(&args.text)?;
+    let shapes = request.shapes(args.text.as_deref().unwrap_or_default())?;
     for w in request.warnings(&shapes) {
         eprintln!("warning: {w}");
     }
