@@ -51,7 +51,8 @@ const MAX_ATTITUDE_ERROR_DEG: f64 = 10.0;
 /// One `fls illuminate` run: what to fly and how (its flags, parsed; the defaults are the CLI's).
 #[derive(Clone, Debug)]
 pub struct Experiment {
-    /// Letters (A–Z), one flight each (empty: NOSE, or none with a text); with a strokes file, the shape's name.
+    /// Letters (A–Z), one flight each (empty: NOSE, or none with a text or a drawing); with a strokes
+    /// file, the shape's name.
     pub letters: String,
     /// Passes over each trajectory.
     pub repeat: u32,
@@ -170,7 +171,7 @@ impl Experiment {
             sim.params.set(name, *value);
         }
         let letters = match self.letters.as_str() {
-            "" if planner.text.is_none() => "NOSE",
+            "" if planner.text.is_none() && planner.drawing.is_none() => "NOSE",
             l => l,
         };
         let shapes = planner.shapes(letters)?;
@@ -279,7 +280,10 @@ impl Experiment {
         let mut planner = self.planner.clone();
         let levers = match self.pipeline {
             Pipeline::Fls => {
-                planner.profile.get_or_insert(Profile::Reference);
+                // A drawing has no paper timing to keep, and its curves need the exact profile's
+                // speed limit from curvature (the reference one turns them at up to 2 m/s²).
+                let fits = if planner.drawing.is_some() { Profile::Exact } else { Profile::Reference };
+                planner.profile.get_or_insert(fits);
                 Levers::parse(&self.levers).map_err(|e| bad(format!("--levers: {e}")))?
             }
             Pipeline::Paper => {

@@ -51,6 +51,9 @@ pub struct PlanRequest {
     pub font: Option<PathBuf>,
     /// Extra space after each glyph of a text, m.
     pub spacing_m: f64,
+    /// An SVG drawing to plan instead of letters, scaled into width × height (its shape is named by
+    /// the file's stem; the text is not used). `fls_mopl::drawing` says how it is drawn.
+    pub drawing: Option<PathBuf>,
     /// For constant-speed letters: a return tangent to the strokes.
     pub smooth_return: bool,
     /// Write each setpoint's acceleration for the reference profile too.
@@ -72,6 +75,7 @@ impl Default for PlanRequest {
             text: None,
             font: None,
             spacing_m: 0.0,
+            drawing: None,
             smooth_return: false,
             feed_forward: false,
             even_spacing: false,
@@ -100,10 +104,19 @@ impl PlanRequest {
         self.speed_mps.is_none() && self.accel_mps2.is_none()
     }
 
-    /// The shapes named by `text`: built-in letters, or the strokes file's shape called `text`.
+    /// The shapes named by `text`: built-in letters, or the strokes file's shape called `text`; or
+    /// the drawing's shape.
     pub fn shapes(&self, text: &str) -> Result<Vec<Shape>> {
         if let Some(t) = &self.text {
             return Ok(vec![self.text_shape(t, text)?]);
+        }
+        if let Some(path) = &self.drawing {
+            return self.drawing_shape(path).map(|shape| vec![shape]);
+        }
+        if text.is_empty() && self.strokes.is_none() {
+            return Err(LabError::bad_input(
+                "nothing to plan: the letters are empty (give them as LETTERS, or --text TEXT, or --drawing FILE.svg)",
+            ));
         }
         match &self.strokes {
             Some(path) => {
@@ -128,8 +141,8 @@ impl PlanRequest {
         if !letters.is_empty() {
             return Err(bad(format!("--text {t:?} and the letters {letters:?}: give one of them")));
         }
-        if self.strokes.is_some() {
-            return Err(bad("--text and --strokes: give one of them".into()));
+        if self.strokes.is_some() || self.drawing.is_some() {
+            return Err(bad("--text with --strokes or --drawing: give one of them".into()));
         }
         let mut chars = t.chars();
         if let (Some(c), None) = (chars.next(), chars.next()) {
@@ -155,6 +168,19 @@ impl PlanRequest {
             spacing_m: self.spacing_m,
         };
         Ok(text::layout(t, font, &layout).map_err(|e| bad(e.to_string()))?.shape)
+    }
+
+    /// The shape of the SVG drawing at `path`, named by its file stem.
+    fn drawing_shape(&self, path: &std::path::Path) -> Result<Shape> {
+        let what = format!("--drawing {}", path.display());
+        if self.strokes.is_some() {
+            return Err(LabError::bad_input(format!("{what} with --strokes: plan one of them")));
+        }
+        let body = std::fs::read(path)
+            .map_err(|e| LabError::bad_input(format!("{what}: cannot read the file: {e}")))?;
+        let name = path.file_stem().map_or_else(|| "drawing".into(), |s| s.to_string_lossy().into_owned());
+        fls_mopl::drawing::shape_from_svg(&body, &name, &what, self.width_m, self.height_m)
+            .map_err(|e| LabError::bad_input(e.to_string()))
     }
 
     /// Warnings about the shapes as given (a strokes file whose shape is flat in the design frame).
@@ -500,5 +526,29 @@ mod tests {
         let err = strokes.shapes("LOGO").unwrap_err();
         assert!(err.is_bad_input() && err.to_string().contains("/nonexistent/strokes.json"), "{err}");
         assert!(strokes.shapes("").unwrap_err().to_string().contains("TEXT is empty"));
+        let nothing = PlanRequest::default().shapes("").unwrap_err();
+        assert!(nothing.is_bad_input() && nothing.to_string().contains("--drawing"), "{nothing}");
+    }
+
+    #[test]
+    fn a_drawing_is_one_shape_named_by_its_file_and_a_bad_one_is_bad_input() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("ring.svg");
+        std::fs::write(
+            &file,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><circle cx="5" cy="5" r="4" stroke="black" fill="none"/></svg>"#,
+        )
+        .unwrap();
+        let request = PlanRequest { drawing: Some(file.clone()), ..PlanRequest::default() };
+        let shapes = request.shapes("").unwrap();
+        assert_eq!((shapes.len(), shapes[0].name.as_str()), (1, "ring"));
+        assert_eq!(shapes[0].frame, fls_mopl::letters::StrokeFrame::Metres);
+        let plans = request.plan(&shapes, false).unwrap();
+        assert_eq!(plans[0].path.counts().lit, 1);
+        std::fs::write(&file, "not <xml").unwrap();
+        let err = request.shapes("").unwrap_err();
+        assert!(err.is_bad_input() && err.to_string().contains("ring.svg: not an SVG file"), "{err}");
+        let both = PlanRequest { strokes: Some(file.clone()), ..request };
+        assert!(both.shapes("").unwrap_err().to_string().contains("with --strokes"));
     }
 }

@@ -6,6 +6,7 @@
 //!
 //! - [`letters`]: the 26 built-in letters and user strokes files.
 //! - [`text`]: a text as one drawing (the paper's capitals and a Hershey single-stroke font).
+//! - [`drawing`]: shapes from SVG drawings (paths, lines, polygons, circles, …), curves kept.
 //! - [`spline`]: FITPACK-style interpolating parametric splines.
 //! - [`path`]: writing paths, curves, arc length.
 //! - [`profile`]: the exact and the reference sampling of a segment.
@@ -18,9 +19,10 @@
 //! assert_eq!(plan.trajectory.setpoint_count(), 600); // the golden file's count
 //! ```
 //!
-//! Depends only on `fls-core`; it prints nothing and touches no files.
+//! Depends only on `fls-core` (and `usvg` to read SVG); it prints nothing and touches no files.
 #![deny(missing_docs)]
 
+pub mod drawing;
 pub mod error;
 pub mod fleet;
 pub mod letters;

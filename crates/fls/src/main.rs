@@ -9,10 +9,8 @@ use std::io::Write;
 use anyhow::Context;
 use clap::{CommandFactory, Parser, Subcommand};
 
-/// Plan, simulate, fly, measure and evaluate letters drawn by Flying Light Specks (FLS).
-///
-/// Units are SI throughout (m, s, m/s, m/s²). Exit codes: 0 success, 2 bad input, 3 a flight ended
-/// early by a failsafe (landed, files written), 1 other failure.
+/// Plan, simulate, fly, measure and evaluate letters drawn by Flying Light Specks (FLS). Units are SI
+/// (m, s, m/s, m/s²). Exit codes: 0 success, 2 bad input, 3 a failsafe landed the flight (files written), 1 other.
 #[derive(Parser)]
 #[command(name = "fls", version, about, long_about = None, propagate_version = true)]
 struct Cli {

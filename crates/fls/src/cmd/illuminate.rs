@@ -40,8 +40,8 @@ pub enum PipelineArg {
     after_help = "Examples:\n  fls illuminate                  # NOSE with the paper's settings per letter\n  fls illuminate N --seed 7 -o runs/n7\n  fls illuminate N --initial-battery-v 7.55      # battery failsafe\n  fls illuminate N --localization-blackout 25:2  # localization failsafe\n  fls illuminate N --led-plan colours.json       # a colour and brightness per stroke"
 )]
 pub struct IlluminateArgs {
-    /// Letters to illuminate (A–Z), one flight each [default: NOSE, none with --text]; with --strokes, the shape's name.
-    #[arg(value_name = "LETTERS")]
+    /// Letters (A–Z), one flight each [default: NOSE; none with --text/--drawing]; or --strokes's name.
+    #[arg(value_name = "LETTERS", conflicts_with = "drawing")]
     letters: Option<String>,
     /// Passes over each trajectory; the last pass skips its return segment.
     #[arg(long, default_value_t = 3, value_name = "N")]

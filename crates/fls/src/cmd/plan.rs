@@ -1,4 +1,4 @@
-//! `fls plan`: letters or strokes → writing path → trajectory files and pictures.
+//! `fls plan`: letters, strokes or a drawing → writing path → trajectory files and pictures.
 
 use std::path::PathBuf;
 
@@ -48,21 +48,17 @@ pub struct PlannerOptions {
     /// Letter height, m.
     #[arg(long, default_value_t = 0.6, value_name = "M", allow_negative_numbers = true)]
     pub height: f64,
-    /// How setpoints are sampled: `exact` keeps the speed and acceleration limits and ends every
-    /// fragment exactly at its segment's end; `reference` reproduces the original planner.
-    /// [default: `fls plan` exact; `fls illuminate` reference for both pipelines (the paper's
-    /// timing, so the paper's illumination duration)]
+    /// How setpoints are sampled: `exact` keeps the speed and acceleration limits and ends every fragment
+    /// exactly at its segment's end; `reference` reproduces the original planner [default: exact; for
+    /// letters in `fls illuminate`, reference in either pipeline (the paper's timing and illumination)]
     #[arg(long, value_enum, value_name = "PROFILE")]
     pub profile: Option<ProfileArg>,
-    /// Plan a shape from a strokes file instead of built-in letters: JSON, either a list of strokes
-    /// or {"strokes": [...], "frame": "design"|"metres"}; each stroke a list of [x, y, z] control
-    /// points. `design` (default) is the built-in letters' 0.8 × 2 box, scaled to --width × --height
-    /// and centred; `metres` is the letter frame (x right, y depth, z up), used as given. TEXT then
-    /// names the shape.
+    /// Plan a strokes file's shape, named by TEXT: JSON, a list of strokes or {"strokes": [...], "frame":
+    /// "design"|"metres"}, each a list of [x, y, z] control points; `design` (default): the letters' 0.8 × 2
+    /// box scaled to --width × --height, centred; `metres`: the letter frame (x right, y depth, z up).
     #[arg(long, value_name = "FILE")]
     pub strokes: Option<PathBuf>,
-    /// Plan TEXT as one drawing: the paper's capitals A–Z and every other printable ASCII character
-    /// from a single-stroke Hershey font on one baseline (--height the capital height, --width a capital's).
+    /// Plan TEXT as one drawing: the paper's A–Z, other printable ASCII from a Hershey font (§2a).
     #[arg(long, value_name = "TEXT")]
     pub text: Option<String>,
     /// Hershey font file (JHF) for --text [default: futural, Hershey Simplex Roman, built in].
@@ -71,6 +67,10 @@ pub struct PlannerOptions {
     /// Extra space after each glyph of --text, m.
     #[arg(long, default_value_t = 0.0, value_name = "M", allow_negative_numbers = true)]
     pub spacing: f64,
+    /// Plan an SVG drawing, named by its file stem: its paths and shapes (transforms applied), each subpath
+    /// lit, curves kept, scaled into --width × --height keeping its aspect (x centred, z up from 0).
+    #[arg(long, value_name = "FILE.svg", conflicts_with = "strokes")]
+    pub drawing: Option<PathBuf>,
     /// For a constant-speed letter (--accel 0): a return move tangent to the last and first strokes,
     /// so no corner is turned at full speed (a lever of the fls pipeline; with --accel > 0 the
     /// profile stops at every segment end and the return stays straight).
@@ -103,6 +103,7 @@ impl PlannerOptions {
             text: self.text.clone(),
             font: self.font.clone(),
             spacing_m: self.spacing,
+            drawing: self.drawing.clone(),
             smooth_return: self.smooth_return,
             feed_forward: self.feed_forward,
             even_spacing: self.even_spacing,
@@ -113,11 +114,11 @@ impl PlannerOptions {
 /// Arguments of `fls plan`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  fls plan N --profile reference -o N.json\n  fls plan NOSE -o plans/ --svg plans/\n  fls plan LOGO --strokes logo.json --png logo.png\n  fls plan --text \"HELLO 42\" -o hello.json"
+    after_help = "Examples:\n  fls plan N --profile reference -o N.json\n  fls plan NOSE -o plans/ --svg plans/\n  fls plan --text \"HELLO 42\" -o hello.json\n  fls plan --drawing logo.svg -o logo.json"
 )]
 pub struct PlanArgs {
     /// Letters to plan (A–Z, case-insensitive), or the shape's name with --strokes.
-    #[arg(value_name = "LETTERS")]
+    #[arg(value_name = "LETTERS", conflicts_with = "drawing")]
     letters: Option<String>,
     #[command(flatten)]
     planner: PlannerOptions,
