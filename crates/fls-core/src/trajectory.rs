@@ -158,6 +158,16 @@ impl Trajectory {
             * self.tau_s()
     }
 
+    /// Duration of the RETURN fragments (one pass), s: what a last pass without its return skips.
+    pub fn return_duration_s(&self) -> f64 {
+        self.fragments
+            .iter()
+            .filter(|f| f.state == SegmentState::Return)
+            .map(|f| f.positions.len())
+            .sum::<usize>() as f64
+            * self.tau_s()
+    }
+
     /// All setpoints in flight order, each with its due time (the first at τ).
     pub fn setpoints(&self) -> impl Iterator<Item = Setpoint> + '_ {
         let tau = self.tau_s();

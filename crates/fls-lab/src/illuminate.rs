@@ -23,11 +23,31 @@ use crate::planning::PlanRequest;
 use crate::report::{self, RunFile, RunRow};
 use crate::vehicle::{start_vehicle, CameraStats};
 
+/// `--fls K|auto`: a number of FLSs, or `None` for the fewest that fit one battery pack each.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FlsCount(pub Option<usize>);
+
+impl std::str::FromStr for FlsCount {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "auto" => Ok(FlsCount(None)),
+            k => k
+                .parse()
+                .map(|k| FlsCount(Some(k)))
+                .map_err(|_| format!("{k:?} is neither a number of FLSs (1–4) nor `auto`")),
+        }
+    }
+}
+
 /// How many FLSs draw each letter and the rules that keep them apart.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FleetRequest {
-    /// FLSs per letter, 1–4 (1: one FLS, as without a fleet).
+    /// FLSs per letter, 1–4 (1: one FLS, as without a fleet); with `auto`, the fewest tried.
     pub fls: usize,
+    /// Pick the fewest FLSs (from `fls` up to 4) whose flights each fit one battery pack.
+    pub auto: bool,
     /// Separation and downwash rules, checked over the whole timed plan.
     pub rules: SeparationRules,
     /// Each FLS's light in its own colour in the long exposure.
@@ -38,6 +58,7 @@ impl Default for FleetRequest {
     fn default() -> Self {
         FleetRequest {
             fls: 1,
+            auto: false,
             rules: SeparationRules { min_separation_m: 0.25, downwash_radius_m: 0.15, downwash_depth_m: 0.5 },
             colour_per_fls: false,
         }
@@ -191,18 +212,79 @@ impl Experiment {
         for plan in &plans {
             feasible(&plan.name, &plan.name, &plan.trajectory)?;
         }
-        if k != 1 && self.attribute {
-            return Err(bad(format!("--attribute with --fls {k}: the attribution flies one FLS per letter")));
-        }
-        let mut fleets = Vec::new();
-        if k != 1 {
-            for (plan, shape) in plans.iter().zip(&shapes) {
-                let fleet =
-                    fleet::plan_letter(shape, plan, k, &self.fleet.rules, &levers, planner.even_spacing)?;
-                for d in &fleet.drones {
-                    feasible(&format!("{} FLS {}", plan.name, d.index), &plan.name, &d.trajectory)?;
+        // How many FLSs: as asked, or with --fls auto the fewest (from --fls's K up) whose flights
+        // each fit one battery pack.
+        let pack = crate::fits::Pack::full(&sim, &mission)?;
+        let tries: Vec<usize> = if self.fleet.auto { (k.max(1)..=4).collect() } else { vec![k] };
+        let mut chosen = None;
+        let mut too_long = None;
+        for &k in &tries {
+            if k != 1 && self.attribute {
+                return Err(bad(format!(
+                    "--attribute with --fls {k}: the attribution flies one FLS per letter"
+                )));
+            }
+            let mut fleets = Vec::new();
+            if k != 1 {
+                for (plan, shape) in plans.iter().zip(&shapes) {
+                    let fleet =
+                        fleet::plan_letter(shape, plan, k, &self.fleet.rules, &levers, planner.even_spacing);
+                    // With auto, a K the drawing cannot be split for is skipped; asked for, it is an error.
+                    let fleet = match fleet {
+                        Err(e) if self.fleet.auto && e.is_bad_input() => break,
+                        other => other?,
+                    };
+                    for d in &fleet.drones {
+                        feasible(&format!("{} FLS {}", plan.name, d.index), &plan.name, &d.trajectory)?;
+                    }
+                    fleets.push(fleet);
                 }
-                fleets.push(fleet);
+                if fleets.len() != plans.len() {
+                    continue;
+                }
+            }
+            let long = plans.iter().enumerate().find_map(|(n, plan)| {
+                let trajs: Vec<&fls_core::Trajectory> = match fleets.get(n) {
+                    Some(f) => f.drones.iter().map(|d| &d.trajectory).collect(),
+                    None => vec![&plan.trajectory],
+                };
+                let (fits, need_s) = pack.fits(&mission, &trajs);
+                (!fits).then_some((n, need_s))
+            });
+            match long {
+                None => {
+                    chosen = Some((k, fleets));
+                    break;
+                }
+                Some((n, need_s)) => too_long = Some((k, n, need_s)),
+            }
+        }
+        let Some((k, fleets)) = chosen else {
+            let (k, n, need_s) = too_long.unwrap_or((k, 0, 0.0));
+            return Err(self.too_long(&pack, &mission, &plans, &shapes, &levers, &planner, (k, n, need_s)));
+        };
+        let localization = if self.fleet.auto { self.localization_for(k)? } else { localization };
+        if localization == Localization::Camera {
+            for plan in plans.iter().filter(|_| k == 1) {
+                if let Some(why) =
+                    crate::fits::out_of_view(&camera, self.volume.takeoff_altitude_m, &plan.trajectory)
+                {
+                    return Err(bad(format!(
+                        "{}: {why}; the camera loop localizes from that one marker. Use a smaller --height, or \
+                         --localization truth to fly it in the simulator with modelled localization",
+                        plan.name
+                    )));
+                }
+            }
+        }
+        let mut warnings = warnings;
+        if localization == Localization::Truth {
+            // Each FLS of a fleet parks away from the marker anyway; the drawing is what counts.
+            let trajectories = plans.iter().map(|p| (p.name.clone(), &p.trajectory));
+            for (name, t) in trajectories {
+                if let Some(why) = crate::fits::out_of_view(&camera, self.volume.takeoff_altitude_m, t) {
+                    warnings.push(format!("{name}: {why}; flown with modelled (truth) localization, a real FLS on its camera could not"));
+                }
             }
         }
         Ok(Prepared {
@@ -222,6 +304,42 @@ impl Experiment {
             warnings,
             text: planner.text.is_some(),
         })
+    }
+
+    /// The refusal of a drawing whose flight does not fit one pack: plan `n` of `k` FLSs needs
+    /// `need_s`; says how many passes would fit and the fewest FLSs that would.
+    #[allow(clippy::too_many_arguments)]
+    fn too_long(
+        &self,
+        pack: &crate::fits::Pack,
+        mission: &MissionConfig,
+        plans: &[Plan],
+        shapes: &[fls_mopl::letters::Shape],
+        levers: &Levers,
+        planner: &PlanRequest,
+        (k, n, need_s): (usize, usize, f64),
+    ) -> LabError {
+        let plan = &plans[n];
+        let mut hints = Vec::new();
+        if k == 1 {
+            let r = pack.passes_that_fit(mission, &plan.trajectory);
+            if r >= 1 {
+                hints.push(format!("fewer passes (--repeat {r})"));
+            }
+            if !self.fleet.auto {
+                let fits = (2..=4).find(|&k| {
+                    fleet::plan_letter(&shapes[n], plan, k, &self.fleet.rules, levers, planner.even_spacing)
+                        .is_ok_and(|f| {
+                            pack.fits(mission, &f.drones.iter().map(|d| &d.trajectory).collect::<Vec<_>>()).0
+                        })
+                });
+                if let Some(k) = fits {
+                    hints.push(format!("--fls {k} (or --fls auto): {k} FLSs share the drawing"));
+                }
+            }
+        }
+        hints.push("a smaller --height (a shorter path)".into());
+        pack.refusal(&plan.name, need_s, k, &hints)
     }
 
     /// The position source: as asked (the camera loop only with one FLS: it sees one floor marker

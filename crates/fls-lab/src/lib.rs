@@ -47,6 +47,7 @@
 pub mod error;
 pub mod export;
 pub mod files;
+pub mod fits;
 mod fleet;
 pub mod illuminate;
 pub mod measuring;
@@ -57,6 +58,6 @@ mod vehicle;
 
 pub use error::{LabError, Result};
 pub use fls_offboard::flight_record::Ending;
-pub use illuminate::{Experiment, FleetRequest, Prepared, RunOutcome};
+pub use illuminate::{Experiment, FleetRequest, FlsCount, Prepared, RunOutcome};
 pub use planning::PlanRequest;
 pub use report::RunRow;

@@ -242,11 +242,14 @@ pub fn fleets(
     request: &PlanRequest,
     shapes: &[Shape],
     plans: &[Plan],
-    k: usize,
+    k: crate::FlsCount,
     rules: &fls_mopl::fleet::SeparationRules,
     out: Option<&std::path::Path>,
     format: PlanFormat,
 ) -> Result<Vec<String>> {
+    let k = k.0.ok_or_else(|| {
+        LabError::bad_input("--fls auto is for fls illuminate (it counts the flight's passes); give K")
+    })?;
     let mut rows = Vec::new();
     for (plan, shape) in plans.iter().zip(shapes) {
         let fleet = plan_fleet(request, shape, plan, k, rules)?;

@@ -61,4 +61,7 @@ pub use camera_loop::{CameraLocalization, CameraLoopConfig, CameraLoopStats};
 pub use error::SimError;
 pub use localization::{LocalizationNoise, LocalizationSource, PositionFix, TruthSample, TruthWithNoise};
 pub use params::Params;
-pub use vehicle::{parse_blackout, parse_takeoff_spot, vehicle_limits, SimConfig, SimVehicle, VehicleLimits};
+pub use vehicle::{
+    hover_endurance_s, parse_blackout, parse_takeoff_spot, vehicle_limits, SimConfig, SimVehicle,
+    VehicleLimits,
+};

@@ -187,6 +187,32 @@ pub fn vehicle_limits(config: &SimConfig) -> Result<VehicleLimits, SimError> {
     Ok(VehicleLimits { max_horizontal_speed_mps: m.max_horizontal_speed_mps.min(v_drag), ..m })
 }
 
+/// How long the simulated FLS hovers on its pack before the battery failsafe would fire: from
+/// `config.initial_battery_v`, drawing the rotor model's hover power (four motors each lifting a
+/// quarter of the weight, and the avionics) through the battery model, until the terminal voltage
+/// stays below `min_cell_v` per cell, s (0.1 s steps, at most an hour). Flying a letter draws a
+/// little more than hovering (climbs, turns, gusts), so a caller keeps a reserve.
+///
+/// # Errors
+/// [`SimError`] when the airframe or its parameters are invalid.
+pub fn hover_endurance_s(config: &SimConfig, min_cell_v: f64) -> Result<f64, SimError> {
+    let frame = ResolvedAirframe::new(&config.airframe, &config.params)?;
+    let hover_w = config.airframe.avionics_power_w
+        + 4.0 * frame.motor_power_w(config.airframe.mass_kg * GRAVITY_MPS2 / 4.0);
+    let spec = config.airframe.battery;
+    let mut battery = Battery::from_open_circuit_v(spec, config.initial_battery_v);
+    let floor_v = min_cell_v * f64::from(spec.cells);
+    let dt = 0.1;
+    let mut t = 0.0;
+    while t < 3600.0 {
+        if battery.draw(hover_w, dt) < floor_v {
+            return Ok(t);
+        }
+        t += dt;
+    }
+    Ok(t)
+}
+
 /// The simulated FLS: it starts disarmed, resting on the floor at the NED origin, nose north.
 pub struct SimVehicle {
     quad: Quadrotor,
@@ -476,6 +502,20 @@ impl Vehicle for SimVehicle {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_full_pack_hovers_minutes_and_a_low_one_less() {
+        let full = hover_endurance_s(&SimConfig::default(), 3.7).unwrap();
+        // DESIGN §5: one 650 mAh 2S pack hovers the 153 g FLS for about 4–5 minutes.
+        assert!((180.0..420.0).contains(&full), "{full} s");
+        let low =
+            hover_endurance_s(&SimConfig { initial_battery_v: 7.7, ..SimConfig::default() }, 3.7).unwrap();
+        assert!(low < 0.5 * full, "{low} vs {full}");
+        assert_eq!(
+            hover_endurance_s(&SimConfig { initial_battery_v: 7.3, ..SimConfig::default() }, 3.7).unwrap(),
+            0.0
+        );
+    }
 
     #[test]
     fn config_validation_names_the_field() {

@@ -120,7 +120,38 @@ impl Default for MissionConfig {
     }
 }
 
+/// Arming, spin-up and the climb to a 1 m takeoff altitude in the simulator, s (measured: N flown
+/// with `--pipeline paper --repeat 1` takes 31.2 s, of which 14.9 s the pass and 8.5 s the
+/// approach, hold, return, hover and ground times; the rest is this and the landing).
+const TAKEOFF_S: f64 = 4.5;
+
+/// ArduCopter's final descent speed (`LAND_SPEED` 30 cm/s, the FLS's parameter file), m/s.
+const LAND_SPEED_MPS: f64 = 0.3;
+
 impl MissionConfig {
+    /// How long a flight of `trajectory` takes from arming to disarming, s: take-off, approach and
+    /// hold, every pass the levers fly (the rehearsals and the measured passes, the last without
+    /// its return unless the full last pass is asked for), the way back, hover, landing at
+    /// `LAND_SPEED` and the time on the ground. Agrees with the simulator within a fraction of a
+    /// second on the letters and texts measured (docs/benchmarks.md, flight time); it knows nothing
+    /// of a failsafe or a stall.
+    pub fn estimated_flight_s(&self, trajectory: &fls_core::Trajectory) -> f64 {
+        let full = trajectory.duration_s();
+        let ret = trajectory.return_duration_s();
+        let rehearsals = if self.tracking.rehearsal { 1 + u32::from(self.tracking.learn) } else { 0 };
+        let skip = !self.tracking.full_last_pass && !self.last_pass_return;
+        let passes =
+            f64::from(rehearsals + self.repeat) * full - if skip && self.repeat > 0 { ret } else { 0.0 };
+        TAKEOFF_S
+            + self.approach_s
+            + self.hold_s
+            + passes
+            + self.return_s
+            + self.hover_s
+            + self.takeoff_altitude_m / LAND_SPEED_MPS
+            + self.ground_s
+    }
+
     /// Arming attempts (1 s apart) against a real flight controller: ArduCopter refuses to arm for
     /// some seconds after its EKF is ready ("Arm: Accels inconsistent" on SITL until its IMUs have
     /// agreed for a while), so keep asking for 20 s instead of the reference's 5.

@@ -34,8 +34,9 @@ impl SeparationArgs {
 pub struct FleetArgs {
     /// FLSs per drawing, 1–4: K ≥ 2 shares its lit strokes among K FLSs on one clock, each in
     /// `<drawing>/fls-<i>/` (docs/notes/multi-fls.md).
-    #[arg(long = "fls", default_value_t = 1, value_name = "K")]
-    pub fls: usize,
+    /// `auto` (fls illuminate): the fewest FLSs whose flights each fit one battery pack.
+    #[arg(long = "fls", default_value = "1", value_name = "K|auto")]
+    pub fls: fls_lab::FlsCount,
     #[command(flatten)]
     pub separation: SeparationArgs,
     /// With --fls K ≥ 2: draw each FLS's light in its own colour in the long exposure.
@@ -47,7 +48,8 @@ impl FleetArgs {
     /// The request these flags make.
     pub fn request(&self) -> fls_lab::FleetRequest {
         fls_lab::FleetRequest {
-            fls: self.fls,
+            fls: self.fls.0.unwrap_or(1),
+            auto: self.fls.0.is_none(),
             rules: self.separation.rules(),
             colour_per_fls: self.colour_per_fls,
         }

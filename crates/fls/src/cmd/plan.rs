@@ -153,11 +153,9 @@ pub fn run(args: PlanArgs) -> Result<()> {
         FormatArg::Animation => PlanFormat::Animation,
         FormatArg::Csv => PlanFormat::Csv,
     };
-    if args.fleet.fls != 1 {
-        let (k, rules) = (args.fleet.fls, args.fleet.separation.rules());
-        for row in
-            fls_lab::planning::fleets(&request, &shapes, &plans, k, &rules, args.output.as_deref(), format)?
-        {
+    if args.fleet.fls.0 != Some(1) {
+        let (k, rules, out) = (args.fleet.fls, args.fleet.separation.rules(), args.output.as_deref());
+        for row in fls_lab::planning::fleets(&request, &shapes, &plans, k, &rules, out, format)? {
             println!("{row}");
         }
         return Ok(());
