@@ -222,14 +222,20 @@ pub(crate) fn fly_letter(
     })
 }
 
+/// The mission every FLS of a fleet flies: `mission` with a common start of the first pass, late
+/// enough for the slowest takeoff (every FLS holds at its spot until then), and the last pass's
+/// return flown (back to its spot).
+pub(crate) fn fleet_mission(mission: &MissionConfig) -> MissionConfig {
+    let start_at_s = mission.ground_s + 8.0 + mission.approach_s + mission.hold_s;
+    MissionConfig { start_at_s: Some(start_at_s), last_pass_return: true, ..mission.clone() }
+}
+
 /// Flies the fleet of one letter in fresh simulators on one clock (each FLS from its spot, seeded
 /// apart), every FLS holding at its spot until the common start.
 fn fly_sim_fleet(plan: &Plan, fleet: &FleetPlan, f: &FleetFlight) -> Result<fls_offboard::FleetReport> {
     let k = fleet.drones.len();
     let trajectories: Vec<Trajectory> = fleet.drones.iter().map(|d| d.trajectory.clone()).collect();
-    // Every FLS holds at its spot until the common start: late enough for the slowest takeoff.
-    let start_at_s = f.mission.ground_s + 8.0 + f.mission.approach_s + f.mission.hold_s;
-    let mission = MissionConfig { start_at_s: Some(start_at_s), last_pass_return: true, ..f.mission.clone() };
+    let mission = fleet_mission(f.mission);
     let progress = f.progress;
     fly_fleet(
         &trajectories,

@@ -243,12 +243,13 @@ impl Experiment {
                     continue;
                 }
             }
+            let flown = if k == 1 { mission.clone() } else { fleet::fleet_mission(&mission) };
             let long = plans.iter().enumerate().find_map(|(n, plan)| {
                 let trajs: Vec<&fls_core::Trajectory> = match fleets.get(n) {
                     Some(f) => f.drones.iter().map(|d| &d.trajectory).collect(),
                     None => vec![&plan.trajectory],
                 };
-                let (fits, need_s) = pack.fits(&mission, &trajs);
+                let (fits, need_s) = pack.fits(&flown, &trajs);
                 (!fits).then_some((n, need_s))
             });
             match long {
@@ -330,7 +331,8 @@ impl Experiment {
                 let fits = (2..=4).find(|&k| {
                     fleet::plan_letter(&shapes[n], plan, k, &self.fleet.rules, levers, planner.even_spacing)
                         .is_ok_and(|f| {
-                            pack.fits(mission, &f.drones.iter().map(|d| &d.trajectory).collect::<Vec<_>>()).0
+                            let trajs: Vec<_> = f.drones.iter().map(|d| &d.trajectory).collect();
+                            pack.fits(&fleet::fleet_mission(mission), &trajs).0
                         })
                 });
                 if let Some(k) = fits {
@@ -431,6 +433,19 @@ impl Prepared {
     /// The planned letters.
     pub fn plans(&self) -> &[Plan] {
         &self.plans
+    }
+
+    /// The estimated flight time of plan `n` (arming to disarming, one FLS; the longest FLS's with a
+    /// fleet), s, as the battery check took it.
+    pub fn estimated_flight_s(&self, n: usize) -> Option<f64> {
+        let plan = self.plans.get(n)?;
+        Some(match self.fleets.get(n) {
+            Some(f) => {
+                let flown = fleet::fleet_mission(&self.mission);
+                f.drones.iter().map(|d| flown.estimated_flight_s(&d.trajectory)).fold(0.0, f64::max)
+            }
+            None => self.mission.estimated_flight_s(&plan.trajectory),
+        })
     }
 
     /// Warnings found while planning (to show before flying).

@@ -114,3 +114,37 @@ fn a_run_writes_each_letters_files_and_the_runs_summary() {
     assert!(outcome.markdown.contains("| L |"), "{}", outcome.markdown);
     assert_eq!(std::fs::read_to_string(dir.path().join("table.md")).unwrap(), outcome.markdown);
 }
+
+#[test]
+fn the_battery_checks_flight_time_estimate_agrees_with_the_simulator() {
+    // One pass of the paper's pipeline, two with the fls pipeline's rehearsal, a text with two
+    // FLSs: the estimate the battery check takes is within 2 s of the simulated flight.
+    let text = PlanRequest { text: Some("ab".into()), ..PlanRequest::default() };
+    let cases = [
+        Experiment { pipeline: Pipeline::Paper, ..experiment("N") },
+        Experiment { repeat: 2, ..experiment("N") },
+        Experiment {
+            letters: String::new(),
+            planner: text,
+            fleet: FleetRequest { fls: 2, ..FleetRequest::default() },
+            ..experiment("")
+        },
+    ];
+    for e in cases {
+        let prepared = e.prepare().unwrap();
+        let estimate = prepared.estimated_flight_s(0).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let outcome = prepared.run(dir.path(), &indicatif::ProgressBar::hidden()).unwrap();
+        let summary: serde_json::Value = serde_json::from_str(&outcome.json).unwrap();
+        let letter =
+            if summary["fleets"][0].is_object() { &summary["fleets"][0] } else { &summary["letters"][0] };
+        let flown = letter["flight_s"].as_f64();
+        let flown = flown.unwrap_or_else(|| panic!("no flight_s in {letter}"));
+        eprintln!("{:?}: estimated {estimate:.1} s, flown {flown:.1} s", e.letters);
+        assert!(
+            (estimate - flown).abs() < 2.0,
+            "{}: estimated {estimate:.1} s, flown {flown:.1} s",
+            e.letters
+        );
+    }
+}

@@ -130,11 +130,12 @@ const LAND_SPEED_MPS: f64 = 0.3;
 
 impl MissionConfig {
     /// How long a flight of `trajectory` takes from arming to disarming, s: take-off, approach and
-    /// hold, every pass the levers fly (the rehearsals and the measured passes, the last without
+    /// hold (or the wait for `start_at_s`), every pass the levers fly (the rehearsals and the measured passes, the last without
     /// its return unless the full last pass is asked for), the way back, hover, landing at
-    /// `LAND_SPEED` and the time on the ground. Agrees with the simulator within a fraction of a
-    /// second on the letters and texts measured (docs/benchmarks.md, flight time); it knows nothing
-    /// of a failsafe or a stall.
+    /// `LAND_SPEED` and the time on the ground. Against the simulator (fls-lab's test
+    /// `the_battery_checks_flight_time_estimate_agrees_with_the_simulator`): N with the paper's and
+    /// the fls pipeline to 0.1 s, a two-FLS text 1.5 s short (of 91 s); it knows nothing of a
+    /// failsafe or a stall.
     pub fn estimated_flight_s(&self, trajectory: &fls_core::Trajectory) -> f64 {
         let full = trajectory.duration_s();
         let ret = trajectory.return_duration_s();
@@ -142,9 +143,9 @@ impl MissionConfig {
         let skip = !self.tracking.full_last_pass && !self.last_pass_return;
         let passes =
             f64::from(rehearsals + self.repeat) * full - if skip && self.repeat > 0 { ret } else { 0.0 };
-        TAKEOFF_S
-            + self.approach_s
-            + self.hold_s
+        // A common start (several FLSs) waits for it when it is later than the FLS's own.
+        let before = (TAKEOFF_S + self.approach_s + self.hold_s).max(self.start_at_s.unwrap_or(0.0));
+        before
             + passes
             + self.return_s
             + self.hover_s
