@@ -400,9 +400,16 @@ impl Experiment {
         let mut planner = self.planner.clone();
         let levers = match self.pipeline {
             Pipeline::Fls => {
-                // A drawing has no paper timing to keep, and its curves need the exact profile's
-                // speed limit from curvature (the reference one turns them at up to 2 m/s²).
-                let fits = if planner.drawing.is_some() { Profile::Exact } else { Profile::Reference };
+                // A drawing or a text (other than one paper capital) has no paper timing to keep,
+                // and its curves need the exact profile's speed limit from curvature (the reference
+                // one turns them at up to 2 m/s²; futural's s flew 17 mm on the camera with it,
+                // 6 mm with the exact profile).
+                let one_capital = planner
+                    .text
+                    .as_deref()
+                    .is_some_and(|t| t.len() == 1 && t.chars().all(|c| c.is_ascii_uppercase()));
+                let new_shape = planner.drawing.is_some() || (planner.text.is_some() && !one_capital);
+                let fits = if new_shape { Profile::Exact } else { Profile::Reference };
                 planner.profile.get_or_insert(fits);
                 Levers::parse(&self.levers).map_err(|e| bad(format!("--levers: {e}")))?
             }
