@@ -103,6 +103,51 @@ pub fn check_feasible(
     Ok(())
 }
 
+/// A pixel margin every marker LED keeps inside the image for the view check.
+pub const VIEW_MARGIN_PX: f64 = 10.0;
+
+/// Refuses a trajectory whose setpoints take the floor marker (at the NED origin, under the
+/// takeoff spot) out of the downward camera's view, for `fls fly --position-source camera`: at every
+/// setpoint, level, at altitude `takeoff_altitude_m + z`, the marker's farthest LED is projected
+/// through `camera` (its distortion included) at its horizontal distance in every direction (every
+/// 15°, so whatever the camera's yaw on the body) and must land [`VIEW_MARGIN_PX`] inside an image
+/// of `image_px`.
+///
+/// # Errors
+/// [`Infeasible`] naming the first setpoint out of view.
+pub fn check_marker_in_view(
+    name: &str,
+    t: &Trajectory,
+    takeoff_altitude_m: f64,
+    camera: &fls_vision::camera::CameraConfig,
+    image_px: (u32, u32),
+) -> Result<(), Infeasible> {
+    let (w, h) = (f64::from(image_px.0), f64::from(image_px.1));
+    let reach = camera.marker_points_m.iter().map(|p| p.coords.xy().norm()).fold(0.0, f64::max);
+    let m = VIEW_MARGIN_PX;
+    for (i, p) in t.all_points().iter().enumerate() {
+        let height = takeoff_altitude_m + p.z;
+        let rho = p.x.hypot(p.y) + reach;
+        let seen = (0..24).all(|k| {
+            let a = f64::from(k) * std::f64::consts::PI / 12.0;
+            let cam = nalgebra::Point3::new(rho * a.cos(), rho * a.sin(), height);
+            camera.camera.project(&cam).is_some_and(|q| q.x >= m && q.x <= w - m && q.y >= m && q.y <= h - m)
+        });
+        if !seen {
+            return Err(Infeasible {
+                name: name.to_string(),
+                reason: format!(
+                    "setpoint {i} at x {:.2} m, y {:.2} m, altitude {height:.2} m takes the floor marker out of the \
+                     camera's view ({}×{} px, every LED {m} px inside); the camera source localizes from that one \
+                     marker: draw smaller or fly higher (--takeoff-altitude)",
+                    p.x, p.y, image_px.0, image_px.1
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// What a flight of `t` will do, as `fls fly --dry-run` prints it: the connection, the setpoints,
 /// the passes, the procedure's timing, the letter's extent and altitude, the position source.
 pub fn plan_text(
@@ -202,6 +247,25 @@ mod tests {
     use fls_core::params::Params;
     use fls_core::{Fragment, SegmentState};
     use nalgebra::{Point3, Vector3};
+
+    #[test]
+    fn the_marker_stays_in_view_of_a_letter_and_leaves_it_for_a_wide_drawing() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../fls-vision/tests/fixtures/innomaker_gs_camera_config.json"
+        );
+        let camera = fls_vision::camera::CameraConfig::load(std::path::Path::new(path)).unwrap();
+        // A letter's 0.4 m width at 1 m: in view; a 3 m line from the marker: not, named.
+        assert_eq!(check_marker_in_view("N", &line(0.5, 0.2, 0.3), 1.0, &camera, (640, 480)), Ok(()));
+        let e = check_marker_in_view("wide", &line(0.5, 3.0, 0.3), 1.0, &camera, (640, 480)).unwrap_err();
+        assert!(e.to_string().contains("out of the camera's view") && e.to_string().contains("wide"), "{e}");
+        // The same line seen from higher up stays in view longer: the first setpoint out is later.
+        let first = |alt: f64| {
+            let e = check_marker_in_view("w", &line(0.5, 3.0, 0.3), alt, &camera, (640, 480)).unwrap_err();
+            e.reason.split_whitespace().nth(1).unwrap().parse::<usize>().unwrap()
+        };
+        assert!(first(2.0) > first(1.0));
+    }
 
     /// A straight lit line along letter x at `speed` m/s, 30 setpoints a second, from the origin.
     fn line(speed: f64, length_m: f64, z_m: f64) -> Trajectory {

@@ -112,6 +112,27 @@ impl PositionSpec {
         })
     }
 
+    /// For a camera source: every setpoint of `t` keeps the floor marker in the camera's view at
+    /// `image_px` ([`crate::preflight::check_marker_in_view`]); nothing to check for the others.
+    ///
+    /// # Errors
+    /// The refusal in words, naming `name` and the setpoint.
+    pub fn check_view(
+        &self,
+        name: &str,
+        t: &fls_core::Trajectory,
+        takeoff_altitude_m: f64,
+        image_px: (u32, u32),
+    ) -> Result<(), String> {
+        match self {
+            PositionSpec::Camera(camera) => {
+                crate::preflight::check_marker_in_view(name, t, takeoff_altitude_m, camera, image_px)
+                    .map_err(|e| format!("--position-source camera: {e}"))
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// Parses one vehicle's source; `camera_config` is `--camera-config` (needed by, and only
     /// allowed with, `camera`), `camera_support` whether this build reads a camera.
     pub fn parse(text: &str, camera_config: Option<&Path>, camera_support: bool) -> Result<Self, String> {

@@ -1,5 +1,6 @@
 //! Texts as one drawing through `fls illuminate`: flown and summarised as one drawing, a drawing one
 //! battery cannot fly refused before any flight with what would fit, and `--fls auto` flying it.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failed unwrap is a failed test
 
 use assert_cmd::Command;
 

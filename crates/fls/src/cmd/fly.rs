@@ -49,12 +49,10 @@ pub struct FlyArgs {
     repeat: u32,
     #[command(flatten)]
     volume: VolumeArgs,
-    /// Where position estimates come from, forwarded as ODOMETRY at 120 Hz: the localizer's
-    /// shared-memory record (shm, at /dev/shm/pos_shared_mem, or shm:PATH), the camera (our
-    /// localizer on live frames, with the flight controller's attitude as its prior; needs
-    /// --camera-config and a build with `--features v4l2`), or none (the flight controller has its
-    /// own source). With several vehicles: one per --connect (shm:PATH each, or none), or `none`
-    /// once for all.
+    /// Where position estimates come from (forwarded as the link budget chooses, DESIGN §5): the
+    /// localizer's record (shm: /dev/shm/pos_shared_mem, or shm:PATH), the camera (our localizer on
+    /// live frames with the FC's attitude as prior; --camera-config, `--features v4l2`; the marker
+    /// must stay in view), or none (the FC has its own). Several vehicles: one per --connect, or `none`.
     #[arg(long, default_value = "shm", value_name = "shm[:PATH]|camera|none")]
     position_source: Vec<String>,
     /// Camera config for --position-source camera (camera_matrix, dist_coeffs, marker_points;
@@ -151,6 +149,8 @@ pub fn run(args: FlyArgs) -> Result<()> {
     let camera_support = cfg!(feature = "v4l2");
     let source = PositionSpec::parse(&args.position_source[0], args.camera_config.as_deref(), camera_support)
         .map_err(bad_input)?;
+    let image = (args.camera_width, args.camera_height);
+    source.check_view(&what, &trajectory, args.volume.takeoff_altitude, image).map_err(bad_input)?;
     let led = led_backend(&args.led)?;
     let link = link_plan(&args, &address, &trajectory, !matches!(source, PositionSpec::None))?;
     if args.dry_run {
