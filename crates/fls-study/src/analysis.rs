@@ -8,6 +8,7 @@
 //! ANOVA of correct answers' durations (s) grouped by the subject's sequence, and Tukey's HSD on the
 //! same groups. [`boxplot_svg`] draws those durations per sequence.
 
+use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Read;
 
@@ -45,10 +46,32 @@ pub struct ResponseRow {
     pub condition: String,
 }
 
-/// Reads response rows from CSV with the [`CSV_HEADER`] columns (extra columns are ignored).
+/// The first characters that make a spreadsheet read a cell as a formula or a command (OWASP "CSV
+/// injection": `=`, `+`, `-`, `@`, tab, carriage return).
+pub const FORMULA_STARTS: [char; 6] = ['=', '+', '-', '@', '\t', '\r'];
+
+/// A text as the exports write it into a CSV cell: with a leading `'` when it starts with one of
+/// [`FORMULA_STARTS`] (a spreadsheet then shows it as text, without the `'`), or with `'` itself
+/// (so that [`restore_cell`] gives every text back exactly, and a spreadsheet still shows the
+/// original). Every other text is written as it is.
+pub fn neutralise_cell(text: &str) -> Cow<'_, str> {
+    match text.chars().next() {
+        Some(c) if c == '\'' || FORMULA_STARTS.contains(&c) => Cow::Owned(format!("'{text}")),
+        _ => Cow::Borrowed(text),
+    }
+}
+
+/// The text of a CSV cell written by [`neutralise_cell`]: one leading `'` removed, when there is one.
+pub fn restore_cell(cell: &str) -> &str {
+    cell.strip_prefix('\'').unwrap_or(cell)
+}
+
+/// Reads response rows from CSV with the [`CSV_HEADER`] columns (extra columns are ignored). Each
+/// cell goes through [`restore_cell`], so the export reads back exactly.
 pub fn read_csv(reader: impl Read, what: &str) -> Result<Vec<ResponseRow>, StudyError> {
     let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::Headers).from_reader(reader);
-    let headers = rdr.headers().map_err(|e| StudyError::Csv { what: what.into(), message: e.to_string() })?;
+    let headers =
+        rdr.headers().map_err(|e| StudyError::Csv { what: what.into(), message: e.to_string() })?.clone();
     for col in CSV_HEADER.split(',') {
         if !headers.iter().any(|h| h == col) {
             return Err(StudyError::Csv {
@@ -58,10 +81,12 @@ pub fn read_csv(reader: impl Read, what: &str) -> Result<Vec<ResponseRow>, Study
         }
     }
     let mut rows = Vec::new();
-    for (i, rec) in rdr.deserialize::<ResponseRow>().enumerate() {
+    for (i, rec) in rdr.records().enumerate() {
         let line = i + 2;
-        let row =
-            rec.map_err(|e| StudyError::Csv { what: what.into(), message: format!("line {line}: {e}") })?;
+        let at_line =
+            |e: csv::Error| StudyError::Csv { what: what.into(), message: format!("line {line}: {e}") };
+        let cells: csv::StringRecord = rec.map_err(at_line)?.iter().map(restore_cell).collect();
+        let row: ResponseRow = cells.deserialize(Some(&headers)).map_err(at_line)?;
         validate_row(&row)
             .map_err(|m| StudyError::Csv { what: what.into(), message: format!("line {line}: {m}") })?;
         rows.push(row);
@@ -70,7 +95,7 @@ pub fn read_csv(reader: impl Read, what: &str) -> Result<Vec<ResponseRow>, Study
 }
 
 /// Writes response rows as CSV with the [`CSV_HEADER`] columns, and `condition` last when any row
-/// has one.
+/// has one. Every cell goes through [`neutralise_cell`]: no cell starts a formula in a spreadsheet.
 pub fn write_csv(rows: &[ResponseRow], writer: impl std::io::Write) -> Result<(), csv::Error> {
     let mut w = csv::Writer::from_writer(writer);
     let with_condition = rows.iter().any(|r| !r.condition.is_empty());
@@ -92,7 +117,7 @@ pub fn write_csv(rows: &[ResponseRow], writer: impl std::io::Write) -> Result<()
         if with_condition {
             record.push(r.condition.clone());
         }
-        w.write_record(&record)?;
+        w.write_record(record.iter().map(|cell| neutralise_cell(cell).into_owned()))?;
     }
     w.flush()?;
     Ok(())
@@ -596,6 +621,40 @@ mod tests {
         let c = report.conditions.unwrap();
         assert_eq!(c.by_condition["1 FLSs"].n + c.by_condition["2 FLSs"].n, rows.len());
         assert!(analyze(&rows, &Acceptance::default()).conditions.is_none());
+    }
+
+    #[test]
+    fn csv_cells_that_a_spreadsheet_would_run_get_a_quote_and_read_back_exactly() {
+        for start in FORMULA_STARTS {
+            let text = format!("{start}1+1");
+            assert_eq!(neutralise_cell(&text), format!("'{text}"), "{start:?}");
+        }
+        assert_eq!(neutralise_cell("'quoted"), "''quoted", "a leading quote is doubled");
+        for plain in ["N", "circle", " =1", "8", "", "1-2"] {
+            assert_eq!(neutralise_cell(plain), plain, "{plain:?} is not a formula");
+        }
+        // Through the export: no cell of the CSV starts a formula, and each answer reads back.
+        let mut rows = paper_rows();
+        let answers =
+            ["=HYPERLINK(\"http://x\",\"y\")", "+1", "-2+3", "@SUM(A1)", "\t=1", "\r=1", "'=1", "-"];
+        for (r, a) in rows.iter_mut().zip(answers) {
+            r.answer = a.to_string();
+        }
+        rows[answers.len()].condition = "-1 m".into();
+        let mut buf = Vec::new();
+        write_csv(&rows, &mut buf).unwrap();
+        let mut rdr = csv::Reader::from_reader(buf.as_slice());
+        let starts: Vec<String> = rdr
+            .records()
+            .flat_map(|r| r.unwrap().iter().map(str::to_string).collect::<Vec<_>>())
+            .filter(|c| c.starts_with(FORMULA_STARTS))
+            .collect();
+        assert!(starts.is_empty(), "formula cells: {starts:?}");
+        let written = String::from_utf8(buf.clone()).unwrap();
+        assert!(
+            written.contains(",\"'=HYPERLINK(") && written.contains(",'-2+3,") && written.contains(",''=1,")
+        );
+        assert_eq!(read_csv(buf.as_slice(), "test").unwrap(), rows);
     }
 
     #[test]

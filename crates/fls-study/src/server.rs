@@ -13,7 +13,7 @@
 //! | `GET /api/assets/{id}` | an uploaded video |
 //! | `GET /admin`, `GET /admin/analysis` | admin pages (token) |
 //! | `POST /admin/login`, `POST /admin/logout` | sets / clears the admin cookie |
-//! | `GET /api/admin/responses.csv`, `/api/admin/participants.csv` (sequence and how it was assigned), `/api/admin/progress`, `/api/admin/analysis.json`, `/api/admin/boxplot.svg`, `GET`/`POST /api/admin/studies`, `POST /api/admin/assets` | admin API (token) |
+//! | `GET /api/admin/responses.csv` (cells that would start a spreadsheet formula get a leading `'`: [`analysis::neutralise_cell`]), `/api/admin/responses.json` (the same rows raw: `{"format": "fls-study-responses", "version": 1, "responses": [...]}`), `/api/admin/participants.csv` (sequence and how it was assigned), `/api/admin/progress`, `/api/admin/analysis.json`, `/api/admin/boxplot.svg`, `GET`/`POST /api/admin/studies`, `POST /api/admin/assets` | admin API (token) |
 //!
 //! Admin routes accept `Authorization: Bearer TOKEN` or the cookie `/admin/login` sets, and answer
 //! 401 otherwise. Refused input gets a 4xx status and `{"error": "..."}`.
@@ -149,6 +149,7 @@ pub fn router(store: Store, admin_token: &str) -> Router {
         .route("/admin/logout", post(admin_logout))
         .route("/admin/analysis", get(admin_analysis_page))
         .route("/api/admin/responses.csv", get(admin_csv))
+        .route("/api/admin/responses.json", get(admin_responses_json))
         .route("/api/admin/progress", get(admin_progress))
         .route("/api/admin/participants.csv", get(admin_participants_csv))
         .route("/api/admin/analysis.json", get(admin_analysis_json))
@@ -376,6 +377,23 @@ async fn admin_csv(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<
         .into_response())
 }
 
+/// The raw responses as JSON, exactly as stored (no cell neutralised: that is the CSV's concern).
+#[derive(Serialize)]
+struct ResponsesJson {
+    format: &'static str,
+    version: u32,
+    responses: Vec<analysis::ResponseRow>,
+}
+
+async fn admin_responses_json(
+    State(st): State<AppState>,
+    headers: HeaderMap,
+) -> ApiResult<Json<ResponsesJson>> {
+    require_admin(&st, &headers)?;
+    let responses = with_store(&st, |s| s.responses(None)).await?;
+    Ok(Json(ResponsesJson { format: "fls-study-responses", version: 1, responses }))
+}
+
 async fn admin_participants_csv(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<Response> {
     require_admin(&st, &headers)?;
     let rows = with_store(&st, |s| s.participants()).await?;
@@ -384,7 +402,7 @@ async fn admin_participants_csv(State(st): State<AppState>, headers: HeaderMap) 
     let internal = |e: csv::Error| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string());
     w.write_record(header).map_err(internal)?;
     for p in rows {
-        w.write_record([
+        let record = [
             p.id,
             p.study_id.to_string(),
             p.arrival.to_string(),
@@ -392,8 +410,9 @@ async fn admin_participants_csv(State(st): State<AppState>, headers: HeaderMap) 
             p.assignment,
             p.created_ms.to_string(),
             p.answers.to_string(),
-        ])
-        .map_err(internal)?;
+        ];
+        w.write_record(record.iter().map(|cell| analysis::neutralise_cell(cell).into_owned()))
+            .map_err(internal)?;
     }
     let buf = w.into_inner().map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
     Ok(([(header::CONTENT_TYPE, "text/csv; charset=utf-8")], buf).into_response())

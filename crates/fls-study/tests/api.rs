@@ -191,6 +191,7 @@ fn admin_routes_need_the_token() {
     let base = start_server(&dir.path().join("s.db"));
     for path in [
         "/api/admin/responses.csv",
+        "/api/admin/responses.json",
         "/api/admin/participants.csv",
         "/api/admin/progress",
         "/api/admin/analysis.json",
@@ -226,6 +227,55 @@ fn admin_routes_need_the_token() {
     let cookie = r.headers()["set-cookie"].to_str().unwrap().split(';').next().unwrap().to_string();
     let r = c.get(format!("{base}/api/admin/progress")).header("cookie", cookie).send().unwrap();
     assert_eq!(r.status().as_u16(), 200);
+}
+
+#[test]
+fn formula_answers_are_quoted_in_the_csv_and_raw_in_the_json_export() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = start_server(&dir.path().join("s.db"));
+    // One participant answers their four letters with what a spreadsheet would run.
+    let answers = ["=HYPERLINK(\"http://x\",\"y\")", "+1", "-2+3", "@SUM(A1)"];
+    let (_, p) = post(&base, "/api/participants", json!({}));
+    let id = p["id"].as_str().unwrap().to_string();
+    for (pos, (l, a)) in p["sequence"].as_str().unwrap().chars().zip(answers).enumerate() {
+        let body =
+            json!({"letter": l.to_string(), "position": pos, "answer": a, "confidence": 3, "duration_ms": 0});
+        assert_eq!(post(&base, &format!("/api/participants/{id}/responses"), body).0, 201, "{a}");
+    }
+    let text = csv(&base);
+    let mut rdr = csv::Reader::from_reader(text.as_bytes());
+    let cells: Vec<String> =
+        rdr.records().flat_map(|r| r.unwrap().iter().map(str::to_string).collect::<Vec<_>>()).collect();
+    assert_eq!(cells.len(), 4 * 7);
+    let formulas: Vec<&String> =
+        cells.iter().filter(|c| c.starts_with(['=', '+', '-', '@', '\t', '\r'])).collect();
+    assert!(formulas.is_empty(), "CSV cells that start a formula: {formulas:?}");
+    for a in answers {
+        assert!(cells.contains(&format!("'{a}")), "{a} quoted in {text}");
+    }
+    // The CSV reads back to the answers as given (fls study analyze --csv).
+    let rows = fls_study::analysis::read_csv(text.as_bytes(), "export").unwrap();
+    assert_eq!(rows.iter().map(|r| r.answer.as_str()).collect::<Vec<_>>(), answers);
+    // The JSON export keeps them raw.
+    let r = client().get(format!("{base}/api/admin/responses.json")).bearer_auth(TOKEN).send().unwrap();
+    assert_eq!(r.status().as_u16(), 200);
+    let j: Value = r.json().unwrap();
+    assert_eq!((j["format"].as_str(), j["version"].as_u64()), (Some("fls-study-responses"), Some(1)));
+    let got: Vec<(&str, u64, &str)> = j["responses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| {
+            (
+                x["participant_id"].as_str().unwrap(),
+                x["position"].as_u64().unwrap(),
+                x["answer"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    let want: Vec<(&str, u64, &str)> =
+        answers.iter().enumerate().map(|(i, a)| (id.as_str(), i as u64, *a)).collect();
+    assert_eq!(got, want);
 }
 
 #[test]
