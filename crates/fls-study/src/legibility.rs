@@ -2,9 +2,10 @@
 //! detection rate: each stimulus's light drawn as one long exposure (`fls-render`, as
 //! `fls illuminate` draws it) and read by `fls-legibility`.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
+use std::sync::{Mutex, PoisonError};
 
-use fls_legibility::{glyph::Gray, Recognizer};
+use fls_legibility::{glyph::Gray, LegibilityError, Recognizer};
 use nalgebra::Point3;
 use serde::Serialize;
 
@@ -29,20 +30,98 @@ pub fn read_stimuli(
     config: &StudyConfig,
     recognizer: &Recognizer,
 ) -> BTreeMap<String, Option<MachineReading>> {
+    stimuli_of(config)
+        .into_iter()
+        .map(|(label, letter, condition)| (label, read_letter(config, letter, condition, recognizer)))
+        .collect()
+}
+
+/// The study's stimuli: (label, letter, condition), the label as [`read_stimuli`] keys it.
+fn stimuli_of(config: &StudyConfig) -> Vec<(String, &str, Option<&str>)> {
     if config.conditions.is_empty() {
-        return config
-            .letters
-            .iter()
-            .map(|l| (l.clone(), read_letter(config, l, None, recognizer)))
-            .collect();
+        return config.letters.iter().map(|l| (l.clone(), l.as_str(), None)).collect();
     }
-    let mut out = BTreeMap::new();
+    let mut out = Vec::new();
     for l in &config.letters {
         for c in &config.conditions {
-            out.insert(format!("{l} ({c})"), read_letter(config, l, Some(c), recognizer));
+            out.push((format!("{l} ({c})"), l.as_str(), Some(c.as_str())));
         }
     }
     out
+}
+
+/// (study, letter, condition) → the machine's reading of that stimulus.
+type Readings = HashMap<(i64, String, Option<String>), Option<MachineReading>>;
+
+/// [`read_stimuli`] kept for a server's lifetime: the recogniser is built once, on the first
+/// stimulus to read, and each stimulus (study, letter, condition) is drawn and read once. A study
+/// never changes once created ([`crate::Store::create_study`] adds a new one), so a reading never
+/// goes stale. The admin analysis pages refresh every few seconds; without this each refresh drew
+/// and read every stimulus again, taking CPU from the participants' answers.
+#[derive(Default)]
+pub struct ReadingCache {
+    inner: Mutex<CacheInner>,
+}
+
+#[derive(Default)]
+struct CacheInner {
+    recognizer: Option<Recognizer>,
+    readings: Readings,
+    work: CacheWork,
+}
+
+/// What a [`ReadingCache`] has done so far (the test of the cache, and a figure to report).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CacheWork {
+    /// Recognisers built.
+    pub recognizers_built: usize,
+    /// Stimuli drawn and read.
+    pub stimuli_read: usize,
+}
+
+impl ReadingCache {
+    /// The readings of study `study_id`'s stimuli (its configuration `config`), as
+    /// [`read_stimuli`] gives them, reading only the stimuli not read before. Blocking (it may
+    /// draw and read); concurrent callers wait for each other, so nothing is read twice.
+    ///
+    /// # Errors
+    /// The recogniser's, when the shipped network cannot be loaded.
+    pub fn readings(
+        &self,
+        study_id: i64,
+        config: &StudyConfig,
+    ) -> Result<BTreeMap<String, Option<MachineReading>>, LegibilityError> {
+        // A panic while reading leaves the map as it was before the insert: still usable.
+        let mut guard = self.inner.lock().unwrap_or_else(PoisonError::into_inner);
+        let CacheInner { recognizer, readings, work } = &mut *guard;
+        let mut out = BTreeMap::new();
+        for (label, letter, condition) in stimuli_of(config) {
+            let key = (study_id, letter.to_string(), condition.map(String::from));
+            let reading = match readings.get(&key) {
+                Some(r) => r.clone(),
+                None => {
+                    let rec = match recognizer {
+                        Some(r) => &*r,
+                        None => {
+                            work.recognizers_built += 1;
+                            recognizer.insert(Recognizer::builtin()?)
+                        }
+                    };
+                    work.stimuli_read += 1;
+                    let r = read_letter(config, letter, condition, rec);
+                    readings.insert(key, r.clone());
+                    r
+                }
+            };
+            out.insert(label, reading);
+        }
+        Ok(out)
+    }
+
+    /// What the cache has done so far.
+    pub fn work(&self) -> CacheWork {
+        self.inner.lock().unwrap_or_else(PoisonError::into_inner).work
+    }
 }
 
 fn read_letter(
@@ -92,5 +171,31 @@ mod tests {
             assert_eq!(m.rank, 1);
             assert!(m.score > 0.5 && m.score <= 1.0, "{letter}: {m:?}");
         }
+    }
+
+    #[test]
+    fn the_cache_reads_each_stimulus_once_per_study_and_builds_one_recognizer() {
+        let cache = ReadingCache::default();
+        let paper = StudyConfig::paper();
+        assert_eq!(cache.work(), CacheWork::default());
+        let first = cache.readings(1, &paper).unwrap();
+        let n = paper.letters.len();
+        assert_eq!(cache.work(), CacheWork { recognizers_built: 1, stimuli_read: n });
+        for _ in 0..3 {
+            assert_eq!(cache.readings(1, &paper).unwrap(), first, "the same readings from the cache");
+        }
+        assert_eq!(cache.work(), CacheWork { recognizers_built: 1, stimuli_read: n }, "nothing read again");
+        assert_eq!(first, read_stimuli(&paper, &Recognizer::builtin().unwrap()));
+        // Another study is read (its stimuli may differ), with the same recogniser; a study with
+        // conditions is read per letter and condition.
+        let mut two = paper.clone();
+        two.conditions = vec!["a".into(), "b".into()];
+        let with = cache.readings(2, &two).unwrap();
+        assert_eq!(with.len(), 2 * n);
+        assert!(with.contains_key("N (a)") && with.contains_key("E (b)"), "{:?}", with.keys());
+        assert_eq!(cache.work(), CacheWork { recognizers_built: 1, stimuli_read: 3 * n });
+        cache.readings(2, &two).unwrap();
+        cache.readings(1, &paper).unwrap();
+        assert_eq!(cache.work().stimuli_read, 3 * n);
     }
 }

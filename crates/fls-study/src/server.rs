@@ -35,6 +35,7 @@ use serde_json::json;
 use crate::analysis::{self, Acceptance};
 use crate::config::StudyConfig;
 use crate::design;
+use crate::legibility::{MachineReading, ReadingCache};
 use crate::report_html::html_escape;
 use crate::stimulus;
 use crate::store::{NewResponse, Refusal, Store, StudySelection};
@@ -63,6 +64,8 @@ struct AppState {
     /// (study, letter, condition) → what the page is sent; studies never change, so this is
     /// compiled once.
     pages: Arc<Mutex<PageCache>>,
+    /// The machine's reading of each stimulus, for the analysis pages (read once per stimulus).
+    readings: Arc<ReadingCache>,
 }
 
 /// An error answer: status and message, sent as `{"error": message}`.
@@ -117,13 +120,20 @@ fn parse_json<T: serde::de::DeserializeOwned>(body: &Bytes) -> ApiResult<T> {
     serde_json::from_slice(body).map_err(|e| ApiError(StatusCode::BAD_REQUEST, format!("request body: {e}")))
 }
 
+impl AppState {
+    fn new(store: Store, admin_token: &str) -> Self {
+        AppState {
+            store: Arc::new(Mutex::new(store)),
+            admin_token: Arc::from(admin_token),
+            pages: Arc::default(),
+            readings: Arc::default(),
+        }
+    }
+}
+
 /// Builds the app on an open store. `admin_token` guards every admin route.
 pub fn router(store: Store, admin_token: &str) -> Router {
-    let state = AppState {
-        store: Arc::new(Mutex::new(store)),
-        admin_token: Arc::from(admin_token),
-        pages: Arc::default(),
-    };
+    let state = AppState::new(store, admin_token);
     Router::new()
         .route("/", get(|| async { Html(INDEX_HTML) }))
         .route(
@@ -436,17 +446,30 @@ struct AnalysisQuery {
     eight_as_s: Option<bool>,
 }
 
-async fn load_analysis(
-    st: &AppState,
-    q: AnalysisQuery,
-) -> ApiResult<(Vec<analysis::ResponseRow>, Acceptance, String, StudyConfig)> {
+/// What the analysis routes read: the rows, the rules, the title, and the configuration with its
+/// study's id.
+struct Loaded {
+    rows: Vec<analysis::ResponseRow>,
+    acceptance: Acceptance,
+    title: String,
+    config: StudyConfig,
+    config_study_id: i64,
+}
+
+async fn load_analysis(st: &AppState, q: AnalysisQuery) -> ApiResult<Loaded> {
     with_store(st, move |s| {
         let input = s.analysis_input(StudySelection::parse(q.study.as_deref())?)?;
-        let mut acc = input.acceptance;
+        let mut acceptance = input.acceptance;
         if let Some(e) = q.eight_as_s {
-            acc.eight_as_s = e;
+            acceptance.eight_as_s = e;
         }
-        Ok((input.rows, acc, input.title, input.config))
+        Ok(Loaded {
+            rows: input.rows,
+            acceptance,
+            title: input.title,
+            config: input.config,
+            config_study_id: input.config_study_id,
+        })
     })
     .await
 }
@@ -457,17 +480,21 @@ async fn load_analysis(
 struct AnalysisJson {
     #[serde(flatten)]
     report: analysis::Report,
-    legibility: BTreeMap<String, Option<crate::legibility::MachineReading>>,
+    legibility: BTreeMap<String, Option<MachineReading>>,
 }
 
-/// The machine's readings of the study's stimuli (drawn and read off the async threads).
+/// The machine's readings of the study's stimuli, from the server's [`ReadingCache`] (off the
+/// async threads: the first request of a study draws and reads its stimuli).
 async fn machine_readings(
+    st: &AppState,
+    study_id: i64,
     config: StudyConfig,
-) -> ApiResult<BTreeMap<String, Option<crate::legibility::MachineReading>>> {
+) -> ApiResult<BTreeMap<String, Option<MachineReading>>> {
+    let cache = Arc::clone(&st.readings);
     tokio::task::spawn_blocking(move || {
-        let recognizer = fls_legibility::Recognizer::builtin()
-            .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
-        Ok(crate::legibility::read_stimuli(&config, &recognizer))
+        cache
+            .readings(study_id, &config)
+            .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))
     })
     .await
     .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?
@@ -479,9 +506,9 @@ async fn admin_analysis_json(
     Query(q): Query<AnalysisQuery>,
 ) -> ApiResult<Json<AnalysisJson>> {
     require_admin(&st, &headers)?;
-    let (rows, acc, _, config) = load_analysis(&st, q).await?;
-    let legibility = machine_readings(config).await?;
-    Ok(Json(AnalysisJson { report: analysis::analyze(&rows, &acc), legibility }))
+    let l = load_analysis(&st, q).await?;
+    let legibility = machine_readings(&st, l.config_study_id, l.config).await?;
+    Ok(Json(AnalysisJson { report: analysis::analyze(&l.rows, &l.acceptance), legibility }))
 }
 
 async fn admin_boxplot(
@@ -490,9 +517,9 @@ async fn admin_boxplot(
     Query(q): Query<AnalysisQuery>,
 ) -> ApiResult<Response> {
     require_admin(&st, &headers)?;
-    let (rows, acc, _, _) = load_analysis(&st, q).await?;
+    let l = load_analysis(&st, q).await?;
     let svg = analysis::boxplot_svg(
-        &analysis::correct_durations_by_sequence(&rows, &acc),
+        &analysis::correct_durations_by_sequence(&l.rows, &l.acceptance),
         "Duration of correct answers by sequence",
     );
     Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
@@ -506,15 +533,19 @@ async fn admin_analysis_page(
     if !is_admin(&st, &headers) {
         return login_page("");
     }
-    let (rows, acc, title, config) = match load_analysis(&st, q).await {
+    let l = match load_analysis(&st, q).await {
         Ok(v) => v,
         Err(e) => return e.into_response(),
     };
-    match machine_readings(config).await {
-        Ok(machine) => {
-            Html(crate::report_html::render(&analysis::analyze(&rows, &acc), &rows, &acc, &title, &machine))
-                .into_response()
-        }
+    match machine_readings(&st, l.config_study_id, l.config).await {
+        Ok(machine) => Html(crate::report_html::render(
+            &analysis::analyze(&l.rows, &l.acceptance),
+            &l.rows,
+            &l.acceptance,
+            &l.title,
+            &machine,
+        ))
+        .into_response(),
         Err(e) => e.into_response(),
     }
 }
@@ -633,6 +664,42 @@ mod tests {
         let (made, fresh) = admin_token(None).unwrap();
         assert!(fresh && made.len() == 32 && made.chars().all(|c| c.is_ascii_hexdigit()), "{made}");
         assert_ne!(made, admin_token(None).unwrap().0);
+    }
+
+    #[tokio::test]
+    async fn the_analysis_pages_read_each_stimulus_once_not_on_every_refresh() {
+        let dir = tempfile::tempdir().unwrap();
+        let st = AppState::new(Store::open(&dir.path().join("s.db")).unwrap(), "t");
+        let mut headers = HeaderMap::new();
+        headers.insert(header::AUTHORIZATION, HeaderValue::from_static("Bearer t"));
+        let letters = StudyConfig::paper().letters.len();
+        for refresh in 0..3 {
+            let Json(a) =
+                admin_analysis_json(State(st.clone()), headers.clone(), Query(AnalysisQuery::default()))
+                    .await
+                    .map_err(|e| e.1)
+                    .unwrap();
+            assert_eq!(a.legibility.len(), letters, "refresh {refresh}");
+            assert!(a.legibility.values().all(Option::is_some), "{:?}", a.legibility);
+            let page =
+                admin_analysis_page(State(st.clone()), headers.clone(), Query(AnalysisQuery::default()))
+                    .await;
+            assert_eq!(page.status(), StatusCode::OK);
+            let work = st.readings.work();
+            assert_eq!((work.recognizers_built, work.stimuli_read), (1, letters), "after refresh {refresh}");
+        }
+        // A new study's stimuli are read once more (the cache is by study and stimulus).
+        let id = st
+            .store
+            .lock()
+            .unwrap()
+            .create_study(&StudyConfig { name: "two".into(), ..StudyConfig::paper() })
+            .unwrap();
+        for q in [None, Some(id.to_string())] {
+            let q = AnalysisQuery { study: q, eight_as_s: None };
+            admin_analysis_json(State(st.clone()), headers.clone(), Query(q)).await.map_err(|e| e.1).unwrap();
+        }
+        assert_eq!(st.readings.work().stimuli_read, 2 * letters);
     }
 
     #[test]

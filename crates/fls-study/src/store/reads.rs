@@ -90,6 +90,8 @@ pub struct AnalysisInput {
     pub acceptance: Acceptance,
     /// The selected study's configuration; for every study, the current study's.
     pub config: StudyConfig,
+    /// The id of the study whose configuration `config` is.
+    pub config_study_id: i64,
     /// `study N: NAME`, or `all studies`.
     pub title: String,
 }
@@ -119,7 +121,13 @@ impl Store {
             }
         };
         let title = id.map_or_else(|| "all studies".to_string(), |id| format!("study {id}: {}", config.name));
-        Ok(AnalysisInput { rows: self.responses(id)?, acceptance: config.acceptance.clone(), config, title })
+        Ok(AnalysisInput {
+            rows: self.responses(id)?,
+            acceptance: config.acceptance.clone(),
+            config,
+            config_study_id: id.unwrap_or(current),
+            title,
+        })
     }
 
     /// Every response of study `study_id` (all studies when `None`), in participant arrival and
@@ -294,11 +302,14 @@ mod tests {
         let current = s.analysis_input(StudySelection::Current).unwrap();
         assert_eq!((current.rows.len(), current.acceptance.eight_as_s), (2, true));
         assert_eq!(current.title, format!("study {second_id}: eights"));
+        assert_eq!(current.config_study_id, second_id);
         let old = s.analysis_input(StudySelection::One(first)).unwrap();
         assert_eq!((old.rows.len(), old.acceptance.eight_as_s), (1, false), "study 1 keeps its own rules");
         assert!(old.title.starts_with(&format!("study {first}: ")), "{}", old.title);
+        assert_eq!(old.config_study_id, first);
         let all = s.analysis_input(StudySelection::All).unwrap();
         assert_eq!((all.rows.len(), all.acceptance.eight_as_s, all.title.as_str()), (3, true, "all studies"));
+        assert_eq!(all.config_study_id, second_id, "every study: the current study's configuration");
         let missing = s.analysis_input(StudySelection::One(99)).unwrap_err();
         assert!(missing.is_bad_input() && missing.to_string() == "study: no study 99", "{missing}");
     }
