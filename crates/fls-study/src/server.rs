@@ -66,6 +66,8 @@ struct AppState {
     pages: Arc<Mutex<PageCache>>,
     /// The machine's reading of each stimulus, for the analysis pages (read once per stimulus).
     readings: Arc<ReadingCache>,
+    /// Held while the admin routes compute (statistics, readings, figures): one at a time.
+    admin_work: Arc<Mutex<()>>,
 }
 
 /// An error answer: status and message, sent as `{"error": message}`.
@@ -127,6 +129,7 @@ impl AppState {
             admin_token: Arc::from(admin_token),
             pages: Arc::default(),
             readings: Arc::default(),
+            admin_work: Arc::default(),
         }
     }
 }
@@ -483,21 +486,29 @@ struct AnalysisJson {
     legibility: BTreeMap<String, Option<MachineReading>>,
 }
 
-/// The machine's readings of the study's stimuli, from the server's [`ReadingCache`] (off the
-/// async threads: the first request of a study draws and reads its stimuli).
-async fn machine_readings(
+/// Runs the admin routes' computing (the statistics, the machine's readings, the figures: tens to
+/// hundreds of ms of CPU) on a blocking thread, one computation at a time. On the async threads it
+/// would hold up every participant request queued behind it; several at once (two admin tabs)
+/// would take every core.
+async fn admin_work<T: Send + 'static>(
     st: &AppState,
-    study_id: i64,
-    config: StudyConfig,
-) -> ApiResult<BTreeMap<String, Option<MachineReading>>> {
-    let cache = Arc::clone(&st.readings);
+    f: impl FnOnce(&ReadingCache) -> ApiResult<T> + Send + 'static,
+) -> ApiResult<T> {
+    let (gate, readings) = (Arc::clone(&st.admin_work), Arc::clone(&st.readings));
     tokio::task::spawn_blocking(move || {
-        cache
-            .readings(study_id, &config)
-            .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))
+        let _one_at_a_time = gate.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        f(&readings)
     })
     .await
-    .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?
+    .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("worker failed: {e}")))?
+}
+
+/// The machine's readings of the study's stimuli, from the server's [`ReadingCache`] (the first
+/// request of a study draws and reads its stimuli).
+fn machine_readings(cache: &ReadingCache, l: &Loaded) -> ApiResult<BTreeMap<String, Option<MachineReading>>> {
+    cache
+        .readings(l.config_study_id, &l.config)
+        .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))
 }
 
 async fn admin_analysis_json(
@@ -507,8 +518,12 @@ async fn admin_analysis_json(
 ) -> ApiResult<Json<AnalysisJson>> {
     require_admin(&st, &headers)?;
     let l = load_analysis(&st, q).await?;
-    let legibility = machine_readings(&st, l.config_study_id, l.config).await?;
-    Ok(Json(AnalysisJson { report: analysis::analyze(&l.rows, &l.acceptance), legibility }))
+    let a = admin_work(&st, move |cache| {
+        let legibility = machine_readings(cache, &l)?;
+        Ok(AnalysisJson { report: analysis::analyze(&l.rows, &l.acceptance), legibility })
+    })
+    .await?;
+    Ok(Json(a))
 }
 
 async fn admin_boxplot(
@@ -518,10 +533,13 @@ async fn admin_boxplot(
 ) -> ApiResult<Response> {
     require_admin(&st, &headers)?;
     let l = load_analysis(&st, q).await?;
-    let svg = analysis::boxplot_svg(
-        &analysis::correct_durations_by_sequence(&l.rows, &l.acceptance),
-        "Duration of correct answers by sequence",
-    );
+    let svg = admin_work(&st, move |_| {
+        Ok(analysis::boxplot_svg(
+            &analysis::correct_durations_by_sequence(&l.rows, &l.acceptance),
+            "Duration of correct answers by sequence",
+        ))
+    })
+    .await?;
     Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
 }
 
@@ -537,15 +555,14 @@ async fn admin_analysis_page(
         Ok(v) => v,
         Err(e) => return e.into_response(),
     };
-    match machine_readings(&st, l.config_study_id, l.config).await {
-        Ok(machine) => Html(crate::report_html::render(
-            &analysis::analyze(&l.rows, &l.acceptance),
-            &l.rows,
-            &l.acceptance,
-            &l.title,
-            &machine,
-        ))
-        .into_response(),
+    let page = admin_work(&st, move |cache| {
+        let machine = machine_readings(cache, &l)?;
+        let report = analysis::analyze(&l.rows, &l.acceptance);
+        Ok(crate::report_html::render(&report, &l.rows, &l.acceptance, &l.title, &machine))
+    })
+    .await;
+    match page {
+        Ok(html) => Html(html).into_response(),
         Err(e) => e.into_response(),
     }
 }
@@ -697,7 +714,11 @@ mod tests {
             .unwrap();
         for q in [None, Some(id.to_string())] {
             let q = AnalysisQuery { study: q, eight_as_s: None };
-            admin_analysis_json(State(st.clone()), headers.clone(), Query(q)).await.map_err(|e| e.1).unwrap();
+            let Json(a) = admin_analysis_json(State(st.clone()), headers.clone(), Query(q))
+                .await
+                .map_err(|e| e.1)
+                .unwrap();
+            assert_eq!(a.legibility.len(), letters);
         }
         assert_eq!(st.readings.work().stimuli_read, 2 * letters);
     }
