@@ -54,15 +54,18 @@ const ADMIN_COOKIE: &str = "fls_admin";
 /// The largest request body accepted (video uploads go up to this), bytes.
 const MAX_BODY_BYTES: usize = 256 * 1024 * 1024;
 
-/// (study, letter, condition) → what the page is sent for that letter.
-type PageCache = HashMap<(i64, String, Option<String>), Arc<serde_json::Value>>;
+/// (study, letter, condition) → what the page is sent for that letter: the members
+/// `"question":…,"stimulus":…,"trail_s":…` of the JSON object, serialized once (a flight's light
+/// path is tens of kB of numbers: formatting them on every presentation cost more CPU than the rest
+/// of the request).
+type PageCache = HashMap<(i64, String, Option<String>), Arc<str>>;
 
 #[derive(Clone)]
 struct AppState {
     store: Arc<Mutex<Store>>,
     admin_token: Arc<str>,
     /// (study, letter, condition) → what the page is sent; studies never change, so this is
-    /// compiled once.
+    /// compiled and serialized once.
     pages: Arc<Mutex<PageCache>>,
     /// The machine's reading of each stimulus, for the analysis pages (read once per stimulus).
     readings: Arc<ReadingCache>,
@@ -255,7 +258,7 @@ async fn present(
     State(st): State<AppState>,
     UrlPath(id): UrlPath<String>,
     body: Bytes,
-) -> ApiResult<Json<serde_json::Value>> {
+) -> ApiResult<Response> {
     let b: PresentBody = parse_json(&body)?;
     let (p, letter) = with_store(&st, move |s| s.record_presentation(&id, b.position)).await??;
     let condition = p.condition_at(p.position).map(String::from);
@@ -271,20 +274,27 @@ async fn present(
             })?;
             let compiled =
                 stimulus::compile(&stim).map_err(|m| ApiError(StatusCode::INTERNAL_SERVER_ERROR, m))?;
-            let page = Arc::new(json!({
-                "question": config.question, "trail_s": config.trail_s, "stimulus": compiled,
-            }));
+            let object =
+                json!({ "question": config.question, "trail_s": config.trail_s, "stimulus": compiled });
+            let page: Arc<str> = Arc::from(json_members(&object));
             if let Ok(mut m) = st.pages.lock() {
                 m.insert(key, Arc::clone(&page));
             }
             page
         }
     };
-    Ok(Json(json!({
+    let place = json!({
         "position": p.position, "letter": p.sequence.chars().nth(p.position).map(String::from),
         "total": p.sequence.chars().count(),
-        "question": page["question"], "trail_s": page["trail_s"], "stimulus": page["stimulus"],
-    })))
+    });
+    let body = format!("{{{},{page}}}", json_members(&place));
+    Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response())
+}
+
+/// The members of a JSON object as text, without the braces (`"a":1,"b":2`), to join objects.
+fn json_members(object: &serde_json::Value) -> String {
+    let text = object.to_string();
+    text.strip_prefix('{').and_then(|t| t.strip_suffix('}')).unwrap_or_default().to_string()
 }
 
 async fn respond(

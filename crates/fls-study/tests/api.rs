@@ -160,6 +160,8 @@ fn a_participant_finishes_and_cannot_answer_again() {
         assert_eq!(s, 200, "{st}");
         assert_eq!(st["letter"], l.to_string());
         assert_eq!(st["stimulus"]["kind"], "path");
+        assert_eq!((st["position"].as_u64(), st["total"].as_u64()), (Some(pos as u64), Some(4)), "{st}");
+        assert!(st["question"].as_str().is_some_and(|q| !q.is_empty()) && st["trail_s"].is_number(), "{st}");
         let (s, st) = post(
             &base,
             &format!("/api/participants/{id}/responses"),
