@@ -62,7 +62,13 @@ type PageCache = HashMap<(i64, String, Option<String>), Arc<str>>;
 
 #[derive(Clone)]
 struct AppState {
+    /// The participants' connection: every write, and the reads of the answer path.
     store: Arc<Mutex<Store>>,
+    /// A second connection to the same database for the reads that take long: the admin exports,
+    /// progress and analysis, and videos. The database is in WAL mode, so these reads neither wait
+    /// for the participants' commits nor hold them up (on one connection an export of every
+    /// response held the lock that every answer waits for).
+    reader: Arc<Mutex<Store>>,
     admin_token: Arc<str>,
     /// (study, letter, condition) → what the page is sent; studies never change, so this is
     /// compiled and serialized once.
@@ -110,7 +116,21 @@ async fn with_store<T: Send + 'static>(
     st: &AppState,
     f: impl FnOnce(&mut Store) -> Result<T, StudyError> + Send + 'static,
 ) -> ApiResult<T> {
-    let store = Arc::clone(&st.store);
+    on_connection(Arc::clone(&st.store), f).await
+}
+
+/// Runs `f` on the reading connection ([`AppState::reader`]) on a blocking thread.
+async fn with_reader<T: Send + 'static>(
+    st: &AppState,
+    f: impl FnOnce(&mut Store) -> Result<T, StudyError> + Send + 'static,
+) -> ApiResult<T> {
+    on_connection(Arc::clone(&st.reader), f).await
+}
+
+async fn on_connection<T: Send + 'static>(
+    store: Arc<Mutex<Store>>,
+    f: impl FnOnce(&mut Store) -> Result<T, StudyError> + Send + 'static,
+) -> ApiResult<T> {
     tokio::task::spawn_blocking(move || {
         let mut guard = store
             .lock()
@@ -126,21 +146,26 @@ fn parse_json<T: serde::de::DeserializeOwned>(body: &Bytes) -> ApiResult<T> {
 }
 
 impl AppState {
-    fn new(store: Store, admin_token: &str) -> Self {
-        AppState {
+    fn new(store: Store, admin_token: &str) -> Result<Self, StudyError> {
+        Ok(AppState {
+            reader: Arc::new(Mutex::new(store.reopen()?)),
             store: Arc::new(Mutex::new(store)),
             admin_token: Arc::from(admin_token),
             pages: Arc::default(),
             readings: Arc::default(),
             admin_work: Arc::default(),
-        }
+        })
     }
 }
 
-/// Builds the app on an open store. `admin_token` guards every admin route.
-pub fn router(store: Store, admin_token: &str) -> Router {
-    let state = AppState::new(store, admin_token);
-    Router::new()
+/// Builds the app on an open store (and a second connection to its database for the admin
+/// routes' reads). `admin_token` guards every admin route.
+///
+/// # Errors
+/// The store's, opening the second connection.
+pub fn router(store: Store, admin_token: &str) -> Result<Router, StudyError> {
+    let state = AppState::new(store, admin_token)?;
+    Ok(Router::new()
         .route("/", get(|| async { Html(INDEX_HTML) }))
         .route(
             "/static/study.js",
@@ -175,7 +200,7 @@ pub fn router(store: Store, admin_token: &str) -> Router {
         .fallback(|| async { ApiError(StatusCode::NOT_FOUND, "no such page".into()) })
         .layer(axum::extract::DefaultBodyLimit::max(MAX_BODY_BYTES))
         .layer(axum::middleware::from_fn(security_headers))
-        .with_state(state)
+        .with_state(state))
 }
 
 /// Pages may load only from this server (Content-Security-Policy), and nothing is cached.
@@ -204,7 +229,7 @@ pub fn serve(
     on_ready: impl FnOnce(SocketAddr),
 ) -> Result<(), StudyError> {
     let store = Store::open(db)?;
-    let app = router(store, admin_token);
+    let app = router(store, admin_token)?;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -311,7 +336,7 @@ async fn respond(
 }
 
 async fn get_asset(State(st): State<AppState>, UrlPath(id): UrlPath<i64>) -> ApiResult<Response> {
-    match with_store(&st, move |s| s.asset(id)).await? {
+    match with_reader(&st, move |s| s.asset(id)).await? {
         Some((mime, data)) => Ok(([(header::CONTENT_TYPE, mime)], data).into_response()),
         None => Err(ApiError(StatusCode::NOT_FOUND, format!("no asset {id}"))),
     }
@@ -386,7 +411,7 @@ async fn admin_logout() -> Response {
 
 async fn admin_csv(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<Response> {
     require_admin(&st, &headers)?;
-    let rows = with_store(&st, |s| s.responses(None)).await?;
+    let rows = with_reader(&st, |s| s.responses(None)).await?;
     let mut buf = Vec::new();
     analysis::write_csv(&rows, &mut buf)
         .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
@@ -413,13 +438,13 @@ async fn admin_responses_json(
     headers: HeaderMap,
 ) -> ApiResult<Json<ResponsesJson>> {
     require_admin(&st, &headers)?;
-    let responses = with_store(&st, |s| s.responses(None)).await?;
+    let responses = with_reader(&st, |s| s.responses(None)).await?;
     Ok(Json(ResponsesJson { format: "fls-study-responses", version: 1, responses }))
 }
 
 async fn admin_participants_csv(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<Response> {
     require_admin(&st, &headers)?;
-    let rows = with_store(&st, |s| s.participants()).await?;
+    let rows = with_reader(&st, |s| s.participants()).await?;
     let mut w = csv::Writer::from_writer(Vec::new());
     let header = ["participant_id", "study_id", "arrival", "sequence", "assignment", "created_ms", "answers"];
     let internal = |e: csv::Error| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string());
@@ -446,7 +471,7 @@ async fn admin_progress(
     headers: HeaderMap,
 ) -> ApiResult<Json<serde_json::Value>> {
     require_admin(&st, &headers)?;
-    let (p, config) = with_store(&st, |s| Ok((s.progress()?, s.current_study()?.1))).await?;
+    let (p, config) = with_reader(&st, |s| Ok((s.progress()?, s.current_study()?.1))).await?;
     Ok(Json(json!({ "progress": p, "config": config })))
 }
 
@@ -470,7 +495,7 @@ struct Loaded {
 }
 
 async fn load_analysis(st: &AppState, q: AnalysisQuery) -> ApiResult<Loaded> {
-    with_store(st, move |s| {
+    with_reader(st, move |s| {
         let input = s.analysis_input(StudySelection::parse(q.study.as_deref())?)?;
         let mut acceptance = input.acceptance;
         if let Some(e) = q.eight_as_s {
@@ -579,7 +604,7 @@ async fn admin_analysis_page(
 
 async fn admin_studies(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<Json<serde_json::Value>> {
     require_admin(&st, &headers)?;
-    let list = with_store(&st, |s| s.studies()).await?;
+    let list = with_reader(&st, |s| s.studies()).await?;
     let list: Vec<_> = list
         .into_iter()
         .map(|(id, name, created_ms)| json!({"id": id, "name": name, "created_ms": created_ms}))
@@ -696,9 +721,8 @@ mod tests {
     #[tokio::test]
     async fn the_analysis_pages_read_each_stimulus_once_not_on_every_refresh() {
         let dir = tempfile::tempdir().unwrap();
-        let st = AppState::new(Store::open(&dir.path().join("s.db")).unwrap(), "t");
-        let mut headers = HeaderMap::new();
-        headers.insert(header::AUTHORIZATION, HeaderValue::from_static("Bearer t"));
+        let st = AppState::new(Store::open(&dir.path().join("s.db")).unwrap(), "t").unwrap();
+        let headers = bearer("t");
         let letters = StudyConfig::paper().letters.len();
         for refresh in 0..3 {
             let Json(a) =
@@ -731,6 +755,46 @@ mod tests {
             assert_eq!(a.legibility.len(), letters);
         }
         assert_eq!(st.readings.work().stimuli_read, 2 * letters);
+    }
+
+    #[tokio::test]
+    async fn answers_commit_while_an_admin_read_holds_its_connection() {
+        let dir = tempfile::tempdir().unwrap();
+        let st = AppState::new(Store::open(&dir.path().join("s.db")).unwrap(), "t").unwrap();
+        // An export in progress: the reading connection is taken until the answer is in.
+        let (taken_tx, taken) = std::sync::mpsc::channel();
+        let (done, done_rx) = std::sync::mpsc::channel::<()>();
+        let reader = Arc::clone(&st.reader);
+        let export = std::thread::spawn(move || {
+            let _busy = reader.lock().unwrap();
+            taken_tx.send(()).unwrap();
+            done_rx.recv_timeout(std::time::Duration::from_secs(30)).ok();
+        });
+        taken.recv().unwrap();
+        let answered = tokio::time::timeout(std::time::Duration::from_secs(10), async {
+            let (_, Json(p)) = create_participant(State(st.clone())).await.map_err(|e| e.1).unwrap();
+            let (id, letter) = (p["id"].as_str().unwrap().to_string(), &p["sequence"].as_str().unwrap()[..1]);
+            let body =
+                json!({"letter": letter, "position": 0, "answer": "=1+1", "confidence": 3, "duration_ms": 0});
+            let (status, _) = respond(State(st.clone()), UrlPath(id), Bytes::from(body.to_string()))
+                .await
+                .map_err(|e| e.1)
+                .unwrap();
+            status
+        })
+        .await;
+        done.send(()).unwrap();
+        export.join().unwrap();
+        assert_eq!(answered, Ok(StatusCode::CREATED), "the answer waited for the admin's connection");
+        // And the reading connection sees it once free.
+        let Json(all) = admin_responses_json(State(st.clone()), bearer("t")).await.map_err(|e| e.1).unwrap();
+        assert_eq!(all.responses.iter().map(|r| r.answer.as_str()).collect::<Vec<_>>(), ["=1+1"]);
+    }
+
+    fn bearer(token: &str) -> HeaderMap {
+        let mut headers = HeaderMap::new();
+        headers.insert(header::AUTHORIZATION, HeaderValue::from_str(&format!("Bearer {token}")).unwrap());
+        headers
     }
 
     #[test]

@@ -203,6 +203,12 @@ impl Store {
         Ok(store)
     }
 
+    /// A second connection to the same database. In WAL mode its reads see every committed write
+    /// and neither wait for nor hold up the other connection's commits.
+    pub fn reopen(&self) -> Result<Self, StudyError> {
+        Self::open(&self.path)
+    }
+
     fn db_err(path: &Path, source: rusqlite::Error) -> StudyError {
         StudyError::Database { path: path.display().to_string(), source }
     }
