@@ -379,17 +379,13 @@ impl Store {
 
     fn participant_in(conn: &Connection, id: &str) -> Result<Option<ParticipantState>, rusqlite::Error> {
         let row: Option<(String, i64, String)> = conn
-            .query_row(
-                "SELECT sequence, study_id, conditions FROM participants WHERE id = ?1",
-                params![id],
-                |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)),
-            )
+            .prepare_cached("SELECT sequence, study_id, conditions FROM participants WHERE id = ?1")?
+            .query_row(params![id], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))
             .optional()?;
         let Some((sequence, study_id, conditions)) = row else { return Ok(None) };
-        let answered: i64 =
-            conn.query_row("SELECT COUNT(*) FROM responses WHERE participant_id = ?1", params![id], |r| {
-                r.get(0)
-            })?;
+        let answered: i64 = conn
+            .prepare_cached("SELECT COUNT(*) FROM responses WHERE participant_id = ?1")?
+            .query_row(params![id], |r| r.get(0))?;
         let position = usize::try_from(answered).unwrap_or(0);
         let done = position >= sequence.chars().count();
         Ok(Some(ParticipantState {
@@ -423,10 +419,10 @@ impl Store {
             ))));
         }
         let letter = p.sequence.chars().nth(p.position).map(String::from).unwrap_or_default();
-        tx.execute(
+        tx.prepare_cached(
             "INSERT OR IGNORE INTO presentations (participant_id, position, shown_ms) VALUES (?1, ?2, ?3)",
-            params![id, position, now_ms()],
         )
+        .and_then(|mut st| st.execute(params![id, position, now_ms()]))
         .map_err(|e| Self::db_err(&path, e))?;
         tx.commit().map_err(|e| Self::db_err(&path, e))?;
         Ok(Ok((p, letter)))
@@ -438,8 +434,8 @@ impl Store {
         // A participant's study never changes, so its limits can be read before the transaction.
         let study_id: Option<i64> = self
             .conn
-            .query_row("SELECT study_id FROM participants WHERE id = ?1", params![id], |row| row.get(0))
-            .optional()
+            .prepare_cached("SELECT study_id FROM participants WHERE id = ?1")
+            .and_then(|mut st| st.query_row(params![id], |row| row.get(0)).optional())
             .map_err(|e| Self::db_err(&path, e))?;
         let max_duration_ms = match study_id {
             Some(sid) => self.study_shared(sid)?.max_duration_ms,
@@ -492,12 +488,8 @@ impl Store {
         }
         let now = now_ms();
         let shown: Option<i64> = tx
-            .query_row(
-                "SELECT shown_ms FROM presentations WHERE participant_id = ?1 AND position = ?2",
-                params![id, r.position],
-                |row| row.get(0),
-            )
-            .optional()
+            .prepare_cached("SELECT shown_ms FROM presentations WHERE participant_id = ?1 AND position = ?2")
+            .and_then(|mut st| st.query_row(params![id, r.position], |row| row.get(0)).optional())
             .map_err(|e| Self::db_err(&path, e))?;
         let server_elapsed_ms = shown.map(|s| now - s);
         if let Some(elapsed) = server_elapsed_ms {
@@ -510,11 +502,22 @@ impl Store {
                 ))));
             }
         }
-        tx.execute(
+        tx.prepare_cached(
             "INSERT INTO responses (participant_id, position, letter, answer, confidence, duration_ms, \
              server_elapsed_ms, created_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-            params![id, r.position, r.letter, r.answer, r.confidence, r.duration_ms, server_elapsed_ms, now],
         )
+        .and_then(|mut st| {
+            st.execute(params![
+                id,
+                r.position,
+                r.letter,
+                r.answer,
+                r.confidence,
+                r.duration_ms,
+                server_elapsed_ms,
+                now
+            ])
+        })
         .map_err(|e| Self::db_err(&path, e))?;
         tx.commit().map_err(|e| Self::db_err(&path, e))?;
         let position = p.position + 1;
