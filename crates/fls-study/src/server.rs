@@ -41,6 +41,9 @@ use crate::stimulus;
 use crate::store::{NewResponse, Refusal, Store, StudySelection};
 use crate::StudyError;
 
+mod admin_worker;
+use admin_worker::AdminWorker;
+
 const INDEX_HTML: &str = include_str!("../assets/web/index.html");
 const STUDY_JS: &str = include_str!("../assets/web/study.js");
 const STUDY_CSS: &str = include_str!("../assets/web/study.css");
@@ -73,10 +76,9 @@ struct AppState {
     /// (study, letter, condition) → what the page is sent; studies never change, so this is
     /// compiled and serialized once.
     pages: Arc<Mutex<PageCache>>,
-    /// The machine's reading of each stimulus, for the analysis pages (read once per stimulus).
-    readings: Arc<ReadingCache>,
-    /// Held while the admin routes compute (statistics, readings, figures): one at a time.
-    admin_work: Arc<Mutex<()>>,
+    /// Where the admin routes compute (statistics, figures, and the machine's reading of each
+    /// stimulus, kept in the worker's [`ReadingCache`]: read once per stimulus).
+    admin_worker: Arc<AdminWorker>,
 }
 
 /// An error answer: status and message, sent as `{"error": message}`.
@@ -152,8 +154,7 @@ impl AppState {
             store: Arc::new(Mutex::new(store)),
             admin_token: Arc::from(admin_token),
             pages: Arc::default(),
-            readings: Arc::default(),
-            admin_work: Arc::default(),
+            admin_worker: Arc::new(AdminWorker::start(Arc::default())?),
         })
     }
 }
@@ -521,21 +522,15 @@ struct AnalysisJson {
     legibility: BTreeMap<String, Option<MachineReading>>,
 }
 
-/// Runs the admin routes' computing (the statistics, the machine's readings, the figures: tens to
-/// hundreds of ms of CPU) on a blocking thread, one computation at a time. On the async threads it
-/// would hold up every participant request queued behind it; several at once (two admin tabs)
-/// would take every core.
+/// Runs the admin routes' computing on the admin thread ([`admin_worker`]: one job at a time, at a
+/// lower CPU priority than the participants' requests).
 async fn admin_work<T: Send + 'static>(
     st: &AppState,
     f: impl FnOnce(&ReadingCache) -> ApiResult<T> + Send + 'static,
 ) -> ApiResult<T> {
-    let (gate, readings) = (Arc::clone(&st.admin_work), Arc::clone(&st.readings));
-    tokio::task::spawn_blocking(move || {
-        let _one_at_a_time = gate.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        f(&readings)
+    st.admin_worker.run(f).await.unwrap_or_else(|| {
+        Err(ApiError(StatusCode::INTERNAL_SERVER_ERROR, "the admin computation failed".into()))
     })
-    .await
-    .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("worker failed: {e}")))?
 }
 
 /// The machine's readings of the study's stimuli, from the server's [`ReadingCache`] (the first
@@ -736,7 +731,7 @@ mod tests {
                 admin_analysis_page(State(st.clone()), headers.clone(), Query(AnalysisQuery::default()))
                     .await;
             assert_eq!(page.status(), StatusCode::OK);
-            let work = st.readings.work();
+            let work = st.admin_worker.run(|c| c.work()).await.unwrap();
             assert_eq!((work.recognizers_built, work.stimuli_read), (1, letters), "after refresh {refresh}");
         }
         // A new study's stimuli are read once more (the cache is by study and stimulus).
@@ -754,7 +749,7 @@ mod tests {
                 .unwrap();
             assert_eq!(a.legibility.len(), letters);
         }
-        assert_eq!(st.readings.work().stimuli_read, 2 * letters);
+        assert_eq!(st.admin_worker.run(|c| c.work()).await.unwrap().stimuli_read, 2 * letters);
     }
 
     #[tokio::test]
@@ -789,6 +784,23 @@ mod tests {
         // And the reading connection sees it once free.
         let Json(all) = admin_responses_json(State(st.clone()), bearer("t")).await.map_err(|e| e.1).unwrap();
         assert_eq!(all.responses.iter().map(|r| r.answer.as_str()).collect::<Vec<_>>(), ["=1+1"]);
+    }
+
+    #[cfg(target_os = "linux")]
+    #[tokio::test]
+    async fn the_admin_computes_at_a_lower_priority_than_the_participants() {
+        let dir = tempfile::tempdir().unwrap();
+        let st = AppState::new(Store::open(&dir.path().join("s.db")).unwrap(), "t").unwrap();
+        let ours = rustix::process::getpriority_process(None).unwrap();
+        let admin = st.admin_worker.nice().await.unwrap();
+        assert_eq!(admin, (ours + admin_worker::NICE_STEPS).min(19), "server at nice {ours}");
+        assert!(admin > ours || ours == 19);
+        // The participants' blocking threads keep the server's priority.
+        let on_store = with_store(&st, |_| Ok(rustix::process::getpriority_process(None).unwrap())).await;
+        assert_eq!(on_store.map_err(|e| e.1).unwrap(), ours);
+        // A job that panics fails its request only.
+        assert!(st.admin_worker.run(|_| -> u8 { panic!("a bad job") }).await.is_none());
+        assert_eq!(st.admin_worker.run(|_| 7).await, Some(7));
     }
 
     fn bearer(token: &str) -> HeaderMap {
