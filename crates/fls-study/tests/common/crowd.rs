@@ -139,6 +139,10 @@ pub struct Outcome {
     pub acked: BTreeMap<(String, usize), String>,
     /// Latency of each answer request that got an HTTP answer, ms.
     pub answer_ms: Vec<f64>,
+    /// When each of those was sent and answered, s since the crowd started (as `answer_ms`).
+    pub answer_spans: Vec<(f64, f64)>,
+    /// When each admin analysis (`analysis.json`) was asked for and answered, s since the start.
+    pub analysis_spans: Vec<(f64, f64)>,
     /// Participants who answered every letter.
     pub finished: usize,
     /// Requests sent again after a connection error.
@@ -147,6 +151,8 @@ pub struct Outcome {
     pub problems: Vec<String>,
     /// Acknowledged answers when the server was killed, and how long it was away.
     pub kill: Option<(usize, Duration)>,
+    /// When the restarted server was back, s since the start.
+    pub back_at_s: Option<f64>,
     /// Per admin route, the latency of each fetch that got an HTTP answer, ms.
     pub admin_ms: BTreeMap<&'static str, Vec<f64>>,
     /// The whole crowd, kill and restart included.
@@ -190,10 +196,17 @@ async fn request(
 /// Shared by the participants of one crowd.
 struct Shared {
     out: Mutex<Outcome>,
+    start: Instant,
     deadline: Instant,
 }
 
 impl Shared {
+    /// The span from `t0` to now, s since the crowd started.
+    fn span(&self, t0: Instant) -> (f64, f64) {
+        let s = |t: Instant| t.duration_since(self.start).as_secs_f64();
+        (s(t0), s(Instant::now()))
+    }
+
     fn with<T>(&self, f: impl FnOnce(&mut Outcome) -> T) -> T {
         f(&mut self.out.lock().unwrap())
     }
@@ -287,6 +300,7 @@ async fn participant(i: usize, base: String, plan: Plan, shared: Arc<Shared>) {
         });
         shared.with(|o| o.sent.insert((id.clone(), pos), answer.clone()));
         let url = format!("{base}/api/participants/{id}/responses");
+        let sent_at = Instant::now();
         match request(&c, reqwest::Method::POST, &url, Some(&body)).await {
             Err(_) => {
                 // No answer: stored or not, the server says which after the restart.
@@ -295,8 +309,10 @@ async fn participant(i: usize, base: String, plan: Plan, shared: Arc<Shared>) {
                 pos = shared.resync(&c, &base, &id).await;
             }
             Ok((status, v, dt)) => {
+                let span = shared.span(sent_at);
                 shared.with(|o| {
                     o.answer_ms.push(dt.as_secs_f64() * 1000.0);
+                    o.answer_spans.push(span);
                     if status == 201 {
                         o.acked.insert((id.clone(), pos), answer.clone());
                     }
@@ -329,8 +345,12 @@ async fn researcher(base: String, every: Duration, stop: Arc<AtomicBool>, shared
                 let status = r.status().as_u16();
                 let ok = r.bytes().await.is_ok();
                 let ms = t0.elapsed().as_secs_f64() * 1000.0;
+                let span = shared.span(t0);
                 shared.with(|o| {
                     o.admin_ms.entry(route).or_default().push(ms);
+                    if route.ends_with("analysis.json") {
+                        o.analysis_spans.push(span);
+                    }
                     if status != 200 || !ok {
                         o.problems.push(format!("admin {route} -> {status}"));
                     }
@@ -344,7 +364,7 @@ async fn researcher(base: String, every: Duration, stop: Arc<AtomicBool>, shared
 pub async fn run(server: Arc<Mutex<Server>>, plan: &Plan) -> Outcome {
     let base = server.lock().unwrap().base();
     let t0 = Instant::now();
-    let shared = Arc::new(Shared { out: Mutex::default(), deadline: t0 + plan.deadline });
+    let shared = Arc::new(Shared { out: Mutex::default(), start: t0, deadline: t0 + plan.deadline });
     let stop = Arc::new(AtomicBool::new(false));
     let admin = plan
         .admin_every
@@ -362,7 +382,11 @@ pub async fn run(server: Arc<Mutex<Server>>, plan: &Plan) -> Outcome {
                 let outage = tokio::task::spawn_blocking(move || srv.lock().unwrap().kill_and_restart())
                     .await
                     .unwrap();
-                shared.with(|o| o.kill = Some((acked, outage)));
+                let back = t0.elapsed().as_secs_f64();
+                shared.with(|o| {
+                    o.kill = Some((acked, outage));
+                    o.back_at_s = Some(back);
+                });
                 break;
             }
             if Instant::now() >= shared.deadline || crowd.iter().all(|h| h.is_finished()) {
@@ -498,10 +522,42 @@ pub fn summary(label: &str, plan: &Plan, out: &Outcome, v: &Verdict) -> String {
             per.join(", ")
         )
     };
+    let during: Vec<f64> = ms
+        .iter()
+        .zip(&out.answer_spans)
+        .filter(|(_, (a0, a1))| out.analysis_spans.iter().any(|(b0, b1)| a0 < b1 && b0 < a1))
+        .map(|(m, _)| *m)
+        .collect();
+    let after_restart = out.back_at_s.map_or(String::new(), |back| {
+        // The answers sent in the second after the server came back (the participants who waited
+        // for it, all at once) and the others.
+        let mut near = Vec::new();
+        let mut far = Vec::new();
+        for (m, (a0, _)) in ms.iter().zip(&out.answer_spans) {
+            if (back..back + 1.0).contains(a0) { near.push(*m) } else { far.push(*m) }
+        }
+        format!(
+            "; p99 of the {} answers sent in the second after the restart {:.1} ms, of the {} others {:.1} ms",
+            near.len(),
+            quantile(&near, 0.99),
+            far.len(),
+            quantile(&far, 0.99)
+        )
+    });
+    let overlap = if out.analysis_spans.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; the {} answers sent while an analysis was being computed: p50 {:.1} ms / p99 {:.1} ms",
+            during.len(),
+            quantile(&during, 0.5),
+            quantile(&during, 0.99)
+        )
+    };
     format!(
         "{label}: {} participants, {}/{} answers acknowledged ({} formulas, {} more stored whose ack the kill cut off), \
-         answer p50 {:.1} ms / p99 {:.1} ms / max {:.1} ms over {} answers; {kill}, {} retries; {} lost, {} altered, \
-         {} formula cells in the CSV; {admin}; {:.1} s{}",
+         answer p50 {:.1} ms / p99 {:.1} ms / max {:.1} ms over {} answers{after_restart}; {kill}, {} retries; {} lost, {} altered, \
+         {} formula cells in the CSV; {admin}{overlap}; {:.1} s{}",
         out.participants.len(),
         out.acked.len(),
         plan.participants * 4,
