@@ -42,7 +42,9 @@ use crate::store::{NewResponse, Refusal, Store, StudySelection};
 use crate::StudyError;
 
 mod admin_worker;
+mod writer;
 use admin_worker::AdminWorker;
+use writer::{WriteError, Writer};
 
 const INDEX_HTML: &str = include_str!("../assets/web/index.html");
 const STUDY_JS: &str = include_str!("../assets/web/study.js");
@@ -65,8 +67,9 @@ type PageCache = HashMap<(i64, String, Option<String>), Arc<str>>;
 
 #[derive(Clone)]
 struct AppState {
-    /// The participants' connection: every write, and the reads of the answer path.
-    store: Arc<Mutex<Store>>,
+    /// The participants' connection, on its own thread: every write, and the reads of the answer
+    /// path, committed in batches ([`writer`]).
+    writer: Arc<Writer>,
     /// A second connection to the same database for the reads that take long: the admin exports,
     /// progress and analysis, and videos. The database is in WAL mode, so these reads neither wait
     /// for the participants' commits nor hold them up (on one connection an export of every
@@ -113,12 +116,17 @@ impl From<Refusal> for ApiError {
 
 type ApiResult<T> = Result<T, ApiError>;
 
-/// Runs `f` on the store on a blocking thread (SQLite commits wait for fsync).
+/// Runs `f` on the participants' connection in the writer's next batch; returns once that batch
+/// is committed.
 async fn with_store<T: Send + 'static>(
     st: &AppState,
     f: impl FnOnce(&mut Store) -> Result<T, StudyError> + Send + 'static,
 ) -> ApiResult<T> {
-    on_connection(Arc::clone(&st.store), f).await
+    st.writer.run(f).await.map_err(|e| match e {
+        WriteError::Work(e) => ApiError::from(e),
+        WriteError::Commit(why) => ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("not stored: {why}")),
+        WriteError::Lost => ApiError(StatusCode::INTERNAL_SERVER_ERROR, "the store's writer failed".into()),
+    })
 }
 
 /// Runs `f` on the reading connection ([`AppState::reader`]) on a blocking thread.
@@ -126,13 +134,7 @@ async fn with_reader<T: Send + 'static>(
     st: &AppState,
     f: impl FnOnce(&mut Store) -> Result<T, StudyError> + Send + 'static,
 ) -> ApiResult<T> {
-    on_connection(Arc::clone(&st.reader), f).await
-}
-
-async fn on_connection<T: Send + 'static>(
-    store: Arc<Mutex<Store>>,
-    f: impl FnOnce(&mut Store) -> Result<T, StudyError> + Send + 'static,
-) -> ApiResult<T> {
+    let store = Arc::clone(&st.reader);
     tokio::task::spawn_blocking(move || {
         let mut guard = store
             .lock()
@@ -151,7 +153,7 @@ impl AppState {
     fn new(store: Store, admin_token: &str) -> Result<Self, StudyError> {
         Ok(AppState {
             reader: Arc::new(Mutex::new(store.reopen()?)),
-            store: Arc::new(Mutex::new(store)),
+            writer: Arc::new(Writer::start(store)?),
             admin_token: Arc::from(admin_token),
             pages: Arc::default(),
             admin_worker: Arc::new(AdminWorker::start(Arc::default())?),
@@ -735,12 +737,8 @@ mod tests {
             assert_eq!((work.recognizers_built, work.stimuli_read), (1, letters), "after refresh {refresh}");
         }
         // A new study's stimuli are read once more (the cache is by study and stimulus).
-        let id = st
-            .store
-            .lock()
-            .unwrap()
-            .create_study(&StudyConfig { name: "two".into(), ..StudyConfig::paper() })
-            .unwrap();
+        let two = StudyConfig { name: "two".into(), ..StudyConfig::paper() };
+        let id = with_store(&st, move |s| s.create_study(&two)).await.map_err(|e| e.1).unwrap();
         for q in [None, Some(id.to_string())] {
             let q = AnalysisQuery { study: q, eight_as_s: None };
             let Json(a) = admin_analysis_json(State(st.clone()), headers.clone(), Query(q))

@@ -1,7 +1,8 @@
 //! The study's SQLite store: studies, participants, presentations and responses.
 //!
 //! Durability: the database runs in WAL mode with `synchronous = FULL`, and every write is one
-//! transaction committed before the caller learns it succeeded, so a response the server has
+//! transaction (or a savepoint of a [`Store::batch`], the server's way to commit many requests with
+//! one fsync) committed before the caller learns it succeeded, so a response the server has
 //! acknowledged survives the process being killed (and a power cut, as far as the disk keeps its
 //! promises). Every statement is parameterised; no SQL text is ever built from input.
 //!
@@ -10,10 +11,11 @@
 //! complete nothing more is accepted.
 
 use std::collections::HashMap;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use rusqlite::{params, Connection, OptionalExtension, TransactionBehavior};
+use rusqlite::{params, Connection, OptionalExtension};
 
 use crate::config::{StudyConfig, MAX_ANSWER_CHARS};
 use crate::StudyError;
@@ -189,6 +191,42 @@ pub struct Store {
     configs: HashMap<i64, Arc<StudyConfig>>,
 }
 
+/// An open transaction or savepoint of [`Store::atomically`]: finished explicitly, rolled back
+/// when dropped unfinished (an error returned early, or a panic).
+struct Open<'a> {
+    conn: &'a Connection,
+    finish: &'static str,
+    rollback: &'static str,
+    done: bool,
+}
+
+impl<'a> Open<'a> {
+    fn begin(
+        conn: &'a Connection,
+        begin: &str,
+        finish: &'static str,
+        rollback: &'static str,
+    ) -> rusqlite::Result<Self> {
+        conn.execute_batch(begin)?;
+        Ok(Self { conn, finish, rollback, done: false })
+    }
+
+    fn finish(&mut self) -> rusqlite::Result<()> {
+        self.conn.execute_batch(self.finish)?;
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for Open<'_> {
+    fn drop(&mut self) {
+        if !self.done {
+            // Nothing to report to: the error that ended the work early is the caller's.
+            let _ = self.conn.execute_batch(self.rollback);
+        }
+    }
+}
+
 fn now_ms() -> i64 {
     fls_core::clock::unix_ms()
 }
@@ -324,37 +362,95 @@ impl Store {
             .collect())
     }
 
+    /// Runs `f` atomically: in an IMMEDIATE transaction of its own, committed when `f` returns
+    /// `Ok` and rolled back otherwise, or, inside a [`Store::batch`], in a savepoint of the batch's
+    /// transaction (committed with the batch, rolled back alone).
+    fn atomically<T>(&self, f: impl FnOnce(&Connection) -> Result<T, StudyError>) -> Result<T, StudyError> {
+        let mut open = if self.conn.is_autocommit() {
+            Open::begin(&self.conn, "BEGIN IMMEDIATE", "COMMIT", "ROLLBACK")
+        } else {
+            Open::begin(
+                &self.conn,
+                "SAVEPOINT atomically",
+                "RELEASE atomically",
+                "ROLLBACK TO atomically; RELEASE atomically",
+            )
+        }
+        .map_err(|e| self.err(e))?;
+        let value = f(&self.conn)?; // `open` rolls back when dropped unfinished
+        open.finish().map_err(|e| self.err(e))?;
+        Ok(value)
+    }
+
+    /// Runs `run(store, job)` for each of `jobs`, in order, inside one IMMEDIATE transaction, each
+    /// in a savepoint of its own (a job for which `run` returns false, or panics, is rolled back
+    /// alone), and commits them together: one commit, so one fsync, for the lot. The server's writer
+    /// batches the requests that arrive while the previous commit is on its way to the disk.
+    ///
+    /// # Errors
+    /// When the transaction cannot be begun, a savepoint cannot be taken or released, SQLite
+    /// rolled the transaction back itself (a full disk, an I/O error) or the commit fails: then
+    /// none of the jobs run so far may count as stored (those that ran after SQLite's own rollback
+    /// may be: stored, not acknowledged), and the jobs not run yet are dropped.
+    pub fn batch<J>(
+        &mut self,
+        jobs: impl IntoIterator<Item = J>,
+        mut run: impl FnMut(&mut Self, J) -> bool,
+    ) -> Result<(), StudyError> {
+        self.conn.execute_batch("BEGIN IMMEDIATE").map_err(|e| self.err(e))?;
+        let outcome = (|| {
+            for job in jobs {
+                self.conn.execute_batch("SAVEPOINT job")?;
+                let ok = catch_unwind(AssertUnwindSafe(|| run(self, job))).unwrap_or(false);
+                if self.conn.is_autocommit() {
+                    // SQLite ended the transaction itself: nothing of the batch is certain.
+                    return Err(rusqlite::Error::SqliteFailure(
+                        rusqlite::ffi::Error::new(rusqlite::ffi::SQLITE_ABORT),
+                        Some("the batch's transaction was rolled back by SQLite".into()),
+                    ));
+                }
+                let end = if ok { "RELEASE job" } else { "ROLLBACK TO job; RELEASE job" };
+                self.conn.execute_batch(end)?;
+            }
+            self.conn.execute_batch("COMMIT")
+        })();
+        outcome.map_err(|e| {
+            if !self.conn.is_autocommit() {
+                // The error is the one to report; a failed rollback means there is nothing left to roll back.
+                let _ = self.conn.execute_batch("ROLLBACK");
+            }
+            self.err(e)
+        })
+    }
+
     /// Creates a participant in the current study with the next sequence of its design.
     pub fn create_participant(&mut self) -> Result<ParticipantState, StudyError> {
         let path = self.path.clone();
-        let tx = self
-            .conn
-            .transaction_with_behavior(TransactionBehavior::Immediate)
-            .map_err(|e| Self::db_err(&path, e))?;
-        let (study_id, text): (i64, String) = tx
-            .query_row("SELECT id, config FROM studies ORDER BY id DESC LIMIT 1", [], |r| {
-                Ok((r.get(0)?, r.get(1)?))
-            })
-            .map_err(|e| Self::db_err(&path, e))?;
-        let config: StudyConfig = serde_json::from_str(&text).map_err(|e| StudyError::Corrupt {
-            path: path.display().to_string(),
-            message: format!("study {study_id}: configuration: {e}"),
-        })?;
-        let arrival: i64 = tx
-            .query_row("SELECT COUNT(*) FROM participants WHERE study_id = ?1", params![study_id], |r| {
-                r.get(0)
-            })
-            .map_err(|e| Self::db_err(&path, e))?;
-        let k = u64::try_from(arrival).unwrap_or(0);
-        let m = config.sequences.len();
-        let idx = config.assignment.sequence_index(k, m);
-        let sequence = config.sequences.get(idx).cloned().ok_or_else(|| StudyError::Corrupt {
-            path: path.display().to_string(),
-            message: format!("study {study_id} has no sequence {idx}"),
-        })?;
-        let id = format!("{:032x}", rand::random::<u128>());
-        let conditions = config.conditions_of(&sequence, k);
-        tx.execute(
+        self.atomically(|tx| {
+            let (study_id, text): (i64, String) = tx
+                .query_row("SELECT id, config FROM studies ORDER BY id DESC LIMIT 1", [], |r| {
+                    Ok((r.get(0)?, r.get(1)?))
+                })
+                .map_err(|e| Self::db_err(&path, e))?;
+            let config: StudyConfig = serde_json::from_str(&text).map_err(|e| StudyError::Corrupt {
+                path: path.display().to_string(),
+                message: format!("study {study_id}: configuration: {e}"),
+            })?;
+            let arrival: i64 = tx
+                .query_row("SELECT COUNT(*) FROM participants WHERE study_id = ?1", params![study_id], |r| {
+                    r.get(0)
+                })
+                .map_err(|e| Self::db_err(&path, e))?;
+            let k = u64::try_from(arrival).unwrap_or(0);
+            let m = config.sequences.len();
+            let idx = config.assignment.sequence_index(k, m);
+            let sequence = config.sequences.get(idx).cloned().ok_or_else(|| StudyError::Corrupt {
+                path: path.display().to_string(),
+                message: format!("study {study_id} has no sequence {idx}"),
+            })?;
+            let id = format!("{:032x}", rand::random::<u128>());
+            let conditions = config.conditions_of(&sequence, k);
+            tx.execute(
             "INSERT INTO participants (id, study_id, arrival, sequence, assignment, created_ms, conditions) \
              VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
             params![
@@ -368,8 +464,8 @@ impl Store {
             ],
         )
         .map_err(|e| Self::db_err(&path, e))?;
-        tx.commit().map_err(|e| Self::db_err(&path, e))?;
-        Ok(ParticipantState { id, sequence, position: 0, done: false, study_id, conditions })
+            Ok(ParticipantState { id, sequence, position: 0, done: false, study_id, conditions })
+        })
     }
 
     /// The participant `id`, or `None` when unknown.
@@ -402,30 +498,27 @@ impl Store {
     /// only: a reload keeps the original time) and returns the participant and the letter.
     pub fn record_presentation(&mut self, id: &str, position: i64) -> Checked<(ParticipantState, String)> {
         let path = self.path.clone();
-        let tx = self
-            .conn
-            .transaction_with_behavior(TransactionBehavior::Immediate)
-            .map_err(|e| Self::db_err(&path, e))?;
-        let Some(p) = Self::participant_in(&tx, id).map_err(|e| Self::db_err(&path, e))? else {
-            return Ok(Err(Refusal::UnknownParticipant(format!("no participant with id {id:?}"))));
-        };
-        if p.done {
-            return Ok(Err(Refusal::Conflict("this participant has answered every letter".into())));
-        }
-        if position != p.position as i64 {
-            return Ok(Err(Refusal::Conflict(format!(
-                "position {position} is not the participant's current position {}",
-                p.position
-            ))));
-        }
-        let letter = p.sequence.chars().nth(p.position).map(String::from).unwrap_or_default();
-        tx.prepare_cached(
+        self.atomically(|tx| {
+            let Some(p) = Self::participant_in(tx, id).map_err(|e| Self::db_err(&path, e))? else {
+                return Ok(Err(Refusal::UnknownParticipant(format!("no participant with id {id:?}"))));
+            };
+            if p.done {
+                return Ok(Err(Refusal::Conflict("this participant has answered every letter".into())));
+            }
+            if position != p.position as i64 {
+                return Ok(Err(Refusal::Conflict(format!(
+                    "position {position} is not the participant's current position {}",
+                    p.position
+                ))));
+            }
+            let letter = p.sequence.chars().nth(p.position).map(String::from).unwrap_or_default();
+            tx.prepare_cached(
             "INSERT OR IGNORE INTO presentations (participant_id, position, shown_ms) VALUES (?1, ?2, ?3)",
         )
         .and_then(|mut st| st.execute(params![id, position, now_ms()]))
         .map_err(|e| Self::db_err(&path, e))?;
-        tx.commit().map_err(|e| Self::db_err(&path, e))?;
-        Ok(Ok((p, letter)))
+            Ok(Ok((p, letter)))
+        })
     }
 
     /// Validates and stores an answer; returns once it is committed. A refused answer stores nothing.
@@ -441,88 +534,89 @@ impl Store {
             Some(sid) => self.study_shared(sid)?.max_duration_ms,
             None => StudyConfig::paper().max_duration_ms,
         };
-        let tx = self
-            .conn
-            .transaction_with_behavior(TransactionBehavior::Immediate)
-            .map_err(|e| Self::db_err(&path, e))?;
-        let Some(p) = Self::participant_in(&tx, id).map_err(|e| Self::db_err(&path, e))? else {
-            return Ok(Err(Refusal::UnknownParticipant(format!("no participant with id {id:?}"))));
-        };
-        if p.done {
-            return Ok(Err(Refusal::Conflict("this participant has already answered every letter".into())));
-        }
-        if r.position != p.position as i64 {
-            let why = if r.position < p.position as i64 { "already answered" } else { "skips ahead" };
-            return Ok(Err(Refusal::Conflict(format!(
-                "position {} {why}: the next position for this participant is {}",
-                r.position, p.position
-            ))));
-        }
-        let expected = p.sequence.chars().nth(p.position).map(String::from).unwrap_or_default();
-        if r.letter != expected {
-            return Ok(Err(Refusal::Invalid(format!(
-                "letter {:?} is not the letter at position {} (expected {expected:?})",
-                r.letter, r.position
-            ))));
-        }
-        if !(1..=5).contains(&r.confidence) {
-            return Ok(Err(Refusal::Invalid(format!("confidence {} is outside 1..=5", r.confidence))));
-        }
-        let chars = r.answer.chars().count();
-        if chars > MAX_ANSWER_CHARS {
-            return Ok(Err(Refusal::Invalid(format!(
-                "answer is {chars} characters long; at most {MAX_ANSWER_CHARS} are allowed"
-            ))));
-        }
-        if r.answer.trim().is_empty() {
-            return Ok(Err(Refusal::Invalid("answer is empty; please give your best guess".into())));
-        }
-        if r.answer.chars().any(|c| c.is_control() && c != '\t') {
-            return Ok(Err(Refusal::Invalid("answer contains control characters".into())));
-        }
-        if r.duration_ms < 0 || r.duration_ms > max_duration_ms {
-            return Ok(Err(Refusal::Invalid(format!(
-                "duration_ms {} is outside 0..={max_duration_ms}",
-                r.duration_ms
-            ))));
-        }
-        let now = now_ms();
-        let shown: Option<i64> = tx
-            .prepare_cached("SELECT shown_ms FROM presentations WHERE participant_id = ?1 AND position = ?2")
-            .and_then(|mut st| st.query_row(params![id, r.position], |row| row.get(0)).optional())
-            .map_err(|e| Self::db_err(&path, e))?;
-        let server_elapsed_ms = shown.map(|s| now - s);
-        if let Some(elapsed) = server_elapsed_ms {
-            // The browser's interval (animation start → click) lies inside the server's (letter
-            // requested → answer received); allow 2 s for clock granularity and scheduling.
-            if r.duration_ms > elapsed + 2000 {
+        self.atomically(|tx| {
+            let Some(p) = Self::participant_in(tx, id).map_err(|e| Self::db_err(&path, e))? else {
+                return Ok(Err(Refusal::UnknownParticipant(format!("no participant with id {id:?}"))));
+            };
+            if p.done {
+                return Ok(Err(Refusal::Conflict(
+                    "this participant has already answered every letter".into(),
+                )));
+            }
+            if r.position != p.position as i64 {
+                let why = if r.position < p.position as i64 { "already answered" } else { "skips ahead" };
+                return Ok(Err(Refusal::Conflict(format!(
+                    "position {} {why}: the next position for this participant is {}",
+                    r.position, p.position
+                ))));
+            }
+            let expected = p.sequence.chars().nth(p.position).map(String::from).unwrap_or_default();
+            if r.letter != expected {
                 return Ok(Err(Refusal::Invalid(format!(
-                    "duration_ms {} is longer than the {elapsed} ms since the letter was shown",
+                    "letter {:?} is not the letter at position {} (expected {expected:?})",
+                    r.letter, r.position
+                ))));
+            }
+            if !(1..=5).contains(&r.confidence) {
+                return Ok(Err(Refusal::Invalid(format!("confidence {} is outside 1..=5", r.confidence))));
+            }
+            let chars = r.answer.chars().count();
+            if chars > MAX_ANSWER_CHARS {
+                return Ok(Err(Refusal::Invalid(format!(
+                    "answer is {chars} characters long; at most {MAX_ANSWER_CHARS} are allowed"
+                ))));
+            }
+            if r.answer.trim().is_empty() {
+                return Ok(Err(Refusal::Invalid("answer is empty; please give your best guess".into())));
+            }
+            if r.answer.chars().any(|c| c.is_control() && c != '\t') {
+                return Ok(Err(Refusal::Invalid("answer contains control characters".into())));
+            }
+            if r.duration_ms < 0 || r.duration_ms > max_duration_ms {
+                return Ok(Err(Refusal::Invalid(format!(
+                    "duration_ms {} is outside 0..={max_duration_ms}",
                     r.duration_ms
                 ))));
             }
-        }
-        tx.prepare_cached(
-            "INSERT INTO responses (participant_id, position, letter, answer, confidence, duration_ms, \
+            let now = now_ms();
+            let shown: Option<i64> = tx
+                .prepare_cached(
+                    "SELECT shown_ms FROM presentations WHERE participant_id = ?1 AND position = ?2",
+                )
+                .and_then(|mut st| st.query_row(params![id, r.position], |row| row.get(0)).optional())
+                .map_err(|e| Self::db_err(&path, e))?;
+            let server_elapsed_ms = shown.map(|s| now - s);
+            if let Some(elapsed) = server_elapsed_ms {
+                // The browser's interval (animation start → click) lies inside the server's (letter
+                // requested → answer received); allow 2 s for clock granularity and scheduling.
+                if r.duration_ms > elapsed + 2000 {
+                    return Ok(Err(Refusal::Invalid(format!(
+                        "duration_ms {} is longer than the {elapsed} ms since the letter was shown",
+                        r.duration_ms
+                    ))));
+                }
+            }
+            tx.prepare_cached(
+                "INSERT INTO responses (participant_id, position, letter, answer, confidence, duration_ms, \
              server_elapsed_ms, created_ms) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-        )
-        .and_then(|mut st| {
-            st.execute(params![
-                id,
-                r.position,
-                r.letter,
-                r.answer,
-                r.confidence,
-                r.duration_ms,
-                server_elapsed_ms,
-                now
-            ])
+            )
+            .and_then(|mut st| {
+                st.execute(params![
+                    id,
+                    r.position,
+                    r.letter,
+                    r.answer,
+                    r.confidence,
+                    r.duration_ms,
+                    server_elapsed_ms,
+                    now
+                ])
+            })
+            .map_err(|e| Self::db_err(&path, e))?;
+            let position = p.position + 1;
+            let done = position >= p.sequence.chars().count();
+            Ok(Ok(ParticipantState { position, done, ..p }))
         })
-        .map_err(|e| Self::db_err(&path, e))?;
-        tx.commit().map_err(|e| Self::db_err(&path, e))?;
-        let position = p.position + 1;
-        let done = position >= p.sequence.chars().count();
-        Ok(Ok(ParticipantState { position, done, ..p }))
     }
 }
 
@@ -539,6 +633,53 @@ mod tests {
             confidence: 3,
             duration_ms: 1000,
         }
+    }
+
+    #[test]
+    fn a_batch_commits_its_jobs_together_and_rolls_back_a_failed_one_alone() {
+        let dir = tempfile::tempdir().unwrap();
+        let db = dir.path().join("s.db");
+        let mut s = Store::open(&db).unwrap();
+        let other = Store::open(&db).unwrap(); // another connection: sees only what is committed
+        let ps: Vec<ParticipantState> = (0..4).map(|_| s.create_participant().unwrap()).collect();
+        let first = |p: &ParticipantState| answer(&p.sequence[..1], 0);
+        let seen_by_other = || other.responses(None).unwrap().len();
+        let mut seen_inside = Vec::new();
+        s.batch(0..4, |s, i| {
+            let p = &ps[i];
+            match i {
+                // Stored, then the job fails: its answer goes, the others stay.
+                1 => {
+                    s.add_response(&p.id, &first(p)).unwrap().unwrap();
+                    false
+                }
+                // Stored, then the job panics: the same.
+                2 => {
+                    s.add_response(&p.id, &first(p)).unwrap().unwrap();
+                    panic!("a job that panics")
+                }
+                _ => {
+                    s.add_response(&p.id, &first(p)).unwrap().unwrap();
+                    seen_inside.push((s.participant(&p.id).unwrap().unwrap().position, seen_by_other()));
+                    true
+                }
+            }
+        })
+        .unwrap();
+        // Inside the batch each job sees its own answer; the other connection sees none of them
+        // before the one commit.
+        assert_eq!(seen_inside, [(1, 0), (1, 0)]);
+        let stored: Vec<String> =
+            other.responses(None).unwrap().into_iter().map(|r| r.participant_id).collect();
+        let mut want = vec![ps[0].id.clone(), ps[3].id.clone()];
+        want.sort_by_key(|id| ps.iter().position(|p| &p.id == id));
+        assert_eq!(stored, want);
+        for (i, p) in ps.iter().enumerate() {
+            assert_eq!(s.participant(&p.id).unwrap().unwrap().position, usize::from(i == 0 || i == 3), "{i}");
+        }
+        // Outside a batch each write is its own transaction again.
+        s.add_response(&ps[1].id, &first(&ps[1])).unwrap().unwrap();
+        assert_eq!(seen_by_other(), 3);
     }
 
     #[test]
