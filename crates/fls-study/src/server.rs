@@ -150,12 +150,13 @@ fn parse_json<T: serde::de::DeserializeOwned>(body: &Bytes) -> ApiResult<T> {
 }
 
 impl AppState {
-    fn new(store: Store, admin_token: &str) -> Result<Self, StudyError> {
+    fn new(mut store: Store, admin_token: &str) -> Result<Self, StudyError> {
+        let pages = current_pages(&mut store)?;
         Ok(AppState {
             reader: Arc::new(Mutex::new(store.reopen()?)),
             writer: Arc::new(Writer::start(store)?),
             admin_token: Arc::from(admin_token),
-            pages: Arc::default(),
+            pages: Arc::new(Mutex::new(pages)),
             admin_worker: Arc::new(AdminWorker::start(Arc::default())?),
         })
     }
@@ -297,14 +298,9 @@ async fn present(
         None => {
             let study_id = p.study_id;
             let config = with_store(&st, move |s| s.study_shared(study_id)).await?;
-            let stim = config.stimulus_for(&letter, condition.as_deref()).ok_or_else(|| {
-                ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("no stimulus for letter {letter}"))
-            })?;
-            let compiled =
-                stimulus::compile(&stim).map_err(|m| ApiError(StatusCode::INTERNAL_SERVER_ERROR, m))?;
-            let object =
-                json!({ "question": config.question, "trail_s": config.trail_s, "stimulus": compiled });
-            let page: Arc<str> = Arc::from(json_members(&object));
+            let page: Arc<str> = page_members(&config, &letter, condition.as_deref())
+                .map_err(|m| ApiError(StatusCode::INTERNAL_SERVER_ERROR, m))?
+                .into();
             if let Ok(mut m) = st.pages.lock() {
                 m.insert(key, Arc::clone(&page));
             }
@@ -317,6 +313,38 @@ async fn present(
     });
     let body = format!("{{{},{page}}}", json_members(&place));
     Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response())
+}
+
+/// What the page is sent for `letter` (in `condition`) of the study `config`, as JSON object members
+/// ([`PageCache`]).
+fn page_members(config: &StudyConfig, letter: &str, condition: Option<&str>) -> Result<String, String> {
+    let stim =
+        config.stimulus_for(letter, condition).ok_or_else(|| format!("no stimulus for letter {letter}"))?;
+    let compiled = stimulus::compile(&stim)?;
+    Ok(json_members(&json!({ "question": config.question, "trail_s": config.trail_s, "stimulus": compiled })))
+}
+
+/// The pages of the current study, compiled before the server listens: after a restart every
+/// participant asks for a letter at once, and each of those requests compiled the same stimulus
+/// (a few ms of CPU each) on the async threads before the first had filled the cache. A stimulus
+/// that does not compile is left out (its presentation reports why).
+fn current_pages(store: &mut Store) -> Result<PageCache, StudyError> {
+    let (id, _) = store.current_study()?;
+    let config = store.study_shared(id)?;
+    let conditions: Vec<Option<&str>> = if config.conditions.is_empty() {
+        vec![None]
+    } else {
+        config.conditions.iter().map(|c| Some(c.as_str())).collect()
+    };
+    let mut pages = PageCache::new();
+    for letter in &config.letters {
+        for &c in &conditions {
+            if let Ok(page) = page_members(&config, letter, c) {
+                pages.insert((id, letter.clone(), c.map(String::from)), page.into());
+            }
+        }
+    }
+    Ok(pages)
 }
 
 /// The members of a JSON object as text, without the braces (`"a":1,"b":2`), to join objects.
@@ -799,6 +827,30 @@ mod tests {
         // A job that panics fails its request only.
         assert!(st.admin_worker.run(|_| -> u8 { panic!("a bad job") }).await.is_none());
         assert_eq!(st.admin_worker.run(|_| 7).await, Some(7));
+    }
+
+    #[tokio::test]
+    async fn the_current_studys_pages_are_ready_before_the_first_participant() {
+        let dir = tempfile::tempdir().unwrap();
+        let st = AppState::new(Store::open(&dir.path().join("s.db")).unwrap(), "t").unwrap();
+        let mut keys: Vec<String> =
+            st.pages.lock().unwrap().keys().map(|(_, l, c)| format!("{l}{c:?}")).collect();
+        keys.sort();
+        assert_eq!(keys, ["ENone", "NNone", "ONone", "SNone"]);
+        // The page a participant gets is the cached one.
+        let (_, Json(p)) = create_participant(State(st.clone())).await.map_err(|e| e.1).unwrap();
+        let id = p["id"].as_str().unwrap().to_string();
+        let res = present(State(st.clone()), UrlPath(id), Bytes::from(r#"{"position":0}"#))
+            .await
+            .map_err(|e| e.1)
+            .unwrap();
+        let body = axum::body::to_bytes(res.into_body(), usize::MAX).await.unwrap();
+        let page: serde_json::Value = serde_json::from_slice(&body).unwrap();
+        let letter = p["sequence"].as_str().unwrap()[..1].to_string();
+        let cached = st.pages.lock().unwrap()[&(1, letter.clone(), None)].clone();
+        let want: serde_json::Value = serde_json::from_str(&format!("{{{cached}}}")).unwrap();
+        assert_eq!((page["letter"].as_str(), &page["stimulus"]), (Some(letter.as_str()), &want["stimulus"]));
+        assert_eq!(st.pages.lock().unwrap().len(), 4, "nothing compiled again");
     }
 
     fn bearer(token: &str) -> HeaderMap {
