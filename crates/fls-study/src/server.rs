@@ -125,7 +125,9 @@ async fn with_store<T: Send + 'static>(
     st.writer.run(f).await.map_err(|e| match e {
         WriteError::Work(e) => ApiError::from(e),
         WriteError::Commit(why) => ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("not stored: {why}")),
-        WriteError::Lost => ApiError(StatusCode::INTERNAL_SERVER_ERROR, "the store's writer failed".into()),
+        WriteError::Lost => {
+            ApiError(StatusCode::INTERNAL_SERVER_ERROR, "not stored: the request did not complete".into())
+        }
     })
 }
 

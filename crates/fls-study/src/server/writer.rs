@@ -40,14 +40,15 @@ struct Counts {
     batches: AtomicUsize,
 }
 
-/// Why a request got no result: its work failed (a database error), its batch's commit failed,
-/// or its work panicked (its answer was dropped).
+/// Why a request got no result.
 pub(super) enum WriteError {
     /// The work's own error.
     Work(StudyError),
     /// The batch could not be committed: nothing of it may be counted as stored.
     Commit(String),
-    /// The work panicked, or the writer thread is gone.
+    /// The work did not complete: it panicked, its batch could not begin (the database was
+    /// locked by another process past the busy timeout), or the writer thread is gone. Nothing of
+    /// it is stored.
     Lost,
 }
 
