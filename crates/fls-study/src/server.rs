@@ -13,7 +13,7 @@
 //! | `GET /api/assets/{id}` | an uploaded video |
 //! | `GET /admin`, `GET /admin/analysis` | admin pages (token) |
 //! | `POST /admin/login`, `POST /admin/logout` | sets / clears the admin cookie |
-//! | `GET /api/admin/responses.csv`, `/api/admin/participants.csv` (sequence and how it was assigned), `/api/admin/progress`, `/api/admin/analysis.json`, `/api/admin/boxplot.svg`, `GET`/`POST /api/admin/studies`, `POST /api/admin/assets` | admin API (token) |
+//! | `GET /api/admin/responses.csv` (cells that would start a spreadsheet formula get a leading `'`: [`analysis::neutralise_cell`]), `/api/admin/responses.json` (the same rows raw: `{"format": "fls-study-responses", "version": 1, "responses": [...]}`), `/api/admin/participants.csv` (sequence and how it was assigned), `/api/admin/progress`, `/api/admin/analysis.json`, `/api/admin/boxplot.svg`, `GET`/`POST /api/admin/studies`, `POST /api/admin/assets` | admin API (token) |
 //!
 //! Admin routes accept `Authorization: Bearer TOKEN` or the cookie `/admin/login` sets, and answer
 //! 401 otherwise. Refused input gets a 4xx status and `{"error": "..."}`.
@@ -35,10 +35,16 @@ use serde_json::json;
 use crate::analysis::{self, Acceptance};
 use crate::config::StudyConfig;
 use crate::design;
+use crate::legibility::{MachineReading, ReadingCache};
 use crate::report_html::html_escape;
 use crate::stimulus;
 use crate::store::{NewResponse, Refusal, Store, StudySelection};
 use crate::StudyError;
+
+mod admin_worker;
+mod writer;
+use admin_worker::AdminWorker;
+use writer::{WriteError, Writer};
 
 const INDEX_HTML: &str = include_str!("../assets/web/index.html");
 const STUDY_JS: &str = include_str!("../assets/web/study.js");
@@ -53,16 +59,29 @@ const ADMIN_COOKIE: &str = "fls_admin";
 /// The largest request body accepted (video uploads go up to this), bytes.
 const MAX_BODY_BYTES: usize = 256 * 1024 * 1024;
 
-/// (study, letter, condition) → what the page is sent for that letter.
-type PageCache = HashMap<(i64, String, Option<String>), Arc<serde_json::Value>>;
+/// (study, letter, condition) → what the page is sent for that letter: the members
+/// `"question":…,"stimulus":…,"trail_s":…` of the JSON object, serialized once (a flight's light
+/// path is tens of kB of numbers: formatting them on every presentation cost more CPU than the rest
+/// of the request).
+type PageCache = HashMap<(i64, String, Option<String>), Arc<str>>;
 
 #[derive(Clone)]
 struct AppState {
-    store: Arc<Mutex<Store>>,
+    /// The participants' connection, on its own thread: every write, and the reads of the answer
+    /// path, committed in batches ([`writer`]).
+    writer: Arc<Writer>,
+    /// A second connection to the same database for the reads that take long: the admin exports,
+    /// progress and analysis, and videos. The database is in WAL mode, so these reads neither wait
+    /// for the participants' commits nor hold them up (on one connection an export of every
+    /// response held the lock that every answer waits for).
+    reader: Arc<Mutex<Store>>,
     admin_token: Arc<str>,
     /// (study, letter, condition) → what the page is sent; studies never change, so this is
-    /// compiled once.
+    /// compiled and serialized once.
     pages: Arc<Mutex<PageCache>>,
+    /// Where the admin routes compute (statistics, figures, and the machine's reading of each
+    /// stimulus, kept in the worker's [`ReadingCache`]: read once per stimulus).
+    admin_worker: Arc<AdminWorker>,
 }
 
 /// An error answer: status and message, sent as `{"error": message}`.
@@ -97,12 +116,27 @@ impl From<Refusal> for ApiError {
 
 type ApiResult<T> = Result<T, ApiError>;
 
-/// Runs `f` on the store on a blocking thread (SQLite commits wait for fsync).
+/// Runs `f` on the participants' connection in the writer's next batch; returns once that batch
+/// is committed.
 async fn with_store<T: Send + 'static>(
     st: &AppState,
     f: impl FnOnce(&mut Store) -> Result<T, StudyError> + Send + 'static,
 ) -> ApiResult<T> {
-    let store = Arc::clone(&st.store);
+    st.writer.run(f).await.map_err(|e| match e {
+        WriteError::Work(e) => ApiError::from(e),
+        WriteError::Commit(why) => ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("not stored: {why}")),
+        WriteError::Lost => {
+            ApiError(StatusCode::INTERNAL_SERVER_ERROR, "not stored: the request did not complete".into())
+        }
+    })
+}
+
+/// Runs `f` on the reading connection ([`AppState::reader`]) on a blocking thread.
+async fn with_reader<T: Send + 'static>(
+    st: &AppState,
+    f: impl FnOnce(&mut Store) -> Result<T, StudyError> + Send + 'static,
+) -> ApiResult<T> {
+    let store = Arc::clone(&st.reader);
     tokio::task::spawn_blocking(move || {
         let mut guard = store
             .lock()
@@ -117,14 +151,27 @@ fn parse_json<T: serde::de::DeserializeOwned>(body: &Bytes) -> ApiResult<T> {
     serde_json::from_slice(body).map_err(|e| ApiError(StatusCode::BAD_REQUEST, format!("request body: {e}")))
 }
 
-/// Builds the app on an open store. `admin_token` guards every admin route.
-pub fn router(store: Store, admin_token: &str) -> Router {
-    let state = AppState {
-        store: Arc::new(Mutex::new(store)),
-        admin_token: Arc::from(admin_token),
-        pages: Arc::default(),
-    };
-    Router::new()
+impl AppState {
+    fn new(mut store: Store, admin_token: &str) -> Result<Self, StudyError> {
+        let pages = current_pages(&mut store)?;
+        Ok(AppState {
+            reader: Arc::new(Mutex::new(store.reopen()?)),
+            writer: Arc::new(Writer::start(store)?),
+            admin_token: Arc::from(admin_token),
+            pages: Arc::new(Mutex::new(pages)),
+            admin_worker: Arc::new(AdminWorker::start(Arc::default())?),
+        })
+    }
+}
+
+/// Builds the app on an open store (and a second connection to its database for the admin
+/// routes' reads). `admin_token` guards every admin route.
+///
+/// # Errors
+/// The store's, opening the second connection.
+pub fn router(store: Store, admin_token: &str) -> Result<Router, StudyError> {
+    let state = AppState::new(store, admin_token)?;
+    Ok(Router::new()
         .route("/", get(|| async { Html(INDEX_HTML) }))
         .route(
             "/static/study.js",
@@ -149,6 +196,7 @@ pub fn router(store: Store, admin_token: &str) -> Router {
         .route("/admin/logout", post(admin_logout))
         .route("/admin/analysis", get(admin_analysis_page))
         .route("/api/admin/responses.csv", get(admin_csv))
+        .route("/api/admin/responses.json", get(admin_responses_json))
         .route("/api/admin/progress", get(admin_progress))
         .route("/api/admin/participants.csv", get(admin_participants_csv))
         .route("/api/admin/analysis.json", get(admin_analysis_json))
@@ -158,7 +206,7 @@ pub fn router(store: Store, admin_token: &str) -> Router {
         .fallback(|| async { ApiError(StatusCode::NOT_FOUND, "no such page".into()) })
         .layer(axum::extract::DefaultBodyLimit::max(MAX_BODY_BYTES))
         .layer(axum::middleware::from_fn(security_headers))
-        .with_state(state)
+        .with_state(state))
 }
 
 /// Pages may load only from this server (Content-Security-Policy), and nothing is cached.
@@ -187,7 +235,7 @@ pub fn serve(
     on_ready: impl FnOnce(SocketAddr),
 ) -> Result<(), StudyError> {
     let store = Store::open(db)?;
-    let app = router(store, admin_token);
+    let app = router(store, admin_token)?;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -241,7 +289,7 @@ async fn present(
     State(st): State<AppState>,
     UrlPath(id): UrlPath<String>,
     body: Bytes,
-) -> ApiResult<Json<serde_json::Value>> {
+) -> ApiResult<Response> {
     let b: PresentBody = parse_json(&body)?;
     let (p, letter) = with_store(&st, move |s| s.record_presentation(&id, b.position)).await??;
     let condition = p.condition_at(p.position).map(String::from);
@@ -252,25 +300,59 @@ async fn present(
         None => {
             let study_id = p.study_id;
             let config = with_store(&st, move |s| s.study_shared(study_id)).await?;
-            let stim = config.stimulus_for(&letter, condition.as_deref()).ok_or_else(|| {
-                ApiError(StatusCode::INTERNAL_SERVER_ERROR, format!("no stimulus for letter {letter}"))
-            })?;
-            let compiled =
-                stimulus::compile(&stim).map_err(|m| ApiError(StatusCode::INTERNAL_SERVER_ERROR, m))?;
-            let page = Arc::new(json!({
-                "question": config.question, "trail_s": config.trail_s, "stimulus": compiled,
-            }));
+            let page: Arc<str> = page_members(&config, &letter, condition.as_deref())
+                .map_err(|m| ApiError(StatusCode::INTERNAL_SERVER_ERROR, m))?
+                .into();
             if let Ok(mut m) = st.pages.lock() {
                 m.insert(key, Arc::clone(&page));
             }
             page
         }
     };
-    Ok(Json(json!({
+    let place = json!({
         "position": p.position, "letter": p.sequence.chars().nth(p.position).map(String::from),
         "total": p.sequence.chars().count(),
-        "question": page["question"], "trail_s": page["trail_s"], "stimulus": page["stimulus"],
-    })))
+    });
+    let body = format!("{{{},{page}}}", json_members(&place));
+    Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response())
+}
+
+/// What the page is sent for `letter` (in `condition`) of the study `config`, as JSON object members
+/// ([`PageCache`]).
+fn page_members(config: &StudyConfig, letter: &str, condition: Option<&str>) -> Result<String, String> {
+    let stim =
+        config.stimulus_for(letter, condition).ok_or_else(|| format!("no stimulus for letter {letter}"))?;
+    let compiled = stimulus::compile(&stim)?;
+    Ok(json_members(&json!({ "question": config.question, "trail_s": config.trail_s, "stimulus": compiled })))
+}
+
+/// The pages of the current study, compiled before the server listens: after a restart every
+/// participant asks for a letter at once, and each of those requests compiled the same stimulus
+/// (a few ms of CPU each) on the async threads before the first had filled the cache. A stimulus
+/// that does not compile is left out (its presentation reports why).
+fn current_pages(store: &mut Store) -> Result<PageCache, StudyError> {
+    let (id, _) = store.current_study()?;
+    let config = store.study_shared(id)?;
+    let conditions: Vec<Option<&str>> = if config.conditions.is_empty() {
+        vec![None]
+    } else {
+        config.conditions.iter().map(|c| Some(c.as_str())).collect()
+    };
+    let mut pages = PageCache::new();
+    for letter in &config.letters {
+        for &c in &conditions {
+            if let Ok(page) = page_members(&config, letter, c) {
+                pages.insert((id, letter.clone(), c.map(String::from)), page.into());
+            }
+        }
+    }
+    Ok(pages)
+}
+
+/// The members of a JSON object as text, without the braces (`"a":1,"b":2`), to join objects.
+fn json_members(object: &serde_json::Value) -> String {
+    let text = object.to_string();
+    text.strip_prefix('{').and_then(|t| t.strip_suffix('}')).unwrap_or_default().to_string()
 }
 
 async fn respond(
@@ -287,7 +369,7 @@ async fn respond(
 }
 
 async fn get_asset(State(st): State<AppState>, UrlPath(id): UrlPath<i64>) -> ApiResult<Response> {
-    match with_store(&st, move |s| s.asset(id)).await? {
+    match with_reader(&st, move |s| s.asset(id)).await? {
         Some((mime, data)) => Ok(([(header::CONTENT_TYPE, mime)], data).into_response()),
         None => Err(ApiError(StatusCode::NOT_FOUND, format!("no asset {id}"))),
     }
@@ -362,7 +444,7 @@ async fn admin_logout() -> Response {
 
 async fn admin_csv(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<Response> {
     require_admin(&st, &headers)?;
-    let rows = with_store(&st, |s| s.responses(None)).await?;
+    let rows = with_reader(&st, |s| s.responses(None)).await?;
     let mut buf = Vec::new();
     analysis::write_csv(&rows, &mut buf)
         .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
@@ -376,15 +458,32 @@ async fn admin_csv(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<
         .into_response())
 }
 
+/// The raw responses as JSON, exactly as stored (no cell neutralised: that is the CSV's concern).
+#[derive(Serialize)]
+struct ResponsesJson {
+    format: &'static str,
+    version: u32,
+    responses: Vec<analysis::ResponseRow>,
+}
+
+async fn admin_responses_json(
+    State(st): State<AppState>,
+    headers: HeaderMap,
+) -> ApiResult<Json<ResponsesJson>> {
+    require_admin(&st, &headers)?;
+    let responses = with_reader(&st, |s| s.responses(None)).await?;
+    Ok(Json(ResponsesJson { format: "fls-study-responses", version: 1, responses }))
+}
+
 async fn admin_participants_csv(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<Response> {
     require_admin(&st, &headers)?;
-    let rows = with_store(&st, |s| s.participants()).await?;
+    let rows = with_reader(&st, |s| s.participants()).await?;
     let mut w = csv::Writer::from_writer(Vec::new());
     let header = ["participant_id", "study_id", "arrival", "sequence", "assignment", "created_ms", "answers"];
     let internal = |e: csv::Error| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string());
     w.write_record(header).map_err(internal)?;
     for p in rows {
-        w.write_record([
+        let record = [
             p.id,
             p.study_id.to_string(),
             p.arrival.to_string(),
@@ -392,8 +491,9 @@ async fn admin_participants_csv(State(st): State<AppState>, headers: HeaderMap) 
             p.assignment,
             p.created_ms.to_string(),
             p.answers.to_string(),
-        ])
-        .map_err(internal)?;
+        ];
+        w.write_record(record.iter().map(|cell| analysis::neutralise_cell(cell).into_owned()))
+            .map_err(internal)?;
     }
     let buf = w.into_inner().map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
     Ok(([(header::CONTENT_TYPE, "text/csv; charset=utf-8")], buf).into_response())
@@ -404,7 +504,7 @@ async fn admin_progress(
     headers: HeaderMap,
 ) -> ApiResult<Json<serde_json::Value>> {
     require_admin(&st, &headers)?;
-    let (p, config) = with_store(&st, |s| Ok((s.progress()?, s.current_study()?.1))).await?;
+    let (p, config) = with_reader(&st, |s| Ok((s.progress()?, s.current_study()?.1))).await?;
     Ok(Json(json!({ "progress": p, "config": config })))
 }
 
@@ -417,17 +517,30 @@ struct AnalysisQuery {
     eight_as_s: Option<bool>,
 }
 
-async fn load_analysis(
-    st: &AppState,
-    q: AnalysisQuery,
-) -> ApiResult<(Vec<analysis::ResponseRow>, Acceptance, String, StudyConfig)> {
-    with_store(st, move |s| {
+/// What the analysis routes read: the rows, the rules, the title, and the configuration with its
+/// study's id.
+struct Loaded {
+    rows: Vec<analysis::ResponseRow>,
+    acceptance: Acceptance,
+    title: String,
+    config: StudyConfig,
+    config_study_id: i64,
+}
+
+async fn load_analysis(st: &AppState, q: AnalysisQuery) -> ApiResult<Loaded> {
+    with_reader(st, move |s| {
         let input = s.analysis_input(StudySelection::parse(q.study.as_deref())?)?;
-        let mut acc = input.acceptance;
+        let mut acceptance = input.acceptance;
         if let Some(e) = q.eight_as_s {
-            acc.eight_as_s = e;
+            acceptance.eight_as_s = e;
         }
-        Ok((input.rows, acc, input.title, input.config))
+        Ok(Loaded {
+            rows: input.rows,
+            acceptance,
+            title: input.title,
+            config: input.config,
+            config_study_id: input.config_study_id,
+        })
     })
     .await
 }
@@ -438,20 +551,26 @@ async fn load_analysis(
 struct AnalysisJson {
     #[serde(flatten)]
     report: analysis::Report,
-    legibility: BTreeMap<String, Option<crate::legibility::MachineReading>>,
+    legibility: BTreeMap<String, Option<MachineReading>>,
 }
 
-/// The machine's readings of the study's stimuli (drawn and read off the async threads).
-async fn machine_readings(
-    config: StudyConfig,
-) -> ApiResult<BTreeMap<String, Option<crate::legibility::MachineReading>>> {
-    tokio::task::spawn_blocking(move || {
-        let recognizer = fls_legibility::Recognizer::builtin()
-            .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
-        Ok(crate::legibility::read_stimuli(&config, &recognizer))
+/// Runs the admin routes' computing on the admin thread ([`admin_worker`]: one job at a time, at a
+/// lower CPU priority than the participants' requests).
+async fn admin_work<T: Send + 'static>(
+    st: &AppState,
+    f: impl FnOnce(&ReadingCache) -> ApiResult<T> + Send + 'static,
+) -> ApiResult<T> {
+    st.admin_worker.run(f).await.unwrap_or_else(|| {
+        Err(ApiError(StatusCode::INTERNAL_SERVER_ERROR, "the admin computation failed".into()))
     })
-    .await
-    .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?
+}
+
+/// The machine's readings of the study's stimuli, from the server's [`ReadingCache`] (the first
+/// request of a study draws and reads its stimuli).
+fn machine_readings(cache: &ReadingCache, l: &Loaded) -> ApiResult<BTreeMap<String, Option<MachineReading>>> {
+    cache
+        .readings(l.config_study_id, &l.config)
+        .map_err(|e| ApiError(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))
 }
 
 async fn admin_analysis_json(
@@ -460,9 +579,13 @@ async fn admin_analysis_json(
     Query(q): Query<AnalysisQuery>,
 ) -> ApiResult<Json<AnalysisJson>> {
     require_admin(&st, &headers)?;
-    let (rows, acc, _, config) = load_analysis(&st, q).await?;
-    let legibility = machine_readings(config).await?;
-    Ok(Json(AnalysisJson { report: analysis::analyze(&rows, &acc), legibility }))
+    let l = load_analysis(&st, q).await?;
+    let a = admin_work(&st, move |cache| {
+        let legibility = machine_readings(cache, &l)?;
+        Ok(AnalysisJson { report: analysis::analyze(&l.rows, &l.acceptance), legibility })
+    })
+    .await?;
+    Ok(Json(a))
 }
 
 async fn admin_boxplot(
@@ -471,11 +594,14 @@ async fn admin_boxplot(
     Query(q): Query<AnalysisQuery>,
 ) -> ApiResult<Response> {
     require_admin(&st, &headers)?;
-    let (rows, acc, _, _) = load_analysis(&st, q).await?;
-    let svg = analysis::boxplot_svg(
-        &analysis::correct_durations_by_sequence(&rows, &acc),
-        "Duration of correct answers by sequence",
-    );
+    let l = load_analysis(&st, q).await?;
+    let svg = admin_work(&st, move |_| {
+        Ok(analysis::boxplot_svg(
+            &analysis::correct_durations_by_sequence(&l.rows, &l.acceptance),
+            "Duration of correct answers by sequence",
+        ))
+    })
+    .await?;
     Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
 }
 
@@ -487,22 +613,25 @@ async fn admin_analysis_page(
     if !is_admin(&st, &headers) {
         return login_page("");
     }
-    let (rows, acc, title, config) = match load_analysis(&st, q).await {
+    let l = match load_analysis(&st, q).await {
         Ok(v) => v,
         Err(e) => return e.into_response(),
     };
-    match machine_readings(config).await {
-        Ok(machine) => {
-            Html(crate::report_html::render(&analysis::analyze(&rows, &acc), &rows, &acc, &title, &machine))
-                .into_response()
-        }
+    let page = admin_work(&st, move |cache| {
+        let machine = machine_readings(cache, &l)?;
+        let report = analysis::analyze(&l.rows, &l.acceptance);
+        Ok(crate::report_html::render(&report, &l.rows, &l.acceptance, &l.title, &machine))
+    })
+    .await;
+    match page {
+        Ok(html) => Html(html).into_response(),
         Err(e) => e.into_response(),
     }
 }
 
 async fn admin_studies(State(st): State<AppState>, headers: HeaderMap) -> ApiResult<Json<serde_json::Value>> {
     require_admin(&st, &headers)?;
-    let list = with_store(&st, |s| s.studies()).await?;
+    let list = with_reader(&st, |s| s.studies()).await?;
     let list: Vec<_> = list
         .into_iter()
         .map(|(id, name, created_ms)| json!({"id": id, "name": name, "created_ms": created_ms}))
@@ -614,6 +743,122 @@ mod tests {
         let (made, fresh) = admin_token(None).unwrap();
         assert!(fresh && made.len() == 32 && made.chars().all(|c| c.is_ascii_hexdigit()), "{made}");
         assert_ne!(made, admin_token(None).unwrap().0);
+    }
+
+    #[tokio::test]
+    async fn the_analysis_pages_read_each_stimulus_once_not_on_every_refresh() {
+        let dir = tempfile::tempdir().unwrap();
+        let st = AppState::new(Store::open(&dir.path().join("s.db")).unwrap(), "t").unwrap();
+        let headers = bearer("t");
+        let letters = StudyConfig::paper().letters.len();
+        for refresh in 0..3 {
+            let Json(a) =
+                admin_analysis_json(State(st.clone()), headers.clone(), Query(AnalysisQuery::default()))
+                    .await
+                    .map_err(|e| e.1)
+                    .unwrap();
+            assert_eq!(a.legibility.len(), letters, "refresh {refresh}");
+            assert!(a.legibility.values().all(Option::is_some), "{:?}", a.legibility);
+            let page =
+                admin_analysis_page(State(st.clone()), headers.clone(), Query(AnalysisQuery::default()))
+                    .await;
+            assert_eq!(page.status(), StatusCode::OK);
+            let work = st.admin_worker.run(|c| c.work()).await.unwrap();
+            assert_eq!((work.recognizers_built, work.stimuli_read), (1, letters), "after refresh {refresh}");
+        }
+        // A new study's stimuli are read once more (the cache is by study and stimulus).
+        let two = StudyConfig { name: "two".into(), ..StudyConfig::paper() };
+        let id = with_store(&st, move |s| s.create_study(&two)).await.map_err(|e| e.1).unwrap();
+        for q in [None, Some(id.to_string())] {
+            let q = AnalysisQuery { study: q, eight_as_s: None };
+            let Json(a) = admin_analysis_json(State(st.clone()), headers.clone(), Query(q))
+                .await
+                .map_err(|e| e.1)
+                .unwrap();
+            assert_eq!(a.legibility.len(), letters);
+        }
+        assert_eq!(st.admin_worker.run(|c| c.work()).await.unwrap().stimuli_read, 2 * letters);
+    }
+
+    #[tokio::test]
+    async fn answers_commit_while_an_admin_read_holds_its_connection() {
+        let dir = tempfile::tempdir().unwrap();
+        let st = AppState::new(Store::open(&dir.path().join("s.db")).unwrap(), "t").unwrap();
+        // An export in progress: the reading connection is taken until the answer is in.
+        let (taken_tx, taken) = std::sync::mpsc::channel();
+        let (done, done_rx) = std::sync::mpsc::channel::<()>();
+        let reader = Arc::clone(&st.reader);
+        let export = std::thread::spawn(move || {
+            let _busy = reader.lock().unwrap();
+            taken_tx.send(()).unwrap();
+            done_rx.recv_timeout(std::time::Duration::from_secs(30)).ok();
+        });
+        taken.recv().unwrap();
+        let answered = tokio::time::timeout(std::time::Duration::from_secs(10), async {
+            let (_, Json(p)) = create_participant(State(st.clone())).await.map_err(|e| e.1).unwrap();
+            let (id, letter) = (p["id"].as_str().unwrap().to_string(), &p["sequence"].as_str().unwrap()[..1]);
+            let body =
+                json!({"letter": letter, "position": 0, "answer": "=1+1", "confidence": 3, "duration_ms": 0});
+            let (status, _) = respond(State(st.clone()), UrlPath(id), Bytes::from(body.to_string()))
+                .await
+                .map_err(|e| e.1)
+                .unwrap();
+            status
+        })
+        .await;
+        done.send(()).unwrap();
+        export.join().unwrap();
+        assert_eq!(answered, Ok(StatusCode::CREATED), "the answer waited for the admin's connection");
+        // And the reading connection sees it once free.
+        let Json(all) = admin_responses_json(State(st.clone()), bearer("t")).await.map_err(|e| e.1).unwrap();
+        assert_eq!(all.responses.iter().map(|r| r.answer.as_str()).collect::<Vec<_>>(), ["=1+1"]);
+    }
+
+    #[cfg(target_os = "linux")]
+    #[tokio::test]
+    async fn the_admin_computes_at_a_lower_priority_than_the_participants() {
+        let dir = tempfile::tempdir().unwrap();
+        let st = AppState::new(Store::open(&dir.path().join("s.db")).unwrap(), "t").unwrap();
+        let ours = rustix::process::getpriority_process(None).unwrap();
+        let admin = st.admin_worker.nice().await.unwrap();
+        assert_eq!(admin, (ours + admin_worker::NICE_STEPS).min(19), "server at nice {ours}");
+        assert!(admin > ours || ours == 19);
+        // The participants' blocking threads keep the server's priority.
+        let on_store = with_store(&st, |_| Ok(rustix::process::getpriority_process(None).unwrap())).await;
+        assert_eq!(on_store.map_err(|e| e.1).unwrap(), ours);
+        // A job that panics fails its request only.
+        assert!(st.admin_worker.run(|_| -> u8 { panic!("a bad job") }).await.is_none());
+        assert_eq!(st.admin_worker.run(|_| 7).await, Some(7));
+    }
+
+    #[tokio::test]
+    async fn the_current_studys_pages_are_ready_before_the_first_participant() {
+        let dir = tempfile::tempdir().unwrap();
+        let st = AppState::new(Store::open(&dir.path().join("s.db")).unwrap(), "t").unwrap();
+        let mut keys: Vec<String> =
+            st.pages.lock().unwrap().keys().map(|(_, l, c)| format!("{l}{c:?}")).collect();
+        keys.sort();
+        assert_eq!(keys, ["ENone", "NNone", "ONone", "SNone"]);
+        // The page a participant gets is the cached one.
+        let (_, Json(p)) = create_participant(State(st.clone())).await.map_err(|e| e.1).unwrap();
+        let id = p["id"].as_str().unwrap().to_string();
+        let res = present(State(st.clone()), UrlPath(id), Bytes::from(r#"{"position":0}"#))
+            .await
+            .map_err(|e| e.1)
+            .unwrap();
+        let body = axum::body::to_bytes(res.into_body(), usize::MAX).await.unwrap();
+        let page: serde_json::Value = serde_json::from_slice(&body).unwrap();
+        let letter = p["sequence"].as_str().unwrap()[..1].to_string();
+        let cached = st.pages.lock().unwrap()[&(1, letter.clone(), None)].clone();
+        let want: serde_json::Value = serde_json::from_str(&format!("{{{cached}}}")).unwrap();
+        assert_eq!((page["letter"].as_str(), &page["stimulus"]), (Some(letter.as_str()), &want["stimulus"]));
+        assert_eq!(st.pages.lock().unwrap().len(), 4, "nothing compiled again");
+    }
+
+    fn bearer(token: &str) -> HeaderMap {
+        let mut headers = HeaderMap::new();
+        headers.insert(header::AUTHORIZATION, HeaderValue::from_str(&format!("Bearer {token}")).unwrap());
+        headers
     }
 
     #[test]
