@@ -31,6 +31,15 @@ pub enum CoreError {
         /// The parser's message, with line and column where known.
         message: String,
     },
+    /// An input that is not a regular file, or too large to be one of ours (a FIFO, a device such
+    /// as /dev/zero, a folder, a file over [`crate::files::MAX_INPUT_BYTES`]).
+    #[error("{path}: {problem}")]
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, with the size and the limit.
+        problem: String,
+    },
     /// A field has a value outside what the format allows.
     #[error("{what}: field `{field}` {problem}")]
     Invalid {
@@ -127,6 +136,7 @@ impl CoreError {
             ),
             Self::Write { .. } => false,
             Self::Parse { .. }
+            | Self::Input { .. }
             | Self::Invalid { .. }
             | Self::Unsupported { .. }
             | Self::ParamSyntax { .. }

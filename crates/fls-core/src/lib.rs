@@ -35,4 +35,9 @@ pub mod trajectory;
 pub mod vehicle;
 
 pub use error::CoreError;
+
+/// The largest magnitude any coordinate, velocity or acceleration an input may carry (m, m/s,
+/// m/s²): no indoor drawing or flight is 10 km from its origin, and past that squared distances
+/// lose their precision (1e308 overflows to infinity). Inputs beyond it are refused, naming the field.
+pub const MAX_COORDINATE: f64 = 1.0e4;
 pub use trajectory::{Fragment, SegmentState, Trajectory, TrajectoryMeta};

@@ -360,9 +360,8 @@ impl Trajectory {
     /// `.csv` (any case), else the reference JSON.
     pub fn read_file(path: &std::path::Path) -> Result<Self, CoreError> {
         if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
-            let file =
-                std::fs::File::open(path).map_err(|source| CoreError::Io { path: path.into(), source })?;
-            Self::read_csv(std::io::BufReader::new(file), &path.display().to_string())
+            let bytes = crate::files::read_input(path)?;
+            Self::read_csv(bytes.as_slice(), &path.display().to_string())
         } else {
             Self::read_reference_file(path)
         }
@@ -370,8 +369,8 @@ impl Trajectory {
 
     /// Reads a reference-format trajectory file.
     pub fn read_reference_file(path: &std::path::Path) -> Result<Self, CoreError> {
-        let file = std::fs::File::open(path).map_err(|source| CoreError::Io { path: path.into(), source })?;
-        Self::read_reference_json(std::io::BufReader::new(file), &path.display().to_string())
+        let bytes = crate::files::read_input(path)?;
+        Self::read_reference_json(bytes.as_slice(), &path.display().to_string())
     }
 
     /// Writes the reference JSON format, with our versioned extra keys.
@@ -541,6 +540,13 @@ impl Animation {
 fn check_finite(what: &str, field: &str, values: &[f64]) -> Result<(), CoreError> {
     if let Some(v) = values.iter().find(|v| !v.is_finite()) {
         return Err(CoreError::invalid(what, field, format!("must be finite, got {v}")));
+    }
+    if let Some(v) = values.iter().find(|v| v.abs() > crate::MAX_COORDINATE) {
+        return Err(CoreError::invalid(
+            what,
+            field,
+            format!("{v} is beyond ±{} (m, m/s: fls_core::MAX_COORDINATE)", crate::MAX_COORDINATE),
+        ));
     }
     Ok(())
 }

@@ -237,8 +237,8 @@ pub fn skyc(
 /// extension asks: the trajectory CSV for `.csv`, else the reference JSON.
 pub fn trajectory_from_frames(frames: &Path, fps: f64, output: &Path) -> Result<(Trajectory, Vec<u8>)> {
     let what = frames.display().to_string();
-    let text =
-        std::fs::read_to_string(frames).map_err(|e| LabError::BadInput(format!("--frames {what}: {e}")))?;
+    let text = fls_core::files::read_input_string(frames)
+        .map_err(|e| LabError::BadInput(format!("--frames {e}")))?;
     let baked = BakedAnimation::from_json(&text, &what).map_err(|e| render_error(frames, e))?;
     let trajectory = baked.to_trajectory(fps, &what).map_err(|e| render_error(frames, e))?;
     let mut bytes = Vec::new();

@@ -24,10 +24,8 @@ pub fn read_flight(path: &Path) -> Result<Vec<fls_core::flight_log::FlightRow>> 
     if !path.is_file() {
         return Err(LabError::BadInput(format!("--flight {}: no such file", path.display())));
     }
-    let file = std::fs::File::open(path)
-        .map_err(|e| LabError::BadInput(format!("--flight {}: {e}", path.display())))?;
-    let rows =
-        fls_core::flight_log::read_flight_csv(std::io::BufReader::new(file), &path.display().to_string())?;
+    let bytes = fls_core::files::read_input(path).map_err(|e| LabError::BadInput(format!("--flight {e}")))?;
+    let rows = fls_core::flight_log::read_flight_csv(bytes.as_slice(), &path.display().to_string())?;
     if rows.is_empty() {
         return Err(LabError::BadInput(format!(
             "--flight {}: the log has no rows (expected flight.csv with a header t_s,x_m,y_m,z_m,...)",
@@ -50,8 +48,8 @@ pub fn read_trajectory(path: &Path) -> Result<fls_core::Trajectory> {
 /// malformed file is bad input naming the flag and the file.
 pub fn read_params(path: Option<&Path>) -> Result<fls_core::params::Params> {
     let Some(path) = path else { return Ok(fls_core::params::Params::fls_default()) };
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| LabError::BadInput(format!("--params {}: cannot read the file: {e}", path.display())))?;
+    let text = fls_core::files::read_input_string(path)
+        .map_err(|e| LabError::BadInput(format!("--params: cannot read the file {e}")))?;
     fls_core::params::Params::parse(&text)
         .map_err(|e| LabError::BadInput(format!("--params {}: {e}", path.display())))
 }
@@ -85,9 +83,10 @@ pub fn read_led_plan(
     led_brightness: Option<f32>,
 ) -> Result<fls_offboard::led::LedPlan> {
     let text = match plan_file {
-        Some(path) => Some(std::fs::read_to_string(path).map_err(|e| {
-            LabError::BadInput(format!("--led-plan {}: cannot read the file: {e}", path.display()))
-        })?),
+        Some(path) => Some(
+            fls_core::files::read_input_string(path)
+                .map_err(|e| LabError::BadInput(format!("--led-plan: cannot read the file {e}")))?,
+        ),
         None => None,
     };
     let rgb = led_color

@@ -42,8 +42,8 @@ pub struct Measured {
 /// is not its summary's (`log_rows`), a missing or malformed trajectory, no samples selected.
 pub fn measure_files(request: &MetricRequest<'_>) -> Result<Measured> {
     let flight_name = request.flight.display().to_string();
-    let bytes = std::fs::read(request.flight)
-        .map_err(|e| LabError::BadInput(format!("--flight {flight_name}: cannot read: {e}")))?;
+    let bytes = fls_core::files::read_input(request.flight)
+        .map_err(|e| LabError::BadInput(format!("--flight: cannot read {e}")))?;
     let log =
         FlownLog::parse(&bytes, &flight_name).map_err(|e| LabError::BadInput(format!("--flight {e}")))?;
     let beside = summary::summary_beside(request.flight);

@@ -35,6 +35,10 @@ pub use model::Model;
 /// The `char` of the candidate that says the picture holds no character.
 pub const NONE: &str = "none";
 
+/// The largest picture side `Recognizer::read_file` decodes, pixels: a long exposure is a few
+/// hundred to a few thousand pixels; 4096 keeps a picture's float copies within a few hundred MB.
+pub const MAX_PICTURE_SIDE_PX: u32 = 4096;
+
 /// The trained network shipped with this crate.
 const BUILTIN_MODEL: &str = include_str!("../model/legibility.json");
 
@@ -131,12 +135,19 @@ impl Recognizer {
         &self.model
     }
 
-    /// Reads a picture file (PNG or JPEG).
+    /// Reads a picture file (PNG or JPEG) of at most [`MAX_PICTURE_SIDE_PX`] a side: a larger one
+    /// (or a decompression bomb declaring one) is refused before it is decoded.
     pub fn read_file(&self, path: &Path) -> Result<Reading, LegibilityError> {
         let what = path.display().to_string();
-        let img = image::ImageReader::open(path)
+        let mut reader = image::ImageReader::open(path)
             .and_then(|r| r.with_guessed_format())
-            .map_err(|e| LegibilityError::Image { path: what.clone(), message: e.to_string() })?
+            .map_err(|e| LegibilityError::Image { path: what.clone(), message: e.to_string() })?;
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_PICTURE_SIDE_PX);
+        limits.max_image_height = Some(MAX_PICTURE_SIDE_PX);
+        limits.max_alloc = Some(256 * 1024 * 1024);
+        reader.limits(limits);
+        let img = reader
             .decode()
             .map_err(|e| LegibilityError::Image { path: what.clone(), message: e.to_string() })?;
         self.read(&img, &what)

@@ -247,13 +247,15 @@ impl FlownLog {
             }
             for (i, r) in rows.iter().enumerate() {
                 let values = [r.t_s, r.x_m, r.y_m, r.z_m];
-                if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+                if let Some(v) = values.iter().find(|v| !v.is_finite() || v.abs() > fls_core::MAX_COORDINATE)
+                {
                     return Err(MetricError::BadLog {
                         what: name.into(),
                         message: format!(
-                            "row {} (line {}): non-finite value {v} in t_s/x_m/y_m/z_m",
+                            "row {} (line {}): value {v} in t_s/x_m/y_m/z_m is not finite or beyond ±{}",
                             i + 1,
-                            i + 2
+                            i + 2,
+                            fls_core::MAX_COORDINATE
                         ),
                     });
                 }

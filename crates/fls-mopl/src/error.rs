@@ -49,6 +49,17 @@ pub enum PlanError {
         /// Where the strokes came from.
         what: String,
     },
+    /// A shape with more control points than [`crate::letters::MAX_CONTROL_POINTS`].
+    #[error(
+        "{what}: {count} control points, more than the {} a shape may have",
+        crate::letters::MAX_CONTROL_POINTS
+    )]
+    TooManyPoints {
+        /// Where the strokes came from.
+        what: String,
+        /// How many it has.
+        count: usize,
+    },
     /// A stroke has fewer than two control points.
     #[error("{what}: stroke {stroke} has {count} control point(s); a stroke needs at least 2")]
     TooFewPoints {
@@ -74,7 +85,7 @@ pub enum PlanError {
         point: [f64; 3],
     },
     /// A control point is not a finite number.
-    #[error("{what}: stroke {stroke} point {point} has a non-finite coordinate")]
+    #[error("{what}: stroke {stroke} point {point} has a coordinate that is not finite or beyond ±{} (fls_core::MAX_COORDINATE)", fls_core::MAX_COORDINATE)]
     NonFinite {
         /// Where the strokes came from.
         what: String,

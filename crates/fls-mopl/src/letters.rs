@@ -216,18 +216,28 @@ pub fn flatness_warning(shape: &Shape) -> Option<String> {
     })
 }
 
+/// The most control points a shape may have over all its strokes: a letter has up to 13, a text of
+/// a hundred glyphs a few thousand, an SVG drawing's curves a few thousand samples; planning grows
+/// with them (a 2,000-point stroke takes 0.15 s), so a shape far beyond is refused, not planned
+/// for minutes.
+pub const MAX_CONTROL_POINTS: usize = 20_000;
+
 /// Checks that a shape can be planned: at least one stroke, each with ≥ 2 finite control points,
 /// no two consecutive ones coincident.
 pub fn validate_strokes(strokes: &[Vec<Point3<f64>>], what: &str) -> Result<(), PlanError> {
     if strokes.is_empty() {
         return Err(PlanError::NoStrokes { what: what.to_string() });
     }
+    let total: usize = strokes.iter().map(Vec::len).sum();
+    if total > MAX_CONTROL_POINTS {
+        return Err(PlanError::TooManyPoints { what: what.to_string(), count: total });
+    }
     for (i, s) in strokes.iter().enumerate() {
         if s.len() < 2 {
             return Err(PlanError::TooFewPoints { what: what.to_string(), stroke: i, count: s.len() });
         }
         for (j, p) in s.iter().enumerate() {
-            if !p.iter().all(|v| v.is_finite()) {
+            if !p.iter().all(|v| v.is_finite() && v.abs() <= fls_core::MAX_COORDINATE) {
                 return Err(PlanError::NonFinite { what: what.to_string(), stroke: i, point: j });
             }
         }

@@ -8,8 +8,8 @@ use crate::error::StudyError;
 use crate::stimulus::Stimulus;
 
 fn read(path: &Path) -> Result<String, StudyError> {
-    std::fs::read_to_string(path)
-        .map_err(|e| StudyError::Input { message: format!("reading {}: {e}", path.display()) })
+    fls_core::files::read_input_string(path)
+        .map_err(|e| StudyError::Input { message: format!("reading {e}") })
 }
 
 /// The flight logs of a run folder, by letter: every `DIR/<LETTER>/flight.csv` whose folder is one

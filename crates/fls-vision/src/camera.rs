@@ -179,8 +179,10 @@ fn array<'a>(v: &'a Value, path: &str, field: &str, len: Option<usize>) -> Resul
 impl CameraConfig {
     /// Reads a config file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| VisionError::Io { path: path.to_path_buf(), source })?;
+        let text = fls_core::files::read_input_string(path).map_err(|e| match e {
+            fls_core::CoreError::Io { path, source } => VisionError::Io { path, source },
+            other => field_err(&path.display().to_string(), "<file>", other.to_string()),
+        })?;
         Self::from_json_str(&text, &path.display().to_string())
     }
 

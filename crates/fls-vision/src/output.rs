@@ -22,8 +22,10 @@ pub fn file_key(p: &Path) -> String {
 /// (camera attitude, radians, |angle| ≤ π), keyed by [`file_key`]. Blank lines are skipped; a
 /// line that is not such an object is [`VisionError::PriorFile`] naming the line and the field.
 pub fn read_attitude_priors(path: &Path) -> Result<HashMap<String, AttitudePrior>> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| VisionError::Io { path: path.to_path_buf(), source })?;
+    let text = fls_core::files::read_input_string(path).map_err(|e| match e {
+        fls_core::CoreError::Io { path, source } => VisionError::Io { path, source },
+        other => VisionError::PriorFile { path: path.to_path_buf(), line: 0, reason: other.to_string() },
+    })?;
     let mut out = HashMap::new();
     for (i, line) in text.lines().enumerate() {
         if line.trim().is_empty() {

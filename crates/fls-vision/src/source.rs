@@ -139,10 +139,23 @@ pub fn list_frames(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Decodes a PNG or PGM/PNM file to 8-bit gray (colour is converted with the usual luma weights).
+/// The largest frame side [`load_gray`] decodes, pixels (camera frames are 640 × 480 to 1280 × 800).
+pub const MAX_FRAME_SIDE_PX: u32 = 8192;
+
+/// Decodes a PNG or PGM/PNM file to 8-bit gray (colour is converted with the usual luma weights);
+/// a frame larger than [`MAX_FRAME_SIDE_PX`] a side (or one that only declares it) is refused before
+/// it is decoded.
 pub fn load_gray(path: &Path) -> Result<GrayFrame> {
-    let img = image::open(path)
-        .map_err(|e| VisionError::Image { path: path.to_path_buf(), reason: e.to_string() })?;
+    let image_err =
+        |e: &dyn std::fmt::Display| VisionError::Image { path: path.to_path_buf(), reason: e.to_string() };
+    let mut reader =
+        image::ImageReader::open(path).and_then(|r| r.with_guessed_format()).map_err(|e| image_err(&e))?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_FRAME_SIDE_PX);
+    limits.max_image_height = Some(MAX_FRAME_SIDE_PX);
+    limits.max_alloc = Some(256 * 1024 * 1024);
+    reader.limits(limits);
+    let img = reader.decode().map_err(|e| image_err(&e))?;
     let g = img.into_luma8();
     let (w, h) = (g.width() as usize, g.height() as usize);
     Ok(GrayFrame { data: g.into_raw(), width: w, height: h })

@@ -18,8 +18,19 @@ pub fn read_skyc<R: Read + Seek>(reader: R, what: &str) -> Result<Show, RenderEr
     let mut member = |name: &str| -> Result<Value, RenderError> {
         let name = name.trim_start_matches("./");
         let mut file = zip.by_name(name).map_err(|_| ferr(format!("has no member {name:?}")))?;
+        // A member may not unpack past the input limit (a ZIP bomb).
+        let limit = fls_core::files::MAX_INPUT_BYTES;
+        if file.size() > limit {
+            return Err(ferr(format!(
+                "{name}: unpacks to {} bytes, over the {limit}-byte input limit",
+                file.size()
+            )));
+        }
         let mut text = String::new();
-        file.read_to_string(&mut text).map_err(|e| ferr(format!("{name}: {e}")))?;
+        file.by_ref().take(limit + 1).read_to_string(&mut text).map_err(|e| ferr(format!("{name}: {e}")))?;
+        if text.len() as u64 > limit {
+            return Err(ferr(format!("{name}: unpacks past the {limit}-byte input limit")));
+        }
         serde_json::from_str(&text).map_err(|e| ferr(format!("{name}: {e}")))
     };
     let mut root = member("show.json")?;

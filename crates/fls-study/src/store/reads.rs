@@ -60,9 +60,12 @@ pub fn read_responses(source: ResponseSource<'_>) -> Result<(Vec<ResponseRow>, A
     let input = |message: String| StudyError::Input { message };
     match source {
         ResponseSource::Csv(path) => {
-            let file = std::fs::File::open(path)
-                .map_err(|e| input(format!("--csv: cannot open {}: {e}", path.display())))?;
-            Ok((crate::analysis::read_csv(file, &path.display().to_string())?, Acceptance::default()))
+            let bytes =
+                fls_core::files::read_input(path).map_err(|e| input(format!("--csv: cannot read {e}")))?;
+            Ok((
+                crate::analysis::read_csv(bytes.as_slice(), &path.display().to_string())?,
+                Acceptance::default(),
+            ))
         }
         ResponseSource::Db { path, study } => {
             if !path.is_file() {

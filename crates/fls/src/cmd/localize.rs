@@ -14,15 +14,13 @@ use fls_vision::shm::DEFAULT_SHM_PATH;
 use fls_vision::source::{FileSource, FrameSource};
 use fls_vision::{CameraConfig, Localizer, LocalizerParams, Method};
 use std::io::{BufWriter, Write};
+
+use fls_core::files::AtomicFile;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-/// Localize the camera from frames of the 4-LED floor marker.
-///
-/// Prints one JSON line per frame (or writes them to --output): file, valid, position_m (camera
-/// in the marker frame, metres), rotation_rpy_rad (camera roll, pitch, yaw), reprojection_px,
-/// tvec_m (marker in the camera frame), status, blobs, yaw_ambiguous.
+/// Localize the camera from frames of the 4-LED floor marker: one JSON line per frame (DESIGN §3).
 #[derive(clap::Args, Debug)]
 pub struct LocalizeArgs {
     /// Camera config JSON (camera_matrix, dist_coeffs k1,k2,p1,p2,k3, marker_points in metres).
@@ -216,10 +214,10 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
     // A camera runs until --frames or Ctrl-C/SIGTERM, which end the loop between frames so the
     // outputs are complete and flushed.
     let stop = if live { super::stop_on_signals()? } else { Arc::new(AtomicBool::new(false)) };
-    let mut sink: Box<dyn Write> = match &args.json_out {
-        Some(p) => Box::new(BufWriter::new(
-            std::fs::File::create(p).with_context(|| format!("--output {}", p.display()))?,
-        )),
+    // Written whole or not at all (a frame that fails leaves no half-written file).
+    let mut out = args.json_out.as_deref().map(AtomicFile::create).transpose().context("--output")?;
+    let mut sink: Box<dyn Write> = match &mut out {
+        Some(file) => Box::new(BufWriter::new(file)),
         None => Box::new(BufWriter::new(std::io::stdout().lock())),
     };
     let options = FrameLoop { limit: args.frames, shm: args.shm.clone(), timing: args.timing, live };
@@ -231,7 +229,9 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
             _ => vision_err(e),
         },
     )?;
+    sink.flush()?;
     drop(sink);
+    out.map(AtomicFile::commit).transpose()?;
     let (frames, valid, preloaded, mut live_times_ns) =
         (run.frames, run.valid, run.preloaded, run.live_times_ns);
     if args.json_out.is_some() {
