@@ -20,6 +20,9 @@
 //! 4. **Mixer** for QUAD X with voltage compensation (`MOT_BAT_VOLT_MAX/MIN`) and the thrust
 //!    curve (`MOT_THST_EXPO`, `MOT_SPIN_MIN/MAX`); `MOT_SPIN_ARM` on the ground.
 //!
+//! The geofence (ArduCopter's `AC_Fence`: maximum altitude and circle, pre-arm checks, breach)
+//! is [`fence`]; `fls sim serve` checks it against the estimate and lands on a breach.
+//!
 //! Modes: disarmed; GUIDED (idle on the ground, take-off with the `TKOFF_SLEW_TIME` throttle ramp,
 //! position + velocity targets with `GUID_TIMEOUT`); LAND (hold horizontal position, descend at
 //! `LAND_SPEED`, detect touchdown as ArduCopter's land detector does, disarm).
@@ -54,6 +57,7 @@ const HOVER_LEARN_TC_S: f64 = 10.0;
 const BATT_VOLT_FILT_HZ: f64 = 0.5;
 
 mod cascade;
+pub mod fence;
 mod settings;
 
 pub use settings::FcParams;

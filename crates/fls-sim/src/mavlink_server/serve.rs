@@ -23,6 +23,7 @@ use super::{
 use crate::flight_controller::STABILIZE;
 use crate::{SimError, SimVehicle};
 
+mod fence;
 mod status;
 mod telemetry;
 
@@ -65,6 +66,11 @@ pub(super) struct Serve {
     pub(super) events: Option<EventLog>,
     last_armed: bool,
     last_mode: u32,
+    /// The geofence's breaches (`serve/fence.rs`).
+    fence: crate::flight_controller::fence::Fence,
+    /// Home for the fence, NED: where the estimate was at arming (ArduCopter resets home then).
+    fence_home_ned: Option<Point3<f64>>,
+    next_fence_s: f64,
 }
 
 impl Serve {
@@ -114,6 +120,9 @@ impl Serve {
             events: None,
             last_armed: false,
             last_mode: MODE_STABILIZE,
+            fence: Default::default(),
+            fence_home_ned: None,
+            next_fence_s: 0.0,
         };
         for (name, why) in unconverted {
             let firmware = serve.config.firmware.to_string();
@@ -225,6 +234,7 @@ impl Serve {
         let mut said = Vec::new();
         self.ekf.step(now, fusing, &mut said);
         self.say(said);
+        self.fence_step(now);
         self.log_state_changes();
         if let Some(e) = self.event_error.take() {
             return Err(e);
@@ -550,6 +560,9 @@ impl Serve {
                     // What SITL answered with no origin (AP_Arming's AHRS check).
                     self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Arm: AHRS: waiting for home");
                     MAV_RESULT_FAILED
+                } else if let Err(why) = self.fence_pre_arm() {
+                    self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, &format!("Arm: {why}"));
+                    MAV_RESULT_FAILED
                 } else {
                     self.arm()
                 }
@@ -681,7 +694,10 @@ impl Serve {
 
     fn arm(&mut self) -> MavResult {
         match self.vehicle.arm() {
-            Ok(()) => MavResult::MAV_RESULT_ACCEPTED,
+            Ok(()) => {
+                self.fence_armed();
+                MavResult::MAV_RESULT_ACCEPTED
+            }
             Err(e) => {
                 self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, &format!("Arm: {}", reason(&e)));
                 MavResult::MAV_RESULT_FAILED

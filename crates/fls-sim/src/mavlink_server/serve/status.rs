@@ -31,6 +31,8 @@ pub(super) struct SensorInputs {
     pub prearm_ok: bool,
     /// The battery failsafe has triggered (`AP_BattMonitor::has_failsafed`).
     pub battery_failsafe: bool,
+    /// A fence is breached now (`AC_Fence::get_breaches`).
+    pub fence_breached: bool,
 }
 
 /// A parameter's value, or `default` when the file lacks it.
@@ -99,7 +101,7 @@ pub(super) fn sensor_masks(params: &Params, i: &SensorInputs) -> (S, S, S) {
     // The geofence (libraries/AC_Fence/AC_Fence.cpp `sys_status_present/enabled/failed`): present
     // when FENCE_TYPE has an altitude or circle fence (a polygon counts only once uploaded, and
     // the simulator takes none); enabled when also FENCE_ENABLE and an action other than report
-    // only; healthy unless breached — and the simulator has no fence to breach, so always.
+    // only; healthy unless breached (`sys_status_failed`: present and a breach now).
     let fence_type = param(params, "FENCE_TYPE", 0.0) as u32;
     let fence_present = fence_type & (1 | 2 | 8) != 0;
     if fence_present {
@@ -108,7 +110,9 @@ pub(super) fn sensor_masks(params: &Params, i: &SensorInputs) -> (S, S, S) {
             enabled |= S::MAV_SYS_STATUS_GEOFENCE;
         }
     }
-    health |= S::MAV_SYS_STATUS_GEOFENCE;
+    if !(fence_present && i.fence_breached) {
+        health |= S::MAV_SYS_STATUS_GEOFENCE;
+    }
     // The pre-arm checks: enabled when ARMING_CHECK enables any; healthy when armed or passing.
     if param(params, "ARMING_CHECK", 1.0) != 0.0 {
         enabled |= S::MAV_SYS_STATUS_PREARM_CHECK;
@@ -242,6 +246,7 @@ mod tests {
             position_control_active: false,
             prearm_ok: true,
             battery_failsafe: false,
+            fence_breached: false,
         }
     }
 
@@ -293,6 +298,9 @@ mod tests {
         assert!(sensor_masks(&p, &armed).2.contains(S::MAV_SYS_STATUS_PREARM_CHECK), "healthy when armed");
         p.set("FENCE_ENABLE", 1.0);
         assert!(sensor_masks(&p, &ground()).1.contains(S::MAV_SYS_STATUS_GEOFENCE));
+        assert!(sensor_masks(&p, &ground()).2.contains(S::MAV_SYS_STATUS_GEOFENCE));
+        let breached = SensorInputs { fence_breached: true, ..ground() };
+        assert!(!sensor_masks(&p, &breached).2.contains(S::MAV_SYS_STATUS_GEOFENCE), "a breach is unhealthy");
         p.set("FENCE_TYPE", 4.0);
         assert!(
             !sensor_masks(&p, &ground()).0.contains(S::MAV_SYS_STATUS_GEOFENCE),

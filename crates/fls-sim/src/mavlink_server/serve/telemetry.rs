@@ -192,6 +192,7 @@ impl Serve {
             prearm_ok: fresh
                 && (self.ekf.home().is_some() || self.ekf.gps_stand_in_ready(now, fresh, external)),
             battery_failsafe: self.battery_warned,
+            fence_breached: self.fence_breached(),
         }
     }
 
