@@ -247,11 +247,13 @@ fn param_checks(vehicle: &MavlinkVehicle, config: &DoctorConfig) -> Vec<Check> {
         want("EK3_SRC1_VELXY", &|v| v == 0.0 || v == 6.0, "0 (none) or 6 (ExternalNav)", Verdict::Fail);
     want("VISO_TYPE", &|v| v >= 1.0, "1 (MAVLink) or another vision type that takes MAVLink", Verdict::Fail);
     want("ARMING_CHECK", &|v| v != 0.0, "non-zero: the pre-arm checks on", Verdict::Warn);
+    // fls fly sets the fence for each flight (crate::fc_fence) and puts this value back: any value
+    // passes, but the flight controller must have the fence (a build without AC_Fence answers none).
     want(
         "FENCE_ENABLE",
-        &|v| v != 0.0,
-        "1: fls fly lands on its own when the estimate leaves the flight's box, but sets no fence on the \
-         flight controller, whose fence alone bounds a fly-away the estimate does not show",
+        &|_| true,
+        "any: fls fly sets FENCE_ENABLE 1 with a circle and ceiling from the flight's box (FENCE_TYPE 3, \
+         FENCE_ACTION 2 land, FENCE_MARGIN 0.2) for each flight and puts this value back after landing",
         Verdict::Warn,
     );
     // The companion link: SERIAL1 (the Pi 5's UART on the FLS, DESIGN §5).

@@ -89,6 +89,8 @@ pub struct FlyRecord {
     pub truth: TruthStats,
     /// The streams the link carried.
     pub link: crate::summary::LinkRecord,
+    /// The flight controller's fence set for the flight ([`crate::fc_fence`]).
+    pub fc_fence: Option<crate::fc_fence::FcFenceRecord>,
 }
 
 /// Writes one vehicle's `flight.csv` and `summary.json` into `dir` and returns the summary. The
@@ -134,6 +136,7 @@ pub fn write_flight_log(
         start_unix_s: record.start_unix_s,
         fc_params_set: record.tuning.changes.clone(),
         link: Some(record.link.clone()),
+        fc_fence: record.fc_fence.clone(),
     });
     let path = dir.join("summary.json");
     write_summary(&path, &summary)
@@ -374,6 +377,13 @@ impl Ending {
                 format!(
                     "fence failsafe: {}; {landed}",
                     report.error.as_deref().unwrap_or("the position estimate left the flight's box")
+                ),
+                report,
+            ),
+            Some(Failsafe::FlightController) => by_failsafe(
+                format!(
+                    "flight-controller failsafe: {}; {landed}",
+                    report.error.as_deref().unwrap_or("the flight controller left GUIDED on its own")
                 ),
                 report,
             ),

@@ -9,6 +9,8 @@
 //! - [`budget`]: the link budget: every stream in bytes on the wire, chosen to fit a serial link.
 //! - [`doctor`]: the preflight check of `fls doctor`: flight controller, ExternalNav parameters,
 //!   link budget, localizer record, battery, one pass/fail row each.
+//! - [`fc_fence`]: the flight controller's geofence (ArduCopter's circle and ceiling) from the
+//!   flight's box, set for a flight and put back after it.
 //! - [`link`]: MAVLink transports (`serial:`, `udpin:`, `udpout:`, `tcp:`), MAVLink 2 framing, `.tlog`.
 //! - [`mavlink_vehicle`]: [`MavlinkVehicle`](mavlink_vehicle::MavlinkVehicle), the
 //!   [`Vehicle`](fls_core::vehicle::Vehicle) implementation over a real link, and the ODOMETRY
@@ -36,6 +38,7 @@ pub mod budget;
 pub mod camera_source;
 pub mod doctor;
 pub mod error;
+pub mod fc_fence;
 pub mod fleet;
 pub mod flight_record;
 mod gate;

@@ -20,6 +20,7 @@ use fls_core::Trajectory;
 
 use crate::budget::LinkPlan;
 use crate::camera_source::{CameraStats, CameraStatsHandle};
+use crate::fc_fence::{breach_text, FcFence, FcFenceRecord};
 use crate::flight_record::{
     write_fleet_summary, write_flight_log, Ending, FleetMember, FlyRecord, LogFolder,
 };
@@ -65,6 +66,15 @@ pub enum Progress<'a> {
     Tuned {
         /// Which vehicle.
         fls: Option<usize>,
+        /// What was set, with the old values.
+        applied: &'a AppliedTuning,
+    },
+    /// The flight controller's geofence is set for this flight.
+    Fenced {
+        /// Which vehicle.
+        fls: Option<usize>,
+        /// The fence.
+        fence: &'a FcFence,
         /// What was set, with the old values.
         applied: &'a AppliedTuning,
     },
@@ -131,6 +141,9 @@ impl std::fmt::Display for Progress<'_> {
             }
             Progress::Tuned { fls, applied } => {
                 write!(f, "{}set for this flight: {}", who(fls), applied.describe())
+            }
+            Progress::Fenced { fls, fence, applied } => {
+                write!(f, "{}{} ({})", who(fls), fence.describe(), applied.describe())
             }
             Progress::Flying { passes, trajectory: Some(path), .. } => {
                 write!(f, "EKF healthy; flying {passes} pass(es) of {path}")
@@ -263,7 +276,8 @@ impl Sortie<'_> {
         vehicle
             .prepare_interruptible(self.interrupt)
             .map_err(|e| step(None, "preparing the flight controller", e))?;
-        let tuning = self.tune(&vehicle, None)?;
+        let fence = self.fence(&mut vehicle, &trajectory, None)?;
+        let tuning = self.tune(&vehicle, None).inspect_err(|_| self.restore_fence(&vehicle, &fence, None))?;
         (self.progress)(Progress::Flying {
             vehicles: 1,
             passes: self.mission.repeat,
@@ -279,14 +293,16 @@ impl Sortie<'_> {
             .with_observer(|row: &FlightRow| phases.report(self.progress, None, row))
             .fly(&mut vehicle, &trajectory);
         self.restore(&vehicle, &tuning, None);
-        let report = report.map_err(SortieError::Flying)?;
+        self.restore_fence(&vehicle, &fence, None);
+        let mut report = report.map_err(SortieError::Flying)?;
         let (texts, truth) = (vehicle.statustexts(), vehicle.truth_stats());
+        let fc_fence = fence_record(fence, &texts, &mut report);
         let closed = vehicle.close();
         if let Some(stats) = camera.map(|h| h.stats()) {
             (self.progress)(Progress::Camera { stats });
         }
-        let record =
-            FlyRecord { levers: self.levers.names(), tuning, start_unix_s, truth, link: link.record() };
+        let levers = self.levers.names();
+        let record = FlyRecord { levers, tuning, start_unix_s, truth, link: link.record(), fc_fence };
         let summary = self.log_flight(None, &self.log.dir, &report, &trajectory, &texts, &record)?;
         closed.map_err(|e| step(None, "closing the link", e))?;
         Ok(Ending::of_mission(&report, self.mission).judged(std::slice::from_ref(&summary)))
@@ -328,12 +344,20 @@ impl Sortie<'_> {
                 .map_err(|e| step(Some(i + 1), "preparing the flight controller", e))?;
         }
         let mut tunings = Vec::with_capacity(k);
-        for (i, v) in vehicles.iter().enumerate() {
-            match self.tune(v, Some(i + 1)) {
+        let mut fences = Vec::with_capacity(k);
+        for i in 0..k {
+            let set = self.fence(&mut vehicles[i], &trajectories[i], Some(i + 1)).and_then(|f| {
+                fences.push(f);
+                self.tune(&vehicles[i], Some(i + 1))
+            });
+            match set {
                 Ok(t) => tunings.push(t),
                 Err(e) => {
                     for (j, t) in tunings.iter().enumerate() {
                         self.restore(&vehicles[j], t, Some(j + 1));
+                    }
+                    for (j, f) in fences.iter().enumerate() {
+                        self.restore_fence(&vehicles[j], f, Some(j + 1));
                     }
                     return Err(e);
                 }
@@ -346,22 +370,26 @@ impl Sortie<'_> {
         let observer = |i: usize, row: &FlightRow| phases.report(self.progress, Some(i + 1), row);
         let report =
             fly_together(&mut vehicles, &trajectories, &mission, log_zero_s, self.interrupt, &observer);
-        for (i, (v, t)) in vehicles.iter().zip(&tunings).enumerate() {
+        for (i, ((v, t), f)) in vehicles.iter().zip(&tunings).zip(&fences).enumerate() {
             self.restore(v, t, Some(i + 1));
+            self.restore_fence(v, f, Some(i + 1));
         }
-        let report = report.map_err(SortieError::Flying)?;
+        let mut report = report.map_err(SortieError::Flying)?;
         let closing: Vec<_> =
             vehicles.into_iter().map(|v| (v.statustexts(), v.truth_stats(), v.close())).collect();
         let names = self.levers.names();
         let mut summaries = Vec::with_capacity(k);
-        for (i, ((r, t), tuning)) in report.reports.iter().zip(&trajectories).zip(tunings).enumerate() {
+        let reports = report.reports.iter_mut().zip(&trajectories).zip(tunings).zip(fences);
+        for (i, (((r, t), tuning), fence)) in reports.enumerate() {
             let (texts, truth, _) = &closing[i];
+            let fc_fence = fence_record(fence, texts, r);
             let record = FlyRecord {
                 levers: names.clone(),
                 tuning,
                 start_unix_s,
                 truth: *truth,
                 link: links[i].clone(),
+                fc_fence,
             };
             summaries.push(self.log_flight(Some(i + 1), &dirs[i], r, t, texts, &record)?);
         }
@@ -404,6 +432,37 @@ impl Sortie<'_> {
         Ok(applied)
     }
 
+    /// Sets the flight controller's geofence from the flight's box ([`FcFence::for_flight`], at
+    /// the vehicle's position now, on the ground) before arming, unless the mission says not to.
+    fn fence(
+        &self,
+        vehicle: &mut MavlinkVehicle,
+        trajectory: &Trajectory,
+        fls: Option<usize>,
+    ) -> Result<Option<(FcFence, AppliedTuning)>, SortieError> {
+        if !self.mission.fc_fence {
+            return Ok(None);
+        }
+        let what = "setting the flight controller's geofence (FENCE_*)";
+        let here = fls_core::vehicle::Vehicle::state(vehicle).map_err(|e| step(fls, what, e))?;
+        let fence = FcFence::for_flight(trajectory, &here.position_ned_m, self.mission);
+        let applied = AppliedTuning::apply(vehicle, &fence.params()).map_err(|e| step(fls, what, e))?;
+        (self.progress)(Progress::Fenced { fls, fence: &fence, applied: &applied });
+        Ok(Some((fence, applied)))
+    }
+
+    /// Puts the vehicle's `FENCE_*` values back after [`Sortie::fence`].
+    fn restore_fence(
+        &self,
+        vehicle: &MavlinkVehicle,
+        fence: &Option<(FcFence, AppliedTuning)>,
+        fls: Option<usize>,
+    ) {
+        if let Some((_, applied)) = fence {
+            self.restore(vehicle, applied, fls);
+        }
+    }
+
     /// Puts the parameters of [`Sortie::tune`] back, or says which to set by hand.
     fn restore(&self, vehicle: &MavlinkVehicle, tuning: &AppliedTuning, fls: Option<usize>) {
         if tuning.changes.is_empty() {
@@ -417,6 +476,22 @@ impl Sortie<'_> {
             }
         }
     }
+}
+
+/// The summary's record of the fence set; a flight the flight controller took over is told which
+/// breach did it, in the flight controller's words.
+fn fence_record(
+    fence: Option<(FcFence, AppliedTuning)>,
+    texts: &[String],
+    report: &mut MissionReport,
+) -> Option<FcFenceRecord> {
+    let (fence, applied) = fence?;
+    let breach = breach_text(texts);
+    if let (Some(crate::Failsafe::FlightController), Some(b)) = (report.failsafe, &breach) {
+        let said = report.error.take().unwrap_or_default();
+        report.error = Some(format!("{said}: its geofence (STATUSTEXT \"{b}\")"));
+    }
+    Some(FcFenceRecord { fence, set: applied.changes, breach })
 }
 
 fn step(fls: Option<usize>, step: impl Into<String>, source: MavlinkError) -> SortieError {

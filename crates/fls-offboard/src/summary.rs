@@ -186,6 +186,10 @@ pub struct FlownRecord {
     /// The streams the link carried (the link budget's choice, `crate::budget`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub link: Option<LinkRecord>,
+    /// The flight controller's geofence set for the flight and put back after it, with its breach
+    /// (`crate::fc_fence`); absent when none was set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fc_fence: Option<crate::fc_fence::FcFenceRecord>,
 }
 
 /// The link budget's choice for a flight, as its summary keeps it.

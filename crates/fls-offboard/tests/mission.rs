@@ -388,6 +388,7 @@ fn golden_n_summary_has_small_delta_traj() {
             old: 1.5,
             new: 2.0,
         }],
+        fc_fence: None,
         link: Some(fls_offboard::summary::LinkRecord {
             baud: Some(115_200),
             position: Some("VISION_POSITION_ESTIMATE".into()),

@@ -222,6 +222,8 @@ fn gains_on(firmware: Option<&str>, names: [&str; 3]) {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .filter(|e: &serde_json::Value| e["event"] == "param_set")
+        // The geofence's FENCE_* are set and put back too (fc_fence.rs tests them).
+        .filter(|e| !e["name"].as_str().unwrap().starts_with("FENCE_"))
         .collect();
     let seen: Vec<(String, f64, String)> = events
         .iter()

@@ -73,6 +73,14 @@ pub struct MissionConfig {
     /// the takeoff spot, grown by this margin, m; an estimate outside it lands the vehicle
     /// (failsafe `fence`). Default 0.5.
     pub fence_margin_m: f64,
+    /// `fls fly` also sets the flight controller's geofence from the same box before arming
+    /// (`crate::fc_fence`: circle and ceiling, land on a breach) and puts the vehicle's values back
+    /// after landing. Default `true`; the in-process simulator has no such fence.
+    pub fc_fence: bool,
+    /// The flight controller's circle radius instead of the box's farthest corner, m: only for
+    /// tests that make the flight controller's fence act before fls's own box does (no flag sets
+    /// it; `FENCE_MARGIN` then at most half of it). Default `None`.
+    pub fc_fence_radius_m: Option<f64>,
     /// The tracking levers: a dark rehearsal pass and a per-axis lead (crate::tracking). Default
     /// none (the paper's mission).
     pub tracking: TrackingConfig,
@@ -113,6 +121,8 @@ impl Default for MissionConfig {
             source_follow_m: 0.5,
             source_follow_s: 0.75,
             fence_margin_m: 0.5,
+            fc_fence: true,
+            fc_fence_radius_m: None,
             tracking: TrackingConfig::default(),
             start_at_s: None,
             last_pass_return: false,
@@ -227,6 +237,9 @@ impl MissionConfig {
         )?;
         check(pos(self.takeoff_timeout_s), "takeoff_timeout_s", self.takeoff_timeout_s, "must be positive")?;
         check(pos(self.fence_margin_m), "fence_margin_m", self.fence_margin_m, "must be positive")?;
+        if let Some(r) = self.fc_fence_radius_m {
+            check(pos(r), "fc_fence_radius_m", r, "must be positive")?;
+        }
         check(pos(self.source_rise_s), "source_rise_s", self.source_rise_s, "must be positive")?;
         check(pos(self.source_rise_m), "source_rise_m", self.source_rise_m, "must be positive")?;
         check(pos(self.source_follow_m), "source_follow_m", self.source_follow_m, "must be positive")?;

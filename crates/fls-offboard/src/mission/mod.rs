@@ -24,7 +24,7 @@ use std::sync::Arc;
 
 use fls_core::flight_log::{FlightRow, Phase};
 use fls_core::frames::{letter_from_ned, ned_from_letter, ned_velocity_from_letter};
-use fls_core::vehicle::{LedCommand, NedSetpoint, Vehicle, VehicleState};
+use fls_core::vehicle::{FlightMode, LedCommand, NedSetpoint, Vehicle, VehicleState};
 use fls_core::{SegmentState, Trajectory};
 use nalgebra::{Point3, Vector3};
 
@@ -175,6 +175,7 @@ impl<'o> MissionRunner<'o> {
             source_stale_since: None,
             fence: None,
             fence_breach: None,
+            fc_mode_change: None,
         };
         let mut failsafe = None;
         let mut error = None;
@@ -194,6 +195,9 @@ impl<'o> MissionRunner<'o> {
         }
         if failsafe == Some(Failsafe::Fence) {
             error = error.or(flight.fence_breach.take());
+        }
+        if failsafe == Some(Failsafe::FlightController) {
+            error = error.or(flight.fc_mode_change.take());
         }
         if failsafe == Some(Failsafe::PositionSource) {
             // Land on the flight controller's own estimate, not on the lying source.
@@ -350,6 +354,8 @@ struct Flight<'a, 'o, V: Vehicle> {
     fence: Option<FlightBox>,
     /// Where the estimate left it.
     fence_breach: Option<String>,
+    /// What the flight controller did on its own ([`Failsafe::FlightController`]).
+    fc_mode_change: Option<String>,
     vehicle: &'a mut V,
     cfg: &'a MissionConfig,
     interrupt: Option<&'a AtomicBool>,
@@ -466,6 +472,13 @@ impl<V: Vehicle> Flight<'_, '_, V> {
         match state.position_estimate_age_s {
             Some(age) if age <= self.cfg.localization_timeout_s => {}
             _ => return Err(Stop::Failsafe(Failsafe::Localization)),
+        }
+        if state.armed && matches!(state.mode, FlightMode::Land | FlightMode::Other(_)) {
+            self.fc_mode_change = Some(format!(
+                "the flight controller switched to {} on its own in the air (its geofence or another of its failsafes)",
+                state.mode.name()
+            ));
+            return Err(Stop::Failsafe(Failsafe::FlightController));
         }
         if let Some(fence) = &self.fence {
             let est = letter_from_ned(&state.position_ned_m, self.alt());

@@ -35,11 +35,15 @@ pub enum Failsafe {
     /// The estimate left the flight's box (the trajectory, the hover point and the column down to
     /// the takeoff spot) grown by `fence_margin_m`.
     Fence,
+    /// The flight controller left GUIDED for LAND (or another mode) on its own in the air: its
+    /// geofence or another of its failsafes took the flight (ArduCopter/fence.cpp `fence_check`).
+    FlightController,
 }
 
 impl Failsafe {
     /// The reason as written in `summary.json`: `battery`, `localization`, `interrupt`,
-    /// `arm_failed`, `takeoff_timeout`, `land_timeout`, `link`, `late_start`, `position_source`, `fence`.
+    /// `arm_failed`, `takeoff_timeout`, `land_timeout`, `link`, `late_start`, `position_source`, `fence`,
+    /// `flight_controller`.
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Battery => "battery",
@@ -52,6 +56,7 @@ impl Failsafe {
             Self::LateStart => "late_start",
             Self::PositionSource => "position_source",
             Self::Fence => "fence",
+            Self::FlightController => "flight_controller",
         }
     }
 }
