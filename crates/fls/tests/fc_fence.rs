@@ -125,7 +125,7 @@ fn fls_fly_sets_the_fence_from_the_drawing_and_puts_the_vehicles_values_back() {
     }
     // The simulated ArduCopter armed with the fence on and was given its own values after the disarm.
     let ev = events(dir.path());
-    let at = |pred: &dyn Fn(&serde_json::Value) -> bool| ev.iter().position(|e| pred(e));
+    let at = |pred: &dyn Fn(&serde_json::Value) -> bool| ev.iter().position(pred);
     let enabled =
         at(&|e| e["event"] == "param_set" && e["name"] == "FENCE_ENABLE" && e["value"] == 1.0).unwrap();
     let armed = at(&|e| e["event"] == "armed").unwrap();

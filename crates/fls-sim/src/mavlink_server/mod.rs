@@ -37,6 +37,9 @@
 //! - The virtual localizer: the built-in truth-plus-noise source's output is written as the
 //!   reference's shared-memory record (DESIGN §3) with `fls_core::frames::localizer_record_from_ned`,
 //!   so `fls fly --position-source shm` forwards it — the real drone's data path.
+//! - The geofence as ArduCopter's (`crate::flight_controller::fence`, `serve/fence.rs`): the circle
+//!   around the arming home and the ceiling, checked at 25 Hz; a breach says "<fences> breached"
+//!   and lands; an arming request the fence's pre-arm check refuses gets AC_Fence's message.
 //! - The event log (`events.jsonl`, [`ServerConfig::events_path`]): client connections, commands and
 //!   their results, mode changes, arming, origin and home, failsafes, STATUSTEXTs, warnings.
 //!
