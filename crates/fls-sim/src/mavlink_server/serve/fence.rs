@@ -64,6 +64,9 @@ impl Serve {
         let rel = st.position_ned_m - home;
         let action = if settings.action == FENCE_ACTION_REPORT_ONLY {
             "report"
+        } else if st.mode == FlightMode::Land {
+            // ArduCopter's set_mode to the mode it is in changes nothing.
+            "landing already"
         } else if st.landed {
             let _ = self.vehicle.set_mode(FlightMode::Disarmed);
             "disarm"
