@@ -202,3 +202,33 @@ fn a_flight_that_leaves_the_flight_controllers_fence_is_landed_by_it_and_the_sum
     assert!(heard.contains("parameters put back"), "{heard}");
     assert_eq!(fence_params(port)[0], ("FENCE_ENABLE".to_string(), 0.0));
 }
+
+#[test]
+fn sim_serve_refuses_to_arm_with_the_drones_fence_margin_around_a_letter_sized_circle() {
+    // What fls must avoid: the drone's FENCE_MARGIN 2 m with a 1 m circle fails ArduCopter's
+    // pre-arm check (AC_Fence.cpp `pre_arm_check_circle`), hence FENCE_MARGIN 0.2 for the flight.
+    let dir = tempfile::tempdir().unwrap();
+    let (_sim, port) = serve(dir.path());
+    let address = Address::parse(&format!("tcp:127.0.0.1:{port}")).unwrap();
+    let mut v =
+        MavlinkVehicle::connect(&address, LinkConfig::default(), None, Box::new(LogLed::default()), None)
+            .unwrap();
+    v.prepare_interruptible(&AtomicBool::new(false)).unwrap();
+    let set = [("FENCE_RADIUS", 1.0), ("FENCE_TYPE", 3.0), ("FENCE_ENABLE", 1.0)];
+    fls_offboard::mavlink_vehicle::AppliedTuning::apply(&v, &set).unwrap();
+    use fls_core::vehicle::{FlightMode, Vehicle};
+    v.set_mode(FlightMode::Guided).unwrap();
+    assert!(v.arm().is_err(), "armed with FENCE_MARGIN 2 > FENCE_RADIUS 1");
+    std::thread::sleep(Duration::from_millis(300));
+    let texts = v.statustexts();
+    // 53 characters: a STATUSTEXT holds 50 (ArduPilot's check_failed formats into 50 + 1 and cuts
+    // the rest; sim serve sends the rest as a second chunk).
+    assert!(
+        texts.iter().any(|t| t.starts_with("Arm: Circle FENCE_MARGIN is greater than FENCE_RAD")),
+        "{texts:?}"
+    );
+    // With the margin fls sets, it arms.
+    v.set_param("FENCE_MARGIN", 0.2, 3.0).unwrap();
+    assert!(v.arm().is_ok(), "{:?}", v.statustexts());
+    let _ = v.close();
+}
