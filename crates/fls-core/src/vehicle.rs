@@ -4,6 +4,12 @@
 //! implements it over a real connection (waiting sleeps on a monotonic clock). Positions and
 //! velocities here are in the vehicle frame (`LOCAL_NED`, DESIGN §2); the runner converts.
 
+/// What a simulated vehicle says (a STATUSTEXT from `fls sim serve`) when its simulation fell behind
+/// the wall clock (followed by "the wall clock by … ms"); `fls fly` counts these into its summary
+/// (`simulator_fell_behind`). Short enough to arrive whole in the first 50-character STATUSTEXT
+/// behind sim serve's "fls sim: WARNING: ".
+pub const SIMULATOR_FELL_BEHIND: &str = "simulator fell behind";
+
 use nalgebra::{Point3, Vector3};
 
 /// The EKF origin (latitude, longitude in degrees, altitude in m) that `fls fly` gives a flight

@@ -117,6 +117,8 @@ pub fn write_flight_log(
     };
     let mut summary = summarize(report, trajectory, &context);
     summary.trajectory_window_s = trajectory_window_s(rows);
+    let behind = statustexts.iter().filter(|t| t.contains(fls_core::vehicle::SIMULATOR_FELL_BEHIND)).count();
+    summary.simulator_fell_behind = (behind > 0).then(|| u32::try_from(behind).unwrap_or(u32::MAX));
     let true_positions = record.truth.reads > 0;
     let (delta_traj_estimate_mm, delta_traj_estimate_lit_mm) = if true_positions {
         let estimates: Vec<FlightRow> = rows

@@ -152,6 +152,11 @@ pub struct RunSummary {
     /// The text flown as one drawing (`--text`); absent for letters and shapes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub text: Option<String>,
+    /// How often the endpoint's simulator said it fell behind the wall clock during the flight
+    /// (`fls sim serve`'s "fell behind" warning, at most one a second): such a flight measures the
+    /// machine as well as the drone. Absent when it never did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulator_fell_behind: Option<u32>,
     /// The first and last log time of phase `trajectory`, s: the window of the paper form, which
     /// `fls metric` takes to measure a `vicon.json` beside the log ([`trajectory_window_s`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -368,6 +373,7 @@ pub fn summarize(report: &MissionReport, trajectory: &Trajectory, context: &RunC
         led_fragments: report.led_fragments.clone(),
         legibility: None,
         text: None,
+        simulator_fell_behind: None,
         trajectory_window_s: None,
         flown: None,
     }

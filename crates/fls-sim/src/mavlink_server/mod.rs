@@ -446,7 +446,8 @@ impl MavlinkServer {
             state.step(&rx)?;
             std::thread::sleep(Duration::from_micros(500));
         }
-        state.event("stop", serde_json::json!({}));
+        let pace = state.pace;
+        state.event("stop", serde_json::json!({ "overruns": pace.overruns, "worst_behind_s": pace.worst_s }));
         state.write_vicon()?;
         state.event_error.take().map_or(Ok(()), Err)
     }

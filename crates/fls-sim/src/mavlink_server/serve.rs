@@ -49,6 +49,8 @@ pub(super) struct Serve {
     next_blackout_write_s: f64,
     vicon: Vec<ViconFrame>,
     next_vicon_s: f64,
+    /// How the simulation keeps up with the wall clock (stalls, a loaded CPU).
+    pub(super) pace: Pace,
     next_vicon_write_s: f64,
     battery_warned: bool,
     /// Energy drawn from the pack since start, Wh (BATTERY_STATUS `energy_consumed`).
@@ -107,6 +109,7 @@ impl Serve {
             next_blackout_write_s: 0.0,
             vicon: Vec::new(),
             next_vicon_s: 0.0,
+            pace: Pace::default(),
             next_vicon_write_s: 1.0,
             battery_warned: false,
             consumed_wh: 0.0,
@@ -226,6 +229,14 @@ impl Serve {
             }
         }
         let now = self.now_s();
+        if let Some(text) = self.pace.step(now) {
+            self.event(
+                "overrun",
+                serde_json::json!({ "behind_s": self.pace.last_gap_s, "overruns": self.pace.overruns }),
+            );
+            self.warn(&text);
+        }
+        // The physics catches up in its fixed steps, never one large one.
         self.vehicle.run_until(now);
         self.localizer_output(now)?;
         self.telemetry(now);
@@ -764,4 +775,66 @@ fn served_params(config: &ServerConfig) -> (Vec<(String, f64)>, Vec<String>, Vec
 fn param_name(id: &[u8]) -> String {
     let end = id.iter().position(|&b| b == 0).unwrap_or(id.len());
     String::from_utf8_lossy(&id[..end]).into_owned()
+}
+
+/// A gap between two steps of the serving loop beyond which the simulator has fallen behind the
+/// wall clock, s: the loop runs every 0.5 ms, the flight controller's loop every 2.5 ms, a
+/// setpoint every 33 ms; 50 ms without a step is a stall (a stopped process, a starved CPU) that
+/// the client sees as silence and the physics as a jump it then catches up with in fixed steps.
+pub const OVERRUN_S: f64 = 0.05;
+
+/// How far the serving loop has fallen behind the wall clock.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(super) struct Pace {
+    last_s: Option<f64>,
+    /// Steps that came more than [`OVERRUN_S`] after the previous one.
+    pub(super) overruns: u32,
+    /// The longest such gap, s.
+    pub(super) worst_s: f64,
+    /// The last such gap, s.
+    pub(super) last_gap_s: f64,
+    last_warned_s: Option<f64>,
+}
+
+impl Pace {
+    /// Takes the loop's step at wall time `now_s`; the warning to give when it came late (at most
+    /// one a second, with the count since the last).
+    pub(super) fn step(&mut self, now_s: f64) -> Option<String> {
+        let gap = now_s - self.last_s.replace(now_s)?;
+        if gap <= OVERRUN_S {
+            return None;
+        }
+        self.overruns += 1;
+        self.last_gap_s = gap;
+        self.worst_s = self.worst_s.max(gap);
+        if self.last_warned_s.is_some_and(|t| now_s - t < 1.0) {
+            return None;
+        }
+        self.last_warned_s = Some(now_s);
+        Some(format!(
+            "{} the wall clock by {:.0} ms (overrun {} so far, worst {:.0} ms): a stall or a loaded CPU; physics caught up in fixed steps",
+            fls_core::vehicle::SIMULATOR_FELL_BEHIND,
+            gap * 1e3,
+            self.overruns,
+            self.worst_s * 1e3
+        ))
+    }
+}
+
+#[cfg(test)]
+mod pace_tests {
+    use super::*;
+
+    #[test]
+    fn a_stall_is_counted_and_warned_at_most_once_a_second() {
+        let mut p = Pace::default();
+        assert_eq!(p.step(0.0), None);
+        assert_eq!(p.step(0.0005), None);
+        let w = p.step(0.4005).unwrap();
+        assert!(w.contains("fell behind") && w.contains("400 ms"), "{w}");
+        // Another late step within the second is counted, not warned again.
+        assert_eq!(p.step(0.5), None);
+        assert_eq!((p.overruns, (p.worst_s * 1e3).round()), (2, 400.0));
+        assert!(p.step(2.0).is_some());
+    }
 }
