@@ -1,13 +1,15 @@
 //! Trains the legibility network and writes `model/legibility.json`.
 //!
 //! ```text
-//! cargo run --release -p fls-legibility --example train -- [--per-class 400] [--epochs 20] [--hidden 64] [--seed 7] [--out PATH]
+//! cargo run --release -p fls-legibility --example train -- [--per-class 400] [--epochs 20] [--hidden 128] [--seed 7] [--out PATH]
 //! ```
 //!
-//! Samples: for each of A–Z and 0–9, `per-class` synthetic long exposures of its templates
+//! Samples: for each class (A–Z, 0–9 and the 19 lower-case letters with shapes of their own;
+//! `fls_legibility::templates`), `per-class` synthetic long exposures of its templates
 //! (`fls_legibility::synth`, spoilt at random: wobble, passes, rotation, stretch, width, glow, blur,
 //! noise), a tenth of them clean; as many `none` pictures. A held-out set drawn with another seed is
-//! scored at the end. Takes about two minutes on one core.
+//! scored at the end. Deterministic: the same command writes the same file byte for byte. Takes
+//! four to seven minutes on one core.
 #![allow(clippy::expect_used)]
 
 use fls_legibility::model::{argmax, Model, TrainOptions};
@@ -51,7 +53,7 @@ fn main() {
     };
     let per_class: usize = get("--per-class", "400").parse().expect("--per-class is a count");
     let epochs: usize = get("--epochs", "20").parse().expect("--epochs is a count");
-    let hidden: usize = get("--hidden", "64").parse().expect("--hidden is a count");
+    let hidden: usize = get("--hidden", "128").parse().expect("--hidden is a count");
     let seed: u64 = get("--seed", "7").parse().expect("--seed is an integer");
     let out = get("--out", concat!(env!("CARGO_MANIFEST_DIR"), "/model/legibility.json"));
     let t0 = std::time::Instant::now();

@@ -3,7 +3,9 @@
 //! A picture (PNG or JPEG, any size, light on dark) goes through three steps:
 //! [`glyph::extract`] finds the light and scales it into a small square (or says there is none),
 //! [`features::features`] describes its strokes' directions and places, and a small trained network
-//! ([`model::Model`]) gives a probability for each of A–Z, 0–9 and `none`. The network shipped in
+//! ([`model::Model`]) gives a probability for each class: A–Z, 0–9, the lower-case letters with
+//! shapes of their own, and `none` (a lower-case c o s v w x z is read as its capital's class:
+//! one glyph has no size to tell them apart; [`templates`]). The network shipped in
 //! `model/legibility.json` was trained by `examples/train.rs` on [`synth`] pictures of
 //! [`templates`] — never on `fls-render`'s pictures — and is loaded, checked and used by
 //! [`Recognizer::builtin`].
@@ -41,7 +43,7 @@ const BUILTIN_MODEL: &str = include_str!("../model/legibility.json");
 /// One reading of a character.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Candidate {
-    /// `"A"`…`"Z"`, `"0"`…`"9"` or `"none"`.
+    /// `"A"`…`"Z"`, `"0"`…`"9"`, a lower-case letter or `"none"`.
     pub char: String,
     /// Its probability, 0…1.
     pub score: f64,
@@ -88,11 +90,16 @@ fn floor_score(p: f64) -> f64 {
     (p * 1e4).floor() / 1e4
 }
 
+/// The class name `c` is read as: `none`, a character's class ([`templates::class_of`]: `c` is
+/// read as `C`, `a` as `a`), or `c` itself when it is neither.
 fn normalise(c: &str) -> String {
     if c.eq_ignore_ascii_case(NONE) {
-        NONE.into()
-    } else {
-        c.to_ascii_uppercase()
+        return NONE.into();
+    }
+    let mut chars = c.chars();
+    match (chars.next(), chars.next()) {
+        (Some(ch), None) => templates::class_of(ch).map_or_else(|| c.to_string(), |k| k.to_string()),
+        _ => c.to_string(),
     }
 }
 

@@ -1,7 +1,7 @@
 //! The classifier: a small neural network (features → one hidden ReLU layer → class scores →
 //! softmax), its file format and its training.
 //!
-//! Written by hand rather than with candle or burn: the network is two dense layers (≈ 30 k
+//! Written by hand rather than with candle or burn: the network is two dense layers (≈ 66 k
 //! weights) trained by plain mini-batch SGD, which is a hundred lines here, while either framework
 //! adds minutes of compilation to every CI run of a workspace whose CI is near its time budget.
 //!
@@ -80,7 +80,7 @@ pub struct Model {
     pub version: u32,
     /// Length of the feature vectors it reads.
     pub feature_dim: usize,
-    /// Class names, in output order (`"A"`…`"Z"`, `"0"`…`"9"`, `"none"`).
+    /// Class names, in output order (`"A"`…`"Z"`, `"0"`…`"9"`, the lower-case shapes, `"none"`).
     pub classes: Vec<String>,
     /// Per feature: the training mean (subtracted)…
     pub mean: Vec<f32>,
@@ -104,7 +104,7 @@ fn one() -> f32 {
 /// How to train.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainOptions {
-    /// Hidden units.
+    /// Hidden units (default 128).
     pub hidden: usize,
     /// Passes over the samples.
     pub epochs: usize,
@@ -121,7 +121,7 @@ pub struct TrainOptions {
 impl Default for TrainOptions {
     fn default() -> Self {
         TrainOptions {
-            hidden: 64,
+            hidden: 128,
             epochs: 20,
             batch: 32,
             learning_rate: 0.05,

@@ -200,8 +200,8 @@ pub fn render_none<R: Rng>(rng: &mut R) -> Gray {
     render(&strokes, Spoil { amount: 1.0 }, rng)
 }
 
-/// Labelled feature vectors for training: for each character of [`templates::alphabet`],
-/// `per_class` pictures of its templates (chosen at random) spoilt by an amount drawn from `range`
+/// Labelled feature vectors for training: for each class of [`templates::alphabet`],
+/// `per_class` pictures of its templates (chosen at random among the forms read as it) spoilt by an amount drawn from `range`
 /// (every `clean_every`-th one clean, when given), then as many `none` pictures (class index =
 /// the alphabet's length). Pictures in which no light is found are left out. Deterministic for a
 /// given `seed`.
@@ -222,7 +222,8 @@ pub fn training_set(
         }
     };
     for (class, c) in alphabet.iter().enumerate() {
-        let forms: Vec<_> = all.iter().filter(|t| t.label == *c).collect();
+        // A class's forms: every template read as it (C: the paper's C and futural's c).
+        let forms: Vec<_> = all.iter().filter(|t| t.class() == Some(*c)).collect();
         for made in 0..per_class {
             let t = forms[rng.gen_range(0..forms.len())];
             let clean = clean_every.is_some_and(|k| made % k.max(1) == 0);

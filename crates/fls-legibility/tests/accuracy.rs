@@ -1,9 +1,12 @@
-//! The recogniser's accuracy with stated thresholds (issue 15), on pictures it was not trained on:
-//! `fls-render`'s clean long exposures of the 26 planned letters (≥ 25 of 26 read right), and
-//! freshly spoilt synthetic pictures from a seed the training never used (≥ 90 % right).
+//! The recogniser's accuracy with stated thresholds (issues 15 and 29), on pictures it was not
+//! trained on: `fls-render`'s clean long exposures of the 26 planned letters (≥ 25 of 26 read
+//! right) and of futural's a–z and 0–9 planned alone as `fls plan --text` does (≥ 35 of 36 read as
+//! their class), and freshly spoilt synthetic pictures from a seed the training never used (≥ 90 %
+//! right over all, and per kind at least what the network read before it learnt lower case).
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use fls_legibility::synth::{self, Spoil};
+use fls_legibility::templates::Source;
 use fls_legibility::{glyph::Gray, templates, Recognizer, NONE};
 use fls_mopl::{letters, plan_shape, PlannerSettings};
 use rand::SeedableRng;
@@ -31,21 +34,61 @@ fn clean_renders_of_the_26_planned_letters_read_right() {
 }
 
 #[test]
+fn futurals_lower_case_and_digits_planned_alone_read_as_their_class() {
+    // A glyph alone has no size: c counts when read as its class C, futural's 0 (the paper's O's
+    // shape) when read as O (docs/notes/legibility.md).
+    let r = Recognizer::builtin().unwrap();
+    let layout = fls_mopl::text::TextLayout { height_m: 0.6, capital_width_m: 0.4, spacing_m: 0.0 };
+    let mut wrong = Vec::new();
+    for c in ('a'..='z').chain('0'..='9') {
+        let t = fls_mopl::text::layout(&c.to_string(), fls_mopl::text::Font::futural(), &layout).unwrap();
+        let plan = plan_shape(&t.shape, &PlannerSettings::default()).unwrap();
+        let light = fls_render::exposure::trajectory_light(&plan.trajectory);
+        let exposure =
+            fls_render::exposure::long_exposure(&light, &fls_render::LongExposureOptions::default()).unwrap();
+        let top = r.read_gray(&Gray::from_pixmap(&exposure.pixmap)).top().to_string();
+        let class = if c == '0' { 'O' } else { templates::class_of(c).unwrap() };
+        if top != class.to_string() {
+            wrong.push(format!("{c}->{top}"));
+        }
+    }
+    assert!(wrong.len() <= 1, "misses {wrong:?}");
+}
+
+#[test]
 fn spoilt_pictures_from_an_unseen_seed_read_right_nine_times_in_ten() {
     let r = Recognizer::builtin().unwrap();
     let all = templates::all();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(987_654);
-    let (mut right, mut n) = (0, 0);
+    // Per kind: right, pictures.
+    let mut kinds = std::collections::BTreeMap::<&str, (usize, usize)>::new();
     for t in &all {
+        let kind = match (t.source, t.label.is_ascii_digit()) {
+            (Source::Paper, _) => "A–Z",
+            (Source::Hand, _) => "0–9 written here",
+            (Source::Font, true) => "0–9 futural",
+            (Source::Font, false) => "a–z futural",
+        };
         for k in 0..4 {
             let g = synth::render(&t.strokes, Spoil { amount: 0.5 + 0.15 * k as f64 }, &mut rng);
-            n += 1;
-            if r.read_gray(&g).top() == t.label.to_string() {
-                right += 1;
+            let entry = kinds.entry(kind).or_default();
+            entry.1 += 1;
+            if r.read_gray(&g).top() == t.class().unwrap().to_string() {
+                entry.0 += 1;
             }
         }
     }
+    let (right, n) = kinds.values().fold((0, 0), |(a, b), (r, n)| (a + r, b + n));
     assert!(right as f64 >= 0.9 * n as f64, "{right}/{n} right");
+    // The network that read A–Z and 0–9 only (before issue 29: the model file of commit 02eadc1,
+    // loaded in this test's place) read these very pictures' capitals 206/208 and written digits
+    // 80/80 right: learning lower case must not read fewer.
+    let least =
+        [("A–Z", 206.0 / 208.0), ("0–9 written here", 1.0), ("0–9 futural", 0.95), ("a–z futural", 0.95)];
+    for (kind, least) in least {
+        let (right, n) = kinds[kind];
+        assert!(right as f64 >= least * n as f64, "{kind}: {right}/{n} right");
+    }
 }
 
 #[test]
