@@ -128,13 +128,38 @@ pub enum NoInk {
 }
 
 /// Brightness statistics of a (blurred) picture.
-struct Levels {
-    background: f32,
-    noise: f32,
-    light: f32,
+pub(crate) struct Levels {
+    /// The median brightness.
+    pub background: f32,
+    /// The median absolute deviation from it, scaled to a Gaussian σ.
+    pub noise: f32,
+    /// The 99.9th percentile.
+    pub light: f32,
 }
 
-fn levels(data: &[f32]) -> Levels {
+impl Levels {
+    /// Whether the light stands clear of the background and its noise (else: no character).
+    pub fn has_light(&self) -> bool {
+        let contrast = self.light - self.background;
+        contrast >= 0.08 && contrast >= 10.0 * self.noise
+    }
+
+    /// The brightness `share` of the way from the background to the light.
+    pub fn level(&self, share: f32) -> f32 {
+        self.background + share * (self.light - self.background)
+    }
+}
+
+/// A picture reduced to at most `long_side_px` on its long side and blurred
+/// lightly (two 3 × 3 box passes), with the reduction factor.
+pub(crate) fn working_copy(gray: &Gray, long_side_px: usize) -> (Gray, usize) {
+    let factor = gray.width.max(gray.height).div_ceil(long_side_px).max(1);
+    let mut work = gray.downscaled(factor);
+    work.box_blur(1, 2);
+    (work, factor)
+}
+
+pub(crate) fn levels(data: &[f32]) -> Levels {
     const BINS: usize = 1024;
     let mut hist = [0u32; BINS];
     for &v in data {
@@ -164,15 +189,12 @@ fn levels(data: &[f32]) -> Levels {
 
 /// Finds the light in `gray` and turns it into a glyph, or says why there is none.
 pub fn extract(gray: &Gray) -> Result<Glyph, NoInk> {
-    let factor = gray.width.max(gray.height).div_ceil(WORK_SIDE_PX).max(1);
-    let mut work = gray.downscaled(factor);
-    work.box_blur(1, 2);
+    let (work, _) = working_copy(gray, WORK_SIDE_PX);
     let lv = levels(&work.data);
-    let contrast = lv.light - lv.background;
-    if contrast < 0.08 || contrast < 10.0 * lv.noise {
+    if !lv.has_light() {
         return Err(NoInk::NoLight);
     }
-    let threshold = lv.background + 0.25 * contrast;
+    let threshold = lv.level(0.25);
     let mask: Vec<bool> = work.data.iter().map(|&v| v > threshold).collect();
     let keep = significant_ink(&mask, work.width, work.height);
     let (w, h) = (work.width, work.height);
@@ -219,6 +241,15 @@ pub fn extract(gray: &Gray) -> Result<Glyph, NoInk> {
 
 /// The ink pixels that belong to 8-connected pieces of at least 3 % of the largest piece's area.
 fn significant_ink(mask: &[bool], w: usize, h: usize) -> Vec<bool> {
+    let (label, areas) = components(mask, w, h);
+    let largest = areas.iter().copied().max().unwrap_or(0);
+    let min_area = ((largest as f64 * 0.03).ceil() as usize).max(4);
+    label.iter().map(|&l| l != 0 && areas[l as usize] >= min_area).collect()
+}
+
+/// The 8-connected pieces of `mask` (`w` × `h`, row-major): each pixel's piece (0: not ink;
+/// pieces numbered from 1 in reading order) and each piece's area in pixels (index 0 unused).
+pub(crate) fn components(mask: &[bool], w: usize, h: usize) -> (Vec<u32>, Vec<usize>) {
     let mut label = vec![0u32; w * h];
     let mut areas: Vec<usize> = vec![0];
     let mut stack = Vec::new();
@@ -249,9 +280,7 @@ fn significant_ink(mask: &[bool], w: usize, h: usize) -> Vec<bool> {
         }
         areas.push(area);
     }
-    let largest = areas.iter().copied().max().unwrap_or(0);
-    let min_area = ((largest as f64 * 0.03).ceil() as usize).max(4);
-    label.iter().map(|&l| l != 0 && areas[l as usize] >= min_area).collect()
+    (label, areas)
 }
 
 #[cfg(test)]

@@ -10,11 +10,16 @@
 //! [`templates`] — never on `fls-render`'s pictures — and is loaded, checked and used by
 //! [`Recognizer::builtin`].
 //!
+//! [`word`] reads a picture as a row of characters (`fls legibility --word`): it cuts the row into
+//! glyphs, reads each with the one-glyph reader, and tells the case of c o s v w x z (and `g` from
+//! `9`) from the glyphs' heights against the row's baseline and capital height.
+//!
 //! ```
 //! let recognizer = fls_legibility::Recognizer::builtin().unwrap();
 //! let blank = image::DynamicImage::new_luma8(64, 48);
 //! let reading = recognizer.read(&blank, "blank").unwrap();
 //! assert_eq!(reading.candidates[0].char, "none");
+//! assert_eq!(recognizer.read_word(&blank, "blank").unwrap().text, "");
 //! ```
 //!
 //! Prints nothing and touches no files except the pictures it is asked to read.
@@ -26,6 +31,7 @@ pub mod glyph;
 pub mod model;
 pub mod synth;
 pub mod templates;
+pub mod word;
 
 use std::path::Path;
 
@@ -33,6 +39,7 @@ use serde::{Deserialize, Serialize};
 
 pub use error::LegibilityError;
 pub use model::Model;
+pub use word::{WordGlyph, WordReading};
 
 /// The `char` of the candidate that says the picture holds no character.
 pub const NONE: &str = "none";
@@ -83,6 +90,28 @@ impl Reading {
     pub fn top(&self) -> &str {
         self.candidates.first().map_or(NONE, |c| c.char.as_str())
     }
+}
+
+/// A picture file decoded (PNG or JPEG, the format guessed from its bytes).
+fn decode_file(path: &Path) -> Result<image::DynamicImage, LegibilityError> {
+    let what = path.display().to_string();
+    image::ImageReader::open(path)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| LegibilityError::Image { path: what.clone(), message: e.to_string() })?
+        .decode()
+        .map_err(|e| LegibilityError::Image { path: what, message: e.to_string() })
+}
+
+/// Refuses a picture too small to hold a character (under 16 × 16 pixels).
+fn check_size(img: &image::DynamicImage, what: &str) -> Result<(), LegibilityError> {
+    if img.width() < 16 || img.height() < 16 {
+        return Err(LegibilityError::TooSmall {
+            what: what.into(),
+            width: img.width(),
+            height: img.height(),
+        });
+    }
+    Ok(())
 }
 
 /// A score as printed: floored to 4 decimals, so printed scores never sum to more than 1.
@@ -140,13 +169,8 @@ impl Recognizer {
 
     /// Reads a picture file (PNG or JPEG).
     pub fn read_file(&self, path: &Path) -> Result<Reading, LegibilityError> {
-        let what = path.display().to_string();
-        let img = image::ImageReader::open(path)
-            .and_then(|r| r.with_guessed_format())
-            .map_err(|e| LegibilityError::Image { path: what.clone(), message: e.to_string() })?
-            .decode()
-            .map_err(|e| LegibilityError::Image { path: what.clone(), message: e.to_string() })?;
-        self.read(&img, &what)
+        let img = decode_file(path)?;
+        self.read(&img, &path.display().to_string())
     }
 
     /// Reads an encoded picture held in memory; `what` names it in errors.
@@ -158,13 +182,7 @@ impl Recognizer {
 
     /// Reads a decoded picture; `what` names it in errors.
     pub fn read(&self, img: &image::DynamicImage, what: &str) -> Result<Reading, LegibilityError> {
-        if img.width() < 16 || img.height() < 16 {
-            return Err(LegibilityError::TooSmall {
-                what: what.into(),
-                width: img.width(),
-                height: img.height(),
-            });
-        }
+        check_size(img, what)?;
         Ok(self.read_gray(&glyph::Gray::from_image(img)))
     }
 
