@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use fls_core::flight_log::FlightRow;
 use fls_core::vehicle::LedCommand;
-use fls_legibility::{Candidate, Reading, Recognizer};
-use fls_offboard::{LegibilityScore, ScoredChar};
+use fls_legibility::{Candidate, Reading, Recognizer, WordGlyph, WordReading};
+use fls_offboard::{LegibilityScore, ScoredChar, ScoredGlyph};
 use serde::Serialize;
 
 use crate::error::{LabError, Result};
@@ -17,6 +17,19 @@ use crate::files::read_flight;
 pub fn recognizer(top: usize) -> Result<Recognizer> {
     let mut r = Recognizer::builtin()?;
     r.top = top;
+    Ok(r)
+}
+
+/// The recogniser for `fls legibility --top N`: `N` between 1 and the number of classes, else bad
+/// input naming the flag.
+pub fn recognizer_listing(top: usize) -> Result<Recognizer> {
+    let r = recognizer(top)?;
+    let classes = r.model().classes.len();
+    if !(1..=classes).contains(&top) {
+        return Err(LabError::bad_input(format!(
+            "--top {top}: must be between 1 and {classes} (the classes)"
+        )));
+    }
     Ok(r)
 }
 
@@ -35,6 +48,51 @@ pub fn expose_and_read(
     Ok(Some((pixmap, reading)))
 }
 
+/// The summary form of the reading of a text's long exposure (`pixmap`, read as one glyph in
+/// `reading`): the row read as a word, scored against `text` glyph by glyph (spaces aside); a text
+/// of one character is scored as a letter (one glyph has no size to tell `c` from `C`).
+pub fn score_of_text(
+    recognizer: &Recognizer,
+    pixmap: &tiny_skia::Pixmap,
+    reading: &Reading,
+    text: &str,
+) -> LegibilityScore {
+    let word = recognizer.read_word_gray(&fls_legibility::glyph::Gray::from_pixmap(pixmap));
+    let intended: Vec<char> = text.chars().filter(|c| !c.is_whitespace()).collect();
+    let mut score = match intended.as_slice() {
+        [one] => score_of(reading, &one.to_string()),
+        _ => {
+            let unread = (0.0, reading.probabilities.len() + 1);
+            let (intended_score, intended_rank) = if word.glyphs.len() == intended.len() {
+                word.glyphs.iter().zip(&intended).fold((1.0f64, 1usize), |(s, r), (g, c)| {
+                    let found = g.candidates.iter().position(|k| k.char == c.to_string());
+                    let (gs, gr) =
+                        found.map_or((0.0, g.candidates.len() + 1), |i| (g.candidates[i].score, i + 1));
+                    (s.min(gs), r.max(gr))
+                })
+            } else {
+                unread
+            };
+            LegibilityScore {
+                read: word.text.clone(),
+                score: word.glyphs.iter().map(|g| g.score).reduce(f64::min).unwrap_or(0.0),
+                intended_score,
+                intended_rank,
+                candidates: Vec::new(),
+                text: None,
+                glyphs: Vec::new(),
+            }
+        }
+    };
+    score.glyphs = word
+        .glyphs
+        .iter()
+        .map(|g| ScoredGlyph { char: g.char.clone(), score: g.score, box_px: g.box_px })
+        .collect();
+    score.text = Some(word.text);
+    score
+}
+
 /// The summary form of a reading of `letter`'s long exposure.
 pub fn score_of(reading: &Reading, letter: &str) -> LegibilityScore {
     let (intended_rank, intended_score) =
@@ -49,6 +107,8 @@ pub fn score_of(reading: &Reading, letter: &str) -> LegibilityScore {
             .iter()
             .map(|c| ScoredChar { char: c.char.clone(), score: c.score })
             .collect(),
+        text: None,
+        glyphs: Vec::new(),
     }
 }
 
@@ -145,8 +205,48 @@ impl PictureReading {
     }
 }
 
+/// One picture read as a row of characters, as `fls legibility --word` prints it.
+#[derive(Debug, Serialize)]
+pub struct PictureWord {
+    /// The picture's path.
+    pub image: String,
+    /// The characters read left to right, a space for each wide gap.
+    pub text: String,
+    /// Each glyph: its character, score and box in the picture.
+    pub glyphs: Vec<WordGlyph>,
+}
+
+/// Reads each picture as a row of characters; a picture that cannot be read is bad input naming it.
+pub fn read_words(recognizer: &Recognizer, images: &[PathBuf]) -> Result<Vec<PictureWord>> {
+    let mut out = Vec::new();
+    for path in images {
+        let WordReading { text, glyphs, .. } = recognizer.read_word_file(path)?;
+        out.push(PictureWord { image: path.display().to_string(), text, glyphs });
+    }
+    Ok(out)
+}
+
+/// `fls legibility --word`'s output: each picture read as a row, as JSON (`json`) or a table.
+pub fn words_printed(recognizer: &Recognizer, images: &[PathBuf], json: bool) -> Result<String> {
+    let words = read_words(recognizer, images)?;
+    Ok(if json { serde_json::to_string_pretty(&words)? + "\n" } else { words_table(&words) })
+}
+
+/// The word readings as a text table: each picture's text, then its glyphs as `char score`.
+pub fn words_table(rows: &[PictureWord]) -> String {
+    let width = rows.iter().map(|r| r.image.chars().count()).max().unwrap_or(7).max(7);
+    let mut s = format!("{:<width$}  text                  glyphs (char score)\n", "picture");
+    for r in rows {
+        let glyphs: Vec<String> = r.glyphs.iter().map(|g| format!("{} {:.2}", g.char, g.score)).collect();
+        let text = format!("{:?}", r.text);
+        s += &format!("{:<width$}  {text:<20}  {}\n", r.image, glyphs.join(", "));
+    }
+    s
+}
+
 /// The characters `pictures` pictures are meant to show (`--intended CHARS`, one per picture, in
-/// order), upper-cased; `None` for each when not given.
+/// order; a lower-case letter is meant as its own character, read as its class: `c` as `C`); `None`
+/// for each when not given.
 pub fn intended_chars(chars: Option<&str>, pictures: usize) -> Result<Vec<Option<String>>> {
     let Some(chars) = chars else { return Ok(vec![None; pictures]) };
     let cs: Vec<char> = chars.chars().collect();
@@ -157,9 +257,9 @@ pub fn intended_chars(chars: Option<&str>, pictures: usize) -> Result<Vec<Option
         )));
     }
     if let Some(c) = cs.iter().find(|c| !c.is_ascii_alphanumeric()) {
-        return Err(LabError::bad_input(format!("--intended {chars:?}: {c:?} is not one of A–Z, 0–9")));
+        return Err(LabError::bad_input(format!("--intended {chars:?}: {c:?} is not one of A–Z, a–z, 0–9")));
     }
-    Ok(cs.iter().map(|c| Some(c.to_ascii_uppercase().to_string())).collect())
+    Ok(cs.iter().map(|c| Some(c.to_string())).collect())
 }
 
 /// The reading of every letter folder under `dir` (`fls legibility --flight DIR`), the intended
@@ -227,10 +327,47 @@ mod tests {
         assert!((0.0..=1.0).contains(&score.intended_score));
     }
 
+    /// A text planned and drawn as `fls illuminate --text` draws its long exposure, and its reading.
+    fn text_exposure(r: &Recognizer, text: &str) -> (tiny_skia::Pixmap, Reading) {
+        use fls_mopl::text::{layout, Font, TextLayout};
+        let l = TextLayout { height_m: 0.6, capital_width_m: 0.4, spacing_m: 0.0 };
+        let shape = layout(text, Font::futural(), &l).unwrap().shape;
+        let plan = fls_mopl::plan_shape(&shape, &fls_mopl::PlannerSettings::default()).unwrap();
+        let on = LedCommand { on: true, rgb: [255, 165, 0], brightness: 1.0 };
+        let off = LedCommand { on: false, ..on };
+        let light: Vec<_> = fls_render::exposure::trajectory_light(&plan.trajectory)
+            .into_iter()
+            .map(|(p, lit)| (p, if lit { on } else { off }))
+            .collect();
+        expose_and_read(r, &light).unwrap().expect("lit")
+    }
+
+    #[test]
+    fn a_text_is_scored_glyph_by_glyph_and_one_character_as_a_letter() {
+        let r = recognizer(5).unwrap();
+        let (pixmap, reading) = text_exposure(&r, "Go 9");
+        let s = score_of_text(&r, &pixmap, &reading, "Go 9");
+        assert_eq!((s.text.as_deref(), s.read.as_str(), s.intended_rank), (Some("Go 9"), "Go 9", 1), "{s:?}");
+        assert!(s.intended_score > 0.5 && s.score >= s.intended_score && s.candidates.is_empty(), "{s:?}");
+        assert_eq!(s.glyphs.iter().map(|g| g.char.as_str()).collect::<Vec<_>>(), ["G", "o", "9"]);
+        // As many glyphs as intended, one of them read otherwise: its rank counts.
+        let wrong = score_of_text(&r, &pixmap, &reading, "Go 8");
+        assert!(wrong.intended_rank > 1 && wrong.intended_score < 0.5, "{wrong:?}");
+        // Another number of glyphs is not the text at all.
+        let short = score_of_text(&r, &pixmap, &reading, "Go");
+        assert_eq!((short.intended_rank, short.intended_score), (reading.probabilities.len() + 1, 0.0));
+        // One character is scored as a letter: a picture of one glyph has no size, so c is read
+        // when its class C is.
+        let (pixmap, reading) = text_exposure(&r, "c");
+        let one = score_of_text(&r, &pixmap, &reading, "c");
+        assert_eq!((one.read.as_str(), one.intended_rank), ("C", 1), "{one:?}");
+        assert_eq!(one.text.map(|t| t.to_ascii_lowercase()), Some("c".to_string()));
+    }
+
     #[test]
     fn intended_characters_are_one_per_picture() {
         assert_eq!(intended_chars(None, 2).unwrap(), [None, None]);
-        assert_eq!(intended_chars(Some("no"), 2).unwrap(), [Some("N".to_string()), Some("O".to_string())]);
+        assert_eq!(intended_chars(Some("nO"), 2).unwrap(), [Some("n".to_string()), Some("O".to_string())]);
         for (chars, n, says) in [("NOS", 2, "3 characters for 2 pictures"), ("N?", 2, "'?' is not one of")] {
             let e = intended_chars(Some(chars), n).unwrap_err();
             assert!(e.is_bad_input() && e.to_string().contains(says), "{e}");

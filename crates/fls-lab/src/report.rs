@@ -123,7 +123,11 @@ pub(crate) fn write_letter(
     // of its fragment). Read for legibility here; written with the other pictures.
     let light = fls_render::exposure::flight_light_led(rows, leds, None)?;
     let exposure = crate::reading::expose_and_read(recognizer, &light)?;
-    summary.legibility = exposure.as_ref().map(|(_, reading)| crate::reading::score_of(reading, &plan.name));
+    let text = summary.text.clone();
+    summary.legibility = exposure.as_ref().map(|(pixmap, reading)| match &text {
+        Some(text) => crate::reading::score_of_text(recognizer, pixmap, reading, text),
+        None => crate::reading::score_of(reading, &plan.name),
+    });
     let exposure = exposure.map(|(pixmap, _)| pixmap);
     let mut buf = Vec::new();
     t.write_reference_json(&mut buf)?;

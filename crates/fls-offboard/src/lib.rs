@@ -54,4 +54,6 @@ pub mod tracking;
 pub use error::OffboardError;
 pub use fleet::{fly_fleet, fly_together, FleetReport};
 pub use mission::{fly_mission, Failsafe, MissionConfig, MissionReport, MissionRunner};
-pub use summary::{summarize, LegibilityScore, Localization, Pipeline, RunContext, RunSummary, ScoredChar};
+pub use summary::{
+    summarize, LegibilityScore, Localization, Pipeline, RunContext, RunSummary, ScoredChar, ScoredGlyph,
+};

@@ -242,6 +242,13 @@ pub fn write_summary(path: &Path, summary: &RunSummary) -> std::io::Result<()> {
 }
 
 /// The legibility recogniser's reading of a letter's long exposure.
+///
+/// For a text of two or more characters (`--text`) the picture is read as a row
+/// (`fls legibility --word`): `read` is the row's text, `score` its least sure glyph's score,
+/// `intended_score` the least score of an intended character at its glyph and `intended_rank` the
+/// worst rank of one (1 = every glyph read as intended; both 0 and the number of classes + 1 when
+/// the row holds another number of glyphs), `candidates` empty. A text of one character is scored
+/// as a letter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LegibilityScore {
     /// The character read: the top candidate (`none` when no character is seen).
@@ -250,16 +257,35 @@ pub struct LegibilityScore {
     pub score: f64,
     /// The intended letter's score, 0…1.
     pub intended_score: f64,
-    /// The intended letter's rank among A–Z, 0–9 and `none` (1 = read as intended).
+    /// The intended letter's rank among the recogniser's classes (A–Z, 0–9, the lower-case shapes
+    /// and `none`; 1 = read as intended).
     pub intended_rank: usize,
     /// The best candidates, best first: `[{"char", "score"}, …]`.
     pub candidates: Vec<ScoredChar>,
+    /// For a text: the picture read as a row of characters, spaces included; absent for a letter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub text: Option<String>,
+    /// For a text: each glyph of the row as read, left to right.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub glyphs: Vec<ScoredGlyph>,
+}
+
+/// One glyph of a text as read in its long exposure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScoredGlyph {
+    /// The character read.
+    pub char: String,
+    /// Its score, 0…1.
+    pub score: f64,
+    /// Its light in the long exposure: `[x0, y0, x1, y1]`, pixels (y down).
+    #[serde(rename = "box")]
+    pub box_px: [u32; 4],
 }
 
 /// A candidate character and its score.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScoredChar {
-    /// `A`…`Z`, `0`…`9` or `none`.
+    /// `A`…`Z`, `0`…`9`, a lower-case letter or `none`.
     pub char: String,
     /// 0…1.
     pub score: f64,

@@ -100,13 +100,56 @@ fn illuminate_scores_its_letters_and_flights_read_back_the_same() {
     // The long exposure illuminate wrote reads as the summary says.
     let res = json_of(fls().arg("legibility").arg(dir.path().join("N/long_exposure.png")).args([
         "--intended",
-        "n",
+        "N",
         "--json",
     ]));
     assert_eq!(res[0]["candidates"][0]["char"], "N");
     assert!((res[0]["intended_score"].as_f64().unwrap() - p).abs() < 0.02, "{res} vs {p}");
     let text = fls().arg("legibility").arg(dir.path().join("N/long_exposure.png")).output().unwrap();
     assert!(String::from_utf8_lossy(&text.stdout).contains("read"), "table header");
+}
+
+#[test]
+fn a_text_flown_reads_back_as_a_word_with_each_glyphs_box() {
+    // Issue 29: `fls legibility --word --json` prints [{"image", "text", "glyphs": [{"char",
+    // "score", "box"}]}], case kept, and `fls illuminate --text` puts the same reading in its summary.
+    let dir = tempfile::tempdir().unwrap();
+    fls()
+        .args(["illuminate", "--text", "Go 9", "--localization", "truth", "--repeat", "1", "--seed", "1"])
+        .args(["--quiet", "-o"])
+        .arg(dir.path())
+        .assert()
+        .success();
+    let folder = dir.path().join("Go_9");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap()).unwrap();
+    let leg = &s["legibility"];
+    assert_eq!(leg["text"], "Go 9", "{leg}");
+    assert_eq!(leg["read"], "Go 9", "{leg}");
+    assert_eq!(leg["intended_rank"], 1, "{leg}");
+    let png = folder.join("long_exposure.png");
+    let res = json_of(fls().arg("legibility").arg(&png).args(["--word", "--json"]));
+    let r = &res.as_array().unwrap()[0];
+    assert_eq!(r["image"], png.display().to_string().as_str());
+    assert_eq!(r["text"], "Go 9", "{r}");
+    let glyphs = r["glyphs"].as_array().unwrap();
+    let chars: Vec<&str> = glyphs.iter().map(|g| g["char"].as_str().unwrap()).collect();
+    assert_eq!(chars, ["G", "o", "9"]);
+    let mut right_edge = 0;
+    for (g, in_summary) in glyphs.iter().zip(leg["glyphs"].as_array().unwrap()) {
+        let score = g["score"].as_f64().unwrap();
+        assert!(score > 0.5 && score <= 1.0, "{g}");
+        let b: Vec<u64> = g["box"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+        assert!(b.len() == 4 && b[0] < b[2] && b[1] < b[3] && b[2] <= 480 && b[3] <= 640, "{g}");
+        assert!(b[0] >= right_edge, "boxes not left to right: {r}");
+        right_edge = b[2];
+        assert_eq!(g["box"], in_summary["box"], "the summary read the same picture");
+    }
+    let table = fls().arg("legibility").arg(&png).arg("--word").output().unwrap();
+    assert!(String::from_utf8_lossy(&table.stdout).contains("\"Go 9\""), "table");
+    // --word reads pictures: with --flight it is a usage error.
+    let out = fls().arg("legibility").arg(&png).arg("--word").arg("--flight").arg(&folder).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
 }
 
 #[test]

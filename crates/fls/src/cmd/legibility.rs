@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use fls_lab::reading::{intended_chars, read_flights, readings_table, recognizer, PictureReading};
+use fls_lab::reading::{self as lab, intended_chars, read_flights, readings_table, PictureReading};
 
 use crate::exit::bad_input;
 
@@ -30,6 +30,10 @@ pub struct LegibilityArgs {
     /// Print one JSON array `[{"image", "candidates": [{"char", "score"}, …]}, …]` instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Read each IMAGE as a row of characters (a text flown with --text); with --json
+    /// `[{"image", "text", "glyphs": [{"char", "score", "box": [x0, y0, x1, y1]}, …]}, …]`.
+    #[arg(long, conflicts_with_all = ["flight", "intended"])]
+    pub word: bool,
 }
 
 /// Runs `fls legibility`.
@@ -37,11 +41,12 @@ pub fn run(args: LegibilityArgs) -> Result<()> {
     if args.images.is_empty() && args.flight.is_empty() {
         return Err(bad_input("give at least one IMAGE or --flight DIR (see fls legibility --help)"));
     }
-    if !(1..=37).contains(&args.top) {
-        return Err(bad_input(format!("--top {}: must be between 1 and 37 (the classes)", args.top)));
+    let recognizer = lab::recognizer_listing(args.top)?;
+    if args.word {
+        print!("{}", lab::words_printed(&recognizer, &args.images, args.json)?);
+        return Ok(());
     }
     let intended = intended_chars(args.intended.as_deref(), args.images.len())?;
-    let recognizer = recognizer(args.top)?;
     let mut out = Vec::new();
     for (path, want) in args.images.iter().zip(intended) {
         let reading = recognizer.read_file(path).map_err(|e| {
