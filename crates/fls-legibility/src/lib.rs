@@ -3,16 +3,23 @@
 //! A picture (PNG or JPEG, any size, light on dark) goes through three steps:
 //! [`glyph::extract`] finds the light and scales it into a small square (or says there is none),
 //! [`features::features`] describes its strokes' directions and places, and a small trained network
-//! ([`model::Model`]) gives a probability for each of A–Z, 0–9 and `none`. The network shipped in
+//! ([`model::Model`]) gives a probability for each class: A–Z, 0–9, the lower-case letters with
+//! shapes of their own, and `none` (a lower-case c o s v w x z is read as its capital's class:
+//! one glyph has no size to tell them apart; [`templates`]). The network shipped in
 //! `model/legibility.json` was trained by `examples/train.rs` on [`synth`] pictures of
 //! [`templates`] — never on `fls-render`'s pictures — and is loaded, checked and used by
 //! [`Recognizer::builtin`].
+//!
+//! [`word`] reads a picture as a row of characters (`fls legibility --word`): it cuts the row into
+//! glyphs, reads each with the one-glyph reader, and tells the case of c o s v w x z (and `g` from
+//! `9`) from the glyphs' heights against the row's baseline and capital height.
 //!
 //! ```
 //! let recognizer = fls_legibility::Recognizer::builtin().unwrap();
 //! let blank = image::DynamicImage::new_luma8(64, 48);
 //! let reading = recognizer.read(&blank, "blank").unwrap();
 //! assert_eq!(reading.candidates[0].char, "none");
+//! assert_eq!(recognizer.read_word(&blank, "blank").unwrap().text, "");
 //! ```
 //!
 //! Prints nothing and touches no files except the pictures it is asked to read.
@@ -24,6 +31,7 @@ pub mod glyph;
 pub mod model;
 pub mod synth;
 pub mod templates;
+pub mod word;
 
 use std::path::Path;
 
@@ -31,6 +39,7 @@ use serde::{Deserialize, Serialize};
 
 pub use error::LegibilityError;
 pub use model::Model;
+pub use word::{WordGlyph, WordReading};
 
 /// The `char` of the candidate that says the picture holds no character.
 pub const NONE: &str = "none";
@@ -45,7 +54,7 @@ const BUILTIN_MODEL: &str = include_str!("../model/legibility.json");
 /// One reading of a character.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Candidate {
-    /// `"A"`…`"Z"`, `"0"`…`"9"` or `"none"`.
+    /// `"A"`…`"Z"`, `"0"`…`"9"`, a lower-case letter or `"none"`.
     pub char: String,
     /// Its probability, 0…1.
     pub score: f64,
@@ -87,16 +96,49 @@ impl Reading {
     }
 }
 
+/// A picture file decoded (PNG or JPEG, the format guessed from its bytes).
+fn decode_file(path: &Path) -> Result<image::DynamicImage, LegibilityError> {
+    let what = path.display().to_string();
+    let mut reader = image::ImageReader::open(path)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| LegibilityError::Image { path: what.clone(), message: e.to_string() })?;
+    // A picture larger than MAX_PICTURE_SIDE_PX a side (or a decompression bomb declaring one) is
+    // refused from its header, before it is decoded.
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_PICTURE_SIDE_PX);
+    limits.max_image_height = Some(MAX_PICTURE_SIDE_PX);
+    limits.max_alloc = Some(256 * 1024 * 1024);
+    reader.limits(limits);
+    reader.decode().map_err(|e| LegibilityError::Image { path: what, message: e.to_string() })
+}
+
+/// Refuses a picture too small to hold a character (under 16 × 16 pixels).
+fn check_size(img: &image::DynamicImage, what: &str) -> Result<(), LegibilityError> {
+    if img.width() < 16 || img.height() < 16 {
+        return Err(LegibilityError::TooSmall {
+            what: what.into(),
+            width: img.width(),
+            height: img.height(),
+        });
+    }
+    Ok(())
+}
+
 /// A score as printed: floored to 4 decimals, so printed scores never sum to more than 1.
 fn floor_score(p: f64) -> f64 {
     (p * 1e4).floor() / 1e4
 }
 
+/// The class name `c` is read as: `none`, a character's class ([`templates::class_of`]: `c` is
+/// read as `C`, `a` as `a`), or `c` itself when it is neither.
 fn normalise(c: &str) -> String {
     if c.eq_ignore_ascii_case(NONE) {
-        NONE.into()
-    } else {
-        c.to_ascii_uppercase()
+        return NONE.into();
+    }
+    let mut chars = c.chars();
+    match (chars.next(), chars.next()) {
+        (Some(ch), None) => templates::class_of(ch).map_or_else(|| c.to_string(), |k| k.to_string()),
+        _ => c.to_string(),
     }
 }
 
@@ -138,19 +180,8 @@ impl Recognizer {
     /// Reads a picture file (PNG or JPEG) of at most [`MAX_PICTURE_SIDE_PX`] a side: a larger one
     /// (or a decompression bomb declaring one) is refused before it is decoded.
     pub fn read_file(&self, path: &Path) -> Result<Reading, LegibilityError> {
-        let what = path.display().to_string();
-        let mut reader = image::ImageReader::open(path)
-            .and_then(|r| r.with_guessed_format())
-            .map_err(|e| LegibilityError::Image { path: what.clone(), message: e.to_string() })?;
-        let mut limits = image::Limits::default();
-        limits.max_image_width = Some(MAX_PICTURE_SIDE_PX);
-        limits.max_image_height = Some(MAX_PICTURE_SIDE_PX);
-        limits.max_alloc = Some(256 * 1024 * 1024);
-        reader.limits(limits);
-        let img = reader
-            .decode()
-            .map_err(|e| LegibilityError::Image { path: what.clone(), message: e.to_string() })?;
-        self.read(&img, &what)
+        let img = decode_file(path)?;
+        self.read(&img, &path.display().to_string())
     }
 
     /// Reads an encoded picture held in memory; `what` names it in errors.
@@ -162,13 +193,7 @@ impl Recognizer {
 
     /// Reads a decoded picture; `what` names it in errors.
     pub fn read(&self, img: &image::DynamicImage, what: &str) -> Result<Reading, LegibilityError> {
-        if img.width() < 16 || img.height() < 16 {
-            return Err(LegibilityError::TooSmall {
-                what: what.into(),
-                width: img.width(),
-                height: img.height(),
-            });
-        }
+        check_size(img, what)?;
         Ok(self.read_gray(&glyph::Gray::from_image(img)))
     }
 
