@@ -13,6 +13,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::CoreError;
 
+mod json;
+
 /// The `format` value of trajectory files we write.
 pub const TRAJECTORY_FORMAT: &str = "fls-trajectory";
 /// The `version` of trajectory files we write and the highest we read.
@@ -365,32 +367,18 @@ impl Trajectory {
     }
 
     /// Writes the reference JSON format, with our versioned extra keys.
-    pub fn write_reference_json(&self, writer: impl Write) -> Result<(), CoreError> {
-        let file = ReferenceFile {
-            format: Some(TRAJECTORY_FORMAT.into()),
-            version: Some(TRAJECTORY_VERSION),
-            fps: self.fps,
-            duration: self.reference_duration_s,
-            duration_s: Some(self.duration_s()),
-            start_position: self.start_position.into(),
-            segments: self
-                .fragments
-                .iter()
-                .map(|f| ReferenceSegment {
-                    state: f.state,
-                    position: f.positions.iter().map(|p| (*p).into()).collect(),
-                    velocity: f.velocities.iter().map(|v| (*v).into()).collect(),
-                    acceleration: f.accelerations.as_ref().map(|a| a.iter().map(|v| (*v).into()).collect()),
-                })
-                .collect(),
-            letter: self.meta.letter.clone(),
-            profile: self.meta.profile.clone(),
-            speed_mps: self.meta.speed_mps,
-            accel_mps2: self.meta.accel_mps2,
-            width_m: self.meta.width_m,
-            height_m: self.meta.height_m,
-        };
-        serde_json::to_writer(writer, &file)
+    pub fn write_reference_json(&self, mut writer: impl Write) -> Result<(), CoreError> {
+        let mut out = Vec::new();
+        self.append_reference_json(&mut out)?;
+        writer
+            .write_all(&out)
+            .map_err(|e| CoreError::Parse { what: "trajectory".into(), message: e.to_string() })
+    }
+
+    /// [`Trajectory::write_reference_json`] appended to a buffer (which a caller writing many
+    /// files can reuse): the same bytes serde_json writes for the file, written directly.
+    pub fn append_reference_json(&self, out: &mut Vec<u8>) -> Result<(), CoreError> {
+        json::write(self, out)
             .map_err(|e| CoreError::Parse { what: "trajectory".into(), message: e.to_string() })
     }
 

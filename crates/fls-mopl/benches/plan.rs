@@ -20,6 +20,19 @@ fn bench(c: &mut Criterion) {
                 }
             })
         });
+        // Writing their trajectory files (the reference JSON, into memory): what `fls plan A…Z -o
+        // DIR` does after planning, before the file system.
+        let plans: Vec<_> = shapes.iter().map(|s| plan_shape(s, &settings).expect("plan")).collect();
+        c.bench_function(&format!("write_26_letters_{}", profile.as_str()), |b| {
+            let mut buf = Vec::new();
+            b.iter(|| {
+                for p in &plans {
+                    buf.clear();
+                    p.trajectory.append_reference_json(&mut buf).expect("write");
+                    std::hint::black_box(&buf);
+                }
+            })
+        });
         let n = letters::builtin('N').expect("N");
         c.bench_function(&format!("plan_N_{}", profile.as_str()), |b| {
             b.iter(|| std::hint::black_box(plan_shape(&n, &settings).expect("plan")))
