@@ -193,11 +193,14 @@ impl PlanRequest {
             .collect()
     }
 
-    /// Plans every shape, failing before anything is written if any input is bad.
+    /// Plans every shape, failing before anything is written if any input is bad (the first bad
+    /// shape in order names the problem). The shapes are planned side by side on the machine's
+    /// cores ([`map_in_parallel`]): each plan depends on its shape and the settings alone.
     pub fn plan(&self, shapes: &[Shape], paper_defaults: bool) -> Result<Vec<Plan>> {
-        shapes
-            .iter()
-            .map(|shape| {
+        map_in_parallel(
+            shapes,
+            || (),
+            |(), shape| {
                 let settings = self.settings_for(&shape.name, paper_defaults);
                 let options = PathOptions {
                     smooth_return: self.smooth_return && settings.accel_mps2 == 0.0,
@@ -209,9 +212,56 @@ impl PlanRequest {
                     plan.trajectory.derive_accelerations();
                 }
                 Ok(plan)
-            })
-            .collect()
+            },
+        )
+        .into_iter()
+        .collect()
     }
+}
+
+/// `f` applied to every item, the results in the items' order, on up to as many threads as the
+/// machine has cores (the calling thread one of them; one item, or one core, runs it in place).
+/// Each thread takes the next item not yet taken, so letters of different lengths share the
+/// threads evenly, and keeps one `state` from `init` for all of its items (a buffer to reuse).
+/// The results are what running `f` on the items one after the other would give whenever `f`
+/// depends on its item alone, as planning and writing a letter do; a panic in `f` is passed on.
+pub fn map_in_parallel<T: Sync, S, R: Send>(
+    items: &[T],
+    init: impl Fn() -> S + Sync,
+    f: impl Fn(&mut S, &T) -> R + Sync,
+) -> Vec<R> {
+    let threads = if items.len() < 2 {
+        1
+    } else {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get).min(items.len())
+    };
+    if threads == 1 {
+        let mut state = init();
+        return items.iter().map(|item| f(&mut state, item)).collect();
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let work = || {
+        let mut state = init();
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let Some(item) = items.get(i) else { return done };
+            done.push((i, f(&mut state, item)));
+        }
+    };
+    let mut done: Vec<(usize, R)> = std::thread::scope(|scope| {
+        let helpers: Vec<_> = (1..threads).map(|_| scope.spawn(work)).collect();
+        let mut done = work();
+        for helper in helpers {
+            match helper.join() {
+                Ok(theirs) => done.extend(theirs),
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        }
+        done
+    });
+    done.sort_unstable_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, r)| r).collect()
 }
 
 /// `fls plan --fls K` (K ≥ 2): `plan`'s drawing shared among K FLSs on one clock (the planner's
@@ -389,15 +439,57 @@ impl PlanFormat {
 
 /// Writes one plan in `format`, atomically (a temporary file renamed into place).
 pub fn write_plan(plan: &Plan, format: PlanFormat, path: &std::path::Path) -> Result<()> {
-    let mut buf = Vec::with_capacity(64 * 1024);
-    match format {
-        PlanFormat::Reference => plan.trajectory.write_reference_json(&mut buf)?,
-        PlanFormat::Animation => plan.animation().write_json(&mut buf)?,
-        PlanFormat::Csv => plan.trajectory.write_csv(&mut buf)?,
-        PlanFormat::Svg => buf = with_figure(plan, fls_render::plan::plan_svg).into_bytes(),
-        PlanFormat::Png => buf = with_figure(plan, fls_render::plan::plan_png)?,
-    }
+    let mut buf = Vec::new();
+    render_plan(plan, format, &mut buf)?;
     Ok(crate::files::write_atomic(path, &buf)?)
+}
+
+/// A plan's file in `format`, appended to `buf`.
+fn render_plan(plan: &Plan, format: PlanFormat, buf: &mut Vec<u8>) -> Result<()> {
+    match format {
+        PlanFormat::Reference => plan.trajectory.append_reference_json(buf)?,
+        PlanFormat::Animation => plan.animation().write_json(&mut *buf)?,
+        PlanFormat::Csv => plan.trajectory.write_csv(&mut *buf)?,
+        PlanFormat::Svg => buf.extend_from_slice(with_figure(plan, fls_render::plan::plan_svg).as_bytes()),
+        PlanFormat::Png => buf.extend_from_slice(&with_figure(plan, fls_render::plan::plan_png)?),
+    }
+    Ok(())
+}
+
+/// `fls plan`'s files: every plan written to each of `outputs` (a file for one plan, a folder —
+/// created — for several, [`plan_path`]), atomically, and each plan's row of the table
+/// ([`table_row`], naming its files), in the plans' order. The plans are written side by side on
+/// the machine's cores, each thread reusing one buffer for all its files; the bytes are
+/// [`write_plan`]'s. The first failure in the plans' order is returned (files of other plans may
+/// have been written by then).
+pub fn write_plans(plans: &[Plan], outputs: &[(&std::path::Path, PlanFormat)]) -> Result<Vec<String>> {
+    let many = plans.len() > 1;
+    // Every file's path first, each output's folder created once (not once a plan).
+    let mut files: Vec<Vec<(PlanFormat, std::path::PathBuf)>> = vec![Vec::new(); plans.len()];
+    for &(out, format) in outputs {
+        for (i, plan) in plans.iter().enumerate() {
+            let path = if i == 0 || !many {
+                plan_path(out, many, &plan.name, format.extension())?
+            } else {
+                out.join(format!("{}.{}", plan.name, format.extension()))
+            };
+            files[i].push((format, path));
+        }
+    }
+    let jobs: Vec<(&Plan, &[(PlanFormat, std::path::PathBuf)])> =
+        plans.iter().zip(&files).map(|(p, f)| (p, f.as_slice())).collect();
+    map_in_parallel(&jobs, Vec::new, |buf, (plan, files)| {
+        let mut written = Vec::with_capacity(files.len());
+        for (format, path) in files.iter() {
+            buf.clear();
+            render_plan(plan, *format, buf)?;
+            crate::files::write_atomic(path, buf)?;
+            written.push(path.display().to_string());
+        }
+        Ok(table_row(plan, &written))
+    })
+    .into_iter()
+    .collect()
 }
 
 /// The figure's title: the plan's name, size, motion and profile.
@@ -515,6 +607,47 @@ mod tests {
             "{}",
             &svg[..200]
         );
+    }
+
+    #[test]
+    fn plans_written_side_by_side_are_the_bytes_written_one_by_one_in_order() {
+        let request = PlanRequest::default();
+        let plans = request.plan(&request.shapes("NOSEW").unwrap(), false).unwrap();
+        let names: Vec<&str> = plans.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, ["N", "O", "S", "E", "W"]);
+        let dir = tempfile::tempdir().unwrap();
+        let (json, csv) = (dir.path().join("json"), dir.path().join("csv"));
+        let rows = write_plans(&plans, &[(&json, PlanFormat::Reference), (&csv, PlanFormat::Csv)]).unwrap();
+        for (plan, row) in plans.iter().zip(&rows) {
+            let files = [json.join(format!("{}.json", plan.name)), csv.join(format!("{}.csv", plan.name))];
+            let written: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+            assert_eq!(row, &table_row(plan, &written));
+            let one = dir.path().join("one.json");
+            write_plan(plan, PlanFormat::Reference, &one).unwrap();
+            assert_eq!(std::fs::read(&one).unwrap(), std::fs::read(&files[0]).unwrap(), "{}", plan.name);
+        }
+        // One plan goes to the path itself.
+        let single = dir.path().join("single/N.json");
+        write_plans(&plans[..1], &[(&single, PlanFormat::Reference)]).unwrap();
+        assert!(single.is_file());
+    }
+
+    #[test]
+    fn parallel_results_keep_the_items_order_and_panics_pass_on() {
+        let items: Vec<usize> = (0..100).collect();
+        let out = map_in_parallel(
+            &items,
+            || 0usize,
+            |seen, i| {
+                *seen += 1;
+                i * 2
+            },
+        );
+        assert_eq!(out, items.iter().map(|i| i * 2).collect::<Vec<_>>());
+        let caught = std::panic::catch_unwind(|| {
+            map_in_parallel(&items, || (), |(), &i| assert!(i != 57, "item 57"));
+        });
+        assert!(caught.is_err());
     }
 
     #[test]

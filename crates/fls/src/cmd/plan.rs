@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use fls_lab::planning::{plan_path, table_row, write_plan, PlanFormat, TABLE_HEADER};
+use fls_lab::planning::{write_plans, PlanFormat, TABLE_HEADER};
 use fls_lab::PlanRequest;
 use fls_mopl::Profile;
 
@@ -147,7 +147,6 @@ pub fn run(args: PlanArgs) -> Result<()> {
         eprintln!("warning: {w}");
     }
     let plans = request.plan(&shapes, false)?;
-    let many = plans.len() > 1;
     let format = match args.format {
         FormatArg::Reference => PlanFormat::Reference,
         FormatArg::Animation => PlanFormat::Animation,
@@ -164,14 +163,9 @@ pub fn run(args: PlanArgs) -> Result<()> {
     }
     println!("{TABLE_HEADER}");
     let outputs = [(&args.output, format), (&args.svg, PlanFormat::Svg), (&args.png, PlanFormat::Png)];
-    for plan in &plans {
-        let mut written = Vec::new();
-        for (out, format) in outputs.iter().filter_map(|(out, f)| out.as_ref().map(|o| (o, *f))) {
-            let path = plan_path(out, many, &plan.name, format.extension())?;
-            write_plan(plan, format, &path)?;
-            written.push(path.display().to_string());
-        }
-        println!("{}", table_row(plan, &written));
+    let outputs: Vec<_> = outputs.iter().filter_map(|(out, f)| out.as_deref().map(|o| (o, *f))).collect();
+    for row in write_plans(&plans, &outputs)? {
+        println!("{row}");
     }
     Ok(())
 }
