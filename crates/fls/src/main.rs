@@ -19,7 +19,6 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-#[command(defer = true)]
 enum Command {
     /// Print, for each built-in letter, its lit, dark, return and total segment counts.
     Letters(cmd::letters::LettersArgs),
