@@ -234,10 +234,24 @@ fn basis_functions(knots: &[f64], k: usize, span: usize, u: f64, out: &mut [f64]
     }
 }
 
-/// De Boor's algorithm.
+/// De Boor's algorithm. The degrees the planner evaluates (a cubic stroke and its first and
+/// second derivatives, a quadratic one, a line) go through [`de_boor_of_degree`], the same
+/// arithmetic in the same order with the loops unrolled: the planner's hottest function (the exact
+/// profile's arc-length inversion evaluates C′ about forty times a setpoint).
 fn de_boor(knots: &[f64], k: usize, coeffs: &[Vector3<f64>], u: f64) -> Vector3<f64> {
     let n = coeffs.len();
     let span = find_span(knots, k, n, u);
+    match k {
+        0 => coeffs[span],
+        1 => de_boor_of_degree::<1>(knots, coeffs, span, u),
+        2 => de_boor_of_degree::<2>(knots, coeffs, span, u),
+        3 => de_boor_of_degree::<3>(knots, coeffs, span, u),
+        _ => de_boor_loop(knots, k, coeffs, span, u),
+    }
+}
+
+/// De Boor's algorithm for any degree, as loops over it.
+fn de_boor_loop(knots: &[f64], k: usize, coeffs: &[Vector3<f64>], span: usize, u: f64) -> Vector3<f64> {
     let mut d = [Vector3::zeros(); 4];
     for (j, dj) in d.iter_mut().enumerate().take(k + 1) {
         *dj = coeffs[span - k + j];
@@ -251,6 +265,30 @@ fn de_boor(knots: &[f64], k: usize, coeffs: &[Vector3<f64>], u: f64) -> Vector3<
         }
     }
     d[k]
+}
+
+/// [`de_boor`] for degree `K` ≤ 3 at `u` in knot span `span`: bit for bit [`de_boor_loop`]'s
+/// result (each blend is `d[j−1]·(1−α) + d[j]·α`, the same operations in the same order).
+#[inline]
+fn de_boor_of_degree<const K: usize>(
+    knots: &[f64],
+    coeffs: &[Vector3<f64>],
+    span: usize,
+    u: f64,
+) -> Vector3<f64> {
+    // The knots t[span−K+1 ..= span+K] are all the blends read: one bounds check for all of them.
+    let t = &knots[span + 1 - K..=span + K];
+    let mut d = [Vector3::zeros(); 4];
+    d[..=K].copy_from_slice(&coeffs[span - K..=span]);
+    for r in 1..=K {
+        for j in (r..=K).rev() {
+            // Knot i = span − K + j is t[j − 1]; knot i + K + 1 − r is t[j + K − r].
+            let denom = t[j + K - r] - t[j - 1];
+            let alpha = if denom > 0.0 { (u - t[j - 1]) / denom } else { 0.0 };
+            d[j] = d[j - 1] * (1.0 - alpha) + d[j] * alpha;
+        }
+    }
+    d[K]
 }
 
 /// ∫ₐᵇ f by adaptive Simpson quadrature with absolute tolerance `tol`.
@@ -362,6 +400,33 @@ mod tests {
         }
         for (pi, ui) in p.iter().zip(&u) {
             assert_relative_eq!(s.point(*ui), *pi, epsilon = 1e-10);
+        }
+    }
+
+    #[test]
+    fn the_unrolled_de_boor_is_the_loop_bit_for_bit() {
+        // Curves of degree 1–3 and their derivatives (degrees 0–2), at many parameters including
+        // every knot and both ends.
+        for n in 2..12 {
+            let p: Vec<Point3<f64>> = (0..n)
+                .map(|i| {
+                    Point3::new((i as f64 * 0.9).sin() * 0.3, 0.01 * i as f64, (i as f64 * 0.4).cos() * 0.2)
+                })
+                .collect();
+            let s = BSpline::interpolate(&p).unwrap();
+            let d1 = s.derivative();
+            let splines = if d1.degree() >= 1 { vec![d1.derivative(), d1, s] } else { vec![d1, s] };
+            for sp in &splines {
+                let us = (0..=200).map(|i| i as f64 / 200.0).chain(sp.knots().iter().copied());
+                for u in us {
+                    let span = find_span(&sp.knots, sp.degree, sp.coeffs.len(), u);
+                    let looped = de_boor_loop(&sp.knots, sp.degree, &sp.coeffs, span, u);
+                    let unrolled = de_boor(&sp.knots, sp.degree, &sp.coeffs, u);
+                    for a in 0..3 {
+                        assert_eq!(looped[a].to_bits(), unrolled[a].to_bits(), "degree {} u {u}", sp.degree);
+                    }
+                }
+            }
         }
     }
 
