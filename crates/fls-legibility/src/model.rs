@@ -1,7 +1,7 @@
 //! The classifier: a small neural network (features → one hidden ReLU layer → class scores →
 //! softmax), its file format and its training.
 //!
-//! Written by hand rather than with candle or burn: the network is two dense layers (≈ 66 k
+//! Written by hand rather than with candle or burn: the network is two dense layers (≈ 33 k
 //! weights) trained by plain mini-batch SGD, which is a hundred lines here, while either framework
 //! adds minutes of compilation to every CI run of a workspace whose CI is near its time budget.
 //!
@@ -104,7 +104,7 @@ fn one() -> f32 {
 /// How to train.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainOptions {
-    /// Hidden units (default 128).
+    /// Hidden units (default 64).
     pub hidden: usize,
     /// Passes over the samples.
     pub epochs: usize,
@@ -121,7 +121,7 @@ pub struct TrainOptions {
 impl Default for TrainOptions {
     fn default() -> Self {
         TrainOptions {
-            hidden: 128,
+            hidden: 64,
             epochs: 20,
             batch: 32,
             learning_rate: 0.05,
