@@ -1,4 +1,4 @@
-//! Scoring one 640×480 long exposure (issue 15: ≤ 50 ms on one core).
+//! Scoring one 640×480 long exposure (issue 15: ≤ 50 ms on one core), and reading a word (issue 29).
 #![allow(missing_docs, clippy::expect_used)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -25,6 +25,19 @@ fn bench(c: &mut Criterion) {
     });
     c.bench_function("legibility: read a decoded 640x480 picture", |b| {
         b.iter(|| recognizer.read(&img, "bench").expect("reads"))
+    });
+    // A word: HELLO planned as `fls plan --text` does and drawn as `fls illuminate` draws its long
+    // exposure (480 × 640), read as a row of five glyphs.
+    let layout = fls_mopl::text::TextLayout { height_m: 0.6, capital_width_m: 0.4, spacing_m: 0.0 };
+    let text = fls_mopl::text::layout("HELLO", fls_mopl::text::Font::futural(), &layout).expect("lays out");
+    let plan = fls_mopl::plan_shape(&text.shape, &fls_mopl::PlannerSettings::default()).expect("plans");
+    let light = fls_render::exposure::trajectory_light(&plan.trajectory);
+    let exposure = fls_render::exposure::long_exposure(&light, &fls_render::LongExposureOptions::default())
+        .expect("draws");
+    let word = fls_legibility::glyph::Gray::from_pixmap(&exposure.pixmap);
+    assert_eq!(recognizer.read_word_gray(&word).text, "HELLO");
+    c.bench_function("legibility: read a 480x640 long exposure of HELLO as a word", |b| {
+        b.iter(|| recognizer.read_word_gray(&word))
     });
 }
 

@@ -18,7 +18,8 @@ pub struct MachineReading {
     pub read: String,
     /// The score of the letter the stimulus is meant to show, 0…1.
     pub score: f64,
-    /// Its rank among A–Z, 0–9 and `none` (1 = read as meant).
+    /// Its rank among the recogniser's classes (A–Z, 0–9, the lower-case shapes and `none`; 1 = read
+    /// as meant).
     pub rank: usize,
 }
 
