@@ -176,7 +176,7 @@ impl PlanRequest {
             return Err(LabError::bad_input(format!("{what} with --strokes: plan one of them")));
         }
         let body = fls_core::files::read_input(path)
-            .map_err(|e| LabError::bad_input(format!("--drawing: cannot read the file {e}")))?;
+            .map_err(|e| LabError::bad_input(format!("{what}: cannot read the file ({e})")))?;
         let name = path.file_stem().map_or_else(|| "drawing".into(), |s| s.to_string_lossy().into_owned());
         fls_mopl::drawing::shape_from_svg(&body, &name, &what, self.width_m, self.height_m)
             .map_err(|e| LabError::bad_input(e.to_string()))

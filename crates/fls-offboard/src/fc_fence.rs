@@ -30,7 +30,6 @@ use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
 use crate::mission::FlightBox;
-use crate::summary::ParamChange;
 use crate::MissionConfig;
 
 /// `FENCE_MARGIN` for the flight, m: smaller than any letter's circle, as the pre-arm check needs.
@@ -116,6 +115,17 @@ impl FcFence {
             self.radius_m, self.alt_max_m, self.margin_m
         )
     }
+}
+
+/// A flight-controller parameter set for one flight (the fence's, the levers').
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamChange {
+    /// The parameter.
+    pub name: String,
+    /// Its value before the flight (put back after it).
+    pub old: f64,
+    /// Its value during the flight.
+    pub new: f64,
 }
 
 /// The flight controller's fence as a flight's summary keeps it (`"fc_fence"`).

@@ -468,7 +468,18 @@ impl Sortie<'_> {
         if tuning.changes.is_empty() {
             return;
         }
-        match tuning.restore(vehicle) {
+        // A flight controller that has gone silent (the flight ended for that) would take every
+        // parameter's timeout and retries to refuse: say what to set by hand at once instead (no
+        // frame at all for 0.3 s, while telemetry streams at 10 Hz or more).
+        let heard = vehicle.frames_received();
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        let silent = vehicle.frames_received() == heard;
+        let restored = if silent {
+            Err(crate::mavlink_vehicle::MavlinkError::HeartbeatLost { seconds: 0.3 })
+        } else {
+            tuning.restore(vehicle)
+        };
+        match restored {
             Ok(()) => (self.progress)(Progress::Restored { fls }),
             Err(error) => {
                 let by_hand = tuning.changes.iter().map(|c| format!("{} {}", c.name, c.old)).collect();

@@ -218,16 +218,9 @@ pub struct LinkRecord {
     pub down_bps: f64,
 }
 
-/// A flight-controller parameter set for one flight.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ParamChange {
-    /// The parameter.
-    pub name: String,
-    /// Its value before the flight (put back after it).
-    pub old: f64,
-    /// Its value during the flight.
-    pub new: f64,
-}
+/// A flight-controller parameter set for one flight (defined beside the fence, whose record holds
+/// them, so the two modules do not import each other).
+pub use crate::fc_fence::ParamChange;
 
 /// The first and last log time of phase `trajectory` in `rows`, s.
 pub fn trajectory_window_s(rows: &[FlightRow]) -> Option<[f64; 2]> {

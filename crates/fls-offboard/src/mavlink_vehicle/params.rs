@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use fls_mavlink::ardupilot::*;
 
 use super::{lock, param_id, MavlinkError, MavlinkVehicle};
-use crate::summary::ParamChange;
+use crate::fc_fence::ParamChange;
 
 /// How long a PARAM_SET or a PARAM_REQUEST_READ waits for its PARAM_VALUE, s.
 pub const PARAM_TIMEOUT_S: f64 = 3.0;
