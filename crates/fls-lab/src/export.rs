@@ -238,7 +238,7 @@ pub fn skyc(
 pub fn trajectory_from_frames(frames: &Path, fps: f64, output: &Path) -> Result<(Trajectory, Vec<u8>)> {
     let what = frames.display().to_string();
     let text = fls_core::files::read_input_string(frames)
-        .map_err(|e| LabError::BadInput(format!("--frames {e}")))?;
+        .map_err(|e| crate::files::cannot_read("--frames", frames, e))?;
     let baked = BakedAnimation::from_json(&text, &what).map_err(|e| render_error(frames, e))?;
     let trajectory = baked.to_trajectory(fps, &what).map_err(|e| render_error(frames, e))?;
     let mut bytes = Vec::new();

@@ -18,13 +18,24 @@ pub fn folder_name(name: &str) -> String {
     }
 }
 
+/// The refusal of an input file `flag PATH` that cannot be read: `--params x.params: cannot read
+/// the file: No such file or directory` (the reason without the path, which the flag's text has).
+pub fn cannot_read(flag: &str, path: &Path, e: fls_core::CoreError) -> LabError {
+    let reason = match e {
+        fls_core::CoreError::Io { source, .. } => source.to_string(),
+        fls_core::CoreError::Input { problem, .. } => problem,
+        other => other.to_string(),
+    };
+    LabError::BadInput(format!("{flag} {}: cannot read the file: {reason}", path.display()))
+}
+
 /// Reads a flight log given as `--flight` (our `flight.csv`); a missing, unreadable or empty log
 /// is bad input naming the flag and the file.
 pub fn read_flight(path: &Path) -> Result<Vec<fls_core::flight_log::FlightRow>> {
     if !path.is_file() {
         return Err(LabError::BadInput(format!("--flight {}: no such file", path.display())));
     }
-    let bytes = fls_core::files::read_input(path).map_err(|e| LabError::BadInput(format!("--flight {e}")))?;
+    let bytes = fls_core::files::read_input(path).map_err(|e| cannot_read("--flight", path, e))?;
     let rows = fls_core::flight_log::read_flight_csv(bytes.as_slice(), &path.display().to_string())?;
     if rows.is_empty() {
         return Err(LabError::BadInput(format!(
@@ -48,8 +59,7 @@ pub fn read_trajectory(path: &Path) -> Result<fls_core::Trajectory> {
 /// malformed file is bad input naming the flag and the file.
 pub fn read_params(path: Option<&Path>) -> Result<fls_core::params::Params> {
     let Some(path) = path else { return Ok(fls_core::params::Params::fls_default()) };
-    let text = fls_core::files::read_input_string(path)
-        .map_err(|e| LabError::BadInput(format!("--params: cannot read the file {e}")))?;
+    let text = fls_core::files::read_input_string(path).map_err(|e| cannot_read("--params", path, e))?;
     fls_core::params::Params::parse(&text)
         .map_err(|e| LabError::BadInput(format!("--params {}: {e}", path.display())))
 }
@@ -83,10 +93,9 @@ pub fn read_led_plan(
     led_brightness: Option<f32>,
 ) -> Result<fls_offboard::led::LedPlan> {
     let text = match plan_file {
-        Some(path) => Some(
-            fls_core::files::read_input_string(path)
-                .map_err(|e| LabError::BadInput(format!("--led-plan: cannot read the file {e}")))?,
-        ),
+        Some(path) => {
+            Some(fls_core::files::read_input_string(path).map_err(|e| cannot_read("--led-plan", path, e))?)
+        }
         None => None,
     };
     let rgb = led_color

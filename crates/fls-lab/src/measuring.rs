@@ -43,7 +43,7 @@ pub struct Measured {
 pub fn measure_files(request: &MetricRequest<'_>) -> Result<Measured> {
     let flight_name = request.flight.display().to_string();
     let bytes = fls_core::files::read_input(request.flight)
-        .map_err(|e| LabError::BadInput(format!("--flight: cannot read {e}")))?;
+        .map_err(|e| crate::files::cannot_read("--flight", request.flight, e))?;
     let log =
         FlownLog::parse(&bytes, &flight_name).map_err(|e| LabError::BadInput(format!("--flight {e}")))?;
     let beside = summary::summary_beside(request.flight);

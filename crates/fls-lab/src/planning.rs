@@ -124,7 +124,7 @@ impl PlanRequest {
                     return Err(LabError::bad_input("TEXT is empty: name the shape of the strokes file (e.g. `fls plan LOGO --strokes logo.json`)"));
                 }
                 let body = fls_core::files::read_input_string(path)
-                    .map_err(|e| LabError::bad_input(format!("--strokes: cannot read the file {e}")))?;
+                    .map_err(|e| crate::files::cannot_read("--strokes", path, e))?;
                 let shape = letters::parse_strokes(&body, text, &format!("--strokes {}", path.display()))
                     .map_err(|e| LabError::bad_input(e.to_string()))?;
                 Ok(vec![shape])
@@ -154,7 +154,7 @@ impl PlanRequest {
             None => text::Font::futural(),
             Some(path) => {
                 let body = fls_core::files::read_input_string(path)
-                    .map_err(|e| bad(format!("--font: cannot read the file {e}")))?;
+                    .map_err(|e| crate::files::cannot_read("--font", path, e))?;
                 let name = path.file_stem().map_or("font".into(), |s| s.to_string_lossy().into_owned());
                 owned = text::Font::parse_jhf(&body, &name)
                     .map_err(|e| bad(format!("--font {}: {e}", path.display())))?;
@@ -175,8 +175,8 @@ impl PlanRequest {
         if self.strokes.is_some() {
             return Err(LabError::bad_input(format!("{what} with --strokes: plan one of them")));
         }
-        let body = fls_core::files::read_input(path)
-            .map_err(|e| LabError::bad_input(format!("{what}: cannot read the file ({e})")))?;
+        let body =
+            fls_core::files::read_input(path).map_err(|e| crate::files::cannot_read("--drawing", path, e))?;
         let name = path.file_stem().map_or_else(|| "drawing".into(), |s| s.to_string_lossy().into_owned());
         fls_mopl::drawing::shape_from_svg(&body, &name, &what, self.width_m, self.height_m)
             .map_err(|e| LabError::bad_input(e.to_string()))
