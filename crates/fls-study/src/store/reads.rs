@@ -61,7 +61,7 @@ pub fn read_responses(source: ResponseSource<'_>) -> Result<(Vec<ResponseRow>, A
     match source {
         ResponseSource::Csv(path) => {
             let bytes =
-                fls_core::files::read_input(path).map_err(|e| input(format!("--csv: cannot read {e}")))?;
+                fls_core::files::read_input(path).map_err(|e| input(format!("--csv: cannot open {e}")))?;
             Ok((
                 crate::analysis::read_csv(bytes.as_slice(), &path.display().to_string())?,
                 Acceptance::default(),
