@@ -10,26 +10,37 @@
 //! of the letter's plane (letter y < 0) at the letter's bottom height, spots
 //! [`FleetOptions::park_spacing_m`] apart in x. Its writing path keeps the paper's semantics: a
 //! DARK move from its spot to its first piece, its pieces in the designer's stroke order (LIT),
-//! DARK moves between them where they do not join, and a RETURN to its spot. For a piece set, every
-//! assignment of pieces to FLSs (each FLS at least one piece) is enumerated — at most 4⁸ = 65 536 —
-//! and bounded below by its longest FLS's own lit span (first LED on to last LED off of that FLS
-//! alone, from the sampled profile). That bound is exact for an assignment whose FLSs never have to
-//! wait for each other.
+//! DARK moves between them where they do not join, and a RETURN to its spot; an FLS with no piece
+//! stays parked at its spot. For a piece set of n pieces, every assignment of pieces to the k FLSs
+//! is enumerated while kⁿ ≤ 65 536 (a letter: at most 4⁸); a set with more (a text's dozens of
+//! strokes) is split instead into contiguous runs of the designer's order, run j flown by the j-th
+//! of the drawing FLSs spread over the spots from the left (Σₐ C(n−1, a−1) splits). Each is bounded below by its longest FLS's
+//! own lit span (first LED on to last LED off of that FLS alone, from the sampled profile). That
+//! bound is exact for an assignment whose FLSs never have to wait for each other.
 //!
-//! **When.** The best [`FleetOptions::candidates`] assignments by that bound are timed: for each
-//! order of the FLSs (k! ≤ 24), each FLS in turn takes the smallest start delay (a multiple of
-//! [`FleetOptions::delay_step_s`], waiting at its parking spot, off the letter's plane) at which
-//! its whole path keeps clear of the FLSs already placed: centres at least
+//! **When.** For each number of drawing FLSs, the best [`FleetOptions::candidates`] assignments by
+//! that bound (4 after a contiguous split) are timed: for each order of the FLSs (k! ≤ 24; left to
+//! right and right to left after a contiguous split), each FLS in turn takes, move by move, the
+//! smallest wait before each move (a multiple of [`FleetOptions::delay_step_s`]: before its first
+//! move at its parking spot, off the letter's plane, later dark at the end of its previous move)
+//! that keeps the move clear of the FLSs already placed — centres at least
 //! `min_separation + margin` apart, and never inside the downwash cylinder below another FLS
-//! (radius and depth + margin). The plan kept is the one with the shortest illumination (first LED
-//! on of any FLS to the last LED off), then the shortest flight; every FLS's trajectory is padded at
-//! its spot to the same length, so all passes of all FLSs start together.
+//! (radius and depth + margin) — and when it cannot even hold where it is, its previous move waits
+//! longer. Then the FLS that lights first waits longer at its spot while that shortens the
+//! illumination and keeps it clear. The plan kept is the one with the shortest illumination (first
+//! LED on of any FLS to the last LED off), then the shortest flight; every FLS's trajectory is
+//! padded at its spot to the same length, so all passes of all FLSs start together. The timing
+//! gives what this describes at a fraction of its direct cost (docs/benchmarks.md): FLSs whose
+//! paths never come within reach of each other (boxes of stretches of their paths) do not depend on
+//! each other's order, so each FLS is placed once per sequence of the FLSs it can meet before it;
+//! a longer wait is scanned in full only once the point that conflicted is clear at its new tick;
+//! and each FLS's share of a piece set is planned once for all the candidates it appears in.
 //!
 //! **Optimality gap.** The result is at least the smallest lower bound over all assignments of all
 //! piece sets; [`FleetPlan::lower_bound_s`] reports it, so the gap of each plan is known. The
-//! search is exact over assignments for the bound; waits only at the start (not between pieces) and
-//! cuts only in halves are where a better plan could be missed. For more FLSs or pieces the
-//! enumeration (kⁿ) would not scale; a local search over assignments would replace it.
+//! search is exact over assignments for the bound (over contiguous splits for a text); waits placed
+//! one FLS at a time, only the best-bounded assignments timed and cuts only in halves are where a
+//! better plan could be missed.
 //!
 //! [`check_separation`] checks any set of trajectories on one clock and names the FLSs, the time
 //! and the distance of the first violation.
@@ -46,7 +57,7 @@ mod search;
 mod separation;
 mod timing;
 
-use search::{bound_candidates, candidate_trajectories, Candidate};
+use search::{bound_candidates, candidate_trajectories, Candidate, PlannedShares};
 pub use separation::{check_separation, SeparationRules};
 use timing::{time_assignment, Timed};
 
@@ -480,9 +491,17 @@ pub fn plan_fleet(
     let per_count = if contiguous { opts.candidates.min(search::CONTIGUOUS_TIMED) } else { opts.candidates };
     let to_time: Vec<&Candidate> =
         (1..=k).flat_map(|a| candidates.iter().filter(move |c| active(c) == a).take(per_count)).collect();
+    let mut planned = PlannedShares::new();
     for cand in to_time {
-        let Some(trajs) =
-            candidate_trajectories(shape, &sets[cand.set], cand, &spots, settings, &path_options)?
+        let Some(trajs) = candidate_trajectories(
+            shape,
+            &sets[cand.set],
+            cand,
+            &spots,
+            settings,
+            &path_options,
+            &mut planned,
+        )?
         else {
             continue;
         };

@@ -173,8 +173,13 @@ pub(super) fn bound_candidates(
     Ok((candidates, assignments))
 }
 
+/// Each FLS's trajectory of a candidate, planned once: (piece set, FLS, its pieces) → trajectory.
+/// The same share of a letter recurs in many candidates (the other FLSs' shares differing).
+pub(super) type PlannedShares = std::collections::HashMap<(usize, usize, Vec<usize>), Trajectory>;
+
 /// The trajectories of candidate `cand` over `pieces`: each FLS flies its pieces from its spot, an
-/// FLS without pieces stays parked there; `None` when no FLS draws.
+/// FLS without pieces stays parked there; `None` when no FLS draws. Each FLS's share is planned
+/// once over all candidates (`planned`).
 pub(super) fn candidate_trajectories(
     shape: &Shape,
     pieces: &[Piece],
@@ -182,19 +187,27 @@ pub(super) fn candidate_trajectories(
     spots: &[Point3<f64>],
     settings: &PlannerSettings,
     path_options: &PathOptions,
+    planned: &mut PlannedShares,
 ) -> Result<Option<Vec<Trajectory>>, PlanError> {
     let mut trajs: Vec<Option<Trajectory>> = Vec::with_capacity(spots.len());
     for (d, spot) in spots.iter().enumerate() {
-        let mine: Vec<&Piece> =
-            pieces.iter().zip(&cand.owner).filter(|(_, o)| **o == d).map(|(p, _)| p).collect();
+        let mine: Vec<usize> =
+            cand.owner.iter().enumerate().filter(|(_, o)| **o == d).map(|(i, _)| i).collect();
         if mine.is_empty() {
             trajs.push(None);
             continue;
         }
-        let path = drone_path(*spot, &mine)?;
-        trajs.push(Some(
-            plan_path(&format!("{} FLS {}", shape.name, d + 1), path, 0.0, settings, path_options).trajectory,
-        ));
+        let key = (cand.set, d, mine);
+        if let Some(t) = planned.get(&key) {
+            trajs.push(Some(t.clone()));
+            continue;
+        }
+        let share: Vec<&Piece> = key.2.iter().map(|&i| &pieces[i]).collect();
+        let path = drone_path(*spot, &share)?;
+        let t =
+            plan_path(&format!("{} FLS {}", shape.name, d + 1), path, 0.0, settings, path_options).trajectory;
+        planned.insert(key, t.clone());
+        trajs.push(Some(t));
     }
     let Some(template) = trajs.iter().flatten().next().cloned() else { return Ok(None) };
     Ok(Some(
