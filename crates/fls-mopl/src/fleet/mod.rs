@@ -471,8 +471,11 @@ pub fn plan_fleet(
     // Best bound first; within a second of bound, fewer cuts first (each cut adds a stop and a
     // start), so the timed candidates are not all fine cuts of the same few ideas.
     let per_second = (1.0 / settings.tau_s()).round().max(1.0) as usize;
-    candidates
-        .sort_by_key(|c| (c.bound_ticks / per_second, c.set, c.bound_ticks, c.total_ticks, c.owner.clone()));
+    // (A key borrowing each owner list: `sort_by_key` would clone it for every comparison.)
+    fn key(c: &Candidate, per_second: usize) -> (usize, usize, usize, usize, &[usize]) {
+        (c.bound_ticks / per_second, c.set, c.bound_ticks, c.total_ticks, &c.owner)
+    }
+    candidates.sort_by(|a, b| key(a, per_second).cmp(&key(b, per_second)));
     let tau = settings.tau_s();
     let lower_bound_ticks = candidates.first().map_or(0, |c| c.bound_ticks);
     let mut best: Option<(Timed, Vec<Trajectory>, &Candidate)> = None;
