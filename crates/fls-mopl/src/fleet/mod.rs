@@ -32,9 +32,10 @@
 //! padded at its spot to the same length, so all passes of all FLSs start together. The timing
 //! gives what this describes at a fraction of its direct cost (docs/benchmarks.md): FLSs whose
 //! paths never come within reach of each other (boxes of stretches of their paths) do not depend on
-//! each other's order, so each FLS is placed once per sequence of the FLSs it can meet before it;
-//! a longer wait is scanned in full only once the point that conflicted is clear at its new tick;
-//! and each FLS's share of a piece set is planned once for all the candidates it appears in.
+//! each other's order, so each FLS is placed once per sequence of the FLSs before it that it can
+//! meet, directly or through others; a longer wait is scanned in full only once the point that
+//! conflicted is clear at its new tick; and each FLS's share of a piece set is planned once for
+//! all the candidates it appears in.
 //!
 //! **Optimality gap.** The result is at least the smallest lower bound over all assignments of all
 //! piece sets; [`FleetPlan::lower_bound_s`] reports it, so the gap of each plan is known. The
