@@ -249,3 +249,35 @@ fn one_spelling_per_concept_and_the_old_ones_still_work() {
         .code(2)
         .stderr(predicates::str::contains("or tcp:HOST:PORT"));
 }
+
+/// The subcommands are built only when run (`#[command(defer = true)]` in main.rs), so a `///`
+/// doc on an `Args` struct (or a struct it flattens) would replace the command's own description
+/// in its `--help`: each command's help must open with the line `fls --help` lists for it.
+#[test]
+fn each_command_s_help_opens_with_its_description_in_the_list() {
+    let top = String::from_utf8(fls().arg("--help").output().unwrap().stdout).unwrap();
+    let listed: Vec<(String, String)> = top
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter(|l| !l.starts_with("   ")) // a wrapped description's next line
+        .filter_map(|l| {
+            let l = l.trim_start();
+            let (name, about) = l.split_once(' ')?;
+            (!about.trim().is_empty()).then(|| (name.to_owned(), about.trim().to_owned()))
+        })
+        .filter(|(name, _)| name != "help")
+        .collect();
+    assert!(listed.len() >= 13, "commands listed: {listed:?}");
+    for (name, about) in listed {
+        let help = String::from_utf8(fls().args([&name, "--help"]).output().unwrap().stdout).unwrap();
+        // The list wraps long descriptions: compare the first words.
+        let head: String = about.chars().take(40).collect();
+        assert!(
+            help.starts_with(&head),
+            "`fls {name} --help` opens {:?}, the list says {about:?}",
+            help.lines().next()
+        );
+    }
+}

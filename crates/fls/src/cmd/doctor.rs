@@ -5,7 +5,7 @@ use fls_offboard::doctor::{DoctorConfig, Verdict};
 
 use crate::exit::bad_input;
 
-/// Arguments of `fls doctor`.
+// Arguments of `fls doctor`.
 #[derive(clap::Args)]
 #[command(
     after_help = "Checks, each a row with what was found and what is wanted:\n  the localizer record's writer (the lock beside it) and its data (fresh, valid: the marker in view)\n  the flight controller's HEARTBEAT\n  AHRS_EKF_TYPE, EK3_SRC1_POSXY/POSZ/VELXY, VISO_TYPE (ExternalNav flight), ARMING_CHECK, FENCE_ENABLE\n  SERIAL1_PROTOCOL and SERIAL1_BAUD against the link budget (and against --connect's baud)\n  the LED backend, the battery\nExit status: 0 when nothing fails (warnings allowed), 1 when something does.\n\nExamples:\n  fls doctor --connect serial:/dev/ttyAMA0:115200          # on the FLS\n  fls doctor --connect tcp:127.0.0.1:5760 --position-source shm:/dev/shm/fls1"

@@ -14,7 +14,7 @@ use fls_render::{AnimationOptions, LongExposureOptions};
 
 use crate::exit::bad_input;
 
-/// Arguments of `fls export`.
+// Arguments of `fls export`.
 #[derive(clap::Args, Debug)]
 pub struct ExportArgs {
     /// What to export.
@@ -22,7 +22,7 @@ pub struct ExportArgs {
     pub what: ExportCommand,
 }
 
-/// The exports.
+// The exports.
 #[derive(clap::Subcommand, Debug)]
 pub enum ExportCommand {
     /// Write a self-contained Blender script (3.4+) that builds the scene: the object "FLS" keyed at

@@ -3,8 +3,8 @@
 
 use fls_mopl::fleet::SeparationRules;
 
-/// The separation rules of several FLSs (`fls illuminate --fls K`, `fls fly` with several
-/// vehicles), checked over the whole timed plan before anything flies.
+// The separation rules of several FLSs (`fls illuminate --fls K`, `fls fly` with several
+// vehicles), checked over the whole timed plan before anything flies.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SeparationArgs {
     /// Several FLSs: closest two may come, centre to centre, m (the 153 g FLS: 0.25).
@@ -29,7 +29,7 @@ impl SeparationArgs {
     }
 }
 
-/// The multi-FLS options of `fls illuminate` and `fls plan`.
+// The multi-FLS options of `fls illuminate` and `fls plan`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct FleetArgs {
     /// FLSs per drawing, 1–4: K ≥ 2 shares its lit strokes among K FLSs on one clock, each in

@@ -21,7 +21,7 @@ use crate::exit::bad_input;
 
 mod fleet;
 
-/// Arguments of `fls fly`.
+// Arguments of `fls fly`.
 #[derive(clap::Args)]
 #[command(
     after_help = "Examples:\n  fls fly --connect serial:/dev/ttyAMA0:115200 --trajectory N.json         # the FLS (SERIAL1_BAUD 115)\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory E/fls-1/trajectory.json --position-source shm:/dev/shm/fls1 \\\n          --connect tcp:127.0.0.1:5770 --trajectory E/fls-2/trajectory.json --position-source shm:/dev/shm/fls2 -o runs/E2   # two FLSs, one letter\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json -o runs/fly   # fls sim serve or SITL\n  fls fly --connect tcp:127.0.0.1:5760 --trajectory N.json --dry-run\n  fls fly --connect serial:/dev/ttyAMA0:115200 --trajectory N.json --position-source camera --camera-config CAM.json   # our localizer on the drone's camera (--features v4l2)"

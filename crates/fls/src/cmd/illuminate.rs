@@ -34,7 +34,7 @@ pub enum PipelineArg {
     Paper,
 }
 
-/// Arguments of `fls illuminate`.
+// Arguments of `fls illuminate`.
 #[derive(clap::Args)]
 #[command(
     after_help = "Examples:\n  fls illuminate                  # NOSE with the paper's settings per letter\n  fls illuminate N --seed 7 -o runs/n7\n  fls illuminate N --initial-battery-v 7.55      # battery failsafe\n  fls illuminate N --localization-blackout 25:2  # localization failsafe\n  fls illuminate N --led-plan colours.json       # a colour and brightness per stroke"

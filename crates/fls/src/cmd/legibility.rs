@@ -9,7 +9,7 @@ use fls_lab::reading::{self as lab, intended_chars, read_flights, readings_table
 
 use crate::exit::bad_input;
 
-/// Arguments of `fls legibility`.
+// Arguments of `fls legibility`.
 #[derive(clap::Args, Debug)]
 pub struct LegibilityArgs {
     /// Pictures to read: PNG or JPEG, any size, light on a dark background.

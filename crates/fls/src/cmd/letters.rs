@@ -3,7 +3,7 @@
 
 use anyhow::Result;
 
-/// Arguments of `fls letters`.
+// Arguments of `fls letters`.
 #[derive(clap::Args)]
 pub struct LettersArgs {
     /// Print a JSON list of {letter, source, lit, dark, return, total, control_points} instead of a table.

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-/// Localize the camera from frames of the 4-LED floor marker: one JSON line per frame (DESIGN §3).
+// Localize the camera from frames of the 4-LED floor marker: one JSON line per frame (DESIGN §3).
 #[derive(clap::Args, Debug)]
 pub struct LocalizeArgs {
     /// Camera config JSON (camera_matrix, dist_coeffs k1,k2,p1,p2,k3, marker_points in metres).

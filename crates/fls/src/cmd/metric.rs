@@ -10,7 +10,7 @@ use fls_metric::{DeltaOptions, TargetShape, Window};
 
 use crate::exit::bad_input;
 
-/// Arguments of `fls metric`.
+// Arguments of `fls metric`.
 #[derive(clap::Args, Debug)]
 pub struct MetricArgs {
     /// The flight log: our `flight.csv`, or a motion-capture `vicon.json` ({"frames": [{"t_s", "tvec"}]},

@@ -28,7 +28,7 @@ pub enum FormatArg {
     Csv,
 }
 
-/// The planner options shared by `fls plan` and `fls illuminate`.
+// The planner options shared by `fls plan` and `fls illuminate`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct PlannerOptions {
     /// Setpoints per second (τ = 1/fps, s).
@@ -111,7 +111,7 @@ impl PlannerOptions {
     }
 }
 
-/// Arguments of `fls plan`.
+// Arguments of `fls plan`.
 #[derive(clap::Args)]
 #[command(
     after_help = "Examples:\n  fls plan N --profile reference -o N.json\n  fls plan NOSE -o plans/ --svg plans/\n  fls plan --text \"HELLO 42\" -o hello.json\n  fls plan --drawing logo.svg -o logo.json"

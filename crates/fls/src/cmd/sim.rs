@@ -10,7 +10,7 @@ use fls_sim::SimConfig;
 use crate::cmd::sim_options::parse_blackout;
 use crate::exit::bad_input;
 
-/// Arguments of `fls sim`.
+// Arguments of `fls sim`.
 #[derive(clap::Args)]
 pub struct SimArgs {
     #[command(subcommand)]

@@ -28,8 +28,8 @@ pub fn check_feasible(
     fls_offboard::preflight::check_feasible(name, t, limits, volume).map_err(|e| bad_input(e.to_string()))
 }
 
-/// The takeoff altitude and the flight volume every setpoint must stay in (`fls illuminate`, `fls
-/// fly`), checked before anything flies.
+// The takeoff altitude and the flight volume every setpoint must stay in (`fls illuminate`, `fls
+// fly`), checked before anything flies.
 #[derive(clap::Args, Debug, Clone)]
 pub struct VolumeArgs {
     /// Takeoff altitude, m; also the letter's bottom.
@@ -54,8 +54,8 @@ impl VolumeArgs {
     }
 }
 
-/// The light's colour and brightness, per fragment: `--led-color` and `--led-brightness` give the
-/// default style of every lit fragment, `--led-plan FILE` a default and per-fragment overrides.
+// The light's colour and brightness, per fragment: `--led-color` and `--led-brightness` give the
+// default style of every lit fragment, `--led-plan FILE` a default and per-fragment overrides.
 #[derive(clap::Args, Debug, Clone)]
 pub struct LedOptions {
     /// LED colour during lit fragments, R,G,B (0–255 each) or #RRGGBB: the default style of every

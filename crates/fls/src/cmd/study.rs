@@ -11,7 +11,7 @@ use fls_study::{Store, StudyError};
 
 use crate::exit::bad_input;
 
-/// Arguments of `fls study`.
+// Arguments of `fls study`.
 #[derive(Args)]
 pub struct StudyArgs {
     #[command(subcommand)]
