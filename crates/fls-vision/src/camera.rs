@@ -88,13 +88,34 @@ impl CameraModel {
         Vector2::new(x, y)
     }
 
+    /// Whether the radial distortion still grows with the radius out to normalized radius² `r2`:
+    /// beyond its first turning point the polynomial folds back and would put points far outside
+    /// the lens's field of view inside the image (with the innomaker lens, a floor point 55° off
+    /// the axis lands 250 px from the centre). The derivative `1 + 3k1 u + 5k2 u² + 7k3 u³` (u = r²)
+    /// is sampled at 8 points of `[0, r2]`: a real lens has at most one turning point, far apart
+    /// from any other.
+    fn radially_monotonic_to(&self, r2: f64) -> bool {
+        let [k1, k2, _, _, k3] = self.dist;
+        if k1 >= 0.0 && k2 >= 0.0 && k3 >= 0.0 {
+            return true;
+        }
+        (1..=8).all(|i| {
+            let u = r2 * f64::from(i) / 8.0;
+            1.0 + u * (3.0 * k1 + u * (5.0 * k2 + u * 7.0 * k3)) > 0.0
+        })
+    }
+
     /// Projects a point in the camera frame (x right, y down, z forward) to pixels. `None` when
-    /// the point is not in front of the camera.
+    /// the point is not in front of the camera, or beyond the lens model's field of view (where
+    /// its radial distortion folds back).
     pub fn project(&self, p_cam: &Point3<f64>) -> Option<Point2<f64>> {
         if !(p_cam.z > 0.0) {
             return None;
         }
         let n = Vector2::new(p_cam.x / p_cam.z, p_cam.y / p_cam.z);
+        if !self.radially_monotonic_to(n.norm_squared()) {
+            return None;
+        }
         Some(self.normalized_to_pixel(self.distort_normalized(n)))
     }
 
@@ -302,6 +323,18 @@ mod tests {
         let back = cam.normalized_to_pixel(cam.distort_normalized(n));
         let err = (back - px).norm();
         assert!(err > 1e-4 && err < 0.5, "{err}");
+    }
+
+    #[test]
+    fn a_point_beyond_the_lens_fold_is_not_projected_into_the_image() {
+        let cam = innomaker();
+        // 20° off the axis: in the image; 55°: the polynomial has folded back (it would land
+        // ≈ 250 px from the centre), so no pixel.
+        let near = cam.project(&Point3::new(20f64.to_radians().tan(), 0.0, 1.0)).unwrap();
+        assert!(near.x > 400.0 && near.x < 640.0, "{near}");
+        assert_eq!(cam.project(&Point3::new(55f64.to_radians().tan(), 0.0, 1.0)), None);
+        let pinhole = CameraModel::pinhole(500.0, 500.0, 320.0, 240.0);
+        assert!(pinhole.project(&Point3::new(3.0, 0.0, 1.0)).is_some());
     }
 
     #[test]
