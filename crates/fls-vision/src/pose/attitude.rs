@@ -30,7 +30,7 @@ pub fn solve_linear(
         return None;
     }
     let tilt = tilt_rotation(roll_rad, pitch_rad);
-    let mut q = [Vector2::zeros(); 16];
+    let mut q = [Vector2::zeros(); 64];
     if n > q.len() {
         return None;
     }

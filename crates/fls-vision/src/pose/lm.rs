@@ -143,14 +143,28 @@ fn accumulate<const N: usize>(
     f: (f64, f64),
     acc: &mut (f64, SMatrix<f64, N, N>, SVector<f64, N>),
 ) -> Option<()> {
+    accumulate_weighted(x, q, dx, f, 1.0, acc)
+}
+
+/// [`accumulate`] with the point's squared residual weighted by `w` (its residual and Jacobian
+/// scaled by √w; `w = 1` leaves every bit as unweighted).
+fn accumulate_weighted<const N: usize>(
+    x: &Vector3<f64>,
+    q: &Vector2<f64>,
+    dx: &SMatrix<f64, 3, N>,
+    f: (f64, f64),
+    w: f64,
+    acc: &mut (f64, SMatrix<f64, N, N>, SVector<f64, N>),
+) -> Option<()> {
     if !(x.z > 1e-12) {
         return None;
     }
     let iz = 1.0 / x.z;
     let (u, v) = (x.x * iz, x.y * iz);
-    let r = Vector2::new((u - q.x) * f.0, (v - q.y) * f.1);
+    let sw = w.sqrt();
+    let r = Vector2::new((u - q.x) * f.0, (v - q.y) * f.1) * sw;
     let dpi = SMatrix::<f64, 2, 3>::new(f.0 * iz, 0.0, -f.0 * u * iz, 0.0, f.1 * iz, -f.1 * v * iz);
-    let j = dpi * dx;
+    let j = dpi * dx * sw;
     acc.0 += r.norm_squared();
     add_normal_equations(&j, &r, &mut acc.1, &mut acc.2);
     Some(())
@@ -158,20 +172,22 @@ fn accumulate<const N: usize>(
 
 /// The reprojection SSE, JᵀJ and Jᵀr of a full pose (R ← exp([ω]×)R, t ← t + δt) over all points;
 /// `None` when a point is behind the camera. Shared by the plain and the prior-aware refinement.
+/// `weights` (one per point, or empty for all 1) weigh the points' squared residuals.
 fn pose_reprojection_terms(
     p: &Pose,
     object: &[Point3<f64>],
     image: &[Vector2<f64>],
+    weights: &[f64],
     f: (f64, f64),
 ) -> Option<(f64, SMatrix<f64, 6, 6>, SVector<f64, 6>)> {
     let mut acc = (0.0, SMatrix::<f64, 6, 6>::zeros(), SVector::<f64, 6>::zeros());
-    for (pm, q) in object.iter().zip(image) {
+    for (i, (pm, q)) in object.iter().zip(image).enumerate() {
         let rp = p.camera_from_marker * pm.coords;
         let x = rp + p.t_m;
         let mut dx = SMatrix::<f64, 3, 6>::zeros();
         dx.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew(&rp)));
         dx.fixed_view_mut::<3, 3>(0, 3).copy_from(&nalgebra::Matrix3::identity());
-        accumulate(&x, q, &dx, f, &mut acc)?;
+        accumulate_weighted(&x, q, &dx, f, weights.get(i).copied().unwrap_or(1.0), &mut acc)?;
     }
     Some(acc)
 }
@@ -184,7 +200,7 @@ pub fn refine_pose(
     f: (f64, f64),
     params: &LmParams,
 ) -> (Pose, f64) {
-    let eval = |p: &Pose, _: bool| pose_reprojection_terms(p, object, image, f);
+    let eval = |p: &Pose, _: bool| pose_reprojection_terms(p, object, image, &[], f);
     let apply = |p: &Pose, s: &SVector<f64, 6>| {
         let w = Vector3::new(s[0], s[1], s[2]);
         let dr = Rotation3::new(w);
@@ -263,9 +279,35 @@ pub fn refine_pose_with_tilt_prior(
     sigma_rad: f64,
     params: &LmParams,
 ) -> (Pose, f64) {
+    refine_pose_with_tilt_prior_weighted(
+        pose,
+        object,
+        image,
+        &[],
+        f,
+        prior_rp_rad,
+        (sigma_px, sigma_rad),
+        params,
+    )
+}
+
+/// [`refine_pose_with_tilt_prior`] with each point's squared image residual weighted (`weights`, one
+/// per point; empty for all 1): a marker near the image border counts less, so the pose moves
+/// smoothly as it leaves the view. `sigmas` = (σ_px, σ_rad).
+#[allow(clippy::too_many_arguments)]
+pub fn refine_pose_with_tilt_prior_weighted(
+    pose: &Pose,
+    object: &[Point3<f64>],
+    image: &[Vector2<f64>],
+    weights: &[f64],
+    f: (f64, f64),
+    prior_rp_rad: (f64, f64),
+    (sigma_px, sigma_rad): (f64, f64),
+    params: &LmParams,
+) -> (Pose, f64) {
     let w = sigma_px / sigma_rad;
     let eval = |p: &Pose, _: bool| {
-        let mut acc = pose_reprojection_terms(p, object, image, f)?;
+        let mut acc = pose_reprojection_terms(p, object, image, weights, f)?;
         // Roll and pitch depend only on the marker's z axis seen from the camera, r3 = R e_z
         // (the third row of Rᵀ = Rz Ry Rx): roll = atan2(r3.y, r3.z), pitch = −asin(r3.x). With
         // R ← exp([ω]×) R, dr3/dω = −[r3]×.
