@@ -17,6 +17,17 @@ pub enum VisionError {
         /// What is wrong with it, including the bad value.
         reason: String,
     },
+    /// A marker-map field is missing, has the wrong shape or an impossible value, or the map's
+    /// markers cannot be told apart.
+    #[error("marker map {path}: field `{field}`: {reason}")]
+    MarkerMap {
+        /// The file (or `<memory>`).
+        path: String,
+        /// The JSON field, e.g. `markers[2].points_m[0][1]`.
+        field: String,
+        /// What is wrong with it, including the bad value.
+        reason: String,
+    },
     /// A settings struct has a field outside its bounds.
     #[error("setting `{field}` = {value}: {reason}")]
     InvalidSetting {
@@ -92,6 +103,7 @@ impl VisionError {
         matches!(
             self,
             VisionError::CameraConfig { .. }
+                | VisionError::MarkerMap { .. }
                 | VisionError::InvalidSetting { .. }
                 | VisionError::NoSuchCamera { .. }
                 | VisionError::FrameSize { .. }

@@ -8,6 +8,9 @@
 //!   bounded, allocation-free pass ([`BlobDetector`]).
 //! - [`contours`]: Suzuki–Abe border following (what OpenCV's `findContours` implements), for the
 //!   reference pipeline's contour-polygon moments.
+//! - [`field`]: a marker map (several markers on the floor, told apart by their layouts), the
+//!   identification of its markers in a frame and one pose from all of them
+//!   ([`Localizer::with_map`]).
 //! - [`identify`]: marker geometry and the clockwise ordering of blobs.
 //! - [`pose`]: AP3P, IPPE, Levenberg–Marquardt, and the attitude-aided solver.
 //! - [`localizer`]: the per-frame pipeline ([`Localizer::process`]), both our method and the
@@ -51,6 +54,7 @@ pub mod blobs;
 pub mod camera;
 pub mod contours;
 pub mod error;
+pub mod field;
 pub mod frame;
 pub mod identify;
 pub mod kalman;
@@ -66,6 +70,7 @@ pub mod v4l2;
 pub use blobs::{Blob, BlobDetector, BlobParams, Detection};
 pub use camera::{CameraConfig, CameraModel, Undistort};
 pub use error::{Result, VisionError};
+pub use field::MarkerMap;
 pub use frame::GrayView;
 pub use kalman::{ConstantVelocityKf, KalmanEstimate, KalmanParams};
 pub use localizer::{AttitudePrior, Localizer, LocalizerOutput, LocalizerParams, Method, Status};

@@ -12,6 +12,8 @@ use crate::pose::{ap3p, attitude, ippe, Pose};
 use nalgebra::{Point2, Point3, Vector2};
 use serde::{Deserialize, Serialize};
 
+mod field_frame;
+
 /// Which pipeline to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
@@ -154,6 +156,8 @@ pub enum Status {
     },
     /// No solver produced a pose (degenerate points, prior pointing away from the floor).
     NoSolution,
+    /// Over a marker map: blobs, but no group of them fits one of the map's markers.
+    NoMarker,
     /// A pose outside the distance bounds or with the camera under the floor.
     Implausible,
 }
@@ -175,6 +179,9 @@ pub struct LocalizerOutput {
     pub yaw_ambiguous: bool,
     /// Whether the attitude prior was used.
     pub used_attitude_prior: bool,
+    /// With a marker map: the markers the pose was solved from, as a set of map indices (bit `i`
+    /// for `map.markers()[i]`; [`LocalizerOutput::markers`] lists them). 0 without a map.
+    pub markers_used: u64,
 }
 
 impl LocalizerOutput {
@@ -191,7 +198,13 @@ impl LocalizerOutput {
             blob_count,
             yaw_ambiguous: false,
             used_attitude_prior: false,
+            markers_used: 0,
         }
+    }
+
+    /// The map indices of the markers used, ascending.
+    pub fn markers(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..64).filter(|i| self.markers_used >> i & 1 == 1)
     }
 }
 
@@ -209,6 +222,7 @@ pub struct Localizer {
     last_yaw_rad: Option<f64>,
     last_position_m: Option<Point3<f64>>,
     yaw_hint_rad: Option<f64>,
+    field: Option<Box<field_frame::FieldState>>,
 }
 
 impl Localizer {
@@ -232,7 +246,52 @@ impl Localizer {
             last_yaw_rad: None,
             last_position_m: None,
             yaw_hint_rad: None,
+            field: None,
         })
+    }
+
+    /// A localizer over a marker map (several markers, told apart by their layouts): the camera
+    /// config gives the camera, the map the LEDs; the map's markers must be distinguishable by this
+    /// camera up to [`field_frame::DISTINCT_AT_HEIGHT_M`] (else [`VisionError::MarkerMap`] names the
+    /// pair). Only the `fls` method localizes over a map.
+    pub fn with_map(
+        config: &CameraConfig,
+        map: &crate::field::MarkerMap,
+        params: LocalizerParams,
+    ) -> Result<Self> {
+        if params.method != Method::Fls {
+            return Err(VisionError::InvalidSetting {
+                field: "method",
+                value: "reference".into(),
+                reason: "the original pipeline knows one marker; a marker map needs the fls method".into(),
+            });
+        }
+        let gate = crate::field::locate::IdentifyParams::default().gate_px;
+        map.check_distinct(&config.camera, field_frame::DISTINCT_AT_HEIGHT_M, 2.0 * gate)?;
+        let mut params = params;
+        // Every LED of the map may be in view, with stray spots beside them.
+        let leds = map.points().count();
+        params.blobs.max_blobs = params.blobs.max_blobs.max(leds + 16).min(4096);
+        let mut loc = Localizer::new(config, params)?;
+        loc.field = Some(Box::new(field_frame::FieldState::new(map, &params)));
+        Ok(loc)
+    }
+
+    /// [`Localizer::with_map`] with a map, else [`Localizer::new`] on the config's marker.
+    pub fn over(
+        config: &CameraConfig,
+        map: Option<&crate::field::MarkerMap>,
+        params: LocalizerParams,
+    ) -> Result<Self> {
+        match map {
+            Some(map) => Self::with_map(config, map, params),
+            None => Self::new(config, params),
+        }
+    }
+
+    /// The marker map, when localizing over one.
+    pub fn map(&self) -> Option<&crate::field::MarkerMap> {
+        self.field.as_ref().map(|f| &f.map)
     }
 
     /// The settings.
@@ -269,6 +328,10 @@ impl Localizer {
         attitude_prior: Option<AttitudePrior>,
     ) -> LocalizerOutput {
         let out = match self.params.method {
+            Method::Fls if self.field.is_some() => self.process_field(
+                frame,
+                attitude_prior.filter(|p| p.roll_rad.is_finite() && p.pitch_rad.is_finite()),
+            ),
             Method::Fls => self.process_fls(
                 frame,
                 attitude_prior.filter(|p| p.roll_rad.is_finite() && p.pitch_rad.is_finite()),

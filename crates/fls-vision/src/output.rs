@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use crate::error::{Result, VisionError};
+use crate::field::MarkerMap;
 use crate::localizer::{AttitudePrior, Localizer, LocalizerOutput, Status};
 use crate::shm::{write_record, ShmRecord};
 use crate::source::{FrameSource, GrayFrame};
@@ -61,6 +62,7 @@ pub fn status_name(s: &Status) -> String {
         Status::BlobCount { found } => format!("blob_count:{found}"),
         Status::Inconsistent { .. } => "inconsistent".into(),
         Status::NoSolution => "no_solution".into(),
+        Status::NoMarker => "no_marker".into(),
         Status::Implausible => "implausible".into(),
         Status::Ambiguous { candidates } => format!("ambiguous:{candidates}"),
     }
@@ -68,10 +70,11 @@ pub fn status_name(s: &Status) -> String {
 
 /// One frame's JSON line: file, valid, position_m (camera in the marker frame, m),
 /// rotation_rpy_rad, tvec_m (marker in the camera frame), reprojection_px, status, blobs,
-/// yaw_ambiguous, attitude_prior.
-pub fn json_line(file: &Path, out: &LocalizerOutput) -> serde_json::Value {
+/// yaw_ambiguous, attitude_prior; over a marker `map` also `markers`, the ids of the markers the
+/// pose was solved from (empty when there is none).
+pub fn json_line(file: &Path, out: &LocalizerOutput, map: Option<&MarkerMap>) -> serde_json::Value {
     let pose = out.pose.filter(|_| out.is_valid());
-    serde_json::json!({
+    let mut line = serde_json::json!({
         "file": file.display().to_string(),
         "valid": pose.is_some(),
         "position_m": pose.map(|p| { let c = p.camera_position_m(); [c.x, c.y, c.z] }),
@@ -82,7 +85,16 @@ pub fn json_line(file: &Path, out: &LocalizerOutput) -> serde_json::Value {
         "blobs": out.blob_count,
         "yaw_ambiguous": out.yaw_ambiguous,
         "attitude_prior": out.used_attitude_prior,
-    })
+    });
+    if let Some(map) = map {
+        let ids: Vec<&str> = out
+            .markers()
+            .filter(|_| pose.is_some())
+            .filter_map(|i| map.markers().get(i).map(|m| m.id.as_str()))
+            .collect();
+        line["markers"] = serde_json::json!(ids);
+    }
+    line
 }
 
 /// The median and 99th percentile of `times_ns`, µs (sorts it); `None` when it is empty.
@@ -166,7 +178,7 @@ pub fn localize_frames(
         let out = loc.process(&frame.view, prior);
         let dt = t.elapsed();
         result.valid += usize::from(out.is_valid());
-        writeln!(sink, "{}", json_line(Path::new(frame.name), &out)).map_err(sink_error)?;
+        writeln!(sink, "{}", json_line(Path::new(frame.name), &out, loc.map())).map_err(sink_error)?;
         if let Some(shm) = &options.shm {
             let ts = fls_core::clock::unix_s();
             write_record(shm, &ShmRecord::from_output(&out, prior, ts))?;

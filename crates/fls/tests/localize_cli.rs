@@ -134,3 +134,59 @@ fn bad_inputs_exit_2_and_name_the_argument() {
     bad(&o, "FILES|DIR");
     bad(&localize(&["--max-reprojection-px=-1"]), "--max-reprojection-px");
 }
+
+/// A few frames of the shipped 3 × 1 m marker map, rendered by fls-vision's camera renderer from
+/// known poses: `fls localize --map` lists the markers it used and lands near the truth; a bad
+/// map is refused naming the field.
+#[test]
+fn a_marker_map_is_localized_and_each_line_names_its_markers() {
+    use fls_vision::render::{render, RenderParams};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let map_path = root.join("docs/examples/marker-map-3x1.json");
+    let map = fls_vision::MarkerMap::load(&map_path).unwrap();
+    let mut scene =
+        fls_vision::CameraConfig::load(&fixtures().join("innomaker_gs_camera_config.json")).unwrap();
+    scene.marker_points_m = map.points().copied().collect();
+    let dir = tempfile::tempdir().unwrap();
+    let frames = dir.path().join("frames");
+    std::fs::create_dir_all(&frames).unwrap();
+    let truths: Vec<[f64; 3]> =
+        vec![[0.0, 0.05, -1.2], [0.35, -0.1, -1.4], [-0.9, 0.2, -1.1], [0.2, 0.55, -1.3]];
+    for (i, c) in truths.iter().enumerate() {
+        let pose =
+            fls_vision::Pose::from_camera(nalgebra::Point3::new(c[0], c[1], c[2]), 0.0, 0.0, 0.3 * i as f64);
+        let f = render(&scene, &pose, &RenderParams::default(), 640, 480, i as u64);
+        image::GrayImage::from_raw(640, 480, f.data).unwrap().save(frames.join(format!("f{i}.png"))).unwrap();
+    }
+    let out = dir.path().join("out.jsonl");
+    let o = Command::new(env!("CARGO_BIN_EXE_fls"))
+        .args(["localize", "--config"])
+        .arg(fixtures().join("innomaker_gs_camera_config.json"))
+        .arg("--map")
+        .arg(&map_path)
+        .arg(&frames)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    ok(&o);
+    let rows = lines(&out);
+    assert_eq!(rows.len(), truths.len());
+    for (r, c) in rows.iter().zip(&truths) {
+        assert_eq!(r["valid"], true, "{r}");
+        let used = r["markers"].as_array().unwrap();
+        assert!(!used.is_empty() && used.iter().all(|m| m.as_str().unwrap().starts_with(['R', 'P'])), "{r}");
+        let p: Vec<f64> = r["position_m"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let err = ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt();
+        assert!(err < 0.02, "{err} m off: {r}");
+    }
+    let bad_map = dir.path().join("bad.json");
+    std::fs::write(
+        &bad_map,
+        r#"{"format": "fls-marker-map", "version": 1, "markers": [{"id": "a", "points_m": [[0, 0, 0]]}]}"#,
+    )
+    .unwrap();
+    bad(&localize(&["--map", bad_map.to_str().unwrap()]), "markers[0].points_m");
+    bad(&localize(&["--map", "/nonexistent/map.json"]), "--map");
+    bad(&localize(&["--map", map_path.to_str().unwrap(), "--method", "reference"]), "fls method");
+}

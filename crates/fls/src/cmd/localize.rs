@@ -8,7 +8,7 @@
 use crate::exit::bad_input;
 use anyhow::Context;
 use fls_vision::output::{
-    file_key, localize_frames, percentiles_us, read_attitude_priors, time_passes, FrameLoop,
+    file_key, localize_frames, percentiles_us, read_attitude_priors, time_passes, FrameLoop, FrameLoopResult,
 };
 use fls_vision::shm::DEFAULT_SHM_PATH;
 use fls_vision::source::{FileSource, FrameSource};
@@ -26,6 +26,10 @@ pub struct LocalizeArgs {
     /// Camera config JSON (camera_matrix, dist_coeffs k1,k2,p1,p2,k3, marker_points in metres).
     #[arg(long, value_name = "CAMERA.json")]
     pub config: PathBuf,
+    /// Marker map (fls-marker-map JSON, DESIGN §2): localize over its markers instead of the
+    /// config's one; each line then lists the `markers` used.
+    #[arg(long, value_name = "MAP.json")]
+    pub map: Option<PathBuf>,
     /// Frames: PNG or PGM files, or folders of them (taken sorted by name).
     #[arg(required_unless_present = "device", conflicts_with = "device", value_name = "FILES|DIR")]
     pub inputs: Vec<PathBuf>,
@@ -107,6 +111,14 @@ fn vision_err(e: fls_vision::VisionError) -> anyhow::Error {
     }
 }
 
+/// A file read for `flag`: a file that cannot be read is bad input naming the flag.
+fn flagged<T>(r: Result<T, fls_vision::VisionError>, flag: &str) -> anyhow::Result<T> {
+    r.map_err(|e| match e {
+        fls_vision::VisionError::Io { .. } => bad_input(format!("{flag}: {e}")),
+        other => vision_err(other),
+    })
+}
+
 /// The camera behind --device.
 #[cfg(feature = "v4l2")]
 fn open_camera(device: &Path, args: &LocalizeArgs) -> anyhow::Result<Box<dyn FrameSource>> {
@@ -154,27 +166,18 @@ fn open_camera(device: &Path, _args: &LocalizeArgs) -> anyhow::Result<Box<dyn Fr
 
 /// Runs `fls localize`.
 pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
-    let config = CameraConfig::load(&args.config).map_err(|e| match e {
-        fls_vision::VisionError::Io { .. } => bad_input(format!("--config: {e}")),
-        other => vision_err(other),
-    })?;
-    if args.max_reprojection_px.is_nan() || args.max_reprojection_px <= 0.0 {
-        return Err(bad_input(format!(
-            "--max-reprojection-px must be > 0, got {}",
-            args.max_reprojection_px
-        )));
-    }
-    if args.timing && args.timing_passes == 0 {
-        return Err(bad_input("--timing-passes must be >= 1, got 0"));
-    }
-    if !args.attitude_sigma_deg.is_finite() || args.attitude_sigma_deg < 0.0 {
-        return Err(bad_input(format!("--attitude-sigma-deg must be >= 0, got {}", args.attitude_sigma_deg)));
-    }
-    if args.max_extra_blobs > fls_vision::localizer::MAX_EXTRA_BLOBS {
-        return Err(bad_input(format!("--max-extra-blobs must be 0..=4, got {}", args.max_extra_blobs)));
-    }
-    if args.frames == Some(0) {
-        return Err(bad_input("--frames must be >= 1, got 0"));
+    let config = flagged(CameraConfig::load(&args.config), "--config")?;
+    let (r, a) = (args.max_reprojection_px, args.attitude_sigma_deg);
+    let refused = [
+        (r.is_nan() || r <= 0.0).then(|| format!("--max-reprojection-px must be > 0, got {r}")),
+        (args.timing && args.timing_passes == 0).then(|| "--timing-passes must be >= 1, got 0".into()),
+        (!a.is_finite() || a < 0.0).then(|| format!("--attitude-sigma-deg must be >= 0, got {a}")),
+        (args.max_extra_blobs > fls_vision::localizer::MAX_EXTRA_BLOBS)
+            .then(|| format!("--max-extra-blobs must be 0..=4, got {}", args.max_extra_blobs)),
+        (args.frames == Some(0)).then(|| "--frames must be >= 1, got 0".into()),
+    ];
+    if let Some(why) = refused.into_iter().flatten().next() {
+        return Err(bad_input(why));
     }
     let mut params = LocalizerParams {
         method: match args.method {
@@ -187,10 +190,8 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
         ..LocalizerParams::default()
     };
     params.blobs.threshold = args.threshold;
-    let priors = match &args.attitude_prior {
-        Some(p) => Some(read_attitude_priors(p).map_err(|e| bad_input(format!("--attitude-prior {e}")))?),
-        None => None,
-    };
+    let priors = args.attitude_prior.as_deref().map(read_attitude_priors).transpose();
+    let priors = priors.map_err(|e| bad_input(format!("--attitude-prior {e}")))?;
     let prior_for = |name: &str| priors.as_ref().and_then(|m| m.get(&file_key(Path::new(name))).copied());
     let live = args.device.is_some();
     let mut source: Box<dyn FrameSource> = match &args.device {
@@ -203,7 +204,8 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
             Box::new(files)
         }
     };
-    let mut loc = Localizer::new(&config, params).map_err(vision_err)?;
+    let map = args.map.as_deref().map(|m| flagged(fls_vision::MarkerMap::load(m), "--map")).transpose()?;
+    let mut loc = Localizer::over(&config, map.as_ref(), params).map_err(vision_err)?;
     // One writer per record (two would mix two vehicles' positions), held until the command ends.
     let _record_lock = args
         .shm
@@ -229,11 +231,9 @@ pub fn run(args: LocalizeArgs) -> anyhow::Result<()> {
             _ => vision_err(e),
         },
     )?;
-    sink.flush()?;
-    drop(sink);
+    drop(sink); // flushed by localize_frames
     out.map(AtomicFile::commit).transpose()?;
-    let (frames, valid, preloaded, mut live_times_ns) =
-        (run.frames, run.valid, run.preloaded, run.live_times_ns);
+    let FrameLoopResult { frames, valid, preloaded, mut live_times_ns } = run;
     if args.json_out.is_some() {
         println!("frames={} valid={} method={:?}", frames, valid, args.method);
     }
