@@ -68,27 +68,25 @@ impl Pack {
 /// The first setpoint of `t` from which the floor marker leaves the downward camera's view (level
 /// flight, every LED [`VIEW_MARGIN_PX`] inside the image), in words; `None` when it stays in view.
 pub fn out_of_view(camera: &CameraLoopConfig, takeoff_altitude_m: f64, t: &Trajectory) -> Option<String> {
-    let (w, h) = (camera.image_size_px.0 as f64, camera.image_size_px.1 as f64);
     let level = UnitQuaternion::identity();
-    let inside = |p: &Option<nalgebra::Point2<f64>>| {
-        p.is_some_and(|p| {
-            p.x >= VIEW_MARGIN_PX
-                && p.x <= w - VIEW_MARGIN_PX
-                && p.y >= VIEW_MARGIN_PX
-                && p.y <= h - VIEW_MARGIN_PX
-        })
-    };
     let points = t.all_points();
     let (lo, hi) =
         points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.x), hi.max(p.x)));
     points.iter().enumerate().find_map(|(i, p)| {
         let ned = fls_core::frames::ned_from_letter(p, takeoff_altitude_m);
-        let pixels = fls_sim::camera_loop::marker_pixels(camera, &ned, &level);
-        (!pixels.iter().all(inside)).then(|| {
+        (fls_sim::camera_loop::markers_in_view(camera, &ned, &level, VIEW_MARGIN_PX) == 0).then(|| {
+            let (what, under) = match &camera.map {
+                None => ("the floor marker out of the camera's view", "the marker is under x = 0".to_string()),
+                Some(map) => (
+                    "no marker of the map wholly in the camera's view",
+                    format!("the map has {} markers", map.markers().len()),
+                ),
+            };
             format!(
-                "setpoint {i} at x {:.2} m, z {:.2} m (altitude {:.2} m) puts the floor marker out of the camera's \
-                 view (the drawing spans x {lo:.2} … {hi:.2} m; the marker is under x = 0)",
+                "setpoint {i} at x {:.2} m, y {:.2} m, z {:.2} m (altitude {:.2} m) puts {what} (the drawing spans \
+                 x {lo:.2} … {hi:.2} m; {under})",
                 p.x,
+                p.y,
                 p.z,
                 takeoff_altitude_m + p.z
             )

@@ -247,7 +247,12 @@ fn fly_sim_fleet(plan: &Plan, fleet: &FleetPlan, f: &FleetFlight) -> Result<fls_
                 takeoff_spot_ne_m: [spot.y, spot.x],
                 ..f.sim.clone()
             };
-            Ok(crate::vehicle::start_vehicle(sim, f.camera_loop.then_some(f.camera))?.0)
+            // On its own camera, an FLS resting on its spot reports that spot until it sees a marker.
+            let camera = f.camera_loop.then(|| CameraLoopConfig {
+                launch_position_ned_m: Some(nalgebra::Point3::new(spot.y, spot.x, 0.0)),
+                ..f.camera.clone()
+            });
+            Ok(crate::vehicle::start_vehicle(sim, camera.as_ref())?.0)
         },
         |_, row: &FlightRow| {
             if ((row.t_s * 120.0).round() as u64).is_multiple_of(12 * k as u64) {

@@ -83,6 +83,9 @@ pub struct Experiment {
     pub localization: Option<Localization>,
     /// Side of the floor marker the camera loop sees, m.
     pub marker_side_m: f64,
+    /// A marker map (fls-marker-map file) the camera loop sees instead of the one marker: every
+    /// FLS of a fleet then flies on its own camera (`--map`).
+    pub map: Option<std::path::PathBuf>,
     /// Camera loop: σ of the flight controller's roll and pitch error, degrees — the error of the
     /// attitude prior the localizer takes (a first-order Gauss–Markov process, τ 5 s;
     /// `CameraLoopConfig::attitude_error_sigma_rad`). The CLI's default is 0.3.
@@ -266,14 +269,24 @@ impl Experiment {
         };
         let localization = if self.fleet.auto { self.localization_for(k)? } else { localization };
         if localization == Localization::Camera {
-            for plan in plans.iter().filter(|_| k == 1) {
-                if let Some(why) =
-                    crate::fits::out_of_view(&camera, self.volume.takeoff_altitude_m, &plan.trajectory)
-                {
+            // Each flight on its camera: the letter's, or each FLS's of it (over a map).
+            let mut flights: Vec<(String, &fls_core::Trajectory)> = Vec::new();
+            for (n, plan) in plans.iter().enumerate() {
+                match fleets.get(n) {
+                    Some(f) => flights.extend(
+                        f.drones.iter().map(|d| (format!("{} FLS {}", plan.name, d.index), &d.trajectory)),
+                    ),
+                    None => flights.push((plan.name.clone(), &plan.trajectory)),
+                }
+            }
+            for (name, t) in flights {
+                if let Some(why) = crate::fits::out_of_view(&camera, self.volume.takeoff_altitude_m, t) {
+                    let what =
+                        if camera.map.is_some() { "the markers of its map" } else { "that one marker" };
                     return Err(bad(format!(
-                        "{}: {why}; the camera loop localizes from that one marker. Use a smaller --height, or \
-                         --localization truth to fly it in the simulator with modelled localization",
-                        plan.name
+                        "{name}: {why}; the camera loop localizes from {what}. Use a smaller --height, a map that \
+                         covers the drawing (--map), or --localization truth to fly it in the simulator with \
+                         modelled localization"
                     )));
                 }
             }
@@ -344,14 +357,18 @@ impl Experiment {
         pack.refusal(&plan.name, need_s, k, &hints)
     }
 
-    /// The position source: as asked (the camera loop only with one FLS: it sees one floor marker
-    /// under the letter), else the camera loop for one FLS and truth for several.
+    /// The position source: as asked (the camera loop with several FLSs only over a marker map:
+    /// one floor marker under the letter is out of view from their parking spots), else the camera
+    /// loop for one FLS or over a map, truth for several without one.
     fn localization_for(&self, k: usize) -> Result<Localization> {
         Ok(match (self.localization, k) {
+            (Some(l), _) if self.map.is_some() => l,
+            (None, _) if self.map.is_some() => Localization::Camera,
             (Some(Localization::Camera), k) if k > 1 => {
                 return Err(LabError::BadInput(format!(
                     "--localization camera with --fls {k}: the camera loop sees one 4-LED floor marker under the \
-                     letter, and several FLSs fly up to a metre from it, out of its view; use --localization truth"
+                     letter, and several FLSs fly up to a metre from it, out of its view; give a marker field with \
+                     --map MAP.json, or use --localization truth"
                 )))
             }
             (Some(l), _) => l,
@@ -377,6 +394,10 @@ impl Experiment {
         let mut camera =
             CameraLoopConfig::from_params(&sim.params).step(|| "the camera loop's settings".into())?;
         camera.marker_side_m = self.marker_side_m;
+        if let Some(path) = &self.map {
+            let map = fls_sim::MarkerMap::load(path).map_err(|e| bad(format!("--map: {e}")))?;
+            camera.map = Some(map);
+        }
         camera.attitude_error_sigma_rad = self.attitude_error_deg.to_radians();
         if localization == Localization::Camera {
             // Checked here in the flag's unit; the config's own check (below) speaks radians.

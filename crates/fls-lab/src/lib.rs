@@ -16,6 +16,7 @@
 //!     seed: 1,
 //!     localization: Some(fls_offboard::Localization::Truth),
 //!     marker_side_m: 0.04,
+//!     map: None,
 //!     attitude_error_deg: 0.3,
 //!     pipeline: fls_offboard::Pipeline::Fls,
 //!     levers: fls_offboard::tracking::Levers::DEFAULT.into(),

@@ -14,6 +14,7 @@ fn experiment(letters: &str) -> Experiment {
         seed: 1,
         localization: Some(Localization::Truth),
         marker_side_m: 0.04,
+        map: None,
         attitude_error_deg: 0.3,
         pipeline: Pipeline::Fls,
         levers: Levers::DEFAULT.into(),

@@ -58,7 +58,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use fls_vision::pipeline::{camera_prior_from_fc_attitude, CameraPipeline, PipelineConfig};
 use fls_vision::render::{RenderParams, Renderer};
-use fls_vision::{CameraConfig, Pose};
+use fls_vision::{CameraConfig, MarkerMap, Pose};
 
 use crate::localization::{LocalizationSource, PositionFix, TruthSample};
 use crate::params::Params;
@@ -74,6 +74,10 @@ pub struct CameraLoopConfig {
     /// Intrinsics, distortion and marker points. Default: the innomaker config
     /// ([`INNOMAKER_CONFIG_JSON`]) with its marker scaled to `marker_side_m`.
     pub camera: CameraConfig,
+    /// A marker field instead of the config's one marker (issue 30): the renderer draws every LED
+    /// of the map and the pipeline localizes over it; the map's frame is the marker frame, at
+    /// `pipeline.marker_origin_ned_m`. `marker_side_m` then does not apply. Default none.
+    pub map: Option<MarkerMap>,
     /// The marker's side length, m: the config's `marker_points` are scaled to it. Default 0.04,
     /// the reference marker. At the letters' 1.0–1.6 m it spans 27–17 px, enough for the
     /// attitude-aided localizer (fls-vision README: 4–6 mm median at 1.3–1.8 m with a 0.3° prior);
@@ -142,6 +146,7 @@ impl CameraLoopConfig {
         );
         Ok(Self {
             camera,
+            map: None,
             marker_side_m: 0.04,
             image_size_px: (640, 480),
             rate_hz: 120.0,
@@ -167,9 +172,13 @@ impl CameraLoopConfig {
     }
 
     /// The camera config with the marker scaled to `marker_side_m` (side = distance of the first
-    /// two marker points).
+    /// two marker points), or with every LED of the map as its "marker" (what the renderer draws).
     fn scaled_camera(&self) -> CameraConfig {
         let mut c = self.camera.clone();
+        if let Some(map) = &self.map {
+            c.marker_points_m = map.points().copied().collect();
+            return c;
+        }
         let pts = &c.marker_points_m;
         let side = if pts.len() >= 2 { (pts[1] - pts[0]).norm() } else { 0.0 };
         if side > 0.0 {
@@ -243,7 +252,7 @@ impl CameraLoopConfig {
             "must be in [0, 0.5]",
         )?;
         self.pipeline.validate()?;
-        if self.scaled_camera().marker_points_m.len() != 4 {
+        if self.map.is_none() && self.scaled_camera().marker_points_m.len() != 4 {
             return Err(SimError::OutOfRange {
                 field: "camera_loop.camera.marker_points".into(),
                 value: self.camera.marker_points_m.len() as f64,
@@ -334,7 +343,7 @@ impl CameraLocalization {
     pub fn new(config: CameraLoopConfig, seed: u64) -> Result<Self, SimError> {
         config.validate()?;
         let scaled_camera = config.scaled_camera();
-        let pipeline = CameraPipeline::new(&scaled_camera, &config.pipeline)?;
+        let pipeline = CameraPipeline::over(&scaled_camera, config.map.as_ref(), &config.pipeline)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         // Stream 3: the truth source uses 2 and the disturbances 1 (`localization.rs`,
         // `disturbance.rs`), so the processes stay independent for the same seed.
@@ -544,6 +553,36 @@ pub fn marker_pixels(
     let pose =
         camera_pose(body_ned_m, attitude, &config.camera_offset_body_m, &config.pipeline.marker_origin_ned_m);
     cam.marker_points_m.iter().map(|m| cam.camera.project(&pose.to_camera(m))).collect()
+}
+
+/// How many markers are wholly in view from a body pose, every LED at least `margin_px` inside the
+/// image: of the map's markers, or 0/1 for the config's one marker.
+pub fn markers_in_view(
+    config: &CameraLoopConfig,
+    body_ned_m: &Point3<f64>,
+    attitude: &UnitQuaternion<f64>,
+    margin_px: f64,
+) -> usize {
+    let (w, h) = (config.image_size_px.0 as f64, config.image_size_px.1 as f64);
+    let pixels = marker_pixels(config, body_ned_m, attitude);
+    let inside = |p: &Option<Point2<f64>>| {
+        p.is_some_and(|p| {
+            p.x >= margin_px && p.x <= w - margin_px && p.y >= margin_px && p.y <= h - margin_px
+        })
+    };
+    match &config.map {
+        None => usize::from(pixels.iter().all(inside)),
+        Some(map) => {
+            let mut start = 0;
+            let mut whole = 0;
+            for m in map.markers() {
+                let end = start + m.points_m.len();
+                whole += usize::from(pixels[start..end].iter().all(inside));
+                start = end;
+            }
+            whole
+        }
+    }
 }
 
 #[cfg(test)]

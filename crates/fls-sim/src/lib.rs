@@ -54,6 +54,8 @@ pub mod flight_controller;
 pub mod localization;
 pub mod mavlink_server;
 pub use fls_core::params;
+/// The marker map a camera loop may localize over (`CameraLoopConfig::map`).
+pub use fls_vision::MarkerMap;
 pub mod physics;
 pub mod vehicle;
 

@@ -272,7 +272,10 @@ impl Localizer {
         // Every LED of the map may be in view, with stray spots beside them.
         let leds = map.points().count();
         params.blobs.max_blobs = params.blobs.max_blobs.max(leds + 16).min(4096);
-        let mut loc = Localizer::new(config, params)?;
+        // The one-marker fields are not used over a map; any four points fill them.
+        let mut one = config.clone();
+        one.marker_points_m = map.points().take(4).copied().collect();
+        let mut loc = Localizer::new(&one, params)?;
         loc.field = Some(Box::new(field_frame::FieldState::new(map, &params)));
         Ok(loc)
     }

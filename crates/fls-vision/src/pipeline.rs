@@ -127,9 +127,23 @@ impl CameraPipeline {
     /// The config's or the settings' errors ([`VisionError::CameraConfig`],
     /// [`VisionError::InvalidSetting`]).
     pub fn new(camera: &CameraConfig, config: &PipelineConfig) -> Result<Self, VisionError> {
+        Self::over(camera, None, config)
+    }
+
+    /// A pipeline localizing over a marker map (its frame is then the marker frame, placed at
+    /// `marker_origin_ned_m`), or over the camera config's one marker without a map.
+    ///
+    /// # Errors
+    /// As [`CameraPipeline::new`], and [`VisionError::MarkerMap`] for markers this camera could
+    /// confuse.
+    pub fn over(
+        camera: &CameraConfig,
+        map: Option<&crate::field::MarkerMap>,
+        config: &PipelineConfig,
+    ) -> Result<Self, VisionError> {
         config.validate()?;
         Ok(CameraPipeline {
-            localizer: Localizer::new(camera, config.localizer)?,
+            localizer: Localizer::over(camera, map, config.localizer)?,
             filter: config.filter.map(ConstantVelocityKf::new).transpose()?,
             last_t_s: None,
             marker_origin_ned_m: config.marker_origin_ned_m,

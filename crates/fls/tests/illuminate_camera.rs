@@ -2,6 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use assert_cmd::Command;
+use predicates::prelude::PredicateBooleanExt;
 
 fn json(path: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
@@ -106,4 +107,70 @@ fn a_bad_attitude_error_is_bad_input() {
             .stderr(predicates::str::contains("--attitude-error"));
         assert!(!dir.path().join("N").exists(), "{bad}: nothing flown");
     }
+}
+
+/// Over the shipped 3 × 1 m marker map every FLS of a fleet flies on its own camera (issue 30):
+/// E with three FLSs lands, each FLS localized by the camera loop, apart by the separation.
+#[test]
+fn a_fleet_flies_on_its_own_cameras_over_a_marker_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let map =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/examples/marker-map-3x1.json");
+    let run = |extra: &[&str]| {
+        let mut c = Command::cargo_bin("fls").unwrap();
+        c.args(["illuminate", "E", "--fls", "3", "--repeat", "1", "--quiet", "-o"])
+            .arg(dir.path())
+            .args(extra);
+        c
+    };
+    // Without a map the camera loop still refuses a fleet, and says what would do.
+    run(&["--localization", "camera"]).assert().code(2).stderr(predicates::str::contains("--map"));
+    run(&["--map", map.to_str().unwrap()]).assert().success();
+    let s = json(&dir.path().join("E").join("summary.json"));
+    assert_eq!(s["landed"], true, "{s}");
+    assert_eq!(s["localization"], "camera");
+    let drones = s["drones"].as_array().unwrap();
+    assert_eq!(drones.len(), 3);
+    assert!(drones.iter().all(|d| d["localization"] == "camera"), "{s}");
+    assert!(s["min_separation_m"].as_f64().unwrap() >= 0.25, "{s}");
+    assert!(s["delta_traj_mm"].as_f64().unwrap() < 15.0, "{s}");
+}
+
+/// A single letter over the map; a drawing that leaves every marker's view is refused before it
+/// flies, naming the setpoint and the map.
+#[test]
+fn a_letter_flies_over_the_map_and_a_drawing_off_the_map_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let map =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/examples/marker-map-3x1.json");
+    let m = map.to_str().unwrap();
+    Command::cargo_bin("fls")
+        .unwrap()
+        .args(["illuminate", "N", "--map", m, "--repeat", "1", "--quiet", "-o"])
+        .arg(dir.path().join("n"))
+        .assert()
+        .success();
+    let s = json(&dir.path().join("n").join("N").join("summary.json"));
+    assert_eq!(s["localization"], "camera");
+    assert!(s["delta_traj_mm"].as_f64().unwrap() < 15.0, "{s}");
+    // A map of only its marker at x = -1.2 m: N, drawn at |x| <= 0.2 m from 1 m up, never sees it.
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&map).unwrap()).unwrap();
+    v["markers"] = serde_json::json!([v["markers"][0].clone()]);
+    let far = dir.path().join("far.json");
+    std::fs::write(&far, v.to_string()).unwrap();
+    Command::cargo_bin("fls")
+        .unwrap()
+        .args(["illuminate", "N", "--map", far.to_str().unwrap(), "--quiet", "-o"])
+        .arg(dir.path().join("far"))
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("no marker of the map").and(predicates::str::contains("--map")));
+    // A map that is not one is bad input naming the flag.
+    Command::cargo_bin("fls")
+        .unwrap()
+        .args(["illuminate", "N", "--map", "/nonexistent.json", "--quiet", "-o"])
+        .arg(dir.path().join("x"))
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("--map"));
 }

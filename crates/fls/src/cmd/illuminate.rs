@@ -15,8 +15,7 @@ use crate::cmd::sim_options::{parse_blackout, LedOptions, VolumeArgs};
 /// Where the FLS's position estimates come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum LocalizationArg {
-    /// The simulator's true position plus the modelled error of an attitude-aided marker localizer
-    /// (docs/simulator.md).
+    /// The simulator's true position plus a marker localizer's modelled error (docs/simulator.md).
     Truth,
     /// Every 120 Hz frame of the downward camera rendered from the simulated pose and localized by
     /// fls-vision with the flight controller's attitude as prior (docs/simulator.md, camera loop).
@@ -49,19 +48,20 @@ pub struct IlluminateArgs {
     /// Seed of every random process (gusts, turbulence, sensor and localization noise).
     #[arg(long, default_value_t = 1, value_name = "N")]
     seed: u64,
-    /// Position source of the simulated FLS [default: `camera`, the camera loop, since it flies all
-    /// 26 letters without failsafe (docs/simulator.md); `truth` with --fls K ≥ 2, whose FLSs fly
-    /// out of the one floor marker's view]. `truth` is ≈ 15× faster.
+    /// Position source of the simulated FLS [default: `camera`, the camera loop (docs/simulator.md);
+    /// `truth`, ≈ 15× faster, with --fls K ≥ 2 and no --map: they fly out of the one marker's view].
     #[arg(long, value_enum)]
     localization: Option<LocalizationArg>,
     /// Side of the square 4-LED floor marker for --localization camera, m [default: 0.04, the
     /// reference marker].
     #[arg(long, default_value_t = 0.04, value_name = "M")]
     marker_side: f64,
-    /// For --localization camera: σ of the simulated flight controller's roll and pitch error, the
-    /// error of the attitude prior the localizer takes, degrees (a slow Gauss–Markov process, τ
-    /// 5 s). Its slow position error, height × angle, is most of what the camera loop adds
-    /// (docs/notes/accuracy.md); 0 gives the localizer the true attitude.
+    /// Camera loop over a marker field (fls-marker-map, docs/examples/), each FLS on its own camera.
+    #[arg(long, value_name = "MAP.json")]
+    map: Option<PathBuf>,
+    /// For --localization camera: σ of the flight controller's roll and pitch error (the localizer's
+    /// attitude prior), degrees, Gauss–Markov with τ 5 s; height × angle is most of the camera loop's
+    /// error (docs/notes/accuracy.md); 0 gives the localizer the true attitude.
     #[arg(long, default_value_t = 0.3, value_name = "DEG", allow_negative_numbers = true)]
     attitude_error: f64,
     /// Output folder [default: a new runs/<UTC timestamp> (…-2, -3 when that exists)]. (`--out`
@@ -123,6 +123,7 @@ pub fn run(args: IlluminateArgs) -> Result<()> {
             LocalizationArg::Camera => Localization::Camera,
         }),
         marker_side_m: args.marker_side,
+        map: args.map.clone(),
         attitude_error_deg: args.attitude_error,
         pipeline: match args.pipeline {
             PipelineArg::Fls => Pipeline::Fls,
