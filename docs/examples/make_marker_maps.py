@@ -88,3 +88,10 @@ for name in ("marker-map-3x1", "marker-map-3x3"):
             out.append('<circle cx="%.2f" cy="%.2f" r="2.5" fill="none" stroke="black" stroke-width="0.2"/>' % (u, v))
     out.append("</svg>")
     open("docs/examples/%s-templates.svg" % name, "w").write("\n".join(out) + "\n")
+# The camera config of docs/examples/camera-config.json with the 3 x 1 m map embedded (`marker_map`):
+# what `fls fly --position-source camera --camera-config` and `fls localize --config` take to
+# localize over the field.
+cam = json.load(open("docs/examples/camera-config.json"))
+cam.pop("marker_points", None)
+cam["marker_map"] = json.load(open("docs/examples/marker-map-3x1.json"))
+json.dump(cam, open("docs/examples/camera-config-field-3x1.json", "w"), indent=1)

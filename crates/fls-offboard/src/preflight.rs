@@ -123,23 +123,46 @@ pub fn check_marker_in_view(
     image_px: (u32, u32),
 ) -> Result<(), Infeasible> {
     let (w, h) = (f64::from(image_px.0), f64::from(image_px.1));
-    let reach = camera.marker_points_m.iter().map(|p| p.coords.xy().norm()).fold(0.0, f64::max);
     let m = VIEW_MARGIN_PX;
+    // Each marker as (centre in the letter frame's x, y; its LEDs' reach about it): the config's one
+    // marker under the letter's origin, or the map's (marker x = east = letter x, y = south = −letter y).
+    let markers: Vec<(f64, f64, f64)> = match &camera.map {
+        None => {
+            vec![(0.0, 0.0, camera.marker_points_m.iter().map(|p| p.coords.xy().norm()).fold(0.0, f64::max))]
+        }
+        Some(map) => map
+            .markers()
+            .iter()
+            .map(|mk| {
+                let c = mk.centre_m();
+                (c.x, -c.y, mk.points_m.iter().map(|p| (p - c).xy().norm()).fold(0.0, f64::max))
+            })
+            .collect(),
+    };
     for (i, p) in t.all_points().iter().enumerate() {
         let height = takeoff_altitude_m + p.z;
-        let rho = p.x.hypot(p.y) + reach;
-        let seen = (0..24).all(|k| {
-            let a = f64::from(k) * std::f64::consts::PI / 12.0;
-            let cam = nalgebra::Point3::new(rho * a.cos(), rho * a.sin(), height);
-            camera.camera.project(&cam).is_some_and(|q| q.x >= m && q.x <= w - m && q.y >= m && q.y <= h - m)
+        let seen = markers.iter().any(|&(cx, cy, reach)| {
+            let rho = (p.x - cx).hypot(p.y - cy) + reach;
+            (0..24).all(|k| {
+                let a = f64::from(k) * std::f64::consts::PI / 12.0;
+                let cam = nalgebra::Point3::new(rho * a.cos(), rho * a.sin(), height);
+                camera
+                    .camera
+                    .project(&cam)
+                    .is_some_and(|q| q.x >= m && q.x <= w - m && q.y >= m && q.y <= h - m)
+            })
         });
         if !seen {
+            let what = if camera.map.is_some() {
+                "leaves no marker of the camera config's marker_map wholly in the camera's view"
+            } else {
+                "takes the floor marker out of the camera's view"
+            };
             return Err(Infeasible {
                 name: name.to_string(),
                 reason: format!(
-                    "setpoint {i} at x {:.2} m, y {:.2} m, altitude {height:.2} m takes the floor marker out of the \
-                     camera's view ({}×{} px, every LED {m} px inside); the camera source localizes from that one \
-                     marker: draw smaller or fly higher (--takeoff-altitude)",
+                    "setpoint {i} at x {:.2} m, y {:.2} m, altitude {height:.2} m {what} ({}×{} px, every LED {m} px \
+                     inside, whatever the yaw): draw smaller, fly higher (--takeoff-altitude) or lay more markers",
                     p.x, p.y, image_px.0, image_px.1
                 ),
             });
@@ -265,6 +288,22 @@ mod tests {
             e.reason.split_whitespace().nth(1).unwrap().parse::<usize>().unwrap()
         };
         assert!(first(2.0) > first(1.0));
+    }
+
+    #[test]
+    fn over_a_marker_map_a_long_line_stays_in_view_of_some_marker() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../fls-vision/tests/fixtures/innomaker_gs_camera_config.json"
+        );
+        let mut camera = fls_vision::camera::CameraConfig::load(std::path::Path::new(path)).unwrap();
+        let map = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/examples/marker-map-3x1.json");
+        camera.map = Some(fls_vision::MarkerMap::load(std::path::Path::new(map)).unwrap());
+        // 1.2 m along x from the origin at 1.3 m: the letters' row of markers is under it all.
+        assert_eq!(check_marker_in_view("row", &line(0.5, 1.2, 0.3), 1.0, &camera, (640, 480)), Ok(()));
+        // 3 m: past the row's last marker at x = 1.2 m, named as the map's.
+        let e = check_marker_in_view("far", &line(0.5, 3.0, 0.3), 1.0, &camera, (640, 480)).unwrap_err();
+        assert!(e.to_string().contains("marker_map") && e.to_string().contains("far"), "{e}");
     }
 
     /// A straight lit line along letter x at `speed` m/s, 30 setpoints a second, from the origin.

@@ -174,6 +174,10 @@ pub struct CameraConfig {
     pub camera: CameraModel,
     /// The marker's LED positions in the marker frame, metres (z = 0 on the floor).
     pub marker_points_m: Vec<Point3<f64>>,
+    /// A marker field (the config's optional `marker_map`, an embedded fls-marker-map object):
+    /// the localizer then localizes over its markers ([`crate::Localizer::new`]) and
+    /// `marker_points` may be left out. `None`: the one marker of `marker_points`.
+    pub map: Option<crate::field::MarkerMap>,
 }
 
 fn field_err(path: &str, field: impl Into<String>, reason: impl Into<String>) -> VisionError {
@@ -252,29 +256,48 @@ impl CameraConfig {
         for (i, x) in dc.iter().enumerate() {
             dist[i] = number(x, origin, &format!("dist_coeffs[{i}]"))?;
         }
-        let mp = array(get("marker_points")?, origin, "marker_points", None)?;
-        if mp.len() != 4 {
-            return Err(field_err(origin, "marker_points", format!("expected 4 points, got {}", mp.len())));
-        }
+        let map = match v.get("marker_map") {
+            Some(m) => Some(crate::field::MarkerMap::from_value(m, &format!("{origin} (marker_map)"))?),
+            None => None,
+        };
         let mut pts = Vec::with_capacity(4);
-        for (i, p) in mp.iter().enumerate() {
-            let p = array(p, origin, &format!("marker_points[{i}]"), Some(3))?;
-            let mut c = [0.0; 3];
-            for (j, x) in p.iter().enumerate() {
-                c[j] = number(x, origin, &format!("marker_points[{i}][{j}]"))?;
-            }
-            if c[2] != 0.0 {
-                return Err(field_err(
+        match (v.get("marker_points"), &map) {
+            (None, Some(map)) => pts.extend(map.points().take(4).copied()),
+            (mp, _) => {
+                let mp = array(
+                    mp.ok_or_else(|| field_err(origin, "marker_points", "missing"))?,
                     origin,
-                    format!("marker_points[{i}][2]"),
-                    format!("the marker must be planar with z = 0, got {}", c[2]),
-                ));
+                    "marker_points",
+                    None,
+                )?;
+                if mp.len() != 4 {
+                    return Err(field_err(
+                        origin,
+                        "marker_points",
+                        format!("expected 4 points, got {}", mp.len()),
+                    ));
+                }
+                for (i, p) in mp.iter().enumerate() {
+                    let p = array(p, origin, &format!("marker_points[{i}]"), Some(3))?;
+                    let mut c = [0.0; 3];
+                    for (j, x) in p.iter().enumerate() {
+                        c[j] = number(x, origin, &format!("marker_points[{i}][{j}]"))?;
+                    }
+                    if c[2] != 0.0 {
+                        return Err(field_err(
+                            origin,
+                            format!("marker_points[{i}][2]"),
+                            format!("the marker must be planar with z = 0, got {}", c[2]),
+                        ));
+                    }
+                    pts.push(Point3::new(c[0], c[1], c[2]));
+                }
             }
-            pts.push(Point3::new(c[0], c[1], c[2]));
         }
         let cfg = CameraConfig {
             camera: CameraModel { fx: k[0][0], fy: k[1][1], skew: k[0][1], cx: k[0][2], cy: k[1][2], dist },
             marker_points_m: pts,
+            map,
         };
         // Degenerate markers (collinear or coincident points) have no pose.
         let area = crate::identify::signed_area(&cfg.marker_points_m);
@@ -335,6 +358,28 @@ mod tests {
         assert_eq!(cam.project(&Point3::new(55f64.to_radians().tan(), 0.0, 1.0)), None);
         let pinhole = CameraModel::pinhole(500.0, 500.0, 320.0, 240.0);
         assert!(pinhole.project(&Point3::new(3.0, 0.0, 1.0)).is_some());
+    }
+
+    #[test]
+    fn a_config_may_carry_a_marker_map_and_then_localizes_over_it() {
+        let map = include_str!("../../../docs/examples/marker-map-3x1.json");
+        let text = format!(
+            r#"{{"camera_matrix": [[670, 0, 306], [0, 670, 236], [0, 0, 1]], "dist_coeffs": [0, 0, 0, 0, 0],
+                "marker_map": {map}}}"#
+        );
+        let cfg = CameraConfig::from_json_str(&text, "cam.json").unwrap();
+        assert_eq!(cfg.map.as_ref().map(|m| m.markers().len()), Some(8));
+        assert_eq!(cfg.marker_points_m.len(), 4);
+        let loc = crate::Localizer::new(&cfg, crate::LocalizerParams::default()).unwrap();
+        assert_eq!(loc.map().map(|m| m.markers().len()), Some(8));
+        // A bad map inside a config names both.
+        let bad = text.replace("\"version\": 1", "\"version\": 7");
+        let e = CameraConfig::from_json_str(&bad, "cam.json").unwrap_err().to_string();
+        assert!(e.contains("cam.json (marker_map)") && e.contains("version"), "{e}");
+        // Without a map, marker_points stays required.
+        let none = r#"{"camera_matrix": [[1,0,0],[0,1,0],[0,0,1]], "dist_coeffs": [0,0,0,0,0]}"#;
+        let e = CameraConfig::from_json_str(none, "c.json").unwrap_err().to_string();
+        assert!(e.contains("marker_points") && e.contains("missing"), "{e}");
     }
 
     #[test]

@@ -228,6 +228,9 @@ pub struct Localizer {
 impl Localizer {
     /// A localizer for a camera config, with validated settings.
     pub fn new(config: &CameraConfig, params: LocalizerParams) -> Result<Self> {
+        if let Some(map) = &config.map {
+            return Self::with_map(config, map, params);
+        }
         params.validate()?;
         let marker: [Point3<f64>; 4] =
             config.marker_points_m.as_slice().try_into().map_err(|_| VisionError::CameraConfig {
@@ -275,12 +278,13 @@ impl Localizer {
         // The one-marker fields are not used over a map; any four points fill them.
         let mut one = config.clone();
         one.marker_points_m = map.points().take(4).copied().collect();
+        one.map = None;
         let mut loc = Localizer::new(&one, params)?;
         loc.field = Some(Box::new(field_frame::FieldState::new(map, &params)));
         Ok(loc)
     }
 
-    /// [`Localizer::with_map`] with a map, else [`Localizer::new`] on the config's marker.
+    /// [`Localizer::with_map`] with a map (over the config's own), else [`Localizer::new`].
     pub fn over(
         config: &CameraConfig,
         map: Option<&crate::field::MarkerMap>,

@@ -15,6 +15,7 @@ fn config(cam: CameraModel, marker: [[f64; 2]; 4]) -> CameraConfig {
     CameraConfig {
         camera: cam,
         marker_points_m: marker.iter().map(|p| Point3::new(p[0], p[1], 0.0)).collect(),
+        map: None,
     }
 }
 

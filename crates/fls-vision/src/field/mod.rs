@@ -144,6 +144,11 @@ impl MarkerMap {
     pub fn from_json_str(text: &str, origin: &str) -> Result<Self> {
         let v: Value = serde_json::from_str(text)
             .map_err(|e| map_err(origin, "<document>", format!("not JSON: {e}")))?;
+        Self::from_value(&v, origin)
+    }
+
+    /// [`MarkerMap::from_json_str`] of a parsed document (a camera config's `marker_map`).
+    pub fn from_value(v: &Value, origin: &str) -> Result<Self> {
         let obj = v.as_object().ok_or_else(|| map_err(origin, "<document>", "expected a JSON object"))?;
         for key in obj.keys() {
             if !matches!(key.as_str(), "format" | "version" | "markers" | "description") {
