@@ -46,15 +46,22 @@ S4=shapes(4,6,30,dmin=0.006,rmax=0.05,smax=0.07); S5=shapes(5,10,31,dmin=0.006,r
 print(len(S4),len(S5),len(S6))
 def marker(id_, shape, cx, cy, turn):
     return {"id": id_, "points_m": [[x,y,0.0] for x,y in place(shape,cx,cy,turn)]}
-# 3 x 1 m: the letter row (y = 0, marker frame: x east, y south) every 0.6 m from -1.2 to 1.2, and
-# the parking lane of --fls K (letter y = -0.6, so marker y = +0.6) at x = -0.45, 0, 0.45.
-row1=[("R1-%d"%i, x, 0.0) for i,x in enumerate([-1.2,-0.6,0.0,0.6,1.2])]
-row2=[("P-%d"%i, x, 0.6) for i,x in enumerate([-0.45,0.0,0.45])]
-pool3=S4[:4]+S5[:4]
-ms=[marker(n,pool3[k],x,y,37*k) for k,(n,x,y) in enumerate(row1+row2)]
-desc=("3 x 1 m floor: 8 markers (4 with four LEDs, 4 with five), 5 under the letters' row (marker y = 0, x = -1.2 ... 1.2 m every 0.6 m) "
-      "and 3 under the parking lane of --fls K (y = +0.6, x = -0.45, 0, 0.45). Map frame = the marker frame of "
-      "docs/design.md section 2: x east, y south, z into the floor, origin under the takeoff spot.")
+# 3 x 1 m: the letters' row (around marker y = 0; marker frame: x east, y south) every 0.4 m from
+# x = -1.2 to 1.2, alternately 0.15 m north and south of the row (one under the takeoff spot at the
+# origin), so that from 1 m up at least two markers are in view everywhere along it (one may be
+# covered) and they are apart across the row as well as along it (the tilt about both axes is
+# seen); and the parking lane of --fls K (letter y = -0.6, so marker y = +0.6) at x = -0.45, 0, 0.45.
+row1 = []
+for i, x in enumerate([-1.2, -0.8, -0.4, 0.0, 0.4, 0.8, 1.2]):
+    y = 0.0 if x == 0.0 else (0.15 if i % 2 else -0.15)
+    row1.append(("R%d" % i, x, y))
+row2 = [("P%d" % i, x, 0.6) for i, x in enumerate([-0.45, 0.0, 0.45])]
+pool3 = S4[:6] + S5[:4]
+ms = [marker(n, pool3[k], x, y, 37 * k) for k, (n, x, y) in enumerate(row1 + row2)]
+desc = ("3 x 1 m floor: 10 markers (6 with four LEDs, 4 with five): 7 along the letters' row every 0.4 m "
+        "(x = -1.2 ... 1.2 m, alternately 0.15 m either side of it, one under the takeoff spot), 3 under the "
+        "parking lane of --fls K (y = +0.6, x = -0.45, 0, 0.45). Map frame = the marker frame of "
+        "docs/design.md section 2: x east, y south, z into the floor, origin under the takeoff spot.")
 json.dump({"format":"fls-marker-map","version":1,"description":desc,"markers":ms},open("docs/examples/marker-map-3x1.json","w"),indent=1)
 # 3 x 3 m: a 5 x 5 grid every 0.6 m (x, y = -1.2 ... 1.2), 4-, 5- and 6-LED markers.
 ms=[]; pool=[(len(s),s) for s in S4+S5+S6]

@@ -78,6 +78,9 @@ pub struct CameraLoopConfig {
     /// of the map and the pipeline localizes over it; the map's frame is the marker frame, at
     /// `pipeline.marker_origin_ned_m`. `marker_side_m` then does not apply. Default none.
     pub map: Option<MarkerMap>,
+    /// LEDs of the map not drawn (a cable or a foot over them): `(marker index, LED index)` in the
+    /// map's order. Such a marker cannot be identified while they are hidden. Default none.
+    pub hidden_leds: Vec<(usize, usize)>,
     /// The marker's side length, m: the config's `marker_points` are scaled to it. Default 0.04,
     /// the reference marker. At the letters' 1.0–1.6 m it spans 27–17 px, enough for the
     /// attitude-aided localizer (fls-vision README: 4–6 mm median at 1.3–1.8 m with a 0.3° prior);
@@ -147,6 +150,7 @@ impl CameraLoopConfig {
         Ok(Self {
             camera,
             map: None,
+            hidden_leds: Vec::new(),
             marker_side_m: 0.04,
             image_size_px: (640, 480),
             rate_hz: 120.0,
@@ -176,7 +180,14 @@ impl CameraLoopConfig {
     fn scaled_camera(&self) -> CameraConfig {
         let mut c = self.camera.clone();
         if let Some(map) = &self.map {
-            c.marker_points_m = map.points().copied().collect();
+            c.marker_points_m = map
+                .markers()
+                .iter()
+                .enumerate()
+                .flat_map(|(m, mk)| mk.points_m.iter().enumerate().map(move |(k, p)| ((m, k), *p)))
+                .filter(|(at, _)| !self.hidden_leds.contains(at))
+                .map(|(_, p)| p)
+                .collect();
             return c;
         }
         let pts = &c.marker_points_m;
@@ -564,7 +575,7 @@ pub fn markers_in_view(
     margin_px: f64,
 ) -> usize {
     let (w, h) = (config.image_size_px.0 as f64, config.image_size_px.1 as f64);
-    let pixels = marker_pixels(config, body_ned_m, attitude);
+    let pixels = if config.map.is_none() { marker_pixels(config, body_ned_m, attitude) } else { Vec::new() };
     let inside = |p: &Option<Point2<f64>>| {
         p.is_some_and(|p| {
             p.x >= margin_px && p.x <= w - margin_px && p.y >= margin_px && p.y <= h - margin_px
@@ -573,14 +584,22 @@ pub fn markers_in_view(
     match &config.map {
         None => usize::from(pixels.iter().all(inside)),
         Some(map) => {
-            let mut start = 0;
-            let mut whole = 0;
-            for m in map.markers() {
-                let end = start + m.points_m.len();
-                whole += usize::from(pixels[start..end].iter().all(inside));
-                start = end;
-            }
-            whole
+            let pose = camera_pose(
+                body_ned_m,
+                attitude,
+                &config.camera_offset_body_m,
+                &config.pipeline.marker_origin_ned_m,
+            );
+            let cam = &config.camera.camera;
+            // A marker with a hidden LED is not whole: the localizer cannot identify it.
+            map.markers()
+                .iter()
+                .enumerate()
+                .filter(|(m, mk)| {
+                    (0..mk.points_m.len()).all(|k| !config.hidden_leds.contains(&(*m, k)))
+                        && mk.points_m.iter().all(|p| inside(&cam.project(&pose.to_camera(p))))
+                })
+                .count()
         }
     }
 }

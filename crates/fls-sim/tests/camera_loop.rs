@@ -191,3 +191,66 @@ fn a_floor_distractor_is_rejected_by_default_and_told_apart_when_allowed() {
     let worst = fixes.iter().map(|f| (f.position_ned_m - truth(0).position_ned_m).norm()).fold(0.0, f64::max);
     assert!(worst < 0.03, "worst {:.1} mm", worst * 1e3);
 }
+
+/// Flies a 1.2 m pass east at 1 m over the shipped 3 × 1 m marker map (handovers every 0.4 m) and
+/// lands;
+/// the median and worst error of the fixes at height, m.
+fn pass_over_the_map(hide_takeoff_led: bool, strays: bool) -> (f64, f64) {
+    let map_path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/examples/marker-map-3x1.json");
+    let map = fls_sim::MarkerMap::load(std::path::Path::new(map_path)).unwrap();
+    let config = SimConfig { seed: 6, ..SimConfig::default() };
+    let mut cam_cfg = CameraLoopConfig::from_params(&config.params).unwrap();
+    let takeoff_marker = map.markers().iter().position(|m| m.centre_m().coords.norm() < 0.05).unwrap();
+    if hide_takeoff_led {
+        cam_cfg.hidden_leds = vec![(takeoff_marker, 0)];
+    }
+    if strays {
+        cam_cfg.distractors_marker_m = vec![Point3::new(0.33, 0.05, 0.0), Point3::new(0.62, -0.07, 0.0)];
+    }
+    cam_cfg.map = Some(map);
+    let cam = CameraLocalization::new(cam_cfg, 6).unwrap();
+    let record = Arc::new(Mutex::new(Record::default()));
+    let mut v =
+        SimVehicle::with_source(config, Box::new(Recording { inner: cam, record: record.clone() })).unwrap();
+    take_off(&mut v, 1.0);
+    v.wait_until(5.0).unwrap();
+    let mut t: f64 = 5.0;
+    while t < 17.0 {
+        let y = (0.1 * (t - 5.0)).min(1.2);
+        v.send_setpoint(&NedSetpoint {
+            position_m: Point3::new(0.0, y, -1.0),
+            velocity_mps: Vector3::new(0.0, if y < 1.2 { 0.1 } else { 0.0 }, 0.0),
+            acceleration_mps2: None,
+        })
+        .unwrap();
+        t += 1.0 / 30.0;
+        v.wait_until(t).unwrap();
+    }
+    let end = v.state().unwrap().true_position_ned_m.unwrap();
+    assert!((end.y - 1.2).abs() < 0.03 && (end.z + 1.0).abs() < 0.03, "{end}");
+    v.land().unwrap();
+    v.wait_until(t + 8.0).unwrap();
+    let s = v.state().unwrap();
+    assert!(s.landed && !s.armed, "{s:?}");
+    let r = record.lock().unwrap();
+    let airborne: Vec<f64> = r
+        .fixes
+        .iter()
+        .filter(|(_, truth)| truth.position_ned_m.z < -0.8)
+        .map(|(f, truth)| (f.position_ned_m - truth.position_ned_m).norm())
+        .collect();
+    assert!(airborne.len() > 1200, "{} fixes at height", airborne.len());
+    let worst = airborne.iter().copied().fold(0.0, f64::max);
+    (median(airborne), worst)
+}
+
+/// With the takeoff marker's LED 0 hidden (a cable over it) and two bright spots on the floor
+/// beside the row, the pass stays on the camera to millimetres: the other markers in view carry
+/// it, and neither the three-LED marker nor a spot is taken for a marker.
+#[test]
+fn a_pass_over_the_marker_map_with_a_hidden_led_and_stray_spots_stays_on_the_camera() {
+    let (clean_median, clean_worst) = pass_over_the_map(false, false);
+    assert!(clean_median < 0.002 && clean_worst < 0.015, "{clean_median} {clean_worst}");
+    let (median, worst) = pass_over_the_map(true, true);
+    assert!(median < 0.003 && worst < 0.015, "median {:.1} mm, worst {:.1} mm", median * 1e3, worst * 1e3);
+}

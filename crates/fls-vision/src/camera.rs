@@ -368,10 +368,10 @@ mod tests {
                 "marker_map": {map}}}"#
         );
         let cfg = CameraConfig::from_json_str(&text, "cam.json").unwrap();
-        assert_eq!(cfg.map.as_ref().map(|m| m.markers().len()), Some(8));
+        assert_eq!(cfg.map.as_ref().map(|m| m.markers().len()), Some(10));
         assert_eq!(cfg.marker_points_m.len(), 4);
         let loc = crate::Localizer::new(&cfg, crate::LocalizerParams::default()).unwrap();
-        assert_eq!(loc.map().map(|m| m.markers().len()), Some(8));
+        assert_eq!(loc.map().map(|m| m.markers().len()), Some(10));
         // A bad map inside a config names both.
         let bad = text.replace("\"version\": 1", "\"version\": 7");
         let e = CameraConfig::from_json_str(&bad, "cam.json").unwrap_err().to_string();

@@ -167,7 +167,19 @@ impl CameraPipeline {
         let dt_s = self.last_t_s.map_or(0.0, |t0| t_s - t0);
         self.last_t_s = Some(t_s);
         let out = self.localizer.process(frame, prior);
+        let over_map = self.localizer.map().is_some();
         let measurement = out.pose.filter(|p| out.is_valid() && p.is_finite()).map(|pose| {
+            if over_map {
+                // Over a marker field the camera's position in the map frame *is* where it is: the
+                // map is laid east/south/down like the one marker, and no heading enters. The
+                // reference's levelled-record rule below turns the position with the estimated
+                // heading, harmless a few decimetres from the one marker but, a metre out over a
+                // field, a 0.5° heading noise becomes 9 mm (measured: 25 mm spikes at 1 m east).
+                return fls_core::frames::ned_from_marker(
+                    &pose.camera_position_m(),
+                    &self.marker_origin_ned_m,
+                );
+            }
             let (_, _, yaw) = pose.camera_rpy_rad();
             self.marker_origin_ned_m + ned_from_camera_in_marker(&pose.camera_position_m(), yaw).coords
         });

@@ -190,5 +190,5 @@ fn the_shipped_maps_are_distinguishable_and_a_copy_of_a_marker_is_refused() {
     v["markers"].as_array_mut().unwrap().push(copy);
     let map = MarkerMap::from_json_str(&v.to_string(), "copied.json").unwrap();
     let e = Localizer::with_map(&camera(), &map, LocalizerParams::default()).unwrap_err().to_string();
-    assert!(e.contains("\"R1-0\"") && e.contains("\"copy\"") && e.contains("copied.json"), "{e}");
+    assert!(e.contains("\"R0\"") && e.contains("\"copy\"") && e.contains("copied.json"), "{e}");
 }

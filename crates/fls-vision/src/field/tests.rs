@@ -20,8 +20,8 @@ pub(crate) fn innomaker() -> CameraModel {
 #[test]
 fn the_field_map_parses_and_its_markers_are_told_apart() {
     let map = MarkerMap::from_json_str(&field_map_json(), "field.json").unwrap();
-    assert_eq!(map.markers().len(), 8);
-    assert_eq!(map.markers()[2].id, "R1-2");
+    assert_eq!(map.markers().len(), 10);
+    assert_eq!(map.markers()[2].id, "R2");
     let (d, a, b) = map.closest_pair().unwrap();
     // docs/examples/make_marker_maps.py keeps ≥ 6 mm RMS per LED between any two of a size (and
     // against any relabelling); the file's coordinates are rounded to 0.1 mm.
@@ -61,8 +61,8 @@ fn bad_maps_name_the_field_and_the_value() {
         ("{".into(), "not JSON"),
         (ok.replace("fls-marker-map", "fls-map"), "format"),
         (ok.replace("\"version\": 1", "\"version\": 2"), "version"),
-        (ok.replace("\"id\": \"R1-1\"", "\"id\": \"R1-0\""), "markers[1].id"),
-        (ok.replace("\"id\": \"R1-1\"", "\"id\": \"\""), "markers[1].id"),
+        (ok.replace("\"id\": \"R1\"", "\"id\": \"R0\""), "markers[1].id"),
+        (ok.replace("\"id\": \"R1\"", "\"id\": \"\""), "markers[1].id"),
         (ok.replace("\"version\": 1", "\"version\": 1, \"colour\": 3"), "colour"),
         (r#"{"format": "fls-marker-map", "version": 1, "markers": []}"#.into(), "markers"),
         (
