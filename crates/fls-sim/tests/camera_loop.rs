@@ -193,9 +193,9 @@ fn a_floor_distractor_is_rejected_by_default_and_told_apart_when_allowed() {
 }
 
 /// Flies a 1.2 m pass east at 1 m over the shipped 3 × 1 m marker map (handovers every 0.4 m) and
-/// lands;
-/// the median and worst error of the fixes at height, m.
-fn pass_over_the_map(hide_takeoff_led: bool, strays: bool) -> (f64, f64) {
+/// lands; the median and worst error of the fixes at height and the largest step of that error
+/// from one fix to the next (a jump at a handover would show there), m.
+fn pass_over_the_map(hide_takeoff_led: bool, strays: bool) -> (f64, f64, f64) {
     let map_path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/examples/marker-map-3x1.json");
     let map = fls_sim::MarkerMap::load(std::path::Path::new(map_path)).unwrap();
     let config = SimConfig { seed: 6, ..SimConfig::default() };
@@ -241,7 +241,14 @@ fn pass_over_the_map(hide_takeoff_led: bool, strays: bool) -> (f64, f64) {
         .collect();
     assert!(airborne.len() > 1200, "{} fixes at height", airborne.len());
     let worst = airborne.iter().copied().fold(0.0, f64::max);
-    (median(airborne), worst)
+    let errors: Vec<Vector3<f64>> = r
+        .fixes
+        .iter()
+        .filter(|(_, truth)| truth.position_ned_m.z < -0.95)
+        .map(|(f, truth)| f.position_ned_m - truth.position_ned_m)
+        .collect();
+    let step = errors.windows(2).map(|w| (w[1] - w[0]).norm()).fold(0.0, f64::max);
+    (median(airborne), worst, step)
 }
 
 /// With the takeoff marker's LED 0 hidden (a cable over it) and two bright spots on the floor
@@ -249,8 +256,11 @@ fn pass_over_the_map(hide_takeoff_led: bool, strays: bool) -> (f64, f64) {
 /// it, and neither the three-LED marker nor a spot is taken for a marker.
 #[test]
 fn a_pass_over_the_marker_map_with_a_hidden_led_and_stray_spots_stays_on_the_camera() {
-    let (clean_median, clean_worst) = pass_over_the_map(false, false);
+    let (clean_median, clean_worst, clean_step) = pass_over_the_map(false, false);
     assert!(clean_median < 0.002 && clean_worst < 0.015, "{clean_median} {clean_worst}");
-    let (median, worst) = pass_over_the_map(true, true);
+    // No jump from one fix to the next at the handovers (every 0.4 m): ≤ 2 mm (issue 30).
+    assert!(clean_step <= 0.002, "step {:.2} mm", clean_step * 1e3);
+    let (median, worst, step) = pass_over_the_map(true, true);
     assert!(median < 0.003 && worst < 0.015, "median {:.1} mm, worst {:.1} mm", median * 1e3, worst * 1e3);
+    assert!(step <= 0.002, "step {:.2} mm", step * 1e3);
 }
