@@ -310,10 +310,10 @@ impl CameraConfig {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn innomaker() -> CameraModel {
+    pub(crate) fn innomaker() -> CameraModel {
         CameraModel {
             fx: 670.11356945,
             fy: 669.75752644,

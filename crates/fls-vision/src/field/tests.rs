@@ -1,20 +1,9 @@
 use super::*;
-use crate::camera::CameraModel;
+use crate::camera::tests::innomaker;
 
 /// The shipped 3 × 1 m map.
 pub(crate) fn field_map_json() -> String {
     include_str!("../../../../docs/examples/marker-map-3x1.json").to_string()
-}
-
-pub(crate) fn innomaker() -> CameraModel {
-    CameraModel {
-        fx: 670.11356945,
-        fy: 669.75752644,
-        skew: 0.0,
-        cx: 305.8467491,
-        cy: 236.02306028,
-        dist: [-0.464781215, 0.318018954, -0.00000758043836, -0.000240260303, -0.138414356],
-    }
 }
 
 #[test]
