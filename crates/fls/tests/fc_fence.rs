@@ -6,9 +6,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::{fls, free_port, text, Kill};
+use common::{fls, free_port, plan_n, text, Kill};
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
@@ -22,17 +22,6 @@ use fls_offboard::mavlink_vehicle::{LinkConfig, MavlinkVehicle};
 use fls_offboard::sortie::{Craft, Progress, Sortie};
 use fls_offboard::tracking::Levers;
 use fls_offboard::MissionConfig;
-
-fn plan_n(dir: &Path) -> PathBuf {
-    let out = dir.join("N.json");
-    let s = Command::new(fls())
-        .args(["plan", "N", "--fps", "30", "--speed", "0.25", "--accel", "0", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
-    out
-}
 
 /// `fls sim serve` on a free port, its event log in `dir/sim`.
 fn serve(dir: &Path) -> (Kill, u16) {

@@ -5,22 +5,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::{fls, free_port, text, Kill};
+use common::{fls, free_port, plan_n, text, Kill};
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn plan_n(dir: &Path) -> PathBuf {
-    let out = dir.join("N.json");
-    let s = Command::new(fls())
-        .args(["plan", "N", "--fps", "30", "--speed", "0.25", "--accel", "0", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
-    out
-}
 
 /// Starts `fls sim serve` on a free port with the record in `dir`; returns it with its port.
 fn serve(dir: &Path, extra: &[&str]) -> (Kill, u16) {

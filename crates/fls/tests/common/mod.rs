@@ -108,3 +108,16 @@ pub fn wait_output(child: Child, timeout: std::time::Duration) -> Output {
     drop(watchdog);
     out
 }
+
+/// `fls plan N` at 30 fps, 0.25 m/s, constant speed, written to `dir/N.json` (the flights' usual
+/// trajectory).
+pub fn plan_n(dir: &std::path::Path) -> std::path::PathBuf {
+    let out = dir.join("N.json");
+    let s = std::process::Command::new(fls())
+        .args(["plan", "N", "--fps", "30", "--speed", "0.25", "--accel", "0", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+    out
+}
