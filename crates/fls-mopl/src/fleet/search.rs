@@ -38,23 +38,29 @@ fn bound_assignments(
             *o = c % k;
             c /= k;
         }
-        let mut span = vec![0usize; k];
-        let mut last: Vec<Option<usize>> = vec![None; k];
-        for (p, &d) in owner.iter().enumerate() {
-            if let Some(q) = last[d] {
-                span[d] += dark[q][p];
-            }
-            span[d] += lit[p];
-            last[d] = Some(p);
-        }
-        out.push(Candidate {
-            set,
-            owner: owner.clone(),
-            bound_ticks: span.iter().copied().max().unwrap_or(0),
-            total_ticks: span.iter().sum(),
-        });
+        out.push(candidate(set, owner.clone(), k, lit, dark));
     }
     total
+}
+
+/// The candidate of an assignment with its bound: each FLS's span is its pieces' lit ticks and the
+/// dark moves between the pieces it draws one after the other; the bound is the longest span.
+fn candidate(set: usize, owner: Vec<usize>, k: usize, lit: &[usize], dark: &[Vec<usize>]) -> Candidate {
+    let mut span = vec![0usize; k];
+    let mut last: Vec<Option<usize>> = vec![None; k];
+    for (p, &d) in owner.iter().enumerate() {
+        if let Some(q) = last[d] {
+            span[d] += dark[q][p];
+        }
+        span[d] += lit[p];
+        last[d] = Some(p);
+    }
+    Candidate {
+        set,
+        owner,
+        bound_ticks: span.iter().copied().max().unwrap_or(0),
+        total_ticks: span.iter().sum(),
+    }
 }
 
 /// The most assignments enumerated for one piece set (4⁸, a letter cut into 8 pieces for 4 FLSs);
@@ -85,10 +91,6 @@ fn bound_contiguous(
     out: &mut Vec<Candidate>,
 ) -> usize {
     let n = pieces.len();
-    // Ticks of run a..b (inclusive) flown by one FLS: its pieces and the dark moves between them.
-    let run = |a: usize, b: usize| -> usize {
-        (a..=b).map(|p| lit[p]).sum::<usize>() + (a..b).map(|p| dark[p][p + 1]).sum::<usize>()
-    };
     let mut count = 0;
     for active in 1..=k.min(n) {
         let fls_of =
@@ -97,19 +99,12 @@ fn bound_contiguous(
         let mut cuts: Vec<usize> = (1..active).collect();
         loop {
             let mut owner = vec![0usize; n];
-            let mut spans = Vec::with_capacity(active);
             let mut start = 0;
             for (j, &end) in cuts.iter().chain(std::iter::once(&n)).enumerate() {
                 owner[start..end].fill(fls_of(j));
-                spans.push(run(start, end - 1));
                 start = end;
             }
-            out.push(Candidate {
-                set,
-                owner,
-                bound_ticks: spans.iter().copied().max().unwrap_or(0),
-                total_ticks: spans.iter().sum(),
-            });
+            out.push(candidate(set, owner, k, lit, dark));
             count += 1;
             // The next combination: the rightmost cut that can move right does, those after it follow.
             let m = cuts.len();
