@@ -310,10 +310,10 @@ impl CameraConfig {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
 
-    pub(crate) fn innomaker() -> CameraModel {
+    fn innomaker() -> CameraModel {
         CameraModel {
             fx: 670.11356945,
             fy: 669.75752644,

@@ -270,7 +270,7 @@ impl Localizer {
             });
         }
         let gate = crate::field::locate::IdentifyParams::default().gate_px;
-        map.check_distinct(&config.camera, field_frame::DISTINCT_AT_HEIGHT_M, 2.0 * gate)?;
+        map.check_distinct(config.camera.fx, field_frame::DISTINCT_AT_HEIGHT_M, 2.0 * gate)?;
         let mut params = params;
         // Every LED of the map may be in view, with stray spots beside them.
         let leds = map.points().count();

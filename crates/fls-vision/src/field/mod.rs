@@ -15,7 +15,6 @@
 
 pub mod locate;
 
-use crate::camera::CameraModel;
 use crate::error::{Result, VisionError};
 use crate::identify::{marker_size, signed_area};
 use nalgebra::{Point3, Vector2};
@@ -324,12 +323,12 @@ impl MarkerMap {
         best
     }
 
-    /// Refuses a map whose markers a camera with focal length `camera.fx` could confuse at
+    /// Refuses a map whose markers a camera of focal length `focal_px` (pixels) could confuse at
     /// `max_height_m`: the closest pair ([`MarkerMap::closest_pair`]) must differ by at least
     /// `min_px` pixels RMS per LED there (the localizer's identification gate with a margin).
-    pub fn check_distinct(&self, camera: &CameraModel, max_height_m: f64, min_px: f64) -> Result<()> {
+    pub fn check_distinct(&self, focal_px: f64, max_height_m: f64, min_px: f64) -> Result<()> {
         let Some((d, a, b)) = self.closest_pair() else { return Ok(()) };
-        let px = d * camera.fx / max_height_m;
+        let px = d * focal_px / max_height_m;
         if px >= min_px {
             return Ok(());
         }

@@ -1,5 +1,7 @@
 use super::*;
-use crate::camera::tests::innomaker;
+
+/// The innomaker camera's focal length, pixels.
+const FX: f64 = 670.11356945;
 
 /// The shipped 3 × 1 m map.
 pub(crate) fn field_map_json() -> String {
@@ -15,9 +17,9 @@ fn the_field_map_parses_and_its_markers_are_told_apart() {
     // docs/examples/make_marker_maps.py keeps ≥ 6 mm RMS per LED between any two of a size (and
     // against any relabelling); the file's coordinates are rounded to 0.1 mm.
     assert!(d > 0.0059 && d < 0.03, "{d} {a} {b}");
-    map.check_distinct(&innomaker(), 2.0, 1.0).unwrap();
+    map.check_distinct(FX, 2.0, 1.0).unwrap();
     // Asked for more than the layouts give, the closest pair is named.
-    let e = map.check_distinct(&innomaker(), 2.0, 5.0).unwrap_err().to_string();
+    let e = map.check_distinct(FX, 2.0, 5.0).unwrap_err().to_string();
     assert!(e.contains(&format!("{a:?}")) && e.contains(&format!("{b:?}")) && e.contains("px"), "{e}");
 }
 
@@ -27,7 +29,7 @@ fn a_scaled_copy_or_a_square_cannot_be_told_apart() {
         {"id": "one", "points_m": [[0.004, 0.036, 0], [-0.042, 0.004, 0], [0.004, -0.034, 0], [0.034, -0.007, 0]]},
         {"id": "two", "points_m": [[1.006, 0.054, 0], [0.937, 0.006, 0], [1.006, -0.051, 0], [1.051, -0.0105, 0]]}]}"#;
     let map = MarkerMap::from_json_str(copy, "copy.json").unwrap();
-    let e = map.check_distinct(&innomaker(), 2.0, 1.0).unwrap_err();
+    let e = map.check_distinct(FX, 2.0, 1.0).unwrap_err();
     assert!(e.is_bad_input());
     let e = e.to_string();
     assert!(e.contains("\"one\"") && e.contains("\"two\"") && e.contains("copy.json"), "{e}");
@@ -38,7 +40,7 @@ fn a_scaled_copy_or_a_square_cannot_be_told_apart() {
         Point3::new(-0.02, 0.02, 0.0),
     ])
     .unwrap();
-    let e = square.check_distinct(&innomaker(), 2.0, 1.0).unwrap_err().to_string();
+    let e = square.check_distinct(FX, 2.0, 1.0).unwrap_err().to_string();
     assert!(e.contains("symmetric"), "{e}");
 }
 
