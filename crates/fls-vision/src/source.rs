@@ -148,14 +148,37 @@ pub const MAX_FRAME_SIDE_PX: u32 = 8192;
 pub fn load_gray(path: &Path) -> Result<GrayFrame> {
     let image_err =
         |e: &dyn std::fmt::Display| VisionError::Image { path: path.to_path_buf(), reason: e.to_string() };
-    let mut reader =
+    let reader =
         image::ImageReader::open(path).and_then(|r| r.with_guessed_format()).map_err(|e| image_err(&e))?;
+    decode_limited(reader, path)
+}
+
+/// [`load_gray`] of a frame file's bytes held in memory (the same limits and conversion); `what`
+/// names it in errors.
+///
+/// # Errors
+/// [`VisionError::Image`] for bytes that are not a PNG or PGM/PNM frame, or one over the limits.
+pub fn decode_gray(bytes: &[u8], what: &Path) -> Result<GrayFrame> {
+    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| VisionError::Image { path: what.to_path_buf(), reason: e.to_string() })?;
+    decode_limited(reader, what)
+}
+
+/// Decodes with the frame limits set, so that a header declaring a huge frame is refused before
+/// anything is allocated for it.
+fn decode_limited<R: std::io::BufRead + std::io::Seek>(
+    mut reader: image::ImageReader<R>,
+    what: &Path,
+) -> Result<GrayFrame> {
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_FRAME_SIDE_PX);
     limits.max_image_height = Some(MAX_FRAME_SIDE_PX);
     limits.max_alloc = Some(256 * 1024 * 1024);
     reader.limits(limits);
-    let img = reader.decode().map_err(|e| image_err(&e))?;
+    let img = reader
+        .decode()
+        .map_err(|e| VisionError::Image { path: what.to_path_buf(), reason: e.to_string() })?;
     let g = img.into_luma8();
     let (w, h) = (g.width() as usize, g.height() as usize);
     Ok(GrayFrame { data: g.into_raw(), width: w, height: h })
