@@ -212,6 +212,21 @@ fn reader_follows_refs_and_names_what_is_malformed() {
 }
 
 #[test]
+fn refs_that_multiply_are_refused_quickly() {
+    // A hang found reviewing the reader for its fuzz target (issue 31; random bytes do not make a
+    // ZIP whose CRCs hold): every `$ref` re-read its member, so a member holding 64 refs to itself,
+    // nested to the reader's depth of 8, asked for 64^8 reads from a 1 kB archive. The reads of all
+    // members together are now bounded.
+    let refs = vec![r#"{"$ref": "x.json"}"#; 64].join(",");
+    let x = format!("[{refs}]");
+    let show = r#"{"version": 1, "swarm": {"drones": []}, "meta": {"$ref": "x.json"}}"#;
+    let started = std::time::Instant::now();
+    let err = read_skyc(Cursor::new(zip_of(&[("show.json", show), ("x.json", &x)])), "x.skyc").unwrap_err();
+    assert!(err.to_string().contains("$refs"), "{err}");
+    assert!(started.elapsed() < std::time::Duration::from_secs(10), "took {:?}", started.elapsed());
+}
+
+#[test]
 fn every_drone_of_a_show_is_validated_and_named() {
     use fls_render::skyc::{validate_show, Show, ShowDrone};
     let drone = |name: &str, speed: f64| ShowDrone {

@@ -15,21 +15,33 @@ use crate::RenderError;
 pub fn read_skyc<R: Read + Seek>(reader: R, what: &str) -> Result<Show, RenderError> {
     let ferr = |problem: String| RenderError::Format { what: what.into(), problem };
     let mut zip = zip::ZipArchive::new(reader).map_err(|e| ferr(format!("not a ZIP archive: {e}")))?;
+    // What the members unpack to, counted over every read: a `$ref` is resolved by reading its
+    // member again, so a member that refers to itself many times, nested, would otherwise be read
+    // (and held) exponentially often from a few bytes of archive.
+    let limit = fls_core::files::MAX_INPUT_BYTES;
+    let (mut unpacked, mut reads) = (0u64, 0usize);
     let mut member = |name: &str| -> Result<Value, RenderError> {
         let name = name.trim_start_matches("./");
-        let mut file = zip.by_name(name).map_err(|_| ferr(format!("has no member {name:?}")))?;
-        // A member may not unpack past the input limit (a ZIP bomb).
-        let limit = fls_core::files::MAX_INPUT_BYTES;
-        if file.size() > limit {
+        reads += 1;
+        if reads > MAX_MEMBER_READS {
             return Err(ferr(format!(
-                "{name}: unpacks to {} bytes, over the {limit}-byte input limit",
+                "{name}: more than {MAX_MEMBER_READS} members and $refs to read (refs that multiply?)"
+            )));
+        }
+        let mut file = zip.by_name(name).map_err(|_| ferr(format!("has no member {name:?}")))?;
+        // A member may not unpack past the input limit (a ZIP bomb), nor all of them together.
+        let left = limit.saturating_sub(unpacked);
+        if file.size() > left {
+            return Err(ferr(format!(
+                "{name}: unpacks to {} bytes, past the {limit}-byte input limit of all members together",
                 file.size()
             )));
         }
         let mut text = String::new();
-        file.by_ref().take(limit + 1).read_to_string(&mut text).map_err(|e| ferr(format!("{name}: {e}")))?;
-        if text.len() as u64 > limit {
-            return Err(ferr(format!("{name}: unpacks past the {limit}-byte input limit")));
+        file.by_ref().take(left + 1).read_to_string(&mut text).map_err(|e| ferr(format!("{name}: {e}")))?;
+        unpacked += text.len() as u64;
+        if unpacked > limit {
+            return Err(ferr(format!("{name}: members unpack past the {limit}-byte input limit")));
         }
         serde_json::from_str(&text).map_err(|e| ferr(format!("{name}: {e}")))
     };
@@ -76,6 +88,11 @@ pub fn read_skyc<R: Read + Seek>(reader: R, what: &str) -> Result<Show, RenderEr
     let title = root.pointer("/meta/title").and_then(Value::as_str).map(String::from);
     Ok(Show { title, environment, cues, validation, sources, drones, cameras })
 }
+
+/// The most members a show's reading opens, `show.json` and each `$ref` counted: a show has one
+/// trajectory and one light program a drone, so this allows some 8 000 drones whose trajectories
+/// and light programs are members of their own.
+pub const MAX_MEMBER_READS: usize = 16_384;
 
 /// A malformed field of `show.json` in the archive `what`.
 fn field_error(what: &str, path: &str) -> RenderError {
