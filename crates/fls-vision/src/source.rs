@@ -248,4 +248,15 @@ mod tests {
         assert!(e.to_string().contains("missing.png"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }
+
+    #[test]
+    fn decode_gray_decodes_as_load_gray_and_refuses_a_declared_giant() {
+        let path = fixtures().join("frame_0000.pgm");
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(decode_gray(&bytes, &path).unwrap(), load_gray(&path).unwrap());
+        // A 100 000 × 100 000 frame declared in 20 bytes is refused from its header.
+        let giant = b"P5\n100000 100000\n255\n\0";
+        let e = decode_gray(giant, Path::new("giant.pgm")).unwrap_err();
+        assert!(e.to_string().contains("giant.pgm"), "{e}");
+    }
 }
