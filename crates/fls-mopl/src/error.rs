@@ -60,6 +60,21 @@ pub enum PlanError {
         /// How many it has.
         count: usize,
     },
+    /// A path that would take more than [`crate::plan::MAX_SETPOINTS`] setpoints to fly.
+    #[error(
+        "{what}: the path is {length_m:.0} m long, {setpoints:.0} setpoints at {speed_mps} m/s, more than the {} a plan may have",
+        crate::plan::MAX_SETPOINTS
+    )]
+    TooLong {
+        /// The shape.
+        what: String,
+        /// The writing path's length, m.
+        length_m: f64,
+        /// Its setpoints at the cruise speed.
+        setpoints: f64,
+        /// The cruise speed, m/s.
+        speed_mps: f64,
+    },
     /// A stroke has fewer than two control points.
     #[error("{what}: stroke {stroke} has {count} control point(s); a stroke needs at least 2")]
     TooFewPoints {

@@ -226,7 +226,39 @@ pub fn plan_shape_with(
     if options.smooth_return {
         path.smooth_return()?;
     }
+    check_path_length(&path, settings, &shape.name)?;
     Ok(plan_path(&shape.name, path, shape.x_offset_m(settings.width_m), settings, options))
+}
+
+/// The most setpoints a plan may have: at 30 fps, 55 minutes of flight, where a letter takes a few
+/// hundred and a battery lasts minutes. Sampling a long spline grows faster than its setpoints
+/// (found fuzzing, issue 31: a 3-point stroke reaching 6.7 km out, 534 000 samples, took 16 s to
+/// plan in a release build; a 2.4 km one at the bound, 0.4 s), so a longer path is refused before
+/// it is sampled.
+pub const MAX_SETPOINTS: usize = 100_000;
+
+/// Refuses a path whose setpoints at the cruise speed alone (acceleration only adds more) would be
+/// more than [`MAX_SETPOINTS`].
+///
+/// # Errors
+/// [`PlanError::TooLong`] naming the shape, the length and the count.
+pub fn check_path_length(
+    path: &WritingPath,
+    settings: &PlannerSettings,
+    what: &str,
+) -> Result<(), PlanError> {
+    let length_m: f64 = path.segments.iter().map(|s| s.curve.length()).sum();
+    let setpoints = length_m / (settings.speed_mps * settings.tau_s());
+    // Also refuses NaN (a curve whose length could not be computed).
+    if setpoints.is_nan() || setpoints > MAX_SETPOINTS as f64 {
+        return Err(PlanError::TooLong {
+            what: what.to_string(),
+            length_m,
+            setpoints,
+            speed_mps: settings.speed_mps,
+        });
+    }
+    Ok(())
 }
 
 /// Plans a writing path built by the caller (e.g. one FLS's share of a letter, [`crate::fleet`]):

@@ -456,6 +456,12 @@ pub fn plan_fleet(
     };
     ramped.validate()?;
     let settings = &ramped;
+    // The whole shape's path bounds what its FLSs fly together: refused before any piece is sampled.
+    let whole = WritingPath::from_named_strokes(
+        &shape.scaled_strokes(settings.width_m, settings.height_m),
+        &shape.name,
+    )?;
+    crate::plan::check_path_length(&whole, settings, &shape.name)?;
     let k = opts.drones;
     let spots = spots(opts)?;
     let sets = piece_sets(strokes_of(shape, settings), opts.max_pieces);
