@@ -118,6 +118,9 @@ impl LocalizerParams {
     }
 }
 
+/// Over a marker map, frames with more bright blobs than this are flooded (rejected).
+pub const MAX_MAP_BLOBS: usize = 64;
+
 /// The largest [`LocalizerParams::max_extra_blobs`]: C(8, 4) = 70 subset fits at most.
 pub const MAX_EXTRA_BLOBS: usize = 4;
 
@@ -272,9 +275,11 @@ impl Localizer {
         let gate = crate::field::locate::IdentifyParams::default().gate_px;
         map.check_distinct(config.camera.fx, field_frame::DISTINCT_AT_HEIGHT_M, 2.0 * gate)?;
         let mut params = params;
-        // Every LED of the map may be in view, with stray spots beside them.
+        // The markers in view and stray spots beside them, up to 64 blobs: a 640×480 view from
+        // 1–2 m holds a few markers (≤ 40 LEDs); more bright blobs than that is a flooded frame,
+        // and bounds the identification's work (groups grow with the blobs).
         let leds = map.points().count();
-        params.blobs.max_blobs = params.blobs.max_blobs.max(leds + 16).min(4096);
+        params.blobs.max_blobs = params.blobs.max_blobs.max((leds + 16).min(MAX_MAP_BLOBS));
         // The one-marker fields are not used over a map; any four points fill them.
         let mut one = config.clone();
         one.marker_points_m = map.points().take(4).copied().collect();
