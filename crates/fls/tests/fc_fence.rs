@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::{fls, free_port, plan_n, text, Kill};
+use common::{fls, plan_n, text, Kill};
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -25,18 +25,9 @@ use fls_offboard::MissionConfig;
 
 /// `fls sim serve` on a free port, its event log in `dir/sim`.
 fn serve(dir: &Path) -> (Kill, u16) {
-    let port = free_port();
-    let child = Command::new(fls())
-        .args(["sim", "serve", "--seed", "1", "--listen", &format!("tcp:127.0.0.1:{port}"), "--shm"])
-        .arg(dir.join("shm"))
-        .arg("--out")
-        .arg(dir.join("sim"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    common::wait_listening(port, "sim serve");
-    (Kill(child), port)
+    common::sim_serve(|c| {
+        c.args(["--seed", "1", "--shm"]).arg(dir.join("shm")).arg("--out").arg(dir.join("sim"));
+    })
 }
 
 /// The `FENCE_*` values the vehicle holds now, read over a fresh MAVLink link (PARAM_REQUEST_READ).

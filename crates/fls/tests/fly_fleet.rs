@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::{fls, free_port, text, Kill};
+use common::{fls, text, Kill};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -31,22 +31,11 @@ fn spot(trajectory: &Path) -> String {
 
 /// `fls sim serve` for FLS `i` on its spot, record and vicon.json in `dir/sim-<i>`.
 fn serve(dir: &Path, i: usize, trajectory: &Path, extra: &[&str]) -> (Kill, u16) {
-    let port = free_port();
     let own = dir.join(format!("sim-{i}"));
-    let child = Command::new(fls())
-        .args(["sim", "serve", "--listen", &format!("tcp:127.0.0.1:{port}"), "--seed", &i.to_string()])
-        .arg("--shm")
-        .arg(own.join("shm"))
-        .arg("--out")
-        .arg(&own)
-        .args(["--takeoff-spot", &spot(trajectory)])
-        .args(extra)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    common::wait_listening(port, "sim serve");
-    (Kill(child), port)
+    common::sim_serve(|c| {
+        c.args(["--seed", &i.to_string()]).arg("--shm").arg(own.join("shm")).arg("--out").arg(&own);
+        c.args(["--takeoff-spot", &spot(trajectory)]).args(extra);
+    })
 }
 
 fn fly_two(dir: &Path, ports: [u16; 2], trajectories: &[PathBuf; 2], extra: &[&str]) -> Output {

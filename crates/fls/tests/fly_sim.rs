@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::{fls, free_port, plan_n, text, Kill};
+use common::{fls, plan_n, text, Kill};
 
 use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
@@ -13,18 +13,9 @@ use std::time::{Duration, Instant};
 
 /// Starts `fls sim serve` on a free port with the record in `dir`; returns it with its port.
 fn serve(dir: &Path, extra: &[&str]) -> (Kill, u16) {
-    let port = free_port();
-    let child = Command::new(fls())
-        .args(["sim", "serve", "--listen", &format!("tcp:127.0.0.1:{port}"), "--shm"])
-        .arg(dir.join("shm"))
-        .args(extra)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    common::wait_listening(port, "sim serve");
-    // That probe connection was a client; the server drops it when the next one connects.
-    (Kill(child), port)
+    common::sim_serve(|c| {
+        c.arg("--shm").arg(dir.join("shm")).args(extra);
+    })
 }
 
 fn fly(dir: &Path, port: u16, traj: &Path, extra: &[&str]) -> Child {

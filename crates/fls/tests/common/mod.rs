@@ -121,3 +121,16 @@ pub fn plan_n(dir: &std::path::Path) -> std::path::PathBuf {
     assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
     out
 }
+
+/// `fls sim serve --listen tcp:127.0.0.1:<a free port>` with the arguments `more` adds, quiet, once
+/// it accepts connections; with its port. (The readiness probe was a client: the server drops it
+/// when the next one connects.)
+pub fn sim_serve(more: impl FnOnce(&mut std::process::Command)) -> (Kill, u16) {
+    let port = free_port();
+    let mut c = std::process::Command::new(fls());
+    c.args(["sim", "serve", "--listen", &format!("tcp:127.0.0.1:{port}")]);
+    more(&mut c);
+    let child = c.stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
+    wait_listening(port, "sim serve");
+    (Kill(child), port)
+}
